@@ -1,0 +1,256 @@
+"""Typed messages exchanged by the drone, the station and the flight log.
+
+Every message is a frozen dataclass with a fixed topic name and a source timestamp ``t``
+[s, float, the sender's clock: simulated time on the simulator]. ``to_dict`` gives the JSON
+field layout that the flight log (docs/recording.md) and the link (docs/protocol.md) carry;
+3-vectors are lists ``[x, y, z]``. ``from_dict`` validates and raises :class:`MessageError`.
+
+Frames (see :mod:`drone_link.frames`): H horizontal NED, Q body NED, W world NWU, D device.
+Images are not here: they travel as raw buffers (:class:`DepthImage`, :class:`ColorImage`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any, ClassVar
+
+import numpy as np
+
+from drone_link.errors import DroneLinkError
+
+Vec3 = tuple[float, float, float]
+
+
+class MessageError(DroneLinkError, ValueError):
+    """A message dictionary is missing fields or holds values of the wrong type."""
+
+
+class FlightMode(str, Enum):
+    """Flight modes of the drone side (paper §3.1 velocity control is ``FLYING``)."""
+
+    LANDED = "landed"
+    ARMED = "armed"
+    TAKING_OFF = "taking_off"
+    FLYING = "flying"
+    LANDING = "landing"
+    EMERGENCY = "emergency"
+
+
+class Health(str, Enum):
+    """Health of an estimate: ``OK``, ``DEGRADED`` (coasting on the last good value), ``FAILED``."""
+
+    OK = "ok"
+    DEGRADED = "degraded"
+    FAILED = "failed"
+
+
+def vec3(value: Any) -> Vec3:
+    """A finite-or-not 3-vector as a tuple of floats; raises :class:`MessageError` on shape."""
+    try:
+        x, y, z = (float(c) for c in value)
+    except (TypeError, ValueError) as exc:
+        raise MessageError(f"expected a 3-vector, got {value!r}") from exc
+    return (x, y, z)
+
+
+def _convert(value: Any, annotation: str) -> Any:
+    if annotation == "Vec3":
+        return vec3(value)
+    if annotation == "float":
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise MessageError(f"expected a number, got {value!r}")
+        return float(value)
+    if annotation == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise MessageError(f"expected an integer, got {value!r}")
+        return value
+    if annotation == "str":
+        if not isinstance(value, str):
+            raise MessageError(f"expected a string, got {value!r}")
+        return value
+    if annotation == "tuple[Vec3, ...]":
+        if not isinstance(value, list | tuple):
+            raise MessageError(f"expected a list of 3-vectors, got {value!r}")
+        return tuple(vec3(v) for v in value)
+    if annotation == "FlightMode":
+        try:
+            return FlightMode(value)
+        except ValueError as exc:
+            raise MessageError(f"unknown flight mode {value!r}") from exc
+    if annotation == "Health":
+        try:
+            return Health(value)
+        except ValueError as exc:
+            raise MessageError(f"unknown health {value!r}") from exc
+    raise MessageError(f"unsupported field type {annotation}")  # pragma: no cover
+
+
+@dataclass(frozen=True)
+class Message:
+    """Base of all small messages: ``TOPIC`` class constant plus a timestamp ``t`` [s]."""
+
+    TOPIC: ClassVar[str] = ""
+    t: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready mapping: tuples become lists, enums their values."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, Enum):
+                value = value.value
+            elif isinstance(value, tuple):
+                value = [list(v) if isinstance(v, tuple) else v for v in value]
+            out[f.name] = value
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Message:
+        """Build from a mapping (extra keys ignored, missing keys without default rejected)."""
+        if not isinstance(data, dict):
+            raise MessageError(f"{cls.__name__}: expected a mapping, got {type(data).__name__}")
+        kwargs = {}
+        for f in dataclasses.fields(cls):
+            if f.name in data:
+                try:
+                    kwargs[f.name] = _convert(data[f.name], str(f.type))
+                except MessageError as exc:
+                    raise MessageError(f"{cls.__name__}.{f.name}: {exc}") from exc
+            elif (
+                f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+            ):
+                raise MessageError(f"{cls.__name__}: missing field {f.name!r}")
+        return cls(**kwargs)
+
+    def is_finite(self) -> bool:
+        """True when every numeric field is finite (no NaN or inf)."""
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            items = value if isinstance(value, tuple) else (value,)
+            for item in items:
+                nums = item if isinstance(item, tuple) else (item,)
+                for n in nums:
+                    if isinstance(n, float) and not math.isfinite(n):
+                        return False
+        return True
+
+
+@dataclass(frozen=True)
+class Command(Message):
+    """Operator command (station → drone): v*_des in H [m/s] and yaw rate [rad/s], eq. 6–10."""
+
+    TOPIC: ClassVar[str] = "/station/command"
+    v_des: Vec3 = (0.0, 0.0, 0.0)
+    yaw_rate: float = 0.0
+
+
+@dataclass(frozen=True)
+class Estimate(Message):
+    """Onboard estimate: v̂ of Q in H [m/s] (eq. 5), roll/pitch [rad], ω̂ of Q in Q [rad/s].
+
+    ``health`` and ``confidence`` (0–1) describe the velocity estimate (visual odometry).
+    """
+
+    TOPIC: ClassVar[str] = "/drone/estimate"
+    v: Vec3 = (0.0, 0.0, 0.0)
+    roll: float = 0.0
+    pitch: float = 0.0
+    omega: Vec3 = (0.0, 0.0, 0.0)
+    health: Health = Health.OK
+    confidence: float = 1.0
+
+
+@dataclass(frozen=True)
+class GroundTruth(Message):
+    """Simulation only: true velocity in H [m/s], position of O_Q in W [m], Euler angles [rad]."""
+
+    TOPIC: ClassVar[str] = "/drone/ground_truth"
+    v: Vec3 = (0.0, 0.0, 0.0)
+    position: Vec3 = (0.0, 0.0, 0.0)
+    roll: float = 0.0
+    pitch: float = 0.0
+    yaw: float = 0.0
+
+
+@dataclass(frozen=True)
+class Obstacle(Message):
+    """Obstacle avoidance (§3.1): repulsive velocity v_obs in H [m/s] and the depth minima used,
+    as points relative to O_Q in H [m]."""
+
+    TOPIC: ClassVar[str] = "/drone/obstacle"
+    v_obs: Vec3 = (0.0, 0.0, 0.0)
+    points: tuple[Vec3, ...] = field(default_factory=tuple)
+
+
+@dataclass(frozen=True)
+class Imu(Message):
+    """One IMU sample in Q: gyro [rad/s], accelerometer specific force [m/s²] (≈ (0, 0, −g) level)."""
+
+    TOPIC: ClassVar[str] = "/drone/imu"
+    gyro: Vec3 = (0.0, 0.0, 0.0)
+    accel: Vec3 = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class YawRate(Message):
+    """Commanded yaw rate (eq. 10) vs the gyro's measured yaw rate [rad/s] (Fig. 8)."""
+
+    TOPIC: ClassVar[str] = "/drone/yaw_rate"
+    commanded: float = 0.0
+    measured: float = 0.0
+
+
+@dataclass(frozen=True)
+class DroneStatus(Message):
+    """Flight mode, estimator health and the collision count of the drone side."""
+
+    TOPIC: ClassVar[str] = "/drone/status"
+    mode: FlightMode = FlightMode.LANDED
+    health: Health = Health.OK
+    collisions: int = 0
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class HapticState(Message):
+    """Handle state in D: position [m], velocity [m/s], force sent [N], button bit mask."""
+
+    TOPIC: ClassVar[str] = "/haptic/state"
+    position: Vec3 = (0.0, 0.0, 0.0)
+    velocity: Vec3 = (0.0, 0.0, 0.0)
+    force: Vec3 = (0.0, 0.0, 0.0)
+    buttons: int = 0
+
+
+@dataclass(frozen=True)
+class DepthImage:
+    """Depth frame of camera C: ``depth_mm`` uint16 (H×W) in millimetres, 0 = no reading."""
+
+    TOPIC: ClassVar[str] = "/camera/depth"
+    t: float
+    depth_mm: np.ndarray
+
+
+@dataclass(frozen=True)
+class ColorImage:
+    """Colour frame of camera C: ``rgb`` uint8 (H×W×3), registered to the depth frame."""
+
+    TOPIC: ClassVar[str] = "/camera/rgb"
+    t: float
+    rgb: np.ndarray
+
+
+SMALL_MESSAGES: tuple[type[Message], ...] = (
+    Command,
+    Estimate,
+    GroundTruth,
+    Obstacle,
+    Imu,
+    YawRate,
+    DroneStatus,
+    HapticState,
+)
+MESSAGE_BY_TOPIC: dict[str, type[Message]] = {m.TOPIC: m for m in SMALL_MESSAGES}

@@ -1,0 +1,1 @@
+"""Haptic devices: the omega.6 through the Force Dimension SDK, and a mock device."""

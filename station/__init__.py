@@ -1,0 +1,1 @@
+"""Operator side of hapteleop: teleoperation mapping (eq. 6–10), force cue, session and CLI."""
