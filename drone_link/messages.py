@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import Enum, StrEnum
 from typing import Any, ClassVar
 
 import numpy as np
@@ -28,7 +28,7 @@ class MessageError(DroneLinkError, ValueError):
     """A message dictionary is missing fields or holds values of the wrong type."""
 
 
-class FlightMode(str, Enum):
+class FlightMode(StrEnum):
     """Flight modes of the drone side (paper §3.1 velocity control is ``FLYING``)."""
 
     LANDED = "landed"
@@ -39,7 +39,7 @@ class FlightMode(str, Enum):
     EMERGENCY = "emergency"
 
 
-class Health(str, Enum):
+class Health(StrEnum):
     """Health of an estimate: ``OK``, ``DEGRADED`` (coasting on the last good value), ``FAILED``."""
 
     OK = "ok"
@@ -119,9 +119,7 @@ class Message:
                     kwargs[f.name] = _convert(data[f.name], str(f.type))
                 except MessageError as exc:
                     raise MessageError(f"{cls.__name__}.{f.name}: {exc}") from exc
-            elif (
-                f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
-            ):
+            elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 raise MessageError(f"{cls.__name__}: missing field {f.name!r}")
         return cls(**kwargs)
 
@@ -187,7 +185,7 @@ class Obstacle(Message):
 
 @dataclass(frozen=True)
 class Imu(Message):
-    """One IMU sample in Q: gyro [rad/s], accelerometer specific force [m/s²] (≈ (0, 0, −g) level)."""
+    """One IMU sample in Q: gyro [rad/s], specific force [m/s²] (≈ (0, 0, −g) when level)."""
 
     TOPIC: ClassVar[str] = "/drone/imu"
     gyro: Vec3 = (0.0, 0.0, 0.0)
