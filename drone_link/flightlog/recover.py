@@ -1,0 +1,192 @@
+"""Rebuild the index and summary of a crash-truncated flight log (``hapteleop recover``).
+
+A recorder that dies leaves a file without its summary: ``mcap``'s seeking reader cannot open
+it. :func:`recover` scans it (:class:`~drone_link.flightlog.scan.RecordScanner`), keeps every
+schema, channel, metadata record, attachment and every message of every complete chunk, in
+file order, and writes them to a new, fully indexed MCAP file with the same header and chunk
+compression. The source file is never modified.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import struct
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO
+
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.reader import FOOTER_SIZE, make_reader
+from mcap.records import Attachment, Channel, Header, McapRecord, Message, Metadata, Schema
+from mcap.stream_reader import MAGIC_SIZE
+from mcap.writer import MCAP0_MAGIC, CompressionType
+from mcap.writer import Writer as McapWriter
+
+from drone_link.flightlog.errors import RecordingError
+from drone_link.flightlog.scan import RecordScanner
+
+_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}
+_CHUNK_SIZE = 4 << 20
+
+
+def has_index(file: IO[bytes]) -> bool:
+    """True when a seekable MCAP file ends with a valid footer that points at a summary.
+
+    Leaves the file position at 0.
+    """
+    try:
+        size = file.seek(0, io.SEEK_END)
+        tail = FOOTER_SIZE + MAGIC_SIZE
+        if size < 2 * MAGIC_SIZE + tail:
+            return False
+        file.seek(-tail, io.SEEK_END)
+        end = file.read(tail)
+        if end[-MAGIC_SIZE:] != MCAP0_MAGIC or end[0] != Opcode.FOOTER:
+            return False
+        file.seek(0)
+        return make_reader(file).get_summary() is not None
+    except (McapError, ValueError, OSError, struct.error):
+        return False
+    finally:
+        file.seek(0)
+
+
+@dataclass(frozen=True)
+class RecoveryReport:
+    """What :func:`recover` kept: ``messages`` per ``topics``, metadata records and
+    attachments, the bytes of the source that were whole (``good_bytes`` of ``source_bytes``),
+    ``was_complete`` (the source already had its footer) and why the scan stopped."""
+
+    source_bytes: int
+    good_bytes: int
+    messages: int
+    topics: dict[str, int]
+    metadata_records: int
+    attachments: int
+    was_complete: bool
+    stop_reason: str
+
+
+class _Copier:
+    """Writes the records of one source log into a new MCAP writer, renumbering ids."""
+
+    def __init__(self, writer: McapWriter, header: Header) -> None:
+        writer.start(profile=header.profile, library=header.library)
+        self.writer = writer
+        self.schema_ids: dict[int, int] = {}
+        self.channel_ids: dict[int, int] = {}
+        self.channel_topic: dict[int, str] = {}
+        self.topics: dict[str, int] = {}
+        self.metadata_records = 0
+        self.attachments = 0
+
+    def copy(self, record: McapRecord) -> None:
+        """Copy one record: schemas and channels once, metadata, attachments, messages."""
+        w = self.writer
+        if isinstance(record, Message):
+            new_id = self.channel_ids.get(record.channel_id)
+            if new_id is None:
+                raise RecordingError(f"message on unknown channel {record.channel_id}")
+            w.add_message(
+                new_id, record.log_time, record.data, record.publish_time, record.sequence
+            )
+            topic = self.channel_topic[record.channel_id]
+            self.topics[topic] = self.topics.get(topic, 0) + 1
+        elif isinstance(record, Schema):
+            if record.id not in self.schema_ids:
+                self.schema_ids[record.id] = w.register_schema(
+                    record.name, record.encoding, record.data
+                )
+        elif isinstance(record, Channel):
+            if record.id not in self.channel_ids:
+                schema_id = self.schema_ids.get(record.schema_id, 0)
+                self.channel_ids[record.id] = w.register_channel(
+                    record.topic, record.message_encoding, schema_id, dict(record.metadata)
+                )
+                self.channel_topic[record.id] = record.topic
+        elif isinstance(record, Metadata):
+            w.add_metadata(record.name, dict(record.metadata))
+            self.metadata_records += 1
+        elif isinstance(record, Attachment):
+            w.add_attachment(
+                record.create_time, record.log_time, record.name, record.media_type, record.data
+            )
+            self.attachments += 1
+
+
+def recover(
+    source: str | os.PathLike[str],
+    destination: str | os.PathLike[str],
+    *,
+    overwrite: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> RecoveryReport:
+    """Write a fully indexed copy of every whole record of ``source`` to ``destination``.
+
+    ``progress(bytes_done, bytes_total)`` is called as the scan advances. Raises
+    :class:`~drone_link.flightlog.errors.NotAFlightLogError` when ``source`` is not MCAP,
+    :class:`RecordingError` when ``destination`` is ``source``, and ``FileExistsError`` when
+    ``destination`` exists and ``overwrite`` is False. On error no destination file is left.
+    """
+    src, dst = Path(source), Path(destination)
+    if dst.exists() and src.resolve() == dst.resolve():
+        raise RecordingError("the recovered file must not replace the damaged one")
+    total = src.stat().st_size
+    with open(src, "rb") as f_in:
+        scanner = RecordScanner(f_in)
+        records = scanner.records()
+        header = next(records)
+        with open(dst, "wb" if overwrite else "xb") as f_out:
+            try:
+                copier = _copy_all(scanner, records, header, f_out, total, progress)
+            except BaseException:
+                f_out.close()
+                dst.unlink()
+                raise
+    if progress is not None:
+        progress(total, total)
+    return RecoveryReport(
+        source_bytes=total,
+        good_bytes=scanner.good_bytes,
+        messages=sum(copier.topics.values()),
+        topics=copier.topics,
+        metadata_records=copier.metadata_records,
+        attachments=copier.attachments,
+        was_complete=scanner.complete,
+        stop_reason=scanner.stop_reason,
+    )
+
+
+def _copy_all(
+    scanner: RecordScanner,
+    records: Iterator[McapRecord],
+    header: Header,
+    out: IO[bytes],
+    total: int,
+    progress: Callable[[int, int], None] | None,
+) -> _Copier:
+    """Copy every record after the header; the writer starts at the first chunked record so
+    that it takes the source's chunk compression."""
+    copier: _Copier | None = None
+    held: list[McapRecord] = []
+    for record in records:
+        if progress is not None:
+            progress(scanner.position, total)
+        if copier is None and isinstance(record, Message | Schema | Channel):
+            codec = _COMPRESSION.get(scanner.compression, CompressionType.NONE)
+            copier = _Copier(McapWriter(out, chunk_size=_CHUNK_SIZE, compression=codec), header)
+            for h in held:
+                copier.copy(h)
+        if copier is None:
+            held.append(record)
+        else:
+            copier.copy(record)
+    if copier is None:
+        copier = _Copier(McapWriter(out, compression=CompressionType.ZSTD), header)
+        for h in held:
+            copier.copy(h)
+    copier.writer.finish()
+    return copier

@@ -1,0 +1,120 @@
+"""JSON encoding and JSON-Schema schemas of the small flight-log messages (issue 2 §5).
+
+Every message class of :data:`drone_link.messages.SMALL_MESSAGES` is one MCAP channel with
+message encoding ``json`` and a ``jsonschema`` schema named ``hapteleop.<ClassName>``,
+generated here from the dataclass fields, so Foxglove and PlotJuggler read the file as it is.
+A message is ``msg.to_dict()`` as compact JSON: ``t`` [s] plus the fields, 3-vectors as
+``[x, y, z]``, enums as their string values.
+
+Strict JSON has no NaN or infinity: non-finite numbers are written as ``null`` and read back
+as NaN (the sign of an infinity is lost; ``Message.is_finite`` tells such messages apart).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from typing import Any
+
+from drone_link.flightlog.errors import RecordingError
+from drone_link.messages import (
+    SMALL_MESSAGES,
+    FlightMode,
+    Health,
+    Message,
+    MessageError,
+)
+
+SCHEMA_PREFIX = "hapteleop."
+"""Schema names are ``hapteleop.<ClassName>``, e.g. ``hapteleop.Imu``."""
+
+_NUMBER = {"type": ["number", "null"]}
+_VEC3 = {"type": "array", "items": _NUMBER, "minItems": 3, "maxItems": 3}
+_FIELD_SCHEMAS: dict[str, dict[str, Any]] = {
+    "float": _NUMBER,
+    "int": {"type": "integer"},
+    "str": {"type": "string"},
+    "Vec3": _VEC3,
+    "tuple[Vec3, ...]": {"type": "array", "items": _VEC3},
+    "FlightMode": {"type": "string", "enum": [m.value for m in FlightMode]},
+    "Health": {"type": "string", "enum": [h.value for h in Health]},
+}
+_COMPACT = {"separators": (",", ":"), "allow_nan": False}
+
+
+def schema_name(cls: type[Message]) -> str:
+    """MCAP schema name of a message class, e.g. ``hapteleop.Command``."""
+    return SCHEMA_PREFIX + cls.__name__
+
+
+def json_schema(cls: type[Message]) -> dict[str, Any]:
+    """JSON Schema (draft 2020-12) of one message class, built from its dataclass fields."""
+    properties = {}
+    for f in dataclasses.fields(cls):
+        try:
+            properties[f.name] = dict(_FIELD_SCHEMAS[str(f.type)])
+        except KeyError as exc:
+            raise RecordingError(f"{cls.__name__}.{f.name}: no JSON schema for {f.type}") from exc
+    properties["t"] = dict(_NUMBER, description="source timestamp [s]")
+    doc = (cls.__doc__ or cls.__name__).strip().splitlines()[0]
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": schema_name(cls),
+        "description": f"{doc} Topic {cls.TOPIC}.",
+        "type": "object",
+        "properties": properties,
+        "required": [f.name for f in dataclasses.fields(cls)],
+    }
+
+
+def schema_bytes(cls: type[Message]) -> bytes:
+    """The schema of :func:`json_schema` as UTF-8 JSON text (the MCAP schema record's data)."""
+    return json.dumps(json_schema(cls), indent=1).encode()
+
+
+def _null_non_finite(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, tuple | list):
+        return [_null_non_finite(v) for v in value]
+    return value
+
+
+def encode_message(msg: Message) -> bytes:
+    """Compact JSON of ``msg`` (the fields of ``msg.to_dict()``), non-finite numbers as null.
+
+    Fast path for the 1 kHz topics: the instance ``__dict__`` goes straight to ``json.dumps``
+    (tuples become arrays, str-valued enums their values), equal to ``to_dict`` by test.
+    """
+    fields = vars(msg)
+    try:
+        return json.dumps(fields, **_COMPACT).encode()
+    except ValueError:
+        cleaned = {k: _null_non_finite(v) for k, v in fields.items()}
+        return json.dumps(cleaned, **_COMPACT).encode()
+
+
+def _nan_for_null(value: Any) -> Any:
+    if value is None:
+        return math.nan
+    if isinstance(value, list):
+        return [_nan_for_null(v) for v in value]
+    return value
+
+
+def decode_message(cls: type[Message], data: bytes) -> tuple[Message, dict[str, Any]]:
+    """Parse one JSON message: the typed message (nulls read as NaN) and the raw dict.
+
+    Raises :class:`RecordingError` when the bytes are not JSON or do not fit ``cls``.
+    """
+    try:
+        raw = json.loads(data)
+        msg = cls.from_dict({k: _nan_for_null(v) for k, v in raw.items()})
+    except (ValueError, AttributeError, MessageError) as exc:
+        raise RecordingError(f"bad {cls.__name__} message: {exc}") from exc
+    return msg, raw
+
+
+CLASS_BY_SCHEMA: dict[str, type[Message]] = {schema_name(c): c for c in SMALL_MESSAGES}
+"""Message class of every ``hapteleop.*`` schema name."""

@@ -1,0 +1,309 @@
+"""Flight-log writer: typed messages and camera frames into a chunked, compressed MCAP file.
+
+MCAP ``log_time`` and ``publish_time`` are both the message's source time ``t`` in integer
+nanoseconds (simulated time on the simulator, drone time in flight), so a log replays on the
+clock it was recorded with; ``sequence`` counts the messages of each channel from 0.
+
+Crash safety: the writer closes the open chunk (and flushes it to the OS) when it holds
+``chunk_size_bytes`` of messages, spans ``max_chunk_duration_s`` of log time, or is that old by
+the wall clock, so a crash loses at most about a second; :mod:`drone_link.flightlog.recover`
+rebuilds the index of such a file. Session metadata are MCAP metadata records.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from enum import StrEnum
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from types import TracebackType
+from typing import IO
+
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
+
+from drone_link.flightlog import images, schemas
+from drone_link.flightlog.errors import RecordingError
+from drone_link.flightlog.images import ColorFormat
+from drone_link.messages import MESSAGE_BY_TOPIC, ColorImage, DepthImage, Message
+
+FORMAT_VERSION = "1"
+"""Version of the layout in docs/recording.md, stored as metadata ``hapteleop/format_version``."""
+SESSION_METADATA = "session"
+"""Name of the metadata record that holds the caller's session dictionary."""
+FORMAT_METADATA = "hapteleop"
+"""Name of the metadata record with the format and software versions."""
+
+_NO_SIZE_LIMIT = 1 << 62
+_RECORD_OVERHEAD = 31
+"""Bytes of an MCAP message record besides its data (opcode, length, ids, times)."""
+
+
+class Compression(StrEnum):
+    """Chunk compression: ``ZSTD`` (smaller, default), ``LZ4`` (faster), ``NONE``."""
+
+    ZSTD = "zstd"
+    LZ4 = "lz4"
+    NONE = "none"
+
+
+_MCAP_COMPRESSION = {
+    Compression.ZSTD: CompressionType.ZSTD,
+    Compression.LZ4: CompressionType.LZ4,
+    Compression.NONE: CompressionType.NONE,
+}
+
+
+@dataclass(frozen=True)
+class ImagePolicy:
+    """How camera frames are recorded.
+
+    ``color``: :class:`ColorFormat` (JPEG of ``jpeg_quality`` 1–100, or raw ``rgb8``); depth is
+    always raw ``16UC1`` (lossless). ``max_rate_hz``: frames of a stream closer than
+    ``0.9 / max_rate_hz`` [s] to its last kept frame are skipped; ``None`` keeps every frame.
+    """
+
+    color: ColorFormat = ColorFormat.JPEG
+    jpeg_quality: int = 90
+    max_rate_hz: float | None = 15.0
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.jpeg_quality <= 100:
+            raise RecordingError(f"jpeg_quality must be 1–100, got {self.jpeg_quality}")
+        if self.max_rate_hz is not None and not self.max_rate_hz > 0:
+            raise RecordingError(f"max_rate_hz must be positive or None, got {self.max_rate_hz}")
+
+    @classmethod
+    def lossless(cls) -> ImagePolicy:
+        """Every frame, colour as raw ``rgb8`` (≈ 8× the default size with zstd)."""
+        return cls(color=ColorFormat.RAW, max_rate_hz=None)
+
+
+@dataclass(frozen=True)
+class WriterOptions:
+    """Chunking and compression of a flight log (defaults: docs/recording.md)."""
+
+    compression: Compression = Compression.ZSTD
+    chunk_size_bytes: int = 4 << 20
+    max_chunk_duration_s: float = 1.0
+    images: ImagePolicy = field(default_factory=ImagePolicy)
+
+    @classmethod
+    def lossless(cls) -> WriterOptions:
+        """Every camera frame losslessly, in lz4 chunks (faster than zstd for ≈ 46 MB/s of raw
+        pixels, 1.6× the size; docs/recording.md)."""
+        return cls(compression=Compression.LZ4, images=ImagePolicy.lossless())
+
+    def __post_init__(self) -> None:
+        if self.chunk_size_bytes < 1024:
+            raise RecordingError(f"chunk_size_bytes must be ≥ 1024, got {self.chunk_size_bytes}")
+        if not self.max_chunk_duration_s > 0:
+            raise RecordingError("max_chunk_duration_s must be positive")
+
+
+def software_version() -> str:
+    """Installed version of hapteleop (``unknown`` when run from an uninstalled tree)."""
+    try:
+        return version("hapteleop")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _check_metadata(name: str, data: Mapping[str, str]) -> dict[str, str]:
+    if not isinstance(name, str) or not name:
+        raise RecordingError("metadata name must be a non-empty string")
+    out = dict(data)
+    for k, v in out.items():
+        if not isinstance(k, str) or not isinstance(v, str):
+            raise RecordingError(
+                f"metadata {name!r}: keys and values must be strings, got {k!r}: {v!r}"
+            )
+    return out
+
+
+class FlightLogWriter:
+    """Writes one flight log. Use as a context manager, or call :meth:`close`.
+
+    Parameters
+    ----------
+    output : path or binary file
+        Destination. A path is created (``overwrite=False`` refuses an existing file).
+    options : WriterOptions, optional
+        Chunking, compression and image policy.
+    metadata : mapping of str to str, optional
+        Session metadata (config, gains, extrinsics, ...) stored as the ``session`` record.
+    clock : callable, optional
+        Wall clock [s] for the chunk age limit (default :func:`time.monotonic`).
+    """
+
+    def __init__(
+        self,
+        output: str | os.PathLike[str] | IO[bytes],
+        *,
+        options: WriterOptions | None = None,
+        metadata: Mapping[str, str] | None = None,
+        overwrite: bool = False,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.options = options or WriterOptions()
+        session = _check_metadata(SESSION_METADATA, metadata or {})
+        if isinstance(output, str | os.PathLike):
+            self._file: IO[bytes] = open(Path(output), "wb" if overwrite else "xb")  # noqa: SIM115
+            self._owns_file = True
+        else:
+            self._file = output
+            self._owns_file = False
+        self._mcap = McapWriter(
+            self._file,
+            chunk_size=_NO_SIZE_LIMIT,
+            compression=_MCAP_COMPRESSION[self.options.compression],
+        )
+        self._mcap.start(profile="", library=f"hapteleop/{software_version()}")
+        self._mcap.add_metadata(
+            FORMAT_METADATA,
+            {"format_version": FORMAT_VERSION, "software_version": software_version()},
+        )
+        if session:
+            self._mcap.add_metadata(SESSION_METADATA, session)
+        self._clock = clock
+        self._channels: dict[str, int] = {}
+        self._sequence: dict[int, int] = {}
+        self._last_image_t: dict[str, float] = {}
+        self._chunk_bytes = 0
+        self._chunk_t0_ns = 0
+        self._chunk_wall0 = 0.0
+        self._closed = False
+        self.messages_written = 0
+        self.frames_skipped = 0
+        """Camera frames dropped by ``ImagePolicy.max_rate_hz``."""
+
+    def _channel(self, topic: str, schema: str, schema_data: bytes) -> int:
+        channel_id = self._channels.get(topic)
+        if channel_id is None:
+            schema_id = self._mcap.register_schema(schema, SchemaEncoding.JSONSchema, schema_data)
+            channel_id = self._mcap.register_channel(topic, MessageEncoding.JSON, schema_id)
+            self._channels[topic] = channel_id
+            self._sequence[channel_id] = 0
+        return channel_id
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RecordingError("the flight log is closed")
+
+    def _add(self, channel_id: int, t: float, data: bytes) -> None:
+        if not t >= 0 or t > 1.8e10:
+            raise RecordingError(f"message time t must be finite and ≥ 0 s, got {t!r}")
+        ns = round(t * 1e9)
+        limit_s = self.options.max_chunk_duration_s
+        if self._chunk_bytes and abs(ns - self._chunk_t0_ns) >= limit_s * 1e9:
+            self.flush()
+        if self._chunk_bytes == 0:
+            self._chunk_t0_ns = ns
+            self._chunk_wall0 = self._clock()
+        seq = self._sequence[channel_id]
+        self._sequence[channel_id] = seq + 1
+        self._mcap.add_message(channel_id, ns, data, ns, seq)
+        self.messages_written += 1
+        self._chunk_bytes += len(data) + _RECORD_OVERHEAD
+        if (
+            self._chunk_bytes >= self.options.chunk_size_bytes
+            or self._clock() - self._chunk_wall0 >= limit_s
+        ):
+            self.flush()
+
+    def write(self, msg: Message) -> None:
+        """Record one small message on its topic (``type(msg).TOPIC``)."""
+        self._check_open()
+        cls = type(msg)
+        channel_id = self._channels.get(cls.TOPIC)
+        if channel_id is None:
+            if MESSAGE_BY_TOPIC.get(cls.TOPIC) is not cls:
+                raise RecordingError(f"not a flight-log message: {cls.__name__}")
+            name, data = schemas.schema_name(cls), schemas.schema_bytes(cls)
+            channel_id = self._channel(cls.TOPIC, name, data)
+        self._add(channel_id, msg.t, schemas.encode_message(msg))
+
+    def _keep_frame(self, topic: str, t: float) -> bool:
+        rate = self.options.images.max_rate_hz
+        last = self._last_image_t.get(topic)
+        if rate is not None and last is not None and t - last < 0.9 / rate:
+            self.frames_skipped += 1
+            return False
+        self._last_image_t[topic] = t
+        return True
+
+    def write_depth(self, img: DepthImage) -> bool:
+        """Record a depth frame as ``foxglove.RawImage`` ``16UC1``; False if rate-skipped."""
+        self._check_open()
+        images.check_depth(img)
+        if not self._keep_frame(DepthImage.TOPIC, img.t):
+            return False
+        channel_id = self._channels.get(DepthImage.TOPIC)
+        if channel_id is None:
+            channel_id = self._image_channel(DepthImage.TOPIC, images.RAW_IMAGE)
+        self._add(channel_id, img.t, images.encode_depth(img))
+        return True
+
+    def write_color(self, img: ColorImage) -> bool:
+        """Record a colour frame (JPEG or ``rgb8`` per the policy); False if rate-skipped."""
+        self._check_open()
+        images.check_color(img)
+        if not self._keep_frame(ColorImage.TOPIC, img.t):
+            return False
+        policy = self.options.images
+        channel_id = self._channels.get(ColorImage.TOPIC)
+        if channel_id is None:
+            raw = policy.color is ColorFormat.RAW
+            schema = images.RAW_IMAGE if raw else images.COMPRESSED_IMAGE
+            channel_id = self._image_channel(ColorImage.TOPIC, schema)
+        self._add(channel_id, img.t, images.encode_color(img, policy.color, policy.jpeg_quality))
+        return True
+
+    def _image_channel(self, topic: str, schema: str) -> int:
+        return self._channel(topic, schema, json.dumps(images.IMAGE_SCHEMAS[schema]).encode())
+
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+        """Add one more MCAP metadata record (string keys and values)."""
+        self._check_open()
+        self._mcap.add_metadata(name, _check_metadata(name, data))
+
+    def flush(self) -> None:
+        """Close the open chunk and hand everything written so far to the OS."""
+        if self._chunk_bytes:
+            self._mcap.flush()
+            self._chunk_bytes = 0
+
+    def close(self) -> None:
+        """Write the last chunk, the index and the summary; close the file if we opened it."""
+        if self._closed:
+            return
+        self._closed = True
+        self._mcap.finish()
+        self._file.flush()
+        if self._owns_file:
+            self._file.close()
+
+    def __enter__(self) -> FlightLogWriter:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    @property
+    def topics(self) -> tuple[str, ...]:
+        """Topics that have a channel so far, in registration order."""
+        return tuple(self._channels)
+
+    def __repr__(self) -> str:
+        state = "closed" if self._closed else "open"
+        return f"<FlightLogWriter {state}, {self.messages_written} messages>"

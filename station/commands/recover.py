@@ -1,0 +1,74 @@
+"""``hapteleop recover``: rebuild the index of a flight log that a crash left truncated."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+NAME = "recover"
+HELP = "rebuild the index of a truncated flight log (keeps every complete chunk)"
+ORDER = 71
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", type=Path, help="truncated flight log (.mcap); never modified")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        help="recovered file to write (default: FILE with .recovered.mcap beside it)",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite --out if it exists; rewrite FILE even if it is complete",
+    )
+
+
+def default_output(path: Path) -> Path:
+    """``flight.mcap`` → ``flight.recovered.mcap`` in the same directory."""
+    return path.with_name(path.stem + ".recovered.mcap")
+
+
+class _Progress:
+    """A percentage on stderr, redrawn when it changes."""
+
+    def __init__(self) -> None:
+        self.shown = -1
+        self.finished = False
+
+    def __call__(self, done: int, total: int) -> None:
+        pct = 100 * done // max(total, 1)
+        if not self.finished and (pct != self.shown or done >= total):
+            self.shown = pct
+            self.finished = done >= total
+            end = "\n" if done >= total else ""
+            sys.stderr.write(f"\rrecovering: {pct:3d} % of {total / 1e6:.1f} MB{end}")
+            sys.stderr.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    from drone_link.flightlog import has_index, log_info, recover
+
+    src: Path = args.file
+    if not src.is_file():
+        raise FileNotFoundError(f"no such file: {src}")
+    with open(src, "rb") as f:
+        complete = has_index(f)
+    if complete and not args.force:
+        print(f"{src} is complete (it has its index): nothing to recover")
+        return 0
+    out = args.out or default_output(src)
+    if out.exists() and not args.force:
+        raise FileExistsError(f"{out} exists (use --force to overwrite it, or --out)")
+    report = recover(src, out, overwrite=args.force, progress=_Progress())
+    info = log_info(out)
+    lost = report.source_bytes - report.good_bytes
+    print(
+        f"recovered {report.messages:,} messages on {len(report.topics)} topics, "
+        f"t = {info.start_ns * 1e-9:.3f} – {info.end_ns * 1e-9:.3f} s, "
+        f"{report.metadata_records} metadata records, into {out}"
+    )
+    if lost and not report.was_complete:
+        print(f"dropped the last {lost:,} bytes of {src} ({report.stop_reason or 'incomplete'})")
+    return 0
