@@ -106,11 +106,7 @@ def so3_exp(phi: np.ndarray) -> np.ndarray:
     K = skew(phi)
     if angle < 1e-8:
         return np.eye(3) + K + 0.5 * K @ K
-    return (
-        np.eye(3)
-        + (np.sin(angle) / angle) * K
-        + ((1.0 - np.cos(angle)) / angle**2) * K @ K
-    )
+    return np.eye(3) + (np.sin(angle) / angle) * K + ((1.0 - np.cos(angle)) / angle**2) * K @ K
 
 
 def so3_log(R: np.ndarray) -> np.ndarray:
@@ -182,6 +178,20 @@ def quat_to_rotvec(q: np.ndarray) -> np.ndarray:
     if s < 1e-12:
         return 2.0 * v
     return (2.0 * np.arctan2(s, q[0]) / s) * v
+
+
+def quat_conjugate(q: np.ndarray) -> np.ndarray:
+    """Conjugate ``(w, -x, -y, -z)``: the inverse rotation of a unit quaternion."""
+    return np.array([q[0], -q[1], -q[2], -q[3]], dtype=float)
+
+
+def quat_from_rotvec(phi: np.ndarray) -> np.ndarray:
+    """Unit quaternion ``(w, x, y, z)`` of the rotation vector ``phi`` [rad] (inverse of
+    :func:`quat_to_rotvec` for angles below π)."""
+    phi = np.asarray(phi, dtype=float)
+    half = 0.5 * float(np.linalg.norm(phi))
+    k = 0.5 - half * half / 12.0 if half < 1e-6 else np.sin(half) / (2.0 * half)
+    return np.array([np.cos(half), k * phi[0], k * phi[1], k * phi[2]])
 
 
 def camera_R_CQ(yaw_right: float, pitch_down: float) -> np.ndarray:

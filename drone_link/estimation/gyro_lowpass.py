@@ -1,0 +1,87 @@
+"""First-order low-pass of the gyro rates: :math:`{}^Q\\bar ω_Q → {}^Q\\hat ω_Q` (paper §3.2).
+
+The estimate feeds the lever-arm term of eq. 4. The lab code runs, per IMU sample,
+``ω̂ ← 0.8 ω̂ + 0.2 ω`` at ≈ 1080 Hz. This module writes the same filter with a cutoff so it
+also holds for a variable time step Δt:
+
+    ω̂ ← ω̂ + a (ω − ω̂),    a = 1 − exp(−2π f_c Δt)
+
+(the exact discretisation of ``τ dω̂/dt = ω − ω̂`` for a sample held over Δt, τ = 1/(2π f_c)).
+The lab's weight ``w`` at rate ``f_s`` is the cutoff ``f_c = −ln(1 − w)·f_s / (2π)``:
+0.2 at 1080 Hz is 38.36 Hz (τ = 4.15 ms); see :meth:`GyroLowPassParams.from_sample_weight`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+LAB_IMU_RATE_HZ = 1080.0
+"""IMU rate [Hz] assumed by the lab code (1/1080 s per sample)."""
+
+LAB_SAMPLE_WEIGHT = 0.2
+"""Weight of the new sample in the lab's ``ω̂ ← 0.8 ω̂ + 0.2 ω``."""
+
+
+@dataclass(frozen=True)
+class GyroLowPassParams:
+    """Cutoff ``cutoff_hz`` [Hz] (> 0) of the first-order gyro low-pass."""
+
+    cutoff_hz: float = -math.log(1.0 - LAB_SAMPLE_WEIGHT) * LAB_IMU_RATE_HZ / (2.0 * math.pi)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.cutoff_hz) and self.cutoff_hz > 0.0):
+            raise ValueError(f"cutoff_hz must be finite and > 0, got {self.cutoff_hz!r}")
+
+    @classmethod
+    def from_sample_weight(cls, weight: float, rate_hz: float) -> GyroLowPassParams:
+        """The cutoff equivalent to ``ω̂ ← (1 − weight) ω̂ + weight ω`` at ``rate_hz`` [Hz]."""
+        if not 0.0 < weight < 1.0:
+            raise ValueError(f"weight must be in (0, 1), got {weight!r}")
+        return cls(cutoff_hz=-math.log(1.0 - weight) * rate_hz / (2.0 * math.pi))
+
+    @property
+    def time_constant_s(self) -> float:
+        """Time constant τ = 1/(2π f_c) [s]."""
+        return 1.0 / (2.0 * math.pi * self.cutoff_hz)
+
+
+class GyroLowPass:
+    """Stateful first-order low-pass of a 3-vector rate [rad/s], one IMU sample per call.
+
+    Plain Python floats (no array allocation) for the ≈ 1 kHz loop. The first sample
+    initialises the state.
+    """
+
+    def __init__(self, params: GyroLowPassParams | None = None) -> None:
+        self.params = params if params is not None else GyroLowPassParams()
+        self._k = -2.0 * math.pi * self.params.cutoff_hz
+        self._dt_cached = -1.0
+        self._a = 0.0
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the state; the next sample initialises it."""
+        self._initialised = False
+        self._x = self._y = self._z = 0.0
+
+    @property
+    def value(self) -> tuple[float, float, float]:
+        """Current estimate ω̂ [rad/s] (zeros before the first sample)."""
+        return (self._x, self._y, self._z)
+
+    def update(self, dt: float, omega: tuple[float, float, float]) -> tuple[float, float, float]:
+        """Feed one gyro sample ``omega`` [rad/s] taken ``dt`` [s] after the previous one."""
+        wx, wy, wz = omega
+        if not self._initialised:
+            self._initialised = True
+            self._x, self._y, self._z = float(wx), float(wy), float(wz)
+            return self.value
+        if dt != self._dt_cached:
+            self._dt_cached = dt
+            self._a = -math.expm1(self._k * dt)
+        a = self._a
+        self._x += a * (wx - self._x)
+        self._y += a * (wy - self._y)
+        self._z += a * (wz - self._z)
+        return self.value
