@@ -49,6 +49,8 @@ class Health(StrEnum):
 
 def vec3(value: Any) -> Vec3:
     """A finite-or-not 3-vector as a tuple of floats; raises :class:`MessageError` on shape."""
+    if isinstance(value, str | bytes):
+        raise MessageError(f"expected a 3-vector, got {value!r}")
     try:
         x, y, z = (float(c) for c in value)
     except (TypeError, ValueError) as exc:

@@ -48,6 +48,7 @@ def test_field_layout_matches_the_documented_topics() -> None:
     [
         ({"v_des": [0, 0, 0], "yaw_rate": 0.0}, "missing field 't'"),
         ({"t": 0.0, "v_des": [0, 0], "yaw_rate": 0.0}, "3-vector"),
+        ({"t": 0.0, "v_des": "000", "yaw_rate": 0.0}, "3-vector"),
         ({"t": "now", "v_des": [0, 0, 0]}, "expected a number"),
         ({"t": True}, "expected a number"),
         ([1, 2, 3], "expected a mapping"),

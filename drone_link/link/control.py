@@ -1,0 +1,77 @@
+"""Messages that exist only on the link: mode requests and the two heartbeats.
+
+They follow :class:`drone_link.messages.Message` (frozen dataclass, ``TOPIC``, ``t`` [s],
+``to_dict`` / ``from_dict``) so the recorder can write them like any other message.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import ClassVar
+
+from drone_link.messages import Message, MessageError
+
+
+class ModeRequestKind(StrEnum):
+    """What the operator asks of the flight-mode machine of the vehicle."""
+
+    ARM = "arm"
+    TAKE_OFF = "take_off"
+    LAND = "land"
+    EMERGENCY_STOP = "emergency_stop"
+
+
+@dataclass(frozen=True)
+class ModeRequest(Message):
+    """Operator mode request (station → drone); ``request`` is a :class:`ModeRequestKind` value."""
+
+    TOPIC: ClassVar[str] = "/station/mode"
+    request: str = ModeRequestKind.LAND.value
+
+    def __post_init__(self) -> None:
+        try:
+            ModeRequestKind(self.request)
+        except ValueError as exc:
+            raise MessageError(f"ModeRequest.request: unknown request {self.request!r}") from exc
+
+    @property
+    def kind(self) -> ModeRequestKind:
+        """The request as an enum."""
+        return ModeRequestKind(self.request)
+
+
+@dataclass(frozen=True)
+class StationHeartbeat(Message):
+    """Station → drone liveness (10 Hz); ``t`` is the station's wall clock [s]."""
+
+    TOPIC: ClassVar[str] = "/station/heartbeat"
+
+
+@dataclass(frozen=True)
+class DroneHeartbeat(Message):
+    """Drone → station liveness and link health (10 Hz); ``t`` is the drone's wall clock [s].
+
+    ``watchdog`` is a :class:`drone_link.link.watchdog.WatchdogAction` value. The latency
+    figures are the one-way command latency (drone receive time − station send stamp, both
+    wall clocks) over the last accepted commands [s]; 0 when ``latency_samples`` is 0.
+    The counters are cumulative since the server started.
+    """
+
+    TOPIC: ClassVar[str] = "/drone/heartbeat"
+    watchdog: str = "hold"
+    accepted: int = 0
+    dropped_malformed: int = 0
+    dropped_oversized: int = 0
+    dropped_unknown_topic: int = 0
+    dropped_version: int = 0
+    rejected_stale: int = 0
+    rejected_foreign: int = 0
+    rejected_invalid: int = 0
+    command_latency_p50: float = 0.0
+    command_latency_p99: float = 0.0
+    latency_samples: int = 0
+
+
+STATION_MESSAGES: tuple[type[Message], ...] = (StationHeartbeat, ModeRequest)
+"""Link-only messages the station sends (the :class:`~drone_link.messages.Command` besides)."""

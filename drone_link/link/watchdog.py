@@ -1,0 +1,75 @@
+"""Drone-side link watchdog (issue §3), pure logic on explicit times [s, drone clock].
+
+* no valid :class:`~drone_link.messages.Command` for ``command_timeout_s`` (200 ms) → HOLD:
+  hover in place (zero velocity);
+* no valid message at all (command, mode request or heartbeat) for ``link_timeout_s`` (2 s)
+  → LAND.
+
+The server reports each *transition* to the vehicle once (``hold_hover()``, ``land()``);
+commands received later are forwarded again, and the vehicle's own mode machine decides
+whether they move it (a landing vehicle ignores velocity commands).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+
+class WatchdogAction(StrEnum):
+    """What the link state asks of the vehicle."""
+
+    FLY = "fly"
+    """Commands are fresh: follow them."""
+    HOLD = "hold"
+    """Commands are stale, the station is alive: hover (zero velocity)."""
+    LAND = "land"
+    """The station is silent: land."""
+
+
+@dataclass(frozen=True)
+class WatchdogConfig:
+    """Timeouts of :class:`Watchdog` [s]."""
+
+    command_timeout_s: float = 0.2
+    link_timeout_s: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.command_timeout_s <= self.link_timeout_s:
+            raise ValueError("need 0 < command_timeout_s <= link_timeout_s")
+
+
+class Watchdog:
+    """Timers of the last valid command and the last valid message; starts in HOLD at ``t0``.
+
+    At start the link counts as alive since ``t0``, so a server started without a station
+    asks the (landed) vehicle to land after ``link_timeout_s``, which it must ignore.
+    """
+
+    def __init__(self, config: WatchdogConfig, t0: float) -> None:
+        self.config = config
+        self._last_command = -float("inf")
+        self._last_link = t0
+        self.action = WatchdogAction.HOLD
+
+    def on_command(self, now: float) -> None:
+        """A valid command was accepted at ``now``."""
+        self._last_command = now
+        self._last_link = now
+
+    def on_link(self, now: float) -> None:
+        """A valid non-command message (mode request, heartbeat) was accepted at ``now``."""
+        self._last_link = now
+
+    def update(self, now: float) -> WatchdogAction | None:
+        """Advance to ``now``; the new action when it changed, else ``None``."""
+        if now - self._last_link > self.config.link_timeout_s:
+            action = WatchdogAction.LAND
+        elif now - self._last_command > self.config.command_timeout_s:
+            action = WatchdogAction.HOLD
+        else:
+            action = WatchdogAction.FLY
+        if action is self.action:
+            return None
+        self.action = action
+        return action

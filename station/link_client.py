@@ -1,0 +1,371 @@
+"""Station side of the drone link (issue §4, docs/protocol.md).
+
+One background thread owns both sockets: it streams the newest operator
+:class:`~drone_link.messages.Command` at a fixed rate (100 Hz) with a heartbeat (10 Hz) and
+the queued mode requests on the PUSH socket, and receives the drone's PUB stream. Consumers on
+any thread (the GUI, a plotter) read without blocking:
+
+* :meth:`LinkClient.latest` — the newest message or frame of a topic (frames are kept
+  newest-only, never queued);
+* :meth:`LinkClient.drain` — every small message received since the previous call, from a
+  bounded ring buffer (overflow is counted, oldest lost first), with the drone's timestamps;
+  :meth:`LinkClient.drain_frames` the same for frames when ``frame_history`` > 0 (recorder);
+* :meth:`LinkClient.stats` — link lost (no telemetry for 0.5 s), per-topic rates, one-way
+  latency percentiles, sequence-gap loss and drop counts.
+
+A command not refreshed by :meth:`LinkClient.set_command` within ``command_timeout_s`` stops
+being sent, so a dead producer makes the drone hold hover (its 200 ms watchdog) instead of
+flying on. With ``send_commands=False`` the client only listens (recorder, monitors).
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import os
+import queue
+import threading
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import zmq
+
+from drone_link.link.control import DroneHeartbeat, ModeRequest, ModeRequestKind, StationHeartbeat
+from drone_link.link.endpoints import Endpoints
+from drone_link.link.errors import ProtocolError
+from drone_link.link.protocol import DRONE_TO_STATION, Image, Sequencer, decode, encode_message
+from drone_link.link.security import ClientSecurity, apply_client
+from drone_link.messages import Command, Message
+from station.errors import StationError
+
+
+class LinkClientError(StationError):
+    """The client cannot be used as asked (not started, already stopped, bad configuration)."""
+
+
+@dataclass(frozen=True)
+class ClientConfig:
+    """Rates [Hz], timeouts [s] and buffer sizes of :class:`LinkClient`."""
+
+    command_rate_hz: float = 100.0
+    heartbeat_hz: float = 10.0
+    lost_after_s: float = 0.5
+    """No telemetry for this long → ``link_lost``."""
+    command_timeout_s: float = 0.2
+    """A command older than this (since :meth:`LinkClient.set_command`) is no longer sent."""
+    history: int = 20000
+    """Capacity of the :meth:`LinkClient.drain` ring buffer [messages]."""
+    frame_history: int = 0
+    """Capacity of the :meth:`LinkClient.drain_frames` ring buffer [frames]; 0 (display use):
+    frames are kept newest-only. A recorder sets a few seconds' worth (e.g. 90)."""
+    stats_window_s: float = 2.0
+    """Window of the rates and latency percentiles of :meth:`LinkClient.stats`."""
+    send_commands: bool = True
+    """False: telemetry only, no command socket (recorder, monitors)."""
+    topics: tuple[str, ...] = ("",)
+    """Subscription prefixes ("" = everything; loss counting needs everything)."""
+    rcvhwm: int = 200
+    max_message_bytes: int = 64 << 20
+    """``ZMQ_MAXMSGSIZE`` of the telemetry socket (a larger message drops the connection)."""
+    """Receive high-water mark [messages] (bounds memory if the I/O thread is starved)."""
+
+    def __post_init__(self) -> None:
+        if min(self.command_rate_hz, self.heartbeat_hz, self.lost_after_s) <= 0:
+            raise LinkClientError("rates and lost_after_s must be positive")
+        if self.history < 1 or self.frame_history < 0:
+            raise LinkClientError("history must be at least 1 and frame_history at least 0")
+
+
+@dataclass(frozen=True)
+class Received:
+    """One received message with its envelope: ``stamp`` the drone's send wall time [s],
+    ``t_recv`` this station's receive wall time [s]; ``message.t`` the drone's source time."""
+
+    topic: str
+    message: Message | Image
+    seq: int
+    stamp: float
+    t_recv: float
+
+    @property
+    def latency_s(self) -> float:
+        """One-way latency [s] by wall clocks (meaningful on loopback or with synced clocks)."""
+        return self.t_recv - self.stamp
+
+
+@dataclass(frozen=True)
+class LinkStats:
+    """Snapshot of the link as seen by the station."""
+
+    link_lost: bool
+    age_s: float
+    """Time since the last telemetry message [s]; inf before the first."""
+    received: int
+    lost: int
+    """Messages missing from the drone's sequence (gaps)."""
+    dropped: int
+    """Messages received but not decodable."""
+    overflowed: int
+    """Messages (and frames, with ``frame_history``) pushed out of a ring buffer undrained."""
+    commands_sent: int
+    """Commands and mode requests sent."""
+    commands_unsent: int
+    """Commands and mode requests not sent: the drone was not connected or the queue was full."""
+    rates_hz: Mapping[str, float]
+    latency_p50_s: float
+    latency_p99_s: float
+    """Percentiles of :attr:`Received.latency_s` in the window; NaN without messages."""
+    drone: DroneHeartbeat | None
+    """The newest drone heartbeat (its drop counters and command latency)."""
+
+
+def _random_sender() -> int:
+    return int.from_bytes(os.urandom(4), "little")
+
+
+class LinkClient:
+    """Connection of one station process to one drone; use as a context manager or
+    :meth:`start` / :meth:`stop`. ``clock`` is monotonic [s], ``wall`` gives stamps [s]."""
+
+    def __init__(
+        self,
+        endpoints: Endpoints,
+        *,
+        config: ClientConfig | None = None,
+        security: ClientSecurity | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        wall: Callable[[], float] = time.time,
+    ) -> None:
+        self.endpoints = endpoints
+        self.config = config or ClientConfig()
+        self._security = security
+        self._clock, self._wall = clock, wall
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+        self._modes: queue.SimpleQueue[ModeRequestKind] = queue.SimpleQueue()
+        self._command: tuple[Command, float] | None = None
+        self._sequencer = Sequencer(_random_sender())
+        self._ring: collections.deque[Received] = collections.deque(maxlen=self.config.history)
+        self._frame_ring: collections.deque[Received] = collections.deque(
+            maxlen=self.config.frame_history
+        )
+        self._latest: dict[str, Received] = {}
+        self._times: dict[str, collections.deque[float]] = {}
+        self._latency: collections.deque[tuple[float, float]] = collections.deque(maxlen=20000)
+        self._last_rx = -math.inf
+        self._last_seq: dict[int, int] = {}
+        self._n = dict.fromkeys(("received", "lost", "dropped", "overflowed", "sent", "unsent"), 0)
+
+    # --- lifecycle -------------------------------------------------------------------------
+    def start(self) -> LinkClient:
+        """Connect and start the I/O thread."""
+        if self._thread is not None:
+            raise LinkClientError("the link client was already started")
+        ready = threading.Event()
+        self._thread = threading.Thread(
+            target=self._run, args=(ready,), name="hapteleop-link", daemon=True
+        )
+        self._thread.start()
+        ready.wait(5.0)
+        if self._error is not None:
+            raise LinkClientError(f"cannot connect to {self.endpoints.host}: {self._error}")
+        return self
+
+    def stop(self, timeout_s: float = 2.0) -> None:
+        """Stop the I/O thread and close the sockets (idempotent)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+
+    def __enter__(self) -> LinkClient:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # --- operator side ---------------------------------------------------------------------
+    def set_command(self, command: Command) -> None:
+        """Make ``command`` the one streamed at ``command_rate_hz`` (thread-safe)."""
+        self._command = (command, self._clock())
+
+    def clear_command(self) -> None:
+        """Stop streaming commands (the drone holds hover after its 200 ms watchdog)."""
+        self._command = None
+
+    def request_mode(self, request: ModeRequestKind) -> None:
+        """Queue a mode request; sent within one command period (thread-safe)."""
+        if not self.config.send_commands:
+            raise LinkClientError("this link client was started without a command socket")
+        self._modes.put(ModeRequestKind(request))
+
+    # --- consumers -------------------------------------------------------------------------
+    def latest(self, topic: str) -> Received | None:
+        """The newest message or frame received on ``topic`` (not removed)."""
+        with self._lock:
+            return self._latest.get(topic)
+
+    def drain(self) -> list[Received]:
+        """Every small message received since the previous call, oldest first."""
+        with self._lock:
+            out = list(self._ring)
+            self._ring.clear()
+        return out
+
+    def drain_frames(self) -> list[Received]:
+        """The frames received since the previous call, oldest first, at most
+        ``frame_history`` of them (always empty with the default 0)."""
+        with self._lock:
+            out = list(self._frame_ring)
+            self._frame_ring.clear()
+        return out
+
+    @property
+    def link_lost(self) -> bool:
+        """True when no telemetry arrived for ``lost_after_s`` (or none yet)."""
+        return self._clock() - self._last_rx > self.config.lost_after_s
+
+    def stats(self) -> LinkStats:
+        """A snapshot of the link's health (cheap; call at GUI rate)."""
+        now, wall = self._clock(), self._wall()
+        window = self.config.stats_window_s
+        with self._lock:
+            rates = {
+                topic: sum(1 for t in times if now - t <= window) / window
+                for topic, times in self._times.items()
+            }
+            recent = [lat for t_recv, lat in self._latency if wall - t_recv <= window]
+            counts = dict(self._n)
+            beat = self._latest.get(DroneHeartbeat.TOPIC)
+        p50 = p99 = math.nan
+        if recent:
+            p50, p99 = (float(v) for v in np.percentile(recent, [50, 99]))
+        return LinkStats(
+            link_lost=now - self._last_rx > self.config.lost_after_s,
+            age_s=now - self._last_rx,
+            received=counts["received"],
+            lost=counts["lost"],
+            dropped=counts["dropped"],
+            overflowed=counts["overflowed"],
+            commands_sent=counts["sent"],
+            commands_unsent=counts["unsent"],
+            rates_hz=rates,
+            latency_p50_s=p50,
+            latency_p99_s=p99,
+            drone=beat.message if beat is not None else None,
+        )
+
+    # --- I/O thread ------------------------------------------------------------------------
+    def _open(self, context: zmq.Context) -> tuple[zmq.Socket, zmq.Socket | None]:
+        sub = context.socket(zmq.SUB)
+        sub.linger = 0
+        sub.rcvhwm = self.config.rcvhwm
+        sub.maxmsgsize = self.config.max_message_bytes
+        push = None
+        if self.config.send_commands:
+            push = context.socket(zmq.PUSH)
+            push.linger = 0
+            push.sndhwm = 10
+            push.immediate = True
+        for sock in (sub, push):
+            if sock is not None and self._security is not None:
+                apply_client(sock, self._security)
+        for prefix in self.config.topics:
+            sub.setsockopt(zmq.SUBSCRIBE, prefix.encode())
+        sub.connect(self.endpoints.telemetry_url)
+        if push is not None:
+            push.connect(self.endpoints.command_url)
+        return sub, push
+
+    def _run(self, ready: threading.Event) -> None:
+        context = zmq.Context()
+        try:
+            sub, push = self._open(context)
+        except zmq.ZMQError as exc:
+            self._error = exc
+            ready.set()
+            context.destroy(linger=0)
+            return
+        ready.set()
+        poller = zmq.Poller()
+        poller.register(sub, zmq.POLLIN)
+        period = 1.0 / self.config.command_rate_hz
+        next_send = next_beat = self._clock()
+        try:
+            while not self._stop.is_set():
+                wait = max(0.0, next_send - self._clock()) if push is not None else 0.05
+                if poller.poll(math.ceil(wait * 1e3)):
+                    self._receive(sub)
+                if push is None:
+                    continue
+                now = self._clock()
+                if now >= next_send:
+                    next_send = max(next_send + period, now)
+                    self._send_due(push, now, beat=now >= next_beat)
+                    if now >= next_beat:
+                        next_beat = max(next_beat + 1.0 / self.config.heartbeat_hz, now)
+        finally:
+            context.destroy(linger=0)
+
+    def _send(self, push: zmq.Socket, message: Message) -> bool:
+        frames = encode_message(message, self._sequencer.next(self._wall()))
+        try:
+            push.send_multipart(frames, zmq.NOBLOCK)
+        except zmq.Again:
+            return False
+        return True
+
+    def _send_due(self, push: zmq.Socket, now: float, *, beat: bool) -> None:
+        while True:
+            try:
+                request = self._modes.get_nowait()
+            except queue.Empty:
+                break
+            self._count_send(self._send(push, ModeRequest(t=self._wall(), request=request.value)))
+        if beat:
+            self._send(push, StationHeartbeat(t=self._wall()))
+        current = self._command
+        if current is not None and now - current[1] <= self.config.command_timeout_s:
+            self._count_send(self._send(push, current[0]))
+
+    def _count_send(self, sent: bool) -> None:
+        with self._lock:
+            self._n["sent" if sent else "unsent"] += 1
+
+    def _receive(self, sub: zmq.Socket) -> None:
+        for _ in range(1000):
+            try:
+                frames = sub.recv_multipart(zmq.NOBLOCK)
+            except zmq.Again:
+                return
+            t_recv, now = self._wall(), self._clock()
+            try:
+                envelope = decode(frames, DRONE_TO_STATION)
+            except ProtocolError:
+                with self._lock:
+                    self._n["dropped"] += 1
+                continue
+            header = envelope.header
+            item = Received(envelope.topic, envelope.message, header.seq, header.stamp, t_recv)
+            with self._lock:
+                self._account(item, header.sender, now)
+            self._last_rx = now
+
+    def _account(self, item: Received, sender: int, now: float) -> None:
+        last = self._last_seq.get(sender)
+        if last is not None and item.seq > last:
+            self._n["lost"] += item.seq - last - 1
+        self._last_seq[sender] = max(item.seq, last if last is not None else -1)
+        self._n["received"] += 1
+        self._latest[item.topic] = item
+        self._times.setdefault(item.topic, collections.deque(maxlen=4096)).append(now)
+        self._latency.append((item.t_recv, item.latency_s))
+        ring = self._frame_ring if item.topic in DRONE_TO_STATION.images else self._ring
+        if ring.maxlen == 0:
+            return
+        if len(ring) == ring.maxlen:
+            self._n["overflowed"] += 1
+        ring.append(item)

@@ -1,0 +1,121 @@
+"""Multi-process: a live backend (stub vehicle, its own process) keeps flying and publishing
+while another process throws garbage at its command port (issue §3)."""
+
+from __future__ import annotations
+
+import multiprocessing
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drone_link.link.control import DroneHeartbeat, ModeRequestKind
+from drone_link.link.endpoints import Endpoints, free_port_pair
+from drone_link.messages import Command, DroneStatus, Estimate, FlightMode, GroundTruth
+from station.link_client import LinkClient
+
+pytestmark = pytest.mark.integration
+
+STUB = Path(__file__).resolve().with_name("link_vehicle_stub.py")
+
+
+def throw_garbage(command_url: str, seconds: float, seed: int) -> None:
+    """Child process: random frames, oversized and unknown-topic messages, plausible forgeries."""
+    import msgpack
+    import zmq
+
+    rng = np.random.default_rng(seed)
+    context = zmq.Context()
+    sock = context.socket(zmq.PUSH)
+    sock.linger = 0
+    sock.sndhwm = 100
+    sock.connect(command_url)
+    forged = {"proto": 1, "seq": 0, "stamp": 0.0, "sender": 99, "t": 0.0}
+    deadline = time.monotonic() + seconds
+    try:
+        while time.monotonic() < deadline:
+            choice = rng.integers(5)
+            if choice == 0:
+                frames = [rng.bytes(int(rng.integers(0, 64))) for _ in range(rng.integers(1, 5))]
+            elif choice == 1:
+                frames = [b"/station/command", rng.bytes(int(rng.integers(0, 200)))]
+            elif choice == 2:
+                frames = [b"/station/command", bytes(50_000)]
+            elif choice == 3:
+                frames = [b"/station/self_destruct", msgpack.packb(forged)]
+            else:  # a well-formed command from an intruding session with crazy values
+                frames = [b"/station/command", msgpack.packb({**forged, "v_des": [9, 9, 9]})]
+            try:
+                sock.send_multipart(frames, zmq.NOBLOCK)
+            except zmq.Again:
+                time.sleep(0.001)
+    finally:
+        context.destroy(linger=0)
+
+
+def _flying(client: LinkClient) -> bool:
+    status = client.latest(DroneStatus.TOPIC)
+    return status is not None and status.message.mode is FlightMode.FLYING
+
+
+def test_backend_keeps_flying_and_publishing_under_garbage() -> None:
+    port = free_port_pair()
+    backend = subprocess.Popen(
+        [sys.executable, str(STUB), "--port", str(port)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    garbage = None
+    try:
+        assert backend.stdout.readline().strip() == "serving"
+        with LinkClient(Endpoints(port=port)) as pilot:
+            deadline = time.monotonic() + 5.0
+            while pilot.link_lost and time.monotonic() < deadline:
+                time.sleep(0.01)
+            pilot.request_mode(ModeRequestKind.ARM)
+            pilot.request_mode(ModeRequestKind.TAKE_OFF)
+            deadline = time.monotonic() + 3.0
+            while not _flying(pilot) and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert _flying(pilot)
+            garbage = multiprocessing.get_context("spawn").Process(
+                target=throw_garbage, args=(Endpoints(port=port).command_url, 2.0, 11)
+            )
+            garbage.start()
+            pilot.drain()
+            t_end = time.monotonic() + 2.0
+            lost_seen = False
+            while time.monotonic() < t_end:
+                pilot.set_command(Command(t=time.time(), v_des=(0.0, 0.4, 0.0)))
+                lost_seen |= pilot.link_lost
+                time.sleep(0.01)
+            received = pilot.drain()
+            stats = pilot.stats()
+            garbage.join(5.0)
+        assert backend.poll() is None, backend.stderr.read()
+    finally:
+        if garbage is not None and garbage.is_alive():
+            garbage.kill()
+        backend.terminate()
+        try:
+            backend.wait(5.0)
+        except subprocess.TimeoutExpired:
+            backend.kill()
+    assert backend.returncode == 0  # clean SIGTERM shutdown
+    assert not lost_seen
+    beat: DroneHeartbeat = stats.drone
+    assert beat.dropped_malformed > 50 and beat.dropped_oversized > 10
+    assert beat.dropped_unknown_topic > 10 and beat.rejected_foreign > 10
+    assert beat.watchdog == "fly"
+    modes = [r.message.mode for r in received if r.topic == DroneStatus.TOPIC]
+    assert modes and set(modes) == {FlightMode.FLYING}
+    estimates = [r for r in received if r.topic == Estimate.TOPIC]
+    assert len(estimates) > 100  # 100 Hz for 2 s, kept flowing
+    assert np.max(np.diff([r.t_recv for r in estimates])) < 0.25  # never stalled
+    truth = [r.message for r in received if r.topic == GroundTruth.TOPIC][-1]
+    assert truth.v == pytest.approx((0.0, 0.4, 0.0), abs=0.01)
+    assert stats.lost == 0
