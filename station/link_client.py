@@ -67,9 +67,9 @@ class ClientConfig:
     topics: tuple[str, ...] = ("",)
     """Subscription prefixes ("" = everything; loss counting needs everything)."""
     rcvhwm: int = 200
+    """Receive high-water mark [messages] (bounds memory if the I/O thread is starved)."""
     max_message_bytes: int = 64 << 20
     """``ZMQ_MAXMSGSIZE`` of the telemetry socket (a larger message drops the connection)."""
-    """Receive high-water mark [messages] (bounds memory if the I/O thread is starved)."""
 
     def __post_init__(self) -> None:
         if min(self.command_rate_hz, self.heartbeat_hz, self.lost_after_s) <= 0:

@@ -1,0 +1,110 @@
+"""Velocity tracker of paper §3.1 (Lee et al. 2013): PID on the velocity error in H with the
+integral computed by integrating the error, gravity compensation, and the desired acceleration
+turned into thrust, roll and pitch set-points for the low-level controller.
+
+In H (NED, yaw of Q; ``a_z`` positive down), with ``e = v_des - v̂`` [m/s]:
+
+    a   = k_p ⊙ e + k_i ⊙ ∫e dt + k_d ⊙ ė                        (desired acceleration)
+    f   = m ‖(a_x, a_y, a_z - g)‖ = m (g - a_z) / (cos φ cos θ)      (thrust [N])
+    φ   = asin(m a_y / f)                                             (roll)
+    θ   = -asin(m a_x / (f cos φ))                                    (pitch: north = nose down)
+
+These follow from ``m a = R_QH (0, 0, -f) + m g e_z`` with ``R_QH = Ry(θ) Rx(φ)``
+(:mod:`drone_link.frames`). Limits, in this order: the vertical acceleration is kept in
+``[-a_up_max, g - f_min/m]`` (the motors cannot pull down), the horizontal acceleration is
+scaled down to the tilt limit ``|a_xy| ≤ (g - a_z) tan(max_tilt)``, and the thrust is clipped
+to ``[f_min, f_max]``. Anti-windup: the integral is clamped to ``±integral_limit`` and is not
+advanced on an axis whose output is saturated in the direction of the error (conditional
+integration). Defaults are the lab's gains (facts.md §3).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from drone_link.control.attitude_controller import AttitudeSetpoint
+from drone_link.sim.vehicle_params import VehicleParams
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class TrackerGains:
+    """Gains and limits of :class:`VelocityTracker` (axes x, y, z of H)."""
+
+    k_p: Vec3 = (7.5, 7.5, 7.5)
+    """Proportional gain [1/s] (facts §3: K_v ≈ 7.5 s⁻¹)."""
+    k_i: Vec3 = (0.8, 0.8, 0.8)
+    """Integral gain [1/s²] on ∫e dt (facts §3: ≈ 0.8)."""
+    k_d: Vec3 = (0.0, 0.0, 0.0)
+    """Derivative gain [-] on ė (the lab's code uses none)."""
+    integral_limit: Vec3 = (2.0, 2.0, 3.0)
+    """Clamp of ∫e dt [m], i.e. an integral acceleration of at most k_i · limit."""
+    max_tilt_rad: float = math.radians(30.0)
+    """Tilt limit (facts §3: ±30°)."""
+    max_climb_accel: float = 4.0
+    """Largest upward acceleration asked [m/s²]."""
+    max_yaw_rate: float = math.radians(90.0)
+    """Yaw-rate set-point clamp [rad/s]."""
+    thrust_min_fraction: float = 0.1
+    """Lowest thrust set-point in flight, as a fraction of the weight (keeps control authority)."""
+
+
+class VelocityTracker:
+    """PID velocity tracker with gravity compensation (paper §3.1). Holds the integral and the
+    previous error; call :meth:`reset` when velocity control (re)starts."""
+
+    def __init__(self, params: VehicleParams, gains: TrackerGains | None = None) -> None:
+        self.gains = gains or TrackerGains()
+        self.mass_kg = params.mass_kg
+        self.gravity = params.gravity
+        self.thrust_min_N = self.gains.thrust_min_fraction * params.weight_N
+        self.thrust_max_N = 0.9 * params.thrust_max_N
+        self._k_p = np.array(self.gains.k_p, dtype=float)
+        self._k_i = np.array(self.gains.k_i, dtype=float)
+        self._k_d = np.array(self.gains.k_d, dtype=float)
+        self._i_lim = np.array(self.gains.integral_limit, dtype=float)
+        self.integral = np.zeros(3)
+        self._e_prev: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Zero the integral and forget the previous error."""
+        self.integral[:] = 0.0
+        self._e_prev = None
+
+    def update(
+        self, v_des_H: np.ndarray, v_H: np.ndarray, yaw_rate_cmd: float, dt: float
+    ) -> AttitudeSetpoint:
+        """Set-point for desired velocity ``v_des_H`` (= v*_des + v_obs) and the velocity
+        estimate ``v_H`` [m/s] (3,) in H, yaw-rate command [rad/s], time step ``dt`` [s]."""
+        g = self.gravity
+        e = np.asarray(v_des_H, dtype=float) - np.asarray(v_H, dtype=float)
+        e_dot = np.zeros(3) if self._e_prev is None else (e - self._e_prev) * (1.0 / dt)
+        self._e_prev = e
+        a_raw = self._k_p * e + self._k_i * self.integral + self._k_d * e_dot
+        a = self._limit(a_raw)
+        saturated = (a != a_raw) & (np.sign(e) == np.sign(a_raw - a))
+        self.integral = np.where(
+            saturated, self.integral, np.clip(self.integral + e * dt, -self._i_lim, self._i_lim)
+        )
+        m = self.mass_kg
+        f_raw = m * math.sqrt(a[0] * a[0] + a[1] * a[1] + (g - a[2]) ** 2)
+        f = min(max(f_raw, self.thrust_min_N), self.thrust_max_N)
+        roll = math.asin(max(-1.0, min(1.0, m * a[1] / f_raw)))
+        pitch = -math.asin(max(-1.0, min(1.0, m * a[0] / (f_raw * math.cos(roll)))))
+        r_max = self.gains.max_yaw_rate
+        return AttitudeSetpoint(
+            thrust_N=f, roll=roll, pitch=pitch, yaw_rate=min(max(yaw_rate_cmd, -r_max), r_max)
+        )
+
+    def _limit(self, a: np.ndarray) -> np.ndarray:
+        """Vertical then tilt limits on the desired acceleration in H [m/s²] (a new array)."""
+        g = self.gravity
+        a_z = min(max(a[2], -self.gains.max_climb_accel), g - self.thrust_min_N / self.mass_kg)
+        a_xy_max = (g - a_z) * math.tan(self.gains.max_tilt_rad)
+        a_xy = math.hypot(a[0], a[1])
+        s = 1.0 if a_xy <= a_xy_max else a_xy_max / a_xy
+        return np.array([a[0] * s, a[1] * s, a_z])

@@ -1,0 +1,152 @@
+"""Obstacle avoidance (§3.1): Khatib's potential, the depth minima and their memory, and closed
+loops of a point vehicle whose depth is rendered by the simulated camera each 1/30 s."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from drone_link.control.obstacle_avoidance import (
+    AvoidanceParams,
+    ObstacleAvoidance,
+    khatib_velocity,
+)
+from drone_link.frames import camera_R_CQ
+from drone_link.sim.arena import load_arena
+from drone_link.sim.avoidance_check import fly_point_vehicle, push_profile
+from drone_link.sim.camera import CameraConfig, intrinsics_from_fov
+
+START_W = (-2.3, 0.0, 1.0)
+BODY_RADIUS_M = 0.3
+QVGA = (320, 240)
+VGA = intrinsics_from_fov(640, 480, math.radians(58.0), math.radians(45.0))
+
+
+def test_khatib_velocity_of_one_point() -> None:
+    params = AvoidanceParams(vertical_gain=1.0)
+    point = np.array([[0.6, 0.8, 0.0]])  # 1 m away, clearance ρ = 0.7 m
+    rho = 1.0 - params.body_radius_m
+    magnitude = params.eta * (1.0 / rho - 1.0 / params.influence_m) / rho**2
+    np.testing.assert_allclose(khatib_velocity(point, params), -magnitude * point[0])
+    far = np.array([[0.0, 0.0, params.body_radius_m + params.influence_m + 0.01]])
+    np.testing.assert_array_equal(khatib_velocity(far, params), np.zeros(3))
+    touching = np.array([[0.3, 0.0, 0.0]])  # at the body surface: saturated
+    np.testing.assert_allclose(khatib_velocity(touching, params), [-params.v_max, 0.0, 0.0])
+    below = np.array([[0.0, 0.0, 0.8]])
+    scaled = khatib_velocity(below, AvoidanceParams(vertical_gain=0.25))
+    np.testing.assert_allclose(scaled, 0.25 * khatib_velocity(below, params))
+    assert np.all(khatib_velocity(np.zeros((0, 3)), params) == 0.0)
+
+
+def _plane_with_patch(patch_m: float) -> np.ndarray:
+    depth = np.full((480, 640), 2500, np.uint16)
+    depth[200:280, 280:360] = round(patch_m * 1000)
+    depth[::7, ::5] = 0  # dropouts are ignored
+    return depth
+
+
+def test_depth_minima_back_project_through_the_extrinsics() -> None:
+    R_CQ = camera_R_CQ(0.0, 0.0)  # optical axis along the nose
+    p_QC_Q = np.array([0.1, 0.0, 0.05])
+    avoidance = ObstacleAvoidance(VGA, R_CQ, p_QC_Q)
+    points = avoidance.depth_minima_Q(_plane_with_patch(1.0))
+    assert points.shape == (1, 3)  # the 2.5 m wall is out of reach; one minimum on the patch
+    # The patch pixel nearest O_Q: straight ahead of the body origin, i.e. 5 cm above the
+    # optical axis in the image; its range from O_Q is within a pixel of 1.1 m.
+    np.testing.assert_allclose(points[0], [1.1, 0.0, 0.0], atol=0.005)
+
+
+def test_minima_are_rotated_into_H_with_the_roll_pitch_estimate() -> None:
+    avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3))
+    pitch = 0.2  # nose up: a point straight ahead of the nose is above the horizon in H
+    obstacle = avoidance.update(0.0, _plane_with_patch(1.0), roll=0.0, pitch=pitch)
+    (point,) = obstacle.points
+    np.testing.assert_allclose(point, [math.cos(pitch), 0.0, -math.sin(pitch)], atol=0.005)
+    assert obstacle.v_obs[0] < 0.0 and obstacle.v_obs[2] > 0.0  # pushed back and down
+
+
+def test_memory_holds_points_that_leave_the_image_and_dead_reckons_them() -> None:
+    params = AvoidanceParams(memory_s=1.0)
+    avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3), params)
+    first = avoidance.update(1.0, _plane_with_patch(1.0), 0.0, 0.0)
+    blind = np.zeros((480, 640), np.uint16)  # e.g. the obstacle is now nearer than 0.8 m
+    v_H = np.array([0.4, 0.0, 0.0])
+    held = avoidance.update(1.25, blind, 0.0, 0.0, v_H=v_H)
+    np.testing.assert_allclose(held.points[0], np.array(first.points[0]) - 0.25 * v_H)
+    assert held.v_obs[0] < first.v_obs[0] < 0.0  # nearer now: pushed back harder
+    turned = avoidance.update(1.5, blind, 0.0, 0.0, yaw_rate=1.0)
+    before = math.atan2(held.points[0][1], held.points[0][0])
+    angle = math.atan2(turned.points[0][1], turned.points[0][0])
+    assert angle - before == pytest.approx(-0.25)  # turning right: a point ahead swings left
+    wild = avoidance.update(1.5 + 1 / 30, blind, 0.0, 0.0, v_H=(100.0, 0.0, 0.0))
+    moved = np.subtract(turned.points[0], wild.points[0])
+    np.testing.assert_allclose(moved, [params.v_max / 30, 0.0, 0.0])  # clipped to v_max
+    assert len(avoidance.update(2.0, blind, 0.0, 0.0).points) == 1
+    assert avoidance.update(2.01, blind, 0.0, 0.0).points == ()  # 1.01 s since last seen
+    avoidance.reset()
+    assert avoidance.update(2.0, blind, 0.0, 0.0).points == ()
+
+
+def test_bad_parameters_are_rejected() -> None:
+    with pytest.raises(ValueError, match="odd nms_tiles"):
+        ObstacleAvoidance(VGA, np.eye(3), np.zeros(3), AvoidanceParams(nms_tiles=2))
+
+
+@pytest.fixture(scope="module")
+def arena():
+    return load_arena("paper")
+
+
+def _box_clearance(arena, p_W: np.ndarray) -> float:
+    box = arena.boxes[0]
+    q = np.abs(p_W - box.center_m) - 0.5 * np.asarray(box.size_m)
+    return float(np.linalg.norm(np.maximum(q, 0.0))) - BODY_RADIUS_M
+
+
+def _fly(arena, speeds, size=QVGA, **kwargs):
+    """From 2 m south of the box (0.4 m from the south wall), camera heading north, at it."""
+    config = CameraConfig(width=size[0], height=size[1])
+    rng = np.random.default_rng(11)
+    return fly_point_vehicle(arena, START_W, 0.0, speeds, rng, config, **kwargs)
+
+
+def test_driven_straight_at_the_box_the_vehicle_stops_short(arena) -> None:
+    """Issue check: 0.5 m/s straight at the box from 2 m; stops ≥ 0.3 m from its surface."""
+    flight = _fly(arena, [0.5] * 240)
+    assert flight.min_clearance_m >= 0.3
+    assert np.linalg.norm(flight.v_H[-1]) < 0.05  # it stopped, it did not bounce away
+    assert 0.3 < _box_clearance(arena, flight.p_W[-1]) < 0.9  # short of it, not absurdly early
+
+
+def test_pushed_repeatedly_through_a_lagging_tracker_it_never_touches(arena) -> None:
+    flight = _fly(arena, push_profile(0.5, 1.0), lag_gain=7.5)
+    assert flight.min_clearance_m >= 0.3
+    pushing = np.linalg.norm(flight.v_obs_H[150:, :2], axis=1)
+    assert pushing.max() > 0.9  # each push is met by a spike of v_obs (paper Fig. 7)
+    hard = _fly(arena, push_profile(0.5, 2.0), lag_gain=7.5)
+    assert hard.min_clearance_m > 0.1
+
+
+def test_memory_is_what_stops_a_hard_push(arena) -> None:
+    """Without memory a hard push brings the box inside 0.8 m, where the camera goes blind."""
+    forgetful = AvoidanceParams(memory_s=0.0)
+    flight = _fly(arena, push_profile(0.5, 2.0), lag_gain=7.5, params=forgetful)
+    assert flight.min_clearance_m < 0.0
+
+
+def test_a_wall_is_avoided_too(arena) -> None:
+    empty = dataclasses.replace(arena, boxes=())
+    rng = np.random.default_rng(12)
+    config = CameraConfig(width=320, height=240)
+    flight = fly_point_vehicle(empty, [-1.0, -0.5, 1.0], math.pi / 2, [0.5] * 240, rng, config)
+    assert flight.min_clearance_m >= 0.3
+    assert flight.p_W[-1, 1] > 0.5  # drove west, toward the wall at y = 2 m
+
+
+@pytest.mark.slow
+def test_full_resolution_straight_at_the_box(arena) -> None:
+    flight = _fly(arena, push_profile(0.5, 1.0), size=(640, 480), lag_gain=7.5)
+    assert flight.min_clearance_m >= 0.3
