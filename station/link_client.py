@@ -55,6 +55,8 @@ class ClientConfig:
     """No telemetry for this long → ``link_lost``."""
     command_timeout_s: float = 0.2
     """A command older than this (since :meth:`LinkClient.set_command`) is no longer sent."""
+    mode_retry_s: float = 1.0
+    """A mode request that cannot be sent yet (drone not connected) is retried this long [s]."""
     history: int = 20000
     """Capacity of the :meth:`LinkClient.drain` ring buffer [messages]."""
     frame_history: int = 0
@@ -146,7 +148,8 @@ class LinkClient:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
-        self._modes: queue.SimpleQueue[ModeRequestKind] = queue.SimpleQueue()
+        self._modes: queue.SimpleQueue[tuple[ModeRequestKind, float]] = queue.SimpleQueue()
+        self._unsent_modes: list[tuple[ModeRequestKind, float]] = []
         self._command: tuple[Command, float] | None = None
         self._sequencer = Sequencer(_random_sender())
         self._ring: collections.deque[Received] = collections.deque(maxlen=self.config.history)
@@ -197,10 +200,11 @@ class LinkClient:
         self._command = None
 
     def request_mode(self, request: ModeRequestKind) -> None:
-        """Queue a mode request; sent within one command period (thread-safe)."""
+        """Queue a mode request; sent within one command period, retried for
+        ``mode_retry_s`` while the drone is not connected (thread-safe)."""
         if not self.config.send_commands:
             raise LinkClientError("this link client was started without a command socket")
-        self._modes.put(ModeRequestKind(request))
+        self._modes.put((ModeRequestKind(request), self._clock()))
 
     # --- consumers -------------------------------------------------------------------------
     def latest(self, topic: str) -> Received | None:
@@ -321,10 +325,18 @@ class LinkClient:
     def _send_due(self, push: zmq.Socket, now: float, *, beat: bool) -> None:
         while True:
             try:
-                request = self._modes.get_nowait()
+                self._unsent_modes.append(self._modes.get_nowait())
             except queue.Empty:
                 break
-            self._count_send(self._send(push, ModeRequest(t=self._wall(), request=request.value)))
+        while self._unsent_modes:
+            request, t_queued = self._unsent_modes[0]
+            if self._send(push, ModeRequest(t=self._wall(), request=request.value)):
+                self._count_send(True)
+            elif now - t_queued <= self.config.mode_retry_s:
+                break
+            else:
+                self._count_send(False)
+            self._unsent_modes.pop(0)
         if beat:
             self._send(push, StationHeartbeat(t=self._wall()))
         current = self._command

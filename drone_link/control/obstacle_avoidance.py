@@ -45,7 +45,8 @@ class AvoidanceParams:
     direction bin keeps its last point [s]; ``bin_deg`` side of a direction bin [deg];
     ``vertical_gain`` scales the z component of v_obs (the camera sees only below the horizon,
     so the face of an obstacle ahead would otherwise push the vehicle up into the unseen
-    ceiling; see docs/obstacle_avoidance.md).
+    ceiling; see docs/obstacle_avoidance.md); ``floor_margin_m``: with a floor depth given to
+    :meth:`ObstacleAvoidance.update`, pixels less than this above the floor are ignored [m].
     """
 
     eta: float = 0.5
@@ -59,6 +60,7 @@ class AvoidanceParams:
     memory_s: float = 0.5
     bin_deg: float = 15.0
     vertical_gain: float = 0.2
+    floor_margin_m: float = 0.15
 
 
 def khatib_velocity(points_H: np.ndarray, params: AvoidanceParams) -> np.ndarray:
@@ -108,6 +110,7 @@ class ObstacleAvoidance:
             ]
         )
         self._rays_C = rays.reshape(3, -1)
+        self._rays_Q = (self.R_CQ @ self._rays_C).reshape(3, self._rows, self._cols)
         # |p_Q|² = z² |ray|² + 2 z ray·(R_CQᵀ p_QC_Q) + |p_QC_Q|² for p_C = z · ray.
         c_C = self.R_CQ.T @ self.p_QC_Q
         self._a = (rays**2).sum(0).astype(np.float32)
@@ -124,8 +127,19 @@ class ObstacleAvoidance:
         self._bin_time = np.full(self._n_az * self._n_el, -np.inf)
         self._t_last: float | None = None
 
-    def depth_minima_Q(self, depth_mm: np.ndarray) -> np.ndarray:
-        """Local range minima of the depth image as points (N, 3) in Q relative to O_Q [m]."""
+    def depth_minima_Q(
+        self,
+        depth_mm: np.ndarray,
+        R_QH: np.ndarray | None = None,
+        floor_depth_m: float | None = None,
+    ) -> np.ndarray:
+        """Local range minima of the depth image as points (N, 3) in Q relative to O_Q [m].
+
+        With ``floor_depth_m`` (how far the floor lies below O_Q [m], e.g. from the barometer)
+        and the attitude ``R_QH``, pixels within ``floor_margin_m`` of the floor are ignored
+        before the minima are taken: the camera looks down and always sees the floor, which
+        the vehicle lands on and must not be pushed away from.
+        """
         p = self.params
         if depth_mm.shape != (self.intrinsics.height, self.intrinsics.width):
             raise ValueError(f"depth image {depth_mm.shape} does not match the intrinsics")
@@ -134,6 +148,11 @@ class ObstacleAvoidance:
         z *= np.float32(0.001)
         r2 = (self._a * z + self._b) * z + self._k
         r2[z == 0.0] = np.inf
+        if floor_depth_m is not None and R_QH is not None:
+            r3 = np.asarray(R_QH, dtype=np.float64)[2]
+            down_H = z * np.tensordot(r3, self._rays_Q, axes=1).astype(np.float32)
+            down_H += np.float32(r3 @ self.p_QC_Q)
+            r2[down_H > floor_depth_m - p.floor_margin_m] = np.inf
         ty, tx = self._rows // tile, self._cols // tile
         tiles = r2.reshape(ty, tile, tx, tile).transpose(0, 2, 1, 3).reshape(ty, tx, tile * tile)
         arg = tiles.argmin(axis=2)
@@ -159,8 +178,12 @@ class ObstacleAvoidance:
         pitch: float,
         v_H: np.ndarray | tuple[float, float, float] = (0.0, 0.0, 0.0),
         yaw_rate: float = 0.0,
+        floor_depth_m: float | None = None,
     ) -> Obstacle:
         """Process the depth frame taken at ``t`` [s] with the roll/pitch estimate [rad].
+
+        ``floor_depth_m``: depth of the floor below O_Q [m] (see :meth:`depth_minima_Q`);
+        ``None`` treats the floor as an obstacle like any other surface.
 
         ``v_H`` [m/s] (the estimator's velocity of Q in H, clipped to ``v_max``) and
         ``yaw_rate`` [rad/s] (gyro) dead-reckon the remembered points since the previous frame;
@@ -178,7 +201,8 @@ class ObstacleAvoidance:
                 v = v * (self.params.v_max / speed)
             self._bin_points -= dt * v
             self._bin_points @= rot_z(-yaw_rate * dt).T
-        points_H = self.depth_minima_Q(depth_mm) @ R_QH_from_roll_pitch(roll, pitch).T
+        R_QH = R_QH_from_roll_pitch(roll, pitch)
+        points_H = self.depth_minima_Q(depth_mm, R_QH, floor_depth_m) @ R_QH.T
         if len(points_H):
             bins = self._bin_index(points_H)
             order = np.argsort(-np.linalg.norm(points_H, axis=1))

@@ -150,3 +150,40 @@ def test_a_wall_is_avoided_too(arena) -> None:
 def test_full_resolution_straight_at_the_box(arena) -> None:
     flight = _fly(arena, push_profile(0.5, 1.0), size=(640, 480), lag_gain=7.5)
     assert flight.min_clearance_m >= 0.3
+
+
+@pytest.mark.parametrize("height_m", [0.7, 0.9])
+def test_floor_is_ignored_when_its_depth_is_known_but_the_box_is_not(height_m: float) -> None:
+    """The camera looks 30° down and always sees the floor: with the floor's depth below O_Q
+    given, floor pixels make no minima (no push away from the ground), box pixels still do."""
+    from drone_link.frames import R_QW_from_euler
+    from drone_link.sim.camera import NOISELESS, RgbdCamera
+
+    camera = RgbdCamera(
+        CameraConfig(width=QVGA[0], height=QVGA[1], noise=NOISELESS), load_arena("paper")
+    )
+    avoidance = ObstacleAvoidance(camera.intrinsics, camera.R_CQ, camera.p_QC_Q)
+    floor_depth = height_m
+    # Camera heading α = 45° right of the nose: nose at −45° looks north, away from the box.
+    away = camera.capture(
+        0.0,
+        R_QW_from_euler(0.0, 0.0, math.radians(-45.0)),
+        np.array([-1.2, 1.0, height_m]),
+        np.random.default_rng(0),
+    )
+    seen = avoidance.update(0.0, away.depth.depth_mm, 0.0, 0.0)
+    assert len(seen.points) > 0 and seen.v_obs[2] < 0.0  # the floor pushes up without the hint
+    avoidance.reset()
+    ignored = avoidance.update(0.0, away.depth.depth_mm, 0.0, 0.0, floor_depth_m=floor_depth)
+    assert all(p[2] < floor_depth - 0.1 for p in ignored.points)
+    assert np.linalg.norm(ignored.v_obs) < 0.05
+    # Facing the box from 0.9 m: its face still repels.
+    avoidance.reset()
+    box = camera.capture(
+        0.0,
+        R_QW_from_euler(0.0, 0.0, math.radians(-45.0)),
+        np.array([-1.2, 0.0, max(height_m, 0.6)]),
+        np.random.default_rng(0),
+    )
+    facing = avoidance.update(0.0, box.depth.depth_mm, 0.0, 0.0, floor_depth_m=max(height_m, 0.6))
+    assert facing.v_obs[0] < -0.05

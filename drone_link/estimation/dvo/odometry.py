@@ -1,0 +1,369 @@
+"""Dense RGB-D odometry: the tracker of Kerl, Sturm, Cremers, "Robust Odometry Estimation for
+RGB-D Cameras" (ICRA 2013), inverse-compositional.
+
+Per frame K and reference frame R (the last keyframe) it minimises over the rigid motion
+``T_RK`` (takes R coordinates to K coordinates) the robust photometric error
+
+    E = Σ_i w_i r_i² / σ² + ε^T Λ ε,   r_i = I_K(π(T_RK P_i)) − (1 + a) I_R(x_i) − b,
+
+with Student-t weights ``w_i`` (ν = 5, σ re-estimated every iteration), an affine
+brightness model ``(a, b)`` against exposure changes, and the constant-velocity motion prior
+of the paper, ``ε = log(T_pred⁻¹ T_RK)`` with precision ``Λ`` (off by default:
+``prior_sigma_* = 0``; the constant-velocity prediction ``T_pred`` always seeds the solver).
+Optionally a geometric (depth) term is added (``depth_weight``, IROS 2013 follow-up).
+Gauss–Newton runs coarse to fine over an image pyramid with the photometric Jacobians
+precomputed on the reference side, so one iteration costs one warp, one bilinear lookup and
+one 8×8 solve. Frames are tracked against a keyframe, replaced when the camera has moved far
+enough or the overlap drops; a frame whose tracking fails (too few pixels, divergence, large
+residual) is reported with ``ok = False``, the last good pose, and becomes the new keyframe.
+
+Output poses, in :mod:`drone_link.frames` naming: ``T_CkC0`` (4×4) takes C_k coordinates to
+C_0, i.e. ``R_CkC0`` = the paper's :math:`R_{C_k}^{C_0}` and ``p_C0Ck_C0`` = position of C_k in
+C_0; the first frame is C_0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+import cv2
+import numpy as np
+
+from drone_link.errors import DroneLinkError
+from drone_link.estimation.dvo.geometric import depth_gradients, depth_residuals
+from drone_link.estimation.dvo.pyramid import build_pyramid
+from drone_link.estimation.dvo.reference import ReferenceLevel, SelectionParams, prepare_level
+from drone_link.estimation.dvo.weights import student_t_scale, student_t_weights
+from drone_link.intrinsics import PinholeIntrinsics
+from drone_link.se3 import invert_T, rotation_angle, se3_exp, se3_log
+
+
+class DvoInputError(DroneLinkError, ValueError):
+    """A frame handed to :meth:`DenseRgbdOdometry.track` has the wrong size."""
+
+
+class TrackingFailure(Enum):
+    """Why :meth:`DenseRgbdOdometry.track` refused a frame (``NONE`` when it succeeded)."""
+
+    NONE = "ok"
+    FIRST_FRAME = "first frame"
+    TOO_FEW_PIXELS = "too few valid pixels"
+    DIVERGED = "diverged"
+    LARGE_RESIDUAL = "large residual"
+
+
+@dataclass(frozen=True)
+class DvoParams:
+    """Parameters of :class:`DenseRgbdOdometry` (defaults: 640×480 TUM-like data, 30 Hz).
+
+    ``n_levels``/``finest_level``: pyramid levels used, coarsest first down to
+    ``finest_level`` (1 = half resolution, Kerl's real-time setting). ``max_iterations`` per
+    level, stopping when the update is below ``min_update`` (norm of the twist, m and rad).
+    ``nu``: Student-t degrees of freedom. ``depth_weight``: weight of the geometric term
+    (:mod:`~drone_link.estimation.dvo.geometric`, own Student-t scale) relative to the
+    photometric one; 0 disables it. ``prior_sigma_m`` / ``prior_sigma_rad``: standard
+    deviation of the per-frame deviation from constant velocity (motion prior; 0 disables it).
+    ``keyframe_max_translation_m`` / ``keyframe_max_rotation_rad`` / ``keyframe_min_overlap``:
+    a frame becomes the new reference when it moved this far from the current one or when this
+    fraction of the reference pixels no longer lands in the image (``keyframe_max_translation_m
+    = 0``: frame-to-frame tracking). Failure thresholds:
+    ``min_pixels`` valid pixels at the finest level, ``max_residual`` robust scale σ (intensity
+    0..1), ``max_gain_change`` bound on the brightness gain ``|a|``, ``max_translation_m`` /
+    ``max_rotation_rad`` per frame.
+    """
+
+    n_levels: int = 4
+    finest_level: int = 1
+    max_iterations: int = 10
+    min_update: float = 1e-4
+    nu: float = 5.0
+    estimate_brightness: bool = True
+    depth_weight: float = 0.0
+    prior_sigma_m: float = 0.0
+    prior_sigma_rad: float = 0.0
+    keyframe_max_translation_m: float = 0.03
+    keyframe_max_rotation_rad: float = 0.05
+    keyframe_min_overlap: float = 0.7
+    min_pixels: int = 200
+    max_residual: float = 0.15
+    max_gain_change: float = 0.5
+    max_translation_m: float = 0.3
+    max_rotation_rad: float = 0.5
+    selection: SelectionParams = field(default_factory=SelectionParams)
+
+
+@dataclass(frozen=True)
+class OdometryResult:
+    """Outcome of one :meth:`DenseRgbdOdometry.track` call.
+
+    ``T_CkC0``: pose of this frame C_k in the first camera frame C_0 (4×4, x_C0 = T x_Ck); when
+    ``ok`` is False it is the last good pose (the caller should coast). ``residual``: robust
+    scale σ of the final photometric residual (intensity 0..1); ``valid_pixels``: pixels that
+    landed in the image at the finest level; ``iterations``: Gauss–Newton iterations, all levels.
+    """
+
+    t: float
+    ok: bool
+    reason: TrackingFailure
+    T_CkC0: np.ndarray
+    residual: float
+    valid_pixels: int
+    iterations: int
+    keyframe: bool
+
+    @property
+    def R_CkC0(self) -> np.ndarray:
+        """Rotation taking C_k coordinates to C_0 (paper :math:`R_{C_k}^{C_0}`)."""
+        return self.T_CkC0[:3, :3]
+
+    @property
+    def p_C0Ck_C0(self) -> np.ndarray:
+        """Position [m] of the origin of C_k in C_0 coordinates."""
+        return self.T_CkC0[:3, 3]
+
+
+@dataclass
+class _Frame:
+    t: float
+    grays: list[np.ndarray]
+    depths: list[np.ndarray]
+    zgrads: dict[int, np.ndarray] = field(default_factory=dict)
+
+    def zgrad(self, level: int) -> np.ndarray:
+        if level not in self.zgrads:
+            self.zgrads[level] = depth_gradients(self.depths[level])
+        return self.zgrads[level]
+
+
+class DenseRgbdOdometry:
+    """Frame-to-keyframe dense RGB-D tracker; feed frames in time order with :meth:`track`."""
+
+    def __init__(self, intrinsics: PinholeIntrinsics, params: DvoParams | None = None) -> None:
+        self.intrinsics = intrinsics
+        self.params = params if params is not None else DvoParams()
+        self._levels = [intrinsics.scaled(level) for level in range(self.params.n_levels)]
+        precision = np.zeros(6)
+        if self.params.prior_sigma_m > 0.0:
+            precision[:3] = self.params.prior_sigma_m**-2
+        if self.params.prior_sigma_rad > 0.0:
+            precision[3:] = self.params.prior_sigma_rad**-2
+        self._prior_precision = np.diag(precision)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all frames: the next frame becomes C_0 again."""
+        self._ref: _Frame | None = None
+        self._ref_levels: list[ReferenceLevel | None] = []
+        self._T_RC0 = np.eye(4)
+        self._T_RK_last = np.eye(4)
+        self._xi_velocity = np.zeros(6)
+        self._t_last = 0.0
+        self._T_KC0_last = np.eye(4)
+
+    @staticmethod
+    def _to_gray(image: np.ndarray) -> np.ndarray:
+        if image.ndim == 3:
+            image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+        if image.dtype == np.uint8:
+            return image.astype(np.float32) * np.float32(1.0 / 255.0)
+        return np.ascontiguousarray(image, dtype=np.float32)
+
+    def _make_frame(self, t: float, image: np.ndarray, depth_m: np.ndarray) -> _Frame:
+        depth = np.asarray(depth_m, dtype=np.float32)
+        depth = np.where(depth < np.float32(np.inf), depth, np.float32(0.0))
+        grays, depths = build_pyramid(self._to_gray(image), depth, self.params.n_levels)
+        return _Frame(t=t, grays=grays, depths=depths)
+
+    def _set_reference(self, frame: _Frame, T_KC0: np.ndarray) -> None:
+        self._ref = frame
+        self._T_RC0 = T_KC0
+        self._ref_levels = [None] * self.params.n_levels
+
+    def _reference_level(self, level: int) -> ReferenceLevel:
+        cached = self._ref_levels[level]
+        if cached is None:
+            assert self._ref is not None
+            cached = prepare_level(
+                self._ref.grays[level],
+                self._ref.depths[level],
+                self._levels[level],
+                self.params.selection,
+            )
+            self._ref_levels[level] = cached
+        return cached
+
+    def track(self, t: float, image: np.ndarray, depth_m: np.ndarray) -> OdometryResult:
+        """Track the frame taken at time ``t`` [s].
+
+        ``image``: grey (H, W) or RGB (H, W, 3), uint8 or float in [0, 1]; ``depth_m``: depth
+        [m] (H, W) registered to the image, 0 or NaN where there is no reading.
+        """
+        size = (self.intrinsics.height, self.intrinsics.width)
+        if image.shape[:2] != size or depth_m.shape != size:
+            raise DvoInputError(
+                f"image {image.shape} and depth {depth_m.shape} must both be {size} "
+                "(the size of the intrinsics)"
+            )
+        frame = self._make_frame(t, image, depth_m)
+        if self._ref is None:
+            self._set_reference(frame, np.eye(4))
+            self._t_last = t
+            return self._result(t, False, TrackingFailure.FIRST_FRAME, np.eye(4), 0.0, 0, 0, True)
+        dt = t - self._t_last
+        T_pred = se3_exp(self._xi_velocity * max(dt, 0.0)) @ self._T_RK_last
+        T_RK, sigma, n_valid, iters, failure, overlap = self._align(frame, T_pred)
+        if failure is not TrackingFailure.NONE:
+            self._set_reference(frame, self._T_KC0_last)
+            self._T_RK_last = np.eye(4)
+            self._xi_velocity = np.zeros(6)
+            self._t_last = t
+            return self._result(t, False, failure, self._T_KC0_last, sigma, n_valid, iters, True)
+        T_KC0 = self._T_RC0 @ invert_T(T_RK)
+        step = invert_T(self._T_KC0_last) @ T_KC0
+        self._xi_velocity = se3_log(invert_T(step)) / dt if dt > 0.0 else np.zeros(6)
+        self._T_KC0_last = T_KC0
+        self._t_last = t
+        new_key = self._needs_keyframe(T_RK, overlap)
+        if new_key:
+            self._set_reference(frame, T_KC0)
+            self._T_RK_last = np.eye(4)
+        else:
+            self._T_RK_last = T_RK
+        return self._result(t, True, TrackingFailure.NONE, T_KC0, sigma, n_valid, iters, new_key)
+
+    def _needs_keyframe(self, T_RK: np.ndarray, overlap: float) -> bool:
+        p = self.params
+        if p.keyframe_max_translation_m <= 0.0:
+            return True
+        return (
+            float(np.linalg.norm(T_RK[:3, 3])) > p.keyframe_max_translation_m
+            or rotation_angle(T_RK[:3, :3]) > p.keyframe_max_rotation_rad
+            or overlap < p.keyframe_min_overlap
+        )
+
+    @staticmethod
+    def _result(
+        t: float,
+        ok: bool,
+        reason: TrackingFailure,
+        T: np.ndarray,
+        sigma: float,
+        n_valid: int,
+        iters: int,
+        keyframe: bool,
+    ) -> OdometryResult:
+        return OdometryResult(
+            t=t,
+            ok=ok,
+            reason=reason,
+            T_CkC0=T.copy(),
+            residual=float(sigma),
+            valid_pixels=int(n_valid),
+            iterations=int(iters),
+            keyframe=keyframe,
+        )
+
+    def _align(
+        self, frame: _Frame, T_pred: np.ndarray
+    ) -> tuple[np.ndarray, float, int, int, TrackingFailure, float]:
+        """Coarse-to-fine IRLS Gauss–Newton; returns (T_RK, σ, valid, iterations, failure,
+        overlap fraction)."""
+        p = self.params
+        T = T_pred.copy()
+        ab = np.zeros(2)
+        sigma = 0.0
+        n_valid = 0
+        overlap = 1.0
+        iters = 0
+        n_params = 8 if p.estimate_brightness else 6
+        has_prior = bool(self._prior_precision.any())
+        for level in range(p.n_levels - 1, p.finest_level - 1, -1):
+            ref = self._reference_level(level)
+            if ref.count < p.min_pixels // 4 ** (level - p.finest_level):
+                if level == p.finest_level:
+                    return T, sigma, ref.count, iters, TrackingFailure.TOO_FEW_PIXELS, 0.0
+                continue
+            cur = frame.grays[level]
+            J = ref.J[:, :n_params]
+            sigma_z = 0.0
+            for _ in range(p.max_iterations):
+                r, valid, n_valid, P_K, u, v = self._residuals(ref, cur, T, ab)
+                if n_valid < p.min_pixels // 4 ** (level - p.finest_level):
+                    return T, sigma, n_valid, iters, TrackingFailure.TOO_FEW_PIXELS, 0.0
+                sigma = student_t_scale(r, p.nu, n_valid, 1 if sigma > 0.0 else 3, sigma)
+                w = student_t_weights(r, sigma, p.nu)
+                w *= valid
+                w *= np.float32(1.0 / (sigma * sigma))
+                eps = se3_log(invert_T(T_pred) @ T) if has_prior else np.zeros(6)
+                Jw = J * w[:, None]
+                H = (Jw.T @ J).astype(float)
+                g = (Jw.T @ r).astype(float)
+                if p.depth_weight > 0.0:
+                    rz, Jz, ok_z = depth_residuals(
+                        P_K, ref.P_R, T[:3, :3], u, v, valid, ref.intrinsics, frame.zgrad(level)
+                    )
+                    n_z = int(np.count_nonzero(ok_z))
+                    if n_z > p.min_pixels // 4 ** (level - p.finest_level):
+                        sigma_z = student_t_scale(rz, p.nu, n_z, sigma0=sigma_z)
+                        wz = student_t_weights(rz, sigma_z, p.nu)
+                        wz *= ok_z
+                        wz *= np.float32(p.depth_weight / (sigma_z * sigma_z))
+                        Jzw = Jz * wz[:, None]
+                        H[:6, :6] += Jzw.T @ Jz
+                        g[:6] += Jzw.T @ rz
+                H[:6, :6] += self._prior_precision
+                g[:6] += self._prior_precision @ eps
+                try:
+                    delta = np.linalg.solve(H, g)
+                except np.linalg.LinAlgError:
+                    return T, sigma, n_valid, iters, TrackingFailure.DIVERGED, 0.0
+                iters += 1
+                T = T @ invert_T(se3_exp(delta[:6]))
+                if p.estimate_brightness:
+                    ab = ab + delta[6:]
+                if float(np.linalg.norm(delta[:6])) < p.min_update:
+                    break
+            overlap = n_valid / max(ref.count, 1)
+        failure = self._check(T, sigma, float(ab[0]))
+        return T, sigma, n_valid, iters, failure, overlap
+
+    def _check(self, T_RK: np.ndarray, sigma: float, gain_change: float) -> TrackingFailure:
+        p = self.params
+        if not np.isfinite(T_RK).all() or abs(gain_change) > p.max_gain_change:
+            return TrackingFailure.DIVERGED
+        step = invert_T(self._T_RK_last) @ T_RK
+        if (
+            float(np.linalg.norm(step[:3, 3])) > p.max_translation_m
+            or rotation_angle(step[:3, :3]) > p.max_rotation_rad
+        ):
+            return TrackingFailure.DIVERGED
+        if sigma > p.max_residual:
+            return TrackingFailure.LARGE_RESIDUAL
+        return TrackingFailure.NONE
+
+    @staticmethod
+    def _residuals(
+        ref: ReferenceLevel, cur: np.ndarray, T: np.ndarray, ab: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
+        """Warp the reference points by ``T`` and sample the current image there."""
+        K = ref.intrinsics
+        R = T[:3, :3].astype(np.float32)
+        P = ref.P_R @ R.T
+        P += T[:3, 3].astype(np.float32)
+        z = P[:, 2]
+        iz = np.float32(1.0) / np.where(z > 1e-3, z, np.float32(1e-3))
+        u = P[:, 0] * iz * np.float32(K.fx) + np.float32(K.cx)
+        v = P[:, 1] * iz * np.float32(K.fy) + np.float32(K.cy)
+        h, w = cur.shape
+        valid = (z > 1e-3) & (u >= 0.0) & (u <= w - 1.0) & (v >= 0.0) & (v <= h - 1.0)
+        sampled = cv2.remap(
+            cur,
+            u.reshape(-1, 1),
+            v.reshape(-1, 1),
+            cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE,
+        ).ravel()
+        r = sampled - np.float32(1.0 + ab[0]) * ref.I_R - np.float32(ab[1])
+        r *= valid
+        return r, valid, int(np.count_nonzero(valid)), P, u, v

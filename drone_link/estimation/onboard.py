@@ -1,0 +1,207 @@
+"""The onboard estimator of paper §3.2 (Fig. 4): sensor messages in, state estimate out.
+
+IMU samples feed the complementary filter (roll, pitch) and the gyro low-pass (ω̂);
+camera frames feed the dense RGB-D odometry, whose poses of C_k in C_0 go through the 1€
+filters and eq. 2–5 to the velocity ``v̂`` of Q in H. By default that visual velocity corrects
+an accelerometer-propagated velocity (:mod:`drone_link.estimation.velocity_fusion`, an extension
+beyond the paper that removes the filters' lag from the control loop and rejects odometry
+outliers); :meth:`EstimatorConfig.paper` gives the paper's pipeline exactly (lab 1€ settings,
+no fusion). The API takes sensor messages only
+(:class:`~drone_link.messages.Imu`, :class:`~drone_link.messages.DepthImage`,
+:class:`~drone_link.messages.ColorImage`): ground truth cannot reach it.
+
+Health: ``OK`` while the odometry tracks. When it reports a failure the estimate turns
+``DEGRADED``: the velocity handed to the tracker (:meth:`velocity_for_control`) decays from the
+last good value toward zero (hover) with time constant ``coast_decay_s``; the odometry takes the
+failed frame as its new reference and the velocity differencing (with its 1€ filters) restarts,
+so the estimator recovers by itself. After ``max_coast_s`` without a good frame it is
+``FAILED`` (zero velocity).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from drone_link.estimation.complementary import ComplementaryFilter, ComplementaryParams
+from drone_link.estimation.dvo.odometry import DenseRgbdOdometry, DvoParams, TrackingFailure
+from drone_link.estimation.gyro_lowpass import GyroLowPass, GyroLowPassParams
+from drone_link.estimation.one_euro import OneEuroParams
+from drone_link.estimation.velocity_fusion import FusionParams, VelocityFusion
+from drone_link.estimation.vo_velocity import (
+    CameraExtrinsics,
+    VoVelocityEstimator,
+    VoVelocityParams,
+)
+from drone_link.intrinsics import PinholeIntrinsics
+from drone_link.messages import ColorImage, DepthImage, Estimate, Health, Imu, Vec3
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """Parameters of the onboard estimator (defaults: the lab's filters, facts.md §3).
+
+    ``depth_scale_m``: metres per depth unit of ``DepthImage.depth_mm`` (1 mm);
+    ``coast_decay_s`` [s]: decay of the velocity after an odometry failure;
+    ``max_coast_s`` [s]: longest coast before the estimate is declared failed;
+    ``ok_age_s`` [s]: age of the last good odometry frame still counted as ``OK``;
+    ``fusion``: IMU-aided velocity (None: the paper's 1€-filtered visual velocity only).
+    """
+
+    complementary: ComplementaryParams = field(default_factory=ComplementaryParams)
+    gyro_lowpass: GyroLowPassParams = field(default_factory=GyroLowPassParams)
+    dvo: DvoParams = field(default_factory=DvoParams)
+    vo_velocity: VoVelocityParams = field(
+        default_factory=lambda: VoVelocityParams(
+            position_filter=FUSION_ONE_EURO, orientation_filter=FUSION_ONE_EURO
+        )
+    )
+    fusion: FusionParams | None = field(default_factory=FusionParams)
+    depth_scale_m: float = 0.001
+    coast_decay_s: float = 0.3
+    max_coast_s: float = 1.0
+    ok_age_s: float = 0.07
+
+    @classmethod
+    def paper(cls) -> EstimatorConfig:
+        """The paper's pipeline: lab 1€ settings on the odometry poses (eq. 2), no fusion."""
+        return cls(vo_velocity=VoVelocityParams(), fusion=None)
+
+    def measurement_delay_s(self, frame_period_s: float) -> float:
+        """Age [s] of a visual velocity at its frame's time: half a frame interval (it is a
+        difference of two poses) plus the time constant of the position 1€ filter at rest."""
+        f = self.vo_velocity.position_filter
+        lag = 0.0 if f is None else 1.0 / (2.0 * math.pi * f.min_cutoff_hz)
+        return 0.5 * frame_period_s + lag
+
+
+FUSION_ONE_EURO = OneEuroParams(freq_hz=30.0, min_cutoff_hz=4.0, beta=1.0, d_cutoff_hz=1.0)
+"""1€ setting on the odometry poses when they feed the fusion: light (τ ≈ 40 ms at rest)."""
+
+
+class OnboardEstimator:
+    """Roll, pitch, ω̂ and v̂_H from IMU samples and RGB-D frames (module docstring)."""
+
+    def __init__(
+        self,
+        config: EstimatorConfig,
+        intrinsics: PinholeIntrinsics,
+        R_CQ: np.ndarray,
+        p_QC_Q: np.ndarray,
+    ) -> None:
+        self.config = config
+        self.attitude = ComplementaryFilter(config.complementary)
+        self.gyro = GyroLowPass(config.gyro_lowpass)
+        self.odometry = DenseRgbdOdometry(intrinsics, config.dvo)
+        self.vo = VoVelocityEstimator(CameraExtrinsics(R_CQ, p_QC_Q), config.vo_velocity)
+        self.fusion = None if config.fusion is None else VelocityFusion(config.fusion)
+        self.roll = 0.0
+        self.pitch = 0.0
+        self.omega_Q: Vec3 = (0.0, 0.0, 0.0)
+        """Low-passed gyro ω̂ [rad/s] in Q."""
+        self.omega_raw_Q: Vec3 = (0.0, 0.0, 0.0)
+        """Latest raw gyro sample [rad/s] in Q (for the attitude controller)."""
+        self._t_imu: float | None = None
+        self._v_H = np.zeros(3)
+        self._t_good: float | None = None
+        self._t_frame: float | None = None
+        self._t_rest: float | None = None
+        self._confidence = 0.0
+        self.failures = 0
+        """Odometry failures since start."""
+        self.last_failure = ""
+
+    def on_imu(self, imu: Imu) -> None:
+        """One IMU sample (gyro [rad/s], specific force [m/s²], in Q)."""
+        dt = 0.0 if self._t_imu is None else imu.t - self._t_imu
+        self._t_imu = imu.t
+        self.roll, self.pitch = self.attitude.update(dt, imu.gyro, imu.accel)
+        self.omega_Q = self.gyro.update(dt, imu.gyro)
+        self.omega_raw_Q = imu.gyro
+        if self.fusion is not None and dt > 0.0:
+            self.fusion.propagate(imu.t, dt, imu.accel, imu.gyro, self.roll, self.pitch)
+
+    def on_rgbd(self, depth: DepthImage, color: ColorImage) -> None:
+        """One registered RGB-D frame: odometry, then eq. 2–5."""
+        depth_m = depth.depth_mm.astype(np.float32)
+        depth_m *= np.float32(self.config.depth_scale_m)
+        result = self.odometry.track(depth.t, color.rgb, depth_m)
+        if result.reason is TrackingFailure.FIRST_FRAME:
+            return
+        if not result.ok:
+            # The odometry re-references on this frame; the pose jump over the failed frame is
+            # unknown, so the velocity differencing restarts from the next good pose.
+            self.failures += 1
+            self.last_failure = result.reason.value
+            self.vo.reset()
+            return
+        v_H = self.vo.update(
+            depth.t,
+            result.p_C0Ck_C0,
+            result.R_CkC0,
+            np.asarray(self.omega_Q),
+            self.roll,
+            self.pitch,
+        )
+        if v_H is None or not np.all(np.isfinite(v_H)):
+            return
+        frame_dt = depth.t - self._t_frame if self._t_frame is not None else 0.0
+        self._t_frame = depth.t
+        if self.fusion is not None:
+            t_meas = depth.t - self.config.measurement_delay_s(frame_dt)
+            if not self.fusion.correct(t_meas, (v_H[0], v_H[1], v_H[2]), frame_dt):
+                return
+        self._v_H = v_H
+        self._t_good = depth.t
+        max_residual = self.config.dvo.max_residual
+        self._confidence = float(np.clip(1.0 - result.residual / max_residual, 0.0, 1.0))
+
+    def at_rest(self, t: float) -> None:
+        """The vehicle stands on the floor (motors off or idle, flight-mode machine): its
+        velocity is zero at ``t`` [s]. With fusion this anchors the IMU propagation, so the
+        estimate is usable from the take-off on, before the camera sees anything in range."""
+        self._t_rest = t
+        if self.fusion is not None:
+            self.fusion.set_velocity((0.0, 0.0, 0.0))
+
+    def health(self, t: float) -> Health:
+        """``OK`` within ``ok_age_s`` of the last good odometry, then ``DEGRADED`` up to
+        ``max_coast_s`` (also that long after :meth:`at_rest`, with fusion), then ``FAILED``
+        (also before the first good frame)."""
+        if self._t_good is not None and t - self._t_good <= self.config.ok_age_s:
+            return Health.OK
+        rest = self._t_rest if self.fusion is not None else None
+        anchors = [a for a in (self._t_good, rest) if a is not None]
+        if anchors and t - max(anchors) <= self.config.max_coast_s:
+            return Health.DEGRADED
+        return Health.FAILED
+
+    def velocity_for_control(self, t: float) -> Vec3:
+        """v̂_H [m/s] for the velocity tracker at time ``t`` [s], decayed while coasting."""
+        health = self.health(t)
+        if health is Health.FAILED:
+            return (0.0, 0.0, 0.0)
+        if self.fusion is not None:
+            v = self.fusion.v
+            return (v[0], v[1], v[2])
+        gain = 1.0
+        if health is Health.DEGRADED:
+            gain = math.exp(-(t - self._t_good) / self.config.coast_decay_s)
+        v = self._v_H
+        return (float(v[0] * gain), float(v[1] * gain), float(v[2] * gain))
+
+    def estimate(self, t: float) -> Estimate:
+        """The :class:`~drone_link.messages.Estimate` message at time ``t`` [s]."""
+        health = self.health(t)
+        confidence = self._confidence if health is Health.OK else 0.0
+        return Estimate(
+            t=t,
+            v=self.velocity_for_control(t),
+            roll=self.roll,
+            pitch=self.pitch,
+            omega=self.omega_Q,
+            health=health,
+            confidence=confidence,
+        )

@@ -1,0 +1,71 @@
+"""Rigid transforms SE(3) as 4×4 homogeneous matrices, pure numpy.
+
+Naming follows :mod:`drone_link.frames`: ``T_AB`` takes homogeneous coordinates in A to
+coordinates in B (``x_B = T_AB @ x_A``), i.e. ``T_AB = [[R_AB, p_BA_B], [0, 1]]`` where
+``p_BA_B`` is the origin of A seen from B. Twists are ``xi = (v, omega)``: translational part
+first [m], rotational part second [rad], as in Kerl et al. 2013.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drone_link.frames import quat_from_matrix, quat_to_matrix, skew, so3_exp, so3_log
+
+
+def make_T(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """The 4×4 transform with rotation ``R`` (3×3) and translation ``p`` (3,)."""
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
+def invert_T(T: np.ndarray) -> np.ndarray:
+    """Inverse of a rigid transform: ``T_BA`` from ``T_AB``."""
+    R = T[:3, :3]
+    return make_T(R.T, -R.T @ T[:3, 3])
+
+
+def _left_jacobian(phi: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(phi))
+    K = skew(phi)
+    if angle < 1e-8:
+        return np.eye(3) + 0.5 * K + K @ K / 6.0
+    return (
+        np.eye(3)
+        + ((1.0 - np.cos(angle)) / angle**2) * K
+        + ((angle - np.sin(angle)) / angle**3) * K @ K
+    )
+
+
+def se3_exp(xi: np.ndarray) -> np.ndarray:
+    """Exponential map of the twist ``xi = (v, omega)`` (6,) to a 4×4 transform."""
+    xi = np.asarray(xi, dtype=float)
+    v, phi = xi[:3], xi[3:]
+    return make_T(so3_exp(phi), _left_jacobian(phi) @ v)
+
+
+def se3_log(T: np.ndarray) -> np.ndarray:
+    """Twist ``(v, omega)`` (6,) of the 4×4 transform ``T`` (inverse of :func:`se3_exp`)."""
+    phi = so3_log(T[:3, :3])
+    v = np.linalg.solve(_left_jacobian(phi), T[:3, 3])
+    return np.concatenate([v, phi])
+
+
+def T_from_tum(p: np.ndarray, q_xyzw: np.ndarray) -> np.ndarray:
+    """Transform of one TUM trajectory line: position ``p`` and scalar-last quaternion."""
+    x, y, z, w = q_xyzw
+    return make_T(quat_to_matrix(np.array([w, x, y, z])), p)
+
+
+def tum_from_T(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(p, q_xyzw)`` of a transform for a TUM trajectory line (quaternion scalar-last)."""
+    w, x, y, z = quat_from_matrix(T[:3, :3])
+    return T[:3, 3].copy(), np.array([x, y, z, w])
+
+
+def rotation_angle(R: np.ndarray) -> float:
+    """Angle [rad] of the rotation matrix ``R``, in [0, π] (numerically safe)."""
+    c = 0.5 * (float(np.trace(R)) - 1.0)
+    return float(np.arccos(np.clip(c, -1.0, 1.0)))

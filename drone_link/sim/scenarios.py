@@ -1,0 +1,131 @@
+"""Scripted flights for the simulator: timed mode requests and operator commands.
+
+A scenario is what an operator does, expressed on the drone's side of the link: flight-mode
+events and the operator's command ``v*_des`` in H [m/s] with a yaw rate [rad/s] (paper eq. 6–10
+output), as piecewise-constant segments. ``paper`` follows the timeline of §4 of the paper.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from drone_link.control.flight_modes import FlightEvent
+from drone_link.errors import DroneLinkError
+from drone_link.messages import Vec3
+
+
+class ScenarioError(DroneLinkError, ValueError):
+    """Unknown scenario name or an inconsistent scenario."""
+
+
+@dataclass(frozen=True)
+class CommandSegment:
+    """Hold ``v_des_H`` [m/s] and ``yaw_rate`` [rad/s] from ``t_start`` to ``t_end`` [s]."""
+
+    t_start: float
+    t_end: float
+    v_des_H: Vec3 = (0.0, 0.0, 0.0)
+    yaw_rate: float = 0.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A scripted flight: start pose in W, events ``(t, FlightEvent)``, command segments.
+
+    Between segments the command is zero (hover). ``start_xy_W`` [m], ``start_yaw`` [rad]
+    (yaw of Q, NED: positive turns the nose clockwise seen from above).
+    """
+
+    name: str
+    duration_s: float
+    start_xy_W: tuple[float, float] = (0.0, 0.0)
+    start_yaw: float = 0.0
+    events: tuple[tuple[float, FlightEvent], ...] = ()
+    segments: tuple[CommandSegment, ...] = field(default_factory=tuple)
+    description: str = ""
+
+    def command(self, t: float) -> tuple[Vec3, float]:
+        """The operator's ``(v*_des in H, yaw rate)`` at time ``t`` [s]."""
+        for seg in self.segments:
+            if seg.t_start <= t < seg.t_end:
+                return seg.v_des_H, seg.yaw_rate
+        return (0.0, 0.0, 0.0), 0.0
+
+    def events_between(self, t0: float, t1: float) -> list[FlightEvent]:
+        """Events with ``t0 <= t < t1``, in order."""
+        return [e for (te, e) in self.events if t0 <= te < t1]
+
+
+def _along(heading: float, speed: float) -> Vec3:
+    """A horizontal velocity [m/s] in H along the heading [rad] relative to the nose."""
+    return (speed * math.cos(heading), speed * math.sin(heading), 0.0)
+
+
+CAMERA_YAW_RAD = math.radians(45.0)
+"""Default camera heading α of eq. 9 (the mount of :class:`~drone_link.sim.camera.CameraMount`)."""
+
+_PAPER_START = (-2.3, 0.0)
+"""2.0 m south of the box face, 0.7 m from the south wall, on the arena's long axis."""
+_BOX_BEARING_NED = math.atan2(-(0.0 - _PAPER_START[1]), 0.0 - _PAPER_START[0])
+_PAPER_TURN = _BOX_BEARING_NED - CAMERA_YAW_RAD
+_TURN_S = 3.0
+
+
+def _paper() -> Scenario:
+    """Paper §4: take-off at 15 s, turn the camera toward the box, drive toward it at constant
+    speed (20–28 s), push against it (28–32 s, then ≈ 41 s and ≈ 46 s), land at 51 s."""
+    forward = _along(CAMERA_YAW_RAD, 0.12)
+    push = _along(CAMERA_YAW_RAD, 0.35)
+    return Scenario(
+        name="paper",
+        duration_s=56.0,
+        start_xy_W=_PAPER_START,
+        start_yaw=0.0,
+        events=((12.0, FlightEvent.ARM), (15.0, FlightEvent.TAKE_OFF), (51.0, FlightEvent.LAND)),
+        segments=(
+            CommandSegment(17.0, 17.0 + _TURN_S, yaw_rate=_PAPER_TURN / _TURN_S),
+            CommandSegment(20.0, 28.0, v_des_H=forward),
+            CommandSegment(28.0, 32.0, v_des_H=push),
+            CommandSegment(41.0, 42.5, v_des_H=push),
+            CommandSegment(46.0, 47.5, v_des_H=push),
+        ),
+        description=_paper.__doc__ or "",
+    )
+
+
+def _hover() -> Scenario:
+    """Take off at 1 s, hover at 1 m, land at 16 s."""
+    return Scenario(
+        name="hover",
+        duration_s=20.0,
+        start_xy_W=(-1.5, 1.0),
+        events=((0.5, FlightEvent.ARM), (1.0, FlightEvent.TAKE_OFF), (16.0, FlightEvent.LAND)),
+        description=_hover.__doc__ or "",
+    )
+
+
+def _box_approach() -> Scenario:
+    """Camera turned at the box, then 0.5 m/s straight at it for 10 s (avoidance must stop it)."""
+    return Scenario(
+        name="box_approach",
+        duration_s=22.0,
+        start_xy_W=_PAPER_START,
+        start_yaw=_PAPER_TURN,
+        events=((0.5, FlightEvent.ARM), (1.0, FlightEvent.TAKE_OFF), (18.0, FlightEvent.LAND)),
+        segments=(CommandSegment(6.0, 16.0, v_des_H=_along(CAMERA_YAW_RAD, 0.5)),),
+        description=_box_approach.__doc__ or "",
+    )
+
+
+SCENARIOS = {"paper": _paper, "hover": _hover, "box_approach": _box_approach}
+"""Scenario factories by name."""
+
+
+def get_scenario(name: str) -> Scenario:
+    """The scenario called ``name``; :class:`ScenarioError` lists the known ones otherwise."""
+    try:
+        return SCENARIOS[name]()
+    except KeyError:
+        known = ", ".join(sorted(SCENARIOS))
+        raise ScenarioError(f"unknown scenario {name!r} (known: {known})") from None

@@ -1,0 +1,241 @@
+"""Benchmark: our dense RGB-D odometry vs OpenCV 5's ``cv2.Odometry`` on the same sequences.
+
+Usage::
+
+    .venv/bin/python scripts/bench_vo.py [--data ../shared/data] [--repeats 3]
+    .venv/bin/python scripts/bench_vo.py --speed      # only the speed of ours, SUN3D
+    .venv/bin/python scripts/bench_vo.py --ablation   # parameter variants of ours
+
+Sequences: the real frames in ``../shared/data`` (freiburg1_xyz, 9 pairs; SUN3D, 50 frames)
+and real frames re-rendered along known trajectories (``orbit_poses``; one clean, one with
+exposure flicker and 20 % depth dropouts, one 2.5× faster), each also at 320×240. ``ours``
+runs the default parameters (at 640×480 the finest level tracked is 320×240, Kerl's real-time
+setting; at 320×240 input, full resolution); ``ours_full`` tracks down to 640×480.
+
+Prints, per sequence and method, translational / rotational RPE (1 s windows when the
+sequence is long enough, otherwise frame to frame; m/s and deg/s), ATE [m], and frames/s of
+the odometry alone (median over ``--repeats`` runs; one thread: OpenCV and BLAS threads set
+to 1), then the ratios of our RPE and speed to OpenCV's best mode in the same run.
+``--speed``: median milliseconds per frame of ours on SUN3D, median of ``--repeats`` runs:
+640×480 input tracked to 320×240 and to 640×480, and 320×240 input. ``--ablation``: the RPE
+of ours with one parameter changed at a time (prior term, keyframes, depth term, pixels).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse
+import statistics
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from drone_link.datasets.rerender import orbit_poses, rerender
+from drone_link.datasets.tum import TUM_INTRINSICS, load_sequence
+from drone_link.estimation.dvo import DenseRgbdOdometry, DvoParams
+from drone_link.estimation.dvo.opencv_baseline import OpenCvMode, OpenCvOdometry
+from drone_link.estimation.dvo.reference import SelectionParams
+from drone_link.estimation.trajectory_metrics import (
+    absolute_trajectory_error,
+    relative_pose_error,
+)
+from drone_link.intrinsics import PinholeIntrinsics
+from drone_link.se3 import invert_T
+
+SUN3D_INTRINSICS = PinholeIntrinsics(570.342, 570.342, 320.0, 240.0)
+
+
+@dataclass
+class Sequence:
+    name: str
+    intrinsics: PinholeIntrinsics
+    t: np.ndarray
+    frames: list[tuple[np.ndarray, np.ndarray]]
+    t_gt: np.ndarray
+    T_gt: np.ndarray
+
+
+def real_sequence(name: str, root: Path, scale: float, K: PinholeIntrinsics) -> Sequence:
+    seq = load_sequence(root, depth_scale=scale)
+    frames = [(seq.read_gray(k), seq.read_depth(k)) for k in range(len(seq))]
+    assert seq.groundtruth is not None
+    return Sequence(name, K, seq.t, frames, *seq.groundtruth)
+
+
+def synthetic_sequence(
+    name: str, base: Sequence, n: int, period_s: float, rng: np.random.Generator | None
+) -> Sequence:
+    gray, depth = base.frames[0]
+    poses = orbit_poses(n, period_s=period_s, amplitude_m=0.05, amplitude_rad=0.06)
+    frames = []
+    for T in poses:
+        g, d = rerender(gray, depth, base.intrinsics, invert_T(T))
+        if rng is not None:
+            g = np.clip(g * rng.uniform(0.85, 1.15) + rng.uniform(-0.03, 0.03), 0.0, 1.0)
+            d = np.where(rng.random(d.shape) < 0.2, 0.0, d)
+        frames.append((g.astype(np.float32), d.astype(np.float32)))
+    t = np.arange(n) / 30.0
+    return Sequence(name, base.intrinsics, t, frames, t, poses)
+
+
+def half_resolution(seq: Sequence) -> Sequence:
+    frames = [
+        (
+            cv2.resize(g, (g.shape[1] // 2, g.shape[0] // 2), interpolation=cv2.INTER_AREA),
+            np.ascontiguousarray(d[::2, ::2]),
+        )
+        for g, d in seq.frames
+    ]
+    return Sequence(seq.name + "@320", seq.intrinsics.scaled(1), seq.t, frames, seq.t_gt, seq.T_gt)
+
+
+def run_ours(seq: Sequence, params: DvoParams) -> tuple[np.ndarray, list[float], int]:
+    """(poses, seconds per frame in the odometry, failures)."""
+    odo = DenseRgbdOdometry(seq.intrinsics, params)
+    poses, times, fails = [], [], 0
+    for k, (g, d) in enumerate(seq.frames):
+        t0 = time.perf_counter()
+        r = odo.track(float(seq.t[k]), g, d)
+        times.append(time.perf_counter() - t0)
+        poses.append(r.T_CkC0)
+        fails += int(k > 0 and not r.ok)
+    return np.array(poses), times, fails
+
+
+def run_method(seq: Sequence, method: str) -> tuple[np.ndarray, float, int]:
+    """(poses, total seconds in the odometry, failures)."""
+    if method.startswith("ours"):
+        if method == "ours_full":
+            params = DvoParams(finest_level=0)
+        elif seq.intrinsics.width >= 640:
+            params = DvoParams()
+        else:
+            params = DvoParams(n_levels=3, finest_level=0)
+        poses, times, fails = run_ours(seq, params)
+        return poses, sum(times), fails
+    cv_odo = OpenCvOdometry(seq.intrinsics, OpenCvMode[method])
+    poses, busy = [], 0.0
+    for g, d in seq.frames:
+        g8 = np.clip(g * 255.0 + 0.5, 0, 255).astype(np.uint8)
+        t0 = time.perf_counter()
+        poses.append(cv_odo.track(g8, d))
+        busy += time.perf_counter() - t0
+    return np.array(poses), busy, cv_odo.failures
+
+
+def score(seq: Sequence, poses: np.ndarray) -> tuple[str, float, float, float]:
+    rpe = relative_pose_error(seq.t, poses, seq.t_gt, seq.T_gt, delta=1.0)
+    if rpe is not None:
+        kind, trans, rot = "1s", rpe.trans_rmse, rpe.rot_rmse_deg
+    else:
+        dt = float(np.mean(np.diff(seq.t)))
+        rpe = relative_pose_error(seq.t, poses, seq.t_gt, seq.T_gt, delta=1, delta_in_frames=True)
+        kind, trans, rot = "frame", rpe.trans_rmse / dt, rpe.rot_rmse_deg / dt
+    ate = absolute_trajectory_error(seq.t, poses, seq.t_gt, seq.T_gt)
+    return kind, trans, rot, ate[0] if ate else float("nan")
+
+
+ABLATION = {
+    "defaults": DvoParams(),
+    "frame-to-frame (no keyframes)": DvoParams(keyframe_max_translation_m=0.0),
+    "prior term 2 mm / 2 mrad": DvoParams(prior_sigma_m=0.002, prior_sigma_rad=0.002),
+    "depth term, weight 0.3": DvoParams(depth_weight=0.3),
+    "depth term, weight 1": DvoParams(depth_weight=1.0),
+    "no brightness model": DvoParams(estimate_brightness=False),
+    "no depth-edge test": DvoParams(selection=SelectionParams(max_depth_step=1.0)),
+    "depth-edge test 2 %": DvoParams(selection=SelectionParams(max_depth_step=0.02)),
+    "6000 pixels per level": DvoParams(selection=SelectionParams(max_pixels=6000)),
+    "full resolution": DvoParams(finest_level=0),
+}
+
+
+def ablation(sequences: list[Sequence]) -> None:
+    print(f"{'variant':32s} " + " ".join(f"{s.name:>16s}" for s in sequences))
+    for name, params in ABLATION.items():
+        cells = []
+        for seq in sequences:
+            poses, _, _ = run_ours(seq, params)
+            kind, trans, _, _ = score(seq, poses)
+            cells.append(f"{trans:10.4f} {kind:>5s}")
+        print(f"{name:32s} " + " ".join(cells))
+
+
+def speed(seq: Sequence, repeats: int) -> None:
+    cases = (
+        ("640x480 input tracked to 320x240", seq, DvoParams()),
+        ("640x480 input tracked to 640x480", seq, DvoParams(finest_level=0)),
+        ("320x240 input", half_resolution(seq), DvoParams(n_levels=3, finest_level=0)),
+    )
+    for name, s, params in cases:
+        medians = [statistics.median(run_ours(s, params)[1]) for _ in range(repeats)]
+        ms = 1000.0 * statistics.median(medians)
+        print(f"ours on {seq.name}, {name}: {ms:.2f} ms/frame ({1000.0 / ms:.0f} fps)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    here = Path(__file__).resolve().parents[1]
+    parser.add_argument("--data", type=Path, default=here.parent / "shared" / "data")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--speed", action="store_true", help="only the speed of ours")
+    parser.add_argument("--ablation", action="store_true", help="parameter variants of ours")
+    args = parser.parse_args()
+    cv2.setNumThreads(1)
+    rng = np.random.default_rng(2013)
+    fr1 = real_sequence("fr1_xyz", args.data / "tum_fr1_xyz_first10", 5000.0, TUM_INTRINSICS["fr1"])
+    sun = real_sequence("sun3d", args.data / "sun3d_fragment1", 1000.0, SUN3D_INTRINSICS)
+    if args.speed:
+        speed(sun, args.repeats)
+        return
+    if args.ablation:
+        ablation([fr1, sun, synthetic_sequence("orbit_fr1_fast", fr1, 60, 1.2, None)])
+        return
+    sequences = [
+        fr1,
+        sun,
+        synthetic_sequence("orbit_fr1", fr1, 90, 3.0, None),
+        synthetic_sequence("orbit_sun3d", sun, 90, 3.0, None),
+        synthetic_sequence("orbit_sun3d_flicker_holes", sun, 90, 3.0, rng),
+        synthetic_sequence("orbit_fr1_fast", fr1, 60, 1.2, None),
+    ]
+    sequences += [half_resolution(s) for s in sequences]
+    methods = ["ours", "RGB", "DEPTH", "RGB_DEPTH"]
+    header = f"{'sequence':28s} {'method':10s} {'RPE':5s} {'m/s':>8s} {'deg/s':>8s} {'ATE m':>8s}"
+    print(header + f" {'fps':>7s} {'fails':>5s}")
+    ratios_err, ratios_fps = [], []
+    for seq in sequences:
+        rows = {}
+        for method in methods + (["ours_full"] if seq.intrinsics.width >= 640 else []):
+            fps_runs = []
+            for _ in range(args.repeats):
+                poses, busy, fails = run_method(seq, method)
+                fps_runs.append(len(seq.frames) / busy)
+            kind, trans, rot, ate = score(seq, poses)
+            fps = statistics.median(fps_runs)
+            rows[method] = (trans, fps)
+            print(
+                f"{seq.name:28s} {method:10s} {kind:5s} {trans:8.4f} {rot:8.3f} {ate:8.4f} "
+                f"{fps:7.1f} {fails:5d}"
+            )
+        best = min(methods[1:4], key=lambda m: rows[m][0])
+        ratios_err.append(rows["ours"][0] / rows[best][0])
+        ratios_fps.append(rows["ours"][1] / rows[best][1])
+        print(
+            f"{'':28s} ours/OpenCV-{best}: RPE x{ratios_err[-1]:.2f}, speed x{ratios_fps[-1]:.2f}"
+        )
+    print(
+        f"median over sequences: RPE ratio {statistics.median(ratios_err):.2f} "
+        f"(worst {max(ratios_err):.2f}), speed ratio {statistics.median(ratios_fps):.2f}"
+    )
+    speed(sun, args.repeats)
+
+
+if __name__ == "__main__":
+    main()

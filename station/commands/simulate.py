@@ -1,0 +1,108 @@
+"""``hapteleop simulate``: fly a scripted scenario on the simulated drone in batch mode and
+write its flight log and summary."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+NAME = "simulate"
+HELP = "fly a scripted scenario on the simulated drone; write flight.mcap and summary.json"
+ORDER = 30
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``hapteleop simulate``."""
+    parser.add_argument("--scenario", default="paper", help="hover, paper or box_approach")
+    parser.add_argument(
+        "--duration", type=float, default=None, metavar="S", help="seconds (default: scenario's)"
+    )
+    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
+    parser.add_argument(
+        "--velocity-source",
+        choices=("estimate", "oracle"),
+        default="estimate",
+        help="fly on the onboard estimate (default) or on the true velocity",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--arena", default="paper", help="arena name in assets/arenas or a file")
+    parser.add_argument(
+        "--camera",
+        choices=("320x240", "640x480"),
+        default="320x240",
+        help="camera resolution (default 320x240, the Xtion's QVGA mode)",
+    )
+    parser.add_argument("--no-avoidance", action="store_true", help="disable obstacle avoidance")
+    parser.add_argument(
+        "--lossless", action="store_true", help="record every camera frame losslessly"
+    )
+    parser.add_argument("--force", action="store_true", help="overwrite an existing flight.mcap")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the flight; print the summary as JSON on stdout."""
+    from drone_link.flightlog.writer import FlightLogWriter, WriterOptions
+    from drone_link.messages import ColorImage, DepthImage, Message
+    from drone_link.sim.arena import load_arena
+    from drone_link.sim.camera import CameraConfig
+    from drone_link.sim.flight_runner import run_scenario
+    from drone_link.sim.scenarios import get_scenario
+    from drone_link.sim.simulated_drone import SimConfig, VelocitySource
+    from station.errors import StationError
+
+    scenario = get_scenario(args.scenario)
+    if args.duration is not None and not args.duration > 0:
+        raise StationError(f"--duration must be positive, got {args.duration}")
+    load_arena(args.arena)
+    width, height = (int(v) for v in args.camera.split("x"))
+    config = SimConfig(
+        arena=args.arena,
+        camera=CameraConfig(width=width, height=height),
+        velocity_source=VelocitySource(args.velocity_source),
+        avoidance_enabled=not args.no_avoidance,
+    )
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    log_path = out / "flight.mcap"
+    if log_path.exists() and not args.force:
+        raise StationError(f"{log_path} exists (use --force to overwrite)")
+    metadata = {
+        "scenario": scenario.name,
+        "seed": str(args.seed),
+        "velocity_source": args.velocity_source,
+        "arena": args.arena,
+        "camera": args.camera,
+        "avoidance": str(not args.no_avoidance),
+        "extrinsics_R_CQ": json.dumps(config.camera.mount.R_CQ.tolist()),
+        "extrinsics_p_QC_Q": json.dumps(list(config.camera.mount.p_QC_Q)),
+        "tracker_gains": json.dumps(
+            {"k_p": config.tracker.k_p, "k_i": config.tracker.k_i, "k_d": config.tracker.k_d}
+        ),
+    }
+    options = WriterOptions.lossless() if args.lossless else WriterOptions()
+
+    def progress(t: float, duration: float) -> None:
+        if not args.quiet:
+            print(f"\rsimulate: {t:5.1f} / {duration:.1f} s", end="", file=sys.stderr, flush=True)
+
+    with FlightLogWriter(log_path, options=options, metadata=metadata, overwrite=True) as log:
+
+        def sink(msg: object) -> None:
+            if isinstance(msg, DepthImage):
+                log.write_depth(msg)
+            elif isinstance(msg, ColorImage):
+                log.write_color(msg)
+            elif isinstance(msg, Message):
+                log.write(msg)
+
+        summary = run_scenario(
+            scenario, config, args.seed, sink, duration_s=args.duration, progress=progress
+        )
+    if not args.quiet:
+        print(file=sys.stderr)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    print(json.dumps(summary, indent=2))
+    return 0

@@ -1,0 +1,71 @@
+"""Closed-loop flights of the simulated drone on its own onboard estimate (issue 3 §5, 4 §5)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drone_link.control.flight_modes import FlightEvent
+from drone_link.messages import ColorImage, DepthImage, Estimate, GroundTruth, Imu, Obstacle
+from drone_link.sim.flight_runner import run_scenario
+from drone_link.sim.scenarios import get_scenario
+from drone_link.sim.simulated_drone import SimConfig, SimulatedDrone, VelocitySource
+
+pytestmark = pytest.mark.integration
+
+
+def _fly(name: str, source: VelocitySource, seed: int = 0) -> tuple[dict, list]:
+    messages: list = []
+    summary = run_scenario(
+        get_scenario(name), SimConfig(velocity_source=source), seed, messages.append
+    )
+    return summary, messages
+
+
+def test_paper_scenario_on_the_estimate_meets_the_targets() -> None:
+    summary, messages = _fly("paper", VelocitySource.ESTIMATE)
+    assert summary["collisions"] == 0
+    assert summary["min_obstacle_distance_m"] > 0.1
+    for axis, rmse in summary["velocity_rmse_mps"].items():
+        assert rmse <= 0.05, (axis, summary)
+    # The pushes of the timeline are visible as v_obs peaks (paper Fig. 7).
+    obstacle = [(m.t, np.linalg.norm(m.v_obs)) for m in messages if isinstance(m, Obstacle)]
+    for t0, t1 in ((28.0, 33.0), (41.0, 44.0), (46.0, 49.0)):
+        assert max(v for t, v in obstacle if t0 <= t < t1) > 0.15, (t0, t1)
+    assert max(v for t, v in obstacle if 20.0 <= t < 25.0) < 0.05
+
+
+def test_straight_at_the_box_at_half_a_metre_per_second_stops_short() -> None:
+    summary, _ = _fly("box_approach", VelocitySource.ESTIMATE)
+    assert summary["collisions"] == 0
+    assert summary["min_obstacle_distance_m"] > 0.1
+
+
+def test_hover_holds_on_the_estimate_and_is_deterministic() -> None:
+    first, messages = _fly("hover", VelocitySource.ESTIMATE, seed=3)
+    second, _ = _fly("hover", VelocitySource.ESTIMATE, seed=3)
+    for key in ("velocity_rmse_mps", "min_obstacle_distance_m", "collisions"):
+        assert first[key] == second[key]
+    truth = [m for m in messages if isinstance(m, GroundTruth) and 5.0 <= m.t < 15.0]
+    drift = np.ptp([m.position for m in truth], axis=0)
+    assert np.all(drift < 0.3), drift
+    assert abs(np.mean([m.position[2] for m in truth]) - 1.1) < 0.2
+
+
+def test_the_estimator_only_ever_receives_sensor_messages() -> None:
+    """Everything handed to the onboard estimator is an IMU sample or an RGB-D frame."""
+    drone = SimulatedDrone(SimConfig(), np.random.default_rng(0), (-1.5, 1.0))
+    seen: list[type] = []
+    estimator = drone.estimator
+    for name in ("on_imu", "on_rgbd"):
+        original = getattr(estimator, name)
+
+        def spy(*args, _original=original):
+            seen.extend(type(a) for a in args)
+            return _original(*args)
+
+        setattr(estimator, name, spy)
+    drone.request(FlightEvent.ARM)
+    drone.advance_to(0.2, lambda _: None)
+    assert set(seen) == {Imu, DepthImage, ColorImage}
+    assert isinstance(estimator.estimate(0.2), Estimate)

@@ -1,0 +1,72 @@
+"""``hapteleop simulate`` as a user runs it: files written, summary fields, clear errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from drone_link.flightlog.reader import FlightLogReader
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "station.cli", "simulate", *args],
+        cwd=REPO_ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+@pytest.mark.integration
+def test_simulate_writes_a_flight_log_and_summary(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    result = _run("--scenario", "hover", "--duration", "6", "--out", str(out), "--seed", "2")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert json.loads(result.stdout) == summary
+    for key in (
+        "duration_s",
+        "velocity_rmse_mps",
+        "min_obstacle_distance_m",
+        "collisions",
+        "realtime_factor",
+    ):
+        assert key in summary
+    assert summary["duration_s"] == pytest.approx(6.0)
+    assert set(summary["velocity_rmse_mps"]) == {"x", "y", "z"}
+    with FlightLogReader(out / "flight.mcap") as log:
+        topics = {entry.topic for entry in log.iter_messages()}
+        assert log.metadata()["session"]["scenario"] == "hover"
+    assert {
+        "/drone/ground_truth",
+        "/drone/estimate",
+        "/station/command",
+        "/drone/obstacle",
+        "/drone/imu",
+        "/drone/yaw_rate",
+        "/camera/depth",
+        "/camera/rgb",
+    } <= topics
+    again = _run("--scenario", "hover", "--duration", "1", "--out", str(out))
+    assert again.returncode == 1 and "exists" in again.stderr and "Traceback" not in again.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--scenario", "loop_the_loop", "--out", "x"], "unknown scenario"),
+        (["--arena", "no_such_arena", "--out", "x"], "no_such_arena"),
+        (["--duration", "-1", "--out", "x"], "--duration must be positive"),
+    ],
+)
+def test_simulate_rejects_bad_input_in_one_line(args: list[str], message: str, tmp_path) -> None:
+    result = _run(*[a if a != "x" else str(tmp_path / "x") for a in args])
+    assert result.returncode == 1
+    assert message in result.stderr and "Traceback" not in result.stderr
