@@ -1,0 +1,275 @@
+"""The station's telemetry model: what the window shows, without Qt (views observe it).
+
+It keeps ring buffers of the time series of the paper's Fig. 6–8, on the drone's timestamps:
+
+* ``v_est`` estimated velocity v̂ in H (Estimate.v, eq. 5), ``v_gt`` ground truth in H
+  (simulation only), ``v_cmd`` the operator's command v*_des in H (Command.v_des, eq. 6–8);
+* ``v_obs`` the obstacle-avoidance velocity in H (Obstacle.v_obs, §3.1);
+* ``yaw_rate`` columns (commanded ψ̇ of eq. 10, gyro-measured) [rad/s] (YawRate);
+
+and the newest of everything else: estimate (roll/pitch for the obstacle projection), obstacle
+points, drone status, haptic state, depth and colour frames, link statistics, and a log of
+operator-visible messages (errors never become tracebacks).
+
+Time: the drone's clock ``t`` orders and places the samples; the station's monotonic clock
+``now_s`` (passed in explicitly) only decides staleness (no telemetry or no frame for a while).
+Commands are the station's own messages, stamped on the station's clock: they are placed at
+the newest drone time seen so far (so they line up with the response, late by at most one
+telemetry period plus the link latency).
+
+Thread safety: none. The model lives on the GUI thread; other threads hand data over through
+:class:`station.telemetry_inbox.TelemetryInbox`.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Protocol
+
+from drone_link.messages import (
+    ColorImage,
+    Command,
+    DepthImage,
+    DroneStatus,
+    Estimate,
+    GroundTruth,
+    HapticState,
+    Imu,
+    Message,
+    Obstacle,
+    YawRate,
+)
+from station.ring_series import RingSeries
+
+
+class LinkHealth(Protocol):
+    """What the model reads of a link snapshot (:class:`station.link_client.LinkStats`)."""
+
+    link_lost: bool
+    age_s: float
+    latency_p50_s: float
+    latency_p99_s: float
+    rates_hz: Mapping[str, float]
+
+
+class LinkState(StrEnum):
+    """The link as the operator sees it."""
+
+    WAITING = "waiting"
+    """Nothing received yet."""
+    CONNECTED = "connected"
+    LOST = "lost"
+
+
+class Level(StrEnum):
+    """Severity of a log entry."""
+
+    INFO = "info"
+    WARNING = "warning"
+    ERROR = "error"
+
+
+@dataclass(frozen=True)
+class LogEntry:
+    """One operator-visible message; ``t_s`` on the station's monotonic clock (of its latest
+    repetition), ``count`` how many times it was reported in a row."""
+
+    t_s: float
+    level: Level
+    text: str
+    count: int = 1
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Capacities and timeouts of :class:`TelemetryModel`.
+
+    capacity      : samples per series (8192 ≈ 80 s at 100 Hz).
+    lost_after_s  : no telemetry for this long on the station clock → link lost [s].
+    stale_after_s : no depth frame for this long → the camera view is stale [s].
+    rate_window_s : window of the per-series message rates [s] (drone clock).
+    log_size      : log entries kept.
+    """
+
+    capacity: int = 8192
+    lost_after_s: float = 0.5
+    stale_after_s: float = 0.5
+    rate_window_s: float = 2.0
+    log_size: int = 200
+
+
+def _not_shown(message: Message) -> None:
+    """Accepted (it proves the link alive) but not displayed: Imu, whose gyro z YawRate carries."""
+
+
+class TelemetryModel:
+    """Ring buffers and newest values of the station (see the module docstring)."""
+
+    def __init__(self, config: ModelConfig | None = None) -> None:
+        self.config = cfg = config or ModelConfig()
+        self.v_est = RingSeries(cfg.capacity, 3)
+        self.v_gt = RingSeries(cfg.capacity, 3)
+        self.v_cmd = RingSeries(cfg.capacity, 3)
+        self.v_obs = RingSeries(cfg.capacity, 3)
+        self.yaw_rate = RingSeries(cfg.capacity, 2)
+        self.depth_times = RingSeries(256, 1)
+        """Drone timestamps of the depth frames received (for their rate)."""
+        self.log: collections.deque[LogEntry] = collections.deque(maxlen=cfg.log_size)
+        self._handlers: dict[type, Callable[[Message], None]] = {
+            Estimate: self._on_estimate,
+            GroundTruth: self._on_ground_truth,
+            Command: self._on_command,
+            Obstacle: self._on_obstacle,
+            YawRate: self._on_yaw_rate,
+            DroneStatus: self._on_status,
+            HapticState: self._on_haptic,
+            Imu: _not_shown,
+        }
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (new session or training reset); the log is kept."""
+        for series in (
+            self.v_est,
+            self.v_gt,
+            self.v_cmd,
+            self.v_obs,
+            self.yaw_rate,
+            self.depth_times,
+        ):
+            series.clear()
+        self.estimate: Estimate | None = None
+        self.obstacle: Obstacle | None = None
+        self.status: DroneStatus | None = None
+        self.haptic: HapticState | None = None
+        self.depth: DepthImage | None = None
+        self.color: ColorImage | None = None
+        self.link: LinkHealth | None = None
+        self.force_enabled = False
+        self.drone_time = -math.inf
+        """Newest drone timestamp seen [s] (−inf before the first message)."""
+        self.last_rx_s = -math.inf
+        """Station time of the newest drone message [s]."""
+        self.depth_rx_s = -math.inf
+        """Station time of the newest depth frame [s]."""
+        self.revision = 0
+        """Increases whenever anything changes (views skip redraws when it did not)."""
+        self.frame_revision = 0
+        """Increases with every new depth or colour frame."""
+
+    # --- input (GUI thread) ----------------------------------------------------------------
+    def ingest(self, message: Message, now_s: float) -> None:
+        """One small message; ``now_s`` is the station's monotonic time of its arrival [s]."""
+        handler = self._handlers.get(type(message))
+        if handler is None:
+            self.report(Level.WARNING, f"ignored message of type {type(message).__name__}", now_s)
+            return
+        if not isinstance(message, Command | HapticState):
+            if message.t > self.drone_time:
+                self.drone_time = message.t
+            self.last_rx_s = now_s
+        handler(message)
+        self.revision += 1
+
+    def ingest_frame(self, frame: DepthImage | ColorImage, now_s: float) -> None:
+        """The newest depth or colour frame (older frames are simply replaced)."""
+        if isinstance(frame, DepthImage):
+            self.depth = frame
+            self.depth_rx_s = now_s
+            self.depth_times.append(frame.t, (0.0,))
+        else:
+            self.color = frame
+        if frame.t > self.drone_time:
+            self.drone_time = frame.t
+        self.last_rx_s = now_s
+        self.frame_revision += 1
+        self.revision += 1
+
+    def count_depth_frames(self, times: list[float]) -> None:
+        """Count depth frames (drone timestamps [s]) that arrived but were never shown, so the
+        frame rate is the camera's, not the display's."""
+        for t in times:
+            self.depth_times.append(t, (0.0,))
+
+    def set_link(self, stats: LinkHealth) -> None:
+        """The newest link statistics (rates, latency, lost flag)."""
+        self.link = stats
+        self.revision += 1
+
+    def set_force_enabled(self, on: bool) -> None:
+        """Whether the haptic loop renders forces (the device's force enable)."""
+        self.force_enabled = bool(on)
+        self.revision += 1
+
+    def report(self, level: Level, text: str, now_s: float) -> None:
+        """Add an operator-visible message to the log (a repeat of the last one is counted)."""
+        level = Level(level)
+        last = self.log[-1] if self.log else None
+        if last is not None and last.level is level and last.text == text:
+            self.log[-1] = LogEntry(now_s, level, text, last.count + 1)
+        else:
+            self.log.append(LogEntry(now_s, level, text))
+        self.revision += 1
+
+    # --- derived state ---------------------------------------------------------------------
+    def link_state(self, now_s: float) -> LinkState:
+        """Lost when the link says so or nothing arrived for ``lost_after_s``."""
+        if self.last_rx_s == -math.inf and self.link is None:
+            return LinkState.WAITING
+        silent = now_s - self.last_rx_s > self.config.lost_after_s
+        if silent or (self.link is not None and self.link.link_lost):
+            return LinkState.LOST
+        return LinkState.CONNECTED
+
+    def frame_stale(self, now_s: float) -> bool:
+        """True when no depth frame arrived for ``stale_after_s`` (or none yet)."""
+        return now_s - self.depth_rx_s > self.config.stale_after_s
+
+    def frame_age_s(self) -> float:
+        """Age of the newest depth frame on the drone's clock [s]: newest drone time − frame
+        time (NaN without a frame)."""
+        if self.depth is None:
+            return math.nan
+        return self.drone_time - self.depth.t
+
+    def rates_hz(self) -> dict[str, float]:
+        """Rates [Hz] of the depth frames and the plotted messages over ``rate_window_s`` of
+        drone time."""
+        w = self.config.rate_window_s
+        return {
+            DepthImage.TOPIC: self.depth_times.rate_hz(w),
+            Estimate.TOPIC: self.v_est.rate_hz(w),
+            GroundTruth.TOPIC: self.v_gt.rate_hz(w),
+            Obstacle.TOPIC: self.v_obs.rate_hz(w),
+            YawRate.TOPIC: self.yaw_rate.rate_hz(w),
+            Command.TOPIC: self.v_cmd.rate_hz(w),
+        }
+
+    # --- handlers --------------------------------------------------------------------------
+    def _on_estimate(self, m: Estimate) -> None:
+        self.estimate = m
+        self.v_est.append(m.t, m.v)
+
+    def _on_ground_truth(self, m: GroundTruth) -> None:
+        self.v_gt.append(m.t, m.v)
+
+    def _on_command(self, m: Command) -> None:
+        t = self.drone_time if self.drone_time > -math.inf else m.t
+        self.v_cmd.append(t, m.v_des)
+
+    def _on_obstacle(self, m: Obstacle) -> None:
+        self.obstacle = m
+        self.v_obs.append(m.t, m.v_obs)
+
+    def _on_yaw_rate(self, m: YawRate) -> None:
+        self.yaw_rate.append(m.t, (m.commanded, m.measured))
+
+    def _on_status(self, m: DroneStatus) -> None:
+        self.status = m
+
+    def _on_haptic(self, m: HapticState) -> None:
+        self.haptic = m

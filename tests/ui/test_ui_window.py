@@ -1,0 +1,149 @@
+"""The main window builds offscreen and its panels show what the stream says."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drone_link.messages import DepthImage, DroneStatus, Estimate, FlightMode, Health, Obstacle
+from station.camera_projection import project_points_H
+from station.depth_colormap import depth_index_table
+from ui.camera_view import depth_palette
+
+pytestmark = pytest.mark.gui
+
+
+def test_window_builds_and_waits_for_the_drone(make_window) -> None:
+    window = make_window()
+    assert window.isVisible()
+    assert "operator station" in window.windowTitle()
+    assert window.banner.isVisible() and window.banner.text() == "WAITING FOR THE DRONE"
+    assert window.camera.age_label.text() == "no frame yet"
+    assert window.camera.stale_badge.isVisible()
+    assert window.training is None
+    # The camera view is the largest panel.
+    assert window.camera.width() > window.plots.width() > 0
+
+
+def test_panels_follow_the_stream(make_window, feed, synthetic_items, clock) -> None:
+    window = make_window()
+    feed(window, synthetic_items)
+    model = window.bridge.model
+    assert not window.banner.isVisible()
+    assert "CONNECTED" in window.status.link_label.text()
+    assert "flying" in window.status.mode_label.text()
+    assert "est 100  truth 100  obs 30  yaw 100  cmd 100 Hz" in window.status.rates_label.text()
+    assert window.haptic.deadman_label.text() == "DEAD-MAN held"
+    assert window.haptic.position_label.text().startswith("p_D [mm]:")
+
+    # Camera: the newest depth frame through the 65536-entry table of the palette.
+    depth = model.depth
+    assert depth is not None and depth.t == 3.0
+    table = depth_palette()[depth_index_table(800.0, 3500.0)]
+    np.testing.assert_array_equal(window.camera.image.buffer, table[depth.depth_mm])
+    assert window.camera.age_label.text() == "age 0 ms"
+    assert not window.camera.stale_badge.isVisible()
+
+    # Obstacle minima drawn where the projection puts them (pixel centres at +0.5).
+    obstacle, estimate = model.obstacle, model.estimate
+    uv, visible = project_points_H(
+        np.asarray(obstacle.points), estimate.roll, estimate.pitch, window.camera.geometry
+    )
+    x, y = window.camera.minima.getData()
+    np.testing.assert_allclose(np.column_stack([x, y]), uv[visible] + 0.5)
+
+    # Plots: each curve holds the last window of its series, the x range ends at drone time.
+    t_est, v_est = model.v_est.since(3.0 - window.plots.window_s)
+    curve, name, column = window.plots.curves[0][0]
+    assert (name, column) == ("v_est", 0)
+    t_curve, y_curve = curve.getData()
+    np.testing.assert_array_equal(t_curve, t_est)
+    np.testing.assert_array_equal(y_curve, v_est[:, 0])
+    x_range = window.plots.plots[0].vb.viewRange()[0]
+    assert x_range == pytest.approx([3.0 - window.plots.window_s, 3.0])
+
+
+def test_colour_toggle_shows_the_colour_frame(make_window, feed, synthetic_items, qtbot) -> None:
+    window = make_window()
+    feed(window, synthetic_items)
+    window.camera.colour_toggle.setChecked(True)
+    window.bridge.tick()
+    np.testing.assert_array_equal(window.camera.image.buffer, window.bridge.model.color.rgb)
+
+
+def test_link_lost_and_stale_frame_show_at_a_glance(
+    make_window, feed, synthetic_items, clock
+) -> None:
+    window = make_window()
+    feed(window, synthetic_items)
+    assert not window.banner.isVisible()
+    clock.now += 1.2  # the stream stops: nothing arrives for 1.2 s of station time
+    window.bridge.tick()
+    assert window.banner.isVisible()
+    assert window.banner.text() == "LINK LOST — no telemetry for 1.2 s"
+    assert "#c62828" in window.banner.styleSheet()  # red
+    assert "LOST" in window.status.link_label.text()
+    assert "(last known)" in window.status.mode_label.text()
+    assert window.status.rates_label.text() == "–"
+    assert "link lost" in window.status_link.text()
+    assert window.camera.stale_badge.isVisible()
+    assert "STALE" in window.status_frame.text()
+    # Telemetry again: the banner goes.
+    feed(window, [Estimate(t=3.5)])
+    assert not window.banner.isVisible()
+
+
+def test_degraded_estimator_and_refused_request_are_visible(make_window, feed) -> None:
+    window = make_window()
+    status = DroneStatus(
+        t=1.0,
+        mode=FlightMode.LANDED,
+        health=Health.DEGRADED,
+        collisions=2,
+        detail="take-off refused",
+    )
+    feed(window, [status])
+    assert "degraded" in window.status.health_label.text()
+    assert "#ef6c00" in window.status.health_label.text()
+    assert window.status.collisions_label.text() == "2"
+    assert window.status.detail_label.text() == "take-off refused"
+
+
+def test_minima_without_geometry_are_counted_not_drawn(make_window, feed) -> None:
+    window = make_window()
+    window.camera.geometry = None
+    items = [
+        Estimate(t=1.0),
+        Obstacle(t=1.0, points=((1.0, 0.5, 0.2), (0.9, 0.4, 0.1))),
+        DepthImage(t=1.0, depth_mm=np.full((120, 160), 1500, np.uint16)),
+    ]
+    feed(window, items)
+    assert window.camera.minima_label.text() == "2 minima (no camera geometry)"
+    assert len(window.camera.minima.getData()[0]) == 0
+
+
+def test_minima_are_not_drawn_on_a_frame_of_another_size(make_window, feed) -> None:
+    window = make_window()  # geometry 160×120
+    items = [
+        Estimate(t=1.0),
+        Obstacle(t=1.0, points=((1.0, 0.5, 0.2),)),
+        DepthImage(t=1.0, depth_mm=np.full((240, 320), 1500, np.uint16)),
+    ]
+    feed(window, items)
+    assert window.camera.minima_label.text() == "1 minima (geometry is 160×120)"
+    assert len(window.camera.minima.getData()[0]) == 0
+
+
+def test_non_finite_telemetry_does_not_break_the_display(
+    make_window, feed, synthetic_items
+) -> None:
+    window = make_window()
+    feed(window, synthetic_items)
+    y_before = window.plots.plots[0].vb.viewRange()[1]
+    nan, inf = float("nan"), float("inf")
+    feed(window, [Estimate(t=3.01, v=(nan, inf, -inf), roll=nan, pitch=nan)])
+    assert window.plots.plots[0].vb.viewRange()[1] == pytest.approx(y_before)
+    t_curve, _ = window.plots.curves[0][0][0].getData()
+    assert t_curve[-1] == pytest.approx(3.01)
+    feed(window, [Obstacle(t=3.02, points=((1.0, 0.2, 0.1),))])  # projected with NaN roll/pitch
+    assert len(window.camera.minima.getData()[0]) == 0

@@ -1,0 +1,64 @@
+"""Flight controls: arm, take off, land, emergency stop and settings, as window-wide actions.
+
+Each control is a ``QAction`` with a keyboard shortcut (:data:`SHORTCUTS`) that the main window
+adds to itself, so the keys work wherever the focus is; the buttons trigger the same actions
+and never take the focus (Space would otherwise "click" a focused button). The emergency stop
+has two keys, Space and Escape, and the largest, red button.
+"""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import QGridLayout, QLabel, QPushButton, QSizePolicy, QVBoxLayout, QWidget
+
+SHORTCUTS: dict[str, tuple[str, ...]] = {
+    "arm": ("Ctrl+A",),
+    "take_off": ("Ctrl+T",),
+    "land": ("Ctrl+L",),
+    "emergency_stop": ("Space", "Esc"),
+    "settings": ("Ctrl+,",),
+}
+"""Action name → key sequences (the first is shown on the button)."""
+
+LABELS = {
+    "arm": "Arm",
+    "take_off": "Take off",
+    "land": "Land",
+    "emergency_stop": "EMERGENCY STOP",
+    "settings": "Settings…",
+}
+
+
+class FlightControls(QWidget):
+    """Buttons bound to :attr:`actions` (name → QAction); connect ``triggered`` of each."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.actions: dict[str, QAction] = {}
+        self.buttons: dict[str, QPushButton] = {}
+        for name, keys in SHORTCUTS.items():
+            action = QAction(LABELS[name], self)
+            action.setShortcuts([QKeySequence(k) for k in keys])
+            action.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
+            self.actions[name] = action
+            button = QPushButton(f"{LABELS[name]}\n({' / '.join(keys)})")
+            button.setFocusPolicy(Qt.FocusPolicy.NoFocus)
+            button.clicked.connect(action.trigger)
+            button.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
+            self.buttons[name] = button
+        self.buttons["emergency_stop"].setStyleSheet(
+            "QPushButton { background:#c62828; color:white; font-weight:bold; font-size:15px;"
+            " border-radius:4px; padding:6px } QPushButton:pressed { background:#8e0000 }"
+        )
+        grid = QGridLayout()
+        grid.addWidget(self.buttons["arm"], 0, 0)
+        grid.addWidget(self.buttons["take_off"], 0, 1)
+        grid.addWidget(self.buttons["land"], 1, 0)
+        grid.addWidget(self.buttons["settings"], 1, 1)
+        grid.addWidget(self.buttons["emergency_stop"], 2, 0, 1, 2)
+        grid.setRowStretch(2, 2)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        layout.addWidget(QLabel("<b>Flight</b>"))
+        layout.addLayout(grid, 1)

@@ -1,0 +1,270 @@
+"""The operator station's main window.
+
+Layout: a LINK LOST banner across the top (red, only while the link is lost; amber while
+waiting for the first message), the camera view (large, left) beside the live plots (right),
+and along the bottom the haptic panel, the training pad (training only), the link and vehicle
+panel with the log, and the flight controls; the status bar (always visible) repeats the
+link state, flight mode, frame age and latency.
+
+Data comes in through one :class:`ui.bridge.StationBridge` (the views redraw on its
+``refreshed`` signal, 30 Hz); operator actions go out through a
+:class:`station.operator_actions.StationActions`. An exception raised by an action becomes a
+line in the log, never a traceback or a frozen window.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QAction, QCloseEvent, QKeyEvent, QKeySequence
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QMainWindow, QSplitter, QVBoxLayout, QWidget
+
+from station.camera_projection import CameraGeometry
+from station.operator_actions import StationActions
+from station.settings import Settings, save_settings
+from station.telemetry_model import Level, LinkState
+from ui.bridge import StationBridge
+from ui.camera_view import CameraView
+from ui.controls import FlightControls
+from ui.haptic_panel import HapticPanel
+from ui.live_label import live_label
+from ui.plots import LivePlots
+from ui.settings_dialog import SettingsDialog
+from ui.status_panel import LINK_COLOURS, StatusPanel, format_ms
+from ui.training_pad import TrainingPanel
+
+BANNER_STYLE = "background:{colour}; color:white; font-size:22px; font-weight:bold; padding:6px"
+
+
+class StationWindow(QMainWindow):
+    """The station window (see the module docstring).
+
+    Parameters
+    ----------
+    bridge : the data hand-off; the window starts its timer when shown.
+    actions : where operator actions go.
+    settings : current settings (the dialog edits them).
+    geometry : camera intrinsics/extrinsics for drawing the obstacle minima (None: not drawn).
+    training : show the training pad, arena choice and reset.
+    arenas : arena names offered for training.
+    scenarios : scenario names offered for training (none: no scenario box).
+    settings_file : where accepted settings are saved (None: :func:`settings_path`).
+    start_on_show : start the bridge's refresh timer when the window is first shown (tests
+        turn it off and call ``bridge.tick()`` themselves).
+    """
+
+    def __init__(
+        self,
+        bridge: StationBridge,
+        actions: StationActions,
+        settings: Settings,
+        *,
+        geometry: CameraGeometry | None = None,
+        training: bool = False,
+        arenas: Sequence[str] = (),
+        scenarios: Sequence[str] = (),
+        settings_file: Path | None = None,
+        start_on_show: bool = True,
+    ) -> None:
+        super().__init__()
+        self.start_on_show = start_on_show
+        self.bridge = bridge
+        self.actions_sink = actions
+        self.settings = settings
+        self.settings_file = settings_file
+        self.settings_dialog: SettingsDialog | None = None
+        self.setWindowTitle("hapteleop — operator station" + (" (training)" if training else ""))
+
+        self.banner = QLabel("")
+        self.banner.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.banner.setVisible(False)
+        self.camera = CameraView(geometry, (settings.depth_min_m, settings.depth_max_m))
+        self.plots = LivePlots(settings.plot_window_s)
+        self.haptic = HapticPanel(settings.deadman_button)
+        self.status = StatusPanel()
+        self.controls = FlightControls()
+        self.training = TrainingPanel(arenas, settings.arena, scenarios) if training else None
+
+        splitter = QSplitter(Qt.Orientation.Horizontal)
+        splitter.addWidget(self.camera)
+        splitter.addWidget(self.plots)
+        splitter.setStretchFactor(0, 3)
+        splitter.setStretchFactor(1, 2)
+        bottom = QHBoxLayout()
+        bottom.addWidget(self.haptic, 2)
+        if self.training is not None:
+            bottom.addWidget(self.training, 2)
+        bottom.addWidget(self.status, 3)
+        bottom.addWidget(self.controls, 2)
+        bottom_widget = QWidget()
+        bottom_widget.setLayout(bottom)
+        bottom_widget.setFixedHeight(290)
+        central = QWidget()
+        layout = QVBoxLayout(central)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.addWidget(self.banner)
+        layout.addWidget(splitter, 1)
+        layout.addWidget(bottom_widget)
+        self.setCentralWidget(central)
+
+        self.status_link = live_label("<b>link connected</b>")
+        self.status_mode = live_label("mode taking_off")
+        self.status_frame = live_label("frame age 99999 ms STALE")
+        self.status_latency = live_label("latency 9999.9 ms")
+        for label in (self.status_link, self.status_mode, self.status_frame, self.status_latency):
+            self.statusBar().addPermanentWidget(label)
+        self._shown: dict[QLabel, str] = {}
+
+        self._connect_actions()
+        self.bridge.refreshed.connect(self.refresh)
+        self.resize(1600, 1000)
+        self.refresh()
+
+    # --- wiring ----------------------------------------------------------------------------
+    def _connect_actions(self) -> None:
+        a = self.actions_sink
+        handlers: dict[str, Callable[[], None]] = {
+            "arm": lambda: self.invoke("arm", a.arm),
+            "take_off": lambda: self.invoke("take off", a.take_off),
+            "land": lambda: self.invoke("land", a.land),
+            "emergency_stop": lambda: self.invoke("EMERGENCY STOP", a.emergency_stop),
+            "settings": self.open_settings,
+        }
+        for name, action in self.controls.actions.items():
+            action.triggered.connect(handlers[name])
+            self.addAction(action)
+        toggle = QAction("Toggle colour image", self)
+        toggle.setShortcut(QKeySequence("C"))
+        toggle.triggered.connect(self.camera.colour_toggle.toggle)
+        self.addAction(toggle)
+        if self.training is not None:
+            self.training.pad.hand_target_changed.connect(
+                lambda p: self.invoke("hand target", lambda: a.set_hand_target(p), quiet=True)
+            )
+            self.training.reset_requested.connect(self.reset_training)
+            reset = QAction("Reset training", self)
+            reset.setShortcut(QKeySequence("Ctrl+R"))
+            reset.triggered.connect(self.training.request_reset)
+            self.addAction(reset)
+
+    def invoke(self, what: str, call: Callable[[], None], quiet: bool = False) -> bool:
+        """Run an operator action; an exception becomes an error line in the log."""
+        model, now = self.bridge.model, self.bridge.now()
+        try:
+            call()
+        except Exception as exc:  # the window reports every failure instead of crashing
+            model.report(Level.ERROR, f"{what} failed: {exc}", now)
+            self.refresh()
+            return False
+        if not quiet:
+            model.report(Level.INFO, f"{what} requested", now)
+            self.refresh()
+        return True
+
+    def reset_training(self, arena: str, scenario: str = "") -> None:
+        """Restart the training flight in ``arena`` (with ``scenario``) and clear the display."""
+        what = f"reset training in {arena!r}" + (f", scenario {scenario!r}" if scenario else "")
+        if self.invoke(what, lambda: self.actions_sink.reset_training(arena, scenario)):
+            self.bridge.model.reset()
+            self.plots.clear()
+            self.refresh()
+
+    # --- settings --------------------------------------------------------------------------
+    def open_settings(self) -> SettingsDialog:
+        """Show the settings dialog; accepted settings are saved and applied.
+
+        The dialog is not modal: the flight controls and their shortcuts (the emergency stop)
+        stay usable in the main window while it is open.
+        """
+        dialog = SettingsDialog(self.settings, self)
+        dialog.setModal(False)
+        dialog.accepted.connect(lambda: self.apply_settings(dialog.result_settings()))
+        self.settings_dialog = dialog
+        dialog.show()
+        return dialog
+
+    def apply_settings(self, settings: Settings) -> None:
+        """Save ``settings`` to the config file, hand them to the actions, update the views."""
+        now = self.bridge.now()
+        try:
+            moved = save_settings(settings, self.settings_file)
+        except OSError as exc:
+            self.bridge.model.report(Level.ERROR, f"settings not saved: {exc}", now)
+        else:
+            if moved is not None:
+                self.bridge.model.report(
+                    Level.WARNING, f"the old settings file was corrupt; kept as {moved}", now
+                )
+        if self.invoke("apply settings", lambda: self.actions_sink.apply_settings(settings)):
+            self.settings = settings
+            self.camera.set_depth_range((settings.depth_min_m, settings.depth_max_m))
+            self.plots.set_window(settings.plot_window_s)
+            self.haptic.deadman_button = settings.deadman_button
+
+    # --- display ---------------------------------------------------------------------------
+    def _set(self, label: QLabel, text: str) -> None:
+        if self._shown.get(label) != text:
+            self._shown[label] = text
+            label.setText(text)
+
+    def refresh(self) -> None:
+        """Redraw every panel from the model (the bridge calls this at 30 Hz)."""
+        model, now = self.bridge.model, self.bridge.now()
+        state = model.link_state(now)
+        self._show_banner(state, now - model.last_rx_s)
+        self.camera.refresh(model, now)
+        self.plots.refresh(model)
+        self.haptic.refresh(model)
+        if self.training is not None:
+            self.training.refresh(model)
+        self.status.refresh(model, now)
+        colour = LINK_COLOURS[state]
+        self._set(
+            self.status_link, f"<b><span style='color:{colour}'>link {state.value}</span></b>"
+        )
+        mode = model.status.mode.value if model.status is not None else "–"
+        self._set(self.status_mode, f"mode {mode}")
+        age = model.frame_age_s()
+        stale = " STALE" if model.frame_stale(now) and model.depth is not None else ""
+        frame = "no frame" if math.isnan(age) else f"frame age {age * 1e3:.0f} ms"
+        self._set(self.status_frame, frame + stale)
+        latency = format_ms(model.link.latency_p50_s) if model.link is not None else "–"
+        self._set(self.status_latency, f"latency {latency}")
+
+    def _show_banner(self, state: LinkState, silence_s: float) -> None:
+        if state is LinkState.CONNECTED:
+            self.banner.setVisible(False)
+            return
+        if state is LinkState.LOST:
+            silent = f" — no telemetry for {silence_s:.1f} s" if math.isfinite(silence_s) else ""
+            text = "LINK LOST" + silent
+        else:
+            text = "WAITING FOR THE DRONE"
+        self._set(self.banner, text)
+        style = BANNER_STYLE.format(colour=LINK_COLOURS[state])
+        if self.banner.styleSheet() != style:
+            self.banner.setStyleSheet(style)
+        self.banner.setVisible(True)
+
+    # --- events ----------------------------------------------------------------------------
+    def showEvent(self, event) -> None:
+        super().showEvent(event)
+        if self.start_on_show and not self.bridge.running:
+            self.bridge.start()
+
+    def closeEvent(self, event: QCloseEvent) -> None:
+        self.bridge.stop()
+        super().closeEvent(event)
+
+    def keyPressEvent(self, event: QKeyEvent) -> None:
+        pad = self.training.pad if self.training is not None else None
+        if pad is None or event.isAutoRepeat() or not pad.press_key(Qt.Key(event.key())):
+            super().keyPressEvent(event)
+
+    def keyReleaseEvent(self, event: QKeyEvent) -> None:
+        pad = self.training.pad if self.training is not None else None
+        if pad is None or event.isAutoRepeat() or not pad.release_key(Qt.Key(event.key())):
+            super().keyReleaseEvent(event)

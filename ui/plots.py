@@ -1,0 +1,155 @@
+"""Live plots in the manner of the paper's Fig. 6–8, on the drone's timestamps.
+
+Rows, sharing one scrolling time axis (the last ``window_s`` seconds of drone time):
+
+* v_x, v_y, v_z in H [m/s]: estimate (blue), ground truth (red, simulation only) and the
+  operator's command v*_des (green), as Fig. 6;
+* v_obs per axis [m/s], as Fig. 7;
+* yaw rate [rad/s]: commanded (green) and gyro-measured (blue), as Fig. 8.
+
+:meth:`LivePlots.refresh` is called at the bridge's rate (30 Hz) whatever the message rates;
+it hands ``setData`` the windowed views of the ring buffers (no copies; the window is the
+clipping), peak-decimates to about two samples per pixel with a fixed factor (pyqtgraph's
+view-dependent clipping and auto-downsampling would redo the work on every range change), and
+sets both ranges itself, once per plot, so a refresh costs one repaint and no cascade of
+linked-view signals. The y range follows the data with
+hysteresis (:func:`y_range`) so the y axes, whose tick labels are costly to lay out, stay
+still most of the time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QGraphicsItem, QWidget
+
+from station.telemetry_model import TelemetryModel
+
+# One-pixel pens: wider pens cost several times more to rasterise in Qt.
+ESTIMATE_PEN = pg.mkPen("#1f77b4")
+TRUTH_PEN = pg.mkPen("#d62728")
+COMMAND_PEN = pg.mkPen("#2ca02c")
+AXIS_PENS = (pg.mkPen("#ff7f0e"), pg.mkPen("#9467bd"), pg.mkPen("#17becf"))
+
+MIN_HALF_SPAN = 0.05
+"""Smallest half-height of a plot's y range [m/s or rad/s]: noise alone does not fill it."""
+SERIES = ("v_est", "v_gt", "v_cmd", "v_obs", "yaw_rate")
+"""The :class:`TelemetryModel` ring buffers plotted."""
+HEADROOM = 1.25
+"""A new y range is this many times the data's half-span around its middle."""
+SHRINK_AFTER = 4.0
+"""The y range shrinks once it is wider than this many data half-spans."""
+
+
+def y_range(
+    current: tuple[float, float] | None, lo: float, hi: float, min_half: float = MIN_HALF_SPAN
+) -> tuple[float, float]:
+    """The y range to show data spanning ``[lo, hi]``: ``current`` while it still holds the
+    data and is at most :data:`SHRINK_AFTER` half-spans wide, else a new range centred on the
+    data, :data:`HEADROOM` half-spans (at least ``min_half``) each side."""
+    half = max(0.5 * (hi - lo), min_half)
+    if current is not None:
+        a, b = current
+        if a <= lo and hi <= b and b - a <= 2.0 * SHRINK_AFTER * half:
+            return current
+    mid = 0.5 * (lo + hi)
+    return (mid - HEADROOM * half, mid + HEADROOM * half)
+
+
+class LivePlots(pg.GraphicsLayoutWidget):
+    """Five stacked plots; see the module docstring."""
+
+    def __init__(self, window_s: float = 20.0, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setBackground("w")
+        self.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # arrows fly the pad, not scroll the view
+        self.window_s = window_s
+        self._shown_revision = -1
+        self.plots: list[pg.PlotItem] = []
+        self._y_ranges: list[tuple[float, float] | None] = []
+        self.curves: list[list[tuple[pg.PlotDataItem, str, int]]] = []
+        """Per plot: (curve, series attribute of the model, column) of each curve."""
+        for axis, name in enumerate(("x", "y", "z")):
+            plot = self._add_plot(f"v_{name} H [m/s]", legend=axis == 0)
+            self._add_curve(plot, "v_est", axis, ESTIMATE_PEN, "estimate")
+            self._add_curve(plot, "v_gt", axis, TRUTH_PEN, "ground truth")
+            self._add_curve(plot, "v_cmd", axis, COMMAND_PEN, "command v*_des")
+        plot = self._add_plot("v_obs H [m/s]", legend=True)
+        for axis, name in enumerate(("x", "y", "z")):
+            self._add_curve(plot, "v_obs", axis, AXIS_PENS[axis], f"v_obs,{name}")
+        plot = self._add_plot("yaw rate [rad/s]", legend=True)
+        self._add_curve(plot, "yaw_rate", 0, COMMAND_PEN, "commanded")
+        self._add_curve(plot, "yaw_rate", 1, ESTIMATE_PEN, "gyro")
+        self.plots[-1].setLabel("bottom", "drone time [s]")
+
+    def _add_plot(self, title: str, legend: bool) -> pg.PlotItem:
+        plot = self.addPlot(row=len(self.plots), col=0)
+        plot.setLabel("left", title)
+        for side in ("left", "bottom", "top", "right"):  # a prefix update re-renders HTML
+            plot.getAxis(side).enableAutoSIPrefix(False)
+        plot.showGrid(x=False, y=True, alpha=0.3)
+        plot.setMouseEnabled(x=False, y=False)
+        plot.disableAutoRange()  # ranges are set once per refresh: one repaint per tick
+        plot.setMenuEnabled(False)
+        plot.hideButtons()
+        plot.getAxis("left").setWidth(55)
+        if legend:
+            legend_item = plot.addLegend(
+                offset=(5, 1), labelTextSize="8pt", colCount=3, brush=pg.mkBrush(255, 255, 255, 200)
+            )
+            # Static items drawn from a pixmap cache: the curves under them change every tick.
+            legend_item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+        plot.getAxis("left").setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+        if self.plots:
+            self.plots[-1].hideAxis("bottom")
+        self.plots.append(plot)
+        self.curves.append([])
+        self._y_ranges.append(None)
+        return plot
+
+    def _add_curve(self, plot: pg.PlotItem, series: str, column: int, pen, name: str) -> None:
+        self.curves[self.plots.index(plot)].append((plot.plot(pen=pen, name=name), series, column))
+
+    def set_window(self, window_s: float) -> None:
+        """Width of the scrolling time window [s]."""
+        self.window_s = window_s
+        self._shown_revision = -1
+
+    def clear(self) -> None:
+        """Forget the y ranges (after a reset of the model)."""
+        self._y_ranges = [None] * len(self.plots)
+        self._shown_revision = -1
+
+    def refresh(self, model: TelemetryModel) -> None:
+        """Redraw from the model's ring buffers (skipped when nothing changed)."""
+        if model.revision == self._shown_revision:
+            return
+        self._shown_revision = model.revision
+        t_end = model.drone_time
+        if t_end == float("-inf"):
+            return
+        t_from = t_end - self.window_s
+        views: dict[str, tuple[np.ndarray, np.ndarray]] = {
+            name: getattr(model, name).since(t_from) for name in SERIES
+        }
+        max_samples = max(len(t) for t, _ in views.values())
+        for i, (plot, curves) in enumerate(zip(self.plots, self.curves, strict=True)):
+            lo, hi = math.inf, -math.inf
+            ds = max(1, math.ceil(max_samples / (2.0 * max(plot.vb.width(), 1.0))))
+            for curve, name, column in curves:
+                t, y = views[name]
+                values = y[:, column]
+                if curve.opts["downsample"] != ds:
+                    curve.setDownsampling(ds=ds, auto=False, method="peak")
+                curve.setData(t, values)
+                if len(values):
+                    lo = min(lo, float(np.fmin.reduce(values)))
+                    hi = max(hi, float(np.fmax.reduce(values)))
+            if math.isfinite(lo) and math.isfinite(hi):
+                self._y_ranges[i] = y_range(self._y_ranges[i], lo, hi)
+            y = self._y_ranges[i] if self._y_ranges[i] is not None else (-1.0, 1.0)
+            plot.vb.setRange(xRange=(t_from, t_end), yRange=y, padding=0.0)
+            plot.vb.updateMatrix()  # now, not in paint, where it would schedule a 2nd repaint

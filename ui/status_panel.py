@@ -1,0 +1,133 @@
+"""Link and vehicle panel: connected / lost, latency, message rates, flight mode, estimator
+health, collisions, and the log of operator-visible messages (errors, refused requests)."""
+
+from __future__ import annotations
+
+import math
+
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QFormLayout, QLabel, QListWidget, QVBoxLayout, QWidget
+
+from drone_link.messages import (
+    Command,
+    DepthImage,
+    Estimate,
+    FlightMode,
+    GroundTruth,
+    Health,
+    Obstacle,
+    YawRate,
+)
+from station.telemetry_model import Level, LinkState, TelemetryModel
+from ui.live_label import live_label
+
+LINK_COLOURS = {
+    LinkState.WAITING: "#f9a825",
+    LinkState.CONNECTED: "#2e7d32",
+    LinkState.LOST: "#c62828",
+}
+HEALTH_COLOURS = {Health.OK: "#2e7d32", Health.DEGRADED: "#ef6c00", Health.FAILED: "#c62828"}
+MODE_COLOURS = {FlightMode.EMERGENCY: "#c62828", FlightMode.FLYING: "#1565c0"}
+RATE_NAMES = {
+    DepthImage.TOPIC: "depth",
+    Estimate.TOPIC: "est",
+    GroundTruth.TOPIC: "truth",
+    Obstacle.TOPIC: "obs",
+    YawRate.TOPIC: "yaw",
+    Command.TOPIC: "cmd",
+}
+"""Short names of the topics in the rates line."""
+LEVEL_PREFIX = {Level.INFO: "", Level.WARNING: "warning: ", Level.ERROR: "ERROR: "}
+
+
+def badge(text: str, colour: str) -> str:
+    """Rich text of a coloured, bold word."""
+    return f"<b><span style='color:{colour}'>{text}</span></b>"
+
+
+def format_ms(seconds: float) -> str:
+    """``12.3 ms`` or ``–`` for NaN/inf."""
+    return f"{seconds * 1e3:.1f} ms" if math.isfinite(seconds) else "–"
+
+
+class StatusPanel(QWidget):
+    """See the module docstring; :meth:`refresh` at the bridge's rate."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.link_label = live_label("<b>CONNECTED</b> (9999.9 s silent)")
+        self.latency_label = live_label("p50 9999.9 ms, p99 9999.9 ms", "–")
+        self.rates_label = live_label(
+            "depth 100  est 1000  truth 1000  obs 100  yaw 1000  cmd 1000 Hz"
+        )
+        self.mode_label = QLabel("–")
+        self.health_label = QLabel("–")
+        self.collisions_label = QLabel("–")
+        self.detail_label = QLabel("")
+        self.detail_label.setWordWrap(True)
+        self.log_list = QListWidget()
+        self.log_list.setMinimumHeight(60)
+        self.log_list.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # keys stay with the window
+        form = QFormLayout()
+        form.addRow("Link", self.link_label)
+        form.addRow("Latency", self.latency_label)
+        form.addRow("Rates", self.rates_label)
+        form.addRow("Mode", self.mode_label)
+        form.addRow("Estimator", self.health_label)
+        form.addRow("Collisions", self.collisions_label)
+        form.addRow("Detail", self.detail_label)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        layout.addWidget(QLabel("<b>Link and vehicle</b>"))
+        layout.addLayout(form)
+        layout.addWidget(self.log_list, 1)
+        self._texts: dict[QLabel, str] = {}
+        self._log_key: tuple[int, float] = (0, -math.inf)
+
+    def _set(self, label: QLabel, text: str) -> None:
+        if self._texts.get(label) != text:
+            self._texts[label] = text
+            label.setText(text)
+
+    def refresh(self, model: TelemetryModel, now_s: float) -> None:
+        """Show the link and vehicle state and new log entries."""
+        state = model.link_state(now_s)
+        silence = now_s - model.last_rx_s
+        age = (
+            f" ({silence:.1f} s silent)"
+            if state is LinkState.LOST and math.isfinite(silence)
+            else ""
+        )
+        self._set(self.link_label, badge(state.value.upper(), LINK_COLOURS[state]) + age)
+        link = model.link
+        if link is not None:
+            self._set(
+                self.latency_label,
+                f"p50 {format_ms(link.latency_p50_s)}, p99 {format_ms(link.latency_p99_s)}",
+            )
+        rates = model.rates_hz()
+        text = "  ".join(f"{RATE_NAMES[topic]} {hz:.0f}" for topic, hz in rates.items())
+        # On the drone's clock the rates freeze when data stops: do not show them then.
+        self._set(self.rates_label, "–" if state is LinkState.LOST else text + " Hz")
+        status = model.status
+        if status is not None:
+            stale = " <i>(last known)</i>" if state is LinkState.LOST else ""
+            mode_colour = MODE_COLOURS.get(status.mode, "#222")
+            self._set(self.mode_label, badge(status.mode.value, mode_colour) + stale)
+            health_colour = HEALTH_COLOURS[status.health]
+            self._set(self.health_label, badge(status.health.value, health_colour) + stale)
+            self._set(self.collisions_label, str(status.collisions))
+            self._set(self.detail_label, status.detail)
+        self._refresh_log(model)
+
+    def _refresh_log(self, model: TelemetryModel) -> None:
+        last = model.log[-1] if model.log else None
+        key = (len(model.log), last.t_s if last is not None else -math.inf)
+        if key == self._log_key:
+            return
+        self._log_key = key
+        self.log_list.clear()
+        for entry in model.log:
+            repeat = f" (×{entry.count})" if entry.count > 1 else ""
+            self.log_list.addItem(f"{LEVEL_PREFIX[entry.level]}{entry.text}{repeat}")
+        self.log_list.scrollToBottom()
