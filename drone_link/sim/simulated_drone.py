@@ -97,6 +97,30 @@ def lateral_clearance(arena: Arena, p_W: np.ndarray) -> float:
     return d
 
 
+def push_out(arena: Arena, state: VehicleState, radius_m: float) -> VehicleState:
+    """The vehicle's body sphere (``radius_m``) moved out of a wall, the ceiling or a box along
+    the surface normal, with the velocity into the surface removed: contact, no pass-through."""
+    p = np.array(state.p_W, dtype=float)
+    h = 1e-4
+    normal = np.array(
+        [
+            lateral_clearance(arena, p + h * e) - lateral_clearance(arena, p - h * e)
+            for e in np.eye(3)
+        ]
+    )
+    norm = float(np.linalg.norm(normal))
+    if norm == 0.0:
+        return state
+    normal /= norm
+    x = np.array(state.x)
+    x[0:3] = p + (radius_m - lateral_clearance(arena, p)) * normal
+    v = x[3:6]
+    inward = float(v @ normal)
+    if inward < 0.0:
+        x[3:6] = v - inward * normal
+    return VehicleState.from_vector(x, state.a_W)
+
+
 class SimulatedDrone:
     """The drone side in simulation. Drive it with :meth:`set_command`, :meth:`request` and
     :meth:`advance_to`; it reports through the sink given to :meth:`advance_to`."""
@@ -243,6 +267,8 @@ class SimulatedDrone:
         self.min_clearance_m = min(self.min_clearance_m, clearance)
         self._in_contact = clearance <= 0.0
         self._contact_latched |= self._in_contact
+        if clearance < 0.0:
+            self.state = push_out(self.arena, self.state, self.params.body_radius_m)
 
     def _telemetry(self, sink: Sink, imu: Imu) -> None:
         t = self.t

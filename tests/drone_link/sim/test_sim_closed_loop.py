@@ -6,7 +6,17 @@ import numpy as np
 import pytest
 
 from drone_link.control.flight_modes import FlightEvent
-from drone_link.messages import ColorImage, DepthImage, Estimate, GroundTruth, Imu, Obstacle
+from drone_link.messages import (
+    ColorImage,
+    Command,
+    DepthImage,
+    DroneStatus,
+    Estimate,
+    FlightMode,
+    GroundTruth,
+    Imu,
+    Obstacle,
+)
 from drone_link.sim.flight_runner import run_scenario
 from drone_link.sim.scenarios import get_scenario
 from drone_link.sim.simulated_drone import SimConfig, SimulatedDrone, VelocitySource
@@ -69,3 +79,37 @@ def test_the_estimator_only_ever_receives_sensor_messages() -> None:
     drone.advance_to(0.2, lambda _: None)
     assert set(seen) == {Imu, DepthImage, ColorImage}
     assert isinstance(estimator.estimate(0.2), Estimate)
+
+
+def test_a_collision_is_counted_and_never_passed_through() -> None:
+    """Without avoidance, 0.8 m/s straight at the box: contact is detected, the vehicle stops
+    at the box surface (never inside it) and the flight-mode machine reports it."""
+    scenario = get_scenario("box_approach")
+    config = SimConfig(velocity_source=VelocitySource.ORACLE, avoidance_enabled=False)
+    drone = SimulatedDrone(
+        config, np.random.default_rng(0), scenario.start_xy_W, scenario.start_yaw
+    )
+    deepest = np.inf
+    status = None
+    for k in range(int(14.0 / 0.01)):
+        t = k * 0.01
+        for event in scenario.events_between(t, t + 0.01):
+            drone.request(event)
+        v = (0.0, 0.0, 0.0) if t < 6.0 else (0.8 * np.cos(np.pi / 4), 0.8 * np.sin(np.pi / 4), 0.0)
+        drone.set_command(Command(t=t, v_des=v))
+
+        def sink(msg):
+            nonlocal status
+            if isinstance(msg, DroneStatus):
+                status = msg
+
+        drone.advance_to(t + 0.01, sink)
+        deepest = min(deepest, drone.arena.clearance(drone.state.p_W) + 0.0)
+    box = drone.arena.boxes[0]
+    gap = np.abs(drone.state.p_W[:2] - np.asarray(box.center_m[:2])) - 0.5 * np.asarray(
+        box.size_m[:2]
+    )
+    assert status.collisions >= 1
+    assert status.mode is FlightMode.EMERGENCY
+    assert np.max(gap) > drone.params.body_radius_m - 0.02  # outside the box by a body radius
+    assert deepest > -0.02
