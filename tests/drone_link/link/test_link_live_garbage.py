@@ -61,24 +61,46 @@ def _flying(client: LinkClient) -> bool:
     return status is not None and status.message.mode is FlightMode.FLYING
 
 
-def test_backend_keeps_flying_and_publishing_under_garbage() -> None:
+def _backend_command(kind: str, port: int) -> list[str]:
+    if kind == "stub":
+        return [sys.executable, str(STUB), "--port", str(port)]
+    return [
+        sys.executable,
+        "-m",
+        "station.cli",
+        "drone",
+        "--sim",
+        "--bind",
+        f"tcp://127.0.0.1:{port}",
+        "--velocity-source",
+        "oracle",
+    ]
+
+
+@pytest.mark.parametrize(("kind", "speed_tolerance"), [("stub", 0.01), ("simulator", 0.1)])
+def test_backend_keeps_flying_and_publishing_under_garbage(
+    kind: str, speed_tolerance: float
+) -> None:
+    """Both the stub vehicle and the real simulated drone (``hapteleop drone --sim``)."""
     port = free_port_pair()
     backend = subprocess.Popen(
-        [sys.executable, str(STUB), "--port", str(port)],
+        _backend_command(kind, port),
+        cwd=Path(__file__).resolve().parents[3],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
     garbage = None
     try:
-        assert backend.stdout.readline().strip() == "serving"
+        if kind == "stub":
+            assert backend.stdout.readline().strip() == "serving"
         with LinkClient(Endpoints(port=port)) as pilot:
-            deadline = time.monotonic() + 5.0
+            deadline = time.monotonic() + 30.0
             while pilot.link_lost and time.monotonic() < deadline:
                 time.sleep(0.01)
             pilot.request_mode(ModeRequestKind.ARM)
             pilot.request_mode(ModeRequestKind.TAKE_OFF)
-            deadline = time.monotonic() + 3.0
+            deadline = time.monotonic() + (3.0 if kind == "stub" else 15.0)
             while not _flying(pilot) and time.monotonic() < deadline:
                 time.sleep(0.01)
             assert _flying(pilot)
@@ -117,5 +139,5 @@ def test_backend_keeps_flying_and_publishing_under_garbage() -> None:
     assert len(estimates) > 100  # 100 Hz for 2 s, kept flowing
     assert np.max(np.diff([r.t_recv for r in estimates])) < 0.25  # never stalled
     truth = [r.message for r in received if r.topic == GroundTruth.TOPIC][-1]
-    assert truth.v == pytest.approx((0.0, 0.4, 0.0), abs=0.01)
+    assert truth.v == pytest.approx((0.0, 0.4, 0.0), abs=speed_tolerance)
     assert stats.lost == 0
