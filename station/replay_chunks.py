@@ -1,0 +1,219 @@
+"""One MCAP chunk of a flight log, decoded for replay (:mod:`station.replay_model`).
+
+A flight log's chunks hold every topic interleaved, about one second of log time each (less
+when camera frames fill the 4 MiB limit first: ≈ 0.17 s at 640×480 and 30 Hz), so a chunk is
+the unit of reading: decompressing it is most of the cost, and every topic of its time span
+comes out at once. :func:`read_chunk` keeps
+
+* the messages the station window ingests in order (:data:`ORDERED_TOPICS`), typed, with their
+  times ``t`` [s] in an array for bisection;
+* the haptic state (1 kHz) and the camera frames as times plus undecoded records, decoded only
+  when one is shown (:meth:`ChunkData.haptic_at`, :func:`decode_frame`); the IMU is dropped
+  (the window does not show it).
+
+Frame records are large (≈ 0.8 MB per 640×480 depth frame), so :class:`ChunkData` keeps only
+their times; :class:`FrameCache` keeps the records of the few chunks read last.
+"""
+
+from __future__ import annotations
+
+import bisect
+import collections
+import io
+import json
+import struct
+from dataclasses import dataclass, field
+from typing import IO
+
+import numpy as np
+import zstandard
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.records import Chunk, ChunkIndex, Message
+from mcap.stream_reader import breakup_chunk
+from mcap.summary import Summary
+
+from drone_link.flightlog import RecordingError, images, schemas
+from drone_link.messages import (
+    ColorImage,
+    Command,
+    DepthImage,
+    DroneStatus,
+    Estimate,
+    GroundTruth,
+    HapticState,
+    Obstacle,
+    YawRate,
+)
+from drone_link.messages import Message as SmallMessage
+
+ORDERED_TOPICS: dict[str, type[SmallMessage]] = {
+    c.TOPIC: c for c in (Estimate, GroundTruth, Command, Obstacle, YawRate, DroneStatus)
+}
+"""Topics fed to the telemetry model message by message, in log order (plots and status)."""
+FRAME_TOPICS = (DepthImage.TOPIC, ColorImage.TOPIC)
+
+
+@dataclass
+class ChunkData:
+    """What replay keeps of one chunk (see the module docstring).
+
+    index      : position of the chunk in time order.
+    start_ns, end_ns : log times of its first and last message [ns].
+    t_ns       : (n,) int64 log times [ns] of ``messages`` (non-decreasing).
+    messages   : the typed messages of :data:`ORDERED_TOPICS`, in log order.
+    haptic_ns  : (m,) log times [ns] of the haptic states; ``haptic_data`` their JSON bytes.
+    frame_ns   : per frame topic, (k,) log times [ns] of its frames.
+
+    Times are MCAP log times, ``round(t · 10⁹)`` of the source times: integer comparisons
+    are exact where float seconds would disagree in the last bit.
+    """
+
+    index: int
+    start_ns: int
+    end_ns: int
+    t_ns: np.ndarray
+    messages: list[SmallMessage]
+    haptic_ns: np.ndarray
+    haptic_data: list[bytes]
+    frame_ns: dict[str, np.ndarray]
+    _haptic: dict[int, HapticState] = field(default_factory=dict)
+
+    def between(self, after_ns: int, upto_ns: int) -> list[SmallMessage]:
+        """The ordered messages with ``after_ns < log time ≤ upto_ns``."""
+        i = int(np.searchsorted(self.t_ns, after_ns, side="right"))
+        j = int(np.searchsorted(self.t_ns, upto_ns, side="right"))
+        return self.messages[i:j]
+
+    def haptic_at(self, t_ns: int) -> HapticState | None:
+        """The newest haptic state with log time ``≤ t_ns`` in this chunk (None if none)."""
+        k = int(np.searchsorted(self.haptic_ns, t_ns, side="right")) - 1
+        if k < 0:
+            return None
+        state = self._haptic.get(k)
+        if state is None:
+            message, _ = schemas.decode_message(HapticState, self.haptic_data[k])
+            assert isinstance(message, HapticState)
+            state = self._haptic[k] = message
+        return state
+
+    def frame_index(self, topic: str, t_ns: int) -> int:
+        """Index of the newest frame of ``topic`` with log time ``≤ t_ns`` (−1 if none)."""
+        times = self.frame_ns.get(topic)
+        if times is None:
+            return -1
+        return int(np.searchsorted(times, t_ns, side="right")) - 1
+
+
+def chunk_table(summary: Summary) -> list[ChunkIndex]:
+    """The chunk indexes of a log, in time order."""
+    return sorted(summary.chunk_indexes, key=lambda c: (c.message_start_time, c.chunk_start_offset))
+
+
+def chunk_topics(summary: Summary, index: ChunkIndex) -> frozenset[str]:
+    """Topics with messages in a chunk, from its message indexes (nothing is read)."""
+    return frozenset(summary.channels[cid].topic for cid in index.message_index_offsets)
+
+
+def _records(file: IO[bytes], index: ChunkIndex) -> list[object]:
+    try:
+        file.seek(index.chunk_start_offset + 1 + 8, io.SEEK_SET)
+        chunk = Chunk.read(ReadDataStream(file))
+        return list(breakup_chunk(chunk, validate_crc=True))
+    except (McapError, struct.error, ValueError, EOFError, zstandard.ZstdError) as exc:
+        raise RecordingError(
+            f"chunk at byte {index.chunk_start_offset} is corrupt ({type(exc).__name__}: {exc})"
+        ) from exc
+
+
+def read_chunk(
+    file: IO[bytes], summary: Summary, index: ChunkIndex, position: int
+) -> tuple[ChunkData, dict[str, list[Message]]]:
+    """Decode the chunk ``index`` (``position`` in time order) of a log: its
+    :class:`ChunkData` and the raw frame records per frame topic (for :class:`FrameCache`).
+
+    Raises :class:`RecordingError` when the chunk or one of its messages is corrupt.
+    """
+    t: list[int] = []
+    messages: list[SmallMessage] = []
+    haptic_t: list[int] = []
+    haptic_data: list[bytes] = []
+    frames: dict[str, list[Message]] = {topic: [] for topic in FRAME_TOPICS}
+    topics = {cid: ch.topic for cid, ch in summary.channels.items()}
+    for record in _records(file, index):
+        if not isinstance(record, Message):
+            continue
+        topic = topics.get(record.channel_id)
+        cls = ORDERED_TOPICS.get(topic or "")
+        if cls is not None:
+            message, _ = schemas.decode_message(cls, record.data)
+            t.append(record.log_time)
+            messages.append(message)
+        elif topic == HapticState.TOPIC:
+            haptic_t.append(record.log_time)
+            haptic_data.append(record.data)
+        elif topic in frames:
+            frames[topic].append(record)
+    order = np.argsort(np.asarray(t, dtype=np.int64), kind="stable")
+    data = ChunkData(
+        index=position,
+        start_ns=index.message_start_time,
+        end_ns=index.message_end_time,
+        t_ns=np.asarray(t, dtype=np.int64)[order],
+        messages=[messages[i] for i in order],
+        haptic_ns=np.asarray(haptic_t, dtype=np.int64),
+        haptic_data=haptic_data,
+        frame_ns={
+            k: np.array([r.log_time for r in v], dtype=np.int64) for k, v in frames.items() if v
+        },
+    )
+    return data, {k: v for k, v in frames.items() if v}
+
+
+def decode_frame(summary: Summary, record: Message) -> DepthImage | ColorImage:
+    """The typed camera frame of one raw frame record."""
+    channel = summary.channels[record.channel_id]
+    schema = summary.schemas.get(channel.schema_id)
+    name = schema.name if schema is not None else ""
+    return images.decode_image(channel.topic, name, _json(record.data))
+
+
+def _json(data: bytes) -> dict:
+    try:
+        return json.loads(data)
+    except ValueError as exc:
+        raise RecordingError(f"frame message is not JSON: {exc}") from exc
+
+
+class FrameCache:
+    """The frame records of the ``capacity`` chunks read last (least recently used first out)."""
+
+    def __init__(self, capacity: int) -> None:
+        self.capacity = capacity
+        self._chunks: collections.OrderedDict[int, dict[str, list[Message]]] = (
+            collections.OrderedDict()
+        )
+
+    def put(self, position: int, frames: dict[str, list[Message]]) -> None:
+        """Keep the frame records of chunk ``position``."""
+        self._chunks[position] = frames
+        self._chunks.move_to_end(position)
+        while len(self._chunks) > self.capacity:
+            self._chunks.popitem(last=False)
+
+    def get(self, position: int) -> dict[str, list[Message]] | None:
+        """The frame records of chunk ``position``, or None when not kept."""
+        frames = self._chunks.get(position)
+        if frames is not None:
+            self._chunks.move_to_end(position)
+        return frames
+
+
+def newest_before(starts_ns: list[int], t_ns: int) -> int:
+    """Index of the last chunk starting at or before ``t_ns`` (0 when all start later)."""
+    return max(0, bisect.bisect_right(starts_ns, t_ns) - 1)
+
+
+def to_ns(t_s: float) -> int:
+    """Log time [ns] of a time [s], rounded as the writer rounds ``t``."""
+    return round(t_s * 1e9)

@@ -1,0 +1,137 @@
+"""Synthetic flight logs with every topic at its rate, for replay tests and benchmarks.
+
+:func:`synthetic_flight` yields, in time order, what a flight records: IMU and haptic state at
+1 kHz, command, ground truth and yaw rate at 100 Hz, estimate and obstacle at 30 Hz, status at
+10 Hz and depth + colour frames at 30 Hz (rates of :class:`LogRates`). Values are smooth
+functions of time plus seeded noise; camera frames are cycled from the ``frames`` given (real
+ones compress like real ones). :func:`write_synthetic_log` writes them with a
+:class:`~drone_link.flightlog.FlightLogWriter`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from drone_link.flightlog import FlightLogWriter, WriterOptions
+from drone_link.messages import (
+    ColorImage,
+    Command,
+    DepthImage,
+    DroneStatus,
+    Estimate,
+    FlightMode,
+    GroundTruth,
+    HapticState,
+    Imu,
+    Message,
+    Obstacle,
+    YawRate,
+)
+
+Item = Message | DepthImage | ColorImage
+BASE_HZ = 1000
+"""The generator's tick; every rate of :class:`LogRates` must be at most this."""
+
+
+@dataclass(frozen=True)
+class LogRates:
+    """Rates of the topics [Hz] (0 leaves a topic out)."""
+
+    imu_hz: float = 1000.0
+    haptic_hz: float = 1000.0
+    command_hz: float = 100.0
+    ground_truth_hz: float = 100.0
+    yaw_rate_hz: float = 100.0
+    estimate_hz: float = 30.0
+    obstacle_hz: float = 30.0
+    status_hz: float = 10.0
+    camera_hz: float = 30.0
+
+    def __post_init__(self) -> None:
+        for name, value in vars(self).items():
+            if not 0.0 <= value <= BASE_HZ:
+                raise ValueError(f"{name} must be in [0, {BASE_HZ}] Hz, got {value}")
+
+
+def _v(t: float) -> tuple[float, float, float]:
+    return (0.3 * math.sin(0.5 * t), 0.2 * math.cos(0.3 * t), 0.05 * math.sin(t))
+
+
+def _small(kind: str, t: float, rng: np.random.Generator) -> Message:
+    n = rng.normal(scale=0.01, size=3)
+    vx, vy, vz = _v(t)
+    noisy = (vx + n[0], vy + n[1], vz + n[2])
+    if kind == "imu_hz":
+        return Imu(t=t, gyro=(n[0], n[1], 0.1 * math.sin(t)), accel=(n[0], n[1], -9.81 + n[2]))
+    if kind == "haptic_hz":
+        p = (0.03 * math.sin(0.5 * t), 0.02 * math.cos(0.3 * t), 0.0)
+        return HapticState(t=t, position=p, velocity=(n[0], n[1], 0.0), force=(-1.0, 0.5, 0.0),
+                           buttons=1 if math.sin(0.1 * t) > -0.5 else 0)  # fmt: skip
+    if kind == "command_hz":
+        return Command(t=t, v_des=(vx, vy, vz), yaw_rate=0.1 * math.sin(t))
+    if kind == "ground_truth_hz":
+        return GroundTruth(t=t, v=(vx, vy, vz), position=(t * 0.01, 0.0, 1.0))
+    if kind == "yaw_rate_hz":
+        return YawRate(t=t, commanded=0.1 * math.sin(t), measured=0.1 * math.sin(t) + n[2])
+    if kind == "estimate_hz":
+        return Estimate(t=t, v=noisy, roll=0.01 * n[0], pitch=0.01 * n[1])
+    if kind == "obstacle_hz":
+        points = tuple((1.2 + 0.1 * k + n[0], 0.1 * k, 0.05) for k in range(3))
+        return Obstacle(t=t, v_obs=(-0.1 * abs(vx), n[1], 0.0), points=points)
+    return DroneStatus(t=t, mode=FlightMode.FLYING, detail=f"synthetic t={t:.1f}")
+
+
+def synthetic_flight(
+    seconds: float,
+    rng: np.random.Generator,
+    frames: Sequence[tuple[np.ndarray, np.ndarray]],
+    rates: LogRates | None = None,
+) -> Iterator[Item]:
+    """Every message of a ``seconds`` long flight in time order; ``frames`` are (depth uint16
+    mm, colour uint8 RGB) pairs cycled at ``camera_hz`` (none: no camera topics)."""
+    rates = rates or LogRates()
+    kinds = [(k, v) for k, v in vars(rates).items() if v > 0 and k != "camera_hz"]
+    counts = dict.fromkeys([k for k, _ in kinds] + ["camera_hz"], 0)
+    camera_hz = rates.camera_hz if frames else 0.0
+    for i in range(round(seconds * BASE_HZ) + 1):
+        t_tick = i / BASE_HZ
+        due: list[tuple[float, str]] = []
+        for kind, hz in (*kinds, ("camera_hz", camera_hz)):
+            while hz > 0 and counts[kind] / hz <= t_tick + 1e-12:
+                due.append((counts[kind] / hz, kind))
+                counts[kind] += 1
+        for t, kind in sorted(due):
+            if kind == "camera_hz":
+                depth, rgb = frames[counts[kind] % len(frames)]
+                yield DepthImage(t=t, depth_mm=depth)
+                yield ColorImage(t=t, rgb=rgb)
+            else:
+                yield _small(kind, t, rng)
+
+
+def write_synthetic_log(
+    path: str | os.PathLike[str],
+    items: Iterator[Item],
+    options: WriterOptions | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> int:
+    """Write ``items`` (e.g. :func:`synthetic_flight`) to a new log at ``path`` (replaced if
+    it exists); ``progress`` gets the time of every 1000th item [s]. Returns the items written."""
+    n = 0
+    with FlightLogWriter(path, options=options, overwrite=True) as log:
+        for item in items:
+            if isinstance(item, DepthImage):
+                log.write_depth(item)
+            elif isinstance(item, ColorImage):
+                log.write_color(item)
+            else:
+                log.write(item)
+            n += 1
+            if progress is not None and n % 1000 == 0:
+                progress(item.t)
+    return n

@@ -1,0 +1,155 @@
+"""The replay window: the live panels show the replayed model; timeline, keys and export."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from PySide6.QtCore import Qt
+
+from drone_link.flightlog import ImagePolicy, WriterOptions
+from station.cli import main
+from station.depth_colormap import depth_index_table
+from station.export import PLOTTED_SERIES, read_series_csv
+from station.replay_model import ReplayConfig, ReplayModel
+from station.synthetic_log import synthetic_flight, write_synthetic_log
+from ui.camera_view import depth_palette
+from ui.plots import SERIES
+
+pytestmark = pytest.mark.gui
+
+
+class WallClock:
+    """The wall clock playback advances on, moved by hand."""
+
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+@pytest.fixture(scope="module")
+def log(tmp_path_factory) -> Path:
+    rng = np.random.default_rng(8)
+    frames = [
+        (rng.integers(500, 4000, (24, 32), dtype=np.uint16),
+         rng.integers(0, 256, (24, 32, 3), dtype=np.uint8))
+        for _ in range(3)
+    ]  # fmt: skip
+    path = tmp_path_factory.mktemp("replay_ui") / "flight.mcap"
+    options = WriterOptions(max_chunk_duration_s=0.5, images=ImagePolicy.lossless())
+    write_synthetic_log(path, synthetic_flight(6.0, np.random.default_rng(9), frames), options)
+    return path
+
+
+@pytest.fixture
+def window(qtbot, log: Path):
+    from ui.app import make_application
+    from ui.replay_window import ReplayWindow
+
+    make_application()
+    clock = WallClock()
+    replay = ReplayModel(log, ReplayConfig(window_s=2.0), clock=lambda: 0.0)
+    w = ReplayWindow(replay, clock=clock, start_timer=False)
+    w.wall = clock
+    qtbot.addWidget(w)
+    w.show()
+    w.activateWindow()
+    qtbot.waitUntil(w.isActiveWindow, timeout=2000)
+    return w
+
+
+def test_panels_show_the_replayed_state(window) -> None:
+    window.seek(4.0)
+    model = window.replay.telemetry
+    assert "replay of flight.mcap" in window.windowTitle()
+    # Camera: the newest depth frame at t through the palette of the live view.
+    assert model.depth.t == pytest.approx(4.0)
+    table = depth_palette()[depth_index_table(800.0, 3500.0)]
+    np.testing.assert_array_equal(window.camera.image.buffer, table[model.depth.depth_mm])
+    assert window.camera.age_label.text() == "age 0 ms"
+    assert not window.camera.stale_badge.isVisible()
+    # Plots: every curve is the model's series over the window ending at t.
+    for plot, curves in zip(window.plots.plots, window.plots.curves, strict=True):
+        assert plot.vb.viewRange()[0] == pytest.approx([model.drone_time - 2.0, model.drone_time])
+        for curve, name, column in curves:
+            t, y = getattr(model, name).since(model.drone_time - 2.0)
+            t_curve, y_curve = curve.getData()
+            np.testing.assert_array_equal(t_curve, t)
+            np.testing.assert_array_equal(y_curve, y[:, column])
+    assert len(window.plots.curves[0][0][0].getData()[0]) >= 55  # 30 Hz estimate × 2 s
+    # Haptic panel and status.
+    assert window.haptic.position_label.text().startswith("p_D [mm]:")
+    assert "flying" in window.status.mode_label.text()
+    assert "CONNECTED" in window.status.link_label.text()
+    assert window.timeline.position_label.text().startswith("0:04.000 / 0:06.000")
+
+
+def test_play_pause_speed_and_reverse(window, qtbot) -> None:
+    window.seek(2.0)
+    qtbot.mouseClick(window.timeline.play_button, Qt.MouseButton.LeftButton)
+    assert window.replay.playback.playing and "Pause" in window.timeline.play_button.text()
+    window.wall.now += 0.5
+    window.step()
+    assert window.replay.position_s == pytest.approx(2.5)
+    window.timeline.speed_box.setCurrentIndex(window.timeline.speed_box.findText("−2×"))
+    window.timeline.speed_box.activated.emit(window.timeline.speed_box.currentIndex())
+    assert window.replay.playback.speed == -2.0
+    window.wall.now += 0.5
+    window.step()
+    assert window.replay.position_s == pytest.approx(1.5)
+    assert window.replay.telemetry.drone_time == pytest.approx(1.5)
+    qtbot.keyClick(window, Qt.Key.Key_Space)
+    assert not window.replay.playback.playing
+    window.wall.now += 1.0
+    window.step()
+    assert window.replay.position_s == pytest.approx(1.5)
+
+
+def test_typed_time_slider_and_keys_seek(window, qtbot) -> None:
+    edit = window.timeline.time_edit
+    edit.setText("0:03.25")
+    qtbot.keyClick(edit, Qt.Key.Key_Return)
+    assert window.replay.position_s == 3.25 and window.timeline.error == ""
+    edit.setText("later")
+    qtbot.keyClick(edit, Qt.Key.Key_Return)
+    assert window.replay.position_s == 3.25 and "not a time" in edit.toolTip()
+    window.timeline.slider.sliderMoved.emit(1500)
+    assert window.replay.position_s == 1.5
+    assert window.timeline.slider.value() == 1500
+    window.setFocus()
+    qtbot.keyClick(window, Qt.Key.Key_Right)
+    assert window.replay.position_s == 2.5
+    qtbot.keyClick(window, Qt.Key.Key_End)
+    assert window.replay.position_s == 6.0
+    qtbot.keyClick(window, Qt.Key.Key_Home)
+    assert window.replay.position_s == 0.0
+
+
+def test_export_csv_and_png(window, tmp_path: Path) -> None:
+    assert set(PLOTTED_SERIES) == set(SERIES)  # the export covers what is plotted
+    window.seek(5.0)
+    n = window.export_csv(tmp_path / "series.csv")
+    back = read_series_csv(tmp_path / "series.csv")
+    model = window.replay.telemetry
+    t, y = model.v_est.since(3.0)
+    np.testing.assert_array_equal(back["v_est"][0], t)
+    np.testing.assert_array_equal(back["v_est"][1], y)
+    assert n == sum(len(v[0]) for v in back.values())
+    assert window.save_png(tmp_path / "plots.png", "plots")
+    image = cv2.imread(str(tmp_path / "plots.png"))
+    assert image.shape[:2] == (window.plots.height(), window.plots.width())
+    assert window.export_csv(tmp_path / "no" / "such" / "dir.csv") == -1
+    assert "CSV not written" in window.replay.telemetry.log[-1].text
+
+
+def test_cli_screenshot(log: Path, tmp_path: Path, monkeypatch, capsys) -> None:
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    out = tmp_path / "shot.png"
+    assert main(["replay", str(log), "--at", "3", "--screenshot", str(out), "--quiet"]) == 0
+    assert "window at t = 3.000 s saved" in capsys.readouterr().out
+    image = cv2.imread(str(out))
+    assert image.shape[:2] == (1000, 1600)

@@ -1,0 +1,217 @@
+"""The replay window of ``hapteleop replay FILE.mcap``: the live station's panels on a log.
+
+The camera view, the plots, the haptic panel and the link and vehicle panel are the live
+window's own classes (:mod:`ui.camera_view`, :mod:`ui.plots`, :mod:`ui.haptic_panel`,
+:mod:`ui.status_panel`), observing the :class:`~station.telemetry_model.TelemetryModel` that
+a :class:`~station.replay_model.ReplayModel` keeps at the current log time; "now" for them is
+the log time. A ``QTimer`` at ``refresh_hz`` advances the replay by the wall time elapsed
+(times the speed) and redraws; the :class:`~ui.timeline.Timeline` below plays, pauses,
+changes speed, scrubs and takes typed times. Keys: Space play/pause, ←/→ ∓/± 1 s, Home/End.
+
+Export: :meth:`ReplayWindow.export_csv` writes the plotted series of the window shown
+(:mod:`station.export`), :meth:`ReplayWindow.save_png` a picture of the window or of one panel.
+Errors (unreadable chunks, files that cannot be written) go to the log of the status panel.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from PySide6.QtCore import Qt, QTimer
+from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
+from PySide6.QtWidgets import (
+    QFileDialog,
+    QHBoxLayout,
+    QMainWindow,
+    QSplitter,
+    QVBoxLayout,
+    QWidget,
+)
+
+from station.camera_projection import CameraGeometry
+from station.export import write_series_csv
+from station.playback_clock import ReplayError
+from station.replay_model import ReplayModel
+from station.telemetry_model import Level
+from ui.camera_view import CameraView
+from ui.haptic_panel import HapticPanel
+from ui.plots import LivePlots
+from ui.status_panel import StatusPanel
+from ui.timeline import Timeline
+
+STEP_S = 1.0
+"""Seek step of the ←/→ keys [s]."""
+
+
+class ReplayWindow(QMainWindow):
+    """See the module docstring.
+
+    Parameters
+    ----------
+    replay : the log on its playback clock (the window closes it when it closes).
+    geometry : camera intrinsics/extrinsics for the obstacle minima (None: not drawn).
+    depth_range_m : depths at the two ends of the colour map [m].
+    refresh_hz : redraw rate.
+    clock : wall clock [s] playback advances on.
+    start_timer : start the refresh timer when shown (tests call :meth:`step` themselves).
+    """
+
+    def __init__(
+        self,
+        replay: ReplayModel,
+        *,
+        geometry: CameraGeometry | None = None,
+        depth_range_m: tuple[float, float] = (0.8, 3.5),
+        refresh_hz: float = 30.0,
+        clock: Callable[[], float] = time.monotonic,
+        start_timer: bool = True,
+    ) -> None:
+        super().__init__()
+        self.replay = replay
+        self.clock = clock
+        self.start_timer = start_timer
+        self.setWindowTitle(f"hapteleop — replay of {replay.path.name}")
+        self.camera = CameraView(geometry, depth_range_m)
+        self.plots = LivePlots(replay.config.window_s)
+        self.haptic = HapticPanel()
+        self.status = StatusPanel()
+        self.timeline = Timeline(replay.start_s, replay.end_s)
+
+        splitter = QSplitter(Qt.Orientation.Horizontal)
+        splitter.addWidget(self.camera)
+        splitter.addWidget(self.plots)
+        splitter.setStretchFactor(0, 3)
+        splitter.setStretchFactor(1, 2)
+        bottom = QHBoxLayout()
+        bottom.addWidget(self.haptic, 2)
+        bottom.addWidget(self.status, 3)
+        bottom_widget = QWidget()
+        bottom_widget.setLayout(bottom)
+        bottom_widget.setFixedHeight(260)
+        central = QWidget()
+        layout = QVBoxLayout(central)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.addWidget(splitter, 1)
+        layout.addWidget(bottom_widget)
+        layout.addWidget(self.timeline)
+        self.setCentralWidget(central)
+
+        self._timer = QTimer(self)
+        self._timer.setInterval(max(1, round(1000.0 / refresh_hz)))
+        self._timer.timeout.connect(self.step)
+        self._last_wall = clock()
+        self._connect()
+        self.resize(1600, 1000)
+        self.refresh()
+
+    def _connect(self) -> None:
+        t = self.timeline
+        t.play_toggled.connect(self.toggle_play)
+        t.speed_chosen.connect(self.set_speed)
+        t.seek_requested.connect(self.seek)
+        t.export_csv_requested.connect(self._ask_csv)
+        t.save_png_requested.connect(self._ask_png)
+        keys: dict[str, Callable[[], None]] = {
+            "Space": self.toggle_play,
+            "Left": lambda: self.seek(self.replay.position_s - STEP_S),
+            "Right": lambda: self.seek(self.replay.position_s + STEP_S),
+            "Home": lambda: self.seek(self.replay.start_s),
+            "End": lambda: self.seek(self.replay.end_s),
+            "C": self.camera.colour_toggle.toggle,
+        }
+        for key, call in keys.items():
+            action = QAction(key, self)
+            action.setShortcut(QKeySequence(key))
+            action.triggered.connect(call)
+            self.addAction(action)
+
+    # --- control ---------------------------------------------------------------------------
+    def _report(self, level: Level, text: str) -> None:
+        self.replay.telemetry.report(level, text, self.replay.position_s)
+        self.refresh()
+
+    def toggle_play(self) -> None:
+        """Play or pause."""
+        self.replay.playback.toggle()
+        self._last_wall = self.clock()
+        self.refresh()
+
+    def set_speed(self, speed: float) -> None:
+        """Playback speed (negative = reverse)."""
+        try:
+            self.replay.playback.set_speed(speed)
+        except ReplayError as exc:
+            self._report(Level.ERROR, str(exc))
+            return
+        self.refresh()
+
+    def seek(self, t_s: float) -> None:
+        """Show the log at time ``t_s`` [s] (clamped to the log)."""
+        self.replay.seek(t_s)
+        self.refresh()
+
+    def step(self) -> None:
+        """One timer tick: advance by the wall time since the last tick, redraw."""
+        now = self.clock()
+        dt, self._last_wall = now - self._last_wall, now
+        self.replay.tick(dt)
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Redraw every panel from the replay's telemetry model."""
+        model, now = self.replay.telemetry, self.replay.position_s
+        self.camera.refresh(model, now)
+        self.plots.refresh(model)
+        self.haptic.refresh(model)
+        self.status.refresh(model, now)
+        playback = self.replay.playback
+        self.timeline.show_position(now, playback.playing, playback.speed)
+
+    # --- export ----------------------------------------------------------------------------
+    def export_csv(self, path: str | Path) -> int:
+        """Write the plotted series of the window shown to ``path``; the number of samples
+        (−1 when the file could not be written: the reason is logged)."""
+        t = self.replay.position_s
+        try:
+            n = write_series_csv(path, self.replay.telemetry, t - self.plots.window_s, t)
+        except OSError as exc:
+            self._report(Level.ERROR, f"CSV not written: {exc}")
+            return -1
+        self._report(Level.INFO, f"{n} samples written to {path}")
+        return n
+
+    def save_png(self, path: str | Path, panel: str = "window") -> bool:
+        """Save a picture of the ``window``, the ``plots`` or the ``camera`` view as PNG."""
+        widgets = {"window": self, "plots": self.plots, "camera": self.camera}
+        if panel not in widgets:
+            raise ReplayError(f"unknown panel {panel!r} (use {', '.join(widgets)})")
+        ok = widgets[panel].grab().save(str(path), "PNG")
+        if ok:
+            self._report(Level.INFO, f"{panel} saved to {path}")
+        else:
+            self._report(Level.ERROR, f"PNG not written: {path}")
+        return ok
+
+    def _ask_csv(self) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Export plotted series", "", "CSV (*.csv)")
+        if path:
+            self.export_csv(path)
+
+    def _ask_png(self) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Save the plots", "", "PNG (*.png)")
+        if path:
+            self.save_png(path, "plots")
+
+    # --- events ----------------------------------------------------------------------------
+    def showEvent(self, event) -> None:
+        super().showEvent(event)
+        if self.start_timer and not self._timer.isActive():
+            self._last_wall = self.clock()
+            self._timer.start()
+
+    def closeEvent(self, event: QCloseEvent) -> None:
+        self._timer.stop()
+        self.replay.close()
+        super().closeEvent(event)
