@@ -3,22 +3,28 @@
 Usage::
 
     .venv/bin/python scripts/bench_vo.py [--data ../shared/data] [--repeats 3]
-    .venv/bin/python scripts/bench_vo.py --speed      # only the speed of ours, SUN3D
-    .venv/bin/python scripts/bench_vo.py --ablation   # parameter variants of ours
+    .venv/bin/python scripts/bench_vo.py --speed            # only the speed of ours, SUN3D
+    .venv/bin/python scripts/bench_vo.py --ablation         # parameter variants of ours
+    .venv/bin/python scripts/bench_vo.py --opencv-variants  # OpenCV under other settings
 
-Sequences: the real frames in ``../shared/data`` (freiburg1_xyz, 9 pairs; SUN3D, 50 frames)
-and real frames re-rendered along known trajectories (``orbit_poses``; one clean, one with
-exposure flicker and 20 % depth dropouts, one 2.5× faster), each also at 320×240. ``ours``
-runs the default parameters (at 640×480 the finest level tracked is 320×240, Kerl's real-time
-setting; at 320×240 input, full resolution); ``ours_full`` tracks down to 640×480.
+Sequences: the real frames in ``../shared/data`` (freiburg1_xyz, 9 frames over 0.3 s; SUN3D,
+50 frames) and real frames re-rendered along known trajectories (``orbit_poses``; one clean,
+one with exposure flicker and 20 % depth dropouts, one 2.5× faster), each also at 320×240
+(grey by 2×2 means, depth by the mean of the valid readings of each 2×2 block, so both stay
+registered). freiburg1 frames are undistorted first (its k1 = 0.26 that every pinhole
+tracker here ignores) and every real ground truth is interpolated at the image timestamps
+(:mod:`drone_link.estimation.dvo.evaluation`): the same input for every method. ``ours``
+runs the default parameters (at 640×480 the finest level tracked is 320×240, Kerl's
+real-time setting; at 320×240 input, full resolution); ``ours_full`` tracks down to 640×480.
 
-Prints, per sequence and method, translational / rotational RPE (1 s windows when the
-sequence is long enough, otherwise frame to frame; m/s and deg/s), ATE [m], and frames/s of
-the odometry alone (median over ``--repeats`` runs; one thread: OpenCV and BLAS threads set
-to 1), then the ratios of our RPE and speed to OpenCV's best mode in the same run.
-``--speed``: median milliseconds per frame of ours on SUN3D, median of ``--repeats`` runs:
-640×480 input tracked to 320×240 and to 640×480, and 320×240 input. ``--ablation``: the RPE
-of ours with one parameter changed at a time (prior term, keyframes, depth term, pixels).
+Prints, per sequence and method, translational / rotational RPE over 1 s windows (TUM
+``evaluate_rpe.py --fixed_delta``), or over 0.2 s windows divided by 0.2 s for fr1_xyz, too
+short for 1 s (m/s and deg/s either way), ATE [m], and frames/s of the odometry alone (median
+over ``--repeats`` runs; one thread: OpenCV and BLAS threads set to 1), then the ratios of our
+RPE and speed to OpenCV's best mode in the same run. ``--speed``: median milliseconds per
+frame of ours on SUN3D, median of ``--repeats`` runs: 640×480 input tracked to 320×240 and to
+640×480, and 320×240 input. ``--ablation``: the RPE of ours with one parameter changed at a
+time. ``--opencv-variants``: every OpenCV mode under a few other settings, real sequences.
 """
 
 from __future__ import annotations
@@ -31,7 +37,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse
 import statistics
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import cv2
@@ -40,7 +46,13 @@ import numpy as np
 from drone_link.datasets.rerender import orbit_poses, rerender
 from drone_link.datasets.tum import TUM_INTRINSICS, load_sequence
 from drone_link.estimation.dvo import DenseRgbdOdometry, DvoParams
-from drone_link.estimation.dvo.opencv_baseline import OpenCvMode, OpenCvOdometry
+from drone_link.estimation.dvo.evaluation import FR1_DISTORTION, poses_at, undistort_rgbd
+from drone_link.estimation.dvo.opencv_baseline import (
+    OpenCvMode,
+    OpenCvOdometry,
+    OpenCvSettings,
+)
+from drone_link.estimation.dvo.pyramid import downsample_depth
 from drone_link.estimation.dvo.reference import SelectionParams
 from drone_link.estimation.trajectory_metrics import (
     absolute_trajectory_error,
@@ -62,11 +74,22 @@ class Sequence:
     T_gt: np.ndarray
 
 
-def real_sequence(name: str, root: Path, scale: float, K: PinholeIntrinsics) -> Sequence:
+def real_sequence(
+    name: str,
+    root: Path,
+    scale: float,
+    K: PinholeIntrinsics,
+    distortion: tuple[float, ...] | None = None,
+) -> Sequence:
+    """Frames of a real sequence, undistorted when ``distortion`` is given, with the ground
+    truth interpolated at the image timestamps (:mod:`drone_link.estimation.dvo.evaluation`)."""
     seq = load_sequence(root, depth_scale=scale)
     frames = [(seq.read_gray(k), seq.read_depth(k)) for k in range(len(seq))]
+    if distortion is not None:
+        frames = undistort_rgbd(frames, K, distortion)
     assert seq.groundtruth is not None
-    return Sequence(name, K, seq.t, frames, *seq.groundtruth)
+    T_gt = poses_at(*seq.groundtruth, seq.t)
+    return Sequence(name, K, seq.t, frames, seq.t.copy(), T_gt)
 
 
 def synthetic_sequence(
@@ -89,7 +112,7 @@ def half_resolution(seq: Sequence) -> Sequence:
     frames = [
         (
             cv2.resize(g, (g.shape[1] // 2, g.shape[0] // 2), interpolation=cv2.INTER_AREA),
-            np.ascontiguousarray(d[::2, ::2]),
+            downsample_depth(d),
         )
         for g, d in seq.frames
     ]
@@ -120,7 +143,14 @@ def run_method(seq: Sequence, method: str) -> tuple[np.ndarray, float, int]:
             params = DvoParams(n_levels=3, finest_level=0)
         poses, times, fails = run_ours(seq, params)
         return poses, sum(times), fails
-    cv_odo = OpenCvOdometry(seq.intrinsics, OpenCvMode[method])
+    return run_opencv(seq, OpenCvMode[method], OpenCvSettings())
+
+
+def run_opencv(
+    seq: Sequence, mode: OpenCvMode, settings: OpenCvSettings
+) -> tuple[np.ndarray, float, int]:
+    """(poses, total seconds in ``cv2.Odometry``, failures)."""
+    cv_odo = OpenCvOdometry(seq.intrinsics, mode, settings)
     poses, busy = [], 0.0
     for g, d in seq.frames:
         g8 = np.clip(g * 255.0 + 0.5, 0, 255).astype(np.uint8)
@@ -130,30 +160,61 @@ def run_method(seq: Sequence, method: str) -> tuple[np.ndarray, float, int]:
     return np.array(poses), busy, cv_odo.failures
 
 
+SHORT_DELTA_S = 0.2
+"""RPE window [s] of sequences too short for 1 s windows (fr1_xyz, 0.3 s)."""
+
+
 def score(seq: Sequence, poses: np.ndarray) -> tuple[str, float, float, float]:
-    rpe = relative_pose_error(seq.t, poses, seq.t_gt, seq.T_gt, delta=1.0)
-    if rpe is not None:
-        kind, trans, rot = "1s", rpe.trans_rmse, rpe.rot_rmse_deg
-    else:
-        dt = float(np.mean(np.diff(seq.t)))
-        rpe = relative_pose_error(seq.t, poses, seq.t_gt, seq.T_gt, delta=1, delta_in_frames=True)
-        kind, trans, rot = "frame", rpe.trans_rmse / dt, rpe.rot_rmse_deg / dt
+    delta = 1.0 if seq.t[-1] - seq.t[0] > 1.5 else SHORT_DELTA_S
+    rpe = relative_pose_error(seq.t, poses, seq.t_gt, seq.T_gt, delta=delta)
+    assert rpe is not None
+    kind, trans, rot = f"{delta:g}s", rpe.trans_rmse / delta, rpe.rot_rmse_deg / delta
     ate = absolute_trajectory_error(seq.t, poses, seq.t_gt, seq.T_gt)
     return kind, trans, rot, ate[0] if ate else float("nan")
 
 
 ABLATION = {
     "defaults": DvoParams(),
-    "frame-to-frame (no keyframes)": DvoParams(keyframe_max_translation_m=0.0),
-    "prior term 2 mm / 2 mrad": DvoParams(prior_sigma_m=0.002, prior_sigma_rad=0.002),
-    "depth term, weight 0.3": DvoParams(depth_weight=0.3),
+    "no prior term": DvoParams(prior_accel_m_s2=0.0, prior_accel_rad_s2=0.0),
+    "prior term 1 m/s², 1 rad/s²": DvoParams(prior_accel_m_s2=1.0, prior_accel_rad_s2=1.0),
+    "no depth term": DvoParams(depth_weight=0.0),
     "depth term, weight 1": DvoParams(depth_weight=1.0),
+    "no depth nor prior term": DvoParams(
+        depth_weight=0.0, prior_accel_m_s2=0.0, prior_accel_rad_s2=0.0
+    ),
+    "12000 pixels per level": DvoParams(selection=SelectionParams(max_pixels=12000)),
+    "4000 pixels per level": DvoParams(selection=SelectionParams(max_pixels=4000)),
+    "frame-to-frame (no keyframes)": DvoParams(keyframe_max_translation_m=0.0),
     "no brightness model": DvoParams(estimate_brightness=False),
-    "no depth-edge test": DvoParams(selection=SelectionParams(max_depth_step=1.0)),
-    "depth-edge test 2 %": DvoParams(selection=SelectionParams(max_depth_step=0.02)),
-    "6000 pixels per level": DvoParams(selection=SelectionParams(max_pixels=6000)),
+    "no depth-edge test": DvoParams(selection=SelectionParams(max_pixels=6000, max_depth_step=1.0)),
     "full resolution": DvoParams(finest_level=0),
+    "previous defaults": DvoParams(
+        depth_weight=0.0,
+        prior_accel_m_s2=0.0,
+        prior_accel_rad_s2=0.0,
+        selection=SelectionParams(max_pixels=12000),
+    ),
 }
+
+OPENCV_VARIANTS = {
+    "defaults": OpenCvSettings(),
+    "max depth 6 m": OpenCvSettings(max_depth_m=6.0),
+    "ICP depth difference 0.1 m": OpenCvSettings(max_depth_diff_m=0.1),
+    "ICP on 20 % of pixels": OpenCvSettings(max_points_part=0.2),
+}
+
+
+def opencv_variants(sequences: list[Sequence]) -> None:
+    """RPE of every OpenCV mode under other settings: is the baseline configured fairly?"""
+    print(f"{'OpenCV settings':28s} {'mode':10s} " + " ".join(f"{s.name:>16s}" for s in sequences))
+    for name, settings in OPENCV_VARIANTS.items():
+        for mode in OpenCvMode:
+            cells = []
+            for seq in sequences:
+                poses, _, _ = run_opencv(seq, mode, settings)
+                kind, trans, _, _ = score(seq, poses)
+                cells.append(f"{trans:10.4f} {kind:>5s}")
+            print(f"{name:28s} {mode.name:10s} " + " ".join(cells))
 
 
 def ablation(sequences: list[Sequence]) -> None:
@@ -168,15 +229,25 @@ def ablation(sequences: list[Sequence]) -> None:
 
 
 def speed(seq: Sequence, repeats: int) -> None:
+    """Median ms per frame of ours, and of the previous defaults (photometric cost only,
+    12000 pixels) interleaved in the same run: their ratio survives a loaded machine."""
+    previous = ABLATION["previous defaults"]
+    coarse = {"n_levels": 3, "finest_level": 0}
     cases = (
-        ("640x480 input tracked to 320x240", seq, DvoParams()),
-        ("640x480 input tracked to 640x480", seq, DvoParams(finest_level=0)),
-        ("320x240 input", half_resolution(seq), DvoParams(n_levels=3, finest_level=0)),
+        ("640x480 input tracked to 320x240", seq, {}),
+        ("640x480 input tracked to 640x480", seq, {"finest_level": 0}),
+        ("320x240 input", half_resolution(seq), coarse),
     )
-    for name, s, params in cases:
-        medians = [statistics.median(run_ours(s, params)[1]) for _ in range(repeats)]
-        ms = 1000.0 * statistics.median(medians)
-        print(f"ours on {seq.name}, {name}: {ms:.2f} ms/frame ({1000.0 / ms:.0f} fps)")
+    for name, s, change in cases:
+        new, old = [], []
+        for _ in range(repeats):
+            new.append(statistics.median(run_ours(s, replace(DvoParams(), **change))[1]))
+            old.append(statistics.median(run_ours(s, replace(previous, **change))[1]))
+        ms, ms_old = 1000.0 * statistics.median(new), 1000.0 * statistics.median(old)
+        print(
+            f"ours on {seq.name}, {name}: {ms:.2f} ms/frame ({1000.0 / ms:.0f} fps); "
+            f"previous defaults {ms_old:.2f} ms/frame, ratio x{ms / ms_old:.2f}"
+        )
 
 
 def main() -> None:
@@ -186,16 +257,28 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--speed", action="store_true", help="only the speed of ours")
     parser.add_argument("--ablation", action="store_true", help="parameter variants of ours")
+    parser.add_argument(
+        "--opencv-variants", action="store_true", help="OpenCV under other settings"
+    )
     args = parser.parse_args()
     cv2.setNumThreads(1)
     rng = np.random.default_rng(2013)
-    fr1 = real_sequence("fr1_xyz", args.data / "tum_fr1_xyz_first10", 5000.0, TUM_INTRINSICS["fr1"])
+    fr1 = real_sequence(
+        "fr1_xyz",
+        args.data / "tum_fr1_xyz_first10",
+        5000.0,
+        TUM_INTRINSICS["fr1"],
+        FR1_DISTORTION,
+    )
     sun = real_sequence("sun3d", args.data / "sun3d_fragment1", 1000.0, SUN3D_INTRINSICS)
     if args.speed:
         speed(sun, args.repeats)
         return
     if args.ablation:
         ablation([fr1, sun, synthetic_sequence("orbit_fr1_fast", fr1, 60, 1.2, None)])
+        return
+    if args.opencv_variants:
+        opencv_variants([fr1, sun, half_resolution(fr1), half_resolution(sun)])
         return
     sequences = [
         fr1,

@@ -22,18 +22,19 @@ from drone_link.intrinsics import PinholeIntrinsics
 
 
 def depth_gradients(depth_m: np.ndarray, max_step: float = 0.05) -> np.ndarray:
-    """Stack (3, H, W) float32 of ``(Z, ∂Z/∂u, ∂Z/∂v)`` with invalid pixels set to NaN.
+    """Image (H, W, 3) float32 of ``(Z, ∂Z/∂u, ∂Z/∂v)`` with invalid pixels set to NaN.
 
     A pixel is invalid without a reading, next to one without, or where its central
-    differences jump by more than ``max_step`` × Z per pixel (depth edge).
+    differences jump by more than ``max_step`` × Z per pixel (depth edge). One 3-channel
+    image, so that a single ``cv2.remap`` samples all three.
     """
     z = np.where(depth_m > 0.0, depth_m, np.float32(np.nan)).astype(np.float32)
     zu = cv2.Sobel(z, cv2.CV_32F, 1, 0, ksize=1, scale=0.5, borderType=cv2.BORDER_REPLICATE)
     zv = cv2.Sobel(z, cv2.CV_32F, 0, 1, ksize=1, scale=0.5, borderType=cv2.BORDER_REPLICATE)
     limit = np.float32(max_step) * z
     bad = ~((np.abs(zu) < limit) & (np.abs(zv) < limit))
-    out = np.stack([z, zu, zv])
-    out[:, bad] = np.nan
+    out = cv2.merge([z, zu, zv])
+    out[bad] = np.nan
     return out
 
 
@@ -53,24 +54,22 @@ def depth_residuals(
     validity; ``zgrad`` comes from :func:`depth_gradients` of the current level. Invalid
     entries have ``r_Z = 0`` and ``J_Z = 0``.
     """
-    mu = u.reshape(-1, 1)
-    mv = v.reshape(-1, 1)
-    z, zu, zv = (
-        cv2.remap(channel, mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).ravel()
-        for channel in zgrad
-    )
-    ok = valid & np.isfinite(z) & np.isfinite(zu) & np.isfinite(zv)
+    sampled = cv2.remap(
+        zgrad, u.reshape(-1, 1), v.reshape(-1, 1), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+    ).reshape(-1, 3)
+    z, zu, zv = sampled[:, 0], sampled[:, 1], sampled[:, 2]
+    ok = valid & np.isfinite(z + zu + zv)
+    zero = np.float32(0.0)
     iz = np.float32(1.0) / P_K[:, 2]
-    r = np.where(ok, z - P_K[:, 2], np.float32(0.0))
-    fzu = np.where(ok, zu, np.float32(0.0)) * np.float32(intrinsics.fx) * iz
-    fzv = np.where(ok, zv, np.float32(0.0)) * np.float32(intrinsics.fy) * iz
+    r = np.where(ok, z - P_K[:, 2], zero)
     a = np.empty_like(P_K)
-    a[:, 0] = fzu
-    a[:, 1] = fzv
-    a[:, 2] = -(fzu * P_K[:, 0] + fzv * P_K[:, 1]) * iz - np.float32(1.0)
-    a *= ok[:, None]
+    a[:, 0] = np.where(ok, zu, zero) * np.float32(intrinsics.fx) * iz
+    a[:, 1] = np.where(ok, zv, zero) * np.float32(intrinsics.fy) * iz
+    a[:, 2] = -(a[:, 0] * P_K[:, 0] + a[:, 1] * P_K[:, 1]) * iz - ok
     b = a @ R_RK.astype(np.float32)
     J = np.empty((P_K.shape[0], 6), np.float32)
     J[:, :3] = b
-    J[:, 3:] = np.cross(P_R, b)
+    J[:, 3] = P_R[:, 1] * b[:, 2] - P_R[:, 2] * b[:, 1]
+    J[:, 4] = P_R[:, 2] * b[:, 0] - P_R[:, 0] * b[:, 2]
+    J[:, 5] = P_R[:, 0] * b[:, 1] - P_R[:, 1] * b[:, 0]
     return r, J, ok

@@ -2,20 +2,25 @@
 RGB-D Cameras" (ICRA 2013), inverse-compositional.
 
 Per frame K and reference frame R (the last keyframe) it minimises over the rigid motion
-``T_RK`` (takes R coordinates to K coordinates) the robust photometric error
+``T_RK`` (takes R coordinates to K coordinates) the robust error
 
-    E = Σ_i w_i r_i² / σ² + ε^T Λ ε,   r_i = I_K(π(T_RK P_i)) − (1 + a) I_R(x_i) − b,
+    E = Σ_i w_i r_i² / σ² + λ_Z Σ_i w_Z,i r_Z,i² / σ_Z² + ε^T Λ ε,
+    r_i = I_K(π(T_RK P_i)) − (1 + a) I_R(x_i) − b,
 
 with Student-t weights ``w_i`` (ν = 5, σ re-estimated every iteration), an affine
-brightness model ``(a, b)`` against exposure changes, and the constant-velocity motion prior
-of the paper, ``ε = log(T_pred⁻¹ T_RK)`` with precision ``Λ`` (off by default:
-``prior_sigma_* = 0``; the constant-velocity prediction ``T_pred`` always seeds the solver).
-Optionally a geometric (depth) term is added (``depth_weight``, IROS 2013 follow-up).
+brightness model ``(a, b)`` against exposure changes, the geometric (depth) residuals
+``r_Z`` of :mod:`~drone_link.estimation.dvo.geometric` with their own Student-t weights and
+scale σ_Z and the relative weight λ_Z = ``depth_weight`` (Kerl, Sturm, Cremers, IROS 2013),
+and the constant-velocity motion prior of the paper, ``ε = log(T_pred⁻¹ T_RK)`` with the
+diagonal precision ``Λ = diag(σ⁻²)``, ``σ = ½ a_max dt²`` per axis (``prior_accel_*``: how
+far a camera accelerating at ``a_max`` departs from constant velocity within one frame
+interval ``dt``). The prediction ``T_pred`` also seeds the solver.
 Gauss–Newton runs coarse to fine over an image pyramid with the photometric Jacobians
-precomputed on the reference side, so one iteration costs one warp, one bilinear lookup and
-one 8×8 solve. Frames are tracked against a keyframe, replaced when the camera has moved far
-enough or the overlap drops; a frame whose tracking fails (too few pixels, divergence, large
-residual) is reported with ``ok = False``, the last good pose, and becomes the new keyframe.
+precomputed on the reference side, so one iteration costs one warp, one bilinear lookup of
+intensity and one of depth and its gradient, and one 8×8 solve. Frames are tracked against
+a keyframe, replaced when the camera has moved far enough or the overlap drops; a frame
+whose tracking fails (too few pixels, divergence, large residual) is reported with
+``ok = False``, the last good pose, and becomes the new keyframe.
 
 Output poses, in :mod:`drone_link.frames` naming: ``T_CkC0`` (4×4) takes C_k coordinates to
 C_0, i.e. ``R_CkC0`` = the paper's :math:`R_{C_k}^{C_0}` and ``p_C0Ck_C0`` = position of C_k in
@@ -62,8 +67,9 @@ class DvoParams:
     level, stopping when the update is below ``min_update`` (norm of the twist, m and rad).
     ``nu``: Student-t degrees of freedom. ``depth_weight``: weight of the geometric term
     (:mod:`~drone_link.estimation.dvo.geometric`, own Student-t scale) relative to the
-    photometric one; 0 disables it. ``prior_sigma_m`` / ``prior_sigma_rad``: standard
-    deviation of the per-frame deviation from constant velocity (motion prior; 0 disables it).
+    photometric one; 0 disables it. ``prior_accel_m_s2`` [m/s²] / ``prior_accel_rad_s2``
+    [rad/s²]: acceleration bounds of the motion prior, whose standard deviation per axis is
+    ``½ a dt²`` (2 m/s² at 30 Hz: 1.1 mm per frame); 0 disables it.
     ``keyframe_max_translation_m`` / ``keyframe_max_rotation_rad`` / ``keyframe_min_overlap``:
     a frame becomes the new reference when it moved this far from the current one or when this
     fraction of the reference pixels no longer lands in the image (``keyframe_max_translation_m
@@ -79,9 +85,9 @@ class DvoParams:
     min_update: float = 1e-4
     nu: float = 5.0
     estimate_brightness: bool = True
-    depth_weight: float = 0.0
-    prior_sigma_m: float = 0.0
-    prior_sigma_rad: float = 0.0
+    depth_weight: float = 0.3
+    prior_accel_m_s2: float = 2.0
+    prior_accel_rad_s2: float = 2.0
     keyframe_max_translation_m: float = 0.03
     keyframe_max_rotation_rad: float = 0.05
     keyframe_min_overlap: float = 0.7
@@ -143,12 +149,6 @@ class DenseRgbdOdometry:
         self.intrinsics = intrinsics
         self.params = params if params is not None else DvoParams()
         self._levels = [intrinsics.scaled(level) for level in range(self.params.n_levels)]
-        precision = np.zeros(6)
-        if self.params.prior_sigma_m > 0.0:
-            precision[:3] = self.params.prior_sigma_m**-2
-        if self.params.prior_sigma_rad > 0.0:
-            precision[3:] = self.params.prior_sigma_rad**-2
-        self._prior_precision = np.diag(precision)
         self.reset()
 
     def reset(self) -> None:
@@ -212,7 +212,9 @@ class DenseRgbdOdometry:
             return self._result(t, False, TrackingFailure.FIRST_FRAME, np.eye(4), 0.0, 0, 0, True)
         dt = t - self._t_last
         T_pred = se3_exp(self._xi_velocity * max(dt, 0.0)) @ self._T_RK_last
-        T_RK, sigma, n_valid, iters, failure, overlap = self._align(frame, T_pred)
+        T_RK, sigma, n_valid, iters, failure, overlap = self._align(
+            frame, T_pred, self._prior_precision(dt)
+        )
         if failure is not TrackingFailure.NONE:
             self._set_reference(frame, self._T_KC0_last)
             self._T_RK_last = np.eye(4)
@@ -231,6 +233,18 @@ class DenseRgbdOdometry:
         else:
             self._T_RK_last = T_RK
         return self._result(t, True, TrackingFailure.NONE, T_KC0, sigma, n_valid, iters, new_key)
+
+    def _prior_precision(self, dt: float) -> np.ndarray:
+        """Diagonal precision (6,) of the motion prior over a frame interval ``dt`` [s]:
+        σ = ½ a dt² per axis, ``a`` the acceleration bound; 0 where the prior is off."""
+        p = self.params
+        precision = np.zeros(6)
+        half_dt2 = 0.5 * max(dt, 1e-3) ** 2
+        if p.prior_accel_m_s2 > 0.0:
+            precision[:3] = (p.prior_accel_m_s2 * half_dt2) ** -2
+        if p.prior_accel_rad_s2 > 0.0:
+            precision[3:] = (p.prior_accel_rad_s2 * half_dt2) ** -2
+        return precision
 
     def _needs_keyframe(self, T_RK: np.ndarray, overlap: float) -> bool:
         p = self.params
@@ -265,7 +279,7 @@ class DenseRgbdOdometry:
         )
 
     def _align(
-        self, frame: _Frame, T_pred: np.ndarray
+        self, frame: _Frame, T_pred: np.ndarray, prior_precision: np.ndarray
     ) -> tuple[np.ndarray, float, int, int, TrackingFailure, float]:
         """Coarse-to-fine IRLS Gauss–Newton; returns (T_RK, σ, valid, iterations, failure,
         overlap fraction)."""
@@ -277,7 +291,7 @@ class DenseRgbdOdometry:
         overlap = 1.0
         iters = 0
         n_params = 8 if p.estimate_brightness else 6
-        has_prior = bool(self._prior_precision.any())
+        has_prior = bool(prior_precision.any())
         for level in range(p.n_levels - 1, p.finest_level - 1, -1):
             ref = self._reference_level(level)
             if ref.count < p.min_pixels // 4 ** (level - p.finest_level):
@@ -312,8 +326,8 @@ class DenseRgbdOdometry:
                         Jzw = Jz * wz[:, None]
                         H[:6, :6] += Jzw.T @ Jz
                         g[:6] += Jzw.T @ rz
-                H[:6, :6] += self._prior_precision
-                g[:6] += self._prior_precision @ eps
+                H[:6, :6] += np.diag(prior_precision)
+                g[:6] += prior_precision * eps
                 try:
                     delta = np.linalg.solve(H, g)
                 except np.linalg.LinAlgError:

@@ -8,6 +8,7 @@ current camera in C_0 is ``T_{K-1}C0 · Rt⁻¹``. A failed ``compute`` keeps th
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import Enum
 
 import cv2
@@ -25,14 +26,37 @@ class OpenCvMode(Enum):
     RGB_DEPTH = cv2.OdometryType_RGB_DEPTH
 
 
-class OpenCvOdometry:
-    """Frame-to-frame ``cv2.Odometry`` with OpenCV's default settings and our intrinsics."""
+@dataclass(frozen=True)
+class OpenCvSettings:
+    """The ``cv2.OdometrySettings`` that matter here; the defaults are OpenCV's.
 
-    def __init__(self, intrinsics: PinholeIntrinsics, mode: OpenCvMode) -> None:
-        settings = cv2.OdometrySettings()
-        settings.setCameraMatrix(intrinsics.K().astype(np.float32))
+    ``max_depth_m``: depth beyond it is ignored; ``max_depth_diff_m``: largest depth
+    difference of an ICP correspondence; ``max_points_part``: fraction of the pixels ICP uses.
+    """
+
+    max_depth_m: float = 4.0
+    max_depth_diff_m: float = 0.07
+    max_points_part: float = 0.07
+
+
+class OpenCvOdometry:
+    """Frame-to-frame ``cv2.Odometry`` with our intrinsics (OpenCV's default settings unless
+    ``settings`` says otherwise)."""
+
+    def __init__(
+        self,
+        intrinsics: PinholeIntrinsics,
+        mode: OpenCvMode,
+        settings: OpenCvSettings | None = None,
+    ) -> None:
+        s = settings if settings is not None else OpenCvSettings()
+        cv_settings = cv2.OdometrySettings()
+        cv_settings.setCameraMatrix(intrinsics.K().astype(np.float32))
+        cv_settings.setMaxDepth(s.max_depth_m)
+        cv_settings.setMaxDepthDiff(s.max_depth_diff_m)
+        cv_settings.setMaxPointsPart(s.max_points_part)
         self.mode = mode
-        self._odometry = cv2.Odometry(mode.value, settings, cv2.OdometryAlgoType_COMMON)
+        self._odometry = cv2.Odometry(mode.value, cv_settings, cv2.OdometryAlgoType_COMMON)
         self._prev: cv2.OdometryFrame | None = None
         self._T_KC0 = np.eye(4)
         self.failures = 0

@@ -30,7 +30,7 @@ class SelectionParams:
     """
 
     min_gradient: float = 0.01
-    max_pixels: int = 12000
+    max_pixels: int = 6000
     depth_min_m: float = 0.3
     depth_max_m: float = 6.0
     max_depth_step: float = 0.05

@@ -59,7 +59,7 @@ def test_depth_gradients_mask_edges_and_holes():
     depth = np.full((20, 20), 2.0, np.float32)
     depth[:, 10:] = 3.0
     depth[5, 5] = 0.0
-    z, zu, zv = depth_gradients(depth)
+    z, zu, zv = np.moveaxis(depth_gradients(depth), -1, 0)
     assert np.isnan(z[5, 5]) and np.isnan(z[5, 4]) and np.isnan(z[10, 9])
     assert zu[15, 3] == 0.0 and zv[15, 3] == 0.0 and z[15, 3] == 2.0
 

@@ -170,3 +170,38 @@ def test_rejects_frames_of_the_wrong_size(fr1_frame):
         odo.track(0.0, gray[:240], depth[:240])
     with pytest.raises(DvoInputError):
         odo.track(0.0, gray, depth[:, :320])
+
+
+@pytest.mark.parametrize(
+    ("accel", "expected_frames"),
+    [(2.0, 2), (1e-4, 3)],
+    ids=["images_win_at_2_m_s2", "prior_wins_at_1e-4_m_s2"],
+)
+def test_motion_prior_weighs_constant_velocity_against_the_images(
+    fr1_frame, accel, expected_frames
+):
+    """The camera moves 5 mm per frame along x for two frames (tracked with the defaults),
+    then the third image repeats the second (the camera stopped). With a realistic
+    acceleration bound for that frame the images win; with a near-zero one the
+    constant-velocity prediction wins (sign and scale of the prior term)."""
+    gray, depth, K = fr1_frame
+    step = 0.005
+    odo = DenseRgbdOdometry(K)
+    for k, shown in enumerate((0, 1, 2, 2)):
+        if k == 3:
+            odo.params = DvoParams(prior_accel_m_s2=accel, prior_accel_rad_s2=accel)
+        T_SD = se3_exp(np.array([-step * shown, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        result = odo.track(k / 30.0, *rerender(gray, depth, K, T_SD))
+        assert result.ok or k == 0, result.reason
+    np.testing.assert_allclose(result.p_C0Ck_C0, [step * expected_frames, 0.0, 0.0], atol=1e-3)
+
+
+def test_prior_precision_follows_the_frame_interval(fr1_frame):
+    odo = DenseRgbdOdometry(fr1_frame[2], DvoParams(prior_accel_m_s2=2.0, prior_accel_rad_s2=4.0))
+    dt = 1.0 / 30.0
+    np.testing.assert_allclose(
+        odo._prior_precision(dt), [(0.5 * 2.0 * dt**2) ** -2] * 3 + [(0.5 * 4.0 * dt**2) ** -2] * 3
+    )
+    np.testing.assert_allclose(odo._prior_precision(2 * dt), odo._prior_precision(dt) / 16)
+    off = DenseRgbdOdometry(fr1_frame[2], DvoParams(prior_accel_m_s2=0.0, prior_accel_rad_s2=0.0))
+    np.testing.assert_array_equal(off._prior_precision(dt), np.zeros(6))
