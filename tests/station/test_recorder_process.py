@@ -1,0 +1,121 @@
+"""The recorder process against a fake drone (link PUB) and a fake haptic stream: clean close on
+SIGTERM, and at most about a second lost when it is killed."""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import zmq
+
+from drone_link.flightlog import FlightLogReader, TruncatedLogError, stream_messages
+from drone_link.link.endpoints import Endpoints, free_port_pair
+from drone_link.link.protocol import Sequencer, encode_message
+from drone_link.messages import Command, Estimate, HapticState
+from station.haptic_process import TOPIC_BATCH, pack
+from station.recorder_process import RecorderConfig, RecorderError, RecorderProcess
+
+pytestmark = pytest.mark.integration
+DRONE_CLOCK_OFFSET = -1.7e9  # the fake drone's clock: wall time − 1.7e9 s
+
+
+class FakeSources:
+    """A drone publishing estimates at 100 Hz and a haptic process publishing 10 states and a
+    command every 10 ms, both from one thread, until stopped."""
+
+    def __init__(self, tmp_path: Path) -> None:
+        self.endpoints = Endpoints("127.0.0.1", free_port_pair())
+        self.state_url = f"ipc://{tmp_path}/state"
+        self._stop = threading.Event()
+        self.last_sent_drone_t = 0.0
+        self._context = zmq.Context()
+        self._drone = self._context.socket(zmq.PUB)
+        self._drone.bind(self.endpoints.telemetry_url)
+        self._haptic = self._context.socket(zmq.PUB)
+        self._haptic.bind(self.state_url)
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        seq = Sequencer(7)
+        while not self._stop.is_set():
+            now = time.time()
+            t_drone = now + DRONE_CLOCK_OFFSET
+            estimate = Estimate(t=t_drone, v=(0.1, 0.0, 0.0))
+            self._drone.send_multipart(encode_message(estimate, seq.next(now)))
+            states = [HapticState(t=now - 1e-3 * k, buttons=1).to_dict() for k in range(10)]
+            command = Command(t=now, v_des=(0.2, 0.0, 0.0)).to_dict()
+            self._haptic.send_multipart(
+                pack(TOPIC_BATCH, {"states": states[::-1], "commands": [command], "cue": None})
+            )
+            self.last_sent_drone_t = t_drone
+            time.sleep(0.01)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(2.0)
+        self._context.destroy(linger=0)
+
+
+@pytest.fixture
+def sources(tmp_path: Path):
+    fake = FakeSources(tmp_path)
+    yield fake
+    fake.close()
+
+
+def _start(sources: FakeSources, path: Path) -> RecorderProcess:
+    config = RecorderConfig(
+        path=path,
+        link=sources.endpoints,
+        haptic_state_url=sources.state_url,
+        metadata={"operator": "test"},
+    )
+    return RecorderProcess(config).start()
+
+
+def test_sigterm_closes_a_complete_log_on_the_drone_clock(sources, tmp_path: Path) -> None:
+    path = tmp_path / "flight.mcap"
+    recorder = _start(sources, path)
+    time.sleep(2.0)
+    assert recorder.stop() == 0
+    with FlightLogReader(path) as log:
+        entries = list(log.iter_messages())
+        meta = log.metadata()
+    topics = {e.topic for e in entries}
+    assert topics == {"/drone/estimate", "/haptic/state", "/station/command"}
+    assert meta["session"] == {"operator": "test"}
+    assert meta["recorder"]["time_base"] == "drone"
+    # station messages mapped onto the drone clock: within a few ms of the drone messages
+    drone_t = [e.message.t for e in entries if e.topic == "/drone/estimate"]
+    station_t = [e.message.t for e in entries if e.topic == "/station/command"]
+    assert abs(min(station_t) - min(drone_t)) < 0.5
+    assert max(station_t) == pytest.approx(max(drone_t), abs=0.05)
+    assert sum(e.topic == "/haptic/state" for e in entries) > 1000
+
+
+def test_a_killed_recorder_loses_at_most_about_a_second(sources, tmp_path: Path) -> None:
+    path = tmp_path / "flight.mcap"
+    recorder = _start(sources, path)
+    time.sleep(3.0)
+    os.kill(recorder.pid, signal.SIGKILL)
+    killed_at = sources.last_sent_drone_t
+    recorder.stop()
+    with pytest.raises(TruncatedLogError):
+        FlightLogReader(path)
+    kept = [e.message.t for e in stream_messages(path, topics="/drone/estimate")]
+    assert kept, "nothing survived"
+    print(f"killed recorder: lost the last {killed_at - max(kept):.3f} s of drone messages")
+    assert killed_at - max(kept) < 1.5
+
+
+def test_an_existing_file_is_refused(sources, tmp_path: Path) -> None:
+    path = tmp_path / "flight.mcap"
+    path.write_bytes(b"precious")
+    with pytest.raises(RecorderError, match="failed to start"):
+        _start(sources, path)
+    assert path.read_bytes() == b"precious"

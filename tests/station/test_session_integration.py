@@ -1,0 +1,130 @@
+"""Issue 6 "done when": the mock device drives the simulated drone through the link with force
+feedback, and the recorder logs it. Processes: ``hapteleop drone --sim`` (oracle velocity
+source), the haptic process (mock device + scripted hand), the recorder; this test is the GUI."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drone_link.flightlog import FlightLogReader
+from drone_link.link.control import ModeRequestKind
+from drone_link.messages import DroneStatus, FlightMode, GroundTruth
+from haptics.scripted_hand import HandWaypoint, ScriptedHand
+from station.haptic_loop import HapticLoopConfig
+from station.haptic_process import HapticClient, HapticProcessConfig, HapticUpdate
+from station.link_client import ClientConfig, LinkClient
+from station.session import SessionConfig, StationSession
+
+pytestmark = pytest.mark.integration
+START_YAW = math.radians(-45.0)  # nose 45° left of north: the camera (45° right) looks north
+PUSH_S = 4.0
+
+
+def _wait_for(predicate, timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.05)
+
+
+def _collect(client: HapticClient, into: HapticUpdate) -> None:
+    u = client.poll()
+    into.states += u.states
+    into.commands += u.commands
+    into.cues += u.cues
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[1][0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path: Path) -> None:
+    # Push the handle 40 mm away over 1 s and hold it: 0.35 m/s along the camera heading.
+    hand = ScriptedHand(
+        [
+            HandWaypoint(0.0, (0.0, 0.0, 0.0), buttons=1),
+            HandWaypoint(1.0, (0.04, 0.0, 0.0), buttons=1),
+            HandWaypoint(PUSH_S, (0.04, 0.0, 0.0), buttons=1),
+        ]
+    )
+    loop = HapticLoopConfig()
+    log = tmp_path / "flight.mcap"
+    config = SessionConfig(
+        training=True,
+        drone_args=("--velocity-source", "oracle", f"--start=-2.0,1.0,{math.degrees(START_YAW)}"),
+        haptic=HapticProcessConfig("", "", loop=loop, scripted_hand=hand),
+        record=log,
+    )
+    got = HapticUpdate()
+    with StationSession(config) as session:
+        pids = list(session.pids.values())
+        assert len(pids) == 3
+        monitor = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
+        client = session.haptic_client()
+        try:
+
+            def mode() -> FlightMode | None:
+                r = monitor.latest(DroneStatus.TOPIC)
+                return None if r is None else r.message.mode
+
+            client.request_mode(ModeRequestKind.ARM)
+            _wait_for(lambda: mode() is FlightMode.ARMED, 10.0, "ARMED")
+            client.request_mode(ModeRequestKind.TAKE_OFF)
+            _wait_for(lambda: mode() is FlightMode.FLYING, 15.0, "FLYING")
+            start = monitor.latest(GroundTruth.TOPIC).message
+            client.poll()
+            client.start_script()
+            t_end = time.monotonic() + PUSH_S
+            while time.monotonic() < t_end:
+                time.sleep(0.05)
+                _collect(client, got)
+            end = monitor.latest(GroundTruth.TOPIC).message
+        finally:
+            client.close()
+            monitor.stop()
+    assert not any(_alive(pid) for pid in pids), "a child process outlived the session"
+
+    # The drone moved along the camera heading: north in W (NWU), heading ψ + α = 0 in NED.
+    heading_W = START_YAW + loop.alpha_rad
+    d = np.subtract(end.position[:2], start.position[:2])
+    assert np.linalg.norm(d) > 0.5, d
+    expected = np.array([math.cos(heading_W), -math.sin(heading_W)])  # NED yaw → NWU xy
+    assert math.degrees(math.acos(np.dot(d, expected) / np.linalg.norm(d))) < 15.0, d
+    v_dir = math.atan2(end.v[1], end.v[0])  # in H: α to the right of the nose
+    assert math.degrees(abs(v_dir - loop.alpha_rad)) < 20.0, end.v
+
+    # Force feedback: while the drone accelerates it is slower than commanded and the cue
+    # pushes the handle back toward the operator (x < 0), beyond the centring spring.
+    t0 = got.cues[0]["t"]
+    accelerating = [c for c in got.cues if 0.5 <= c["t"] - t0 <= 1.5]
+    assert max(c["error_D"][0] for c in accelerating) > 0.01  # ≥ 0.1 m/s slower than c
+    assert min(c["mismatch"][0] for c in accelerating) < -1.0  # ≥ 1 N push back
+    slower = [c for c in got.cues if c["error_D"][0] > 0.005 and c["weight"] > 0.0]
+    assert slower and all(c["mismatch"][0] < 0.0 for c in slower)
+    pushed = [s for s in got.states if s.t - t0 > 0.5]
+    assert np.mean([s.force[0] for s in pushed]) < np.mean([-20.0 * s.position[0] for s in pushed])
+    assert max(c.v_des[0] for c in got.commands) > 0.15
+
+    # The recorder's log: station and drone topics on one (the drone's) clock.
+    with FlightLogReader(log) as reader:
+        entries = list(reader.iter_messages())
+        meta = reader.metadata()
+    by_topic: dict[str, list[float]] = {}
+    for e in entries:
+        by_topic.setdefault(e.topic, []).append(e.message.t)
+    for topic in ("/haptic/state", "/station/command", "/drone/estimate", "/drone/ground_truth"):
+        assert len(by_topic.get(topic, ())) > 50, topic
+    drone_span = (min(by_topic["/drone/estimate"]), max(by_topic["/drone/estimate"]))
+    commands = by_topic["/station/command"]
+    assert drone_span[0] - 1.0 < min(commands) and max(commands) < drone_span[1] + 1.0
+    assert meta["recorder"]["time_base"] == "drone"
+    assert "haptic_loop" in meta["session"]

@@ -1,0 +1,96 @@
+"""``hapteleop train`` end to end, offscreen: the simulated drone child, the haptic process with
+the mock device and a scripted hand, the recorder and the window; no orphans afterwards."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drone_link.flightlog.reader import FlightLogReader
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+pytestmark = [pytest.mark.gui, pytest.mark.integration]
+
+
+def _processes_with(marker: str) -> list[int]:
+    found = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            environ = Path(f"/proc/{pid}/environ").read_bytes()
+        except OSError:
+            continue
+        if marker.encode() in environ:
+            found.append(int(pid))
+    return found
+
+
+def _start(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, str]:
+    marker = f"HAPTELEOP_TEST_MARKER={uuid.uuid4().hex}"
+    env = {**os.environ, "QT_QPA_PLATFORM": "offscreen", "XDG_CONFIG_HOME": str(tmp_path / "cfg")}
+    env[marker.split("=")[0]] = marker.split("=")[1]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "station.cli", "train", "--log-dir", str(tmp_path / "logs"), *args],
+        cwd=REPO_ROOT,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    return proc, marker
+
+
+def _no_orphans(marker: str) -> bool:
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:
+        if not _processes_with(marker):
+            return True
+        time.sleep(0.2)
+    return False
+
+
+def test_train_demo_flies_records_and_leaves_no_orphans(tmp_path: Path) -> None:
+    proc, marker = _start(tmp_path, "--demo", "--quit-after", "24")
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert _no_orphans(marker)
+    (log,) = (tmp_path / "logs").glob("*.mcap")
+    with FlightLogReader(log) as reader:
+        commands = [e.message for e in reader.iter_messages("/station/command")]
+        states = [e.message for e in reader.iter_messages("/haptic/state")]
+        modes = {e.message.mode.value for e in reader.iter_messages("/drone/status")}
+        truth = [e.message for e in reader.iter_messages("/drone/ground_truth")]
+    assert {"landed", "armed", "taking_off", "flying"} <= modes
+    forward = [np.linalg.norm(c.v_des[:2]) for c in commands]
+    assert max(forward) > 0.08  # the scripted hand drove the drone through the mock device
+    assert max(abs(s.position[0]) for s in states) > 0.01
+    assert max(np.linalg.norm(s.force) for s in states) > 0.1  # force feedback rendered
+    assert max(t.position[2] for t in truth) > 0.8  # it flew
+
+
+def test_sigterm_stops_the_station_and_its_children(tmp_path: Path) -> None:
+    proc, marker = _start(tmp_path)
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and not list((tmp_path / "logs").glob("*.mcap")):
+        time.sleep(0.2)
+    time.sleep(3.0)
+    assert proc.poll() is None, proc.stderr.read()
+    proc.send_signal(signal.SIGTERM)
+    try:
+        proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise
+    assert _no_orphans(marker)
+    (log,) = (tmp_path / "logs").glob("*.mcap")
+    with FlightLogReader(log) as reader:  # closed properly: indexed and readable
+        assert any(True for _ in reader.iter_messages("/drone/status"))

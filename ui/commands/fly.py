@@ -1,0 +1,65 @@
+"""``hapteleop fly``: the operator station against a running drone backend (local or remote)
+with the omega.6 (or the mock device)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+NAME = "fly"
+HELP = "operator station against a running drone (hapteleop drone) with the omega.6 or the mock"
+ORDER = 15
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``hapteleop fly``."""
+    parser.add_argument(
+        "--device",
+        choices=("omega", "mock"),
+        default=None,
+        help="haptic device (default: settings)",
+    )
+    parser.add_argument(
+        "--drone",
+        default="tcp://127.0.0.1:5555",
+        help="tcp://HOST:PORT of the drone (commands PORT, telemetry PORT+1)",
+    )
+    parser.add_argument("--secret-key", type=Path, help="station CURVE secret key")
+    parser.add_argument("--drone-key", type=Path, help="the drone's CURVE public key")
+    parser.add_argument("--log-dir", type=Path, default=None, help="flight-log folder")
+    parser.add_argument("--no-record", action="store_true", help="do not write a flight log")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Connect, start the haptic loop and the recorder, show the window."""
+    import dataclasses
+
+    from drone_link.link.security import load_client_security
+    from haptics.device import DeviceKind
+    from station.commands.drone import endpoints_from_url
+    from station.errors import StationError
+    from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
+    from station.haptic_process import HapticProcessConfig
+    from station.session import SessionConfig
+    from station.settings import load_settings
+    from ui.station_runner import RunOptions, default_log_dir, new_log_path, run_station
+
+    settings = load_settings()
+    device = DeviceKind(args.device) if args.device else settings.device
+    drone = endpoints_from_url(args.drone)
+    security = None
+    if args.secret_key or args.drone_key:
+        if not (args.secret_key and args.drone_key):
+            raise StationError("CURVE needs both --secret-key and --drone-key")
+        security = load_client_security(args.secret_key, args.drone_key)
+    loop = loop_config_from_settings(settings, HapticLoopConfig())
+    haptic = HapticProcessConfig("", "", device=device, loop=loop, security=security)
+    record = None if args.no_record else new_log_path(args.log_dir or default_log_dir())
+    config = SessionConfig(
+        training=False,
+        drone=drone,
+        haptic=dataclasses.replace(haptic, link=drone),
+        record=record,
+        metadata={"mode": "fly", "device": device.value, "drone": args.drone},
+    )
+    return run_station(config, settings, loop, RunOptions(training=False))

@@ -1,0 +1,72 @@
+"""``hapteleop train``: the whole training station on this machine — the simulated drone as a
+child process, the haptic loop with the mock device, the recorder, and the station window."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+NAME = "train"
+HELP = "training station: simulated drone, mock haptic device, recording, the station window"
+ORDER = 10
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``hapteleop train``."""
+    parser.add_argument("--arena", default=None, help="arena name or file (default: settings)")
+    parser.add_argument(
+        "--velocity-source",
+        choices=("estimate", "oracle"),
+        default="estimate",
+        help="what the simulated drone flies on (default: its onboard estimate)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
+    parser.add_argument(
+        "--log-dir", type=Path, default=None, help="flight-log folder (default: per-user data)"
+    )
+    parser.add_argument("--no-record", action="store_true", help="do not write a flight log")
+    parser.add_argument(
+        "--demo",
+        action="store_true",
+        help="fly unattended: arm, take off, and let a scripted hand fly the paper's pattern",
+    )
+    parser.add_argument(
+        "--quit-after", type=float, default=None, metavar="S", help="close after S seconds"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Start everything and show the window until it is closed."""
+    from drone_link.sim.arena import load_arena
+    from haptics.device import DeviceKind
+    from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
+    from station.haptic_process import HapticProcessConfig
+    from station.session import SessionConfig
+    from station.settings import load_settings
+    from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
+
+    settings = load_settings()
+    arena = args.arena or settings.arena
+    load_arena(arena)
+    loop = loop_config_from_settings(settings, HapticLoopConfig())
+    hand = demo_hand(loop)
+    record = None if args.no_record else new_log_path(args.log_dir or default_log_dir())
+    config = SessionConfig(
+        training=True,
+        drone_args=(
+            "--arena",
+            arena,
+            "--velocity-source",
+            args.velocity_source,
+            "--seed",
+            str(args.seed),
+            "--start=-2.3,0,0",
+        ),
+        haptic=HapticProcessConfig(
+            "", "", device=DeviceKind.MOCK, loop=loop, scripted_hand=hand if args.demo else None
+        ),
+        record=record,
+        metadata={"mode": "train", "arena": arena, "velocity_source": args.velocity_source},
+    )
+    options = RunOptions(training=True, demo=args.demo, quit_after_s=args.quit_after)
+    return run_station(config, settings, loop, options)

@@ -1,0 +1,126 @@
+"""Runs the operator station: the processes of a :class:`~station.session.StationSession`, the
+listen-only link to the drone, and the window fed by both through one bridge.
+
+Used by ``hapteleop train`` (simulated drone child, mock device) and ``hapteleop fly`` (a
+running drone, the omega.6 or the mock). A demo script (training) arms, takes off and lets a
+scripted hand fly the paper's pattern, for unattended runs and screenshots.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from PySide6.QtCore import QTimer
+
+from drone_link.sim.camera import CameraConfig
+from station.camera_projection import CameraGeometry
+from station.errors import StationError
+from station.experiment import demo_hand as demo_hand
+from station.haptic_loop import HapticLoopConfig
+from station.link_client import ClientConfig, LinkClient
+from station.session import SessionConfig, StationSession
+from station.session_actions import HapticPoller, SessionActions
+from station.settings import Settings, settings_path
+from station.telemetry_inbox import LinkPoller
+from ui.app import available_arenas, available_scenarios, make_application, run
+from ui.bridge import StationBridge
+from ui.main_window import StationWindow
+
+
+def default_log_dir(environ: dict[str, str] | None = None) -> Path:
+    """``$XDG_DATA_HOME/hapteleop/flights`` (default ``~/.local/share/hapteleop/flights``)."""
+    env = os.environ if environ is None else environ
+    base = env.get("XDG_DATA_HOME", "")
+    root = Path(base) if base and Path(base).is_absolute() else Path.home() / ".local" / "share"
+    return root / "hapteleop" / "flights"
+
+
+def new_log_path(log_dir: Path) -> Path:
+    """A fresh flight-log path in ``log_dir``, named after the local start time."""
+    log_dir.mkdir(parents=True, exist_ok=True)
+    stem = time.strftime("%Y%m%d-%H%M%S")
+    path = log_dir / f"{stem}.mcap"
+    n = 1
+    while path.exists():
+        path = log_dir / f"{stem}-{n}.mcap"
+        n += 1
+    return path
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """``demo``: arm, take off and run the demo hand; ``quit_after_s``: close the window then."""
+
+    training: bool
+    demo: bool = False
+    quit_after_s: float | None = None
+
+
+def _restart_needed(arena: str, scenario: str) -> None:
+    """Training reset: the simulated drone is a child process started with its arena."""
+    raise StationError(
+        f"changing the training flight needs a restart: close the window and run "
+        f"'hapteleop train --arena {arena}'" + (f" (scenario {scenario!r})" if scenario else "")
+    )
+
+
+def check_display(environ: dict[str, str] | None = None) -> None:
+    """Raise :class:`StationError` with the fix when Qt has nowhere to show the window."""
+    env = os.environ if environ is None else environ
+    if env.get("QT_QPA_PLATFORM") or env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"):
+        return
+    raise StationError(
+        "no display found (DISPLAY is unset): run it on a desktop, under "
+        "'xvfb-run -s \"-screen 0 1600x1000x24\" hapteleop ...', or headless with "
+        "QT_QPA_PLATFORM=offscreen"
+    )
+
+
+def run_station(
+    session_config: SessionConfig, settings: Settings, loop: HapticLoopConfig, options: RunOptions
+) -> int:
+    """Start the session, show the window until it closes, stop everything (no orphans)."""
+    check_display()
+    app = make_application()
+    print("station: starting the drone link, the haptic loop and the recorder ...", file=sys.stderr)
+    session = StationSession(session_config).start()
+    link = haptic = None
+    try:
+        link = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
+        haptic = session.haptic_client()
+        bridge = StationBridge()
+        bridge.add_poller(LinkPoller(link))
+        bridge.add_poller(HapticPoller(haptic))
+        actions = SessionActions(
+            haptic, loop, on_reset=_restart_needed if options.training else None
+        )
+        window = StationWindow(
+            bridge,
+            actions,
+            settings,
+            geometry=CameraGeometry.simulated(CameraConfig(width=320, height=240)),
+            training=options.training,
+            arenas=available_arenas(),
+            scenarios=available_scenarios(),
+            settings_file=settings_path(),
+        )
+        if session.log_path is not None:
+            print(f"station: recording to {session.log_path}", file=sys.stderr)
+        if options.demo:
+            QTimer.singleShot(1000, actions.arm)
+            QTimer.singleShot(2000, actions.take_off)
+            QTimer.singleShot(8000, haptic.start_script)
+        if options.quit_after_s is not None:
+            QTimer.singleShot(int(options.quit_after_s * 1000), window.close)
+        app.aboutToQuit.connect(bridge.stop)
+        return run(window)
+    finally:
+        if link is not None:
+            link.stop()
+        if haptic is not None:
+            haptic.close()
+        session.stop()
