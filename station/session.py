@@ -129,17 +129,27 @@ class StationSession:
             self.haptic.stop()
         if self.recorder is not None:
             self.recorder.stop(timeout_s=15.0)
-        if self._drone_proc is not None and self._drone_proc.poll() is None:
-            self._drone_proc.terminate()
-            try:
-                self._drone_proc.wait(10.0)
-            except subprocess.TimeoutExpired:
-                self._drone_proc.kill()
-                self._drone_proc.wait(5.0)
+        self._stop_drone()
         if self._run_dir is not None:
             shutil.rmtree(self._run_dir, ignore_errors=True)
         self._restore_signal_handlers()
         atexit.unregister(self.stop)
+
+    def restart_training(self, drone_args: tuple[str, ...], record: Path | None) -> None:
+        """Training reset: a new simulated flight (the drone child restarted with
+        ``drone_args`` on the same endpoints) and, when ``record`` is given, a new flight log.
+        The haptic process and the GUI's link client stay; ZeroMQ reconnects them. Blocks for
+        the drone's start-up (seconds): call it off the GUI thread."""
+        if not self.config.training or self.drone is None or self._run_dir is None:
+            raise SessionError("only a running training session can be reset")
+        if self.recorder is not None:
+            self.recorder.stop(timeout_s=15.0)
+            self.recorder = None
+        self._stop_drone()
+        self.config = dataclasses.replace(self.config, drone_args=drone_args, record=record)
+        self._start_drone(self._run_dir, port=self.drone.port)
+        if record is not None:
+            self.recorder = RecorderProcess(self._recorder_config()).start()
 
     def __enter__(self) -> StationSession:
         return self.start()
@@ -183,8 +193,17 @@ class StationSession:
             self.haptic_control_url = f"ipc://{run_dir / 'haptic-control'}"
             self.haptic_state_url = f"ipc://{run_dir / 'haptic-state'}"
 
-    def _start_drone(self, run_dir: Path) -> None:
-        port = free_port_pair()
+    def _stop_drone(self) -> None:
+        if self._drone_proc is not None and self._drone_proc.poll() is None:
+            self._drone_proc.terminate()
+            try:
+                self._drone_proc.wait(10.0)
+            except subprocess.TimeoutExpired:
+                self._drone_proc.kill()
+                self._drone_proc.wait(5.0)
+
+    def _start_drone(self, run_dir: Path, port: int | None = None) -> None:
+        port = free_port_pair() if port is None else port
         self.drone = Endpoints("127.0.0.1", port)
         args = [sys.executable, "-m", "station.cli", "drone", "--sim"]
         args += ["--bind", f"tcp://127.0.0.1:{port}", *self.config.drone_args]

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,7 +27,7 @@ from station.link_client import ClientConfig, LinkClient
 from station.session import SessionConfig, StationSession
 from station.session_actions import HapticPoller, SessionActions
 from station.settings import Settings, settings_path
-from station.telemetry_inbox import LinkPoller
+from station.telemetry_inbox import LinkPoller, TelemetryInbox
 from ui.app import available_arenas, available_scenarios, make_application, run
 from ui.bridge import StationBridge
 from ui.main_window import StationWindow
@@ -51,21 +53,48 @@ def new_log_path(log_dir: Path) -> Path:
     return path
 
 
+ResetPlan = Callable[[str, str], tuple[tuple[str, ...], Path | None]]
+"""Training reset: ``(arena, scenario) -> (drone arguments, new flight-log path or None)``."""
+
+
 @dataclass(frozen=True)
 class RunOptions:
-    """``demo``: arm, take off and run the demo hand; ``quit_after_s``: close the window then."""
+    """``demo``: arm, take off and run the demo hand; ``quit_after_s``: close the window then;
+    ``reset_plan``: how a training reset restarts the simulated flight (None: no reset)."""
 
     training: bool
     demo: bool = False
     quit_after_s: float | None = None
+    reset_plan: ResetPlan | None = None
 
 
-def _restart_needed(arena: str, scenario: str) -> None:
-    """Training reset: the simulated drone is a child process started with its arena."""
-    raise StationError(
-        f"changing the training flight needs a restart: close the window and run "
-        f"'hapteleop train --arena {arena}'" + (f" (scenario {scenario!r})" if scenario else "")
-    )
+class TrainingReset:
+    """Restarts the simulated flight off the GUI thread (it takes the drone's start-up time);
+    a second request while one runs is refused; the outcome goes to the window's log."""
+
+    def __init__(self, session: StationSession, plan: ResetPlan, inbox: TelemetryInbox) -> None:
+        self.session = session
+        self.plan = plan
+        self.inbox = inbox
+        self._thread: threading.Thread | None = None
+
+    def __call__(self, arena: str, scenario: str) -> None:
+        if self._thread is not None and self._thread.is_alive():
+            raise StationError("a reset is already running")
+        drone_args, record = self.plan(arena, scenario)
+        self._thread = threading.Thread(
+            target=self._run, args=(drone_args, record), name="training-reset", daemon=True
+        )
+        self._thread.start()
+
+    def _run(self, drone_args: tuple[str, ...], record: Path | None) -> None:
+        try:
+            self.session.restart_training(drone_args, record)
+        except Exception as exc:  # shown in the window's log, never lost
+            self.inbox.post_error(f"training reset failed: {exc}")
+        else:
+            where = f", recording to {record}" if record is not None else ""
+            self.inbox.post_error(f"training reset: new flight started{where}")
 
 
 def check_display(environ: dict[str, str] | None = None) -> None:
@@ -95,9 +124,10 @@ def run_station(
         bridge = StationBridge()
         bridge.add_poller(LinkPoller(link))
         bridge.add_poller(HapticPoller(haptic))
-        actions = SessionActions(
-            haptic, loop, on_reset=_restart_needed if options.training else None
-        )
+        reset = None
+        if options.training and options.reset_plan is not None:
+            reset = TrainingReset(session, options.reset_plan, bridge.inbox)
+        actions = SessionActions(haptic, loop, on_reset=reset)
         window = StationWindow(
             bridge,
             actions,

@@ -37,7 +37,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Start everything and show the window until it is closed."""
+    import math
+
     from drone_link.sim.arena import load_arena
+    from drone_link.sim.scenarios import get_scenario
     from haptics.device import DeviceKind
     from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
     from station.haptic_process import HapticProcessConfig
@@ -51,22 +54,34 @@ def run(args: argparse.Namespace) -> int:
     loop = loop_config_from_settings(settings, HapticLoopConfig())
     hand = demo_hand(loop)
     record = None if args.no_record else new_log_path(args.log_dir or default_log_dir())
+
+    def drone_args(arena_name: str, scenario: str) -> tuple[str, ...]:
+        start = "-2.3,0,0"
+        if scenario:
+            sc = get_scenario(scenario)
+            start = f"{sc.start_xy_W[0]},{sc.start_xy_W[1]},{math.degrees(sc.start_yaw)}"
+        return (
+            "--arena", arena_name,
+            "--velocity-source", args.velocity_source,
+            "--seed", str(args.seed),
+            f"--start={start}",
+        )  # fmt: skip
+
+    def reset_plan(arena_name: str, scenario: str) -> tuple[tuple[str, ...], Path | None]:
+        load_arena(arena_name)
+        log = None if args.no_record else new_log_path(args.log_dir or default_log_dir())
+        return drone_args(arena_name, scenario), log
+
     config = SessionConfig(
         training=True,
-        drone_args=(
-            "--arena",
-            arena,
-            "--velocity-source",
-            args.velocity_source,
-            "--seed",
-            str(args.seed),
-            "--start=-2.3,0,0",
-        ),
+        drone_args=drone_args(arena, ""),
         haptic=HapticProcessConfig(
             "", "", device=DeviceKind.MOCK, loop=loop, scripted_hand=hand if args.demo else None
         ),
         record=record,
         metadata={"mode": "train", "arena": arena, "velocity_source": args.velocity_source},
     )
-    options = RunOptions(training=True, demo=args.demo, quit_after_s=args.quit_after)
+    options = RunOptions(
+        training=True, demo=args.demo, quit_after_s=args.quit_after, reset_plan=reset_plan
+    )
     return run_station(config, settings, loop, options)

@@ -1,0 +1,278 @@
+"""The paper's §4 experiment through the real processes (issue 8 §3): ``hapteleop experiment``.
+
+:func:`run_experiment` starts a :class:`~station.session.StationSession` (the simulated drone
+``hapteleop drone --sim`` with the given seed, the recorder writing ``DIR/flight.mcap``, the
+haptic process with the mock device) and plays the operator of the paper's timeline
+(:func:`~drone_link.sim.scenarios.get_scenario` ``"paper"``): mode requests (arm 12 s, take-off
+15 s, land 51 s) and a hand on the mock handle (:func:`paper_hand`: turn toward the box
+17–20 s, 0.12 m/s forward 20–28 s, 0.35 m/s pushes 28–32, 41–42.5 and 46–47.5 s), all keyed
+to the **drone's telemetry time**, not to the wall clock, so a run does not depend on how fast
+the processes start. The flight log is then analysed (:mod:`station.experiment_analysis`):
+``summary.json`` and the figures 6–8.
+
+The hand drives the handle through :meth:`~station.haptic_process.HapticClient.set_hand_target`
+at ``hand_rate_hz``; the handle settles where the hand's grip spring balances the centring
+spring of the cue, so the hand aims past the handle position whose command is wanted
+(:func:`hand_reach`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from drone_link.link.control import ModeRequestKind
+from drone_link.messages import DroneStatus
+from drone_link.sim.scenarios import Scenario, get_scenario
+from haptics.mock import MockParams
+from haptics.scripted_hand import HandWaypoint, ScriptedHand
+from station.errors import StationError
+from station.haptic_loop import HapticLoopConfig
+from station.mapping import device_from_command
+
+if TYPE_CHECKING:
+    from station.haptic_process import HapticClient
+    from station.link_client import LinkClient
+    from station.session import StationSession
+
+Progress = Callable[[str], None]
+"""Receives one line of progress text."""
+
+
+class ExperimentError(StationError):
+    """The experiment could not run (output exists, the drone stopped answering, ...)."""
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """One run of the experiment.
+
+    out_dir          : folder of ``flight.mcap``, ``summary.json`` and the figures.
+    seed             : simulator seed (``hapteleop drone --sim --seed``).
+    velocity_source  : what the simulated drone flies on: ``estimate`` (the paper) or ``oracle``.
+    arena            : arena name or file (the paper's 4 m × 6 m room with the box).
+    overwrite        : replace the outputs of an earlier run in ``out_dir``.
+    hand_rate_hz     : rate of the hand targets sent to the haptic process [Hz].
+    telemetry_timeout_s : abort when the drone's time stops advancing for this long [s].
+    """
+
+    out_dir: Path
+    seed: int = 0
+    velocity_source: str = "estimate"
+    arena: str = "paper"
+    overwrite: bool = False
+    hand_rate_hz: float = 50.0
+    telemetry_timeout_s: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.velocity_source not in ("estimate", "oracle"):
+            raise ExperimentError(f"velocity_source must be estimate or oracle, got {self}")
+        if not (self.hand_rate_hz > 0.0 and self.telemetry_timeout_s > 0.0):
+            raise ExperimentError(f"hand_rate_hz and telemetry_timeout_s must be > 0: {self}")
+
+
+OUTPUT_NAMES = ("flight.mcap", "summary.json", "fig6_velocity.png", "fig7_obstacle.png")
+OUTPUT_NAMES += ("fig8_yaw_rate.png",)
+
+
+def hand_reach(loop: HapticLoopConfig, mock: MockParams) -> float:
+    """Ratio hand target / handle position at rest: grip spring k_h against the cue's centring
+    spring K_p (≤ 0) gives p = k_h / (k_h − K_p) · target."""
+    k_h = mock.hand_stiffness_N_per_m
+    return (k_h - loop.cue.k_p_N_per_m) / k_h
+
+
+def _hand_target(v_H, yaw_rate: float, loop: HapticLoopConfig, reach: float):
+    p = reach * device_from_command(
+        np.asarray(v_H, dtype=float), yaw_rate, loop.alpha_rad, loop.mapping
+    )
+    return (float(p[0]), float(p[1]), float(p[2]))
+
+
+def paper_hand(
+    loop: HapticLoopConfig, mock: MockParams, scenario: Scenario, ramp_s: float = 0.3
+) -> ScriptedHand:
+    """A hand that flies ``scenario``'s command segments (times in drone time [s]) holding the
+    dead-man: for each segment, a minimum-jerk move over ``ramp_s`` to the handle position
+    whose command (eq. 6–10, :func:`~station.mapping.device_from_command`) is the segment's,
+    held to the segment's end, then back to the centre unless the next segment follows."""
+    held = 1 << loop.deadman_button
+    reach = hand_reach(loop, mock)
+    centre = (0.0, 0.0, 0.0)
+    points = [HandWaypoint(0.0, centre, held)]
+    for seg in scenario.segments:
+        target = _hand_target(seg.v_des_H, seg.yaw_rate, loop, reach)
+        if seg.t_start > points[-1].t:
+            points.append(HandWaypoint(seg.t_start, points[-1].p_D, held))
+        points.append(HandWaypoint(seg.t_start + ramp_s, target, held))
+        points.append(HandWaypoint(seg.t_end, target, held))
+        points.append(HandWaypoint(seg.t_end + ramp_s, centre, held))
+    merged: list[HandWaypoint] = []
+    for w in points:  # a segment that starts where the previous ends skips the centre
+        if merged and w.t <= merged[-1].t:
+            merged[-1] = HandWaypoint(merged[-1].t, w.p_D, held)
+        else:
+            merged.append(w)
+    return ScriptedHand(merged)
+
+
+def demo_hand(loop: HapticLoopConfig) -> ScriptedHand:
+    """The paper's hand pattern from script time 0 (``hapteleop train --demo``): the paper
+    scenario's segments shifted so that the turn toward the box starts at 0.5 s."""
+    scenario = get_scenario("paper")
+    first = scenario.segments[0].t_start - 0.5
+    shifted = Scenario(
+        name="demo",
+        duration_s=scenario.duration_s - first,
+        segments=tuple(
+            type(s)(s.t_start - first, s.t_end - first, s.v_des_H, s.yaw_rate)
+            for s in scenario.segments
+        ),
+    )
+    return paper_hand(loop, MockParams(), shifted)
+
+
+def _mode_schedule(scenario: Scenario) -> list[tuple[float, ModeRequestKind]]:
+    """The scenario's flight events as the operator's mode requests, in time order."""
+    return sorted((t, ModeRequestKind(event.value)) for t, event in scenario.events)
+
+
+@dataclass(frozen=True)
+class FlightTiming:
+    """Drone time and wall time at the first and last telemetry the operator saw [s]."""
+
+    t_drone_start: float
+    t_drone_end: float
+    wall_s: float
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated time / wall time of the flight."""
+        return (self.t_drone_end - self.t_drone_start) / self.wall_s
+
+
+def _prepare_out_dir(config: ExperimentConfig) -> Path:
+    out = config.out_dir
+    if out.exists() and not out.is_dir():
+        raise ExperimentError(f"--out {out} exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    existing = [out / n for n in OUTPUT_NAMES if (out / n).exists()]
+    if existing and not config.overwrite:
+        raise ExperimentError(f"{existing[0]} exists: choose another --out or pass --force")
+    for path in existing:
+        path.unlink()
+    return out / "flight.mcap"
+
+
+def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming:
+    """Run the session and play the paper's operator on the drone's clock; returns the timing
+    once the scenario's duration has passed in drone time (the processes are stopped then)."""
+    from haptics.device import DeviceKind
+    from station.haptic_process import HapticProcessConfig
+    from station.link_client import ClientConfig, LinkClient
+    from station.session import SessionConfig, StationSession
+
+    scenario = get_scenario("paper")
+    loop = HapticLoopConfig()
+    mock = MockParams()
+    hand = paper_hand(loop, mock, scenario)
+    x0, y0 = scenario.start_xy_W
+    drone_args = ("--arena", config.arena, "--velocity-source", config.velocity_source)
+    drone_args += (
+        "--seed",
+        str(config.seed),
+        f"--start={x0},{y0},{math.degrees(scenario.start_yaw)}",
+    )
+    session_config = SessionConfig(
+        training=True,
+        drone_args=drone_args,
+        haptic=HapticProcessConfig("", "", device=DeviceKind.MOCK, loop=loop, mock=mock),
+        record=log,
+        metadata={
+            "mode": "experiment",
+            "scenario": scenario.name,
+            "seed": str(config.seed),
+            "arena": config.arena,
+            "velocity_source": config.velocity_source,
+        },
+    )
+    progress("experiment: starting the simulated drone, the recorder and the haptic loop ...")
+    with StationSession(session_config) as session:
+        monitor = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
+        client = session.haptic_client()
+        try:
+            return _play(config, scenario, hand, (session, monitor, client), progress)
+        finally:
+            client.close()
+            monitor.stop()
+
+
+def _play(
+    config: ExperimentConfig,
+    scenario: Scenario,
+    hand: ScriptedHand,
+    running: tuple[StationSession, LinkClient, HapticClient],
+    progress: Progress,
+) -> FlightTiming:
+    """The operator's loop: mode requests and hand targets at the drone's telemetry time."""
+    session, monitor, client = running
+    schedule = _mode_schedule(scenario)
+    period = 1.0 / config.hand_rate_hz
+    first: tuple[float, float] | None = None
+    last_t, last_change = -math.inf, time.monotonic()
+    next_report = 0.0
+    while True:
+        got = monitor.latest(DroneStatus.TOPIC)
+        now = time.monotonic()
+        if got is not None and got.message.t > last_t:
+            last_t, last_change = got.message.t, now
+            if first is None:
+                first = (last_t, now)
+        if session.drone_returncode is not None:
+            raise ExperimentError(
+                f"the simulated drone exited with code {session.drone_returncode}"
+            )
+        if now - last_change > config.telemetry_timeout_s:
+            raise ExperimentError(f"the drone's time stopped at {last_t:.2f} s")
+        if first is not None:
+            while schedule and schedule[0][0] <= last_t:
+                t_req, request = schedule.pop(0)
+                progress(f"experiment: t = {last_t:5.2f} s: {request.value} (due {t_req:g} s)")
+                client.request_mode(request)
+            client.set_hand_target(hand.target(last_t))
+            if last_t >= next_report:
+                mode = got.message.mode.value if got is not None else "?"
+                progress(f"experiment: t = {last_t:5.1f} / {scenario.duration_s:g} s ({mode})")
+                next_report += 5.0
+            if last_t >= scenario.duration_s:
+                return FlightTiming(first[0], last_t, now - first[1])
+        time.sleep(period)
+
+
+def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict[str, object]:
+    """Fly the experiment, analyse its log, write ``summary.json`` and the figures; returns
+    the summary."""
+    from station.experiment_analysis import analyse_log, write_figures
+
+    log = _prepare_out_dir(config)
+    timing = fly(config, log, progress)
+    progress(f"experiment: analysing {log} ...")
+    summary, series = analyse_log(log, config.arena)
+    summary.update(
+        {
+            "seed": config.seed,
+            "velocity_source": config.velocity_source,
+            "realtime_factor": timing.realtime_factor,
+            "wall_time_s": timing.wall_s,
+        }
+    )
+    write_figures(series, config.out_dir)
+    (config.out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
