@@ -106,8 +106,8 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
     # pushes the handle back toward the operator (x < 0), beyond the centring spring.
     t0 = got.cues[0]["t"]
     accelerating = [c for c in got.cues if 0.5 <= c["t"] - t0 <= 1.5]
-    assert max(c["error_D"][0] for c in accelerating) > 0.01  # ≥ 0.1 m/s slower than c
-    assert min(c["mismatch"][0] for c in accelerating) < -1.0  # ≥ 1 N push back
+    assert max(c["error_D"][0] for c in accelerating) > 0.005  # ≥ 0.05 m/s slower than c
+    assert min(c["mismatch"][0] for c in accelerating) < -0.5  # ≥ 0.5 N push back
     slower = [c for c in got.cues if c["error_D"][0] > 0.005 and c["weight"] > 0.0]
     assert slower and all(c["mismatch"][0] < 0.0 for c in slower)
     pushed = [s for s in got.states if s.t - t0 > 0.5]

@@ -1,0 +1,56 @@
+"""``hapteleop experiment``: the paper's §4 experiment through the real processes (simulated
+drone, haptic loop with a scripted mock hand, recorder), then its summary and figures 6–8."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+NAME = "experiment"
+HELP = "the paper's §4 experiment through the station's processes: flight.mcap, summary, figures"
+ORDER = 35
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``hapteleop experiment``."""
+    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
+    parser.add_argument(
+        "--headless",
+        action="store_true",
+        help="no window (the experiment never opens one: figures are written with Agg)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
+    parser.add_argument(
+        "--velocity-source",
+        choices=("estimate", "oracle"),
+        default="estimate",
+        help="fly on the onboard estimate (default, the paper) or on the true velocity",
+    )
+    parser.add_argument("--arena", default="paper", help="arena name in assets/arenas or a file")
+    parser.add_argument("--force", action="store_true", help="overwrite an earlier run in DIR")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fly, analyse, print the summary as JSON on stdout."""
+    from drone_link.sim.arena import load_arena
+    from station.experiment import ExperimentConfig, run_experiment
+
+    load_arena(args.arena)
+    config = ExperimentConfig(
+        out_dir=args.out,
+        seed=args.seed,
+        velocity_source=args.velocity_source,
+        arena=args.arena,
+        overwrite=args.force,
+    )
+
+    def progress(line: str) -> None:
+        if not args.quiet:
+            print(line, file=sys.stderr, flush=True)
+
+    summary = run_experiment(config, progress)
+    print(json.dumps(summary, indent=2))
+    return 0
