@@ -1,0 +1,88 @@
+"""Does the recorder slow the haptic loop? The training session (simulated drone, haptic
+process with the mock device and a scripted hand) runs twice for the same time, without and
+with the recorder process, and prints the loop's period statistics (over its last 10 s) and
+the CPU each child process used.
+
+    .venv/bin/python scripts/bench_recorder_impact.py [--seconds 30]
+
+The run without the recorder is the baseline; the ratios compare the two in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+from drone_link.link.control import ModeRequestKind
+from station.experiment import demo_hand
+from station.haptic_loop import HapticLoopConfig
+from station.haptic_process import HapticProcessConfig
+from station.session import SessionConfig, StationSession
+
+TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time [s] of ``pid`` so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICKS
+
+
+def run(seconds: float, record: Path | None) -> dict[str, float]:
+    loop = HapticLoopConfig()
+    config = SessionConfig(
+        drone_args=("--velocity-source", "oracle", "--start=-2.3,0,0"),
+        haptic=HapticProcessConfig("", "", loop=loop, scripted_hand=demo_hand(loop)),
+        record=record,
+    )
+    with StationSession(config) as session:
+        client = session.haptic_client()
+        client.request_mode(ModeRequestKind.ARM)
+        time.sleep(1.0)
+        client.request_mode(ModeRequestKind.TAKE_OFF)
+        time.sleep(5.0)
+        client.start_script()
+        pids = session.pids
+        cpu0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
+        t0 = time.monotonic()
+        status = None
+        while time.monotonic() - t0 < seconds:
+            time.sleep(0.2)
+            update = client.poll()
+            status = update.status or status
+        wall = time.monotonic() - t0
+        cpu = {name: (cpu_seconds(pid) - cpu0[name]) / wall for name, pid in pids.items()}
+        client.close()
+    return {
+        "p50_ms": status.p50_s * 1e3,
+        "p99_ms": status.p99_s * 1e3,
+        "p999_ms": status.p999_s * 1e3,
+        "max_ms": status.max_s * 1e3,
+        "gaps_5ms": status.gaps,
+        "realtime": status.realtime,
+        **{f"cpu_{name}": value for name, value in cpu.items()},
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=30.0)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        base = run(args.seconds, None)
+        rec = run(args.seconds, Path(tmp) / "flight.mcap")
+    print(f"training session, {args.seconds:.0f} s each, loop statistics over its last 10 s")
+    print(f"{'figure':>14} {'no recorder':>12} {'recorder':>10} {'ratio':>7}")
+    for key in ("p50_ms", "p99_ms", "p999_ms", "max_ms", "gaps_5ms", "cpu_haptic", "cpu_drone"):
+        a, b = base[key], rec[key]
+        ratio = f"{b / a:7.2f}" if a else "      -"
+        print(f"{key:>14} {a:12.3f} {b:10.3f} {ratio}")
+    print(f"{'cpu_recorder':>14} {'-':>12} {rec['cpu_recorder']:10.3f}")
+    print(f"loop under SCHED_FIFO: {base['realtime']} / {rec['realtime']}")
+
+
+if __name__ == "__main__":
+    main()
