@@ -9,6 +9,7 @@ scripted hand fly the paper's pattern, for unattended runs and screenshots.
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import threading
 import time
@@ -147,6 +148,10 @@ def run_station(
         if options.quit_after_s is not None:
             QTimer.singleShot(int(options.quit_after_s * 1000), window.close)
         app.aboutToQuit.connect(bridge.stop)
+        # Ctrl-C and SIGTERM close the window the normal way, so the finally below stops every
+        # child in order (the handlers run on the 30 Hz bridge tick, in the GUI thread).
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: app.quit())
         return run(window)
     finally:
         if link is not None:

@@ -9,6 +9,8 @@ import sys
 import threading
 from pathlib import Path
 
+from station.commands._simulator_options import add_simulator_options
+
 NAME = "drone"
 HELP = "run the simulated drone as a backend process serving the link until stopped"
 ORDER = 20
@@ -24,21 +26,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="tcp://127.0.0.1:5555",
         help="tcp://HOST:PORT: commands on PORT, telemetry on PORT+1 (default loopback:5555)",
     )
-    parser.add_argument("--arena", default="paper", help="arena name in assets/arenas or a file")
+    add_simulator_options(parser)
     pace = parser.add_mutually_exclusive_group()
     pace.add_argument("--realtime", action="store_true", help="pace to the wall clock (default)")
     pace.add_argument("--fast", action="store_true", help="run as fast as possible")
-    parser.add_argument(
-        "--velocity-source",
-        choices=("estimate", "oracle"),
-        default="estimate",
-        help="tracker input",
-    )
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--start", default="-1.5,1.0,0", help="X,Y,YAW start in W [m, m, deg]")
-    parser.add_argument(
-        "--camera", choices=("320x240", "640x480"), default="320x240", help="camera resolution"
-    )
     parser.add_argument("--secret-key", type=Path, help="drone CURVE secret key (hapteleop keys)")
     parser.add_argument(
         "--authorized-keys", type=Path, help="folder of station public keys (*.key) allowed in"

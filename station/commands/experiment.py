@@ -8,6 +8,8 @@ import json
 import sys
 from pathlib import Path
 
+from station.commands._simulator_options import add_simulator_options
+
 NAME = "experiment"
 HELP = "the paper's §4 experiment through the station's processes: flight.mcap, summary, figures"
 ORDER = 35
@@ -21,14 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="no window (the experiment never opens one: figures are written with Agg)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
-    parser.add_argument(
-        "--velocity-source",
-        choices=("estimate", "oracle"),
-        default="estimate",
-        help="fly on the onboard estimate (default, the paper) or on the true velocity",
-    )
-    parser.add_argument("--arena", default="paper", help="arena name in assets/arenas or a file")
+    add_simulator_options(parser, camera=False)
     parser.add_argument("--force", action="store_true", help="overwrite an earlier run in DIR")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 

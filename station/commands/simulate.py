@@ -8,6 +8,8 @@ import json
 import sys
 from pathlib import Path
 
+from station.commands._simulator_options import add_simulator_options
+
 NAME = "simulate"
 HELP = "fly a scripted scenario on the simulated drone; write flight.mcap and summary.json"
 ORDER = 30
@@ -20,20 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--duration", type=float, default=None, metavar="S", help="seconds (default: scenario's)"
     )
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
-    parser.add_argument(
-        "--velocity-source",
-        choices=("estimate", "oracle"),
-        default="estimate",
-        help="fly on the onboard estimate (default) or on the true velocity",
-    )
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument("--arena", default="paper", help="arena name in assets/arenas or a file")
-    parser.add_argument(
-        "--camera",
-        choices=("320x240", "640x480"),
-        default="320x240",
-        help="camera resolution (default 320x240, the Xtion's QVGA mode)",
-    )
+    add_simulator_options(parser)
     parser.add_argument("--no-avoidance", action="store_true", help="disable obstacle avoidance")
     parser.add_argument(
         "--lossless", action="store_true", help="record every camera frame losslessly"

@@ -85,11 +85,14 @@ def test_sigterm_stops_the_station_and_its_children(tmp_path: Path) -> None:
     time.sleep(3.0)
     assert proc.poll() is None, proc.stderr.read()
     proc.send_signal(signal.SIGTERM)
+    t_signal = time.monotonic()
     try:
-        proc.communicate(timeout=30)
+        proc.communicate(timeout=90)
     except subprocess.TimeoutExpired:
         proc.kill()
         raise
+    assert proc.returncode == 0
+    assert time.monotonic() - t_signal < 60.0
     assert _no_orphans(marker)
     (log,) = (tmp_path / "logs").glob("*.mcap")
     with FlightLogReader(log) as reader:  # closed properly: indexed and readable

@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from station.commands._simulator_options import add_simulator_options
+
 NAME = "train"
 HELP = "training station: simulated drone, mock haptic device, recording, the station window"
 ORDER = 10
@@ -13,14 +15,7 @@ ORDER = 10
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hapteleop train``."""
-    parser.add_argument("--arena", default=None, help="arena name or file (default: settings)")
-    parser.add_argument(
-        "--velocity-source",
-        choices=("estimate", "oracle"),
-        default="estimate",
-        help="what the simulated drone flies on (default: its onboard estimate)",
-    )
-    parser.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
+    add_simulator_options(parser, arena_default=None, camera=False)
     parser.add_argument(
         "--log-dir", type=Path, default=None, help="flight-log folder (default: per-user data)"
     )
