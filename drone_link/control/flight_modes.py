@@ -188,6 +188,11 @@ class FlightModeMachine:
             v_des = (0.0, 0.0, c.descent_speed)
         return ModeOutput(self.mode, _MOTORS[self.mode], v_des, yaw_rate, reset)
 
+    @property
+    def touching_down(self) -> bool:
+        """True while landing with the height and climb rate of a vehicle on the floor."""
+        return self.mode is FlightMode.LANDING and self._below_for_s > 0.0
+
     def status(self, t: float, health: Health = Health.OK) -> DroneStatus:
         """The :class:`~drone_link.messages.DroneStatus` message of the current state."""
         return DroneStatus(

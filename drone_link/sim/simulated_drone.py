@@ -226,7 +226,7 @@ class SimulatedDrone:
         self._contact_latched = self._in_contact
         self.motors = out.motors
         self._yaw_rate_cmd = out.yaw_rate
-        if out.mode in (FlightMode.LANDED, FlightMode.ARMED):
+        if out.mode in (FlightMode.LANDED, FlightMode.ARMED) or self.modes.touching_down:
             self.estimator.at_rest(self.t)
         if out.reset_tracker:
             self.tracker.reset()

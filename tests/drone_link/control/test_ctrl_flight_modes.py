@@ -139,3 +139,20 @@ def test_collision_can_be_reported_without_stopping():
     fm.update(DT, 0.0, (0, 0, 0), 0.0, collision=False)
     fm.update(DT, 0.0, (0, 0, 0), 0.0, collision=True)
     assert fm.collisions == 2 and fm.mode is M.ARMED
+
+
+def test_touching_down_only_while_landing_on_the_floor() -> None:
+    machine = FlightModeMachine()
+    for event in (FlightEvent.ARM, FlightEvent.TAKE_OFF):
+        machine.handle(event)
+    for _ in range(400):
+        machine.update(0.01, 1.0, (0.0, 0.0, 0.0), 0.0)
+    assert machine.mode is FlightMode.FLYING and not machine.touching_down
+    machine.handle(FlightEvent.LAND)
+    machine.update(0.01, 1.0, (0.0, 0.0, 0.0), 0.0)
+    assert not machine.touching_down
+    for _ in range(300):
+        machine.update(0.01, 0.0, (0.0, 0.0, 0.0), 0.0)
+        if machine.touching_down:
+            break
+    assert machine.touching_down and machine.mode is FlightMode.LANDING
