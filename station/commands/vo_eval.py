@@ -37,7 +37,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=5000.0,
         help="depth PNG units per metre (TUM 5000, default; SUN3D and others 1000)",
     )
+    parser.add_argument(
+        "--distortion",
+        default="auto",
+        help="lens distortion K1,K2,P1,P2,K3 (OpenCV order) to undo, 'none', or 'auto' "
+        "(default: the TUM freiburg1 coefficients with --intrinsics fr1, none otherwise)",
+    )
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
+
+
+def parse_distortion(text: str, intrinsics_name: str) -> tuple[float, ...] | None:
+    """The distortion coefficients of ``--distortion`` (None: no undistortion)."""
+    import math
+
+    from drone_link.estimation.dvo.evaluation import FR1_DISTORTION
+
+    value = text.strip().lower()
+    if value == "none":
+        return None
+    if value == "auto":
+        return FR1_DISTORTION if intrinsics_name.strip().lower() == "fr1" else None
+    try:
+        coefficients = tuple(float(c) for c in value.split(","))
+    except ValueError:
+        coefficients = ()
+    if len(coefficients) != 5 or not all(math.isfinite(c) for c in coefficients):
+        raise VoEvalError(f"--distortion wants K1,K2,P1,P2,K3, 'none' or 'auto', got {text!r}")
+    return coefficients
 
 
 def _progress(done: int, total: int, start: float) -> None:
@@ -60,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         write_trajectory,
     )
     from drone_link.estimation.dvo import DenseRgbdOdometry
+    from drone_link.estimation.dvo.evaluation import RgbdUndistorter
     from drone_link.estimation.trajectory_metrics import (
         absolute_trajectory_error,
         relative_pose_error,
@@ -81,6 +108,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         intrinsics = replace(intrinsics, width=w, height=h)
     odometry = DenseRgbdOdometry(intrinsics)
+    distortion = parse_distortion(args.distortion, args.intrinsics)
+    undistort = None if distortion is None else RgbdUndistorter(intrinsics, distortion)
     poses = np.empty((n, 4, 4))
     failures = 0
     busy = 0.0
@@ -91,6 +120,8 @@ def run(args: argparse.Namespace) -> int:
         depth = first_depth if k == 0 else seq.read_depth(k)
         if gray.shape != depth.shape:
             raise VoEvalError(f"frame {k}: colour {gray.shape} and depth {depth.shape} differ")
+        if undistort is not None:
+            gray, depth = undistort(gray, depth)
         t0 = time.perf_counter()
         result = odometry.track(float(seq.t[k]), gray, depth)
         busy += time.perf_counter() - t0

@@ -114,3 +114,17 @@ def test_vo_eval_rejects_a_preset_of_the_wrong_size(tmp_path, capsys):
     (seq / "depth.txt").write_text("1.0 depth/0.png\n")
     assert main(["vo-eval", str(seq), "--out", str(tmp_path / "o.txt")]) == 1
     assert "pass FX,FY,CX,CY" in capsys.readouterr().err
+
+
+def test_distortion_option_defaults_to_the_fr1_coefficients_only_for_fr1() -> None:
+    from drone_link.estimation.dvo.evaluation import FR1_DISTORTION
+    from station.commands.vo_eval import VoEvalError, parse_distortion
+
+    assert parse_distortion("auto", "fr1") == FR1_DISTORTION
+    assert parse_distortion("auto", "fr2") is None
+    assert parse_distortion("auto", "570,570,320,240") is None
+    assert parse_distortion("none", "fr1") is None
+    assert parse_distortion("0.1,0,0,0,0", "fr1") == (0.1, 0.0, 0.0, 0.0, 0.0)
+    for bad in ("0.1,0.2", "a,b,c,d,e", "nan,0,0,0,0"):
+        with pytest.raises(VoEvalError, match="K1,K2,P1,P2,K3"):
+            parse_distortion(bad, "fr1")
