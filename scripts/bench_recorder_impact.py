@@ -1,9 +1,10 @@
-"""Does the recorder slow the haptic loop? The training session (simulated drone, haptic
-process with the mock device and a scripted hand) runs twice for the same time, without and
-with the recorder process, and prints the loop's period statistics (over its last 10 s) and
-the CPU each child process used.
+"""Does the recorder slow the haptic loop or the GUI? The training session (simulated drone,
+haptic process with the mock device and a scripted hand) runs twice for the same time, without
+and with the recorder process, and prints the loop's period statistics (over its last 10 s),
+the CPU each child process used and, with ``--with-gui``, the figures of
+``scripts/bench_gui.py`` (the station window under a 30 Hz depth stream) run alongside.
 
-    .venv/bin/python scripts/bench_recorder_impact.py [--seconds 30]
+    .venv/bin/python scripts/bench_recorder_impact.py [--seconds 30] [--with-gui]
 
 The run without the recorder is the baseline; the ratios compare the two in the same run.
 """
@@ -12,6 +13,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -31,7 +35,33 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / TICKS
 
 
-def run(seconds: float, record: Path | None) -> dict[str, float]:
+GUI_FIGURES = {
+    "gui_cpu_pct": r"GUI process CPU without producer\s+([0-9.]+)",
+    "gui_tick_p95_ms": r"\nload: [0-9.]+ s.*?tick median [0-9.]+ ms, p95 ([0-9.]+) ms",
+}
+
+
+def start_gui_bench(seconds: float) -> subprocess.Popen[str]:
+    script = Path(__file__).with_name("bench_gui.py")
+    env = {**os.environ, "QT_QPA_PLATFORM": "offscreen"}
+    return subprocess.Popen(
+        [sys.executable, str(script), "--seconds", str(seconds), "--idle-seconds", "2"],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+
+
+def gui_figures(proc: subprocess.Popen[str]) -> dict[str, float]:
+    out, _ = proc.communicate(timeout=300)
+    found = {}
+    for key, pattern in GUI_FIGURES.items():
+        match = re.search(pattern, out, flags=re.S)
+        found[key] = float(match.group(1)) if match else float("nan")
+    return found
+
+
+def run(seconds: float, record: Path | None, with_gui: bool) -> dict[str, float]:
     loop = HapticLoopConfig()
     config = SessionConfig(
         drone_args=("--velocity-source", "oracle", "--start=-2.3,0,0"),
@@ -45,6 +75,7 @@ def run(seconds: float, record: Path | None) -> dict[str, float]:
         client.request_mode(ModeRequestKind.TAKE_OFF)
         time.sleep(5.0)
         client.start_script()
+        gui = start_gui_bench(seconds) if with_gui else None
         pids = session.pids
         cpu0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
         t0 = time.monotonic()
@@ -56,6 +87,7 @@ def run(seconds: float, record: Path | None) -> dict[str, float]:
         wall = time.monotonic() - t0
         cpu = {name: (cpu_seconds(pid) - cpu0[name]) / wall for name, pid in pids.items()}
         client.close()
+        extra = gui_figures(gui) if gui is not None else {}
     return {
         "p50_ms": status.p50_s * 1e3,
         "p99_ms": status.p99_s * 1e3,
@@ -64,19 +96,24 @@ def run(seconds: float, record: Path | None) -> dict[str, float]:
         "gaps_5ms": status.gaps,
         "realtime": status.realtime,
         **{f"cpu_{name}": value for name, value in cpu.items()},
+        **extra,
     }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=30.0)
+    parser.add_argument("--with-gui", action="store_true", help="run bench_gui.py alongside")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        base = run(args.seconds, None)
-        rec = run(args.seconds, Path(tmp) / "flight.mcap")
+        base = run(args.seconds, None, args.with_gui)
+        rec = run(args.seconds, Path(tmp) / "flight.mcap", args.with_gui)
     print(f"training session, {args.seconds:.0f} s each, loop statistics over its last 10 s")
     print(f"{'figure':>14} {'no recorder':>12} {'recorder':>10} {'ratio':>7}")
-    for key in ("p50_ms", "p99_ms", "p999_ms", "max_ms", "gaps_5ms", "cpu_haptic", "cpu_drone"):
+    keys = ["p50_ms", "p99_ms", "p999_ms", "max_ms", "gaps_5ms", "cpu_haptic", "cpu_drone"]
+    if args.with_gui:
+        keys += list(GUI_FIGURES)
+    for key in keys:
         a, b = base[key], rec[key]
         ratio = f"{b / a:7.2f}" if a else "      -"
         print(f"{key:>14} {a:12.3f} {b:10.3f} {ratio}")
