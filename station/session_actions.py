@@ -65,8 +65,6 @@ class HapticPoller:
 
     def __init__(self, haptic: HapticClient) -> None:
         self.haptic = haptic
-        self.status = None
-        """The newest :class:`~station.haptic_process.LoopStatus`."""
 
     def __call__(self, inbox: TelemetryInbox) -> None:
         update = self.haptic.poll()
@@ -75,7 +73,6 @@ class HapticPoller:
         for command in update.commands:
             inbox.post(command)
         if update.status is not None:
-            self.status = update.status
             inbox.post_force_enabled(update.status.forces_on)
         for text in update.errors:
             inbox.post_error(f"haptic loop: {text}")

@@ -64,11 +64,6 @@ class SimBackend:
         """Wait until the simulator thread ends (by :meth:`stop` or an error)."""
         self._thread.join()
 
-    @property
-    def running(self) -> bool:
-        """True while the simulator thread runs."""
-        return self._thread.is_alive()
-
     def apply_command(self, command: Command) -> None:
         """VehicleBackend: the operator's latest command."""
         with self._lock:

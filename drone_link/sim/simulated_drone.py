@@ -41,7 +41,6 @@ from drone_link.messages import (
     DroneStatus,
     Estimate,
     FlightMode,
-    GroundTruth,
     Imu,
     Obstacle,
     Vec3,
@@ -273,23 +272,9 @@ class SimulatedDrone:
     def _telemetry(self, sink: Sink, imu: Imu) -> None:
         t = self.t
         est: Estimate = self.estimator.estimate(t)
-        roll, pitch, yaw = self.state.euler
         sink(est)
-        sink(
-            GroundTruth(
-                t=t,
-                v=tuple(float(c) for c in self.state.v_H),
-                position=tuple(float(c) for c in self.state.p_W),
-                roll=roll,
-                pitch=pitch,
-                yaw=yaw,
-            )
-        )
+        sink(self.state.ground_truth(t))
         sink(imu)
         sink(YawRate(t=t, commanded=self._yaw_rate_cmd, measured=imu.gyro[2]))
         status: DroneStatus = self.modes.status(t, est.health)
         sink(status)
-
-    def true_state(self) -> VehicleState:
-        """The simulator's true vehicle state (for evaluation only, never for the estimator)."""
-        return self.state

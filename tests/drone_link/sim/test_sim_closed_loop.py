@@ -104,7 +104,7 @@ def test_a_collision_is_counted_and_never_passed_through() -> None:
                 status = msg
 
         drone.advance_to(t + 0.01, sink)
-        deepest = min(deepest, drone.arena.clearance(drone.state.p_W) + 0.0)
+        deepest = min(deepest, drone.arena.clearance(drone.state.p_W))
     box = drone.arena.boxes[0]
     gap = np.abs(drone.state.p_W[:2] - np.asarray(box.center_m[:2])) - 0.5 * np.asarray(
         box.size_m[:2]
