@@ -214,6 +214,35 @@ class DroneStatus(Message):
     detail: str = ""
 
 
+class ModeRequestKind(StrEnum):
+    """What the operator asks of the flight-mode machine of the vehicle."""
+
+    ARM = "arm"
+    TAKE_OFF = "take_off"
+    LAND = "land"
+    EMERGENCY_STOP = "emergency_stop"
+
+
+@dataclass(frozen=True)
+class ModeRequest(Message):
+    """Operator mode request (station → drone, and in the flight log); ``request`` is a
+    :class:`ModeRequestKind` value; ``t`` the station's wall clock [s]."""
+
+    TOPIC: ClassVar[str] = "/station/mode"
+    request: str = ModeRequestKind.LAND.value
+
+    def __post_init__(self) -> None:
+        try:
+            ModeRequestKind(self.request)
+        except ValueError as exc:
+            raise MessageError(f"ModeRequest.request: unknown request {self.request!r}") from exc
+
+    @property
+    def kind(self) -> ModeRequestKind:
+        """The request as an enum."""
+        return ModeRequestKind(self.request)
+
+
 @dataclass(frozen=True)
 class HapticState(Message):
     """Handle state in D: position [m], velocity [m/s], force sent [N], button bit mask."""
@@ -252,5 +281,6 @@ SMALL_MESSAGES: tuple[type[Message], ...] = (
     YawRate,
     DroneStatus,
     HapticState,
+    ModeRequest,
 )
 MESSAGE_BY_TOPIC: dict[str, type[Message]] = {m.TOPIC: m for m in SMALL_MESSAGES}

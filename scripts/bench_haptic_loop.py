@@ -1,7 +1,7 @@
 """Period jitter of the 1 kHz haptic servo loop (issue 6 §6).
 
     .venv/bin/python scripts/bench_haptic_loop.py [--seconds 60] [--with-load]
-        [--baseline-seconds 10] [--sweep 1000,2000,4000] [--sweep-seconds 10]
+        [--baseline-seconds 10] [--sweep 1000,2000,4000] [--sweep-seconds 10] [--host-floor]
 
 Phases, all in one run, each printing the loop period p50 / p99 / p99.9 / max [ms] and the
 number of gaps > 5 ms (target: p99.9 ≤ 1.5 ms, no gap > 5 ms at 1 kHz):
@@ -15,13 +15,22 @@ number of gaps > 5 ms (target: p99.9 ≤ 1.5 ms, no gap > 5 ms at 1 kHz):
 4. the haptic process (:class:`station.haptic_process.HapticProcess`, mock device) for
    ``--seconds``, measured from the timestamps of every published HapticState, under normal
    scheduling and with its loop thread at SCHED_FIFO ``--priority`` (the default of
-   :class:`~station.haptic_process.HapticProcessConfig`; needs root or an rtprio limit);
+   :class:`~station.haptic_process.HapticProcessConfig`; needs root or an rtprio limit),
+   its loop pinned to the last CPU (the default ``loop_cpu``), then SCHED_FIFO not pinned;
 5. with ``--with-load``: phase 4 again while ``scripts/bench_gui.py`` renders the station
    window (30 Hz depth + 100 Hz telemetry) in another process;
 6. the rate sweep (SCHED_FIFO): the haptic process at each rate of ``--sweep`` for
    ``--sweep-seconds``;
    a rate is "stable" when its p99.9 ≤ 1.5 periods, the achieved rate (periods / time) is
    within 1 % and no period exceeds 5 ms.
+
+With ``--host-floor`` (needs gcc and SCHED_FIFO permission), phase 4's SCHED_FIFO run is
+repeated beside ``scripts/rt_pacer.c``: a bare C loop (SCHED_FIFO one priority above,
+``mlockall``, ``clock_nanosleep`` to absolute deadlines, no work) at the same rate, pinned to
+the same (last) CPU as the loop. It is the
+machine's own floor: a stall there is the kernel's or the hypervisor's, and the phase prints
+how many of the loop's gaps > 5 ms overlap one, with the hypervisor's steal time
+(``/proc/stat``) over the phase.
 
 With ``--gc-compare`` (needs SCHED_FIFO permission), this process then runs under SCHED_FIFO
 for ``--baseline-seconds`` each: the bare pacer, the loop with automatic garbage collection,
@@ -46,7 +55,7 @@ import numpy as np
 
 from haptics.mock import MockDevice
 from station.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
-from station.haptic_process import HapticClient, HapticProcess, HapticProcessConfig
+from station.haptic_process import LAST_CPU, HapticClient, HapticProcess, HapticProcessConfig
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -107,13 +116,24 @@ def _gil_contention(seconds: float, period: float, rate_hz: float) -> np.ndarray
     return result[0]
 
 
-def _process_periods(seconds: float, rate_hz: float, priority: int | None) -> np.ndarray:
+def _process_periods(
+    seconds: float, rate_hz: float, priority: int | None, cpu: int | None = LAST_CPU
+) -> np.ndarray:
+    return np.diff(_process_times(seconds, rate_hz, priority, cpu))
+
+
+def _process_times(
+    seconds: float, rate_hz: float, priority: int | None, cpu: int | None = LAST_CPU
+) -> np.ndarray:
+    """Timestamps [s, Unix] of every HapticState the haptic process published; ``cpu``: its
+    ``loop_cpu`` (the default pins the loop to the last CPU, None: not pinned)."""
     with tempfile.TemporaryDirectory(prefix="bench-haptic-") as tmp:
         config = HapticProcessConfig(
             control_url=f"ipc://{tmp}/c",
             state_url=f"ipc://{tmp}/s",
             loop=HapticLoopConfig(rate_hz=rate_hz),
             realtime_priority=priority,
+            loop_cpu=cpu,
         )
         proc = HapticProcess(config).start()
         times: list[float] = []
@@ -133,7 +153,67 @@ def _process_periods(seconds: float, rate_hz: float, priority: int | None) -> np
             proc.stop()
     if priority is not None and not realtime:
         print(f"    (SCHED_FIFO {priority} not permitted here: normal scheduling)", flush=True)
-    return np.diff(np.asarray(times))
+    return np.asarray(times)
+
+
+def _build_host_pacer(tmp: str) -> Path | None:
+    exe = Path(tmp) / "rt_pacer"
+    cmd = ["gcc", "-O2", "-o", str(exe), str(REPO / "scripts" / "rt_pacer.c")]
+    try:
+        subprocess.run(cmd, check=True, capture_output=True)
+    except (OSError, subprocess.CalledProcessError) as exc:
+        print(f"    (host floor skipped: cannot build scripts/rt_pacer.c: {exc})", flush=True)
+        return None
+    return exe
+
+
+def _steal_jiffies() -> int:
+    """Time the hypervisor ran something else while this VM's CPUs wanted to run."""
+    fields = Path("/proc/stat").read_text().splitlines()[0].split()
+    return int(fields[8]) if len(fields) > 8 else 0
+
+
+def _host_floor(seconds: float, rate_hz: float, priority: int) -> None:
+    """The SCHED_FIFO haptic process beside ``scripts/rt_pacer.c`` (C, SCHED_FIFO, mlockall,
+    clock_nanosleep to absolute deadlines, no work) for the same ``seconds``, both pinned to
+    the last CPU (a stall of one virtual CPU hits both); prints both and how many of the
+    loop's gaps > 5 ms overlap a stall of the C pacer (> 2 ms)."""
+    with tempfile.TemporaryDirectory(prefix="bench-host-") as tmp:
+        exe = _build_host_pacer(tmp)
+        if exe is None:
+            return
+        cpu = max(os.sched_getaffinity(0))
+        cmd = [str(exe), str(seconds + 2.0), str(rate_hz), str(priority + 1), "2.0", str(cpu)]
+        steal0, tick = _steal_jiffies(), os.sysconf("SC_CLK_TCK")
+        pacer = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
+        times = _process_times(seconds, rate_hz, priority)
+        out, _ = pacer.communicate(timeout=seconds + 30.0)
+        steal_s = (_steal_jiffies() - steal0) / tick
+    stalls = [tuple(map(float, ln.split()[1:])) for ln in out.splitlines() if ln.startswith("gap ")]
+    summary = next(ln.split()[1:] for ln in out.splitlines() if ln.startswith("summary "))
+    n, p50, p99, p999, mx, realtime, locked = summary
+    print(
+        f"{f'host floor: C pacer on CPU {cpu}, SCHED_FIFO, mlockall':<50} {int(n):>6} periods  p50 "
+        f"{float(p50):6.3f}  p99 {float(p99):6.3f}  p99.9 {float(p999):6.3f}  max "
+        f"{float(mx):7.3f} ms  gaps>5ms {sum(dt > 5.0 for _, dt in stalls):4d}"
+        f"  (realtime {realtime == '1'}, locked {locked == '1'})",
+        flush=True,
+    )
+    periods = np.diff(times)
+    _summary(f"haptic process on CPU {cpu} too, SCHED_FIFO {priority}", periods, rate_hz, None)
+    gaps = [(times[i], times[i + 1]) for i in np.flatnonzero(periods > 5e-3)]
+    alone = [
+        1e3 * (b - a)
+        for a, b in gaps
+        if not any(end - 1e-3 * dt < b and a < end for end, dt in stalls)
+    ]
+    print(
+        f"    loop gaps > 5 ms that overlap a C-pacer stall > 2 ms: {len(gaps) - len(alone)} of "
+        f"{len(gaps)}; hypervisor steal time during the phase {steal_s:.2f} s (both CPUs)",
+        flush=True,
+    )
+    if alone:
+        print(f"    the others [ms]: {', '.join(f'{g:.2f}' for g in alone)}", flush=True)
 
 
 def _start_load(seconds: float) -> subprocess.Popen:
@@ -157,6 +237,11 @@ def main() -> int:
         "--priority", type=int, default=10, help="SCHED_FIFO priority of the real-time runs"
     )
     parser.add_argument(
+        "--host-floor",
+        action="store_true",
+        help="run the C pacer scripts/rt_pacer.c beside the SCHED_FIFO process (needs gcc)",
+    )
+    parser.add_argument(
         "--gc-compare", action="store_true", help="in-process SCHED_FIFO runs, gc on and off"
     )
     args = parser.parse_args()
@@ -174,9 +259,16 @@ def main() -> int:
         "loop as a thread beside a busy Python thread", _gil_contention(b, period, rate), rate, base
     )
     rt = args.priority
-    for label, priority in (("normal scheduling", None), (f"SCHED_FIFO {rt}", rt)):
-        periods = _process_periods(args.seconds, rate, priority)
+    alone = (
+        ("normal scheduling", None, LAST_CPU),
+        (f"SCHED_FIFO {rt}", rt, LAST_CPU),
+        (f"SCHED_FIFO {rt}, not pinned", rt, None),
+    )
+    for label, priority, cpu in alone:
+        periods = _process_periods(args.seconds, rate, priority, cpu)
         _summary(f"haptic process, alone, {label}", periods, rate, base)
+    if args.host_floor:
+        _host_floor(args.seconds, rate, rt)
     if args.with_load:
         for label, priority in (("normal scheduling", None), (f"SCHED_FIFO {rt}", rt)):
             load = _start_load(args.seconds)

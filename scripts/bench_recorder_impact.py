@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from drone_link.link.control import ModeRequestKind
+from drone_link.messages import ModeRequestKind
 from station.experiment import demo_hand
 from station.haptic_loop import HapticLoopConfig
 from station.haptic_process import HapticProcessConfig

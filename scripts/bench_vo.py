@@ -6,6 +6,8 @@ Usage::
     .venv/bin/python scripts/bench_vo.py --speed            # only the speed of ours, SUN3D
     .venv/bin/python scripts/bench_vo.py --ablation         # parameter variants of ours
     .venv/bin/python scripts/bench_vo.py --opencv-variants  # OpenCV under other settings
+    .venv/bin/python scripts/bench_vo.py --only sun3d@320,fr1_xyz  # a subset of the sequences
+    .venv/bin/python scripts/bench_vo.py --gt-check         # how far the real ground truth goes
 
 Sequences: the real frames in ``../shared/data`` (freiburg1_xyz, 9 frames over 0.3 s; SUN3D,
 50 frames) and real frames re-rendered along known trajectories (``orbit_poses``; one clean,
@@ -25,6 +27,13 @@ RPE and speed to OpenCV's best mode in the same run. ``--speed``: median millise
 frame of ours on SUN3D, median of ``--repeats`` runs: 640×480 input tracked to 320×240 and to
 640×480, and 320×240 input. ``--ablation``: the RPE of ours with one parameter changed at a
 time. ``--opencv-variants``: every OpenCV mode under a few other settings, real sequences.
+``--only``: the main comparison on the named sequences only (comma-separated names as printed).
+``--gt-check``: properties of the real ground truth that bound the real-sequence scores: the
+frames where the SUN3D trajectory changes velocity (its SfM poses are linear in between), and
+per method the ratio of estimated to ground-truth motion over 1 s (fr1: 0.2 s) windows,
+translation and rotation separately, and, as a diagnostic only, the RPE of ours with the depth
+rescaled by the inverse of its translation ratio (what a scale mismatch between the depth and
+the ground truth costs).
 """
 
 from __future__ import annotations
@@ -59,7 +68,7 @@ from drone_link.estimation.trajectory_metrics import (
     relative_pose_error,
 )
 from drone_link.intrinsics import PinholeIntrinsics
-from drone_link.se3 import invert_T
+from drone_link.se3 import invert_T, rotation_angle
 
 SUN3D_INTRINSICS = PinholeIntrinsics(570.342, 570.342, 320.0, 240.0)
 
@@ -186,13 +195,30 @@ ABLATION = {
     "4000 pixels per level": DvoParams(selection=SelectionParams(max_pixels=4000)),
     "frame-to-frame (no keyframes)": DvoParams(keyframe_max_translation_m=0.0),
     "no brightness model": DvoParams(estimate_brightness=False),
-    "no depth-edge test": DvoParams(selection=SelectionParams(max_pixels=6000, max_depth_step=1.0)),
+    "no keyframe refinement": DvoParams(refine_keyframes=False),
+    "depth-edge window 3x3 at every level": DvoParams(
+        selection=SelectionParams(depth_edge_margin_rad=0.0)
+    ),
+    "neither (defaults before 2026-12-12 19:00)": DvoParams(
+        refine_keyframes=False, selection=SelectionParams(depth_edge_margin_rad=0.0)
+    ),
+    "depth-edge margin 0.0105 rad (6 px)": DvoParams(
+        selection=SelectionParams(depth_edge_margin_rad=0.0105)
+    ),
+    "no depth-edge test": DvoParams(selection=SelectionParams(max_depth_step=1.0)),
     "full resolution": DvoParams(finest_level=0),
+    "full resolution, 3x3 depth-edge window": DvoParams(
+        finest_level=0, selection=SelectionParams(depth_edge_margin_rad=0.0)
+    ),
+    "full resolution, 24000 pixels": DvoParams(
+        finest_level=0, selection=SelectionParams(max_pixels=24000)
+    ),
     "previous defaults": DvoParams(
         depth_weight=0.0,
         prior_accel_m_s2=0.0,
         prior_accel_rad_s2=0.0,
-        selection=SelectionParams(max_pixels=12000),
+        selection=SelectionParams(max_pixels=12000, depth_edge_margin_rad=0.0),
+        refine_keyframes=False,
     ),
 }
 
@@ -215,6 +241,37 @@ def opencv_variants(sequences: list[Sequence]) -> None:
                 kind, trans, _, _ = score(seq, poses)
                 cells.append(f"{trans:10.4f} {kind:>5s}")
             print(f"{name:28s} {mode.name:10s} " + " ".join(cells))
+
+
+def motion_ratios(seq: Sequence, poses: np.ndarray, lag: int) -> tuple[float, float]:
+    """(translation, rotation) travelled over ``lag``-frame windows, estimate / truth."""
+    est = [invert_T(poses[k]) @ poses[k + lag] for k in range(len(poses) - lag)]
+    gt = [invert_T(seq.T_gt[k]) @ seq.T_gt[k + lag] for k in range(len(poses) - lag)]
+    trans = sum(np.linalg.norm(T[:3, 3]) for T in est) / sum(np.linalg.norm(T[:3, 3]) for T in gt)
+    rot = sum(rotation_angle(T[:3, :3]) for T in est) / sum(rotation_angle(T[:3, :3]) for T in gt)
+    return float(trans), float(rot)
+
+
+def gt_check(sequences: list[Sequence]) -> None:
+    """Where the real ground truth changes velocity, and motion ratios estimate / truth."""
+    for seq in sequences:
+        p = seq.T_gt[:, :3, 3]
+        accel = np.linalg.norm(p[2:] - 2.0 * p[1:-1] + p[:-2], axis=1)
+        knots = [int(k) + 1 for k in np.flatnonzero(accel > 1e-4)]
+        print(f"{seq.name}: ground-truth velocity changes (> 0.1 mm/frame²) at frames {knots}")
+        lag = round((1.0 if seq.t[-1] - seq.t[0] > 1.5 else SHORT_DELTA_S) * 30.0)
+        ratios = {
+            method: motion_ratios(seq, run_method(seq, method)[0], lag)
+            for method in ["ours", "RGB", "DEPTH", "RGB_DEPTH"]
+        }
+        for method, (trans, rot) in ratios.items():
+            print(
+                f"  {method:10s} over {lag} frames: translation x{trans:.3f}, rotation x{rot:.3f}"
+            )
+        scale = 1.0 / ratios["ours"][0]
+        scaled = replace(seq, frames=[(g, d * scale) for g, d in seq.frames])
+        _, rpe, _, _ = score(scaled, run_method(scaled, "ours")[0])
+        print(f"  diagnostic: ours with the depth x{scale:.3f}: RPE {rpe:.4f} m/s")
 
 
 def ablation(sequences: list[Sequence]) -> None:
@@ -260,6 +317,12 @@ def main() -> None:
     parser.add_argument(
         "--opencv-variants", action="store_true", help="OpenCV under other settings"
     )
+    parser.add_argument(
+        "--gt-check", action="store_true", help="what the real ground truth can resolve"
+    )
+    parser.add_argument(
+        "--only", default="", help="comma-separated sequence names (default: all twelve)"
+    )
     args = parser.parse_args()
     cv2.setNumThreads(1)
     rng = np.random.default_rng(2013)
@@ -277,6 +340,9 @@ def main() -> None:
     if args.ablation:
         ablation([fr1, sun, synthetic_sequence("orbit_fr1_fast", fr1, 60, 1.2, None)])
         return
+    if args.gt_check:
+        gt_check([fr1, sun])
+        return
     if args.opencv_variants:
         opencv_variants([fr1, sun, half_resolution(fr1), half_resolution(sun)])
         return
@@ -289,6 +355,12 @@ def main() -> None:
         synthetic_sequence("orbit_fr1_fast", fr1, 60, 1.2, None),
     ]
     sequences += [half_resolution(s) for s in sequences]
+    if args.only:
+        wanted = set(args.only.split(","))
+        unknown = wanted - {s.name for s in sequences}
+        if unknown:
+            parser.error(f"unknown sequence(s) {', '.join(sorted(unknown))}")
+        sequences = [s for s in sequences if s.name in wanted]
     methods = ["ours", "RGB", "DEPTH", "RGB_DEPTH"]
     header = f"{'sequence':28s} {'method':10s} {'RPE':5s} {'m/s':>8s} {'deg/s':>8s} {'ATE m':>8s}"
     print(header + f" {'fps':>7s} {'fails':>5s}")

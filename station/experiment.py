@@ -28,8 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from drone_link.link.control import ModeRequestKind
-from drone_link.messages import DroneStatus
+from drone_link.messages import DroneStatus, ModeRequestKind
 from drone_link.sim.scenarios import Scenario, get_scenario
 from haptics.mock import MockParams
 from haptics.scripted_hand import HandWaypoint, ScriptedHand

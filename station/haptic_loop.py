@@ -83,8 +83,8 @@ class HapticLoopConfig:
 
 def loop_config_from_settings(settings: Settings, base: HapticLoopConfig) -> HapticLoopConfig:
     """``base`` with the operator's gains (k_v, k_ψ of eq. 6–10; K_p, K_d, K_e of the cue) and
-    dead-man bit from the settings dialog. ``Settings.force_lambda`` has no counterpart: the
-    mapping's M⁺ plays the role of the lab's 1/λ (see :mod:`station.force_cue`)."""
+    dead-man bit from the settings dialog. The lab's λ has no setting: the mapping's M⁺ plays
+    the role of its 1/λ (see :mod:`station.force_cue`)."""
     mapping = dataclasses.replace(base.mapping, k_v=settings.k_v, k_psi=settings.k_psi)
     cue = dataclasses.replace(
         base.cue,

@@ -16,8 +16,11 @@ IPC (ZeroMQ, ``ipc://`` or loopback ``tcp://``; every payload one MessagePack ma
 * state, loop → GUI and recorder, PUB at ``state_url``, at ``publish_hz`` (100 Hz):
   ``[b"batch", {states, commands, cue}]`` with every :class:`HapticState` of the period
   (1 kHz), the commands sent to the link and the cue terms of the last cycle (with its
-  ``t``); at ``status_hz`` (10 Hz) ``[b"status", LoopStatus]``; ``[b"error", {text}]``
-  for rejected control messages.
+  ``t``); at ``status_hz`` (10 Hz) ``[b"status", {LoopStatus fields, modes}]`` with the last
+  :data:`MODE_HISTORY` mode requests handed to the link (:class:`ModeRequest` fields and a
+  sequence number ``seq`` from 1), repeated so that a subscriber that joined late (the
+  recorder) still gets the first ones; ``[b"error", {text}]`` for rejected control
+  messages.
 
 Times ``t`` of the messages are the station's wall clock [s, Unix], read as
 ``time.perf_counter`` plus an offset fixed at start (:class:`StationClock`), so pacing is
@@ -26,6 +29,7 @@ monotonic and the recorder can put them on the drone's clock.
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import dataclasses
 import gc
@@ -41,10 +45,16 @@ from typing import Any
 import msgpack
 import zmq
 
-from drone_link.link.control import ModeRequestKind
 from drone_link.link.endpoints import Endpoints
 from drone_link.link.security import ClientSecurity
-from drone_link.messages import Command, Estimate, HapticState, MessageError
+from drone_link.messages import (
+    Command,
+    Estimate,
+    HapticState,
+    MessageError,
+    ModeRequest,
+    ModeRequestKind,
+)
 from haptics.device import DeviceKind, HapticDevice
 from haptics.errors import HapticsError
 from haptics.mock import MockDevice, MockParams
@@ -57,6 +67,10 @@ from station.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
 from station.mapping import MappingParams
 
 IPC_VERSION = 1
+LAST_CPU = -1
+"""``HapticProcessConfig.loop_cpu``: the highest-numbered CPU allowed (no pinning on one)."""
+MODE_HISTORY = 64
+"""Mode requests repeated in every status message (a flight has a handful)."""
 """Version of the control/state IPC layout (independent of the package version)."""
 TOPIC_CONTROL, TOPIC_BATCH, TOPIC_STATUS, TOPIC_ERROR = b"control", b"batch", b"status", b"error"
 
@@ -91,6 +105,11 @@ class HapticProcessConfig:
     realtime_priority : SCHED_FIFO priority (1–99) of the loop thread where the OS allows it
         (Linux: root or an ``rtprio`` limit); None: normal scheduling. Falls back silently to
         normal scheduling; :attr:`LoopStatus.realtime` tells which one runs.
+    loop_cpu       : CPU the loop thread is pinned to: :data:`LAST_CPU` (default) the
+        highest-numbered CPU this process may use when it may use more than one (on this
+        2-CPU VM the loop then had no period > 5 ms in 3 × 60 s, unpinned 1–27 per minute:
+        docs/haptics.md), a number for that CPU, None for no pinning. Other threads (the
+        link's, ZeroMQ's) are not pinned.
     """
 
     control_url: str
@@ -106,13 +125,15 @@ class HapticProcessConfig:
     publish_hz: float = 100.0
     status_hz: float = 10.0
     realtime_priority: int | None = 10
+    loop_cpu: int | None = LAST_CPU
 
 
 @dataclass(frozen=True)
 class LoopStatus:
     """Health of the running loop (10 Hz): period statistics [s] over the last 10 s, gaps
     above 5 ms and overruns since start, dead-man / force / link state, estimate age [s],
-    and whether the loop thread runs with real-time (SCHED_FIFO) priority."""
+    whether the loop thread runs with real-time (SCHED_FIFO) priority, and the CPU it is
+    pinned to (None: not pinned)."""
 
     t: float
     cycles: int
@@ -128,6 +149,7 @@ class LoopStatus:
     link_lost: bool
     estimate_age_s: float
     realtime: bool
+    cpu: int | None = None
 
 
 class StationClock:
@@ -174,6 +196,23 @@ def loop_config_from_dict(data: Mapping[str, Any]) -> HapticLoopConfig:
         raise HapticProcessError(f"bad loop configuration: {exc}") from exc
 
 
+def pin_to_cpu(cpu: int | None) -> int | None:
+    """Pin the calling thread to ``cpu`` (:data:`LAST_CPU`: the highest allowed, only when
+    more than one is allowed); the CPU pinned to, or None (not pinned, or not permitted)."""
+    if cpu is None or not hasattr(os, "sched_setaffinity"):
+        return None
+    allowed = os.sched_getaffinity(0)
+    if cpu == LAST_CPU:
+        if len(allowed) < 2:
+            return None
+        cpu = max(allowed)
+    try:
+        os.sched_setaffinity(0, {cpu})
+    except (OSError, ValueError):
+        return None
+    return cpu
+
+
 def try_realtime(priority: int | None) -> bool:
     """Put the calling thread under SCHED_FIFO at ``priority``; False where not permitted."""
     if priority is None or not hasattr(os, "sched_setscheduler"):
@@ -215,7 +254,12 @@ class _Child:
         self.loop: HapticLoop | None = None
         self.script_t0: float | None = None
         self.realtime = False
+        self.cpu: int | None = None
         self.deadman_override: bool | None = None
+        self.mode_seq = 0
+        self.mode_requests: collections.deque[dict[str, Any]] = collections.deque(
+            maxlen=MODE_HISTORY
+        )
         self.hand_held = False
 
     def run(self, ready) -> None:
@@ -261,6 +305,7 @@ class _Child:
         gc.disable()
 
         self.realtime = try_realtime(cfg.realtime_priority)  # this thread only, not the link's
+        self.cpu = pin_to_cpu(cfg.loop_cpu)
         cycle = 0
         while not self.stop.is_set():
             t = pacer.wait()
@@ -309,8 +354,9 @@ class _Child:
             link_lost=self.link.link_lost if self.link is not None else True,
             estimate_age_s=self.loop.estimate_age(t),
             realtime=self.realtime,
+            cpu=self.cpu,
         )
-        return dataclasses.asdict(status)
+        return {**dataclasses.asdict(status), "modes": list(self.mode_requests)}
 
     def _send(self, frames: list[bytes]) -> None:
         with contextlib.suppress(zmq.Again):
@@ -353,7 +399,11 @@ class _Child:
         elif kind is ControlKind.MODE:
             if self.link is None:
                 raise HapticProcessError("no drone link: mode requests cannot be sent")
-            self.link.request_mode(ModeRequestKind(body.get("request")))
+            request = ModeRequestKind(body.get("request"))
+            self.link.request_mode(request)
+            self.mode_seq += 1
+            entry = {"seq": self.mode_seq, **ModeRequest(t=t, request=request.value).to_dict()}
+            self.mode_requests.append(entry)
         elif kind is ControlKind.SCRIPT_START:
             self._mock()
             if self.config.scripted_hand is None:
@@ -397,6 +447,9 @@ class HapticUpdate:
 
     states: list[HapticState] = field(default_factory=list)
     commands: list[Command] = field(default_factory=list)
+    modes: list[ModeRequest] = field(default_factory=list)
+    """The operator's mode requests handed to the link since the previous poll (each once),
+    stamped when the loop took them."""
     cues: list[dict[str, Any]] = field(default_factory=list)
     """The cue terms (:func:`cue_to_dict`) of the last cycle of each batch, with ``t``."""
     status: LoopStatus | None = None
@@ -414,6 +467,7 @@ class HapticClient:
         self._sub.rcvhwm = 100_000
         self._sub.setsockopt(zmq.SUBSCRIBE, b"")
         self._sub.connect(state_url)
+        self._newest_mode_seq = 0
         self._push = None
         if send_control:
             self._push = self._context.socket(zmq.PUSH)
@@ -487,6 +541,10 @@ class HapticClient:
                 elif topic == TOPIC_STATUS:
                     fields = {f.name for f in dataclasses.fields(LoopStatus)}
                     update.status = LoopStatus(**{k: body[k] for k in fields})
+                    for entry in body["modes"]:
+                        if entry["seq"] > self._newest_mode_seq:
+                            self._newest_mode_seq = entry["seq"]
+                            update.modes.append(ModeRequest.from_dict(entry))
                 elif topic == TOPIC_ERROR:
                     update.errors.append(str(body["text"]))
             except (HapticProcessError, MessageError, KeyError, TypeError) as exc:

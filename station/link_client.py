@@ -32,12 +32,12 @@ from dataclasses import dataclass
 import numpy as np
 import zmq
 
-from drone_link.link.control import DroneHeartbeat, ModeRequest, ModeRequestKind, StationHeartbeat
+from drone_link.link.control import DroneHeartbeat, StationHeartbeat
 from drone_link.link.endpoints import Endpoints
 from drone_link.link.errors import ProtocolError
 from drone_link.link.protocol import DRONE_TO_STATION, Image, Sequencer, decode, encode_message
 from drone_link.link.security import ClientSecurity, apply_client
-from drone_link.messages import Command, Message
+from drone_link.messages import Command, Message, ModeRequest, ModeRequestKind
 from station.errors import StationError
 
 

@@ -6,7 +6,8 @@ Writing the log from a thread of the GUI process slows the GUI thread (docs/reco
 * listens to the drone with a listen-only :class:`~station.link_client.LinkClient`
   (``ClientConfig(send_commands=False, frame_history=90)``: 3 s of frames at 30 Hz buffered);
 * listens to the haptic process's state stream (:class:`~station.haptic_process.HapticClient`
-  with ``send_control=False``): every :class:`HapticState` (1 kHz) and every command sent;
+  with ``send_control=False``): every :class:`HapticState` (1 kHz), every command sent and
+  the operator's mode requests;
 * every ``poll_s`` (20 ms) writes what arrived through :class:`station.recorder.Recorder`
   into a :class:`~drone_link.flightlog.FlightLogWriter` with the session metadata.
 
@@ -88,6 +89,7 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
                 update = haptic.poll()
                 recorder.add_station(update.states)
                 recorder.add_station(update.commands)
+                recorder.add_station(update.modes)
             if done:
                 break
     finally:

@@ -42,15 +42,18 @@ from drone_link.messages import (
     Estimate,
     GroundTruth,
     HapticState,
+    ModeRequest,
     Obstacle,
     YawRate,
 )
 from drone_link.messages import Message as SmallMessage
 
 ORDERED_TOPICS: dict[str, type[SmallMessage]] = {
-    c.TOPIC: c for c in (Estimate, GroundTruth, Command, Obstacle, YawRate, DroneStatus)
+    c.TOPIC: c
+    for c in (Estimate, GroundTruth, Command, Obstacle, YawRate, DroneStatus, ModeRequest)
 }
-"""Topics fed to the telemetry model message by message, in log order (plots and status)."""
+"""Topics fed to the telemetry model message by message, in log order (plots, status, and
+the operator's mode requests for the log panel)."""
 FRAME_TOPICS = (DepthImage.TOPIC, ColorImage.TOPIC)
 
 

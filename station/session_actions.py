@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from drone_link.link.control import ModeRequestKind
+from drone_link.messages import ModeRequestKind
 from haptics.force_shaping import Vec3
 from station.errors import StationError
 from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
@@ -61,7 +61,7 @@ class SessionActions:
 
 class HapticPoller:
     """Bridge poller: the haptic process's handle states, the commands it sent, its force
-    state and its errors, posted into the window's inbox (once per GUI tick)."""
+    state, its loop status and its errors, posted into the window's inbox (once per GUI tick)."""
 
     def __init__(self, haptic: HapticClient) -> None:
         self.haptic = haptic
@@ -74,5 +74,6 @@ class HapticPoller:
             inbox.post(command)
         if update.status is not None:
             inbox.post_force_enabled(update.status.forces_on)
+            inbox.post_loop(update.status)
         for text in update.errors:
             inbox.post_error(f"haptic loop: {text}")

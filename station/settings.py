@@ -44,11 +44,11 @@ class Settings:
 
     k_v                 : velocity gain of eq. 6–8 [1/s].
     k_psi               : yaw-rate gain of eq. 10 [rad/(s·m)].
-    force_k_p_N_per_m   : K_p of the force cue f = K_p p + K_d ṗ + K_e (v̂ − λ p)/λ (≤ 0,
-                          centring spring; lab default −20, facts.md §3).
+    force_k_p_N_per_m   : K_p of the force cue f = K_p p + K_d ṗ − w K_e M⁺(c − ĉ)
+                          (:mod:`station.force_cue`; ≤ 0, centring spring; lab default −20,
+                          facts.md §3).
     force_k_d_Ns_per_m  : K_d, local damping (≤ 0; lab default −5).
     force_k_e_N_per_m   : K_e, push back when the UAV does not follow (≥ 0; lab default 100).
-    force_lambda        : λ of the same cue (> 0; lab default 5).
     device              : haptic device behind the station (omega.6 or the mock).
     arena               : arena name for training (``assets/arenas/<name>.json``).
     deadman_button      : bit of ``HapticState.buttons`` that is the dead-man switch (0–15).
@@ -61,7 +61,6 @@ class Settings:
     force_k_p_N_per_m: float = -20.0
     force_k_d_Ns_per_m: float = -5.0
     force_k_e_N_per_m: float = 100.0
-    force_lambda: float = 5.0
     device: DeviceKind = DeviceKind.MOCK
     arena: str = "paper"
     deadman_button: int = 0
@@ -80,7 +79,6 @@ class Settings:
             ("force_k_p_N_per_m", self.force_k_p_N_per_m <= 0.0, "<= 0"),
             ("force_k_d_Ns_per_m", self.force_k_d_Ns_per_m <= 0.0, "<= 0"),
             ("force_k_e_N_per_m", self.force_k_e_N_per_m >= 0.0, ">= 0"),
-            ("force_lambda", self.force_lambda > 0.0, "> 0"),
             ("deadman_button", 0 <= self.deadman_button <= 15, "in 0..15"),
             ("plot_window_s", 1.0 <= self.plot_window_s <= 600.0, "in [1, 600]"),
             ("depth_min_m", 0.0 <= self.depth_min_m < self.depth_max_m, "in [0, depth_max_m)"),

@@ -35,7 +35,7 @@ from drone_link.messages import (
     Imu,
     Message,
 )
-from station.telemetry_model import Level, LinkHealth, TelemetryModel
+from station.telemetry_model import Level, LinkHealth, LoopHealth, TelemetryModel
 
 LATEST_ONLY: tuple[type[Message], ...] = (HapticState, DroneStatus, Imu)
 """Message types of which the inbox keeps only the newest between two :meth:`take` calls."""
@@ -52,6 +52,7 @@ class Batch:
     color: tuple[float, ColorImage] | None = None
     link: LinkHealth | None = None
     force_enabled: bool | None = None
+    loop: LoopHealth | None = None
     errors: list[tuple[float, str]] = field(default_factory=list)
     overflowed: int = 0
 
@@ -67,6 +68,8 @@ class Batch:
             model.set_link(self.link)
         if self.force_enabled is not None:
             model.set_force_enabled(self.force_enabled)
+        if self.loop is not None:
+            model.set_loop(self.loop)
         for now_s, text in self.errors:
             model.report(Level.ERROR, text, now_s)
         if self.overflowed:  # the queue was full, so it is not empty
@@ -118,6 +121,11 @@ class TelemetryInbox:
         """Whether the haptic loop currently renders forces."""
         with self._lock:
             self._batch.force_enabled = bool(on)
+
+    def post_loop(self, status: LoopHealth) -> None:
+        """The newest status of the haptic loop (rate, jitter, real-time)."""
+        with self._lock:
+            self._batch.loop = status
 
     def post_error(self, text: str) -> None:
         """An error for the operator (shown in the window's log, never as a traceback)."""

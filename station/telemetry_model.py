@@ -40,6 +40,7 @@ from drone_link.messages import (
     HapticState,
     Imu,
     Message,
+    ModeRequest,
     Obstacle,
     YawRate,
 )
@@ -54,6 +55,19 @@ class LinkHealth(Protocol):
     latency_p50_s: float
     latency_p99_s: float
     rates_hz: Mapping[str, float]
+
+
+class LoopHealth(Protocol):
+    """What the model reads of the haptic loop's status (:class:`station.haptic_process.
+    LoopStatus`): rate [Hz], p99.9 and maximum period [s] over the last 10 s, periods > 5 ms
+    since start, SCHED_FIFO or not, the CPU the loop is pinned to (None: not pinned)."""
+
+    rate_hz: float
+    p999_s: float
+    max_s: float
+    gaps: int
+    realtime: bool
+    cpu: int | None
 
 
 class LinkState(StrEnum):
@@ -127,8 +141,10 @@ class TelemetryModel:
             YawRate: self._on_yaw_rate,
             DroneStatus: self._on_status,
             HapticState: self._on_haptic,
+            ModeRequest: self._on_mode_request,
             Imu: _not_shown,
         }
+        self._newest_request_t = -math.inf
         self.reset()
 
     def reset(self) -> None:
@@ -150,6 +166,7 @@ class TelemetryModel:
         self.color: ColorImage | None = None
         self.link: LinkHealth | None = None
         self.force_enabled = False
+        self.loop: LoopHealth | None = None
         self.drone_time = -math.inf
         """Newest drone timestamp seen [s] (−inf before the first message)."""
         self.last_rx_s = -math.inf
@@ -168,7 +185,7 @@ class TelemetryModel:
         if handler is None:
             self.report(Level.WARNING, f"ignored message of type {type(message).__name__}", now_s)
             return
-        if not isinstance(message, Command | HapticState):
+        if not isinstance(message, Command | HapticState | ModeRequest):
             if message.t > self.drone_time:
                 self.drone_time = message.t
             self.last_rx_s = now_s
@@ -194,6 +211,11 @@ class TelemetryModel:
         frame rate is the camera's, not the display's."""
         for t in times:
             self.depth_times.append(t, (0.0,))
+
+    def set_loop(self, status: LoopHealth) -> None:
+        """The newest status of the haptic loop."""
+        self.loop = status
+        self.revision += 1
 
     def set_link(self, stats: LinkHealth) -> None:
         """The newest link statistics (rates, latency, lost flag)."""
@@ -273,3 +295,10 @@ class TelemetryModel:
 
     def _on_haptic(self, m: HapticState) -> None:
         self.haptic = m
+
+    def _on_mode_request(self, m: ModeRequest) -> None:
+        # From a flight log (the live window logs its own requests): each one once, at its
+        # time, however often replay re-feeds the window around it.
+        if m.t > self._newest_request_t:
+            self._newest_request_t = m.t
+            self.report(Level.INFO, f"operator: {m.request.replace('_', ' ')} requested", m.t)

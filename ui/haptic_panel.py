@@ -16,10 +16,15 @@ from PySide6.QtWidgets import QGridLayout, QLabel, QVBoxLayout, QWidget
 
 from drone_link.messages import HapticState
 from haptics.device import OMEGA6_CAPABILITIES
-from station.telemetry_model import TelemetryModel
+from station.telemetry_model import LoopHealth, TelemetryModel
 from ui.live_label import live_label
 
 Vec3 = tuple[float, float, float]
+
+
+LOOP_WIDEST = "loop 0000 Hz · p99.9 00.00 ms · 0000 > 5 ms · NOT real-time, CPU 00"
+LOOP_P999_LIMIT_S = 1.5e-3
+"""p99.9 period above which the loop line turns amber (issue 6's target at 1 kHz)."""
 
 
 def led_style(on: bool, colour: str = "#2e7d32") -> str:
@@ -140,6 +145,11 @@ class HapticPanel(QWidget):
         self.workspace = WorkspaceView()
         self.position_label = live_label("p_D [mm]: +000.0 +000.0 +000.0", "p_D: –")
         self.force_label = live_label("|f| = 00.0 N  (+00.0, +00.0, +00.0)", "f: –")
+        self.loop_label = live_label(LOOP_WIDEST, "loop: –")
+        self.loop_label.setToolTip(
+            "haptic servo loop: achieved rate, p99.9 period over the last 10 s, periods > 5 ms "
+            "since start, real-time scheduling and the CPU it is pinned to"
+        )
         self.deadman_label = QLabel("DEAD-MAN")
         self.force_enable_label = QLabel("FORCES")
         grid = QGridLayout()
@@ -147,6 +157,7 @@ class HapticPanel(QWidget):
         grid.addWidget(self.force_enable_label, 0, 1)
         grid.addWidget(self.position_label, 1, 0, 1, 2)
         grid.addWidget(self.force_label, 2, 0, 1, 2)
+        grid.addWidget(self.loop_label, 3, 0, 1, 2)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addWidget(QLabel("<b>Haptic device</b>"))
@@ -176,10 +187,27 @@ class HapticPanel(QWidget):
         """True when bit ``deadman_button`` of the button mask is set."""
         return bool((state.buttons >> self.deadman_button) & 1)
 
+    def set_loop(self, loop: LoopHealth | None) -> None:
+        """Show the loop's health; amber when it is not real-time or misses its timing."""
+        if loop is None:
+            self.loop_label.setText("loop: –")
+            self.loop_label.setStyleSheet("")
+            return
+        where = "real-time" if loop.realtime else "NOT real-time"
+        if loop.cpu is not None:
+            where += f", CPU {loop.cpu}"
+        self.loop_label.setText(
+            f"loop {loop.rate_hz:4.0f} Hz · p99.9 {1e3 * loop.p999_s:.2f} ms · "
+            f"{loop.gaps} > 5 ms · {where}"
+        )
+        ok = loop.realtime and loop.p999_s <= LOOP_P999_LIMIT_S
+        self.loop_label.setStyleSheet("" if ok else "background:#ffb300")
+
     def refresh(self, model: TelemetryModel) -> None:
-        """Show the newest haptic state and the force-enable flag."""
+        """Show the newest haptic state, the force-enable flag and the loop's health."""
         state = model.haptic
         self.set_force_enabled(model.force_enabled)
+        self.set_loop(model.loop)
         if state is None:
             self.workspace.set_state(None, (0.0, 0.0, 0.0))
             self.set_deadman(False)

@@ -20,6 +20,7 @@ from pathlib import Path
 from PySide6.QtCore import QTimer
 
 from drone_link.sim.camera import CameraConfig
+from haptics.gamepad import GamepadChoice
 from station.camera_projection import CameraGeometry
 from station.errors import StationError
 from station.experiment import demo_hand as demo_hand
@@ -31,6 +32,7 @@ from station.settings import Settings, settings_path
 from station.telemetry_inbox import LinkPoller, TelemetryInbox
 from ui.app import available_arenas, available_scenarios, make_application, run
 from ui.bridge import StationBridge
+from ui.gamepad_input import add_gamepad
 from ui.main_window import StationWindow
 
 
@@ -61,12 +63,14 @@ ResetPlan = Callable[[str, str], tuple[tuple[str, ...], Path | None]]
 @dataclass(frozen=True)
 class RunOptions:
     """``demo``: arm, take off and run the demo hand; ``quit_after_s``: close the window then;
-    ``reset_plan``: how a training reset restarts the simulated flight (None: no reset)."""
+    ``reset_plan``: how a training reset restarts the simulated flight (None: no reset);
+    ``gamepad``: the gamepad that moves the training pad (None: none)."""
 
     training: bool
     demo: bool = False
     quit_after_s: float | None = None
     reset_plan: ResetPlan | None = None
+    gamepad: GamepadChoice | None = None
 
 
 class TrainingReset:
@@ -141,6 +145,10 @@ def run_station(
         )
         if session.log_path is not None:
             print(f"station: recording to {session.log_path}", file=sys.stderr)
+        if options.gamepad is not None and window.training is not None:
+            gamepad = add_gamepad(window.training, options.gamepad)
+            print(f"station: {gamepad.status}", file=sys.stderr)
+            app.aboutToQuit.connect(gamepad.stop)
         if options.demo:
             QTimer.singleShot(1000, actions.arm)
             QTimer.singleShot(2000, actions.take_off)

@@ -9,7 +9,8 @@ Mouse: press and drag in the disc to pull the handle there (x_D, y_D; z kept), t
 raises or lowers the target, release lets go (the handle returns on the force cue's spring).
 Keys, held like a joystick: ↑/↓ push away / pull (±x_D), ←/→ left / right (±y_D), Page Up /
 Page Down up / down (±z_D), each to ``key_deflection`` of the workspace radius; releasing
-every key lets go.
+every key lets go. Another input (the gamepad, :mod:`ui.gamepad_input`) comes in through
+:meth:`TrainingPad.set_external_target`; the most recent input wins.
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ KEY_AXES: dict[Qt.Key, tuple[int, float]] = {
     Qt.Key.Key_PageDown: (2, -1.0),
 }
 """Key → (axis of D, sign)."""
+
+TITLE = "<b>Training pad</b> (drag, wheel, arrows, PgUp/PgDn)"
 
 
 class TrainingPad(WorkspaceView):
@@ -86,6 +89,12 @@ class TrainingPad(WorkspaceView):
         self._z_m = max(-self.radius_m, min(self.radius_m, self._z_m + step))
         if self._dragging and self.target_D is not None:
             self._emit(self._clamped(self.target_D[0], self.target_D[1], self._z_m))
+
+    # --- other inputs (gamepad) ------------------------------------------------------------
+    def set_external_target(self, target: Vec3 | None) -> None:
+        """A target [m, D] from another input, clamped like the mouse's and the keys'; None lets
+        go. Shown and emitted like theirs (the most recent input wins)."""
+        self._emit(None if target is None else self._clamped(*target))
 
     # --- keys ------------------------------------------------------------------------------
     def press_key(self, key: Qt.Key) -> bool:
@@ -158,9 +167,15 @@ class TrainingPanel(QWidget):
         row.addWidget(self.reset_button)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
-        layout.addWidget(QLabel("<b>Training pad</b> (drag, wheel, arrows, PgUp/PgDn)"))
+        self.title = QLabel(TITLE)
+        self.title.setWordWrap(True)  # a gamepad status with its reason can be long
+        layout.addWidget(self.title)
         layout.addWidget(self.pad, 1)
         layout.addLayout(row)
+
+    def set_gamepad_status(self, status: str) -> None:
+        """Show the gamepad's status ("gamepad: <name>", "no gamepad") in the title."""
+        self.title.setText(f"{TITLE} · {status}")
 
     def request_reset(self) -> None:
         """Emit :attr:`reset_requested` with the chosen arena and scenario."""

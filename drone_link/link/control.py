@@ -1,4 +1,5 @@
-"""Messages that exist only on the link: mode requests and the two heartbeats.
+"""Messages that exist only on the link: the two heartbeats (the operator's mode requests,
+:class:`~drone_link.messages.ModeRequest`, are also recorded, so they live with the messages).
 
 They follow :class:`drone_link.messages.Message` (frozen dataclass, ``TOPIC``, ``t`` [s],
 ``to_dict`` / ``from_dict``) so the recorder can write them like any other message.
@@ -7,38 +8,9 @@ They follow :class:`drone_link.messages.Message` (frozen dataclass, ``TOPIC``, `
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import ClassVar
 
-from drone_link.messages import Message, MessageError
-
-
-class ModeRequestKind(StrEnum):
-    """What the operator asks of the flight-mode machine of the vehicle."""
-
-    ARM = "arm"
-    TAKE_OFF = "take_off"
-    LAND = "land"
-    EMERGENCY_STOP = "emergency_stop"
-
-
-@dataclass(frozen=True)
-class ModeRequest(Message):
-    """Operator mode request (station → drone); ``request`` is a :class:`ModeRequestKind` value."""
-
-    TOPIC: ClassVar[str] = "/station/mode"
-    request: str = ModeRequestKind.LAND.value
-
-    def __post_init__(self) -> None:
-        try:
-            ModeRequestKind(self.request)
-        except ValueError as exc:
-            raise MessageError(f"ModeRequest.request: unknown request {self.request!r}") from exc
-
-    @property
-    def kind(self) -> ModeRequestKind:
-        """The request as an enum."""
-        return ModeRequestKind(self.request)
+from drone_link.messages import Message, ModeRequest
 
 
 @dataclass(frozen=True)

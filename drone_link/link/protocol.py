@@ -25,7 +25,7 @@ import lz4.block
 import msgpack
 import numpy as np
 
-from drone_link.link.control import DroneHeartbeat, ModeRequest, StationHeartbeat
+from drone_link.link.control import DroneHeartbeat, StationHeartbeat
 from drone_link.link.errors import DropReason, ProtocolError
 from drone_link.messages import (
     ColorImage,
@@ -37,6 +37,7 @@ from drone_link.messages import (
     Imu,
     Message,
     MessageError,
+    ModeRequest,
     Obstacle,
     YawRate,
 )

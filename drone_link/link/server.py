@@ -30,7 +30,7 @@ from typing import Protocol
 import numpy as np
 import zmq
 
-from drone_link.link.control import DroneHeartbeat, ModeRequest, ModeRequestKind
+from drone_link.link.control import DroneHeartbeat
 from drone_link.link.endpoints import Endpoints
 from drone_link.link.errors import DropReason, ProtocolError
 from drone_link.link.guard import CommandGuard, GuardConfig, Verdict
@@ -46,7 +46,7 @@ from drone_link.link.protocol import (
 from drone_link.link.security import ServerSecurity, apply_server, check_bind_policy
 from drone_link.link.security import start_authenticator as _start_authenticator
 from drone_link.link.watchdog import Watchdog, WatchdogAction, WatchdogConfig
-from drone_link.messages import Command, DepthImage, Message
+from drone_link.messages import Command, DepthImage, Message, ModeRequest, ModeRequestKind
 
 
 class VehicleBackend(Protocol):

@@ -13,8 +13,7 @@ import time
 from collections import deque
 
 from drone_link.control.flight_modes import FlightEvent
-from drone_link.link.control import ModeRequestKind
-from drone_link.messages import ColorImage, Command, DepthImage, Message
+from drone_link.messages import ColorImage, Command, DepthImage, Message, ModeRequestKind
 from drone_link.sim.simulated_drone import SimulatedDrone
 
 _EVENTS = {

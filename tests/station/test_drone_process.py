@@ -10,9 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from drone_link.link.control import ModeRequestKind
 from drone_link.link.endpoints import Endpoints, free_port_pair
-from drone_link.messages import Command, DroneStatus, FlightMode, GroundTruth
+from drone_link.messages import Command, DroneStatus, FlightMode, GroundTruth, ModeRequestKind
 from station.link_client import LinkClient
 
 REPO_ROOT = Path(__file__).resolve().parents[2]

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 from drone_link.flightlog import FlightLogWriter
-from drone_link.link.control import ModeRequestKind
 from drone_link.messages import (
     Command,
     DroneStatus,
     Estimate,
     FlightMode,
     GroundTruth,
+    ModeRequestKind,
     Obstacle,
     YawRate,
 )

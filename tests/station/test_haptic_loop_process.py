@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from drone_link.link.control import ModeRequestKind
+from drone_link.link.endpoints import Endpoints
+from drone_link.messages import ModeRequestKind
 from haptics.device import DeviceKind
 from haptics.force_shaping import ForceLimits
 from haptics.mock import MockParams
@@ -131,3 +132,38 @@ def test_the_omega_driver_runs_in_the_process_on_the_simulated_sdk(tmp_path: Pat
     assert len(got.states) > 300
     assert got.status is not None and got.status.forces_on
     assert any("mock only" in e for e in errors)
+
+
+def test_mode_requests_reach_every_subscriber_once_even_one_that_joined_late(
+    tmp_path: Path,
+) -> None:
+    # A drone endpoint nobody serves: the requests are queued on the link all the same.
+    config = HapticProcessConfig(
+        control_url=f"ipc://{tmp_path}/c",
+        state_url=f"ipc://{tmp_path}/s",
+        link=Endpoints("127.0.0.1", 47311),
+    )
+    proc = HapticProcess(config).start()
+    early = HapticClient(config.control_url, config.state_url)
+    try:
+        time.sleep(0.3)
+        early.request_mode(ModeRequestKind.ARM)  # back to back: likely the same loop cycle
+        early.request_mode(ModeRequestKind.TAKE_OFF)
+        time.sleep(0.5)
+        late = HapticClient(config.control_url, config.state_url, send_control=False)
+        got_early, got_late = [], []
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline and len(got_late) < 2:  # several status messages
+            time.sleep(0.1)
+            got_early += early.poll().modes
+            got_late += late.poll().modes
+        time.sleep(0.3)
+        got_early += early.poll().modes
+        got_late += late.poll().modes
+        late.close()
+    finally:
+        early.close()
+        proc.stop()
+    for got in (got_early, got_late):
+        assert [m.request for m in got] == ["arm", "take_off"]
+        assert got[0].t <= got[1].t

@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 import zmq
 
-from drone_link.link.control import ModeRequestKind
 from drone_link.link.endpoints import Endpoints, free_port_pair
 from drone_link.link.protocol import (
     STATION_TO_DRONE,
@@ -26,7 +25,15 @@ from drone_link.link.protocol import (
     encode_message,
 )
 from drone_link.link.server import LinkServer
-from drone_link.messages import Command, DepthImage, Estimate, FlightMode, GroundTruth, Imu
+from drone_link.messages import (
+    Command,
+    DepthImage,
+    Estimate,
+    FlightMode,
+    GroundTruth,
+    Imu,
+    ModeRequestKind,
+)
 from station.link_client import ClientConfig, LinkClient, LinkClientError
 
 pytestmark = pytest.mark.integration

@@ -12,8 +12,7 @@ import numpy as np
 import pytest
 
 from drone_link.flightlog import FlightLogReader
-from drone_link.link.control import ModeRequestKind
-from drone_link.messages import DroneStatus, FlightMode, GroundTruth
+from drone_link.messages import DroneStatus, FlightMode, GroundTruth, ModeRequest, ModeRequestKind
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.haptic_loop import HapticLoopConfig
 from station.haptic_process import HapticClient, HapticProcessConfig, HapticUpdate
@@ -128,3 +127,10 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
     assert drone_span[0] - 1.0 < min(commands) and max(commands) < drone_span[1] + 1.0
     assert meta["recorder"]["time_base"] == "drone"
     assert "haptic_loop" in meta["session"]
+    # The operator's requests, in order, each before the mode it asked for was reported.
+    requests = [e.message for e in entries if e.topic == ModeRequest.TOPIC]
+    assert [r.request for r in requests] == ["arm", "take_off"]
+    first_flying = min(
+        e.message.t for e in entries if e.topic == DroneStatus.TOPIC and e.message.mode == "flying"
+    )
+    assert requests[0].t < requests[1].t < first_flying

@@ -20,6 +20,7 @@ from drone_link.messages import (
     GroundTruth,
     HapticState,
     Imu,
+    ModeRequest,
     Obstacle,
     YawRate,
 )
@@ -155,3 +156,15 @@ def test_reset_clears_data_but_keeps_the_log() -> None:
     assert len(model.v_est) == 0 and model.estimate is None
     assert model.link_state(1.0) is LinkState.WAITING
     assert [e.text for e in model.log] == ["hello"]
+
+
+def test_logged_mode_requests_are_reported_once_at_their_time() -> None:
+    m = TelemetryModel()
+    take_off = ModeRequest(t=7.0, request="take_off")
+    m.ingest(ModeRequest(t=6.0, request="arm"), now_s=6.0)
+    m.ingest(take_off, now_s=7.0)
+    assert m.drone_time == -math.inf  # station messages are not drone time
+    m.reset()  # replay re-feeds its window after a seek
+    m.ingest(take_off, now_s=7.0)
+    lines = [(e.t_s, e.text) for e in m.log if e.text.startswith("operator")]
+    assert lines == [(6.0, "operator: arm requested"), (7.0, "operator: take off requested")]

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from drone_link.messages import DepthImage, DroneStatus, Estimate, FlightMode, Health, Obstacle
 from station.camera_projection import project_points_H
 from station.depth_colormap import depth_index_table
+from station.haptic_process import HapticUpdate, LoopStatus
+from station.session_actions import HapticPoller
 from ui.camera_view import depth_palette
 
 pytestmark = pytest.mark.gui
@@ -147,3 +151,53 @@ def test_non_finite_telemetry_does_not_break_the_display(
     assert t_curve[-1] == pytest.approx(3.01)
     feed(window, [Obstacle(t=3.02, points=((1.0, 0.2, 0.1),))])  # projected with NaN roll/pitch
     assert len(window.camera.minima.getData()[0]) == 0
+
+
+def _loop_status(**changes) -> LoopStatus:
+    base = LoopStatus(
+        t=1.0,
+        cycles=10_000,
+        rate_hz=1000.2,
+        p50_s=1e-3,
+        p99_s=1.01e-3,
+        p999_s=1.06e-3,
+        max_s=2.1e-3,
+        gaps=0,
+        overruns=0,
+        deadman=False,
+        forces_on=True,
+        link_lost=False,
+        estimate_age_s=0.01,
+        realtime=True,
+        cpu=1,
+    )
+    return dataclasses.replace(base, **changes)
+
+
+class _StatusOnly:
+    """A haptic client whose polls carry one loop status each."""
+
+    def __init__(self, statuses: list[LoopStatus]) -> None:
+        self.statuses = statuses
+
+    def poll(self) -> HapticUpdate:
+        return HapticUpdate(status=self.statuses.pop(0))
+
+
+def test_the_haptic_loop_health_is_shown_and_turns_amber_when_it_is_not_real_time(
+    make_window,
+) -> None:
+    window = make_window()
+    label = window.haptic.loop_label
+    assert label.text() == "loop: –"
+    poller = HapticPoller(
+        _StatusOnly([_loop_status(), _loop_status(realtime=False, cpu=None, p999_s=6.2e-3)])
+    )
+    poller(window.bridge.inbox)
+    window.bridge.tick()
+    assert label.text() == "loop 1000 Hz · p99.9 1.06 ms · 0 > 5 ms · real-time, CPU 1"
+    assert "#ffb300" not in label.styleSheet()
+    poller(window.bridge.inbox)
+    window.bridge.tick()
+    assert label.text() == "loop 1000 Hz · p99.9 6.20 ms · 0 > 5 ms · NOT real-time"
+    assert "#ffb300" in label.styleSheet()

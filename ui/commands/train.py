@@ -28,6 +28,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--quit-after", type=float, default=None, metavar="S", help="close after S seconds"
     )
+    parser.add_argument(
+        "--gamepad",
+        default="auto",
+        metavar="auto|none|PATH",
+        help="gamepad moving the training pad: auto (first /dev/input/js* found, re-scanned "
+        "every 2 s), none, or a joystick device such as /dev/input/js0 (default: auto)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -37,12 +44,14 @@ def run(args: argparse.Namespace) -> int:
     from drone_link.sim.arena import load_arena
     from drone_link.sim.scenarios import get_scenario
     from haptics.device import DeviceKind
+    from haptics.gamepad import gamepad_choice
     from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
     from station.haptic_process import HapticProcessConfig
     from station.session import SessionConfig
     from station.settings import load_settings
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 
+    gamepad = gamepad_choice(args.gamepad)
     settings = load_settings()
     arena = args.arena or settings.arena
     load_arena(arena)
@@ -77,6 +86,10 @@ def run(args: argparse.Namespace) -> int:
         metadata={"mode": "train", "arena": arena, "velocity_source": args.velocity_source},
     )
     options = RunOptions(
-        training=True, demo=args.demo, quit_after_s=args.quit_after, reset_plan=reset_plan
+        training=True,
+        demo=args.demo,
+        quit_after_s=args.quit_after,
+        reset_plan=reset_plan,
+        gamepad=gamepad,
     )
     return run_station(config, settings, loop, options)

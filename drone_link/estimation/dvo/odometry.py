@@ -22,6 +22,18 @@ a keyframe, replaced when the camera has moved far enough or the overlap drops; 
 whose tracking fails (too few pixels, divergence, large residual) is reported with
 ``ok = False``, the last good pose, and becomes the new keyframe.
 
+Keyframe refinement (``refine_keyframes``): a frame K that becomes the new keyframe was
+tracked against the current keyframe R only, and the error of that estimate would stay in
+every later pose. It is therefore also aligned against the keyframe P before R, with the
+chained estimate ``T_PK = T_RK T_PR`` and its information (the two Gauss–Newton Hessians
+compounded, :mod:`~drone_link.estimation.dvo.pose_fusion`) as the prior term: the maximum a
+posteriori pose of K given both image pairs, a two-edge version of the keyframe pose graph
+of Kerl, Sturm, Cremers (IROS 2013). It costs one alignment per new keyframe, against
+pyramid levels of P that are already built. A refinement whose residual scale is far
+above the tracking's is discarded. The correction moves the keyframe pose, so the next
+output poses jump by it (sub-millimetre typically); the velocity of the motion prior is
+taken from the unrefined frame step.
+
 Output poses, in :mod:`drone_link.frames` naming: ``T_CkC0`` (4×4) takes C_k coordinates to
 C_0, i.e. ``R_CkC0`` = the paper's :math:`R_{C_k}^{C_0}` and ``p_C0Ck_C0`` = position of C_k in
 C_0; the first frame is C_0.
@@ -37,6 +49,7 @@ import numpy as np
 
 from drone_link.errors import DroneLinkError
 from drone_link.estimation.dvo.geometric import depth_gradients, depth_residuals
+from drone_link.estimation.dvo.pose_fusion import chained_information, pose_information
 from drone_link.estimation.dvo.pyramid import build_pyramid
 from drone_link.estimation.dvo.reference import ReferenceLevel, SelectionParams, prepare_level
 from drone_link.estimation.dvo.weights import student_t_scale, student_t_weights
@@ -73,7 +86,10 @@ class DvoParams:
     ``keyframe_max_translation_m`` / ``keyframe_max_rotation_rad`` / ``keyframe_min_overlap``:
     a frame becomes the new reference when it moved this far from the current one or when this
     fraction of the reference pixels no longer lands in the image (``keyframe_max_translation_m
-    = 0``: frame-to-frame tracking). Failure thresholds:
+    = 0``: frame-to-frame tracking). ``refine_keyframes``: align a new keyframe also against
+    the keyframe before the current one and fuse (module docstring); the refinement is
+    discarded when its robust residual scale exceeds ``refine_max_residual_ratio`` times the
+    tracking's (it explains the frame much worse: wrong basin, occlusion). Failure thresholds:
     ``min_pixels`` valid pixels at the finest level, ``max_residual`` robust scale σ (intensity
     0..1), ``max_gain_change`` bound on the brightness gain ``|a|``, ``max_translation_m`` /
     ``max_rotation_rad`` per frame.
@@ -91,6 +107,8 @@ class DvoParams:
     keyframe_max_translation_m: float = 0.03
     keyframe_max_rotation_rad: float = 0.05
     keyframe_min_overlap: float = 0.7
+    refine_keyframes: bool = True
+    refine_max_residual_ratio: float = 2.0
     min_pixels: int = 200
     max_residual: float = 0.15
     max_gain_change: float = 0.5
@@ -142,6 +160,34 @@ class _Frame:
         return self.zgrads[level]
 
 
+@dataclass
+class _Keyframe:
+    """A reference frame: its pose ``T_KC0`` in C_0, its lazily built reference levels and,
+    when it follows a keyframe P (not after a failure), ``T_PK`` (takes P's coordinates to
+    its own) with the information ``info_PK`` (6×6, twist in P coordinates) of its tracking."""
+
+    frame: _Frame
+    T_KC0: np.ndarray
+    levels: list[ReferenceLevel | None]
+    T_PK: np.ndarray | None = None
+    info_PK: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class _Alignment:
+    """Outcome of :meth:`DenseRgbdOdometry._align`: ``T_RK``, robust scale σ, valid pixels,
+    iterations, failure, overlap fraction and the information (6×6) of ``T_RK`` from the
+    images alone (prior term excluded, brightness marginalised)."""
+
+    T_RK: np.ndarray
+    sigma: float
+    n_valid: int
+    iterations: int
+    failure: TrackingFailure
+    overlap: float
+    info: np.ndarray
+
+
 class DenseRgbdOdometry:
     """Frame-to-keyframe dense RGB-D tracker; feed frames in time order with :meth:`track`."""
 
@@ -153,9 +199,8 @@ class DenseRgbdOdometry:
 
     def reset(self) -> None:
         """Forget all frames: the next frame becomes C_0 again."""
-        self._ref: _Frame | None = None
-        self._ref_levels: list[ReferenceLevel | None] = []
-        self._T_RC0 = np.eye(4)
+        self._key: _Keyframe | None = None
+        self._prev_key: _Keyframe | None = None
         self._T_RK_last = np.eye(4)
         self._xi_velocity = np.zeros(6)
         self._t_last = 0.0
@@ -175,22 +220,28 @@ class DenseRgbdOdometry:
         grays, depths = build_pyramid(self._to_gray(image), depth, self.params.n_levels)
         return _Frame(t=t, grays=grays, depths=depths)
 
-    def _set_reference(self, frame: _Frame, T_KC0: np.ndarray) -> None:
-        self._ref = frame
-        self._T_RC0 = T_KC0
-        self._ref_levels = [None] * self.params.n_levels
+    def _set_reference(
+        self,
+        frame: _Frame,
+        T_KC0: np.ndarray,
+        T_PK: np.ndarray | None = None,
+        info_PK: np.ndarray | None = None,
+    ) -> None:
+        """Make ``frame`` the keyframe; the current one becomes the previous keyframe when
+        ``T_PK`` (its relation to the new one) is given, else there is none."""
+        self._prev_key = self._key if T_PK is not None else None
+        self._key = _Keyframe(frame, T_KC0, [None] * self.params.n_levels, T_PK, info_PK)
 
-    def _reference_level(self, level: int) -> ReferenceLevel:
-        cached = self._ref_levels[level]
+    def _reference_level(self, key: _Keyframe, level: int) -> ReferenceLevel:
+        cached = key.levels[level]
         if cached is None:
-            assert self._ref is not None
             cached = prepare_level(
-                self._ref.grays[level],
-                self._ref.depths[level],
+                key.frame.grays[level],
+                key.frame.depths[level],
                 self._levels[level],
                 self.params.selection,
             )
-            self._ref_levels[level] = cached
+            key.levels[level] = cached
         return cached
 
     def track(self, t: float, image: np.ndarray, depth_m: np.ndarray) -> OdometryResult:
@@ -206,33 +257,62 @@ class DenseRgbdOdometry:
                 "(the size of the intrinsics)"
             )
         frame = self._make_frame(t, image, depth_m)
-        if self._ref is None:
+        key = self._key
+        if key is None:
             self._set_reference(frame, np.eye(4))
             self._t_last = t
             return self._result(t, False, TrackingFailure.FIRST_FRAME, np.eye(4), 0.0, 0, 0, True)
         dt = t - self._t_last
         T_pred = se3_exp(self._xi_velocity * max(dt, 0.0)) @ self._T_RK_last
-        T_RK, sigma, n_valid, iters, failure, overlap = self._align(
-            frame, T_pred, self._prior_precision(dt)
-        )
-        if failure is not TrackingFailure.NONE:
+        prior = np.diag(self._prior_precision(dt))
+        fit = self._align(key, frame, T_pred, prior, self._T_RK_last)
+        iters = fit.iterations
+        if fit.failure is not TrackingFailure.NONE:
             self._set_reference(frame, self._T_KC0_last)
             self._T_RK_last = np.eye(4)
             self._xi_velocity = np.zeros(6)
             self._t_last = t
-            return self._result(t, False, failure, self._T_KC0_last, sigma, n_valid, iters, True)
-        T_KC0 = self._T_RC0 @ invert_T(T_RK)
+            return self._result(
+                t, False, fit.failure, self._T_KC0_last, fit.sigma, fit.n_valid, iters, True
+            )
+        T_KC0 = key.T_KC0 @ invert_T(fit.T_RK)
         step = invert_T(self._T_KC0_last) @ T_KC0
+        new_key = self._needs_keyframe(fit.T_RK, fit.overlap)
+        if new_key and self.params.refine_keyframes:
+            T_KC0, extra = self._refine_keyframe(key, frame, fit, T_KC0)
+            iters += extra
         self._xi_velocity = se3_log(invert_T(step)) / dt if dt > 0.0 else np.zeros(6)
         self._T_KC0_last = T_KC0
         self._t_last = t
-        new_key = self._needs_keyframe(T_RK, overlap)
         if new_key:
-            self._set_reference(frame, T_KC0)
+            self._set_reference(frame, T_KC0, invert_T(T_KC0) @ key.T_KC0, fit.info)
             self._T_RK_last = np.eye(4)
         else:
-            self._T_RK_last = T_RK
-        return self._result(t, True, TrackingFailure.NONE, T_KC0, sigma, n_valid, iters, new_key)
+            self._T_RK_last = fit.T_RK
+        return self._result(
+            t, True, TrackingFailure.NONE, T_KC0, fit.sigma, fit.n_valid, iters, new_key
+        )
+
+    def _refine_keyframe(
+        self, key: _Keyframe, frame: _Frame, fit: _Alignment, T_KC0: np.ndarray
+    ) -> tuple[np.ndarray, int]:
+        """``(T_KC0, iterations)`` of a frame about to become the keyframe (unrefined pose
+        ``T_KC0``), refined by aligning it against the previous keyframe P with the chained
+        estimate as prior (module docstring); ``T_KC0`` unchanged when there is no P or that
+        alignment fails or fits much worse than the tracking (``refine_max_residual_ratio``)."""
+        prev = self._prev_key
+        if prev is None or key.T_PK is None or key.info_PK is None:
+            return T_KC0, 0
+        T_PK = fit.T_RK @ key.T_PK
+        try:
+            info_PK = chained_information(key.T_PK, key.info_PK, fit.info)
+        except np.linalg.LinAlgError:
+            return T_KC0, 0
+        refined = self._align(prev, frame, T_PK, info_PK, T_PK)
+        worse = refined.sigma > self.params.refine_max_residual_ratio * fit.sigma
+        if refined.failure is not TrackingFailure.NONE or worse:
+            return T_KC0, refined.iterations
+        return prev.T_KC0 @ invert_T(refined.T_RK), refined.iterations
 
     def _prior_precision(self, dt: float) -> np.ndarray:
         """Diagonal precision (6,) of the motion prior over a frame interval ``dt`` [s]:
@@ -279,10 +359,17 @@ class DenseRgbdOdometry:
         )
 
     def _align(
-        self, frame: _Frame, T_pred: np.ndarray, prior_precision: np.ndarray
-    ) -> tuple[np.ndarray, float, int, int, TrackingFailure, float]:
-        """Coarse-to-fine IRLS Gauss–Newton; returns (T_RK, σ, valid, iterations, failure,
-        overlap fraction)."""
+        self,
+        key: _Keyframe,
+        frame: _Frame,
+        T_pred: np.ndarray,
+        prior: np.ndarray,
+        T_before: np.ndarray,
+    ) -> _Alignment:
+        """Coarse-to-fine IRLS Gauss–Newton of ``frame`` against ``key`` from ``T_pred``,
+        with the prior term ``ε^T prior ε``, ``ε = log(T_pred⁻¹ T_RK)`` (``prior`` 6×6
+        precision, zero = none); ``T_before`` is the estimate that the per-frame motion
+        bounds of the divergence test are measured from."""
         p = self.params
         T = T_pred.copy()
         ab = np.zeros(2)
@@ -291,12 +378,18 @@ class DenseRgbdOdometry:
         overlap = 1.0
         iters = 0
         n_params = 8 if p.estimate_brightness else 6
-        has_prior = bool(prior_precision.any())
+        has_prior = bool(prior.any())
+        H = np.zeros((n_params, n_params))
+        prior_full = _pad(prior, n_params)
+
+        def failed(count: int, failure: TrackingFailure) -> _Alignment:
+            return _Alignment(T, sigma, count, iters, failure, 0.0, np.zeros((6, 6)))
+
         for level in range(p.n_levels - 1, p.finest_level - 1, -1):
-            ref = self._reference_level(level)
+            ref = self._reference_level(key, level)
             if ref.count < p.min_pixels // 4 ** (level - p.finest_level):
                 if level == p.finest_level:
-                    return T, sigma, ref.count, iters, TrackingFailure.TOO_FEW_PIXELS, 0.0
+                    return failed(ref.count, TrackingFailure.TOO_FEW_PIXELS)
                 continue
             cur = frame.grays[level]
             J = ref.J[:, :n_params]
@@ -304,7 +397,7 @@ class DenseRgbdOdometry:
             for _ in range(p.max_iterations):
                 r, valid, n_valid, P_K, u, v = self._residuals(ref, cur, T, ab)
                 if n_valid < p.min_pixels // 4 ** (level - p.finest_level):
-                    return T, sigma, n_valid, iters, TrackingFailure.TOO_FEW_PIXELS, 0.0
+                    return failed(n_valid, TrackingFailure.TOO_FEW_PIXELS)
                 sigma = student_t_scale(r, p.nu, n_valid, 1 if sigma > 0.0 else 3, sigma)
                 w = student_t_weights(r, sigma, p.nu)
                 w *= valid
@@ -313,6 +406,7 @@ class DenseRgbdOdometry:
                 Jw = J * w[:, None]
                 H = (Jw.T @ J).astype(float)
                 g = (Jw.T @ r).astype(float)
+                g[:6] += prior @ eps
                 if p.depth_weight > 0.0:
                     rz, Jz, ok_z = depth_residuals(
                         P_K, ref.P_R, T[:3, :3], u, v, valid, ref.intrinsics, frame.zgrad(level)
@@ -326,12 +420,10 @@ class DenseRgbdOdometry:
                         Jzw = Jz * wz[:, None]
                         H[:6, :6] += Jzw.T @ Jz
                         g[:6] += Jzw.T @ rz
-                H[:6, :6] += np.diag(prior_precision)
-                g[:6] += prior_precision * eps
                 try:
-                    delta = np.linalg.solve(H, g)
+                    delta = np.linalg.solve(H + prior_full, g)
                 except np.linalg.LinAlgError:
-                    return T, sigma, n_valid, iters, TrackingFailure.DIVERGED, 0.0
+                    return failed(n_valid, TrackingFailure.DIVERGED)
                 iters += 1
                 T = T @ invert_T(se3_exp(delta[:6]))
                 if p.estimate_brightness:
@@ -339,14 +431,20 @@ class DenseRgbdOdometry:
                 if float(np.linalg.norm(delta[:6])) < p.min_update:
                     break
             overlap = n_valid / max(ref.count, 1)
-        failure = self._check(T, sigma, float(ab[0]))
-        return T, sigma, n_valid, iters, failure, overlap
+        failure = self._check(T, T_before, sigma, float(ab[0]))
+        try:
+            info = pose_information(H)
+        except np.linalg.LinAlgError:
+            return failed(n_valid, TrackingFailure.DIVERGED)
+        return _Alignment(T, sigma, n_valid, iters, failure, overlap, info)
 
-    def _check(self, T_RK: np.ndarray, sigma: float, gain_change: float) -> TrackingFailure:
+    def _check(
+        self, T_RK: np.ndarray, T_before: np.ndarray, sigma: float, gain_change: float
+    ) -> TrackingFailure:
         p = self.params
         if not np.isfinite(T_RK).all() or abs(gain_change) > p.max_gain_change:
             return TrackingFailure.DIVERGED
-        step = invert_T(self._T_RK_last) @ T_RK
+        step = invert_T(T_before) @ T_RK
         if (
             float(np.linalg.norm(step[:3, 3])) > p.max_translation_m
             or rotation_angle(step[:3, :3]) > p.max_rotation_rad
@@ -381,3 +479,12 @@ class DenseRgbdOdometry:
         r = sampled - np.float32(1.0 + ab[0]) * ref.I_R - np.float32(ab[1])
         r *= valid
         return r, valid, int(np.count_nonzero(valid)), P, u, v
+
+
+def _pad(prior: np.ndarray, n: int) -> np.ndarray:
+    """The 6×6 pose precision ``prior`` embedded in an n×n matrix (zero elsewhere)."""
+    if n == 6:
+        return prior
+    out = np.zeros((n, n))
+    out[:6, :6] = prior
+    return out

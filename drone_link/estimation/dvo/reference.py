@@ -25,8 +25,14 @@ class SelectionParams:
 
     ``min_gradient``: minimum |∇I| [intensity in 0..1 per px]; ``max_pixels``: keep at most
     this many, the strongest gradients first; ``depth_min_m``/``depth_max_m``: valid depth
-    range [m]; ``max_depth_step``: reject pixels whose 3×3 neighbourhood spans a relative depth
-    change larger than this (depth edges, where depth is unregistered or mixed).
+    range [m]; ``max_depth_step``: reject pixels whose neighbourhood spans a relative depth
+    change larger than this (depth edges, where depth is unregistered or mixed);
+    ``depth_edge_margin_rad``: half-width of that neighbourhood as an angle [rad], so that it
+    covers the same part of the scene at every pyramid level and input resolution: a square
+    of half-width ``max(1, round(margin · f))`` px at a level of focal length ``f`` [px]. The
+    default 0.007 rad is 4 px at 640×480 (f ≈ 570), 2 px at 320×240, 1 px below: depth edges
+    of a structured-light sensor are misplaced by a few pixels at 640×480 (freiburg1 depth is
+    not even registered to colour), whatever level the tracker works on.
     """
 
     min_gradient: float = 0.01
@@ -34,6 +40,7 @@ class SelectionParams:
     depth_min_m: float = 0.3
     depth_max_m: float = 6.0
     max_depth_step: float = 0.05
+    depth_edge_margin_rad: float = 0.007
 
 
 @dataclass(frozen=True)
@@ -53,15 +60,21 @@ class ReferenceLevel:
         return int(self.I_R.size)
 
 
+def edge_radius_px(params: SelectionParams, intrinsics: PinholeIntrinsics) -> int:
+    """Half-width [px, ≥ 1] of the depth-edge window of a level with these intrinsics."""
+    focal = 0.5 * (intrinsics.fx + intrinsics.fy)
+    return max(1, round(params.depth_edge_margin_rad * focal))
+
+
 def select_pixels(
-    gray: np.ndarray, depth_m: np.ndarray, params: SelectionParams
+    gray: np.ndarray, depth_m: np.ndarray, params: SelectionParams, radius_px: int = 1
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(flat indices, gx, gy)`` of the selected pixels of one level."""
     gx, gy = central_gradients(gray)
     mag2 = gx * gx + gy * gy
     valid = (depth_m > params.depth_min_m) & (depth_m < params.depth_max_m)
     valid &= mag2 > np.float32(params.min_gradient**2)
-    kernel = np.ones((3, 3), np.uint8)
+    kernel = np.ones((2 * radius_px + 1, 2 * radius_px + 1), np.uint8)
     far = np.where(depth_m > 0.0, depth_m, np.float32(0.0))
     near = np.where(depth_m > 0.0, depth_m, np.float32(1e6))
     d_max = cv2.dilate(far, kernel)
@@ -80,7 +93,7 @@ def prepare_level(
     gray: np.ndarray, depth_m: np.ndarray, intrinsics: PinholeIntrinsics, params: SelectionParams
 ) -> ReferenceLevel:
     """Select pixels and build points and Jacobians of one reference level."""
-    idx, gx, gy = select_pixels(gray, depth_m, params)
+    idx, gx, gy = select_pixels(gray, depth_m, params, edge_radius_px(params, intrinsics))
     w = gray.shape[1]
     u = (idx % w).astype(np.float32)
     v = (idx // w).astype(np.float32)

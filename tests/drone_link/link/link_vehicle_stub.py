@@ -19,7 +19,6 @@ from collections.abc import Callable
 import numpy as np
 
 from drone_link.frames import R_HW_from_yaw
-from drone_link.link.control import ModeRequestKind
 from drone_link.link.endpoints import Endpoints
 from drone_link.link.server import ServerConfig, serve_until_signal
 from drone_link.messages import (
@@ -30,6 +29,7 @@ from drone_link.messages import (
     FlightMode,
     GroundTruth,
     Message,
+    ModeRequestKind,
     YawRate,
 )
 

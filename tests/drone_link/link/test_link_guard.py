@@ -6,10 +6,10 @@ import math
 
 import pytest
 
-from drone_link.link.control import ModeRequest, StationHeartbeat
+from drone_link.link.control import StationHeartbeat
 from drone_link.link.guard import CommandGuard, CommandLimits, GuardConfig, Verdict
 from drone_link.link.protocol import Envelope, Header
-from drone_link.messages import Command
+from drone_link.messages import Command, ModeRequest
 
 LIMITS = CommandLimits(max_speed_xy_m_s=2.0, max_speed_z_m_s=1.0, max_yaw_rate_rad_s=1.5)
 

@@ -12,9 +12,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drone_link.link.control import DroneHeartbeat, ModeRequestKind
+from drone_link.link.control import DroneHeartbeat
 from drone_link.link.endpoints import Endpoints, free_port_pair
-from drone_link.messages import Command, DroneStatus, Estimate, FlightMode, GroundTruth
+from drone_link.messages import (
+    Command,
+    DroneStatus,
+    Estimate,
+    FlightMode,
+    GroundTruth,
+    ModeRequestKind,
+)
 from station.link_client import LinkClient
 
 pytestmark = pytest.mark.integration

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from drone_link.link.control import DroneHeartbeat, ModeRequest, ModeRequestKind
+from drone_link.link.control import DroneHeartbeat
 from drone_link.link.errors import DropReason, ProtocolError
 from drone_link.link.protocol import (
     DRONE_TO_STATION,
@@ -34,6 +34,8 @@ from drone_link.messages import (
     FlightMode,
     Health,
     Message,
+    ModeRequest,
+    ModeRequestKind,
 )
 
 HEADER = Header(seq=7, stamp=1.7e9, sender=42)

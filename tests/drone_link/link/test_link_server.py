@@ -13,11 +13,11 @@ import zmq
 from link_test_helpers import running_server, wait_until
 from link_vehicle_stub import StubVehicle
 
-from drone_link.link.control import DroneHeartbeat, ModeRequest, StationHeartbeat
+from drone_link.link.control import DroneHeartbeat, StationHeartbeat
 from drone_link.link.protocol import DRONE_TO_STATION, PROTOCOL_VERSION, decode
 from drone_link.link.server import LinkServer, ServerConfig
 from drone_link.link.watchdog import WatchdogAction
-from drone_link.messages import Command, FlightMode
+from drone_link.messages import Command, FlightMode, ModeRequest
 
 pytestmark = pytest.mark.integration
 
