@@ -31,7 +31,7 @@ import os
 import re
 import struct
 from collections.abc import Collection, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
@@ -320,26 +320,6 @@ class GamepadReader:
         self.close()
 
 
-@dataclass(frozen=True)
-class GamepadChoice:
-    """Which gamepad to use: ``device`` (a fixed path), or None for the first ``js<N>`` found
-    in ``directory`` (auto; re-scanned while none is open)."""
-
-    device: Path | None = None
-    directory: Path = JOYSTICK_DIR
-
-
-def gamepad_choice(option: str) -> GamepadChoice | None:
-    """``--gamepad auto|none|PATH``: auto → :class:`GamepadChoice` (), none → None, a path →
-    that device once :func:`check_joystick` accepts it (else :class:`GamepadError`)."""
-    if option == "auto":
-        return GamepadChoice()
-    if option == "none":
-        return None
-    check_joystick(option)
-    return GamepadChoice(device=Path(option))
-
-
 def shape_axis(value: float, dead_zone: float) -> float:
     """Dead zone, rescaled so the output is continuous: 0 for ``|value| ≤ dead_zone``, then
     linear from 0 at the zone's edge to ±1 at full deflection (``value`` clipped to −1..1)."""
@@ -420,3 +400,39 @@ class GamepadMapping:
         if x == 0.0 and y == 0.0 and z == 0.0:
             return None
         return (x, y, z)
+
+
+GAMEPAD_LAYOUTS: dict[str, GamepadMapping] = {
+    "xpad": GamepadMapping(),
+    "generic": GamepadMapping(z=AxisBinding(3, -1.0)),
+}
+"""Axis layouts by name: ``xpad`` (Xbox-style pads, axes 0 LX, 1 LY, 2 LT, 3 RX, 4 RY, 5 RT)
+and ``generic`` (many ``hid-generic`` pads: the right stick on ``ABS_Z``/``ABS_RZ``, i.e. axes
+2 RX and 3 RY)."""
+
+
+@dataclass(frozen=True)
+class GamepadChoice:
+    """Which gamepad to use: ``device`` (a fixed path), or None for the first ``js<N>`` found
+    in ``directory`` (auto; re-scanned while none is open); ``mapping``: its sticks → target."""
+
+    device: Path | None = None
+    directory: Path = JOYSTICK_DIR
+    mapping: GamepadMapping = field(default_factory=GamepadMapping)
+
+
+def gamepad_choice(option: str, layout: str = "xpad") -> GamepadChoice | None:
+    """``--gamepad auto|none|PATH`` with ``--gamepad-layout`` (a key of
+    :data:`GAMEPAD_LAYOUTS`): auto → the first pad found, none → None, a path → that device
+    once :func:`check_joystick` accepts it (else :class:`GamepadError`)."""
+    if layout not in GAMEPAD_LAYOUTS:
+        raise GamepadError(
+            f"unknown gamepad layout {layout!r} (one of {', '.join(GAMEPAD_LAYOUTS)})"
+        )
+    mapping = GAMEPAD_LAYOUTS[layout]
+    if option == "auto":
+        return GamepadChoice(mapping=mapping)
+    if option == "none":
+        return None
+    check_joystick(option)
+    return GamepadChoice(device=Path(option), mapping=mapping)

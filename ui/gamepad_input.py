@@ -36,7 +36,7 @@ class GamepadInput(QObject):
     Parameters
     ----------
     choice : which pad (a fixed device, or the first ``js<N>`` of a directory).
-    mapping : sticks → target (default :class:`GamepadMapping` ()).
+    mapping : sticks → target (default: ``choice.mapping``).
     radius_m : workspace radius the deflections are fractions of (omega.6: 0.075 m).
     poll_interval_ms, rescan_interval_ms : reader poll period and re-scan period.
     """
@@ -56,7 +56,7 @@ class GamepadInput(QObject):
     ) -> None:
         super().__init__(parent)
         self.choice = choice
-        self.mapping = mapping if mapping is not None else GamepadMapping()
+        self.mapping = mapping if mapping is not None else choice.mapping
         self.radius_m = radius_m
         self._reader: GamepadReader | None = None
         self._target: Vec3 | None = None

@@ -258,3 +258,15 @@ def test_only_armed_axes_drive_the_target() -> None:
     assert m.target_D(held, R, armed=m.centred_axes(held)) is None
     assert m.target_D(held, R, armed={1}) == pytest.approx((full, 0.0, 0.0))
     assert m.target_D(held, R) == pytest.approx((full, 0.0, full))  # no latch: every axis
+
+
+def test_layouts_put_the_right_stick_where_the_drivers_do() -> None:
+    full = GamepadMapping().deflection * R
+    xpad = gamepad_choice("auto", "xpad").mapping
+    generic = gamepad_choice("auto", "generic").mapping
+    up_on_4, up_on_3 = pad(ry=-1.0), GamepadState("pad", (0.0, 0.0, 0.0, -1.0))
+    assert xpad.target_D(up_on_4, R) == pytest.approx((0.0, 0.0, full))
+    assert xpad.target_D(up_on_3, R) is None  # axis 3 is RX under xpad
+    assert generic.target_D(up_on_3, R) == pytest.approx((0.0, 0.0, full))
+    with pytest.raises(GamepadError, match="unknown gamepad layout"):
+        gamepad_choice("auto", "dualshock")

@@ -15,6 +15,8 @@ ORDER = 10
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hapteleop train``."""
+    from haptics.gamepad import GAMEPAD_LAYOUTS
+
     add_simulator_options(parser, arena_default=None, camera=False)
     parser.add_argument(
         "--log-dir", type=Path, default=None, help="flight-log folder (default: per-user data)"
@@ -35,6 +37,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="gamepad moving the training pad: auto (first /dev/input/js* found, re-scanned "
         "every 2 s), none, or a joystick device such as /dev/input/js0 (default: auto)",
     )
+    parser.add_argument(
+        "--gamepad-layout",
+        choices=tuple(GAMEPAD_LAYOUTS),
+        default="xpad",
+        help="axis layout of the gamepad: xpad (Xbox-style: right stick y is axis 4) or generic "
+        "(many hid-generic pads: right stick y is axis 3) (default: xpad)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -51,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     from station.settings import load_settings
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 
-    gamepad = gamepad_choice(args.gamepad)
+    gamepad = gamepad_choice(args.gamepad, args.gamepad_layout)
     settings = load_settings()
     arena = args.arena or settings.arena
     load_arena(arena)
