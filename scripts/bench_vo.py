@@ -25,15 +25,18 @@ short for 1 s (m/s and deg/s either way), ATE [m], and frames/s of the odometry 
 over ``--repeats`` runs; one thread: OpenCV and BLAS threads set to 1), then the ratios of our
 RPE and speed to OpenCV's best mode in the same run. ``--speed``: median milliseconds per
 frame of ours on SUN3D, median of ``--repeats`` runs: 640×480 input tracked to 320×240 and to
-640×480, and 320×240 input. ``--ablation``: the RPE of ours with one parameter changed at a
-time. ``--opencv-variants``: every OpenCV mode under a few other settings, real sequences.
+640×480, and 320×240 input; and on fr1_xyz with and without its depth timestamps.
+``--ablation``: the RPE of ours with one parameter changed at a time. ``--opencv-variants``:
+every OpenCV mode under a few other settings, real sequences.
 ``--only``: the main comparison on the named sequences only (comma-separated names as printed).
 ``--gt-check``: properties of the real ground truth that bound the real-sequence scores: the
 frames where the SUN3D trajectory changes velocity (its SfM poses are linear in between), and
 per method the ratio of estimated to ground-truth motion over 1 s (fr1: 0.2 s) windows,
 translation and rotation separately, and, as a diagnostic only, the RPE of ours with the depth
 rescaled by the inverse of its translation ratio (what a scale mismatch between the depth and
-the ground truth costs).
+the ground truth costs); then, for fr1_xyz, the colour-depth time offsets and the RPE of every
+method with each depth map moved to its colour image's time (by the ground truth, or by our own
+causal velocity estimate) as a diagnostic of what unsynchronised depth costs.
 """
 
 from __future__ import annotations
@@ -68,7 +71,7 @@ from drone_link.estimation.trajectory_metrics import (
     relative_pose_error,
 )
 from drone_link.intrinsics import PinholeIntrinsics
-from drone_link.se3 import invert_T, rotation_angle
+from drone_link.se3 import invert_T, rotation_angle, se3_exp, se3_log
 
 SUN3D_INTRINSICS = PinholeIntrinsics(570.342, 570.342, 320.0, 240.0)
 
@@ -81,6 +84,8 @@ class Sequence:
     frames: list[tuple[np.ndarray, np.ndarray]]
     t_gt: np.ndarray
     T_gt: np.ndarray
+    t_depth: np.ndarray | None = None
+    """When each depth map was taken, where that is not the image's time (TUM)."""
 
 
 def real_sequence(
@@ -91,14 +96,15 @@ def real_sequence(
     distortion: tuple[float, ...] | None = None,
 ) -> Sequence:
     """Frames of a real sequence, undistorted when ``distortion`` is given, with the ground
-    truth interpolated at the image timestamps (:mod:`drone_link.estimation.dvo.evaluation`)."""
+    truth interpolated at the image timestamps (:mod:`drone_link.estimation.dvo.evaluation`)
+    and the depth timestamps (``TumSequence.t_depth``)."""
     seq = load_sequence(root, depth_scale=scale)
     frames = [(seq.read_gray(k), seq.read_depth(k)) for k in range(len(seq))]
     if distortion is not None:
         frames = undistort_rgbd(frames, K, distortion)
     assert seq.groundtruth is not None
     T_gt = poses_at(*seq.groundtruth, seq.t)
-    return Sequence(name, K, seq.t, frames, seq.t.copy(), T_gt)
+    return Sequence(name, K, seq.t, frames, seq.t.copy(), T_gt, seq.t_depth)
 
 
 def synthetic_sequence(
@@ -125,7 +131,7 @@ def half_resolution(seq: Sequence) -> Sequence:
         )
         for g, d in seq.frames
     ]
-    return Sequence(seq.name + "@320", seq.intrinsics.scaled(1), seq.t, frames, seq.t_gt, seq.T_gt)
+    return replace(seq, name=seq.name + "@320", intrinsics=seq.intrinsics.scaled(1), frames=frames)
 
 
 def run_ours(seq: Sequence, params: DvoParams) -> tuple[np.ndarray, list[float], int]:
@@ -134,7 +140,8 @@ def run_ours(seq: Sequence, params: DvoParams) -> tuple[np.ndarray, list[float],
     poses, times, fails = [], [], 0
     for k, (g, d) in enumerate(seq.frames):
         t0 = time.perf_counter()
-        r = odo.track(float(seq.t[k]), g, d)
+        t_depth = None if seq.t_depth is None else float(seq.t_depth[k])
+        r = odo.track(float(seq.t[k]), g, d, t_depth)
         times.append(time.perf_counter() - t0)
         poses.append(r.T_CkC0)
         fails += int(k > 0 and not r.ok)
@@ -274,6 +281,44 @@ def gt_check(sequences: list[Sequence]) -> None:
         print(f"  diagnostic: ours with the depth x{scale:.3f}: RPE {rpe:.4f} m/s")
 
 
+def depth_timing(seq: Sequence, root: Path) -> None:
+    """What the colour-depth time offset of a TUM sequence costs (diagnostic): every method on
+    the frames as recorded (ours with and without the depth timestamps), then with every depth
+    map moved from its own timestamp to its colour image's, by the ground-truth motion or by
+    our own velocity (backward difference of our trajectory without the depth timestamps:
+    what a causal tracker knows), re-rendered (:func:`rerender`)."""
+    assert seq.t_depth is not None
+    print(f"{seq.name}: colour - depth time [ms] {np.round(1000.0 * (seq.t - seq.t_depth), 1)}")
+    groundtruth = load_sequence(root).groundtruth
+    assert groundtruth is not None
+    T_depth = poses_at(*groundtruth, seq.t_depth)
+    blind = replace(seq, t_depth=None)
+    ours = run_method(blind, "ours")[0]
+    moved: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {
+        "re-rendered in place (control)": [],
+        "moved by ground truth": [],
+        "moved by our own velocity": [],
+    }
+    for k, (g, d) in enumerate(seq.frames):
+        step = invert_T(ours[k - 1]) @ ours[k] if k > 0 else np.eye(4)
+        dt = seq.t[k] - seq.t[k - 1] if k > 0 else 1.0
+        motions = (
+            np.eye(4),
+            invert_T(seq.T_gt[k]) @ T_depth[k],
+            se3_exp(se3_log(step) * (seq.t_depth[k] - seq.t[k]) / dt),
+        )
+        for frames, T_SD in zip(moved.values(), motions, strict=True):
+            frames.append((g, rerender(g, d, seq.intrinsics, T_SD)[1]))
+    cases = {"as recorded, depth times given to ours": seq, "as recorded, not given": blind}
+    cases |= {name: replace(blind, frames=frames) for name, frames in moved.items()}
+    for name, s in cases.items():
+        rpe = [score(s, run_method(s, m)[0])[1] for m in ("ours", "ours_full", "RGB", "RGB_DEPTH")]
+        print(
+            f"  {name:40s} RPE m/s: ours {rpe[0]:.4f}, ours_full {rpe[1]:.4f}, "
+            f"RGB {rpe[2]:.4f}, RGB_DEPTH {rpe[3]:.4f}"
+        )
+
+
 def ablation(sequences: list[Sequence]) -> None:
     print(f"{'variant':32s} " + " ".join(f"{s.name:>16s}" for s in sequences))
     for name, params in ABLATION.items():
@@ -283,6 +328,20 @@ def ablation(sequences: list[Sequence]) -> None:
             kind, trans, _, _ = score(seq, poses)
             cells.append(f"{trans:10.4f} {kind:>5s}")
         print(f"{name:32s} " + " ".join(cells))
+
+
+def depth_timing_speed(seq: Sequence, repeats: int) -> None:
+    """Median ms per frame of ours on a sequence with depth timestamps, told them or not,
+    interleaved: the cost of moving the depth (:mod:`drone_link.estimation.dvo.depth_timing`)."""
+    told, blind = [], []
+    for _ in range(repeats):
+        told.extend(run_ours(seq, DvoParams())[1][2:])
+        blind.extend(run_ours(replace(seq, t_depth=None), DvoParams())[1][2:])
+    ms, ms_blind = 1000.0 * statistics.median(told), 1000.0 * statistics.median(blind)
+    print(
+        f"ours on {seq.name}, depth timestamps given: {ms:.2f} ms/frame; not given "
+        f"{ms_blind:.2f} ms/frame, ratio x{ms / ms_blind:.2f}"
+    )
 
 
 def speed(seq: Sequence, repeats: int) -> None:
@@ -336,12 +395,14 @@ def main() -> None:
     sun = real_sequence("sun3d", args.data / "sun3d_fragment1", 1000.0, SUN3D_INTRINSICS)
     if args.speed:
         speed(sun, args.repeats)
+        depth_timing_speed(fr1, 5 * args.repeats)
         return
     if args.ablation:
         ablation([fr1, sun, synthetic_sequence("orbit_fr1_fast", fr1, 60, 1.2, None)])
         return
     if args.gt_check:
         gt_check([fr1, sun])
+        depth_timing(fr1, args.data / "tum_fr1_xyz_first10")
         return
     if args.opencv_variants:
         opencv_variants([fr1, sun, half_resolution(fr1), half_resolution(sun)])
@@ -390,6 +451,7 @@ def main() -> None:
         f"(worst {max(ratios_err):.2f}), speed ratio {statistics.median(ratios_fps):.2f}"
     )
     speed(sun, args.repeats)
+    depth_timing_speed(fr1, 5 * args.repeats)
 
 
 if __name__ == "__main__":

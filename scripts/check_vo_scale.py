@@ -220,20 +220,26 @@ def best_scale(costs: np.ndarray) -> float:
 def profile(seq: Sequence, lag: int, step: int, free: str) -> None:
     """Best translation scale per frame pair (i, i + lag), i = 0, step, 2 step, …, pooled."""
     rng = np.random.default_rng(0)
+    ours = run_ours(seq, DvoParams())[0]
     pooled = np.zeros(SCALES.size)
-    bests = []
+    bests, ours_ratios = [], []
     for i in range(0, len(seq.frames) - lag, step):
         m_gt, costs = scale_profile(seq, i, i + lag, free, rng)
         pooled += costs / costs.min()
         bests.append(best_scale(costs))
+        m_ours = float(np.linalg.norm((invert_T(ours[i + lag]) @ ours[i])[:3, 3]))
+        ours_ratios.append(m_ours / m_gt)
         print(
             f"  {seq.name} {i:2d} -> {i + lag:2d}: |t_gt| {1000.0 * m_gt:6.1f} mm, "
-            f"best s {bests[-1]:.3f}, cost(s=1) / min {costs[SCALES.size // 2] / costs.min():.3f}",
+            f"best s {bests[-1]:.3f}, cost(s=1) / min {costs[SCALES.size // 2] / costs.min():.3f}"
+            f"; ours |t| / |t_gt| {ours_ratios[-1]:.3f}",
             flush=True,
         )
     print(
         f"{seq.name}, lag {lag}, free {free}: pooled best s {best_scale(pooled):.3f}, "
-        f"median of pairs {statistics.median(bests):.3f} over {len(bests)} pairs",
+        f"median of pairs {statistics.median(bests):.3f} over {len(bests)} pairs; "
+        f"ours: median {statistics.median(ours_ratios):.3f}, correlation with best s "
+        f"{np.corrcoef(bests, ours_ratios)[0, 1]:.2f}",
         flush=True,
     )
 

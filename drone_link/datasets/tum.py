@@ -111,7 +111,9 @@ def write_trajectory(path: Path, t: np.ndarray, T: np.ndarray) -> None:
 class TumSequence:
     """An associated RGB-D sequence: frame ``k`` is ``rgb_paths[k]`` with ``depth_paths[k]``.
 
-    ``t`` (N,) holds the colour timestamps [s]; ``groundtruth`` is ``(t, T_CW)`` or None.
+    ``t`` (N,) holds the colour timestamps [s], ``t_depth`` (N,) those of the associated depth
+    maps (up to ``max_difference`` apart: unsynchronised cameras); ``groundtruth`` is
+    ``(t, T_CW)`` or None.
     """
 
     root: Path
@@ -120,6 +122,7 @@ class TumSequence:
     depth_paths: tuple[Path, ...]
     depth_scale: float
     groundtruth: tuple[np.ndarray, np.ndarray] | None
+    t_depth: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.rgb_paths)
@@ -174,4 +177,5 @@ def load_sequence(
         depth_paths=depth_paths,
         depth_scale=float(depth_scale),
         groundtruth=groundtruth,
+        t_depth=np.array([depth[j][0] for _, j in pairs]),
     )

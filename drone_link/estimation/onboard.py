@@ -124,10 +124,12 @@ class OnboardEstimator:
             self.fusion.propagate(imu.t, dt, imu.accel, imu.gyro, self.roll, self.pitch)
 
     def on_rgbd(self, depth: DepthImage, color: ColorImage) -> None:
-        """One registered RGB-D frame: odometry, then eq. 2–5."""
+        """One registered RGB-D frame: odometry, then eq. 2–5. The frame's time is the colour
+        image's; depth taken at another time (an unsynchronised camera) is moved to it."""
         depth_m = depth.depth_mm.astype(np.float32)
         depth_m *= np.float32(self.config.depth_scale_m)
-        result = self.odometry.track(depth.t, color.rgb, depth_m)
+        t_frame = color.t
+        result = self.odometry.track(t_frame, color.rgb, depth_m, depth.t)
         if result.reason is TrackingFailure.FIRST_FRAME:
             return
         if not result.ok:
@@ -138,7 +140,7 @@ class OnboardEstimator:
             self.vo.reset()
             return
         v_H = self.vo.update(
-            depth.t,
+            t_frame,
             result.p_C0Ck_C0,
             result.R_CkC0,
             np.asarray(self.omega_Q),
@@ -147,14 +149,14 @@ class OnboardEstimator:
         )
         if v_H is None or not np.all(np.isfinite(v_H)):
             return
-        frame_dt = depth.t - self._t_frame if self._t_frame is not None else 0.0
-        self._t_frame = depth.t
+        frame_dt = t_frame - self._t_frame if self._t_frame is not None else 0.0
+        self._t_frame = t_frame
         if self.fusion is not None:
-            t_meas = depth.t - self.config.measurement_delay_s(frame_dt)
+            t_meas = t_frame - self.config.measurement_delay_s(frame_dt)
             if not self.fusion.correct(t_meas, (v_H[0], v_H[1], v_H[2]), frame_dt):
                 return
         self._v_H = v_H
-        self._t_good = depth.t
+        self._t_good = t_frame
         max_residual = self.config.dvo.max_residual
         self._confidence = float(np.clip(1.0 - result.residual / max_residual, 0.0, 1.0))
 

@@ -123,7 +123,8 @@ def run(args: argparse.Namespace) -> int:
         if undistort is not None:
             gray, depth = undistort(gray, depth)
         t0 = time.perf_counter()
-        result = odometry.track(float(seq.t[k]), gray, depth)
+        t_depth = None if seq.t_depth is None else float(seq.t_depth[k])
+        result = odometry.track(float(seq.t[k]), gray, depth, t_depth)
         busy += time.perf_counter() - t0
         poses[k] = result.T_CkC0
         failures += int(k > 0 and not result.ok)

@@ -48,6 +48,7 @@ import cv2
 import numpy as np
 
 from drone_link.errors import DroneLinkError
+from drone_link.estimation.dvo.depth_timing import depth_in_image_camera, pixel_rays
 from drone_link.estimation.dvo.geometric import depth_gradients, depth_residuals
 from drone_link.estimation.dvo.pose_fusion import chained_information, pose_information
 from drone_link.estimation.dvo.pyramid import build_pyramid
@@ -195,6 +196,7 @@ class DenseRgbdOdometry:
         self.intrinsics = intrinsics
         self.params = params if params is not None else DvoParams()
         self._levels = [intrinsics.scaled(level) for level in range(self.params.n_levels)]
+        self._rays: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.reset()
 
     def reset(self) -> None:
@@ -214,10 +216,23 @@ class DenseRgbdOdometry:
             return image.astype(np.float32) * np.float32(1.0 / 255.0)
         return np.ascontiguousarray(image, dtype=np.float32)
 
-    def _make_frame(self, t: float, image: np.ndarray, depth_m: np.ndarray) -> _Frame:
+    def _make_frame(
+        self, t: float, image: np.ndarray, depth_m: np.ndarray, t_depth: float | None
+    ) -> _Frame:
+        """Pyramids of a frame; depth taken at ``t_depth`` ≠ ``t`` is moved to the image's
+        camera by the constant-velocity motion over ``t − t_depth`` (:mod:`.depth_timing`),
+        on the levels the tracker uses."""
         depth = np.asarray(depth_m, dtype=np.float32)
         depth = np.where(depth < np.float32(np.inf), depth, np.float32(0.0))
         grays, depths = build_pyramid(self._to_gray(image), depth, self.params.n_levels)
+        if t_depth is not None and t_depth != t and self._xi_velocity.any():
+            T_SD = se3_exp(self._xi_velocity * (t - t_depth))
+            for level in range(self.params.finest_level, self.params.n_levels):
+                if level not in self._rays:
+                    self._rays[level] = pixel_rays(self._levels[level])
+                depths[level] = depth_in_image_camera(
+                    depths[level], self._levels[level], self._rays[level], T_SD
+                )
         return _Frame(t=t, grays=grays, depths=depths)
 
     def _set_reference(
@@ -244,11 +259,16 @@ class DenseRgbdOdometry:
             key.levels[level] = cached
         return cached
 
-    def track(self, t: float, image: np.ndarray, depth_m: np.ndarray) -> OdometryResult:
-        """Track the frame taken at time ``t`` [s].
+    def track(
+        self, t: float, image: np.ndarray, depth_m: np.ndarray, t_depth: float | None = None
+    ) -> OdometryResult:
+        """Track the frame whose image was taken at time ``t`` [s].
 
         ``image``: grey (H, W) or RGB (H, W, 3), uint8 or float in [0, 1]; ``depth_m``: depth
-        [m] (H, W) registered to the image, 0 or NaN where there is no reading.
+        [m] (H, W) registered to the image, 0 or NaN where there is no reading; ``t_depth``:
+        when the depth was taken [s], if not at ``t`` (unsynchronised RGB-D cameras): the
+        depth is then moved by the current velocity estimate over ``t − t_depth``
+        (:mod:`~drone_link.estimation.dvo.depth_timing`).
         """
         size = (self.intrinsics.height, self.intrinsics.width)
         if image.shape[:2] != size or depth_m.shape != size:
@@ -256,7 +276,7 @@ class DenseRgbdOdometry:
                 f"image {image.shape} and depth {depth_m.shape} must both be {size} "
                 "(the size of the intrinsics)"
             )
-        frame = self._make_frame(t, image, depth_m)
+        frame = self._make_frame(t, image, depth_m, t_depth)
         key = self._key
         if key is None:
             self._set_reference(frame, np.eye(4))
