@@ -107,8 +107,8 @@ class HapticProcessConfig:
         normal scheduling; :attr:`LoopStatus.realtime` tells which one runs.
     loop_cpu       : CPU the loop thread is pinned to: :data:`LAST_CPU` (default) the
         highest-numbered CPU this process may use when it may use more than one (on this
-        2-CPU VM the loop then had no period > 5 ms in 3 × 60 s, unpinned 1–27 per minute:
-        docs/haptics.md), a number for that CPU, None for no pinning. Other threads (the
+        2-CPU VM, 2 periods > 5 ms in 3 × 60 s pinned against 45 unpinned: docs/haptics.md),
+        a number for that CPU, None for no pinning. Other threads (the
         link's, ZeroMQ's) are not pinned.
     """
 
