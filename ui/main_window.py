@@ -20,7 +20,7 @@ from pathlib import Path
 
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction, QCloseEvent, QKeyEvent, QKeySequence
-from PySide6.QtWidgets import QHBoxLayout, QLabel, QMainWindow, QSplitter, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QLabel, QMainWindow
 
 from station.camera_projection import CameraGeometry
 from station.operator_actions import StationActions
@@ -35,6 +35,7 @@ from ui.plots import LivePlots
 from ui.settings_dialog import SettingsDialog
 from ui.status_panel import LINK_COLOURS, StatusPanel, format_ms
 from ui.training_pad import TrainingPanel
+from ui.window_layout import station_layout
 
 BANNER_STYLE = "background:{colour}; color:white; font-size:22px; font-weight:bold; padding:6px"
 
@@ -88,26 +89,10 @@ class StationWindow(QMainWindow):
         self.controls = FlightControls()
         self.training = TrainingPanel(arenas, settings.arena, scenarios) if training else None
 
-        splitter = QSplitter(Qt.Orientation.Horizontal)
-        splitter.addWidget(self.camera)
-        splitter.addWidget(self.plots)
-        splitter.setStretchFactor(0, 3)
-        splitter.setStretchFactor(1, 2)
-        bottom = QHBoxLayout()
-        bottom.addWidget(self.haptic, 2)
+        bottom = [(self.haptic, 2), (self.status, 3), (self.controls, 2)]
         if self.training is not None:
-            bottom.addWidget(self.training, 2)
-        bottom.addWidget(self.status, 3)
-        bottom.addWidget(self.controls, 2)
-        bottom_widget = QWidget()
-        bottom_widget.setLayout(bottom)
-        bottom_widget.setFixedHeight(290)
-        central = QWidget()
-        layout = QVBoxLayout(central)
-        layout.setContentsMargins(4, 4, 4, 4)
-        layout.addWidget(self.banner)
-        layout.addWidget(splitter, 1)
-        layout.addWidget(bottom_widget)
+            bottom.insert(1, (self.training, 2))
+        central = station_layout(self.camera, self.plots, bottom, 290, above=[self.banner])
         self.setCentralWidget(central)
 
         self.status_link = live_label("<b>link connected</b>")

@@ -19,15 +19,11 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from PySide6.QtCore import Qt, QTimer
+from PySide6.QtCore import QTimer
 from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QFileDialog,
-    QHBoxLayout,
     QMainWindow,
-    QSplitter,
-    QVBoxLayout,
-    QWidget,
 )
 
 from station.camera_projection import CameraGeometry
@@ -40,6 +36,7 @@ from ui.haptic_panel import HapticPanel
 from ui.plots import LivePlots
 from ui.status_panel import StatusPanel
 from ui.timeline import Timeline
+from ui.window_layout import station_layout
 
 STEP_S = 1.0
 """Seek step of the ←/→ keys [s]."""
@@ -79,23 +76,8 @@ class ReplayWindow(QMainWindow):
         self.status = StatusPanel()
         self.timeline = Timeline(replay.start_s, replay.end_s)
 
-        splitter = QSplitter(Qt.Orientation.Horizontal)
-        splitter.addWidget(self.camera)
-        splitter.addWidget(self.plots)
-        splitter.setStretchFactor(0, 3)
-        splitter.setStretchFactor(1, 2)
-        bottom = QHBoxLayout()
-        bottom.addWidget(self.haptic, 2)
-        bottom.addWidget(self.status, 3)
-        bottom_widget = QWidget()
-        bottom_widget.setLayout(bottom)
-        bottom_widget.setFixedHeight(260)
-        central = QWidget()
-        layout = QVBoxLayout(central)
-        layout.setContentsMargins(4, 4, 4, 4)
-        layout.addWidget(splitter, 1)
-        layout.addWidget(bottom_widget)
-        layout.addWidget(self.timeline)
+        bottom = [(self.haptic, 2), (self.status, 3)]
+        central = station_layout(self.camera, self.plots, bottom, 260, below=[self.timeline])
         self.setCentralWidget(central)
 
         self._timer = QTimer(self)

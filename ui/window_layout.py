@@ -1,0 +1,46 @@
+"""The station's window layout, shared by the live window and the replay viewer.
+
+Camera and plots side by side in a splitter (3 : 2), a fixed-height row of panels under them,
+and optional full-width widgets above (the live window's banner) and below (the replay
+timeline).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QHBoxLayout, QSplitter, QVBoxLayout, QWidget
+
+
+def station_layout(
+    camera: QWidget,
+    plots: QWidget,
+    bottom: Sequence[tuple[QWidget, int]],
+    bottom_height_px: int,
+    above: Sequence[QWidget] = (),
+    below: Sequence[QWidget] = (),
+) -> QWidget:
+    """The central widget: ``above``, camera | plots, the ``bottom`` row (widget, stretch
+    factor) at ``bottom_height_px``, then ``below``."""
+    splitter = QSplitter(Qt.Orientation.Horizontal)
+    splitter.addWidget(camera)
+    splitter.addWidget(plots)
+    splitter.setStretchFactor(0, 3)
+    splitter.setStretchFactor(1, 2)
+    row = QHBoxLayout()
+    for widget, stretch in bottom:
+        row.addWidget(widget, stretch)
+    row_widget = QWidget()
+    row_widget.setLayout(row)
+    row_widget.setFixedHeight(bottom_height_px)
+    central = QWidget()
+    layout = QVBoxLayout(central)
+    layout.setContentsMargins(4, 4, 4, 4)
+    for widget in above:
+        layout.addWidget(widget)
+    layout.addWidget(splitter, 1)
+    layout.addWidget(row_widget)
+    for widget in below:
+        layout.addWidget(widget)
+    return central
