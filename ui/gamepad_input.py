@@ -74,11 +74,6 @@ class GamepadInput(QObject):
         """``gamepad: <name>``, ``no gamepad``, or ``no gamepad (<why>)`` when one failed."""
         return self._status
 
-    @property
-    def target(self) -> Vec3 | None:
-        """The last target emitted [m, D] (None: let go)."""
-        return self._target
-
     def start(self) -> None:
         """Look for a pad now, then poll it or keep re-scanning."""
         self.rescan()
