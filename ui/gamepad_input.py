@@ -20,7 +20,6 @@ from haptics.force_shaping import Vec3
 from haptics.gamepad import (
     GamepadChoice,
     GamepadError,
-    GamepadMapping,
     GamepadReader,
     GamepadState,
     find_gamepads,
@@ -35,8 +34,8 @@ class GamepadInput(QObject):
 
     Parameters
     ----------
-    choice : which pad (a fixed device, or the first ``js<N>`` of a directory).
-    mapping : sticks → target (default: ``choice.mapping``).
+    choice : which pad (a fixed device, or the first ``js<N>`` of a directory) and its
+        mapping of sticks → target.
     radius_m : workspace radius the deflections are fractions of (omega.6: 0.075 m).
     poll_interval_ms, rescan_interval_ms : reader poll period and re-scan period.
     """
@@ -47,7 +46,6 @@ class GamepadInput(QObject):
     def __init__(
         self,
         choice: GamepadChoice,
-        mapping: GamepadMapping | None = None,
         radius_m: float = OMEGA6_CAPABILITIES.workspace_radius_m,
         *,
         poll_interval_ms: int = 10,
@@ -56,7 +54,7 @@ class GamepadInput(QObject):
     ) -> None:
         super().__init__(parent)
         self.choice = choice
-        self.mapping = mapping if mapping is not None else choice.mapping
+        self.mapping = choice.mapping
         self.radius_m = radius_m
         self._reader: GamepadReader | None = None
         self._target: Vec3 | None = None
@@ -141,14 +139,13 @@ class GamepadInput(QObject):
 def add_gamepad(
     panel: TrainingPanel,
     choice: GamepadChoice,
-    mapping: GamepadMapping | None = None,
     *,
     rescan_interval_ms: int = 2000,
 ) -> GamepadInput:
     """A started :class:`GamepadInput` (child of ``panel``) that moves the panel's pad through
     :meth:`TrainingPad.set_external_target` and shows its status in the panel's title."""
     gamepad = GamepadInput(
-        choice, mapping, panel.pad.radius_m, rescan_interval_ms=rescan_interval_ms, parent=panel
+        choice, panel.pad.radius_m, rescan_interval_ms=rescan_interval_ms, parent=panel
     )
     gamepad.target_changed.connect(panel.pad.set_external_target)
     gamepad.status_changed.connect(panel.set_gamepad_status)
