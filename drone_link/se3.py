@@ -27,6 +27,18 @@ def invert_T(T: np.ndarray) -> np.ndarray:
     return make_T(R.T, -R.T @ T[:3, 3])
 
 
+def orthonormalised(T: np.ndarray) -> np.ndarray:
+    """``T`` with its rotation replaced by the nearest rotation matrix (SVD, Frobenius norm).
+
+    Long chains of products (odometry poses) drift off SO(3) by rounding, and
+    :func:`invert_T`'s transpose is the inverse only on SO(3): a chain that uses both
+    compounds the drift. Cost: one 3×3 SVD."""
+    U, _, Vt = np.linalg.svd(T[:3, :3])
+    if np.linalg.det(U @ Vt) < 0.0:
+        U[:, 2] = -U[:, 2]
+    return make_T(U @ Vt, T[:3, 3])
+
+
 def _left_jacobian(phi: np.ndarray) -> np.ndarray:
     angle = float(np.linalg.norm(phi))
     K = skew(phi)

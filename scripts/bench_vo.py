@@ -13,7 +13,11 @@ Sequences: the real frames in ``../shared/data`` (freiburg1_xyz, 9 frames over 0
 50 frames) and real frames re-rendered along known trajectories (``orbit_poses``; one clean,
 one with exposure flicker and 20 % depth dropouts, one 2.5× faster), each also at 320×240
 (grey by 2×2 means, depth by the mean of the valid readings of each 2×2 block, so both stay
-registered). freiburg1 frames are undistorted first (its k1 = 0.26 that every pinhole
+registered); and two pieces of the real freiburg1_desk camera motion (10 s and 13 s,
+≈ 0.45 m/s) rendered in the paper arena by the simulator's camera with the Xtion noise model
+at 640×480 and at 320×240 (``ARENA_PIECES``: exact ground truth, every frame rendered from
+the scene, so no tracker is favoured as keyframe trackers are on re-rendered orbits).
+freiburg1 frames are undistorted first (its k1 = 0.26 that every pinhole
 tracker here ignores) and every real ground truth is interpolated at the image timestamps
 (:mod:`drone_link.estimation.dvo.evaluation`): the same input for every method. ``ours``
 runs the default parameters (at 640×480 the finest level tracked is 320×240, Kerl's
@@ -55,8 +59,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from drone_link.datasets.arena_sequence import StartPose, anchored_trajectory, render_frames
 from drone_link.datasets.rerender import orbit_poses, rerender
-from drone_link.datasets.tum import TUM_INTRINSICS, load_sequence
+from drone_link.datasets.tum import TUM_INTRINSICS, load_sequence, read_trajectory
 from drone_link.estimation.dvo import DenseRgbdOdometry, DvoParams
 from drone_link.estimation.dvo.evaluation import FR1_DISTORTION, poses_at, undistort_rgbd
 from drone_link.estimation.dvo.opencv_baseline import (
@@ -72,6 +77,8 @@ from drone_link.estimation.trajectory_metrics import (
 )
 from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.se3 import invert_T, rotation_angle, se3_exp, se3_log
+from drone_link.sim.arena import load_arena
+from drone_link.sim.camera import CameraConfig, RgbdCamera
 
 SUN3D_INTRINSICS = PinholeIntrinsics(570.342, 570.342, 320.0, 240.0)
 
@@ -121,6 +128,32 @@ def synthetic_sequence(
         frames.append((g.astype(np.float32), d.astype(np.float32)))
     t = np.arange(n) / 30.0
     return Sequence(name, base.intrinsics, t, frames, t, poses)
+
+
+ARENA_PIECES = {
+    "arena_desk": (StartPose(), 0.0, 10.0),
+    "arena_desk_b": (StartPose((-1.8, 1.2, 1.2), np.deg2rad(-40.0), np.deg2rad(20.0)), 10.0, 13.0),
+}
+"""Pieces of the real freiburg1_desk camera motion rendered in the paper arena:
+``(start pose, offset [s], duration [s])``."""
+
+
+def arena_sequence(name: str, trajectory: Path, width: int, seed: int) -> Sequence:
+    """A piece of ``ARENA_PIECES`` rendered by the simulator's camera (Xtion noise) at
+    ``width`` × ¾ width (:mod:`drone_link.datasets.arena_sequence`), exact ground truth."""
+    start, offset, duration = ARENA_PIECES[name]
+    t_src, T_src = read_trajectory(trajectory)
+    t, T_CW = anchored_trajectory(t_src, T_src, start.T_CW(), 30.0, duration, offset)
+    camera = RgbdCamera(CameraConfig(width=width, height=width * 3 // 4), load_arena("paper"))
+    frames = [
+        (
+            cv2.cvtColor(f.rgb, cv2.COLOR_RGB2GRAY).astype(np.float32) / np.float32(255.0),
+            f.depth_mm.astype(np.float32) * np.float32(1e-3),
+        )
+        for f in render_frames(camera, t, T_CW, np.random.default_rng(seed))
+    ]
+    suffix = "" if width >= 640 else f"@{width}"
+    return Sequence(name + suffix, camera.intrinsics, t, frames, t, T_CW)
 
 
 def half_resolution(seq: Sequence) -> Sequence:
@@ -380,7 +413,7 @@ def main() -> None:
         "--gt-check", action="store_true", help="what the real ground truth can resolve"
     )
     parser.add_argument(
-        "--only", default="", help="comma-separated sequence names (default: all twelve)"
+        "--only", default="", help="comma-separated sequence names (default: all sixteen)"
     )
     args = parser.parse_args()
     cv2.setNumThreads(1)
@@ -416,6 +449,15 @@ def main() -> None:
         synthetic_sequence("orbit_fr1_fast", fr1, 60, 1.2, None),
     ]
     sequences += [half_resolution(s) for s in sequences]
+    desk = args.data / "tum_fr1_desk_groundtruth" / "groundtruth.txt"
+    if desk.is_file():
+        sequences += [
+            arena_sequence(name, desk, width, seed)
+            for width in (640, 320)
+            for seed, name in enumerate(ARENA_PIECES)
+        ]
+    else:
+        print(f"{desk} missing: the arena sequences are left out")
     if args.only:
         wanted = set(args.only.split(","))
         unknown = wanted - {s.name for s in sequences}

@@ -179,3 +179,46 @@ def load_sequence(
         groundtruth=groundtruth,
         t_depth=np.array([depth[j][0] for _, j in pairs]),
     )
+
+
+class TumSequenceWriter:
+    """Writes an RGB-D sequence in the layout :func:`load_sequence` reads: ``rgb/`` and
+    ``depth/`` PNGs named by timestamp, ``rgb.txt``, ``depth.txt`` and, at :meth:`close`,
+    ``groundtruth.txt``. Depth PNGs hold metres × ``depth_scale`` (TUM: 5000), 0 = no reading.
+    The lists are written only at :meth:`close`, so an interrupted run leaves no sequence
+    that looks complete."""
+
+    def __init__(self, root: Path, depth_scale: float = TUM_DEPTH_SCALE) -> None:
+        if not depth_scale > 0.0:
+            raise DatasetError(f"depth scale must be positive, got {depth_scale}")
+        self.root = Path(root)
+        self.depth_scale = float(depth_scale)
+        for sub in ("rgb", "depth"):
+            (self.root / sub).mkdir(parents=True, exist_ok=True)
+        self._entries: list[tuple[float, str]] = []
+
+    def add(self, t: float, rgb: np.ndarray, depth_m: np.ndarray) -> None:
+        """Frame at time ``t`` [s]: colour (H×W×3 uint8 RGB) and depth [m] (H×W, 0 = none)."""
+        name = f"{t:.6f}.png"
+        units = np.rint(np.asarray(depth_m, dtype=np.float64) * self.depth_scale)
+        if units.max(initial=0.0) >= 65535.0:
+            raise DatasetError(
+                f"t={t:.6f}: depth {float(depth_m.max()):.2f} m does not fit a 16-bit PNG at "
+                f"scale {self.depth_scale:g}"
+            )
+        for path, image in (
+            (self.root / "rgb" / name, cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)),
+            (self.root / "depth" / name, units.astype(np.uint16)),
+        ):
+            if not cv2.imwrite(str(path), image):
+                raise DatasetError(f"{path}: cannot write")
+        self._entries.append((t, name))
+
+    def close(self, groundtruth: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Write the lists and, if given, the ground truth ``(t, T_CW)``."""
+        for sub, what in (("rgb", "color images"), ("depth", "depth maps")):
+            lines = [f"# {what}", "# timestamp filename"]
+            lines += [f"{t:.6f} {sub}/{name}" for t, name in self._entries]
+            (self.root / f"{sub}.txt").write_text("\n".join(lines) + "\n")
+        if groundtruth is not None:
+            write_trajectory(self.root / "groundtruth.txt", *groundtruth)

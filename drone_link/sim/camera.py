@@ -211,8 +211,14 @@ class RgbdCamera:
     def render(self, R_QW: np.ndarray, p_WQ_W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Noiseless metric depth (H×W float32 [m], 0 where no surface) and registered colour
         (H×W×3 uint8) at the vehicle pose."""
+        return self.render_view(*self.camera_pose_W(R_QW, p_WQ_W))
+
+    def render_view(self, R_CW: np.ndarray, p_WC_W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`render` for a camera pose given directly: ``R_CW`` takes C coordinates to W,
+        ``p_WC_W`` [m] is the optical centre in W (no vehicle, no mount)."""
         k = self.intrinsics
-        R_CW, p_WC_W = self.camera_pose_W(R_QW, p_WQ_W)
+        R_CW = np.asarray(R_CW, dtype=float)
+        p_WC_W = np.asarray(p_WC_W, dtype=float)
         self._rotate_rays(R_CW.astype(np.float32))
         t, face = self._caster.cast(p_WC_W, self._dirs_W)
         hit = self._hit

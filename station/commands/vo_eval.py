@@ -9,6 +9,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from station.commands._progress import progress_bar
 from station.errors import StationError
 
 NAME = "vo-eval"
@@ -66,16 +67,6 @@ def parse_distortion(text: str, intrinsics_name: str) -> tuple[float, ...] | Non
     return coefficients
 
 
-def _progress(done: int, total: int, start: float) -> None:
-    width = 30
-    filled = width * done // total
-    rate = done / max(time.perf_counter() - start, 1e-9)
-    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {rate:5.1f} fps")
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
-
-
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -129,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
         poses[k] = result.T_CkC0
         failures += int(k > 0 and not result.ok)
         if show and (k + 1 == n or k % 10 == 0):
-            _progress(k + 1, n, start)
+            progress_bar(k + 1, n, start)
     t = seq.t[:n]
     write_trajectory(args.out, t, poses)
     report: dict[str, object] = {

@@ -55,7 +55,7 @@ from drone_link.estimation.dvo.pyramid import build_pyramid
 from drone_link.estimation.dvo.reference import ReferenceLevel, SelectionParams, prepare_level
 from drone_link.estimation.dvo.weights import student_t_scale, student_t_weights
 from drone_link.intrinsics import PinholeIntrinsics
-from drone_link.se3 import invert_T, rotation_angle, se3_exp, se3_log
+from drone_link.se3 import invert_T, orthonormalised, rotation_angle, se3_exp, se3_log
 
 
 class DvoInputError(DroneLinkError, ValueError):
@@ -301,6 +301,7 @@ class DenseRgbdOdometry:
         if new_key and self.params.refine_keyframes:
             T_KC0, extra = self._refine_keyframe(key, frame, fit, T_KC0)
             iters += extra
+        T_KC0 = orthonormalised(T_KC0)
         self._xi_velocity = se3_log(invert_T(step)) / dt if dt > 0.0 else np.zeros(6)
         self._T_KC0_last = T_KC0
         self._t_last = t

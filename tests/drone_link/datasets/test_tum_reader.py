@@ -12,6 +12,7 @@ from drone_link.datasets.association import associate
 from drone_link.datasets.tum import (
     TUM_INTRINSICS,
     DatasetError,
+    TumSequenceWriter,
     load_sequence,
     parse_intrinsics,
     read_trajectory,
@@ -105,3 +106,30 @@ def test_errors_name_the_problem(tmp_path):
     (bad / "depth.txt").write_text("abc depth/0.png\n")
     with pytest.raises(DatasetError, match="bad timestamp"):
         load_sequence(bad)
+
+
+def test_sequence_writer_round_trips_through_the_reader(tmp_path):
+    rng = np.random.default_rng(3)
+    rgb = [rng.integers(0, 256, (6, 8, 3), dtype=np.uint8) for _ in range(3)]
+    depth = [np.where(rng.random((6, 8)) < 0.2, 0.0, rng.uniform(0.5, 6.0, (6, 8))) for _ in rgb]
+    t = np.array([0.0, 1.0 / 30.0, 2.0 / 30.0])
+    T = np.array([make_T(so3_exp([0.0, 0.1 * k, 0.0]), [k, 0.0, 1.0]) for k in range(3)])
+    writer = TumSequenceWriter(tmp_path / "seq")
+    for k in range(3):
+        writer.add(float(t[k]), rgb[k], depth[k])
+    assert not (tmp_path / "seq" / "rgb.txt").exists()  # no lists before close
+    writer.close((t, T))
+    seq = load_sequence(tmp_path / "seq")
+    np.testing.assert_allclose(seq.t, t, atol=1e-6)
+    for k in range(3):
+        bgr = cv2.imread(str(seq.rgb_paths[k]))
+        np.testing.assert_array_equal(bgr[..., ::-1], rgb[k])
+        np.testing.assert_allclose(seq.read_depth(k), depth[k], atol=0.5 / 5000.0 + 1e-7)
+    assert seq.groundtruth is not None
+    np.testing.assert_allclose(seq.groundtruth[1], T, atol=1e-8)
+
+
+def test_sequence_writer_refuses_depth_beyond_16_bits(tmp_path):
+    writer = TumSequenceWriter(tmp_path / "seq")
+    with pytest.raises(DatasetError, match="16-bit"):
+        writer.add(0.0, np.zeros((2, 2, 3), np.uint8), np.full((2, 2), 14.0))

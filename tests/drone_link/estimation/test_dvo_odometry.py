@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from drone_link.datasets.arena_sequence import StartPose, render_frames
 from drone_link.datasets.rerender import orbit_poses, rerender
 from drone_link.estimation.dvo import (
     DenseRgbdOdometry,
@@ -14,6 +15,8 @@ from drone_link.estimation.dvo import (
 )
 from drone_link.estimation.dvo.reference import SelectionParams, prepare_level
 from drone_link.se3 import invert_T, rotation_angle, se3_exp
+from drone_link.sim.arena import load_arena
+from drone_link.sim.camera import CameraConfig, RgbdCamera
 
 pytestmark = pytest.mark.dataset
 
@@ -205,3 +208,25 @@ def test_prior_precision_follows_the_frame_interval(fr1_frame):
     np.testing.assert_allclose(odo._prior_precision(2 * dt), odo._prior_precision(dt) / 16)
     off = DenseRgbdOdometry(fr1_frame[2], DvoParams(prior_accel_m_s2=0.0, prior_accel_rad_s2=0.0))
     np.testing.assert_array_equal(off._prior_precision(dt), np.zeros(6))
+
+
+def test_poses_stay_rotations_over_a_long_run():
+    """Keyframe chains multiply hundreds of transforms and invert them by transposition: the
+    pose must stay on SO(3) (it once drifted off it, ×4 every 5 frames on a 10 s run)."""
+    arena = load_arena("paper")
+    camera = RgbdCamera(CameraConfig(width=160, height=120), arena)
+    n = 240
+    motion = orbit_poses(n, period_s=2.0, amplitude_m=0.25, amplitude_rad=0.3)
+    T_CW = np.einsum("ij,njk->nik", StartPose().T_CW(), motion)
+    odo = DenseRgbdOdometry(camera.intrinsics, DvoParams(n_levels=3, finest_level=0))
+    worst, keyframes = 0.0, 0
+    for k, frame in enumerate(
+        render_frames(camera, np.arange(n) / 30.0, T_CW, np.random.default_rng(1))
+    ):
+        result = odo.track(k / 30.0, frame.rgb, frame.depth_mm.astype(np.float32) * 1e-3)
+        R = result.R_CkC0
+        worst = max(worst, float(np.abs(R @ R.T - np.eye(3)).max()))
+        keyframes += int(result.keyframe)
+    assert keyframes > 40  # the chain is long
+    assert worst < 1e-12
+    np.testing.assert_allclose(result.T_CkC0[:3, 3], motion[-1][:3, 3], atol=0.02)
