@@ -7,13 +7,18 @@ the target changes. An axis drives the target only once it has been seen inside 
 zone since the pad was opened (a stick held over at plug-in, or a trigger that rests at −1
 on a mapped axis of an unusual layout, commands nothing). While no pad is open (none found,
 or after a disconnect) it re-scans every ``rescan_interval_ms`` (2 s), so a pad plugged in
-later is picked up. A disconnect lets go
-(emits None). :func:`add_gamepad` wires one into the training panel.
+later is picked up. A disconnect lets go (emits None). A press of a bound button emits
+:attr:`action_pressed` with the station action's name (a button held when the pad opened
+counts only once released and pressed again). :func:`add_gamepad` wires one into the
+training panel and the window's flight actions.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from PySide6.QtCore import QObject, QTimer, Signal
+from PySide6.QtGui import QAction
 
 from haptics.device import OMEGA6_CAPABILITIES
 from haptics.force_shaping import Vec3
@@ -30,7 +35,8 @@ NO_GAMEPAD = "no gamepad"
 
 
 class GamepadInput(QObject):
-    """Emits :attr:`target_changed` (hand target [m, D] or None) and :attr:`status_changed`.
+    """Emits :attr:`target_changed` (hand target [m, D] or None), :attr:`action_pressed`
+    (a name of :data:`haptics.gamepad.STATION_ACTIONS`) and :attr:`status_changed`.
 
     Parameters
     ----------
@@ -41,6 +47,7 @@ class GamepadInput(QObject):
     """
 
     target_changed = Signal(object)
+    action_pressed = Signal(str)
     status_changed = Signal(str)
 
     def __init__(
@@ -58,6 +65,7 @@ class GamepadInput(QObject):
         self.radius_m = radius_m
         self._reader: GamepadReader | None = None
         self._target: Vec3 | None = None
+        self._state: GamepadState | None = None
         self._armed: frozenset[int] = frozenset()
         self._status = NO_GAMEPAD
         self._poll_timer = QTimer(self)
@@ -102,6 +110,7 @@ class GamepadInput(QObject):
                 continue
             self._reader = reader
             self._armed = frozenset()
+            self._state = state
             self._scan_timer.stop()
             self._poll_timer.start()
             self._set_status(f"gamepad: {state.name}")
@@ -124,6 +133,10 @@ class GamepadInput(QObject):
             self._set_status(NO_GAMEPAD)
 
     def _update(self, state: GamepadState) -> None:
+        before, self._state = self._state, state
+        if before is not None:
+            for action in self.mapping.pressed_actions(before, state):
+                self.action_pressed.emit(action)
         self._armed |= self.mapping.centred_axes(state)
         target = self.mapping.target_D(state, self.radius_m, self._armed)
         if target != self._target:
@@ -139,15 +152,20 @@ class GamepadInput(QObject):
 def add_gamepad(
     panel: TrainingPanel,
     choice: GamepadChoice,
+    actions: Mapping[str, QAction] | None = None,
     *,
     rescan_interval_ms: int = 2000,
 ) -> GamepadInput:
     """A started :class:`GamepadInput` (child of ``panel``) that moves the panel's pad through
-    :meth:`TrainingPad.set_external_target` and shows its status in the panel's title."""
+    :meth:`TrainingPad.set_external_target`, triggers ``actions[name]`` (the window's flight
+    actions, by :data:`haptics.gamepad.STATION_ACTIONS` name) on a button press, and shows its
+    status in the panel's title."""
     gamepad = GamepadInput(
         choice, panel.pad.radius_m, rescan_interval_ms=rescan_interval_ms, parent=panel
     )
     gamepad.target_changed.connect(panel.pad.set_external_target)
+    if actions is not None:
+        gamepad.action_pressed.connect(lambda name: actions[name].trigger())
     gamepad.status_changed.connect(panel.set_gamepad_status)
     panel.set_gamepad_status(gamepad.status)
     gamepad.start()

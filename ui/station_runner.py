@@ -146,7 +146,7 @@ def run_station(
         if session.log_path is not None:
             print(f"station: recording to {session.log_path}", file=sys.stderr)
         if options.gamepad is not None and window.training is not None:
-            gamepad = add_gamepad(window.training, options.gamepad)
+            gamepad = add_gamepad(window.training, options.gamepad, window.controls.actions)
             print(f"station: {gamepad.status}", file=sys.stderr)
             app.aboutToQuit.connect(gamepad.stop)
         if options.demo:

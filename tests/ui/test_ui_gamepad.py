@@ -15,7 +15,13 @@ import pytest
 from PySide6.QtCore import Qt
 
 from haptics.device import OMEGA6_CAPABILITIES
-from haptics.gamepad import JS_EVENT_AXIS, JS_EVENT_INIT, GamepadChoice, GamepadMapping
+from haptics.gamepad import (
+    JS_EVENT_AXIS,
+    JS_EVENT_BUTTON,
+    JS_EVENT_INIT,
+    GamepadChoice,
+    GamepadMapping,
+)
 from ui.gamepad_input import NO_GAMEPAD, add_gamepad
 
 pytestmark = pytest.mark.gui
@@ -26,6 +32,11 @@ LX, LY, RY = 0, 1, 4  # xpad axes
 
 def axis(number: int, value: int, init: bool = False) -> bytes:
     return struct.pack("IhBB", 0, value, JS_EVENT_AXIS | (JS_EVENT_INIT if init else 0), number)
+
+
+def button(number: int, pressed: bool, init: bool = False) -> bytes:
+    kind = JS_EVENT_BUTTON | (JS_EVENT_INIT if init else 0)
+    return struct.pack("IhBB", 0, int(pressed), kind, number)
 
 
 class FifoPad:
@@ -65,7 +76,8 @@ def fifo_pad(tmp_path: Path):
 
 def _gamepad(window, directory: Path):
     # Re-scan every 50 ms: the test does not wait 2 s.
-    return add_gamepad(window.training, GamepadChoice(directory=directory), rescan_interval_ms=50)
+    choice = GamepadChoice(directory=directory)
+    return add_gamepad(window.training, choice, window.controls.actions, rescan_interval_ms=50)
 
 
 def _training_with_pad(make_window, directory: Path, fifo_pad):
@@ -178,3 +190,42 @@ def test_a_stick_held_over_at_plug_in_counts_only_after_it_was_centred(
     qtbot.waitUntil(lambda: pad.target_D[2] > 0, timeout=2000)
     assert pad.target_D[2] == pytest.approx(full)
     gamepad.stop()
+
+
+def test_buttons_trigger_the_window_flight_actions(
+    make_window, actions, qtbot, tmp_path, fifo_pad
+) -> None:
+    window = make_window(training=True)
+    stick = fifo_pad(0)
+    stick.write(button(0, True, init=True))  # A held while the pad is plugged in
+    gamepad = _gamepad(window, tmp_path)
+    qtbot.wait(60)
+    assert actions.names() == []  # a button held at open triggers nothing
+    stick.write(button(0, False) + button(7, True))  # release A, press Start
+    qtbot.waitUntil(lambda: "arm" in actions.names(), timeout=2000)
+    stick.write(button(7, False) + button(0, True))  # A: take off
+    qtbot.waitUntil(lambda: "take_off" in actions.names(), timeout=2000)
+    stick.write(button(1, True))  # B: emergency stop, while A is still held
+    qtbot.waitUntil(lambda: "emergency_stop" in actions.names(), timeout=2000)
+    qtbot.wait(60)
+    assert actions.names() == ["arm", "take_off", "emergency_stop"]  # held buttons: once each
+    texts = [entry.text for entry in window.bridge.model.log]
+    assert "take off requested" in texts and "EMERGENCY STOP requested" in texts
+    gamepad.stop()
+
+
+def test_train_rejects_bad_gamepad_buttons(tmp_path: Path) -> None:
+    env = {**os.environ, "XDG_CONFIG_HOME": str(tmp_path)}
+    result = subprocess.run(
+        [sys.executable, "-m", "station.cli", "train", "--gamepad-buttons", "7,0,2"],
+        cwd=REPO_ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 1
+    assert result.stderr.strip().splitlines() == [
+        "hapteleop train: error: gamepad buttons want four numbers >= 0 for "
+        "arm,take-off,land,emergency-stop, got '7,0,2'"
+    ]

@@ -44,6 +44,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="axis layout of the gamepad: xpad (Xbox-style: right stick y is axis 4) or generic "
         "(many hid-generic pads: right stick y is axis 3) (default: xpad)",
     )
+    parser.add_argument(
+        "--gamepad-buttons",
+        default=None,
+        metavar="ARM,TAKE_OFF,LAND,STOP",
+        help="gamepad button numbers for arm, take off, land and emergency stop "
+        "(default 7,0,2,1: Start, A, X, B on an Xbox-style pad; jstest shows the numbers)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -60,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     from station.settings import load_settings
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 
-    gamepad = gamepad_choice(args.gamepad, args.gamepad_layout)
+    gamepad = gamepad_choice(args.gamepad, args.gamepad_layout, args.gamepad_buttons)
     settings = load_settings()
     arena = args.arena or settings.arena
     load_arena(arena)
