@@ -186,10 +186,8 @@ def run_method(seq: Sequence, method: str) -> tuple[np.ndarray, float, int]:
     if method.startswith("ours"):
         if method == "ours_full":
             params = DvoParams(finest_level=0)
-        elif seq.intrinsics.width >= 640:
-            params = DvoParams()
         else:
-            params = DvoParams(n_levels=3, finest_level=0)
+            params = DvoParams.for_width(seq.intrinsics.width)
         poses, times, fails = run_ours(seq, params)
         return poses, sum(times), fails
     return run_opencv(seq, OpenCvMode[method], OpenCvSettings())

@@ -87,7 +87,7 @@ def ratios(sequences: list[Sequence]) -> None:
     """Motion ratios estimate / truth over 1 s windows, ours' variants and OpenCV."""
     for seq in sequences:
         full = seq.intrinsics.width >= 640
-        base = DvoParams() if full else DvoParams(n_levels=3, finest_level=0)
+        base = DvoParams.for_width(seq.intrinsics.width)
         for name, change in RATIO_VARIANTS.items():
             if not full and "finest_level" in change:
                 continue

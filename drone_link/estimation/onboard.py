@@ -16,6 +16,12 @@ last good value toward zero (hover) with time constant ``coast_decay_s``; the od
 failed frame as its new reference and the velocity differencing (with its 1€ filters) restarts,
 so the estimator recovers by itself. After ``max_coast_s`` without a good frame it is
 ``FAILED`` (zero velocity).
+
+A clipped accelerometer sample (any axis at ``accel_full_scale_mps2``, ±2 g on the MK board:
+an impact, such as touching the floor or a wall) leaves the acceleration of that sample
+unknown, and with it the IMU-propagated velocity: the fusion forgets its velocity (not its
+bias) and the estimate holds zero until the next visual velocity or
+:meth:`OnboardEstimator.at_rest` initialises it again.
 """
 
 from __future__ import annotations
@@ -47,12 +53,16 @@ class EstimatorConfig:
     ``coast_decay_s`` [s]: decay of the velocity after an odometry failure;
     ``max_coast_s`` [s]: longest coast before the estimate is declared failed;
     ``ok_age_s`` [s]: age of the last good odometry frame still counted as ``OK``;
-    ``fusion``: IMU-aided velocity (None: the paper's 1€-filtered visual velocity only).
+    ``fusion``: IMU-aided velocity (None: the paper's 1€-filtered visual velocity only);
+    ``dvo``: the odometry's parameters (None: :meth:`DvoParams.for_width` of the camera, i.e.
+    tracking down to 320 × 240 or the camera's own resolution if smaller);
+    ``accel_full_scale_mps2`` [m/s²]: accelerometer range (LIS344ALH ±2 g, paper §2); a sample
+    within 1 % of it on any axis counts as clipped (module docstring).
     """
 
     complementary: ComplementaryParams = field(default_factory=ComplementaryParams)
     gyro_lowpass: GyroLowPassParams = field(default_factory=GyroLowPassParams)
-    dvo: DvoParams = field(default_factory=DvoParams)
+    dvo: DvoParams | None = None
     vo_velocity: VoVelocityParams = field(
         default_factory=lambda: VoVelocityParams(
             position_filter=FUSION_ONE_EURO, orientation_filter=FUSION_ONE_EURO
@@ -63,6 +73,7 @@ class EstimatorConfig:
     coast_decay_s: float = 0.3
     max_coast_s: float = 1.0
     ok_age_s: float = 0.07
+    accel_full_scale_mps2: float = 2.0 * 9.80665
 
     @classmethod
     def paper(cls) -> EstimatorConfig:
@@ -111,6 +122,8 @@ class OnboardEstimator:
         self._confidence = 0.0
         self.failures = 0
         """Odometry failures since start."""
+        self.accel_clips = 0
+        """Clipped accelerometer samples since start (each made the fusion forget its velocity)."""
         self.last_failure = ""
 
     def on_imu(self, imu: Imu) -> None:
@@ -121,7 +134,12 @@ class OnboardEstimator:
         self.omega_Q = self.gyro.update(dt, imu.gyro)
         self.omega_raw_Q = imu.gyro
         if self.fusion is not None and dt > 0.0:
-            self.fusion.propagate(imu.t, dt, imu.accel, imu.gyro, self.roll, self.pitch)
+            clip = 0.99 * self.config.accel_full_scale_mps2
+            if max(abs(a) for a in imu.accel) >= clip:
+                self.fusion.lose_velocity()
+                self.accel_clips += 1
+            else:
+                self.fusion.propagate(imu.t, dt, imu.accel, imu.gyro, self.roll, self.pitch)
 
     def on_rgbd(self, depth: DepthImage, color: ColorImage) -> None:
         """One registered RGB-D frame: odometry, then eq. 2–5. The frame's time is the colour
@@ -157,7 +175,7 @@ class OnboardEstimator:
                 return
         self._v_H = v_H
         self._t_good = t_frame
-        max_residual = self.config.dvo.max_residual
+        max_residual = self.odometry.params.max_residual
         self._confidence = float(np.clip(1.0 - result.residual / max_residual, 0.0, 1.0))
 
     def at_rest(self, t: float) -> None:

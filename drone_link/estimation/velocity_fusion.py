@@ -60,6 +60,14 @@ class VelocityFusion:
         self.rejected_total = 0
         self._history: deque[tuple[float, float, float, float]] = deque()
 
+    def lose_velocity(self) -> None:
+        """The velocity is no longer known (an unusable IMU sample); the bias estimate stays.
+        Zero until the next measurement or :meth:`set_velocity` initialises it again."""
+        self.v = [0.0, 0.0, 0.0]
+        self.initialised = False
+        self.rejections = 0
+        self._history.clear()
+
     def set_velocity(self, v: tuple[float, float, float]) -> None:
         """Known velocity [m/s] (e.g. zero while standing on the floor)."""
         self.v = [float(v[0]), float(v[1]), float(v[2])]

@@ -8,9 +8,13 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from station.commands._progress import progress_bar
 from station.errors import StationError
+
+if TYPE_CHECKING:
+    from drone_link.estimation.dvo import DvoParams
 
 NAME = "vo-eval"
 HELP = "run the dense RGB-D odometry on a TUM RGB-D sequence; score it against ground truth"
@@ -44,6 +48,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="lens distortion K1,K2,P1,P2,K3 (OpenCV order) to undo, 'none', or 'auto' "
         "(default: the TUM freiburg1 coefficients with --intrinsics fr1, none otherwise)",
     )
+    parser.add_argument(
+        "--tracking",
+        choices=("keyframe", "frame-to-frame"),
+        default="keyframe",
+        help="track against keyframes (default; best on rendered data) or against every "
+        "previous frame (better on the real SUN3D and fr1 frames here: docs/estimation.md)",
+    )
+    parser.add_argument(
+        "--finest-level",
+        type=int,
+        choices=(0, 1),
+        default=None,
+        help="finest pyramid level tracked: 0 full resolution, 1 half (default: 1 for images "
+        "wider than 320 px, else 0)",
+    )
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
 
 
@@ -65,6 +84,19 @@ def parse_distortion(text: str, intrinsics_name: str) -> tuple[float, ...] | Non
     if len(coefficients) != 5 or not all(math.isfinite(c) for c in coefficients):
         raise VoEvalError(f"--distortion wants K1,K2,P1,P2,K3, 'none' or 'auto', got {text!r}")
     return coefficients
+
+
+def tracker_params(args: argparse.Namespace, width: int) -> DvoParams:
+    """The odometry's parameters at image ``width`` (:meth:`DvoParams.for_width`) with
+    ``--tracking`` and ``--finest-level``."""
+    from drone_link.estimation.dvo import DvoParams
+
+    params = DvoParams.for_width(width)
+    if args.finest_level is not None:
+        params = replace(params, finest_level=args.finest_level)
+    if args.tracking == "frame-to-frame":
+        params = replace(params, keyframe_max_translation_m=0.0)
+    return params
 
 
 def run(args: argparse.Namespace) -> int:
@@ -98,11 +130,11 @@ def run(args: argparse.Namespace) -> int:
             )
     else:
         intrinsics = replace(intrinsics, width=w, height=h)
-    odometry = DenseRgbdOdometry(intrinsics)
+    odometry = DenseRgbdOdometry(intrinsics, tracker_params(args, w))
     distortion = parse_distortion(args.distortion, args.intrinsics)
     undistort = None if distortion is None else RgbdUndistorter(intrinsics, distortion)
     poses = np.empty((n, 4, 4))
-    failures = 0
+    failures = keyframes = 0
     busy = 0.0
     start = time.perf_counter()
     show = sys.stderr.isatty() or n >= 100
@@ -119,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
         busy += time.perf_counter() - t0
         poses[k] = result.T_CkC0
         failures += int(k > 0 and not result.ok)
+        keyframes += int(result.keyframe)
         if show and (k + 1 == n or k % 10 == 0):
             progress_bar(k + 1, n, start)
     t = seq.t[:n]
@@ -127,6 +160,8 @@ def run(args: argparse.Namespace) -> int:
         "sequence": str(args.seq_dir),
         "frames": n,
         "tracking_failures": failures,
+        "keyframes": keyframes,
+        "tracking": args.tracking,
         "odometry_fps": n / busy if busy > 0.0 else None,
         "trajectory": str(args.out),
     }
@@ -163,7 +198,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _print_report(report: dict[str, object]) -> None:
-    print(f"frames: {report['frames']}  tracking failures: {report['tracking_failures']}")
+    print(
+        f"frames: {report['frames']}  tracking failures: {report['tracking_failures']}  "
+        f"keyframes: {report['keyframes']} ({report['tracking']})"
+    )
     fps = report["odometry_fps"]
     print(f"odometry: {fps:.1f} frames/s" if fps is not None else "odometry: n/a")
     if "rpe_1s" in report:

@@ -10,7 +10,12 @@ import numpy as np
 import pytest
 
 from drone_link.datasets.rerender import orbit_poses, rerender
-from drone_link.datasets.tum import TUM_INTRINSICS, load_sequence, read_trajectory
+from drone_link.datasets.tum import (
+    TUM_INTRINSICS,
+    load_sequence,
+    read_trajectory,
+    write_trajectory,
+)
 from drone_link.se3 import invert_T, tum_from_T
 from station.cli import main
 
@@ -128,3 +133,26 @@ def test_distortion_option_defaults_to_the_fr1_coefficients_only_for_fr1() -> No
     for bad in ("0.1,0.2", "a,b,c,d,e", "nan,0,0,0,0"):
         with pytest.raises(VoEvalError, match="K1,K2,P1,P2,K3"):
             parse_distortion(bad, "fr1")
+
+
+@pytest.mark.integration
+def test_tracking_option_reaches_the_odometry(tmp_path, capsys):
+    """``--tracking frame-to-frame`` makes every frame a keyframe; the default keeps few."""
+    seq, gt = tmp_path / "seq", tmp_path / "gt.txt"
+    poses = orbit_poses(120, rate_hz=100.0, period_s=1.2, amplitude_m=0.05)
+    write_trajectory(gt, np.arange(120) / 100.0, poses)
+    render = ["render-sequence", "--trajectory", str(gt), "--out", str(seq), "--duration", "0"]
+    assert main([*render, "--size", "320x240"]) == 0
+    info = json.loads((seq / "sequence.json").read_text())
+    intrinsics = ",".join(str(v) for v in info["intrinsics"])
+    reports = {}
+    for tracking in ("keyframe", "frame-to-frame"):
+        capsys.readouterr()
+        argv = ["vo-eval", str(seq), "--out", str(tmp_path / f"{tracking}.txt")]
+        argv += ["--intrinsics", intrinsics, "--tracking", tracking, "--json"]
+        assert main(argv) == 0
+        reports[tracking] = json.loads(capsys.readouterr().out)
+    frames = reports["keyframe"]["frames"]
+    assert reports["frame-to-frame"]["keyframes"] == frames
+    assert reports["keyframe"]["keyframes"] < frames // 2
+    assert reports["keyframe"]["tracking"] == "keyframe"

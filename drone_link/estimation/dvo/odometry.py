@@ -117,6 +117,15 @@ class DvoParams:
     max_rotation_rad: float = 0.5
     selection: SelectionParams = field(default_factory=SelectionParams)
 
+    @classmethod
+    def for_width(cls, width: int) -> DvoParams:
+        """Kerl's real-time setting for images ``width`` px wide: wider than 320 px, the
+        defaults (four levels down to half resolution, 320 × 240 at VGA); 320 px or less,
+        three levels down to full resolution (the Xtion's QVGA mode tracked at 320 × 240)."""
+        if width > 320:
+            return cls()
+        return cls(n_levels=3, finest_level=0)
+
 
 @dataclass(frozen=True)
 class OdometryResult:
@@ -194,7 +203,7 @@ class DenseRgbdOdometry:
 
     def __init__(self, intrinsics: PinholeIntrinsics, params: DvoParams | None = None) -> None:
         self.intrinsics = intrinsics
-        self.params = params if params is not None else DvoParams()
+        self.params = params if params is not None else DvoParams.for_width(intrinsics.width)
         self._levels = [intrinsics.scaled(level) for level in range(self.params.n_levels)]
         self._rays: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.reset()

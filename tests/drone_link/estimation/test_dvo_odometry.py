@@ -218,7 +218,7 @@ def test_poses_stay_rotations_over_a_long_run():
     n = 240
     motion = orbit_poses(n, period_s=2.0, amplitude_m=0.25, amplitude_rad=0.3)
     T_CW = np.einsum("ij,njk->nik", StartPose().T_CW(), motion)
-    odo = DenseRgbdOdometry(camera.intrinsics, DvoParams(n_levels=3, finest_level=0))
+    odo = DenseRgbdOdometry(camera.intrinsics, DvoParams.for_width(160))
     worst, keyframes = 0.0, 0
     for k, frame in enumerate(
         render_frames(camera, np.arange(n) / 30.0, T_CW, np.random.default_rng(1))

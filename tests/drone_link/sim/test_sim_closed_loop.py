@@ -43,6 +43,12 @@ def test_paper_scenario_on_the_estimate_meets_the_targets() -> None:
     for t0, t1 in ((28.0, 33.0), (41.0, 44.0), (46.0, 49.0)):
         assert max(v for t, v in obstacle if t0 <= t < t1) > 0.15, (t0, t1)
     assert max(v for t, v in obstacle if 20.0 <= t < 25.0) < 0.05
+    # Touch-down (the floor stops the vehicle within a physics step, a clipped accelerometer
+    # sample): the estimate drops to zero with the truth instead of coasting for ≈ 0.5 s.
+    truth = [m for m in messages if isinstance(m, GroundTruth) and m.t > 50.0]
+    stopped = next(m.t for m in truth if m.position[2] < 0.2 and abs(m.v[2]) < 1e-3)
+    late = [m.v[2] for m in messages if isinstance(m, Estimate) and stopped + 0.02 <= m.t]
+    assert late and max(abs(v) for v in late[:50]) < 0.05, late[:10]
 
 
 def test_straight_at_the_box_at_half_a_metre_per_second_stops_short() -> None:

@@ -1,0 +1,54 @@
+"""The onboard estimator's handling of a clipped accelerometer (an impact): the propagated
+velocity is forgotten, the learnt bias kept."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator
+from drone_link.frames import GRAVITY
+from drone_link.messages import Imu
+from drone_link.sim.camera import CameraConfig
+
+DT = 1e-3
+
+
+def _estimator() -> OnboardEstimator:
+    camera = CameraConfig(width=320, height=240)
+    return OnboardEstimator(
+        EstimatorConfig(), camera.intrinsics, camera.mount.R_CQ, np.asarray(camera.mount.p_QC_Q)
+    )
+
+
+def _descend(est: OnboardEstimator, seconds: float, a_down: float, t0: float = 0.0) -> float:
+    """Level IMU samples of a vehicle accelerating downward at ``a_down`` [m/s²] (NED +z)."""
+    n = round(seconds / DT)
+    for k in range(1, n + 1):
+        est.on_imu(Imu(t=t0 + k * DT, gyro=(0.0, 0.0, 0.0), accel=(0.0, 0.0, a_down - GRAVITY)))
+    return t0 + n * DT
+
+
+@pytest.mark.parametrize("clipped", [False, True])
+def test_a_clipped_accelerometer_sample_forgets_the_velocity(clipped: bool) -> None:
+    est = _estimator()
+    est.on_imu(Imu(t=0.0, gyro=(0.0, 0.0, 0.0), accel=(0.0, 0.0, -GRAVITY)))
+    est.at_rest(0.0)
+    t = _descend(est, 0.5, 0.8)
+    assert est.velocity_for_control(t)[2] == pytest.approx(0.4, abs=1e-6)  # descending
+    est.fusion.bias = [0.01, -0.02, 0.03]
+    # touch-down: the floor stops the vehicle within one sample, beyond the ±2 g range
+    impact = -2.0 * GRAVITY if clipped else -1.5 * GRAVITY
+    est.on_imu(Imu(t=t + DT, gyro=(0.0, 0.0, 0.0), accel=(0.0, 0.0, impact)))
+    v = est.velocity_for_control(t + DT)
+    if clipped:
+        assert v == (0.0, 0.0, 0.0)
+        assert not est.fusion.initialised and est.accel_clips == 1
+        assert est.fusion.bias == [0.01, -0.02, 0.03]  # what was learnt stays
+        _descend(est, 0.1, 0.8, t + DT)  # no propagation until a visual velocity or a rest
+        assert est.velocity_for_control(t + 0.1)[2] == 0.0
+        est.at_rest(t + 0.1)
+        assert est.fusion.initialised
+    else:  # 1.5 g is a real deceleration: integrated, no clip
+        assert v[2] == pytest.approx(0.4 - (0.5 * GRAVITY + 0.03) * DT, abs=1e-9)  # bias 0.03
+        assert est.accel_clips == 0
