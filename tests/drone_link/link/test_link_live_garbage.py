@@ -116,13 +116,25 @@ def test_backend_keeps_flying_and_publishing_under_garbage(
             )
             garbage.start()
             pilot.drain()
-            t_end = time.monotonic() + 2.0
+            # Command through the 2 s of garbage, then (a loaded machine can slow the
+            # simulator's clock) up to 3 s more until the vehicle has reached the command
+            # and 1.5 s of its 100 Hz estimates have arrived.
+            t_garbage_end = time.monotonic() + 2.0
+            t_end = t_garbage_end + 3.0
             lost_seen = False
+            received = []
             while time.monotonic() < t_end:
                 pilot.set_command(Command(t=time.time(), v_des=(0.0, 0.4, 0.0)))
                 lost_seen |= pilot.link_lost
                 time.sleep(0.01)
-            received = pilot.drain()
+                if time.monotonic() >= t_garbage_end:
+                    received += pilot.drain()
+                    truth = [r.message for r in received if r.topic == GroundTruth.TOPIC]
+                    n_estimates = sum(r.topic == Estimate.TOPIC for r in received)
+                    reached = truth and abs(truth[-1].v[1] - 0.4) < 0.5 * speed_tolerance
+                    if reached and n_estimates > 150:
+                        break
+            received += pilot.drain()
             stats = pilot.stats()
             garbage.join(5.0)
         assert backend.poll() is None, backend.stderr.read()
@@ -143,7 +155,7 @@ def test_backend_keeps_flying_and_publishing_under_garbage(
     modes = [r.message.mode for r in received if r.topic == DroneStatus.TOPIC]
     assert modes and set(modes) == {FlightMode.FLYING}
     estimates = [r for r in received if r.topic == Estimate.TOPIC]
-    assert len(estimates) > 100  # 100 Hz for 2 s, kept flowing
+    assert len(estimates) > 150  # 100 Hz for 1.5 s of drone time at least, kept flowing
     assert np.max(np.diff([r.t_recv for r in estimates])) < 0.25  # never stalled
     truth = [r.message for r in received if r.topic == GroundTruth.TOPIC][-1]
     assert truth.v == pytest.approx((0.0, 0.4, 0.0), abs=speed_tolerance)
