@@ -22,6 +22,14 @@ an impact, such as touching the floor or a wall) leaves the acceleration of that
 unknown, and with it the IMU-propagated velocity: the fusion forgets its velocity (not its
 bias) and the estimate holds zero until the next visual velocity or
 :meth:`OnboardEstimator.at_rest` initialises it again.
+
+Level calibration: while the vehicle stands on the floor (:meth:`OnboardEstimator.at_rest`),
+the accelerometer's offset is taken as its mean (time constant ``level_calibration_s``) minus
+the reading of a level vehicle, (0, 0, −g), and subtracted from every sample after it, as the
+MK's own accelerometer calibration does on the ground: this assumes a level floor. Without
+it an accelerometer offset of 0.05 g tilts the estimated attitude by ≈ 3°, the attitude
+controller holds the true attitude 3° off, and the velocity tracker drifts at
+g·sin 3° / k_p ≈ 0.07 m/s until its integral catches up (≈ k_p / k_i ≈ 9 s).
 """
 
 from __future__ import annotations
@@ -41,6 +49,7 @@ from drone_link.estimation.vo_velocity import (
     VoVelocityEstimator,
     VoVelocityParams,
 )
+from drone_link.frames import GRAVITY
 from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.messages import ColorImage, DepthImage, Estimate, Health, Imu, Vec3
 
@@ -57,7 +66,9 @@ class EstimatorConfig:
     ``dvo``: the odometry's parameters (None: :meth:`DvoParams.for_width` of the camera, i.e.
     tracking down to 320 × 240 or the camera's own resolution if smaller);
     ``accel_full_scale_mps2`` [m/s²]: accelerometer range (LIS344ALH ±2 g, paper §2); a sample
-    within 1 % of it on any axis counts as clipped (module docstring).
+    within 1 % of it on any axis counts as clipped (module docstring);
+    ``level_calibration_s`` [s]: time constant of the accelerometer average that sets the level
+    calibration while at rest (module docstring); 0 turns it off.
     """
 
     complementary: ComplementaryParams = field(default_factory=ComplementaryParams)
@@ -73,7 +84,8 @@ class EstimatorConfig:
     coast_decay_s: float = 0.3
     max_coast_s: float = 1.0
     ok_age_s: float = 0.07
-    accel_full_scale_mps2: float = 2.0 * 9.80665
+    accel_full_scale_mps2: float = 2.0 * GRAVITY
+    level_calibration_s: float = 1.0
 
     @classmethod
     def paper(cls) -> EstimatorConfig:
@@ -125,21 +137,37 @@ class OnboardEstimator:
         self.accel_clips = 0
         """Clipped accelerometer samples since start (each made the fusion forget its velocity)."""
         self.last_failure = ""
+        self._accel_mean: list[float] | None = None
+        self.accel_offset: Vec3 = (0.0, 0.0, 0.0)
+        """Accelerometer offset [m/s², Q] subtracted from every sample (level calibration)."""
 
     def on_imu(self, imu: Imu) -> None:
         """One IMU sample (gyro [rad/s], specific force [m/s²], in Q)."""
         dt = 0.0 if self._t_imu is None else imu.t - self._t_imu
         self._t_imu = imu.t
-        self.roll, self.pitch = self.attitude.update(dt, imu.gyro, imu.accel)
+        fx, fy, fz = imu.accel
+        tau = self.config.level_calibration_s
+        if tau > 0.0:
+            m = self._accel_mean
+            if m is None:
+                self._accel_mean = [fx, fy, fz]
+            else:
+                k = min(dt / tau, 1.0)
+                m[0] += k * (fx - m[0])
+                m[1] += k * (fy - m[1])
+                m[2] += k * (fz - m[2])
+        ox, oy, oz = self.accel_offset
+        accel = (fx - ox, fy - oy, fz - oz)
+        self.roll, self.pitch = self.attitude.update(dt, imu.gyro, accel)
         self.omega_Q = self.gyro.update(dt, imu.gyro)
         self.omega_raw_Q = imu.gyro
         if self.fusion is not None and dt > 0.0:
             clip = 0.99 * self.config.accel_full_scale_mps2
-            if max(abs(a) for a in imu.accel) >= clip:
+            if max(abs(fx), abs(fy), abs(fz)) >= clip:
                 self.fusion.lose_velocity()
                 self.accel_clips += 1
             else:
-                self.fusion.propagate(imu.t, dt, imu.accel, imu.gyro, self.roll, self.pitch)
+                self.fusion.propagate(imu.t, dt, accel, imu.gyro, self.roll, self.pitch)
 
     def on_rgbd(self, depth: DepthImage, color: ColorImage) -> None:
         """One registered RGB-D frame: odometry, then eq. 2–5. The frame's time is the colour
@@ -185,6 +213,9 @@ class OnboardEstimator:
         self._t_rest = t
         if self.fusion is not None:
             self.fusion.set_velocity((0.0, 0.0, 0.0))
+        m = self._accel_mean
+        if self.config.level_calibration_s > 0.0 and m is not None:
+            self.accel_offset = (m[0], m[1], m[2] + GRAVITY)
 
     def health(self, t: float) -> Health:
         """``OK`` within ``ok_age_s`` of the last good odometry, then ``DEGRADED`` up to

@@ -52,3 +52,29 @@ def test_a_clipped_accelerometer_sample_forgets_the_velocity(clipped: bool) -> N
     else:  # 1.5 g is a real deceleration: integrated, no clip
         assert v[2] == pytest.approx(0.4 - (0.5 * GRAVITY + 0.03) * DT, abs=1e-9)  # bias 0.03
         assert est.accel_clips == 0
+
+
+@pytest.mark.parametrize("tau", [1.0, 0.0])
+def test_level_calibration_at_rest_removes_an_accelerometer_offset(tau: float) -> None:
+    """A level vehicle on the floor whose accelerometer reads 0.05 g off on x and y: with the
+    calibration the attitude estimate is level; without it, tilted by ≈ 3°."""
+    camera = CameraConfig(width=320, height=240)
+    est = OnboardEstimator(
+        EstimatorConfig(level_calibration_s=tau),
+        camera.intrinsics,
+        camera.mount.R_CQ,
+        np.asarray(camera.mount.p_QC_Q),
+    )
+    offset = (0.05 * GRAVITY, -0.05 * GRAVITY, 0.02 * GRAVITY)
+    reading = (offset[0], offset[1], -GRAVITY + offset[2])
+    for k in range(8000):  # 8 s at 1 kHz, the flight modes calling at_rest at 100 Hz
+        est.on_imu(Imu(t=k * DT, gyro=(0.0, 0.0, 0.0), accel=reading))
+        if k % 10 == 0:
+            est.at_rest(k * DT)
+    tilt = np.degrees(np.hypot(est.roll, est.pitch))
+    if tau > 0.0:
+        np.testing.assert_allclose(est.accel_offset, offset, atol=1e-3)
+        assert tilt < 0.05
+    else:
+        assert est.accel_offset == (0.0, 0.0, 0.0)
+        assert tilt == pytest.approx(np.degrees(np.hypot(0.05, 0.05)), rel=0.05)

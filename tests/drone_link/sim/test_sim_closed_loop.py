@@ -51,6 +51,15 @@ def test_paper_scenario_on_the_estimate_meets_the_targets() -> None:
     assert late and max(abs(v) for v in late[:50]) < 0.05, late[:10]
 
 
+def test_an_accelerometer_offset_does_not_drift_the_vehicle_into_the_wall_behind() -> None:
+    """Seed 2 draws accelerometer offsets of ≈ 0.035 g and 0.05 g: before the level
+    calibration the estimated attitude was 2–3° off, the vehicle drifted backward at
+    ≈ 0.06 m/s after take-off and hit the south wall (0.32 m behind its body) at 19.1 s."""
+    summary, _ = _fly("paper", VelocitySource.ESTIMATE, seed=2)
+    assert summary["collisions"] == 0
+    assert summary["min_obstacle_distance_m"] > 0.15
+
+
 def test_straight_at_the_box_at_half_a_metre_per_second_stops_short() -> None:
     summary, _ = _fly("box_approach", VelocitySource.ESTIMATE)
     assert summary["collisions"] == 0
