@@ -154,23 +154,6 @@ def test_disconnect_lets_go_and_a_rescan_finds_a_new_pad(
     gamepad.stop()
 
 
-def test_train_rejects_a_path_that_is_not_a_joystick(tmp_path: Path) -> None:
-    env = {**os.environ, "XDG_CONFIG_HOME": str(tmp_path)}
-    result = subprocess.run(
-        [sys.executable, "-m", "station.cli", "train", "--gamepad", "/dev/null"],
-        cwd=REPO_ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    assert result.returncode == 1
-    assert result.stderr.strip().splitlines() == [
-        "hapteleop train: error: /dev/null is not a joystick device "
-        "(expected a joydev node such as /dev/input/js0)"
-    ]
-
-
 def test_a_stick_held_over_at_plug_in_counts_only_after_it_was_centred(
     make_window, actions, qtbot, tmp_path, fifo_pad
 ) -> None:
@@ -214,10 +197,26 @@ def test_buttons_trigger_the_window_flight_actions(
     gamepad.stop()
 
 
-def test_train_rejects_bad_gamepad_buttons(tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["--gamepad", "/dev/null"],
+            "/dev/null is not a joystick device (expected a joydev node such as /dev/input/js0)",
+        ),
+        (
+            ["--gamepad-buttons", "7,0,2"],
+            "gamepad buttons want four numbers >= 0 for arm,take-off,land,emergency-stop, "
+            "got '7,0,2'",
+        ),
+    ],
+)
+def test_train_rejects_bad_gamepad_options_with_one_line(
+    tmp_path: Path, args: list[str], message: str
+) -> None:
     env = {**os.environ, "XDG_CONFIG_HOME": str(tmp_path)}
     result = subprocess.run(
-        [sys.executable, "-m", "station.cli", "train", "--gamepad-buttons", "7,0,2"],
+        [sys.executable, "-m", "station.cli", "train", *args],
         cwd=REPO_ROOT,
         env=env,
         capture_output=True,
@@ -225,7 +224,4 @@ def test_train_rejects_bad_gamepad_buttons(tmp_path: Path) -> None:
         timeout=60,
     )
     assert result.returncode == 1
-    assert result.stderr.strip().splitlines() == [
-        "hapteleop train: error: gamepad buttons want four numbers >= 0 for "
-        "arm,take-off,land,emergency-stop, got '7,0,2'"
-    ]
+    assert result.stderr.strip().splitlines() == [f"hapteleop train: error: {message}"]
