@@ -59,12 +59,13 @@ def endpoints_from_url(url: str):
 def _start_pose(text: str) -> tuple[float, float, float]:
     import math
 
+    from station.commands._numbers import comma_floats
     from station.errors import StationError
 
-    try:
-        x, y, yaw_deg = (float(v) for v in text.split(","))
-    except ValueError:
-        raise StationError(f"--start wants X,Y,YAW_DEG, got {text!r}") from None
+    values = comma_floats(text, 3)
+    if values is None:
+        raise StationError(f"--start wants X,Y,YAW_DEG, got {text!r}")
+    x, y, yaw_deg = values
     return x, y, math.radians(yaw_deg)
 
 

@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from station.commands._numbers import comma_floats
 from station.commands._progress import progress_bar
 from station.errors import StationError
 
@@ -20,11 +21,8 @@ SIZES = {"640x480": (640, 480), "320x240": (320, 240)}
 
 
 def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != n:
+    values = comma_floats(text, n)
+    if values is None:
         raise StationError(f"{what} wants {n} comma-separated numbers, got {text!r}")
     return values
 

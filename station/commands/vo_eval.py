@@ -10,6 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from station.commands._numbers import comma_floats
 from station.commands._progress import progress_bar
 from station.errors import StationError
 
@@ -77,11 +78,8 @@ def parse_distortion(text: str, intrinsics_name: str) -> tuple[float, ...] | Non
         return None
     if value == "auto":
         return FR1_DISTORTION if intrinsics_name.strip().lower() == "fr1" else None
-    try:
-        coefficients = tuple(float(c) for c in value.split(","))
-    except ValueError:
-        coefficients = ()
-    if len(coefficients) != 5 or not all(math.isfinite(c) for c in coefficients):
+    coefficients = comma_floats(value, 5)
+    if coefficients is None or not all(math.isfinite(c) for c in coefficients):
         raise VoEvalError(f"--distortion wants K1,K2,P1,P2,K3, 'none' or 'auto', got {text!r}")
     return coefficients
 
