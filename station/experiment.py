@@ -263,7 +263,7 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
     log = _prepare_out_dir(config)
     timing = fly(config, log, progress)
     progress(f"experiment: analysing {log} ...")
-    summary, series = analyse_log(log, config.arena)
+    summary, series = analyse_log(log, config.arena, get_scenario("paper").duration_s)
     summary.update(
         {
             "seed": config.seed,

@@ -107,8 +107,13 @@ def estimator_fps(log: Path, t_start: float, t_end: float, max_frames: int = 150
     return (len(pairs) - 1) / (time.perf_counter() - t0)
 
 
-def analyse_log(log: Path, arena_name: str) -> tuple[dict[str, object], FlightSeries]:
-    """Summary figures and time series of the experiment's flight log ``log``."""
+def analyse_log(
+    log: Path, arena_name: str, t_end_s: float | None = None
+) -> tuple[dict[str, object], FlightSeries]:
+    """Summary figures and time series of the experiment's flight log ``log``, up to the drone
+    time ``t_end_s`` [s] (the end of the experiment's timeline; None: the whole log). The drone
+    keeps flying while the station's processes stop after the timeline, for as long as that
+    takes on the host: those messages are not part of the experiment."""
     score = FlightScore()
     est, gt, pos, cmd, obs, yaw = [], [], [], [], [], []
     flying: list[float] = []
@@ -117,6 +122,8 @@ def analyse_log(log: Path, arena_name: str) -> tuple[dict[str, object], FlightSe
     with FlightLogReader(log) as reader:
         for entry in reader.iter_messages([m.TOPIC for m in _SMALL]):
             m = entry.message
+            if t_end_s is not None and m.t > t_end_s:
+                continue
             score.observe(m)
             if isinstance(m, Estimate):
                 est.append((m.t, *m.v))

@@ -183,6 +183,17 @@ def test_the_analysis_recovers_the_known_figures_of_a_synthetic_log(tmp_path: Pa
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 20_000
 
 
+def test_the_analysis_ends_at_the_timeline_end_not_at_the_last_message(tmp_path: Path) -> None:
+    # The drone keeps publishing while the station's processes stop (longer on a loaded host):
+    # those messages are after the experiment and must not move its figures.
+    log = tmp_path / "flight.mcap"
+    _synthetic_log(log)
+    summary, series = analyse_log(log, "paper", t_end_s=40.0)
+    assert summary["duration_s"] == pytest.approx(40.0)
+    assert summary["collisions"] == 0  # the count rises to 2 only after 45 s
+    assert series.t_est.max() <= 40.0 and series.t_cmd.max() <= 40.0
+
+
 def test_compare_summaries_differences_every_shared_number() -> None:
     a = {"v": {"x": 0.01, "y": None}, "pushes": [{"peak": 0.4}], "n": 3, "ok": True, "s": "x"}
     b = {"v": {"x": 0.015, "y": 0.2}, "pushes": [{"peak": 0.3}], "n": 5, "ok": False}
