@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import reprlib
 from dataclasses import dataclass, field
 from enum import Enum, StrEnum
 from typing import Any, ClassVar
@@ -47,14 +48,22 @@ class Health(StrEnum):
     FAILED = "failed"
 
 
+def number(value: Any) -> float:
+    """A number (int or float, finite or not) as a float; raises :class:`MessageError` for
+    anything else, booleans and numeric strings included (``True`` is not 1 m/s)."""
+    if isinstance(value, bool | np.bool_) or not isinstance(
+        value, int | float | np.integer | np.floating
+    ):
+        raise MessageError(f"expected a number, got {reprlib.repr(value)}")
+    return float(value)
+
+
 def vec3(value: Any) -> Vec3:
-    """A finite-or-not 3-vector as a tuple of floats; raises :class:`MessageError` on shape."""
-    if isinstance(value, str | bytes):
-        raise MessageError(f"expected a 3-vector, got {value!r}")
-    try:
-        x, y, z = (float(c) for c in value)
-    except (TypeError, ValueError) as exc:
-        raise MessageError(f"expected a 3-vector, got {value!r}") from exc
+    """A finite-or-not 3-vector (a list, tuple or array of exactly 3 numbers, see
+    :func:`number`) as a tuple of floats; raises :class:`MessageError` otherwise."""
+    if not isinstance(value, list | tuple | np.ndarray) or len(value) != 3:
+        raise MessageError(f"expected a 3-vector, got {reprlib.repr(value)}")
+    x, y, z = (number(c) for c in value)
     return (x, y, z)
 
 
@@ -62,9 +71,7 @@ def _convert(value: Any, annotation: str) -> Any:
     if annotation == "Vec3":
         return vec3(value)
     if annotation == "float":
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise MessageError(f"expected a number, got {value!r}")
-        return float(value)
+        return number(value)
     if annotation == "int":
         if isinstance(value, bool) or not isinstance(value, int):
             raise MessageError(f"expected an integer, got {value!r}")
@@ -75,7 +82,7 @@ def _convert(value: Any, annotation: str) -> Any:
         return value
     if annotation == "tuple[Vec3, ...]":
         if not isinstance(value, list | tuple):
-            raise MessageError(f"expected a list of 3-vectors, got {value!r}")
+            raise MessageError(f"expected a list of 3-vectors, got {reprlib.repr(value)}")
         return tuple(vec3(v) for v in value)
     if annotation == "FlightMode":
         try:

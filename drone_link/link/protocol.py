@@ -80,12 +80,25 @@ class Envelope:
 
 @dataclass(frozen=True)
 class TopicTable:
-    """What a receiver accepts: small-message classes by topic, image topics, limits [bytes]."""
+    """What a receiver accepts: small-message classes by topic, image topics, limits.
+
+    The limits are checked *before* the work they bound: the payload size before unpacking,
+    the container sizes while unpacking (msgpack stops at the first array, map or string
+    beyond its limit), so a hostile payload costs at most a pass over ``max_payload_bytes``.
+    """
 
     small: Mapping[str, type[Message]]
     images: frozenset[str] = field(default_factory=frozenset)
     max_payload_bytes: int = 256 * 1024
+    """Largest payload frame [bytes]."""
     max_image_bytes: int = 4096 * 4096 * 3
+    """Largest decoded image [bytes]."""
+    max_array_len: int = 256 * 1024
+    """Largest MessagePack array [elements] in a payload."""
+    max_map_len: int = 64
+    """Largest MessagePack map [entries] in a payload."""
+    max_str_len: int = 1024
+    """Largest MessagePack string [bytes] in a payload."""
 
     def knows(self, topic: str) -> bool:
         """True when ``topic`` is a small-message or an image topic of this table."""
@@ -94,9 +107,15 @@ class TopicTable:
 
 STATION_TO_DRONE = TopicTable(
     small={m.TOPIC: m for m in (Command, ModeRequest, StationHeartbeat)},
-    max_payload_bytes=16 * 1024,
+    max_payload_bytes=256,
+    max_array_len=3,
+    max_map_len=16,
+    max_str_len=64,
 )
-"""Topics the drone accepts on ``PORT``: commands, mode requests, heartbeats; no images."""
+"""Topics the drone accepts on ``PORT``: commands, mode requests, heartbeats; no images.
+
+All three have a fixed shape (the largest, a Command, packs to ≤ 111 bytes; its only array
+is ``v_des``), so the limits reject anything costlier before or while unpacking it."""
 
 DRONE_TELEMETRY: tuple[type[Message], ...] = (
     Estimate,
@@ -184,11 +203,21 @@ def _finite_float(value: object) -> bool:
     )
 
 
-def _unpack_payload(data: bytes | memoryview, limit: int) -> dict:
+def _unpack_payload(data: bytes | memoryview, table: TopicTable) -> dict:
+    limit = table.max_payload_bytes
     if len(data) > limit:
         raise _fail(DropReason.OVERSIZED, f"payload of {len(data)} bytes > {limit}")
     try:
-        payload = msgpack.unpackb(data, raw=False, strict_map_key=True)
+        payload = msgpack.unpackb(
+            data,
+            raw=False,
+            strict_map_key=True,
+            max_array_len=table.max_array_len,
+            max_map_len=table.max_map_len,
+            max_str_len=table.max_str_len,
+            max_bin_len=0,
+            max_ext_len=0,
+        )
     except Exception as exc:  # msgpack raises many types on hostile input; all mean "malformed"
         raise _fail(DropReason.MALFORMED, f"payload is not MessagePack ({exc})") from exc
     if not isinstance(payload, dict):
@@ -265,7 +294,7 @@ def decode(frames: Sequence[bytes | memoryview], table: TopicTable) -> Envelope:
     is_image = topic in table.images
     if len(frames) != (3 if is_image else 2):
         raise _fail(DropReason.MALFORMED, f"{topic}: {len(frames)} frames")
-    payload = _unpack_payload(frames[1], table.max_payload_bytes)
+    payload = _unpack_payload(frames[1], table)
     header = _header(payload)
     if is_image:
         return Envelope(topic, header, _image(topic, payload, frames[2], table.max_image_bytes))

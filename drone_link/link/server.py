@@ -93,8 +93,11 @@ class ServerConfig:
     telemetry_hwm: int = 100
     """Send high-water mark [messages] per subscriber of the telemetry socket (≈ 0.3 s of
     traffic); beyond it a slow subscriber loses messages, which bounds memory and latency."""
-    max_drain: int = 1000
-    """Most commands read per wake-up, so a flood cannot stall telemetry."""
+    max_drain: int = 100
+    """Most messages read per wake-up, so a flood cannot stall the watchdog or telemetry."""
+    drain_budget_s: float = 0.002
+    """Most time [s] spent reading messages per wake-up; the rest waits for the next one,
+    after the watchdog check and the telemetry of the tick that is due."""
     latency_window: int = 1000
     """Accepted commands over which the heartbeat's latency percentiles are computed."""
 
@@ -240,7 +243,13 @@ class LinkServer:
         )
 
     def _drain_commands(self) -> None:
+        """Read what is queued, within ``max_drain`` messages and ``drain_budget_s``.
+
+        Each message is checked at once: a mode request (the emergency stop) acts as soon as
+        it is read, a command only updates the newest one, which is forwarded at the end.
+        """
         newest: Command | None = None
+        deadline = self._clock() + self.config.drain_budget_s
         for _ in range(self.config.max_drain):
             try:
                 frames = self._commands.recv_multipart(zmq.NOBLOCK)
@@ -251,13 +260,14 @@ class LinkServer:
                 envelope = decode(frames, STATION_TO_DRONE)
             except ProtocolError as exc:
                 self.counters.count_drop(exc.reason)
-                continue
-            verdict = self._guard.check(envelope, now)
-            self.counters.count_verdict(verdict)
-            if verdict is Verdict.ACCEPT:
-                newest = self._accept(envelope, now) or newest
-        now = self._clock()
-        self._apply_transition(self._watchdog.update(now))
+            else:
+                verdict = self._guard.check(envelope, now)
+                self.counters.count_verdict(verdict)
+                if verdict is Verdict.ACCEPT:
+                    newest = self._accept(envelope, now) or newest
+            if now >= deadline:
+                break
+        self._apply_transition(self._watchdog.update(self._clock()))
         if newest is not None and self._watchdog.action is WatchdogAction.FLY:
             self.backend.apply_command(newest)
 

@@ -59,6 +59,8 @@ class StubVehicle:
         self.v_cmd = np.zeros(3)
         self.yaw_rate_cmd = 0.0
         self.calls: list[str] = []
+        self.call_t: list[float] = []
+        """``clock`` time [s] of each entry of ``calls``: when the vehicle acted."""
         self.commands: list[Command] = []
         self._mode_until = math.inf
         self._next_status = self._t
@@ -74,7 +76,7 @@ class StubVehicle:
             self.yaw_rate_cmd = command.yaw_rate
 
     def request_mode(self, request: ModeRequestKind) -> None:
-        self.calls.append(request.value)
+        self._called(request.value)
         if request is ModeRequestKind.ARM and self.mode is FlightMode.LANDED:
             self.mode = FlightMode.ARMED
         elif request is ModeRequestKind.TAKE_OFF and self.mode is FlightMode.ARMED:
@@ -86,16 +88,24 @@ class StubVehicle:
             self._stop_motion()
 
     def hold_hover(self) -> None:
-        self.calls.append("hold_hover")
+        self._called("hold_hover")
         self.v_cmd = np.zeros(3)
         self.yaw_rate_cmd = 0.0
 
     def land(self) -> None:
-        self.calls.append("land")
+        self._called("land")
         if self.mode in (FlightMode.FLYING, FlightMode.TAKING_OFF):
             self.mode, self._mode_until = FlightMode.LANDING, self._t + LANDING_S
             self.v_cmd = np.zeros(3)
             self.yaw_rate_cmd = 0.0
+
+    def _called(self, name: str) -> None:
+        self.calls.append(name)
+        self.call_t.append(self._clock())
+
+    def call_time(self, name: str) -> float:
+        """``clock`` time [s] of the first call ``name``."""
+        return self.call_t[self.calls.index(name)]
 
     def _stop_motion(self) -> None:
         self.v_cmd[:] = 0.0

@@ -188,6 +188,47 @@ def test_station_table_accepts_no_telemetry_and_no_images() -> None:
     assert _reason([b"/station/mode", bad_mode], STATION_TO_DRONE) is DropReason.MALFORMED
 
 
+def test_costly_command_shapes_are_dropped_before_or_while_unpacking(monkeypatch) -> None:
+    """Issue 15 §3: ``v_des`` = 16,000 empty lists took ≈ 10 ms to unpack and reject."""
+    unpacked = []
+    real_unpackb = msgpack.unpackb
+    monkeypatch.setattr(
+        msgpack, "unpackb", lambda *a, **k: unpacked.append(1) or real_unpackb(*a, **k)
+    )
+    topic = Command.TOPIC.encode()
+    costly = [topic, _payload(v_des=[[]] * 16_000)]
+    assert _reason(costly, STATION_TO_DRONE) is DropReason.OVERSIZED
+    assert unpacked == []  # rejected on its size alone
+    for shape in (
+        {"v_des": [[]] * 100},
+        {"v_des": [0.0, 0.0, 0.0, 0.0]},
+        {"padding": {str(i): 0 for i in range(20)}},
+        {"padding": "x" * 100},
+        {"padding": b"x"},
+    ):
+        assert _reason([topic, _payload(**shape)], STATION_TO_DRONE) is DropReason.MALFORMED
+
+
+@pytest.mark.parametrize(
+    "fields",
+    [
+        {"v_des": ["0.5", "0", "0"]},
+        {"v_des": [True, False, False]},
+        {"v_des": [0.5, 0.0]},
+        {"v_des": "0.5"},
+        {"v_des": [0.5, 0.0, None]},
+        {"yaw_rate": "0.1"},
+        {"yaw_rate": True},
+        {"t": False},
+    ],
+    ids=repr,
+)
+def test_commands_with_non_numeric_fields_are_malformed(fields) -> None:
+    """Issue 15 §3: ``["0.5","0","0"]`` flew at 0.63 m/s, ``[true,false,false]`` into a wall."""
+    frames = [Command.TOPIC.encode(), _payload(**{"v_des": [0.5, 0.0, 0.0], **fields})]
+    assert _reason(frames, STATION_TO_DRONE) is DropReason.MALFORMED
+
+
 def test_bad_image_metadata_and_decompression_bombs_are_dropped() -> None:
     depth = DepthImage(t=0.0, depth_mm=np.ones((4, 4), np.uint16))
     topic, payload, data = encode_image(depth, HEADER)

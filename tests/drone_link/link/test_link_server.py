@@ -53,6 +53,20 @@ def test_only_valid_commands_reach_the_vehicle(raw_sender_factory) -> None:
     assert vehicle.commands == [good, last]
 
 
+@pytest.mark.parametrize("v_des", [["0.5", "0", "0"], [True, False, False]], ids=repr)
+def test_non_numeric_velocities_never_reach_the_vehicle(raw_sender_factory, v_des) -> None:
+    """Issue 15 §3: strings flew at 0.63 m/s and booleans into a collision."""
+    vehicle = flying_vehicle()
+    with running_server(vehicle) as server:
+        tx = raw_sender_factory(server.endpoints)
+        header = {"proto": PROTOCOL_VERSION, "seq": 1, "stamp": time.time(), "sender": 77}
+        tx.frames([Command.TOPIC.encode(), msgpack.packb({**header, "t": 0.0, "v_des": v_des})])
+        tx.message(Command(t=1.0), seq=2)
+        assert wait_until(lambda: server.counters.accepted == 1)
+        assert server.counters.dropped_malformed == 1
+    assert vehicle.commands == [Command(t=1.0)]
+
+
 def test_garbage_is_counted_and_telemetry_keeps_flowing(raw_sender_factory) -> None:
     rng = np.random.default_rng(5)
     vehicle = flying_vehicle()
