@@ -212,13 +212,22 @@ class YawRate(Message):
 
 @dataclass(frozen=True)
 class DroneStatus(Message):
-    """Flight mode, estimator health and the collision count of the drone side."""
+    """Flight mode, estimator health and the collision count of the drone side.
+
+    ``detail`` describes the latest mode change or refused request. ``reason`` says why the
+    vehicle last changed its behaviour by itself (a watchdog hold or landing, a collision
+    stop, a low battery; "" before the first time) and ``autonomous_changes`` counts those
+    changes: both are repeated in every status, so a receiver that sees only some of the
+    status messages still sees that a change happened, and the latest reason.
+    """
 
     TOPIC: ClassVar[str] = "/drone/status"
     mode: FlightMode = FlightMode.LANDED
     health: Health = Health.OK
     collisions: int = 0
     detail: str = ""
+    reason: str = ""
+    autonomous_changes: int = 0
 
 
 class ModeRequestKind(StrEnum):

@@ -61,10 +61,10 @@ class BenchBackend:
     def request_mode(self, request) -> None:
         """Ignore."""
 
-    def hold_hover(self) -> None:
+    def hold_hover(self, reason: str) -> None:
         """Ignore."""
 
-    def land(self) -> None:
+    def land(self, reason: str) -> None:
         """Ignore."""
 
     def poll_telemetry(self) -> list[Message]:

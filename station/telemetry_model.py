@@ -9,7 +9,9 @@ It keeps ring buffers of the time series of the paper's Fig. 6–8, on the drone
 
 and the newest of everything else: estimate (roll/pitch for the obstacle projection), obstacle
 points, drone status, haptic state, depth and colour frames, link statistics, and a log of
-operator-visible messages (errors never become tracebacks).
+operator-visible messages (errors never become tracebacks). Every autonomous change of the
+drone (a watchdog hold or landing, a collision stop: ``DroneStatus.autonomous_changes``
+increased) is logged as a warning with its ``DroneStatus.reason``.
 
 Time: the drone's clock ``t`` orders and places the samples; the station's monotonic clock
 ``now_s`` (passed in explicitly) only decides staleness (no telemetry or no frame for a while).
@@ -161,6 +163,7 @@ class TelemetryModel:
         self.estimate: Estimate | None = None
         self.obstacle: Obstacle | None = None
         self.status: DroneStatus | None = None
+        self._autonomous_seen = 0
         self.haptic: HapticState | None = None
         self.depth: DepthImage | None = None
         self.color: ColorImage | None = None
@@ -291,6 +294,11 @@ class TelemetryModel:
         self.yaw_rate.append(m.t, (m.commanded, m.measured))
 
     def _on_status(self, m: DroneStatus) -> None:
+        # The count is repeated in every status: a change is logged even when the status
+        # that followed it directly was never seen (a restarted drone counts from 0 again).
+        if m.autonomous_changes > self._autonomous_seen and m.reason:
+            self.report(Level.WARNING, f"drone ({m.mode.value}): {m.reason}", self.last_rx_s)
+        self._autonomous_seen = m.autonomous_changes
         self.status = m
 
     def _on_haptic(self, m: HapticState) -> None:

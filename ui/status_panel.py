@@ -65,6 +65,8 @@ class StatusPanel(QWidget):
         self.collisions_label = QLabel("–")
         self.detail_label = QLabel("")
         self.detail_label.setWordWrap(True)
+        self.reason_label = QLabel("–")
+        self.reason_label.setWordWrap(True)
         self.log_list = QListWidget()
         self.log_list.setMinimumHeight(60)
         self.log_list.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # keys stay with the window
@@ -76,6 +78,7 @@ class StatusPanel(QWidget):
         form.addRow("Estimator", self.health_label)
         form.addRow("Collisions", self.collisions_label)
         form.addRow("Detail", self.detail_label)
+        form.addRow("Last autonomous", self.reason_label)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addWidget(QLabel("<b>Link and vehicle</b>"))
@@ -118,6 +121,7 @@ class StatusPanel(QWidget):
             self._set(self.health_label, badge(status.health.value, health_colour) + stale)
             self._set(self.collisions_label, str(status.collisions))
             self._set(self.detail_label, status.detail)
+            self._set(self.reason_label, status.reason or "–")
         self._refresh_log(model)
 
     def _refresh_log(self, model: TelemetryModel) -> None:

@@ -14,14 +14,23 @@ EMERGENCY      off       none (falls; the floor stops it)
 
 Transitions: events ARM (LANDED→ARMED), DISARM (ARMED→LANDED), TAKE_OFF (ARMED→TAKING_OFF),
 LAND (TAKING_OFF/FLYING→LANDING), EMERGENCY_STOP (ARMED/TAKING_OFF/FLYING/LANDING→EMERGENCY),
-RESET (EMERGENCY→LANDED, only on the floor); automatic: TAKING_OFF→FLYING within
-``takeoff_tolerance_m`` of the hover height, LANDING→LANDED after the height stayed below
+RESET (EMERGENCY→LANDED, only on the floor), HOLD (FLYING→FLYING: the supervisor stopped the
+operator's motion, the vehicle hovers; ignored in other modes); automatic: TAKING_OFF→FLYING
+within ``takeoff_tolerance_m`` of the hover height, LANDING→LANDED after the height stayed below
 ``touchdown_height_m`` with a climb rate below ``touchdown_max_climb_rate`` for
 ``touchdown_hold_s``, and a collision (rising edge of the
 ``collision`` input) is counted and, with ``stop_on_collision``, switches a powered mode to
-EMERGENCY. Height is the barometric height above the start (:mod:`drone_link.sim.barometer`),
-smoothed here by an α-β tracker (second-order observer of height and climb rate of natural
-frequency ω_h and damping 0.7), which follows a steady climb without lag.
+EMERGENCY.
+
+Autonomous changes — an event handled with a ``reason`` (the link watchdog's hold and land,
+a low battery of a backend that has one) and the collision stop — latch that reason in
+:attr:`FlightModeMachine.reason` and count in :attr:`FlightModeMachine.autonomous_changes`;
+both travel in every :class:`~drone_link.messages.DroneStatus`, so the station and the flight
+log see each one even when they see only some of the status messages.
+
+Height is the barometric height above the start (:mod:`drone_link.sim.barometer`), smoothed
+here by an α-β tracker (second-order observer of height and climb rate of natural frequency
+ω_h and damping 0.7), which follows a steady climb without lag.
 """
 
 from __future__ import annotations
@@ -43,6 +52,7 @@ class FlightEvent(Enum):
     LAND = "land"
     EMERGENCY_STOP = "emergency_stop"
     RESET = "reset"
+    HOLD = "hold"
 
 
 class MotorMode(Enum):
@@ -100,6 +110,7 @@ _TRANSITIONS: dict[tuple[FlightMode, FlightEvent], FlightMode] = {
         for m in (FlightMode.ARMED, FlightMode.TAKING_OFF, FlightMode.FLYING, FlightMode.LANDING)
     },
     (FlightMode.EMERGENCY, FlightEvent.RESET): FlightMode.LANDED,
+    (FlightMode.FLYING, FlightEvent.HOLD): FlightMode.FLYING,
 }
 
 _MOTORS = {
@@ -120,6 +131,10 @@ class FlightModeMachine:
         self.mode = FlightMode.LANDED
         self.collisions = 0
         self.detail = ""
+        self.reason = ""
+        """Why the vehicle last changed its behaviour by itself ("" before the first time)."""
+        self.autonomous_changes = 0
+        """How many times it did."""
         self.height_m = 0.0
         """Filtered height above the start [m]."""
         self.climb_rate = 0.0
@@ -128,16 +143,24 @@ class FlightModeMachine:
         self._in_collision = False
         self._reset_pending = False
 
-    def handle(self, event: FlightEvent) -> bool:
-        """Apply ``event``; False (and ``detail`` says why) when the current mode refuses it."""
+    def handle(self, event: FlightEvent, reason: str | None = None) -> bool:
+        """Apply ``event``; False (and ``detail`` says why) when the current mode refuses it.
+
+        ``reason`` marks an autonomous event (not the operator's) and says why; it is latched
+        (see the module docstring) when the event is applied.
+        """
         target = _TRANSITIONS.get((self.mode, event))
+        if target is None and event is FlightEvent.HOLD:
+            return False  # nothing to hold outside FLYING: not worth a detail
         if target is None:
             self.detail = f"{event.value} refused in mode {self.mode.value}"
             return False
         if event is FlightEvent.RESET and self.height_m > self.config.touchdown_height_m:
             self.detail = f"reset refused: {self.height_m:.2f} m above the floor"
             return False
-        self._enter(target, event.value)
+        self._enter(target, reason or event.value)
+        if reason is not None:
+            self._autonomous(reason)
         return True
 
     def update(
@@ -161,6 +184,7 @@ class FlightModeMachine:
             self.detail = f"collision {self.collisions} in mode {self.mode.value}"
             if c.stop_on_collision and _MOTORS[self.mode] is not MotorMode.OFF:
                 self._enter(FlightMode.EMERGENCY, f"collision {self.collisions}")
+                self._autonomous(f"collision {self.collisions}: emergency stop (motors off)")
         self._in_collision = collision
 
         if self.mode is FlightMode.TAKING_OFF:
@@ -196,8 +220,18 @@ class FlightModeMachine:
     def status(self, t: float, health: Health = Health.OK) -> DroneStatus:
         """The :class:`~drone_link.messages.DroneStatus` message of the current state."""
         return DroneStatus(
-            t=t, mode=self.mode, health=health, collisions=self.collisions, detail=self.detail
+            t=t,
+            mode=self.mode,
+            health=health,
+            collisions=self.collisions,
+            detail=self.detail,
+            reason=self.reason,
+            autonomous_changes=self.autonomous_changes,
         )
+
+    def _autonomous(self, reason: str) -> None:
+        self.reason = reason
+        self.autonomous_changes += 1
 
     def _enter(self, mode: FlightMode, reason: str) -> None:
         if mode is FlightMode.TAKING_OFF:

@@ -64,11 +64,13 @@ class VehicleBackend(Protocol):
     def request_mode(self, request: ModeRequestKind) -> None:
         """Operator mode request (arm, take off, land, emergency stop)."""
 
-    def hold_hover(self) -> None:
-        """Watchdog: commands are stale; hover in place (zero velocity)."""
+    def hold_hover(self, reason: str) -> None:
+        """Watchdog: commands are stale; hover in place (zero velocity). ``reason`` says so
+        in words; a vehicle reports it in its status (``DroneStatus.reason``) when it was
+        flying."""
 
-    def land(self) -> None:
-        """Watchdog: the station is silent; land."""
+    def land(self, reason: str) -> None:
+        """Watchdog: the station is silent; land. ``reason`` as for :meth:`hold_hover`."""
 
     def poll_telemetry(self) -> list[Message]:
         """Small messages produced since the last call, oldest first."""
@@ -216,7 +218,7 @@ class LinkServer:
             if now < next_tick:
                 continue
             next_tick = max(next_tick + period, now)
-            self._apply_transition(self._watchdog.update(now))
+            self._update_watchdog()
             self._publish_telemetry()
             if now >= next_heartbeat:
                 next_heartbeat = max(next_heartbeat + 1.0 / self.config.heartbeat_hz, now)
@@ -267,7 +269,7 @@ class LinkServer:
                     newest = self._accept(envelope, now) or newest
             if now >= deadline:
                 break
-        self._apply_transition(self._watchdog.update(self._clock()))
+        self._update_watchdog()
         if newest is not None and self._watchdog.action is WatchdogAction.FLY:
             self.backend.apply_command(newest)
 
@@ -282,11 +284,13 @@ class LinkServer:
             self.backend.request_mode(message.kind)
         return None
 
-    def _apply_transition(self, action: WatchdogAction | None) -> None:
+    def _update_watchdog(self) -> None:
+        now = self._clock()
+        action = self._watchdog.update(now)
         if action is WatchdogAction.HOLD:
-            self.backend.hold_hover()
+            self.backend.hold_hover(self._watchdog.reason(now))
         elif action is WatchdogAction.LAND:
-            self.backend.land()
+            self.backend.land(self._watchdog.reason(now))
 
     def _publish_telemetry(self) -> None:
         for message in self.backend.poll_telemetry():

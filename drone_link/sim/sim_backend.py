@@ -41,7 +41,8 @@ class SimBackend:
         self.step_s = step_s
         self._lock = threading.Lock()
         self._command = Command(t=0.0)
-        self._events: list[FlightEvent] = []
+        self._events: list[tuple[FlightEvent, str | None]] = []
+        """Flight-mode events for the next step, with the reason of an autonomous one."""
         self._telemetry: deque[Message] = deque(maxlen=max_telemetry)
         self._frames: deque[DepthImage | ColorImage] = deque(maxlen=2 * max_frames)
         self._stop = threading.Event()
@@ -71,18 +72,19 @@ class SimBackend:
     def request_mode(self, request: ModeRequestKind) -> None:
         """VehicleBackend: a mode request, applied at the next simulator step."""
         with self._lock:
-            self._events.append(_EVENTS[request])
+            self._events.append((_EVENTS[request], None))
 
-    def hold_hover(self) -> None:
-        """VehicleBackend watchdog: zero velocity and yaw rate."""
+    def hold_hover(self, reason: str) -> None:
+        """VehicleBackend watchdog: zero velocity and yaw rate (``reason`` into the status)."""
         with self._lock:
             self._command = Command(t=self._command.t)
+            self._events.append((FlightEvent.HOLD, reason))
 
-    def land(self) -> None:
+    def land(self, reason: str) -> None:
         """VehicleBackend watchdog: land (refused harmlessly when not flying)."""
         with self._lock:
             self._command = Command(t=self._command.t)
-            self._events.append(FlightEvent.LAND)
+            self._events.append((FlightEvent.LAND, reason))
 
     def poll_telemetry(self) -> list[Message]:
         """VehicleBackend: small messages since the last call, oldest first."""
@@ -114,8 +116,8 @@ class SimBackend:
                 with self._lock:
                     events, self._events = self._events, []
                     command = self._command
-                for event in events:
-                    drone.request(event)
+                for event, reason in events:
+                    drone.request(event, reason)
                 drone.set_command(command)
                 drone.advance_to(drone.t + self.step_s, pending.append)
                 with self._lock:

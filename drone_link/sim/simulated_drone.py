@@ -181,9 +181,10 @@ class SimulatedDrone:
         """The operator's latest command (v*_des in H [m/s], yaw rate [rad/s])."""
         self.command = command
 
-    def request(self, event: FlightEvent) -> bool:
-        """A flight-mode request; False (with the reason in the status detail) when refused."""
-        return self.modes.handle(event)
+    def request(self, event: FlightEvent, reason: str | None = None) -> bool:
+        """A flight-mode request (autonomous with a ``reason``, see
+        :meth:`FlightModeMachine.handle`); False (with why in the status detail) when refused."""
+        return self.modes.handle(event, reason)
 
     def advance_to(self, t_end: float, sink: Sink) -> None:
         """Run every physics step up to simulated time ``t_end`` [s]."""

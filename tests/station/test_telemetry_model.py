@@ -168,3 +168,22 @@ def test_logged_mode_requests_are_reported_once_at_their_time() -> None:
     m.ingest(take_off, now_s=7.0)
     lines = [(e.t_s, e.text) for e in m.log if e.text.startswith("operator")]
     assert lines == [(6.0, "operator: arm requested"), (7.0, "operator: take off requested")]
+
+
+def test_each_autonomous_change_of_the_drone_is_logged_with_its_reason() -> None:
+    """Issue 15 §2: the drone landed mid-flight with no reason shown."""
+    model = TelemetryModel()
+    model.ingest(DroneStatus(t=1.0, mode=FlightMode.FLYING), now_s=10.0)
+    hold = "watchdog hold: no valid command for 0.20 s (hovers after 0.2 s)"
+    land = "link lost: no valid message from the station for 2.00 s (watchdog lands after 2 s)"
+    for t, mode, reason, count in [
+        (1.1, FlightMode.FLYING, hold, 1),
+        (1.2, FlightMode.FLYING, hold, 1),  # repeated in every status: logged once
+        (3.1, FlightMode.LANDING, land, 3),  # the status of change 2 was never seen
+        (3.2, FlightMode.LANDING, land, 3),
+    ]:
+        status = DroneStatus(t=t, mode=mode, reason=reason, autonomous_changes=count)
+        model.ingest(status, now_s=10.0 + t)
+    warnings = [(e.t_s, e.text) for e in model.log if e.level is Level.WARNING]
+    assert warnings == [(11.1, f"drone (flying): {hold}"), (13.1, f"drone (landing): {land}")]
+    assert model.status.reason == land

@@ -49,6 +49,7 @@ ALLOWED = {
     (M.FLYING, E.EMERGENCY_STOP): M.EMERGENCY,
     (M.LANDING, E.EMERGENCY_STOP): M.EMERGENCY,
     (M.EMERGENCY, E.RESET): M.LANDED,
+    (M.FLYING, E.HOLD): M.FLYING,
 }
 
 
@@ -56,12 +57,36 @@ ALLOWED = {
 @pytest.mark.parametrize("event", list(E))
 def test_transition_table(mode, event):
     fm = machine_in(mode)
+    detail = fm.detail
     accepted = fm.handle(event)
     expected = ALLOWED.get((mode, event))
     assert accepted == (expected is not None)
     assert fm.mode is (expected or mode)
-    if not accepted:
+    if not accepted and event is E.HOLD:
+        assert fm.detail == detail  # nothing to hold: not worth a detail
+    elif not accepted:
         assert "refused" in fm.detail
+
+
+def test_autonomous_events_latch_their_reason_in_the_status():
+    """Issue 15 §2: a watchdog hold or landing carries its reason to the station and log."""
+    fm = machine_in(M.FLYING)
+    assert (fm.status(0.0).reason, fm.status(0.0).autonomous_changes) == ("", 0)
+    assert fm.handle(E.HOLD, "watchdog hold: no valid command for 0.20 s")
+    assert fm.mode is M.FLYING
+    assert fm.handle(E.LAND, "link lost: no valid message from the station for 2.00 s")
+    status = fm.status(1.0)
+    assert status.mode is M.LANDING and status.autonomous_changes == 2
+    assert status.reason == "link lost: no valid message from the station for 2.00 s"
+    assert status.reason in status.detail
+    assert not fm.handle(E.LAND, "link lost again")  # refused: nothing changed, nothing latched
+    assert (fm.reason, fm.autonomous_changes) == (status.reason, 2)
+
+
+def test_operator_events_are_not_autonomous():
+    fm = machine_in(M.FLYING)
+    fm.handle(E.LAND)
+    assert (fm.reason, fm.autonomous_changes) == ("", 0)
 
 
 def test_each_mode_drives_the_motors_as_documented():
@@ -126,6 +151,7 @@ def test_collision_is_counted_once_and_stops_the_motors():
     status = fm.status(3.0, Health.DEGRADED)
     assert (status.mode, status.collisions, status.health) == (M.EMERGENCY, 1, Health.DEGRADED)
     assert "collision" in status.detail
+    assert status.autonomous_changes == 1 and status.reason.startswith("collision 1")
     assert not fm.handle(E.RESET)  # still 1 m up
     for _ in range(2000):
         fm.update(DT, 0.0, (0.0, 0.0, 0.0), 0.0)

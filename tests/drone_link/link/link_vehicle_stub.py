@@ -61,6 +61,8 @@ class StubVehicle:
         self.calls: list[str] = []
         self.call_t: list[float] = []
         """``clock`` time [s] of each entry of ``calls``: when the vehicle acted."""
+        self.reason = ""
+        self.autonomous_changes = 0
         self.commands: list[Command] = []
         self._mode_until = math.inf
         self._next_status = self._t
@@ -82,22 +84,34 @@ class StubVehicle:
         elif request is ModeRequestKind.TAKE_OFF and self.mode is FlightMode.ARMED:
             self.mode, self._mode_until = FlightMode.TAKING_OFF, self._t + TAKEOFF_S
         elif request is ModeRequestKind.LAND:
-            self.land()
+            self._start_landing()
         elif request is ModeRequestKind.EMERGENCY_STOP:
             self.mode = FlightMode.EMERGENCY
             self._stop_motion()
 
-    def hold_hover(self) -> None:
+    def hold_hover(self, reason: str) -> None:
         self._called("hold_hover")
+        if self.mode is FlightMode.FLYING:
+            self._autonomous(reason)
         self.v_cmd = np.zeros(3)
         self.yaw_rate_cmd = 0.0
 
-    def land(self) -> None:
+    def land(self, reason: str) -> None:
         self._called("land")
-        if self.mode in (FlightMode.FLYING, FlightMode.TAKING_OFF):
-            self.mode, self._mode_until = FlightMode.LANDING, self._t + LANDING_S
-            self.v_cmd = np.zeros(3)
-            self.yaw_rate_cmd = 0.0
+        if self._start_landing():
+            self._autonomous(reason)
+
+    def _start_landing(self) -> bool:
+        if self.mode not in (FlightMode.FLYING, FlightMode.TAKING_OFF):
+            return False
+        self.mode, self._mode_until = FlightMode.LANDING, self._t + LANDING_S
+        self.v_cmd = np.zeros(3)
+        self.yaw_rate_cmd = 0.0
+        return True
+
+    def _autonomous(self, reason: str) -> None:
+        self.reason = reason
+        self.autonomous_changes += 1
 
     def _called(self, name: str) -> None:
         self.calls.append(name)
@@ -132,7 +146,14 @@ class StubVehicle:
         out.append(GroundTruth(t=t, v=v, position=tuple(float(x) for x in self.p_W), yaw=self.yaw))
         if self._t >= self._next_status:
             self._next_status += 0.1
-            out.append(DroneStatus(t=t, mode=self.mode))
+            out.append(
+                DroneStatus(
+                    t=t,
+                    mode=self.mode,
+                    reason=self.reason,
+                    autonomous_changes=self.autonomous_changes,
+                )
+            )
         if self._frame_shape is not None and self._t >= self._next_frame:
             self._next_frame += self._frame_period
             depth = np.full(self._frame_shape, 1000 + int(t * 100) % 1000, dtype=np.uint16)

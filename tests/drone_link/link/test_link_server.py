@@ -16,8 +16,8 @@ from link_vehicle_stub import StubVehicle
 from drone_link.link.control import DroneHeartbeat, StationHeartbeat
 from drone_link.link.protocol import DRONE_TO_STATION, PROTOCOL_VERSION, decode
 from drone_link.link.server import LinkServer, ServerConfig
-from drone_link.link.watchdog import WatchdogAction
-from drone_link.messages import Command, FlightMode, ModeRequest
+from drone_link.link.watchdog import WatchdogAction, WatchdogConfig
+from drone_link.messages import Command, DroneStatus, FlightMode, ModeRequest
 
 pytestmark = pytest.mark.integration
 
@@ -141,6 +141,50 @@ def test_watchdog_holds_then_lands_and_mode_requests_pass(raw_sender_factory) ->
     assert vehicle.calls[2:] == ["hold_hover", "land"]
     assert t_hold - t_last_command >= 0.2 - 0.02  # never early (the 5 ms poll is the slack)
     assert t_land - t_last_message >= 2.0 - 0.02
+
+
+def test_a_stall_of_the_server_is_not_silence_of_the_station(raw_sender_factory) -> None:
+    """The server's clock jumps 2.5 s between two checks, as when its thread got no CPU
+    (issue 15 §2); the station commands throughout: no hold, no landing."""
+    stalled_s = [0.0]
+    vehicle = flying_vehicle()
+    with running_server(vehicle, clock=lambda: time.monotonic() + stalled_s[0]) as server:
+        tx = raw_sender_factory(server.endpoints)
+        for i in range(80):
+            if i == 30:
+                assert server.watchdog_action is WatchdogAction.FLY
+                stalled_s[0] = 2.5
+                time.sleep(0.03)  # the server checks (every 4 ms) before the next command
+            tx.message(Command(t=0.0, v_des=(0.4, 0.0, 0.0)))
+            time.sleep(0.01)
+        assert wait_until(lambda: server.counters.accepted == 80)
+        assert server.watchdog_action is WatchdogAction.FLY
+    assert vehicle.calls == []
+
+
+def test_watchdog_reasons_reach_the_vehicle_status(raw_sender_factory) -> None:
+    vehicle = flying_vehicle()
+    config = ServerConfig(watchdog=WatchdogConfig(command_timeout_s=0.1, link_timeout_s=0.3))
+    with running_server(vehicle, config) as server:
+        context = zmq.Context()
+        sub = context.socket(zmq.SUB)
+        sub.linger = 0
+        sub.setsockopt(zmq.SUBSCRIBE, DroneStatus.TOPIC.encode())
+        sub.connect(server.endpoints.telemetry_url)
+        tx = raw_sender_factory(server.endpoints)
+        try:
+            tx.message(Command(t=0.0, v_des=(0.4, 0.0, 0.0)))
+            assert wait_until(lambda: "land" in vehicle.calls)
+            status = None
+            deadline = time.monotonic() + 3.0
+            while time.monotonic() < deadline and (status is None or status.mode.value != "landed"):
+                if sub.poll(200):
+                    status = decode(sub.recv_multipart(), DRONE_TO_STATION).message
+        finally:
+            context.destroy(linger=0)
+    assert vehicle.calls == ["hold_hover", "land"]
+    assert status is not None and status.autonomous_changes == 2
+    assert status.reason.startswith("link lost: no valid message from the station for 0.3")
 
 
 def test_heartbeat_reports_counters_and_latency(raw_sender_factory) -> None:
