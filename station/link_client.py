@@ -70,12 +70,17 @@ class ClientConfig:
     """Subscription prefixes ("" = everything; loss counting needs everything)."""
     rcvhwm: int = 200
     """Receive high-water mark [messages] (bounds memory if the I/O thread is starved)."""
+    receive_budget_s: float = 0.002
+    """Most time [s] spent reading telemetry per wake-up of the I/O thread, so a backlog of
+    frames to decode never holds up the commands and heartbeats that are due."""
     max_message_bytes: int = 64 << 20
     """``ZMQ_MAXMSGSIZE`` of the telemetry socket (a larger message drops the connection)."""
 
     def __post_init__(self) -> None:
         if min(self.command_rate_hz, self.heartbeat_hz, self.lost_after_s) <= 0:
             raise LinkClientError("rates and lost_after_s must be positive")
+        if self.receive_budget_s <= 0:
+            raise LinkClientError("receive_budget_s must be positive")
         if self.history < 1 or self.frame_history < 0:
             raise LinkClientError("history must be at least 1 and frame_history at least 0")
 
@@ -348,7 +353,8 @@ class LinkClient:
             self._n["sent" if sent else "unsent"] += 1
 
     def _receive(self, sub: zmq.Socket) -> None:
-        for _ in range(1000):
+        deadline = self._clock() + self.config.receive_budget_s
+        while self._clock() < deadline:
             try:
                 frames = sub.recv_multipart(zmq.NOBLOCK)
             except zmq.Again:

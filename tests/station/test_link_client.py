@@ -34,6 +34,7 @@ from drone_link.messages import (
     Imu,
     ModeRequestKind,
 )
+from station import link_client
 from station.link_client import ClientConfig, LinkClient, LinkClientError
 
 pytestmark = pytest.mark.integration
@@ -262,3 +263,34 @@ def test_two_clients_fly_and_record_the_real_server_at_once() -> None:
     times = [r.message.t for r in recorded if r.topic == Estimate.TOPIC]
     assert times == sorted(times) and np.allclose(np.diff(times), 0.01)
     assert recorder.latest(DepthImage.TOPIC).message.depth_mm.shape == (48, 64)
+
+
+def test_a_telemetry_backlog_does_not_delay_the_command_stream(drone, monkeypatch) -> None:
+    """Decoding a backlog (here 5 ms per message, as LZ4 depth frames on a starved station)
+    must not hold up the commands and heartbeats: a station that stops sending for 200 ms
+    makes the drone hover, for 2 s land (issue 15 §2). Before: up to 1000 messages were
+    decoded per wake-up, ≥ 1 s without a command."""
+    real_decode = link_client.decode
+
+    def slow_decode(frames, table):
+        time.sleep(0.005)
+        return real_decode(frames, table)
+
+    with LinkClient(drone.endpoints) as client:
+        drone.until_connected(client)
+        client.set_command(Command(t=0.0))
+        assert drone.received(0.1)
+        monkeypatch.setattr(link_client, "decode", slow_decode)
+        for i in range(400):
+            drone.publish(Estimate(t=float(i)))
+        arrivals = [time.monotonic()]
+        deadline = arrivals[0] + 1.0
+        while time.monotonic() < deadline:
+            client.set_command(Command(t=0.0))
+            if drone.pull.poll(10):
+                drone.pull.recv_multipart()
+                arrivals.append(time.monotonic())
+        decoded = client.stats().received
+    gaps = np.diff([*arrivals, deadline])
+    assert decoded > 100  # the backlog was being decoded meanwhile
+    assert gaps.max() < 0.1, f"{gaps.max():.3f} s without a command"
