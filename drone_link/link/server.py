@@ -64,11 +64,13 @@ class VehicleBackend(Protocol):
     def request_mode(self, request: ModeRequestKind) -> None:
         """Operator mode request (arm, take off, land, emergency stop)."""
 
-    def hold_hover(self) -> None:
-        """Watchdog: commands are stale; hover in place (zero velocity)."""
+    def hold_hover(self, reason: str) -> None:
+        """Watchdog: commands are stale; hover in place (zero velocity). ``reason`` says so
+        in words; a vehicle reports it in its status (``DroneStatus.reason``) when it was
+        flying."""
 
-    def land(self) -> None:
-        """Watchdog: the station is silent; land."""
+    def land(self, reason: str) -> None:
+        """Watchdog: the station is silent; land. ``reason`` as for :meth:`hold_hover`."""
 
     def poll_telemetry(self) -> list[Message]:
         """Small messages produced since the last call, oldest first."""
@@ -93,8 +95,11 @@ class ServerConfig:
     telemetry_hwm: int = 100
     """Send high-water mark [messages] per subscriber of the telemetry socket (≈ 0.3 s of
     traffic); beyond it a slow subscriber loses messages, which bounds memory and latency."""
-    max_drain: int = 1000
-    """Most commands read per wake-up, so a flood cannot stall telemetry."""
+    max_drain: int = 100
+    """Most messages read per wake-up, so a flood cannot stall the watchdog or telemetry."""
+    drain_budget_s: float = 0.002
+    """Most time [s] spent reading messages per wake-up; the rest waits for the next one,
+    after the watchdog check and the telemetry of the tick that is due."""
     latency_window: int = 1000
     """Accepted commands over which the heartbeat's latency percentiles are computed."""
 
@@ -213,7 +218,7 @@ class LinkServer:
             if now < next_tick:
                 continue
             next_tick = max(next_tick + period, now)
-            self._apply_transition(self._watchdog.update(now))
+            self._update_watchdog()
             self._publish_telemetry()
             if now >= next_heartbeat:
                 next_heartbeat = max(next_heartbeat + 1.0 / self.config.heartbeat_hz, now)
@@ -240,7 +245,13 @@ class LinkServer:
         )
 
     def _drain_commands(self) -> None:
+        """Read what is queued, within ``max_drain`` messages and ``drain_budget_s``.
+
+        Each message is checked at once: a mode request (the emergency stop) acts as soon as
+        it is read, a command only updates the newest one, which is forwarded at the end.
+        """
         newest: Command | None = None
+        deadline = self._clock() + self.config.drain_budget_s
         for _ in range(self.config.max_drain):
             try:
                 frames = self._commands.recv_multipart(zmq.NOBLOCK)
@@ -251,13 +262,14 @@ class LinkServer:
                 envelope = decode(frames, STATION_TO_DRONE)
             except ProtocolError as exc:
                 self.counters.count_drop(exc.reason)
-                continue
-            verdict = self._guard.check(envelope, now)
-            self.counters.count_verdict(verdict)
-            if verdict is Verdict.ACCEPT:
-                newest = self._accept(envelope, now) or newest
-        now = self._clock()
-        self._apply_transition(self._watchdog.update(now))
+            else:
+                verdict = self._guard.check(envelope, now)
+                self.counters.count_verdict(verdict)
+                if verdict is Verdict.ACCEPT:
+                    newest = self._accept(envelope, now) or newest
+            if now >= deadline:
+                break
+        self._update_watchdog()
         if newest is not None and self._watchdog.action is WatchdogAction.FLY:
             self.backend.apply_command(newest)
 
@@ -272,11 +284,13 @@ class LinkServer:
             self.backend.request_mode(message.kind)
         return None
 
-    def _apply_transition(self, action: WatchdogAction | None) -> None:
+    def _update_watchdog(self) -> None:
+        now = self._clock()
+        action = self._watchdog.update(now)
         if action is WatchdogAction.HOLD:
-            self.backend.hold_hover()
+            self.backend.hold_hover(self._watchdog.reason(now))
         elif action is WatchdogAction.LAND:
-            self.backend.land()
+            self.backend.land(self._watchdog.reason(now))
 
     def _publish_telemetry(self) -> None:
         for message in self.backend.poll_telemetry():
