@@ -145,14 +145,22 @@ class MockDevice(HapticDevice):
         p, v, f_r, hand = self._p, self._v, self._f_render, self._hand
         k_h, b_h = (self._k_hand, self._b_hand) if hand is not None else (0.0, 0.0)
         target = hand if hand is not None else ZERO
-        for _ in range(n):
-            r = math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
+        px, py, pz = p
+        vx, vy, vz = v
+        fx, fy, fz = f_r
+        tx, ty, tz = target
+        b_total = b + b_h
+        for _ in range(n):  # unrolled over x, y, z: this runs every servo cycle
+            r = math.sqrt(px * px + py * py + pz * pz)
             wall = -k_w * (r - R) / r if r > R else 0.0
-            for i in range(3):
-                f = f_r[i] + k_h * (target[i] - p[i]) - (b + b_h) * v[i] + wall * p[i]
-                v[i] += h * f * inv_m
-            for i in range(3):
-                p[i] += h * v[i]
+            vx += h * (fx + k_h * (tx - px) - b_total * vx + wall * px) * inv_m
+            vy += h * (fy + k_h * (ty - py) - b_total * vy + wall * py) * inv_m
+            vz += h * (fz + k_h * (tz - pz) - b_total * vz + wall * pz) * inv_m
+            px += h * vx
+            py += h * vy
+            pz += h * vz
+        p[0], p[1], p[2] = px, py, pz
+        v[0], v[1], v[2] = vx, vy, vz
         if self._t is not None:
             self._t += dt
 

@@ -78,7 +78,9 @@ class ScriptedHand:
 
     def target(self, t: float) -> Vec3:
         """The hand's target [m, D] at time ``t`` [s]."""
-        i = self._segment(t)
+        return self._target(self._segment(t), t)
+
+    def _target(self, i: int, t: float) -> Vec3:
         a = self.waypoints[i]
         if t <= a.t or i + 1 == len(self.waypoints):
             return a.p_D
@@ -101,5 +103,7 @@ class ScriptedHand:
 
     def apply(self, device: MockDevice, t: float) -> None:
         """Set the mock's hand target (None when not gripping) and buttons for time ``t``."""
-        device.set_hand_target(self.target(t) if self.grip(t) else None)
-        device.set_buttons(self.buttons(t))
+        i = self._segment(t)
+        w = self.waypoints[i]
+        device.set_hand_target(self._target(i, t) if w.grip else None)
+        device.set_buttons(w.buttons)

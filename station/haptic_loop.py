@@ -3,7 +3,7 @@
 Each cycle (1 kHz by default), :meth:`HapticLoop.step` at time ``t`` [s]:
 
 1. reads the device (handle p, ṗ in D and the buttons);
-2. maps the handle to the command c of eq. 6–10 (:func:`station.mapping.command_from_device`),
+2. maps the handle to the command c of eq. 6–10 (:func:`station.mapping.command_of_handle`),
    zero while the dead-man button is released;
 3. every ``1/command_rate_hz`` (100 Hz) hands the command to ``send_command`` (the link);
 4. computes the force cue (:func:`station.force_cue.force_cue`), saturates it at the device's
@@ -31,7 +31,7 @@ from haptics.device import HapticDevice
 from haptics.force_shaping import saturate
 from station.errors import StationError
 from station.force_cue import ZERO, CueTerms, ForceCueParams, Vec3, force_cue
-from station.mapping import MappingParams, command_from_device
+from station.mapping import MappingParams, command_of_handle
 
 if TYPE_CHECKING:
     from station.settings import Settings
@@ -57,7 +57,8 @@ class HapticLoopConfig:
     command_rate_hz : rate of the commands handed to the link [Hz].
     alpha_rad       : camera heading α of eq. 9 [rad] (from the drone's extrinsics R_CQ).
     deadman_button  : bit of the device's button mask that is the dead-man switch.
-    spin_s          : the pacer busy-waits this last part of every period [s].
+    spin_s          : the pacer busy-waits this last part of every period [s] (50 µs: the
+        wake-up latency of a sleep here; each µs of it costs 0.1 % of a core at 1 kHz).
     """
 
     rate_hz: float = 1000.0
@@ -66,7 +67,7 @@ class HapticLoopConfig:
     mapping: MappingParams = field(default_factory=MappingParams)
     cue: ForceCueParams = field(default_factory=ForceCueParams)
     deadman_button: int = 0
-    spin_s: float = 2e-4
+    spin_s: float = 5e-5
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.rate_hz) and 10.0 <= self.rate_hz <= 10000.0):
@@ -123,7 +124,7 @@ class HapticLoop:
         send_command: Callable[[Command], None] | None = None,
     ) -> None:
         self.device = device
-        self.config = config
+        self.set_config(config)
         self._send = send_command
         self._max_force = device.capabilities.max_force_N
         self._estimate: Estimate | None = None
@@ -133,6 +134,7 @@ class HapticLoop:
     def set_config(self, config: HapticLoopConfig) -> None:
         """Use new gains, α or rates from the next cycle on."""
         self.config = config
+        self._cos_alpha, self._sin_alpha = math.cos(config.alpha_rad), math.sin(config.alpha_rad)
 
     def update_estimate(self, estimate: Estimate, t_arrival: float) -> None:
         """A new onboard estimate ĉ that arrived at ``t_arrival`` [s, loop clock]."""
@@ -148,12 +150,11 @@ class HapticLoop:
         cfg = self.config
         state = self.device.read(t)
         deadman = bool((state.buttons >> cfg.deadman_button) & 1)
+        v_cmd: Vec3
         if deadman:
-            v_H, yaw_rate = command_from_device(
-                np.asarray(state.position), cfg.alpha_rad, cfg.mapping
+            v_cmd, r_cmd = command_of_handle(
+                state.position, self._cos_alpha, self._sin_alpha, cfg.mapping
             )
-            v_cmd: Vec3 = (float(v_H[0]), float(v_H[1]), float(v_H[2]))
-            r_cmd = float(yaw_rate)
         else:
             v_cmd, r_cmd = ZERO, 0.0
         command = Command(t=t, v_des=v_cmd, yaw_rate=r_cmd)

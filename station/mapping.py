@@ -24,7 +24,9 @@ of the vertical speed and of the yaw rate. :func:`device_from_command` is the in
 M⁺ used by the force cue: the smallest handle deflection that yields a command (the part of
 a horizontal velocity across the heading α is dropped, i.e. least squares).
 
-All functions accept one position ``(3,)`` or a batch ``(N, 3)``.
+All functions accept one position ``(3,)`` or a batch ``(N, 3)``, except
+:func:`command_of_handle`, the servo loop's unchecked fast path for one position as Python
+floats (numpy on a 3-vector costs ≈ 40 µs a cycle here, docs/haptics.md).
 """
 
 from __future__ import annotations
@@ -104,6 +106,40 @@ def command_from_device(
     v_H[..., 2] = np.clip(-params.k_v * p[..., 2], -params.v_vertical_max, params.v_vertical_max)
     yaw_rate = np.clip(-params.k_psi * p[..., 1], -params.yaw_rate_max, params.yaw_rate_max)
     return v_H, (float(yaw_rate) if yaw_rate.ndim == 0 else yaw_rate)
+
+
+def _clamp(x: float, limit: float) -> float:
+    return -limit if x < -limit else (limit if x > limit else x)
+
+
+def _deadband_1(x: float, width: float) -> float:
+    if x > width:
+        return x - width
+    if x < -width:
+        return x + width
+    return 0.0
+
+
+def command_of_handle(
+    p_D: tuple[float, float, float], cos_alpha: float, sin_alpha: float, params: MappingParams
+) -> tuple[tuple[float, float, float], float]:
+    """:func:`command_from_device` for one position, in floats (the 1 kHz loop's path).
+
+    Parameters
+    ----------
+    p_D : handle position in D [m] (finite; not checked).
+    cos_alpha, sin_alpha : cos α and sin α of the camera heading of eq. 9.
+    params : gains and limits.
+
+    Returns
+    -------
+    v_H : commanded velocity in NED H [m/s]; yaw_rate [rad/s], positive clockwise from above.
+    """
+    d = params.deadband_m
+    forward = _clamp(params.k_v * _deadband_1(p_D[0], d), params.v_forward_max)
+    v_z = _clamp(-params.k_v * _deadband_1(p_D[2], d), params.v_vertical_max)
+    yaw_rate = _clamp(-params.k_psi * _deadband_1(p_D[1], d), params.yaw_rate_max)
+    return (forward * cos_alpha, forward * sin_alpha, v_z), yaw_rate
 
 
 def device_from_command(
