@@ -57,8 +57,8 @@ class HapticLoopConfig:
     command_rate_hz : rate of the commands handed to the link [Hz].
     alpha_rad       : camera heading α of eq. 9 [rad] (from the drone's extrinsics R_CQ).
     deadman_button  : bit of the device's button mask that is the dead-man switch.
-    spin_s          : the pacer busy-waits this last part of every period [s] (50 µs: the
-        wake-up latency of a sleep here; each µs of it costs 0.1 % of a core at 1 kHz).
+    spin_s          : the pacer busy-waits this last part of every period [s] (about a
+        sleep's wake-up latency; each µs of it costs up to 0.1 % of a core at 1 kHz).
     """
 
     rate_hz: float = 1000.0

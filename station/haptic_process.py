@@ -10,17 +10,22 @@ IPC (ZeroMQ, ``ipc://`` or loopback ``tcp://``; every payload one MessagePack ma
 ``"v"`` = :data:`IPC_VERSION`):
 
 * control, GUI → loop, PUSH → PULL at ``control_url``: ``[b"control", {kind, ...}]`` with
-  ``kind`` a :class:`ControlKind` — the trainee's hand target on the mock device (the mock's
-  dead-man bit is held while the hand holds the pad unless set explicitly), dead-man,
-  force enable, loop configuration (gains, α), mode requests, start of a scripted hand, stop;
+  ``kind`` a :class:`~station.haptic_control.ControlKind` — the trainee's hand target on the
+  mock device (the mock's dead-man bit is held while the hand holds the pad unless set
+  explicitly), dead-man, force enable, loop configuration (gains, α), mode requests, start of
+  a scripted hand, stop. Each is checked (:func:`~station.haptic_control.parse_control`)
+  before it acts; a rejected one is reported on ``error``, logged (at most once a second)
+  and counted in :attr:`LoopStatus.rejected`; at most :data:`CONTROL_PER_CHECK` are taken
+  per check (100 Hz) and larger than :data:`CONTROL_MAX_BYTES` are dropped by ZeroMQ, so a
+  flood cannot stall the loop;
 * state, loop → GUI and recorder, PUB at ``state_url``, at ``publish_hz`` (100 Hz):
   ``[b"batch", {states, commands, cue}]`` with every :class:`HapticState` of the period
-  (1 kHz), the commands sent to the link and the cue terms of the last cycle (with its
-  ``t``); at ``status_hz`` (10 Hz) ``[b"status", {LoopStatus fields, modes}]`` with the last
-  :data:`MODE_HISTORY` mode requests handed to the link (:class:`ModeRequest` fields and a
-  sequence number ``seq`` from 1), repeated so that a subscriber that joined late (the
-  recorder) still gets the first ones; ``[b"error", {text}]`` for rejected control
-  messages.
+  (1 kHz, :func:`state_to_dict`), the commands sent to the link and the cue terms of the
+  last cycle (with its ``t``); at ``status_hz`` (10 Hz) ``[b"status", {LoopStatus fields,
+  modes}]`` with the last :data:`MODE_HISTORY` mode requests handed to the link
+  (:class:`ModeRequest` fields and a sequence number ``seq`` from 1), repeated so that a
+  subscriber that joined late (the recorder) still gets the first ones; ``[b"error",
+  {text}]`` for rejected control messages.
 
 Times ``t`` of the messages are the station's wall clock [s, Unix], read as
 ``time.perf_counter`` plus an offset fixed at start (:class:`StationClock`), so pacing is
@@ -33,13 +38,14 @@ import collections
 import contextlib
 import dataclasses
 import gc
+import logging
 import math
 import os
+import sys
 import threading
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from enum import StrEnum
 from typing import Any
 
 import msgpack
@@ -62,33 +68,26 @@ from haptics.omega import OmegaConfig
 from haptics.scripted_hand import ScriptedHand
 from station.child_process import ChildProcess, ParentWatch, install_child_signals
 from station.errors import StationError
-from station.force_cue import CueTerms, ForceCueParams
+from station.force_cue import CueTerms
+from station.haptic_control import Control, ControlError, ControlKind, parse_control
 from station.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
-from station.mapping import MappingParams
 
 IPC_VERSION = 1
+"""Version of the control/state IPC layout (independent of the package version)."""
 LAST_CPU = -1
 """``HapticProcessConfig.loop_cpu``: the highest-numbered CPU allowed (no pinning on one)."""
 MODE_HISTORY = 64
 """Mode requests repeated in every status message (a flight has a handful)."""
-"""Version of the control/state IPC layout (independent of the package version)."""
 TOPIC_CONTROL, TOPIC_BATCH, TOPIC_STATUS, TOPIC_ERROR = b"control", b"batch", b"status", b"error"
+CONTROL_PER_CHECK = 50
+"""Control messages taken per check (every 10 cycles); the rest wait for the next check."""
+CONTROL_MAX_BYTES = 1 << 16
+"""Largest control message [bytes] (a loop configuration is ≈ 0.5 KB)."""
+_log = logging.getLogger(__name__)
 
 
 class HapticProcessError(StationError):
     """The haptic process could not start, or a control request is invalid."""
-
-
-class ControlKind(StrEnum):
-    """Control messages GUI → loop."""
-
-    HAND = "hand"
-    DEADMAN = "deadman"
-    FORCES = "forces"
-    CONFIG = "config"
-    MODE = "mode"
-    SCRIPT_START = "script_start"
-    STOP = "stop"
 
 
 @dataclass(frozen=True)
@@ -132,8 +131,8 @@ class HapticProcessConfig:
 class LoopStatus:
     """Health of the running loop (10 Hz): period statistics [s] over the last 10 s, gaps
     above 5 ms and overruns since start, dead-man / force / link state, estimate age [s],
-    whether the loop thread runs with real-time (SCHED_FIFO) priority, and the CPU it is
-    pinned to (None: not pinned)."""
+    whether the loop thread runs with real-time (SCHED_FIFO) priority, the CPU it is
+    pinned to (None: not pinned), and the control messages rejected since start."""
 
     t: float
     cycles: int
@@ -150,6 +149,7 @@ class LoopStatus:
     estimate_age_s: float
     realtime: bool
     cpu: int | None = None
+    rejected: int = 0
 
 
 class StationClock:
@@ -180,20 +180,27 @@ def unpack(frames: list[bytes]) -> tuple[bytes, dict[str, Any]]:
     return frames[0], body
 
 
+_CUE_FIELDS = tuple(f.name for f in dataclasses.fields(CueTerms))
+
+
 def cue_to_dict(cue: CueTerms) -> dict[str, Any]:
     """JSON/msgpack-ready :class:`CueTerms` (tuples as lists)."""
-    return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(cue).items()}
+    return {
+        k: list(v) if isinstance(v, tuple) else v
+        for k, v in ((k, getattr(cue, k)) for k in _CUE_FIELDS)
+    }
 
 
-def loop_config_from_dict(data: Mapping[str, Any]) -> HapticLoopConfig:
-    """Rebuild a :class:`HapticLoopConfig` from ``dataclasses.asdict`` (validated)."""
-    try:
-        rest = {k: v for k, v in data.items() if k not in ("mapping", "cue")}
-        return HapticLoopConfig(
-            mapping=MappingParams(**data["mapping"]), cue=ForceCueParams(**data["cue"]), **rest
-        )
-    except (KeyError, TypeError, ValueError) as exc:
-        raise HapticProcessError(f"bad loop configuration: {exc}") from exc
+def state_to_dict(s: HapticState) -> dict[str, Any]:
+    """``s.to_dict()`` as MessagePack encodes it (vectors as tuples), built without
+    ``dataclasses.fields`` for every state of the 1 kHz loop."""
+    return {
+        "t": s.t,
+        "position": s.position,
+        "velocity": s.velocity,
+        "force": s.force,
+        "buttons": s.buttons,
+    }
 
 
 def pin_to_cpu(cpu: int | None) -> int | None:
@@ -211,6 +218,16 @@ def pin_to_cpu(cpu: int | None) -> int | None:
     except (OSError, ValueError):
         return None
     return cpu
+
+
+def reduce_timer_slack() -> None:
+    """Let the calling thread's sleeps end within 1 µs of their deadline instead of Linux's
+    default 50 µs timer slack (SCHED_FIFO has none); nothing elsewhere."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(29, 1000, 0, 0, 0)  # PR_SET_TIMERSLACK, ns
 
 
 def try_realtime(priority: int | None) -> bool:
@@ -244,6 +261,7 @@ class _Child:
         self.context = zmq.Context()
         self.control = self.context.socket(zmq.PULL)
         self.control.linger = 0
+        self.control.maxmsgsize = CONTROL_MAX_BYTES
         self.control.bind(config.control_url)
         self.state = self.context.socket(zmq.PUB)
         self.state.linger = 0
@@ -261,6 +279,8 @@ class _Child:
             maxlen=MODE_HISTORY
         )
         self.hand_held = False
+        self.rejected = 0
+        self._next_reject_log = -math.inf
 
     def run(self, ready) -> None:
         from station.link_client import ClientConfig, LinkClient
@@ -305,6 +325,7 @@ class _Child:
         gc.disable()
 
         self.realtime = try_realtime(cfg.realtime_priority)  # this thread only, not the link's
+        reduce_timer_slack()
         self.cpu = pin_to_cpu(cfg.loop_cpu)
         cycle = 0
         while not self.stop.is_set():
@@ -323,7 +344,7 @@ class _Child:
                     last_estimate = got
                     loop.update_estimate(got.message, t)
             out = loop.step(t)
-            states.append(out.state.to_dict())
+            states.append(state_to_dict(out.state))
             if out.sent:
                 commands.append(out.command.to_dict())
             if t >= next_publish:
@@ -355,6 +376,7 @@ class _Child:
             estimate_age_s=self.loop.estimate_age(t),
             realtime=self.realtime,
             cpu=self.cpu,
+            rejected=self.rejected,
         )
         return {**dataclasses.asdict(status), "modes": list(self.mode_requests)}
 
@@ -363,46 +385,62 @@ class _Child:
             self.state.send_multipart(frames, zmq.NOBLOCK)
 
     def _handle_control(self, t: float) -> None:
-        while True:
-            try:
-                frames = self.control.recv_multipart(zmq.NOBLOCK)
-            except zmq.Again:
+        control = self.control
+        for _ in range(CONTROL_PER_CHECK):
+            if not control.getsockopt(zmq.EVENTS) & zmq.POLLIN:
                 return
+            frames = control.recv_multipart(zmq.NOBLOCK)
             try:
-                _, body = unpack(frames)
-                self._apply(ControlKind(body.get("kind")), body, t)
-            except (HapticProcessError, MessageError, ValueError, TypeError) as exc:
-                self._send(pack(TOPIC_ERROR, {"text": f"haptic loop: {exc}"}))
+                topic, body = unpack(frames)
+                if topic != TOPIC_CONTROL:
+                    raise ControlError(f"not a control message: topic {topic!r:.40}")
+                self._apply(parse_control(body), t)
+            except (ControlError, HapticProcessError) as exc:
+                self._reject(str(exc), t)
+
+    def _reject(self, reason: str, t: float) -> None:
+        """Count, report (``error``) and log (at most once a second) a rejected message."""
+        self.rejected += 1
+        self._send(pack(TOPIC_ERROR, {"text": f"control message rejected: {reason}"}))
+        if t >= self._next_reject_log:
+            self._next_reject_log = t + 1.0
+            _log.warning(
+                "haptic process: control message rejected (%d so far): %s", self.rejected, reason
+            )
 
     def _mock(self) -> MockDevice:
         if not isinstance(self.device, MockDevice):
             raise HapticProcessError("hand targets and the dead-man toggle are for the mock only")
         return self.device
 
-    def _apply(self, kind: ControlKind, body: dict[str, Any], t: float) -> None:
+    def _apply(self, control: Control, t: float) -> None:
         loop = self.loop
         assert loop is not None
+        kind = control.kind
         if kind is ControlKind.HAND:
-            p = body.get("p_D")
             mock = self._mock()
-            mock.set_hand_target(None if p is None else (float(p[0]), float(p[1]), float(p[2])))
-            self.hand_held = p is not None
+            mock.set_hand_target(control.p_D)
+            self.hand_held = control.p_D is not None
             self._update_mock_buttons(mock)
         elif kind is ControlKind.DEADMAN:
-            pressed = body.get("pressed")
-            self.deadman_override = None if pressed is None else bool(pressed)
-            self._update_mock_buttons(self._mock())
+            mock = self._mock()
+            self.deadman_override = control.pressed
+            self._update_mock_buttons(mock)
         elif kind is ControlKind.FORCES:
-            self.device.enable_force(bool(body.get("on")), t)
+            self.device.enable_force(control.on, t)
         elif kind is ControlKind.CONFIG:
-            loop.set_config(loop_config_from_dict(body["config"]))
+            assert control.config is not None
+            loop.set_config(control.config)
         elif kind is ControlKind.MODE:
             if self.link is None:
                 raise HapticProcessError("no drone link: mode requests cannot be sent")
-            request = ModeRequestKind(body.get("request"))
-            self.link.request_mode(request)
+            assert control.request is not None
+            self.link.request_mode(control.request)
             self.mode_seq += 1
-            entry = {"seq": self.mode_seq, **ModeRequest(t=t, request=request.value).to_dict()}
+            entry = {
+                "seq": self.mode_seq,
+                **ModeRequest(t=t, request=control.request.value).to_dict(),
+            }
             self.mode_requests.append(entry)
         elif kind is ControlKind.SCRIPT_START:
             self._mock()

@@ -26,7 +26,7 @@ a horizontal velocity across the heading α is dropped, i.e. least squares).
 
 All functions accept one position ``(3,)`` or a batch ``(N, 3)``, except
 :func:`command_of_handle`, the servo loop's unchecked fast path for one position as Python
-floats (numpy on a 3-vector costs ≈ 40 µs a cycle here, docs/haptics.md).
+floats (numpy calls on a 3-vector dominated the loop's CPU time: docs/haptics.md).
 """
 
 from __future__ import annotations
