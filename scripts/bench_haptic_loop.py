@@ -7,8 +7,8 @@ Phases, all in one run, each printing the loop period p50 / p99 / p99.9 / max [m
 number of gaps > 5 ms (target: p99.9 ≤ 1.5 ms, no gap > 5 ms at 1 kHz):
 
 1. baselines (``--baseline-seconds``): ``time.sleep(period)`` in a bare loop (the naive pacer),
-   and the deadline pacer (:class:`station.haptic_loop.Pacer`, perf_counter sleep + 0.2 ms
-   spin) with no work;
+   and the deadline pacer (:class:`station.haptic_loop.Pacer`, perf_counter sleep + the
+   loop's default ``spin_s``) with no work;
 2. the full loop (mock device, mapping, cue, saturation; no link) in this process alone;
 3. the same loop as a *thread* of a process whose other thread runs pure-Python work, as a GUI
    thread would: what sharing the GIL does (``--baseline-seconds``);
@@ -84,7 +84,7 @@ def _sleep_loop(seconds: float, period: float) -> np.ndarray:
 
 def _paced(seconds: float, period: float, work=None) -> np.ndarray:
     stats = PeriodStats(capacity=int(seconds / period) + 10)
-    pacer = Pacer(period, 2e-4)
+    pacer = Pacer(period, HapticLoopConfig().spin_s)
     end = time.perf_counter() + seconds
     while (t := pacer.wait()) < end:
         stats.tick(t)

@@ -11,8 +11,9 @@ Each cycle (1 kHz by default), :meth:`HapticLoop.step` at time ``t`` [s]:
 
 The estimate ĉ reaches the loop through :meth:`HapticLoop.update_estimate` with its arrival time
 on the loop's clock, so its age is judged on one clock. Pacing (:class:`Pacer`) sleeps to the
-next deadline of ``time.perf_counter`` and spins the last ``spin_s``; :class:`PeriodStats`
-keeps the measured periods for p50/p99/p99.9/max and counts gaps above 5 ms.
+next deadline of ``time.perf_counter`` (spinning the last ``spin_s``, if any);
+:class:`PeriodStats` keeps the measured periods for p50/p99/p99.9/max and counts gaps above
+5 ms.
 """
 
 from __future__ import annotations
@@ -57,8 +58,9 @@ class HapticLoopConfig:
     command_rate_hz : rate of the commands handed to the link [Hz].
     alpha_rad       : camera heading α of eq. 9 [rad] (from the drone's extrinsics R_CQ).
     deadman_button  : bit of the device's button mask that is the dead-man switch.
-    spin_s          : the pacer busy-waits this last part of every period [s] (about a
-        sleep's wake-up latency; each µs of it costs up to 0.1 % of a core at 1 kHz).
+    spin_s          : the pacer busy-waits this last part of every period [s]; each µs of
+        it costs up to 0.1 % of a core at 1 kHz, and it does not shorten the period's tail
+        (docs/haptics.md), so none by default.
     """
 
     rate_hz: float = 1000.0
@@ -67,7 +69,7 @@ class HapticLoopConfig:
     mapping: MappingParams = field(default_factory=MappingParams)
     cue: ForceCueParams = field(default_factory=ForceCueParams)
     deadman_button: int = 0
-    spin_s: float = 5e-5
+    spin_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.rate_hz) and 10.0 <= self.rate_hz <= 10000.0):
