@@ -41,7 +41,7 @@ def test_the_pacer_sleeps_most_of_each_period() -> None:
     for _ in range(1000):
         pacer.wait()
     cpu_fraction = (time.thread_time() - c0) / (time.perf_counter() - w0)
-    assert cpu_fraction < 0.05  # the 0.2 ms spin of before cost > 0.2 of a core
+    assert cpu_fraction < 0.05  # with the 0.2 ms spin of before: 0.08–0.12 here, loaded
 
 
 def test_a_loop_cycle_costs_less_than_a_thousand_python_additions() -> None:
