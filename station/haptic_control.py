@@ -12,7 +12,8 @@ the kind's fields:
 =============== ============================================================================
 kind            fields
 =============== ============================================================================
-``hand``        ``p_D``: None (the hand lets go) or 3 finite numbers [m, D]
+``hand``        ``p_D``: None (the hand lets go) or 3 numbers [m, D] within
+                :data:`HAND_TARGET_LIMIT_M` of the rest position
 ``deadman``     ``pressed``: true, false, or None (held while the hand holds the pad)
 ``forces``      ``on``: true or false
 ``config``      ``config``: ``dataclasses.asdict`` of a :class:`HapticLoopConfig`, every
@@ -37,6 +38,10 @@ from station.errors import StationError
 from station.force_cue import ForceCueParams, Vec3
 from station.haptic_loop import HapticLoopConfig
 from station.mapping import MappingParams
+
+HAND_TARGET_LIMIT_M = 1.0
+"""Largest hand target coordinate [m] (the workspace radius is 0.075 m; a target of 1e308
+would overflow the mock's hand spring into NaN states and commands)."""
 
 
 class ControlError(StationError, ValueError):
@@ -93,7 +98,7 @@ def _bool(value: Any, what: str) -> bool:
 
 
 def check_target(value: Any) -> Vec3 | None:
-    """A hand target: None, or 3 finite numbers [m, D]."""
+    """A hand target: None, or 3 finite numbers [m, D] within :data:`HAND_TARGET_LIMIT_M`."""
     if value is None:
         return None
     if not isinstance(value, list | tuple) or len(value) != 3:
@@ -101,6 +106,11 @@ def check_target(value: Any) -> Vec3 | None:
     x, y, z = (_number(c, "hand: p_D") for c in value)
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         raise ControlError(f"hand: p_D must be finite, got {value!r:.60}")
+    if max(abs(x), abs(y), abs(z)) > HAND_TARGET_LIMIT_M:
+        raise ControlError(
+            f"hand: p_D must be within {HAND_TARGET_LIMIT_M} m of the rest position, "
+            f"got {value!r:.60}"
+        )
     return (x, y, z)
 
 

@@ -20,8 +20,8 @@ CONFIG = HapticLoopConfig(cue=ForceCueParams(k_p_N_per_m=-40.0), deadman_button=
 
 
 def test_the_messages_the_client_sends_parse_to_what_it_meant() -> None:
-    assert parse_control({"kind": "hand", "p_D": [0.01, -0.02, 3]}) == Control(
-        ControlKind.HAND, p_D=(0.01, -0.02, 3.0)
+    assert parse_control({"kind": "hand", "p_D": [0.01, -0.02, 1]}) == Control(
+        ControlKind.HAND, p_D=(0.01, -0.02, 1.0)
     )
     assert parse_control({"kind": "hand", "p_D": None}) == Control(ControlKind.HAND)
     assert parse_control({"kind": "deadman", "pressed": False}).pressed is False
@@ -40,6 +40,7 @@ def test_the_messages_the_client_sends_parse_to_what_it_meant() -> None:
         ({"kind": "hand", "p_D": {}}, "p_D must be 3 numbers"),
         ({"kind": "hand", "p_D": [math.nan, 0.0, 0.0]}, "p_D must be finite"),
         ({"kind": "hand", "p_D": [0.0, 0.0, -math.inf]}, "p_D must be finite"),
+        ({"kind": "hand", "p_D": [1e308, 1e308, 0.0]}, "within 1.0 m"),
         ({"kind": "hand", "p_D": ["0.5", 0, 0]}, "must be a number"),
         ({"kind": "hand", "p_D": [True, False, False]}, "must be a number"),
         ({"kind": "hand"}, "missing 'p_D'"),
@@ -107,7 +108,7 @@ def test_any_decoded_message_is_either_a_checked_control_or_rejected(kind, body)
         return
     assert control.kind.value == kind
     if control.p_D is not None:
-        assert all(math.isfinite(c) for c in control.p_D)
+        assert all(math.isfinite(c) and abs(c) <= 1.0 for c in control.p_D)
 
 
 @settings(max_examples=150, deadline=None)

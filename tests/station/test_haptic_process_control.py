@@ -34,6 +34,7 @@ BAD_BODIES = [
     {"kind": "hand", "p_D": {}},
     {"kind": "hand", "p_D": [math.nan, 0.0, 0.0]},
     {"kind": "hand", "p_D": [0.0, math.inf, 0.0]},
+    {"kind": "hand", "p_D": [1e308, 1e308, 0.0]},
     {"kind": "hand", "p_D": ["0.02", 0.0, 0.0]},
     {"kind": "hand", "p_D": [True, False, False]},
     {"kind": "hand"},
