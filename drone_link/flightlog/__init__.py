@@ -3,7 +3,13 @@
 Layout, topics, sizes and recovery are documented in docs/recording.md.
 """
 
-from drone_link.flightlog.errors import NotAFlightLogError, RecordingError, TruncatedLogError
+from drone_link.flightlog.errors import (
+    DamagedChunk,
+    DamagedChunkError,
+    NotAFlightLogError,
+    RecordingError,
+    TruncatedLogError,
+)
 from drone_link.flightlog.images import ColorFormat
 from drone_link.flightlog.info import LogInfo, TopicInfo, log_info
 from drone_link.flightlog.reader import FlightLogReader, LogEntry, stream_messages
@@ -13,6 +19,8 @@ from drone_link.flightlog.writer import Compression, FlightLogWriter, ImagePolic
 __all__ = [
     "ColorFormat",
     "Compression",
+    "DamagedChunk",
+    "DamagedChunkError",
     "FlightLogReader",
     "FlightLogWriter",
     "ImagePolicy",

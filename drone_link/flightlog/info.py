@@ -1,12 +1,14 @@
 """What a flight log holds (``hapteleop log-info``): topics, counts, rates, time span, metadata.
 
-Complete logs are summarised from their MCAP summary section without reading the data;
-truncated ones by a linear scan of their complete chunks.
+Complete logs are summarised from their MCAP summary section, and every chunk is read and
+checked against its CRC; truncated ones by a linear scan of their complete chunks. Damaged
+chunks are listed (which chunk, which time range, how many messages).
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
@@ -14,8 +16,9 @@ from typing import IO
 from mcap.reader import make_reader
 from mcap.records import Channel, Header, Message, Metadata, Schema
 
+from drone_link.flightlog.errors import DamagedChunk
 from drone_link.flightlog.recover import has_index
-from drone_link.flightlog.scan import RecordScanner
+from drone_link.flightlog.scan import RecordScanner, check_chunks
 
 
 @dataclass(frozen=True)
@@ -31,7 +34,9 @@ class TopicInfo:
 @dataclass(frozen=True)
 class LogInfo:
     """Summary of one log. Times are MCAP log times [ns] (= source ``t``·10⁹); ``indexed`` is
-    False for a truncated file (``hapteleop recover`` rebuilds it)."""
+    False for a truncated file; ``damaged`` lists the chunks that fail their CRC (``hapteleop
+    recover`` rebuilds the file without them). Counts include the messages of damaged chunks
+    in an indexed file (its summary counted them), not in a truncated one."""
 
     path: str
     size_bytes: int
@@ -43,6 +48,7 @@ class LogInfo:
     end_ns: int
     topics: tuple[TopicInfo, ...]
     metadata: dict[str, dict[str, str]]
+    damaged: tuple[DamagedChunk, ...]
 
     @property
     def message_count(self) -> int:
@@ -66,8 +72,11 @@ def _topics(
     return tuple(sorted(out, key=lambda t: t.topic))
 
 
-def log_info(path: str | os.PathLike[str]) -> LogInfo:
-    """Summarise the flight log at ``path`` (complete or truncated)."""
+def log_info(
+    path: str | os.PathLike[str], progress: Callable[[int, int], None] | None = None
+) -> LogInfo:
+    """Summarise the flight log at ``path`` (complete or truncated); ``progress(done, total)``
+    follows the check of a complete file's chunks."""
     p = Path(path)
     size = p.stat().st_size
     with open(p, "rb") as f:
@@ -91,6 +100,7 @@ def log_info(path: str | os.PathLike[str]) -> LogInfo:
                     dict(stats.channel_message_counts) if stats else {},
                 ),
                 metadata={m.name: dict(m.metadata) for m in reader.iter_metadata()},
+                damaged=check_chunks(f, summary, progress),
             )
         return _scan_info(p, f, size)
 
@@ -127,4 +137,5 @@ def _scan_info(p: Path, f: IO[bytes], size: int) -> LogInfo:
         end_ns=end,
         topics=_topics(channels, schemas, counts),
         metadata=metadata,
+        damaged=tuple(scanner.damaged),
     )

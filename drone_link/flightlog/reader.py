@@ -1,31 +1,37 @@
 """Flight-log reader: typed messages and raw dicts back out of a log written by the writer.
 
 :class:`FlightLogReader` opens an indexed (complete or recovered) log and seeks through the
-MCAP chunk index for topic and time-range queries, yielding in log-time order.
+MCAP chunk index for topic and time-range queries, yielding in log-time order even where
+chunks overlap in log time; every chunk read is CRC-checked.
 :func:`stream_messages` reads a crash-truncated log in file order and returns every message
 of every complete chunk. Times in the API are seconds; MCAP ``log_time`` is ``t`` in ns.
 """
 
 from __future__ import annotations
 
+import heapq
 import io
 import json
 import os
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import IO, Any
 
-from mcap.exceptions import McapError
 from mcap.reader import SeekingReader, make_reader
-from mcap.records import Channel, Message, Schema
+from mcap.records import Channel, ChunkIndex, Message, Schema
 from mcap.summary import Summary
 
 from drone_link.flightlog import images, schemas
-from drone_link.flightlog.errors import RecordingError, TruncatedLogError
+from drone_link.flightlog.errors import (
+    DamagedChunk,
+    DamagedChunkError,
+    RecordingError,
+    TruncatedLogError,
+)
 from drone_link.flightlog.recover import has_index
-from drone_link.flightlog.scan import RecordScanner
+from drone_link.flightlog.scan import RecordScanner, check_chunks, read_chunk_records
 from drone_link.messages import ColorImage, DepthImage
 from drone_link.messages import Message as SmallMessage
 
@@ -67,6 +73,20 @@ def _ns(t: float | None) -> int | None:
     return None if t is None else max(0, round(t * 1e9))
 
 
+def _may_match(
+    summary: Summary, index: ChunkIndex, wanted: list[str] | None, lo: int | None, hi: int | None
+) -> bool:
+    """Whether the chunk ``index`` can hold a message of ``wanted`` with ``lo ≤ t < hi`` [ns]
+    (from its time span and message indexes)."""
+    if (lo is not None and index.message_end_time < lo) or (
+        hi is not None and index.message_start_time >= hi
+    ):
+        return False
+    if wanted is None or not index.message_index_offsets:
+        return True
+    return any(summary.channels[c].topic in wanted for c in index.message_index_offsets)
+
+
 def _topic_list(topics: str | Iterable[str] | None) -> list[str] | None:
     if topics is None:
         return None
@@ -96,9 +116,12 @@ class FlightLogReader:
                     f"{self.name} has no index (the recording was cut short); "
                     f"run `hapteleop recover {self.name}`"
                 )
-            self._reader = make_reader(self._file)
+            self._reader = make_reader(self._file, validate_crcs=True)
             if not isinstance(self._reader, SeekingReader):
                 raise RecordingError(f"{self.name}: the stream is not seekable")
+            summary = self._reader.get_summary()
+            assert summary is not None  # has_index read it
+            self._summary = summary
         except BaseException:
             self.close()
             raise
@@ -110,25 +133,73 @@ class FlightLogReader:
         end_time: float | None = None,
     ) -> Iterator[LogEntry]:
         """Messages of ``topics`` (all if None) with ``start_time ≤ t < end_time`` [s], in
-        log-time order (ties in file order); only the chunks that can match are read."""
-        records = self._reader.iter_messages(
-            topics=_topic_list(topics),
-            starting_at=_ns(start_time),
-            ending_before=_ns(end_time),
+        log-time order (ties in file order), each once; only the chunks that can match are
+        read, each CRC-checked.
+
+        Chunks may overlap in log time and hold their messages in any order (a recorder
+        starved of CPU wrote such logs): a chunk is read once the merge reaches its start
+        time, and its messages wait in a heap until no unread chunk can hold an earlier one.
+        Raises :class:`DamagedChunkError` at a damaged chunk (``hapteleop recover`` rebuilds the
+        log without it).
+        """
+        summary = self._summary
+        wanted = _topic_list(topics)
+        lo, hi = _ns(start_time), _ns(end_time)
+        chunks = sorted(
+            (c for c in summary.chunk_indexes if _may_match(summary, c, wanted, lo, hi)),
+            key=lambda c: (c.message_start_time, c.chunk_start_offset),
         )
+        pending: list[tuple[int, int, int, Message]] = []
+        k = 0
+        while k < len(chunks) or pending:
+            if k < len(chunks) and (not pending or chunks[k].message_start_time <= pending[0][0]):
+                self._push(chunks[k], wanted, lo, hi, pending)
+                k += 1
+                continue
+            *_, record = heapq.heappop(pending)
+            channel = summary.channels[record.channel_id]
+            yield decode_entry(summary.schemas.get(channel.schema_id), channel, record)
+
+    def _push(
+        self,
+        index: ChunkIndex,
+        wanted: list[str] | None,
+        lo: int | None,
+        hi: int | None,
+        pending: list[tuple[int, int, int, Message]],
+    ) -> None:
+        """Put the matching messages of one chunk on the heap, keyed (log time, file order)."""
+        channels = self._summary.channels
         try:
-            for schema, channel, record in records:
-                yield decode_entry(schema, channel, record)
-        except McapError as exc:
-            raise RecordingError(f"{self.name}: {exc}") from exc
+            records = read_chunk_records(self._file, self._summary, index)
+        except DamagedChunkError as exc:
+            raise DamagedChunkError(
+                f"{self.name}: {exc}; `hapteleop recover {self.name}` rebuilds the log without it",
+                exc.damage,
+            ) from exc
+        for n, record in enumerate(records):
+            if not isinstance(record, Message):
+                continue
+            t = record.log_time
+            if (lo is not None and t < lo) or (hi is not None and t >= hi):
+                continue
+            if wanted is None or channels[record.channel_id].topic in wanted:
+                heapq.heappush(pending, (t, index.chunk_start_offset, n, record))
+
+    def damaged_chunks(
+        self, progress: Callable[[int, int], None] | None = None
+    ) -> tuple[DamagedChunk, ...]:
+        """Every chunk that fails its CRC or cannot be read, in file order (reads them all;
+        ``progress(chunks_done, chunks_total)`` after each)."""
+        return check_chunks(self._file, self._summary, progress)
 
     def metadata(self) -> dict[str, dict[str, str]]:
         """Every metadata record by name (a later record of the same name wins)."""
         return {m.name: dict(m.metadata) for m in self._reader.iter_metadata()}
 
-    def summary(self) -> Summary | None:
+    def summary(self) -> Summary:
         """The MCAP summary (statistics, channels, schemas, chunk indexes)."""
-        return self._reader.get_summary()
+        return self._summary
 
     def close(self) -> None:
         """Close the file if this reader opened it."""

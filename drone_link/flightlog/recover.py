@@ -2,9 +2,11 @@
 
 A recorder that dies leaves a file without its summary: ``mcap``'s seeking reader cannot open
 it. :func:`recover` scans it (:class:`~drone_link.flightlog.scan.RecordScanner`), keeps every
-schema, channel, metadata record, attachment and every message of every complete chunk, in
-file order, and writes them to a new, fully indexed MCAP file with the same header and chunk
-compression. The source file is never modified.
+schema, channel, metadata record, attachment and every message of every complete, intact
+chunk, in file order, and writes them to a new, fully indexed MCAP file with the same header
+and chunk compression. Chunks that fail their CRC are left out (and reported); the schemas and
+channels of a complete file's summary are copied first, so that losing the chunk where a
+channel first appeared loses no later message. The source file is never modified.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from mcap.stream_reader import MAGIC_SIZE
 from mcap.writer import MCAP0_MAGIC, CompressionType
 from mcap.writer import Writer as McapWriter
 
-from drone_link.flightlog.errors import RecordingError
+from drone_link.flightlog.errors import DamagedChunk, RecordingError
 from drone_link.flightlog.scan import RecordScanner
 
 _COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}
@@ -58,7 +60,9 @@ def has_index(file: IO[bytes]) -> bool:
 class RecoveryReport:
     """What :func:`recover` kept: ``messages`` per ``topics``, metadata records and
     attachments, the bytes of the source that were whole (``good_bytes`` of ``source_bytes``),
-    ``was_complete`` (the source already had its footer) and why the scan stopped."""
+    ``was_complete`` (the source already had its footer) and why the scan stopped; what it left
+    out: the ``damaged`` chunks and ``orphaned_messages``, messages on a channel whose
+    definition was in a damaged chunk of a truncated file."""
 
     source_bytes: int
     good_bytes: int
@@ -68,6 +72,8 @@ class RecoveryReport:
     attachments: int
     was_complete: bool
     stop_reason: str
+    damaged: tuple[DamagedChunk, ...]
+    orphaned_messages: int
 
 
 class _Copier:
@@ -82,6 +88,7 @@ class _Copier:
         self.topics: dict[str, int] = {}
         self.metadata_records = 0
         self.attachments = 0
+        self.orphaned_messages = 0
 
     def copy(self, record: McapRecord) -> None:
         """Copy one record: schemas and channels once, metadata, attachments, messages."""
@@ -89,7 +96,8 @@ class _Copier:
         if isinstance(record, Message):
             new_id = self.channel_ids.get(record.channel_id)
             if new_id is None:
-                raise RecordingError(f"message on unknown channel {record.channel_id}")
+                self.orphaned_messages += 1
+                return
             w.add_message(
                 new_id, record.log_time, record.data, record.publish_time, record.sequence
             )
@@ -136,12 +144,15 @@ def recover(
         raise RecordingError("the recovered file must not replace the damaged one")
     total = src.stat().st_size
     with open(src, "rb") as f_in:
+        summary = make_reader(f_in).get_summary() if has_index(f_in) else None
+        f_in.seek(0)
+        known = [] if summary is None else [*summary.schemas.values(), *summary.channels.values()]
         scanner = RecordScanner(f_in)
         records = scanner.records()
         header = next(records)
         with open(dst, "wb" if overwrite else "xb") as f_out:
             try:
-                copier = _copy_all(scanner, records, header, f_out, total, progress)
+                copier = _copy_all(scanner, records, header, known, f_out, total, progress)
             except BaseException:
                 f_out.close()
                 dst.unlink()
@@ -157,6 +168,8 @@ def recover(
         attachments=copier.attachments,
         was_complete=scanner.complete,
         stop_reason=scanner.stop_reason,
+        damaged=tuple(scanner.damaged),
+        orphaned_messages=copier.orphaned_messages,
     )
 
 
@@ -164,14 +177,16 @@ def _copy_all(
     scanner: RecordScanner,
     records: Iterator[McapRecord],
     header: Header,
+    known: list[Schema | Channel],
     out: IO[bytes],
     total: int,
     progress: Callable[[int, int], None] | None,
 ) -> _Copier:
     """Copy every record after the header; the writer starts at the first chunked record so
-    that it takes the source's chunk compression."""
+    that it takes the source's chunk compression, and copies the ``known`` schemas and
+    channels (a complete source's summary) first."""
     copier: _Copier | None = None
-    held: list[McapRecord] = []
+    held: list[McapRecord] = [*known]
     for record in records:
         if progress is not None:
             progress(scanner.position, total)

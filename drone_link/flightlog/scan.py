@@ -1,27 +1,115 @@
-"""Record-by-record scan of an MCAP file that survives a crash-truncated or damaged tail.
+"""Record-by-record scan of an MCAP file that survives a crash-truncated or damaged tail, and
+the CRC check of the chunks of an indexed one.
 
 The ``mcap`` package's :class:`~mcap.stream_reader.StreamReader` (which its
 ``NonSeekingReader`` wraps) reads records in file order; here it reads through a stream whose
-short reads count as end of file, chunks are checked against their CRC, and the scan stops
-cleanly at the first incomplete or damaged record. Every record before it, including every
-message of every complete chunk, is yielded.
+short reads count as end of file, and every chunk is checked against its CRC. A chunk record
+that is whole but whose content is damaged (CRC mismatch, codec or parse error) is skipped and
+noted (:class:`~drone_link.flightlog.errors.DamagedChunk`); the scan stops cleanly at the first
+incomplete or unparsable record. Every record before it, including every message of every good
+chunk, is yielded.
 """
 
 from __future__ import annotations
 
+import io
 import struct
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from dataclasses import replace
 from typing import IO
 
 import zstandard
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
-from mcap.records import Chunk, Footer, Header, McapRecord
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.records import Chunk, ChunkIndex, Footer, Header, McapRecord, MessageIndex
+from mcap.stream_reader import (
+    CRCValidationError,
+    StreamReader,
+    breakup_chunk,
+    get_chunk_data_stream,
+)
+from mcap.summary import Summary
 
-from drone_link.flightlog.errors import NotAFlightLogError
+from drone_link.flightlog.errors import DamagedChunk, DamagedChunkError, NotAFlightLogError
 
-_DAMAGE = (McapError, ValueError, struct.error, RuntimeError, zstandard.ZstdError)
+_DAMAGE = (McapError, ValueError, struct.error, RuntimeError, EOFError, zstandard.ZstdError)
 """What a cut or corrupt record raises inside ``mcap`` (EndOfFile, CRC, codec, UTF-8 errors)."""
+
+
+def _reason(exc: BaseException) -> str:
+    if isinstance(exc, CRCValidationError):
+        return "CRC mismatch"
+    return f"{type(exc).__name__}: {exc}".rstrip(": ")
+
+
+def _indexed_messages(file: IO[bytes], index: ChunkIndex) -> int:
+    """Messages of one chunk, counted from its message index records (0 for unreadable ones)."""
+    count = 0
+    for offset in index.message_index_offsets.values():
+        try:
+            file.seek(offset + 1 + 8, io.SEEK_SET)  # opcode + record length
+            count += len(MessageIndex.read(ReadDataStream(file)).records)
+        except _DAMAGE:
+            continue
+    return count
+
+
+def _read_chunk(file: IO[bytes], index: ChunkIndex) -> Chunk:
+    file.seek(index.chunk_start_offset + 1 + 8, io.SEEK_SET)  # opcode + record length
+    return Chunk.read(ReadDataStream(file))
+
+
+def _damage(
+    file: IO[bytes], summary: Summary, index: ChunkIndex, exc: BaseException
+) -> DamagedChunk:
+    offsets = sorted(c.chunk_start_offset for c in summary.chunk_indexes)
+    return DamagedChunk(
+        number=offsets.index(index.chunk_start_offset) + 1,
+        offset_bytes=index.chunk_start_offset,
+        start_ns=index.message_start_time,
+        end_ns=index.message_end_time,
+        messages=_indexed_messages(file, index),
+        reason=_reason(exc),
+    )
+
+
+def read_chunk_records(file: IO[bytes], summary: Summary, index: ChunkIndex) -> list[McapRecord]:
+    """The records of the chunk ``index`` of an indexed log, CRC-checked.
+
+    Raises :class:`DamagedChunkError` (its ``damage`` says which chunk, which time range, how
+    many messages) when the chunk cannot be read whole and intact.
+    """
+    try:
+        return breakup_chunk(_read_chunk(file, index), validate_crc=True)
+    except _DAMAGE as exc:
+        damage = _damage(file, summary, index, exc)
+        raise DamagedChunkError(f"damaged {damage.describe()}", damage) from exc
+
+
+def check_chunks(
+    file: IO[bytes],
+    summary: Summary,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[DamagedChunk, ...]:
+    """Every damaged chunk of an indexed log, in file order.
+
+    Reads every chunk: decompresses it and compares its CRC (chunks written without one are
+    parsed instead). ``progress(chunks_done, chunks_total)`` is called after each chunk.
+    """
+    damaged = []
+    indexes = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+    for n, index in enumerate(indexes, 1):
+        try:
+            chunk = _read_chunk(file, index)
+            if chunk.uncompressed_crc:
+                get_chunk_data_stream(chunk, validate_crc=True)
+            else:
+                breakup_chunk(chunk)
+        except _DAMAGE as exc:
+            damaged.append(_damage(file, summary, index, exc))
+        if progress is not None:
+            progress(n, len(indexes))
+    return tuple(damaged)
 
 
 class _WholeReads:
@@ -47,8 +135,8 @@ class RecordScanner:
 
     After iterating :meth:`records`: ``complete`` is True when the footer was reached,
     ``good_bytes`` is the end offset of the last whole record, ``stop_reason`` says why the
-    scan ended early (empty when complete), ``chunks`` counts the whole chunks and
-    ``compression`` is the first chunk's codec.
+    scan ended early (empty when complete), ``chunks`` counts the good chunks, ``damaged``
+    lists the skipped ones and ``compression`` is the first chunk's codec.
     """
 
     def __init__(self, file: IO[bytes]) -> None:
@@ -59,6 +147,7 @@ class RecordScanner:
         self.stop_reason = ""
         self.compression = ""
         self.chunks = 0
+        self.damaged: list[DamagedChunk] = []
 
     @property
     def position(self) -> int:
@@ -66,12 +155,14 @@ class RecordScanner:
         return self._stream.position
 
     def records(self) -> Iterator[McapRecord]:
-        """Every whole record in file order, chunks broken up into their records.
+        """Every whole record in file order, good chunks broken up into their records
+        (damaged ones are left out and noted in ``damaged``).
 
         Raises :class:`NotAFlightLogError` when the stream does not start with the MCAP magic
         and a header record.
         """
-        reader = StreamReader(self._stream, emit_chunks=True, validate_crcs=True)
+        # chunks are CRC-checked one by one; the data-section CRC would fail for any of them
+        reader = StreamReader(self._stream, emit_chunks=True, validate_crcs=False)
         it = reader.records
         try:
             first = next(it)
@@ -83,25 +174,44 @@ class RecordScanner:
             raise NotAFlightLogError(f"{self.name}: not an MCAP file (no header record)")
         self.good_bytes = self._stream.position
         yield first
+        after_damage = False  # the message indexes of a damaged chunk follow it
         while True:
+            start = self.good_bytes
             try:
                 record = next(it)
-                parts = (
-                    breakup_chunk(record, validate_crc=True)
-                    if isinstance(record, Chunk)
-                    else [record]
-                )
             except StopIteration:
                 self.complete = True
                 return
             except _DAMAGE as exc:
-                self.stop_reason = f"{type(exc).__name__}: {exc}".rstrip(": ")
+                self.stop_reason = _reason(exc)
                 return
-            if isinstance(record, Chunk):
-                self.chunks += 1
-                self.compression = self.compression or record.compression or "none"
             self.good_bytes = self._stream.position
+            parts: list[McapRecord] = [record]
+            if isinstance(record, Chunk):
+                self.compression = self.compression or record.compression or "none"
+                after_damage = False
+                try:
+                    parts = breakup_chunk(record, validate_crc=True)
+                    self.chunks += 1
+                except _DAMAGE as exc:
+                    parts, after_damage = [], True
+                    self.damaged.append(self._damage(record, start, exc))
+            elif isinstance(record, MessageIndex) and after_damage:
+                last = self.damaged[-1]
+                self.damaged[-1] = replace(last, messages=last.messages + len(record.records))
+            else:
+                after_damage = False
             yield from parts
             if isinstance(record, Footer):
                 self.complete = True
                 return
+
+    def _damage(self, chunk: Chunk, offset: int, exc: BaseException) -> DamagedChunk:
+        return DamagedChunk(
+            number=self.chunks + len(self.damaged) + 1,
+            offset_bytes=offset,
+            start_ns=chunk.message_start_time,
+            end_ns=chunk.message_end_time,
+            messages=0,
+            reason=_reason(exc),
+        )

@@ -1,9 +1,14 @@
-"""``hapteleop log-info``: what a flight log holds (topics, counts, rates, time span, metadata)."""
+"""``hapteleop log-info``: what a flight log holds (topics, counts, rates, time span, metadata).
+
+Every chunk is CRC-checked; damaged ones are listed and the exit code is then 1.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
+from dataclasses import asdict
 from pathlib import Path
 
 NAME = "log-info"
@@ -25,10 +30,25 @@ def _short(value: str) -> str:
     return value if len(value) <= _MAX_VALUE else value[: _MAX_VALUE - 1] + "…"
 
 
+class _Progress:
+    """The chunk check's percentage on stderr, redrawn when it changes, erased at the end."""
+
+    def __init__(self) -> None:
+        self.shown = -1
+
+    def __call__(self, done: int, total: int) -> None:
+        pct = 100 * done // max(total, 1)
+        if pct != self.shown:
+            self.shown = pct
+            end = "\r\033[K" if done >= total else ""
+            sys.stderr.write(f"\rchecking {total:,} chunks: {pct:3d} %{end}")
+            sys.stderr.flush()
+
+
 def run(args: argparse.Namespace) -> int:
     from drone_link.flightlog import log_info
 
-    info = log_info(args.file)
+    info = log_info(args.file, _Progress() if sys.stderr.isatty() else None)
     if args.json:
         out = {
             "path": info.path,
@@ -43,9 +63,10 @@ def run(args: argparse.Namespace) -> int:
             "message_count": info.message_count,
             "topics": [t.__dict__ for t in info.topics],
             "metadata": info.metadata,
+            "damaged_chunks": [asdict(d) for d in info.damaged],
         }
         print(json.dumps(out, indent=2))
-        return 0
+        return 1 if info.damaged else 0
     state = "indexed" if info.indexed else "TRUNCATED (no index)"
     chunks = f", {info.chunk_count} {'chunks' if info.indexed else 'complete chunks'}"
     print(
@@ -57,6 +78,14 @@ def run(args: argparse.Namespace) -> int:
             "  showing the complete chunks only; "
             f"run `hapteleop recover {info.path}` to rebuild the index"
         )
+    if info.damaged:
+        lost = sum(d.messages for d in info.damaged)
+        print(
+            f"DAMAGED: {len(info.damaged)} chunk(s), {lost:,} messages lost; "
+            f"run `hapteleop recover {info.path}` to rebuild the log without them"
+        )
+        for d in info.damaged:
+            print(f"  {d.describe()}")
     print(
         f"time {info.start_ns * 1e-9:.3f} – {info.end_ns * 1e-9:.3f} s "
         f"({info.duration_s:.3f} s), {info.message_count:,} messages"
@@ -72,4 +101,4 @@ def run(args: argparse.Namespace) -> int:
         print(f"metadata {name}:")
         for key, value in data.items():
             print(f"  {key} = {_short(value)}")
-    return 0
+    return 1 if info.damaged else 0

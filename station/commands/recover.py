@@ -1,4 +1,5 @@
-"""``hapteleop recover``: rebuild the index of a flight log that a crash left truncated."""
+"""``hapteleop recover``: rebuild the index of a flight log that a crash left truncated, or a
+complete one without its damaged chunks (those that fail their CRC)."""
 
 from __future__ import annotations
 
@@ -48,7 +49,7 @@ class _Progress:
 
 
 def run(args: argparse.Namespace) -> int:
-    from drone_link.flightlog import has_index, log_info, recover
+    from drone_link.flightlog import FlightLogReader, has_index, recover
 
     src: Path = args.file
     if not src.is_file():
@@ -56,19 +57,33 @@ def run(args: argparse.Namespace) -> int:
     with open(src, "rb") as f:
         complete = has_index(f)
     if complete and not args.force:
-        print(f"{src} is complete (it has its index): nothing to recover")
+        with FlightLogReader(src) as reader:
+            complete = not reader.damaged_chunks()
+    if complete and not args.force:
+        print(f"{src} is complete (it has its index) and every chunk is intact: nothing to recover")
         return 0
     out = args.out or default_output(src)
     if out.exists() and not args.force:
         raise FileExistsError(f"{out} exists (use --force to overwrite it, or --out)")
     report = recover(src, out, overwrite=args.force, progress=_Progress())
-    info = log_info(out)
+    with FlightLogReader(out) as reader:
+        stats = reader.summary().statistics
+    start_s, end_s = (
+        (stats.message_start_time * 1e-9, stats.message_end_time * 1e-9) if stats else (0.0, 0.0)
+    )
     lost = report.source_bytes - report.good_bytes
     print(
         f"recovered {report.messages:,} messages on {len(report.topics)} topics, "
-        f"t = {info.start_ns * 1e-9:.3f} – {info.end_ns * 1e-9:.3f} s, "
+        f"t = {start_s:.3f} – {end_s:.3f} s, "
         f"{report.metadata_records} metadata records, into {out}"
     )
     if lost and not report.was_complete:
         print(f"dropped the last {lost:,} bytes of {src} ({report.stop_reason or 'incomplete'})")
+    for damage in report.damaged:
+        print(f"left out damaged {damage.describe()}")
+    if report.orphaned_messages:
+        print(
+            f"left out {report.orphaned_messages:,} messages whose channel was defined in a "
+            "damaged chunk"
+        )
     return 0

@@ -143,15 +143,16 @@ def test_garbage_after_a_cut_is_ignored(flight_log, tail, same_item) -> None:
     assert all(same_item(a, b) for a, b in zip(dirty, written, strict=False))
 
 
-def test_a_corrupt_chunk_stops_the_scan_before_it(tmp_path, flight_log) -> None:
+def test_a_corrupt_chunk_is_skipped_by_the_scan(tmp_path, flight_log) -> None:
     path, _ = flight_log
     chunks = _chunk_ends_and_counts(path)
     data = bytearray(path.read_bytes())
-    end, _ = chunks[4]
+    end, lost = chunks[4]
     data[end - 100] ^= 0xFF  # inside the compressed data of chunk 4 (CRC mismatch)
     got = list(stream_messages(io.BytesIO(bytes(data))))
-    assert len(got) == sum(n for _, n in chunks[:4])
+    assert len(got) == sum(n for _, n in chunks) - lost
     broken = tmp_path / "broken.mcap"
     broken.write_bytes(bytes(data))
     report = recover(broken, tmp_path / "fixed.mcap")
-    assert report.messages == len(got) and report.stop_reason
+    assert report.messages == len(got) and report.was_complete and not report.stop_reason
+    assert [(d.number, d.messages) for d in report.damaged] == [(5, lost)]
