@@ -19,21 +19,16 @@ from __future__ import annotations
 
 import bisect
 import collections
-import io
 import json
-import struct
 from dataclasses import dataclass, field
 from typing import IO
 
 import numpy as np
-import zstandard
-from mcap.data_stream import ReadDataStream
-from mcap.exceptions import McapError
-from mcap.records import Chunk, ChunkIndex, Message
-from mcap.stream_reader import breakup_chunk
+from mcap.records import ChunkIndex, Message
 from mcap.summary import Summary
 
 from drone_link.flightlog import RecordingError, images, schemas
+from drone_link.flightlog.scan import read_chunk_records
 from drone_link.messages import (
     ColorImage,
     Command,
@@ -65,11 +60,14 @@ class ChunkData:
     start_ns, end_ns : log times of its first and last message [ns].
     t_ns       : (n,) int64 log times [ns] of ``messages`` (non-decreasing).
     messages   : the typed messages of :data:`ORDERED_TOPICS`, in log order.
-    haptic_ns  : (m,) log times [ns] of the haptic states; ``haptic_data`` their JSON bytes.
-    frame_ns   : per frame topic, (k,) log times [ns] of its frames.
+    haptic_ns  : (m,) log times [ns] of the haptic states (non-decreasing); ``haptic_data``
+                 their JSON bytes.
+    frame_ns   : per frame topic, (k,) log times [ns] of its frames (non-decreasing).
 
     Times are MCAP log times, ``round(t · 10⁹)`` of the source times: integer comparisons
-    are exact where float seconds would disagree in the last bit.
+    are exact where float seconds would disagree in the last bit. A chunk may hold its
+    messages in any log-time order (old logs of a starved recorder do): each topic's times are
+    sorted here, ties kept in file order.
     """
 
     index: int
@@ -82,17 +80,18 @@ class ChunkData:
     frame_ns: dict[str, np.ndarray]
     _haptic: dict[int, HapticState] = field(default_factory=dict)
 
-    def between(self, after_ns: int, upto_ns: int) -> list[SmallMessage]:
-        """The ordered messages with ``after_ns < log time ≤ upto_ns``."""
+    def between(self, after_ns: int, upto_ns: int) -> tuple[np.ndarray, list[SmallMessage]]:
+        """Log times [ns] and ordered messages with ``after_ns < log time ≤ upto_ns``."""
         i = int(np.searchsorted(self.t_ns, after_ns, side="right"))
         j = int(np.searchsorted(self.t_ns, upto_ns, side="right"))
-        return self.messages[i:j]
+        return self.t_ns[i:j], self.messages[i:j]
 
-    def haptic_at(self, t_ns: int) -> HapticState | None:
-        """The newest haptic state with log time ``≤ t_ns`` in this chunk (None if none)."""
-        k = int(np.searchsorted(self.haptic_ns, t_ns, side="right")) - 1
-        if k < 0:
-            return None
+    def times(self, topic: str) -> np.ndarray | None:
+        """Log times [ns] of the haptic states or of the frames of ``topic`` (None if none)."""
+        return self.haptic_ns if topic == HapticState.TOPIC else self.frame_ns.get(topic)
+
+    def haptic(self, k: int) -> HapticState:
+        """The haptic state ``k`` (decoded once)."""
         state = self._haptic.get(k)
         if state is None:
             message, _ = schemas.decode_message(HapticState, self.haptic_data[k])
@@ -100,12 +99,12 @@ class ChunkData:
             state = self._haptic[k] = message
         return state
 
-    def frame_index(self, topic: str, t_ns: int) -> int:
-        """Index of the newest frame of ``topic`` with log time ``≤ t_ns`` (−1 if none)."""
-        times = self.frame_ns.get(topic)
-        if times is None:
-            return -1
-        return int(np.searchsorted(times, t_ns, side="right")) - 1
+
+def newest_at(times: np.ndarray | None, t_ns: int) -> int:
+    """Index of the newest of the sorted ``times`` [ns] that is ``≤ t_ns`` (−1 if none)."""
+    if times is None:
+        return -1
+    return int(np.searchsorted(times, t_ns, side="right")) - 1
 
 
 def chunk_table(summary: Summary) -> list[ChunkIndex]:
@@ -118,24 +117,14 @@ def chunk_topics(summary: Summary, index: ChunkIndex) -> frozenset[str]:
     return frozenset(summary.channels[cid].topic for cid in index.message_index_offsets)
 
 
-def _records(file: IO[bytes], index: ChunkIndex) -> list[object]:
-    try:
-        file.seek(index.chunk_start_offset + 1 + 8, io.SEEK_SET)
-        chunk = Chunk.read(ReadDataStream(file))
-        return list(breakup_chunk(chunk, validate_crc=True))
-    except (McapError, struct.error, ValueError, EOFError, zstandard.ZstdError) as exc:
-        raise RecordingError(
-            f"chunk at byte {index.chunk_start_offset} is corrupt ({type(exc).__name__}: {exc})"
-        ) from exc
-
-
 def read_chunk(
     file: IO[bytes], summary: Summary, index: ChunkIndex, position: int
 ) -> tuple[ChunkData, dict[str, list[Message]]]:
     """Decode the chunk ``index`` (``position`` in time order) of a log: its
     :class:`ChunkData` and the raw frame records per frame topic (for :class:`FrameCache`).
 
-    Raises :class:`RecordingError` when the chunk or one of its messages is corrupt.
+    Raises :class:`~drone_link.flightlog.DamagedChunkError` when the chunk fails its CRC (or
+    cannot be decompressed) and :class:`RecordingError` when one of its messages is corrupt.
     """
     t: list[int] = []
     messages: list[SmallMessage] = []
@@ -143,7 +132,7 @@ def read_chunk(
     haptic_data: list[bytes] = []
     frames: dict[str, list[Message]] = {topic: [] for topic in FRAME_TOPICS}
     topics = {cid: ch.topic for cid, ch in summary.channels.items()}
-    for record in _records(file, index):
+    for record in read_chunk_records(file, summary, index):
         if not isinstance(record, Message):
             continue
         topic = topics.get(record.channel_id)
@@ -157,20 +146,29 @@ def read_chunk(
             haptic_data.append(record.data)
         elif topic in frames:
             frames[topic].append(record)
-    order = np.argsort(np.asarray(t, dtype=np.int64), kind="stable")
+    t_ns, order = _sorted(t)
+    haptic_ns, haptic_order = _sorted(haptic_t)
+    frames = {
+        k: [v[i] for i in _sorted([r.log_time for r in v])[1]] for k, v in frames.items() if v
+    }
     data = ChunkData(
         index=position,
         start_ns=index.message_start_time,
         end_ns=index.message_end_time,
-        t_ns=np.asarray(t, dtype=np.int64)[order],
+        t_ns=t_ns,
         messages=[messages[i] for i in order],
-        haptic_ns=np.asarray(haptic_t, dtype=np.int64),
-        haptic_data=haptic_data,
-        frame_ns={
-            k: np.array([r.log_time for r in v], dtype=np.int64) for k, v in frames.items() if v
-        },
+        haptic_ns=haptic_ns,
+        haptic_data=[haptic_data[i] for i in haptic_order],
+        frame_ns={k: np.array([r.log_time for r in v], dtype=np.int64) for k, v in frames.items()},
     )
-    return data, {k: v for k, v in frames.items() if v}
+    return data, frames
+
+
+def _sorted(times: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """``times`` [ns] sorted (ties in their order) and the permutation that sorts them."""
+    t_ns = np.asarray(times, dtype=np.int64)
+    order = np.argsort(t_ns, kind="stable")
+    return t_ns[order], order
 
 
 def decode_frame(summary: Summary, record: Message) -> DepthImage | ColorImage:
@@ -215,6 +213,13 @@ class FrameCache:
 def newest_before(starts_ns: list[int], t_ns: int) -> int:
     """Index of the last chunk starting at or before ``t_ns`` (0 when all start later)."""
     return max(0, bisect.bisect_right(starts_ns, t_ns) - 1)
+
+
+def first_reaching(reach_ns: list[int], t_ns: int) -> int:
+    """Index of the first chunk at or after which a chunk can hold a message at ``t_ns`` or
+    later; ``reach_ns[i]`` is the latest end time of the chunks ``0…i`` in time order (so
+    non-decreasing), and no chunk before the one returned ends at or after ``t_ns``."""
+    return min(bisect.bisect_left(reach_ns, t_ns), len(reach_ns) - 1)
 
 
 def to_ns(t_s: float) -> int:

@@ -23,6 +23,7 @@ loaded older data the model is reset and the window re-ingested (docs/replay.md,
 
 from __future__ import annotations
 
+import itertools
 import json
 import time
 from collections.abc import Callable
@@ -32,7 +33,7 @@ from pathlib import Path
 import numpy as np
 from mcap.writer import MCAP0_MAGIC
 
-from drone_link.flightlog import FlightLogReader, RecordingError
+from drone_link.flightlog import DamagedChunk, DamagedChunkError, FlightLogReader, RecordingError
 from drone_link.messages import (
     ColorImage,
     Command,
@@ -54,6 +55,8 @@ from station.replay_chunks import (
     chunk_table,
     chunk_topics,
     decode_frame,
+    first_reaching,
+    newest_at,
     newest_before,
     read_chunk,
     to_ns,
@@ -138,6 +141,9 @@ class ReplayModel:
         :class:`~drone_link.flightlog.TruncatedLogError` naming ``hapteleop recover``).
     config : windowing.
     clock : CPU-time clock [s] the load budget is measured on.
+    warn : called with the text of each warning of the log panel (a damaged chunk skipped:
+        which one, its time range, the messages not shown), once per chunk; the CLI prints
+        them on stderr.
     """
 
     def __init__(
@@ -146,10 +152,14 @@ class ReplayModel:
         config: ReplayConfig | None = None,
         *,
         clock: Callable[[], float] = time.perf_counter,
+        warn: Callable[[str], None] | None = None,
     ) -> None:
         self.path = Path(path)
         self.config = config or ReplayConfig()
         self._clock = clock
+        self._warn = warn
+        self.skipped: dict[int, DamagedChunk] = {}
+        """The damaged chunks met so far (not shown), by their position in time order."""
         _check_file(self.path)
         self._reader = FlightLogReader(self.path)
         try:
@@ -164,6 +174,7 @@ class ReplayModel:
             raise
         self._index = chunk_table(summary)
         self._starts = [c.message_start_time for c in self._index]
+        self._reach = list(itertools.accumulate((c.message_end_time for c in self._index), max))
         self._topics = [chunk_topics(summary, c) for c in self._index]
         stats = summary.statistics
         start = min(self._starts) * 1e-9
@@ -270,13 +281,25 @@ class ReplayModel:
         try:
             data, frames = read_chunk(self._file, self._summary, index, i)
         except RecordingError as exc:
-            self.telemetry.report(Level.ERROR, f"{self.path.name}: {exc}", self.position_s)
+            self._report_unreadable(i, exc)
             start, end = index.message_start_time, index.message_end_time
             empty = np.zeros(0, np.int64)
             return ChunkData(i, start, end, empty, [], empty, [], {})
         if i >= self._hi - self.config.frame_chunks:  # backfilled chunks keep no frames
             self._frames.put(i, frames)
         return data
+
+    def _report_unreadable(self, i: int, exc: RecordingError) -> None:
+        if not isinstance(exc, DamagedChunkError):
+            self.telemetry.report(Level.ERROR, f"{self.path.name}: {exc}", self.position_s)
+            return
+        if i in self.skipped:
+            return
+        self.skipped[i] = exc.damage
+        text = f"{self.path.name}: skipped damaged {exc.damage.describe()}; not shown"
+        self.telemetry.report(Level.WARNING, text, self.position_s)
+        if self._warn is not None:
+            self._warn(text)
 
     @property
     def _span_ns(self) -> int:
@@ -285,20 +308,23 @@ class ReplayModel:
     def _update(self, forward: bool) -> None:
         t = to_ns(self.position_s)
         hi = self._hi = newest_before(self._starts, t)
-        lo_target = newest_before(self._starts, t - self._span_ns)
+        lo_target = min(first_reaching(self._reach, t - self._span_ns), hi)
         first = max(lo_target, self._hi_fed + 1) if forward and self._hi_fed >= 0 else hi
         for i in range(first, hi + 1):  # the present and what playback passed over
             self._chunk(i)
+        window_from = t - self._span_ns
         deadline = self._clock() + self.config.load_budget_s
         for i in range(hi - 1, lo_target - 1, -1):  # at least one chunk per call
-            if i not in self.chunks:
+            if i not in self.chunks and self._index[i].message_end_time >= window_from:
                 self._chunk(i)
                 if self._clock() >= deadline:
                     break
         self._hi_fed = hi
         self._evict(t)
-        lo = hi
-        while lo > lo_target and lo - 1 in self.chunks:
+        lo = hi  # chunks ending before the window (overlapping logs) hold nothing to feed
+        while lo > lo_target and (
+            lo - 1 in self.chunks or self._index[lo - 1].message_end_time < window_from
+        ):
             lo -= 1
         self._feed(t, lo, hi, lo_target)
 
@@ -316,21 +342,37 @@ class ReplayModel:
         return self._between(to_ns(t_after), to_ns(t_upto))
 
     def _between(self, after: int, upto: int) -> list[SmallMessage]:
-        out: list[SmallMessage] = []
-        for i in range(newest_before(self._starts, after), newest_before(self._starts, upto) + 1):
-            data = self.chunks.get(i)
-            if data is not None:
-                out.extend(data.between(after, upto))
-        return out
+        """The loaded ordered messages with ``after < log time ≤ upto`` [ns], merged in log
+        order (ties in file order) from every chunk that can hold one: chunks may overlap in
+        log time."""
+        candidates = range(
+            first_reaching(self._reach, after + 1), newest_before(self._starts, upto) + 1
+        )
+        in_file_order = sorted(
+            (i for i in candidates if i in self.chunks),
+            key=lambda i: self._index[i].chunk_start_offset,
+        )
+        parts = [self.chunks[i].between(after, upto) for i in in_file_order]
+        if not parts:
+            return []
+        messages = [m for _, chunk_messages in parts for m in chunk_messages]
+        order = np.argsort(np.concatenate([t_ns for t_ns, _ in parts]), kind="stable")
+        return [messages[k] for k in order]
+
+    def _loaded_from(self, lo: int) -> int:
+        """Log time [ns] from which every message up to now is in the loaded chunks
+        ``lo…hi``: after the latest end of the chunks before ``lo``."""
+        return self._starts[0] if lo == 0 else self._reach[lo - 1] + 1
 
     def _feed(self, t: int, lo: int, hi: int, lo_target: int) -> None:
         model, w = self.telemetry, self._span_ns
-        covered_from = max(t - w, self._starts[lo] if lo > 0 else self._starts[0])
+        loaded_from = self._loaded_from(lo)
+        covered_from = max(t - w, loaded_from)
         fed = self._fed_ns
         incremental = (
             fed is not None
             and fed <= t <= fed + w
-            and fed >= self._starts[lo]
+            and fed + 1 >= loaded_from
             and covered_from >= self._fed_from_ns
         )
         after = fed if incremental and fed is not None else t - w - 1
@@ -344,19 +386,16 @@ class ReplayModel:
         self._fed_from_ns = covered_from
 
     def _feed_haptic(self, t: int, hi: int, lo: int) -> None:
-        for i in range(hi, lo - 1, -1):
-            if HapticState.TOPIC not in self._topics[i]:
-                continue
-            state = self._chunk(i).haptic_at(t)
-            if state is not None:
-                if self.telemetry.haptic is not state:
-                    self.telemetry.ingest(state, state.t)
-                return
+        key = self._newest(HapticState.TOPIC, t, hi, lo)
+        if key is not None:
+            state = self.chunks[key[0]].haptic(key[1])
+            if self.telemetry.haptic is not state:
+                self.telemetry.ingest(state, state.t)
 
     def _feed_frames(self, t: int, hi: int, lo: int, after: int) -> None:
         model = self.telemetry
         for topic in (ColorImage.TOPIC, DepthImage.TOPIC):  # Batch.apply's order
-            key = self._newest_frame(topic, t, hi, lo)
+            key = self._newest(topic, t, hi, lo)
             if key is None:
                 continue
             shown = self._shown.get(topic)
@@ -371,26 +410,31 @@ class ReplayModel:
             model.ingest_frame(frame, frame.t)
             self._shown[topic] = (key, frame)
 
-    def _newest_frame(self, topic: str, t: int, hi: int, lo: int) -> tuple[int, int] | None:
-        """(chunk, index) of the newest frame at ``t`` [ns], reading older chunks down to
-        ``lo``."""
+    def _newest(self, topic: str, t: int, hi: int, lo: int) -> tuple[int, int] | None:
+        """(chunk, index) of the newest haptic state or frame of ``topic`` at ``t`` [ns]: reads
+        chunks from ``hi`` down to ``lo`` until none of the older ones ends late enough to
+        hold a newer one (chunks may overlap in log time)."""
+        best, best_ns = None, -1
         for i in range(hi, lo - 1, -1):
+            if self._reach[i] <= best_ns:
+                break
             if topic not in self._topics[i]:
                 continue
-            k = self._chunk(i).frame_index(topic, t)
-            if k >= 0:
-                return i, k
-        return None
+            times = self._chunk(i).times(topic)
+            k = newest_at(times, t)
+            if times is not None and k >= 0 and times[k] > best_ns:
+                best, best_ns = (i, k), int(times[k])
+        return best
 
     def _frame_times(self, topic: str, after: int, t: int, lo: int, hi: int) -> list[float]:
-        """Times [s] of the frames of ``topic`` with ``after < log time ≤ t`` [ns]."""
+        """Times [s] of the frames of ``topic`` with ``after < log time ≤ t`` [ns], in order."""
         out: list[float] = []
         for i in range(lo, hi + 1):
             data = self.chunks.get(i)
             times = data.frame_ns.get(topic) if data is not None else None
             if times is not None:
                 out.extend((times[(times > after) & (times <= t)] * 1e-9).tolist())
-        return out
+        return sorted(out)
 
     def _decode(self, topic: str, key: tuple[int, int]) -> DepthImage | ColorImage:
         i, k = key

@@ -6,15 +6,21 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.data_stream import ReadDataStream
 from mcap.reader import make_reader
+from mcap.records import Chunk, ChunkIndex, Message
+from mcap.stream_reader import breakup_chunk
 
 from drone_link.flightlog import FlightLogWriter, TruncatedLogError, WriterOptions
 from station.cli import main
+from station.replay_chunks import ORDERED_TOPICS
 from station.replay_model import ReplayConfig, ReplayError, ReplayModel
 from station.synthetic_log import LogRates, synthetic_flight, write_synthetic_log
 from station.telemetry_model import Level
 
 RATES = LogRates(imu_hz=100.0, haptic_hz=100.0, camera_hz=0.0)
+Key = tuple[str, int]
+"""A message by (topic, sequence)."""
 
 
 @pytest.fixture(autouse=True)
@@ -58,24 +64,62 @@ def test_empty_log(tmp_path: Path) -> None:
         ReplayModel(path)
 
 
-def test_a_corrupt_chunk_becomes_a_log_line_and_the_rest_plays(log: Path, tmp_path: Path) -> None:
+def _damage_chunk(log: Path, dst: Path, position: int) -> tuple[Path, ChunkIndex, set[Key]]:
+    """``log`` with one byte flipped inside the compressed records of its chunk ``position``
+    (in time order): the copy, that chunk's index and its messages (topic, sequence)."""
     data = bytearray(log.read_bytes())
     with open(log, "rb") as f:
-        chunks = sorted(
-            make_reader(f).get_summary().chunk_indexes, key=lambda c: c.message_start_time
-        )
-    bad = chunks[4]
-    middle = bad.chunk_start_offset + bad.chunk_length // 2
-    data[middle : middle + 64] = bytes(64)  # zeros over compressed bytes
-    path = tmp_path / "corrupt.mcap"
-    path.write_bytes(bytes(data))
-    with ReplayModel(path, ReplayConfig(window_s=1.0)) as replay:
-        replay.seek(bad.message_start_time * 1e-9 + 0.01)
-        errors = [e.text for e in replay.telemetry.log if e.level is Level.ERROR]
-        assert len(errors) == 1 and "corrupt" in errors[0]
-        replay.seek(3.9)  # later chunks still play
-        assert replay.telemetry.estimate is not None
-        assert replay.telemetry.estimate.t == pytest.approx(3.9, abs=1 / 30)
+        summary = make_reader(f).get_summary()
+        bad = sorted(summary.chunk_indexes, key=lambda c: c.message_start_time)[position]
+        f.seek(bad.chunk_start_offset + 1 + 8)
+        chunk = Chunk.read(ReadDataStream(f))
+    keys = {
+        (summary.channels[r.channel_id].topic, r.sequence)
+        for r in breakup_chunk(chunk, validate_crc=True)
+        if isinstance(r, Message)
+    }
+    records_at = bad.chunk_start_offset + bad.chunk_length - bad.compressed_size
+    data[records_at + bad.compressed_size // 2] ^= 0xFF
+    dst.write_bytes(bytes(data))
+    return dst, bad, keys
+
+
+def test_a_damaged_chunk_is_skipped_with_a_warning_and_the_rest_plays(
+    log: Path, tmp_path: Path
+) -> None:
+    path, bad, lost = _damage_chunk(log, tmp_path / "damaged.mcap", 4)
+    warned: list[str] = []
+    with ReplayModel(path, ReplayConfig(window_s=10.0), warn=warned.append) as replay:
+        replay.seek(4.0)  # the window holds the whole log
+        replay.complete_window()
+        warnings = [e.text for e in replay.telemetry.log if e.level is Level.WARNING]
+        assert warnings == warned and len(warned) == 1
+        t0, t1 = bad.message_start_time * 1e-9, bad.message_end_time * 1e-9
+        assert f"skipped damaged chunk 5 at byte {bad.chunk_start_offset:,} " in warned[0]
+        assert f"(t = {t0:.3f} – {t1:.3f} s, {len(lost):,} messages)" in warned[0]
+        assert set(replay.skipped) == {4}
+        got = replay.messages_between(-1.0, 4.0)
+        replay.seek(0.0)
+        replay.seek(4.0)  # read again: warned once
+        assert len(warned) == 1
+    sequence: dict[str, int] = {}
+    want = []
+    for item in synthetic_flight(4.0, np.random.default_rng(2), [], RATES):  # as `log` was
+        n = sequence[item.TOPIC] = sequence.get(item.TOPIC, -1) + 1
+        if item.TOPIC in ORDERED_TOPICS and (item.TOPIC, n) not in lost:
+            want.append(item)
+    assert got == want
+    assert any(t == "/drone/estimate" for t, _ in lost)  # the chunk held plotted data
+
+
+def test_cli_replay_prints_the_skipped_chunk_on_stderr(log: Path, tmp_path: Path, capsys) -> None:
+    path, _, lost = _damage_chunk(log, tmp_path / "damaged.mcap", 4)
+    csv = tmp_path / "window.csv"
+    args = ["replay", str(path), "--at", "4", "--window", "4", "--export-csv", str(csv)]
+    assert main([*args, "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("skipped damaged chunk 5") == 1
+    assert f"{len(lost):,} messages" in err
 
 
 @pytest.mark.parametrize(

@@ -86,6 +86,11 @@ def _progress(quiet: bool) -> Callable[[float], None] | None:
     return show
 
 
+def _warn(text: str) -> None:
+    """A warning of the replay (a damaged chunk skipped) on stderr, over any progress line."""
+    print(f"\rreplay: {text}", file=sys.stderr, flush=True)
+
+
 def run(args: argparse.Namespace) -> int:
     from station.export import write_series_csv
     from station.playback_clock import ReplayError, parse_time
@@ -105,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
         raise ReplayError(
             "no display to open a window on (set DISPLAY, or use --export-csv / --screenshot)"
         )
-    replay = ReplayModel(args.file, ReplayConfig(window_s=window_s))
+    replay = ReplayModel(args.file, ReplayConfig(window_s=window_s), warn=_warn)
     try:
         replay.playback.set_speed(args.speed)
         if args.at is not None:
