@@ -1,11 +1,19 @@
-"""Shared test configuration: headless Qt, and the location of the shared RGB-D test data."""
+"""Shared test configuration: headless Qt, the location of the shared RGB-D test data, and
+flight logs laid out as a starved recorder wrote them (overlapping chunks)."""
 
 from __future__ import annotations
 
+import io
 import os
 from pathlib import Path
 
 import pytest
+from mcap.reader import make_reader
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
+
+from drone_link.flightlog import FlightLogWriter, ImagePolicy, WriterOptions
+from drone_link.messages import ColorImage, DepthImage
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
@@ -19,3 +27,56 @@ def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
         pytest.skip(f"shared test data not found at {SHARED_DATA} (see ../shared/data/README.md)")
     return SHARED_DATA
+
+
+def _write_overlapping_log(
+    path: Path,
+    items: list,
+    *,
+    late_topics: frozenset[str],
+    lag_s: float,
+    chunk_bytes: int,
+) -> list:
+    """Write ``items`` (time-ordered messages and frames) as a recorder starved of CPU wrote
+    logs before issue 15 §2: those of ``late_topics`` reached it ``lag_s`` late, it wrote them
+    in arrival order and closed chunks by size only, so chunks overlap in log time and hold
+    interleaved times. Written with ``mcap``'s own writer (whatever the flight-log writer's
+    chunking becomes); returns the items in log-time order (ties in file order)."""
+    arrival = sorted(items, key=lambda m: m.t + (lag_s if m.TOPIC in late_topics else 0.0))
+    one_chunk = WriterOptions(
+        chunk_size_bytes=1 << 40, max_chunk_duration_s=1e9, images=ImagePolicy.lossless()
+    )
+    encoded = io.BytesIO()
+    with FlightLogWriter(encoded, options=one_chunk, clock=lambda: 0.0) as log:
+        for item in arrival:
+            if isinstance(item, DepthImage):
+                assert log.write_depth(item)
+            elif isinstance(item, ColorImage):
+                assert log.write_color(item)
+            else:
+                log.write(item)
+    encoded.seek(0)
+    source = make_reader(encoded)
+    header = source.get_header()
+    with open(path, "xb") as f:
+        out = McapWriter(f, chunk_size=chunk_bytes, compression=CompressionType.ZSTD)
+        out.start(profile=header.profile, library=header.library)
+        ids: dict[int, int] = {}
+        for schema, channel, m in source.iter_messages(log_time_order=False):
+            if channel.id not in ids:
+                assert schema is not None
+                sid = out.register_schema(schema.name, schema.encoding, schema.data)
+                ids[channel.id] = out.register_channel(
+                    channel.topic, channel.message_encoding, sid, dict(channel.metadata)
+                )
+            out.add_message(ids[channel.id], m.log_time, m.data, m.publish_time, m.sequence)
+        for record in source.iter_metadata():
+            out.add_metadata(record.name, dict(record.metadata))
+        out.finish()
+    return sorted(arrival, key=lambda m: round(m.t * 1e9))
+
+
+@pytest.fixture(scope="session")
+def write_overlapping_log():
+    """:func:`_write_overlapping_log`."""
+    return _write_overlapping_log

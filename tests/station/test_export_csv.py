@@ -82,3 +82,39 @@ def test_cli_export_equals_the_replayed_window(tmp_path: Path, monkeypatch, caps
             np.testing.assert_array_equal(t, t_ref[t_ref <= 4.5])
             np.testing.assert_array_equal(y, y_ref[t_ref <= 4.5])
             assert t[0] >= 2.5 and t[-1] <= 4.5 and len(t) > 50
+
+
+def test_cli_export_of_an_overlapping_log_holds_every_sample_of_the_window(
+    tmp_path: Path, monkeypatch, capsys, write_overlapping_log
+) -> None:
+    """Issue 15 §2: a log whose chunks overlap in log time (the drone's messages reached a
+    starved recorder 0.3 s late) exports every sample of the window, once, in order."""
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    rates = LogRates(imu_hz=100.0, haptic_hz=100.0, camera_hz=0.0)
+    late = frozenset({"/drone/imu", "/drone/estimate", "/drone/ground_truth", "/drone/obstacle",
+                      "/drone/yaw_rate", "/drone/status"})  # fmt: skip
+    log = tmp_path / "flight.mcap"
+    items = write_overlapping_log(
+        log,
+        list(synthetic_flight(5.0, np.random.default_rng(4), [], rates)),
+        late_topics=late,
+        lag_s=0.3,
+        chunk_bytes=4 << 10,
+    )
+    out = tmp_path / "window.csv"
+    assert main(["replay", str(log), "--at", "0:04.5", "--window", "2", "--export-csv",
+                 str(out), "--quiet"]) == 0  # fmt: skip
+    capsys.readouterr()
+    live = TelemetryModel()  # what the live station held: every message up to 4.5 s, in order
+    plotted = Estimate | GroundTruth | Command | Obstacle | YawRate
+    for item in items:
+        if isinstance(item, plotted) and round(item.t * 1e9) <= round(4.5e9):
+            live.ingest(item, item.t)
+    exported = read_series_csv(out)
+    for name in PLOTTED_SERIES:
+        t_ref, y_ref = getattr(live, name).since(2.5)
+        t, y = exported[name]
+        np.testing.assert_array_equal(t, t_ref[t_ref <= 4.5], err_msg=name)
+        np.testing.assert_array_equal(y, y_ref[t_ref <= 4.5], err_msg=name)
+    estimates = [m.t for m in items if isinstance(m, Estimate) and 2.5 <= m.t <= 4.5]
+    assert exported["v_est"][0].tolist() == estimates and len(estimates) > 50

@@ -30,8 +30,18 @@ def never() -> float:
     return 0.0
 
 
-@pytest.fixture(scope="module")
-def written(tmp_path_factory) -> tuple[Path, list]:
+LATE = frozenset(
+    {"/drone/imu", "/drone/estimate", "/drone/ground_truth", "/drone/obstacle",
+     "/drone/yaw_rate", "/drone/status", "/camera/depth", "/camera/rgb"}
+)  # fmt: skip
+"""What reached a recorder starved of CPU 0.3 s late (issue 15 §2): everything from the drone."""
+
+
+@pytest.fixture(scope="module", params=["in order", "overlapping"])
+def written(request, tmp_path_factory, write_overlapping_log) -> tuple[Path, list]:
+    """A 6 s log and what it holds in log-time order (ties in file order): written in order
+    by the flight-log writer, or as a starved recorder wrote it (the drone's messages 0.3 s
+    late, chunks of 16 kB overlapping in log time)."""
     rng = np.random.default_rng(5)
     frames = [
         (rng.integers(0, 5000, (24, 32), dtype=np.uint16), rng.integers(0, 256, (24, 32, 3),
@@ -40,13 +50,18 @@ def written(tmp_path_factory) -> tuple[Path, list]:
     ]  # fmt: skip
     items = list(synthetic_flight(SECONDS, np.random.default_rng(6), frames, LogRates()))
     path = tmp_path_factory.mktemp("replay") / "flight.mcap"
-    write_synthetic_log(path, iter(items), OPTIONS)
+    if request.param == "overlapping":
+        items = write_overlapping_log(
+            path, items, late_topics=LATE, lag_s=0.3, chunk_bytes=16 << 10
+        )
+    else:
+        write_synthetic_log(path, iter(items), OPTIONS)
     return path, items
 
 
 def reference(items: list, t: float) -> TelemetryModel:
-    """The live station's model after every written message up to ``t`` (on the log's ns
-    clock), in write order."""
+    """The live station's model after every message up to ``t`` (on the log's ns clock) of
+    ``items`` (in log-time order)."""
     model = TelemetryModel(ModelConfig(capacity=8192))
     upto = to_ns(t)
     for item in items:
