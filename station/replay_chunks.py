@@ -8,7 +8,7 @@ comes out at once. :func:`read_chunk` keeps
 * the messages the station window ingests in order (:data:`ORDERED_TOPICS`), typed, with their
   times ``t`` [s] in an array for bisection;
 * the haptic state (1 kHz) and the camera frames as times plus undecoded records, decoded only
-  when one is shown (:meth:`ChunkData.haptic_at`, :func:`decode_frame`); the IMU is dropped
+  when one is shown (:meth:`ChunkData.haptic`, :func:`decode_frame`); the IMU is dropped
   (the window does not show it).
 
 Frame records are large (≈ 0.8 MB per 640×480 depth frame), so :class:`ChunkData` keeps only
