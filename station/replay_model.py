@@ -418,8 +418,8 @@ class ReplayModel:
         for i in range(hi, lo - 1, -1):
             if self._reach[i] <= best_ns:
                 break
-            if topic not in self._topics[i]:
-                continue
+            if topic not in self._topics[i] or self._index[i].message_end_time <= best_ns:
+                continue  # nothing newer in it
             times = self._chunk(i).times(topic)
             k = newest_at(times, t)
             if times is not None and k >= 0 and times[k] > best_ns:
