@@ -353,8 +353,8 @@ class ReplayModel:
             key=lambda i: self._index[i].chunk_start_offset,
         )
         parts = [self.chunks[i].between(after, upto) for i in in_file_order]
-        if not parts:
-            return []
+        if len(parts) <= 1:
+            return list(parts[0][1]) if parts else []
         messages = [m for _, chunk_messages in parts for m in chunk_messages]
         order = np.argsort(np.concatenate([t_ns for t_ns, _ in parts]), kind="stable")
         return [messages[k] for k in order]
