@@ -55,8 +55,8 @@ class Endpoints:
         host, sep, port = text.strip().rpartition(":")
         if not sep:
             host, port = ("", text.strip()) if text.strip().isdigit() else (text.strip(), "")
-        if port and not port.isdigit():
-            raise EndpointError(f"bad port in {text!r}")
+        if sep and not port.isdigit():
+            raise EndpointError(f"bad port in {text!r} (PORT is a number after the colon)")
         return cls(host=host or DEFAULT_HOST, port=int(port) if port else DEFAULT_PORT)
 
 

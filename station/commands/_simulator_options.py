@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 
+from station.commands._arguments import SEED_MAX, seed
+
 
 def add_simulator_options(
     parser: argparse.ArgumentParser, *, arena_default: str | None = "paper", camera: bool = True
@@ -20,7 +22,9 @@ def add_simulator_options(
         default="estimate",
         help="what the drone's tracker flies on: its onboard estimate (default) or the truth",
     )
-    parser.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
+    parser.add_argument(
+        "--seed", type=seed, default=0, help=f"simulator seed, 0 to {SEED_MAX} (default 0)"
+    )
     if camera:
         parser.add_argument(
             "--camera",

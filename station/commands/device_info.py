@@ -11,8 +11,9 @@ disconnect); 2 when the loop runs below ``--min-rate``.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
+
+from station.commands._arguments import float_in, int_in
 
 NAME = "device-info"
 HELP = "check the haptic device: SDK, type, buttons, live position and the loop rate achieved"
@@ -20,26 +21,6 @@ ORDER = 20
 
 PRINT_PERIOD_S = 0.5
 """Period of the live position lines [s]."""
-
-
-def _duration(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and 0.0 < value <= 3600.0):
-        raise argparse.ArgumentTypeError(f"must be in (0, 3600] seconds, got {text}")
-    return value
-
-
-def _index(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if not -1 <= value <= 127:
-        raise argparse.ArgumentTypeError(f"must be -1 (first device) or 0..127, got {value}")
-    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -54,20 +35,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--duration",
-        type=_duration,
+        type=float_in(0.0, 3600.0, low_open=True, unit="s"),
         default=2.0,
         metavar="S",
         help="seconds of the read/zero-force loop (default: 2)",
     )
     parser.add_argument(
         "--index",
-        type=_index,
+        type=int_in(-1, 127),
         default=-1,
         help="SDK device index (default: -1, the first device)",
     )
     parser.add_argument(
         "--min-rate",
-        type=float,
+        type=float_in(0.0, unit="Hz"),
         default=1000.0,
         metavar="HZ",
         help="loop rate below which the check fails with exit code 2 (default: 1000)",

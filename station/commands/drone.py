@@ -8,8 +8,13 @@ import signal
 import sys
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+from station.commands._arguments import endpoint, finite_floats, input_dir, input_file
 from station.commands._simulator_options import add_simulator_options
+
+if TYPE_CHECKING:
+    from drone_link.sim.arena import Arena
 
 NAME = "drone"
 HELP = "run the simulated drone as a backend process serving the link until stopped"
@@ -23,6 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--bind",
+        type=endpoint,
         default="tcp://127.0.0.1:5555",
         help="tcp://HOST:PORT: commands on PORT, telemetry on PORT+1 (default loopback:5555)",
     )
@@ -30,7 +36,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     pace = parser.add_mutually_exclusive_group()
     pace.add_argument("--realtime", action="store_true", help="pace to the wall clock (default)")
     pace.add_argument("--fast", action="store_true", help="run as fast as possible")
-    parser.add_argument("--start", default="-1.5,1.0,0", help="X,Y,YAW start in W [m, m, deg]")
+    parser.add_argument(
+        "--start",
+        type=finite_floats(3, "X,Y,YAW_DEG"),
+        default="-1.5,1.0,0",
+        metavar="X,Y,YAW_DEG",
+        help="start on the floor of the arena, in W [m, m, deg] (default -1.5,1.0,0; pass "
+        "negative values as --start=-1.5,1.0,0)",
+    )
     parser.add_argument("--secret-key", type=Path, help="drone CURVE secret key (hapteleop keys)")
     parser.add_argument(
         "--authorized-keys", type=Path, help="folder of station public keys (*.key) allowed in"
@@ -42,35 +55,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def endpoints_from_url(url: str):
-    """``tcp://HOST:PORT`` (or ``HOST:PORT``) as :class:`drone_link.link.endpoints.Endpoints`."""
-    from drone_link.link.endpoints import Endpoints
+def _check_start(arena: Arena, x_m: float, y_m: float, rest_height_m: float) -> None:
+    """StationError unless the drone can stand at ``(x_m, y_m)`` in W: inside the room, not in
+    a box."""
+    import numpy as np
+
     from station.errors import StationError
 
-    text = url.removeprefix("tcp://")
-    if "://" in text:
-        raise StationError(f"only tcp:// endpoints are supported, got {url!r}")
-    try:
-        return Endpoints.parse(text)
-    except ValueError as exc:
-        raise StationError(f"bad endpoint {url!r}: {exc}") from exc
-
-
-def _start_pose(text: str) -> tuple[float, float, float]:
-    import math
-
-    from station.commands._numbers import comma_floats
-    from station.errors import StationError
-
-    values = comma_floats(text, 3)
-    if values is None:
-        raise StationError(f"--start wants X,Y,YAW_DEG, got {text!r}")
-    x, y, yaw_deg = values
-    return x, y, math.radians(yaw_deg)
+    if not arena.clearance(np.array([x_m, y_m, rest_height_m])) > 0.0:
+        (x_lo, y_lo, _), (x_hi, y_hi, _) = arena.room.min_m, arena.room.max_m
+        raise StationError(
+            f"--start {x_m:g},{y_m:g} is not free floor in arena {arena.name!r} (outside its "
+            f"room x {x_lo:g}..{x_hi:g} m, y {y_lo:g}..{y_hi:g} m, or inside a box)"
+        )
 
 
 def run(args: argparse.Namespace) -> int:
     """Build the simulator, serve it, shut down cleanly on a signal."""
+    import math
+
     import numpy as np
 
     from drone_link.link.security import check_bind_policy, load_server_security
@@ -81,14 +84,16 @@ def run(args: argparse.Namespace) -> int:
     from drone_link.sim.simulated_drone import SimConfig, SimulatedDrone, VelocitySource
     from station.errors import StationError
 
-    endpoints = endpoints_from_url(args.bind)
+    endpoints = args.bind
     security = None
     if args.secret_key or args.authorized_keys:
         if not (args.secret_key and args.authorized_keys):
             raise StationError("CURVE needs both --secret-key and --authorized-keys")
-        security = load_server_security(args.secret_key, args.authorized_keys)
+        security = load_server_security(
+            input_file(args.secret_key), input_dir(args.authorized_keys)
+        )
     check_bind_policy(endpoints, security, allow_insecure=args.allow_insecure)
-    x, y, yaw = _start_pose(args.start)
+    x, y, yaw_deg = args.start
     arena = load_arena(args.arena)
     width, height = (int(v) for v in args.camera.split("x"))
     config = SimConfig(
@@ -96,7 +101,9 @@ def run(args: argparse.Namespace) -> int:
         camera=CameraConfig(width=width, height=height),
         velocity_source=VelocitySource(args.velocity_source),
     )
-    drone = SimulatedDrone(config, np.random.default_rng(args.seed), (x, y), yaw, arena=arena)
+    _check_start(arena, x, y, config.vehicle.rest_height_m)
+    rng = np.random.default_rng(args.seed)
+    drone = SimulatedDrone(config, rng, (x, y), math.radians(yaw_deg), arena=arena)
     backend = SimBackend(drone, realtime=not args.fast)
     backend.start()
     print(

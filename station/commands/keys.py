@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from station.commands._arguments import output_dir
+
 NAME = "keys"
 HELP = "make a CURVE key pair (NAME.key public, NAME.key_secret private) for the drone link"
 ORDER = 80
@@ -25,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     """Write the pair and say where each half goes."""
     from drone_link.link.security import generate_keypair
 
-    public, secret = generate_keypair(args.out, args.name, overwrite=args.force)
+    public, secret = generate_keypair(output_dir(args.out), args.name, overwrite=args.force)
     print(f"public key: {public}  (copy to the other side)")
     print(f"secret key: {secret}  (keep here, mode 0600)")
     return 0

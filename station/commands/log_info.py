@@ -6,6 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from station.commands._arguments import input_file
+
 NAME = "log-info"
 HELP = "show the topics, message counts, time span and session metadata of a flight log"
 ORDER = 70
@@ -28,7 +30,7 @@ def _short(value: str) -> str:
 def run(args: argparse.Namespace) -> int:
     from drone_link.flightlog import log_info
 
-    info = log_info(args.file)
+    info = log_info(input_file(args.file))
     if args.json:
         out = {
             "path": info.path,

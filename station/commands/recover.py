@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from station.commands._arguments import input_file, output_file
+
 NAME = "recover"
 HELP = "rebuild the index of a truncated flight log (keeps every complete chunk)"
 ORDER = 71
@@ -50,15 +52,13 @@ class _Progress:
 def run(args: argparse.Namespace) -> int:
     from drone_link.flightlog import has_index, log_info, recover
 
-    src: Path = args.file
-    if not src.is_file():
-        raise FileNotFoundError(f"no such file: {src}")
+    src = input_file(args.file)
     with open(src, "rb") as f:
         complete = has_index(f)
     if complete and not args.force:
         print(f"{src} is complete (it has its index): nothing to recover")
         return 0
-    out = args.out or default_output(src)
+    out = output_file(args.out or default_output(src))
     if out.exists() and not args.force:
         raise FileExistsError(f"{out} exists (use --force to overwrite it, or --out)")
     report = recover(src, out, overwrite=args.force, progress=_Progress())

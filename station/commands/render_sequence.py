@@ -9,7 +9,14 @@ import sys
 import time
 from pathlib import Path
 
-from station.commands._numbers import comma_floats
+from station.commands._arguments import (
+    SEED_MAX,
+    finite_floats,
+    float_in,
+    input_file,
+    output_dir,
+    seed,
+)
 from station.commands._progress import progress_bar
 from station.errors import StationError
 
@@ -18,13 +25,8 @@ HELP = "render a TUM RGB-D sequence in an arena along a camera trajectory (exact
 ORDER = 61
 
 SIZES = {"640x480": (640, 480), "320x240": (320, 240)}
-
-
-def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
-    values = comma_floats(text, n)
-    if values is None:
-        raise StationError(f"{what} wants {n} comma-separated numbers, got {text!r}")
-    return values
+MAX_RATE_HZ = 1000.0
+"""Highest ``--rate`` [frames/s]."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,31 +41,53 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", choices=tuple(SIZES), default="640x480", help="image size")
     parser.add_argument(
         "--start",
+        type=finite_floats(3, "X,Y,Z"),
         default="-1.7,0.3,1.3",
         metavar="X,Y,Z",
         help="first camera position in the arena, W/NWU [m] (default -1.7,0.3,1.3; pass "
         "negative values as --start=-1.7,0.3,1.3)",
     )
     parser.add_argument(
-        "--yaw", type=float, default=-10.0, help="first heading [deg], 0 = north (default -10)"
+        "--yaw",
+        type=float_in(-360.0, 360.0, unit="deg"),
+        default=-10.0,
+        help="first heading [deg], 0 = north (default -10)",
     )
     parser.add_argument(
-        "--pitch", type=float, default=20.0, help="first pitch below the horizon [deg] (20)"
+        "--pitch",
+        type=float_in(-90.0, 90.0, unit="deg"),
+        default=20.0,
+        help="first pitch below the horizon [deg] (20)",
     )
     parser.add_argument(
-        "--offset", type=float, default=0.0, metavar="S", help="skip S seconds of the trajectory"
+        "--offset",
+        type=float_in(0.0, unit="s"),
+        default=0.0,
+        metavar="S",
+        help="skip S seconds of the trajectory",
     )
     parser.add_argument(
-        "--duration", type=float, default=10.0, metavar="S", help="seconds (default 10; 0 = all)"
+        "--duration",
+        type=float_in(0.0, unit="s"),
+        default=10.0,
+        metavar="S",
+        help="seconds (default 10; 0 = all)",
     )
-    parser.add_argument("--rate", type=float, default=30.0, help="frames per second (30)")
+    parser.add_argument(
+        "--rate",
+        type=float_in(0.0, MAX_RATE_HZ, low_open=True, unit="Hz"),
+        default=30.0,
+        help=f"frames per second, at most {MAX_RATE_HZ:g} (30)",
+    )
     parser.add_argument(
         "--noise",
         choices=("xtion", "none"),
         default="xtion",
         help="depth noise: the Xtion model (default) or exact depth in millimetres",
     )
-    parser.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    parser.add_argument(
+        "--seed", type=seed, default=0, help=f"noise seed, 0 to {SEED_MAX} (default 0)"
+    )
     parser.add_argument("--force", action="store_true", help="overwrite an existing sequence")
 
 
@@ -80,14 +104,14 @@ def run(args: argparse.Namespace) -> int:
     from drone_link.sim.arena import load_arena
     from drone_link.sim.camera import NOISELESS, CameraConfig, RgbdCamera
 
-    out: Path = args.out
+    out = output_dir(args.out)
     if (out / "rgb.txt").exists() and not args.force:
         raise StationError(f"{out} already holds a sequence (use --force to overwrite)")
-    t_src, T_src = read_trajectory(args.trajectory)
+    t_src, T_src = read_trajectory(input_file(args.trajectory))
     if t_src.size < 2:
         raise StationError(f"{args.trajectory}: needs at least two poses")
     start = StartPose(
-        position_m=_floats(args.start, 3, "--start"),
+        position_m=args.start,
         yaw_rad=float(np.deg2rad(args.yaw)),
         pitch_down_rad=float(np.deg2rad(args.pitch)),
     )

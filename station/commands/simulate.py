@@ -8,18 +8,26 @@ import json
 import sys
 from pathlib import Path
 
+from station.commands._arguments import float_in, output_dir
 from station.commands._simulator_options import add_simulator_options
 
 NAME = "simulate"
 HELP = "fly a scripted scenario on the simulated drone; write flight.mcap and summary.json"
 ORDER = 30
 
+MAX_DURATION_S = 3600.0
+"""Longest ``--duration`` [s] (an hour of flight is about an hour of computing)."""
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hapteleop simulate``."""
     parser.add_argument("--scenario", default="paper", help="hover, paper or box_approach")
     parser.add_argument(
-        "--duration", type=float, default=None, metavar="S", help="seconds (default: scenario's)"
+        "--duration",
+        type=float_in(0.0, MAX_DURATION_S, low_open=True, unit="s"),
+        default=None,
+        metavar="S",
+        help=f"seconds, at most {MAX_DURATION_S:g} (default: the scenario's)",
     )
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
     add_simulator_options(parser)
@@ -42,9 +50,8 @@ def run(args: argparse.Namespace) -> int:
     from drone_link.sim.simulated_drone import SimConfig, VelocitySource
     from station.errors import StationError
 
+    out: Path = output_dir(args.out)
     scenario = get_scenario(args.scenario)
-    if args.duration is not None and not args.duration > 0:
-        raise StationError(f"--duration must be positive, got {args.duration}")
     load_arena(args.arena)
     width, height = (int(v) for v in args.camera.split("x"))
     config = SimConfig(
@@ -53,7 +60,6 @@ def run(args: argparse.Namespace) -> int:
         velocity_source=VelocitySource(args.velocity_source),
         avoidance_enabled=not args.no_avoidance,
     )
-    out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "flight.mcap"
     if log_path.exists() and not args.force:

@@ -10,7 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from station.commands._numbers import comma_floats
+from station.commands._arguments import comma_floats, float_in, int_in, output_file
 from station.commands._progress import progress_bar
 from station.errors import StationError
 
@@ -31,7 +31,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", type=Path, required=True, help="camera trajectory to write (TUM format)"
     )
-    parser.add_argument("--max-frames", type=int, default=0, help="use only the first N frames")
+    parser.add_argument(
+        "--max-frames",
+        type=int_in(0),
+        default=0,
+        metavar="N",
+        help="use only the first N frames (default 0: all)",
+    )
     parser.add_argument(
         "--intrinsics",
         default="fr1",
@@ -39,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--depth-scale",
-        type=float,
+        type=float_in(0.0, low_open=True),
         default=5000.0,
         help="depth PNG units per metre (TUM 5000, default; SUN3D and others 1000)",
     )
@@ -69,8 +75,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def parse_distortion(text: str, intrinsics_name: str) -> tuple[float, ...] | None:
     """The distortion coefficients of ``--distortion`` (None: no undistortion)."""
-    import math
-
     from drone_link.estimation.dvo.evaluation import FR1_DISTORTION
 
     value = text.strip().lower()
@@ -79,7 +83,7 @@ def parse_distortion(text: str, intrinsics_name: str) -> tuple[float, ...] | Non
     if value == "auto":
         return FR1_DISTORTION if intrinsics_name.strip().lower() == "fr1" else None
     coefficients = comma_floats(value, 5)
-    if coefficients is None or not all(math.isfinite(c) for c in coefficients):
+    if coefficients is None:
         raise VoEvalError(f"--distortion wants K1,K2,P1,P2,K3, 'none' or 'auto', got {text!r}")
     return coefficients
 
@@ -113,8 +117,7 @@ def run(args: argparse.Namespace) -> int:
         relative_pose_error,
     )
 
-    if args.max_frames < 0:
-        raise VoEvalError(f"--max-frames must be >= 0, got {args.max_frames}")
+    output_file(args.out)
     intrinsics = parse_intrinsics(args.intrinsics)
     seq = load_sequence(args.seq_dir, depth_scale=args.depth_scale)
     n = len(seq) if args.max_frames == 0 else min(args.max_frames, len(seq))

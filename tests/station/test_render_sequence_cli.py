@@ -62,11 +62,3 @@ def test_keeps_an_existing_sequence_without_force(tmp_path, capsys):
     assert code != 0
     assert "--force" in capsys.readouterr().err
     assert (tmp_path / "s" / "rgb.txt").read_text() == "# mine\n"
-
-
-@pytest.mark.parametrize("start", ["--start=1,2", "--start=a,b,c"])
-def test_bad_start_is_one_line(tmp_path, capsys, start):
-    gt = _trajectory(tmp_path / "gt.txt")
-    code = main(["render-sequence", "--trajectory", str(gt), "--out", str(tmp_path / "s"), start])
-    err = capsys.readouterr().err
-    assert code != 0 and "--start wants 3" in err and "Traceback" not in err

@@ -63,7 +63,6 @@ def test_simulate_writes_a_flight_log_and_summary(tmp_path: Path) -> None:
     [
         (["--scenario", "loop_the_loop", "--out", "x"], "unknown scenario"),
         (["--arena", "no_such_arena", "--out", "x"], "no_such_arena"),
-        (["--duration", "-1", "--out", "x"], "--duration must be positive"),
     ],
 )
 def test_simulate_rejects_bad_input_in_one_line(args: list[str], message: str, tmp_path) -> None:

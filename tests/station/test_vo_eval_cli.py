@@ -89,8 +89,6 @@ def test_vo_eval_text_output_and_max_frames_on_real_data(shared_data, tmp_path, 
     ("argv", "message"),
     [
         (["--intrinsics", "fr9"], "expected fr1, fr2, fr3"),
-        (["--depth-scale", "0"], "depth scale must be positive"),
-        (["--max-frames", "-2"], "--max-frames must be >= 0"),
     ],
 )
 def test_vo_eval_bad_arguments_give_one_line_errors(tmp_path, capsys, argv, message):

@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from station.commands._arguments import endpoint, input_file, output_dir
+
 NAME = "fly"
 HELP = "operator station against a running drone (hapteleop drone) with the omega.6 or the mock"
 ORDER = 15
@@ -21,6 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--drone",
+        type=endpoint,
         default="tcp://127.0.0.1:5555",
         help="tcp://HOST:PORT of the drone (commands PORT, telemetry PORT+1)",
     )
@@ -36,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
 
     from drone_link.link.security import load_client_security
     from haptics.device import DeviceKind
-    from station.commands.drone import endpoints_from_url
+    from haptics.dhd import find_library
     from station.errors import StationError
     from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
     from station.haptic_process import HapticProcessConfig
@@ -46,20 +49,23 @@ def run(args: argparse.Namespace) -> int:
 
     settings = load_settings()
     device = DeviceKind(args.device) if args.device else settings.device
-    drone = endpoints_from_url(args.drone)
+    if device is DeviceKind.OMEGA:
+        find_library()  # no SDK: one line now, not a failing haptic process later
+    drone = args.drone
     security = None
     if args.secret_key or args.drone_key:
         if not (args.secret_key and args.drone_key):
             raise StationError("CURVE needs both --secret-key and --drone-key")
-        security = load_client_security(args.secret_key, args.drone_key)
+        security = load_client_security(input_file(args.secret_key), input_file(args.drone_key))
+    log_dir = output_dir(args.log_dir or default_log_dir())
     loop = loop_config_from_settings(settings, HapticLoopConfig())
     haptic = HapticProcessConfig("", "", device=device, loop=loop, security=security)
-    record = None if args.no_record else new_log_path(args.log_dir or default_log_dir())
+    record = None if args.no_record else new_log_path(log_dir)
     config = SessionConfig(
         training=False,
         drone=drone,
         haptic=dataclasses.replace(haptic, link=drone),
         record=record,
-        metadata={"mode": "fly", "device": device.value, "drone": args.drone},
+        metadata={"mode": "fly", "device": device.value, "drone": drone.command_url},
     )
     return run_station(config, settings, loop, RunOptions(training=False))

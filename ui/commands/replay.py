@@ -14,6 +14,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from station.commands._arguments import float_in, output_file
+
 if TYPE_CHECKING:
     from station.replay_model import ReplayModel
     from station.settings import Settings
@@ -23,6 +25,8 @@ HELP = "replay a flight log in the station's panels (timeline, speeds ±0.1–10
 ORDER = 50
 
 PANELS = ("window", "plots", "camera")
+MAX_WINDOW_S = 600.0
+"""Widest ``--window`` [s], the settings' limit of the plot window."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -43,10 +47,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--play", action="store_true", help="start playing at once")
     parser.add_argument(
         "--window",
-        type=float,
+        type=float_in(0.0, MAX_WINDOW_S, low_open=True, unit="s"),
         default=None,
         metavar="S",
-        help="plotted window [s] (default: the settings' plot window)",
+        help=f"plotted window [s], at most {MAX_WINDOW_S:g} (default: the settings' plot window)",
     )
     parser.add_argument(
         "--export-csv",
@@ -92,10 +96,11 @@ def run(args: argparse.Namespace) -> int:
     from station.replay_model import ReplayConfig, ReplayModel
     from station.settings import load_settings
 
+    for out in (args.export_csv, args.screenshot):
+        if out is not None:
+            output_file(out)
     settings = load_settings()
     window_s = settings.plot_window_s if args.window is None else args.window
-    if not window_s > 0:
-        raise ReplayError(f"--window must be positive, got {window_s}")
     interactive = args.export_csv is None and args.screenshot is None
     if interactive and not (
         os.environ.get("DISPLAY")

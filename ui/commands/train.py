@@ -6,11 +6,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from station.commands._arguments import float_in, output_dir
 from station.commands._simulator_options import add_simulator_options
 
 NAME = "train"
 HELP = "training station: simulated drone, mock haptic device, recording, the station window"
 ORDER = 10
+
+MAX_QUIT_AFTER_S = 86400.0
+"""Longest ``--quit-after`` [s], a day."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,7 +32,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="fly unattended: arm, take off, and let a scripted hand fly the paper's pattern",
     )
     parser.add_argument(
-        "--quit-after", type=float, default=None, metavar="S", help="close after S seconds"
+        "--quit-after",
+        type=float_in(0.0, MAX_QUIT_AFTER_S, low_open=True, unit="s"),
+        default=None,
+        metavar="S",
+        help=f"close after S seconds (at most {MAX_QUIT_AFTER_S:g})",
     )
     parser.add_argument(
         "--gamepad",
@@ -68,12 +76,13 @@ def run(args: argparse.Namespace) -> int:
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 
     gamepad = gamepad_choice(args.gamepad, args.gamepad_layout, args.gamepad_buttons)
+    log_dir = output_dir(args.log_dir or default_log_dir())
     settings = load_settings()
     arena = args.arena or settings.arena
     load_arena(arena)
     loop = loop_config_from_settings(settings, HapticLoopConfig())
     hand = demo_hand(loop)
-    record = None if args.no_record else new_log_path(args.log_dir or default_log_dir())
+    record = None if args.no_record else new_log_path(log_dir)
 
     def drone_args(arena_name: str, scenario: str) -> tuple[str, ...]:
         start = "-2.3,0,0"
@@ -89,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
 
     def reset_plan(arena_name: str, scenario: str) -> tuple[tuple[str, ...], Path | None]:
         load_arena(arena_name)
-        log = None if args.no_record else new_log_path(args.log_dir or default_log_dir())
+        log = None if args.no_record else new_log_path(log_dir)
         return drone_args(arena_name, scenario), log
 
     config = SessionConfig(
