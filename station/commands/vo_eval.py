@@ -119,6 +119,7 @@ def run(args: argparse.Namespace) -> int:
 
     output_file(args.out)
     intrinsics = parse_intrinsics(args.intrinsics)
+    distortion = parse_distortion(args.distortion, args.intrinsics)
     seq = load_sequence(args.seq_dir, depth_scale=args.depth_scale)
     n = len(seq) if args.max_frames == 0 else min(args.max_frames, len(seq))
     first_depth = seq.read_depth(0)
@@ -132,7 +133,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         intrinsics = replace(intrinsics, width=w, height=h)
     odometry = DenseRgbdOdometry(intrinsics, tracker_params(args, w))
-    distortion = parse_distortion(args.distortion, args.intrinsics)
     undistort = None if distortion is None else RgbdUndistorter(intrinsics, distortion)
     poses = np.empty((n, 4, 4))
     failures = keyframes = 0

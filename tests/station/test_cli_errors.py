@@ -104,6 +104,10 @@ RUN_TIME_ERRORS = [
         "{tmp}/file.txt exists and is not a folder",
     ),
     (["vo-eval", "{tmp}/dir", "--out", "{tmp}/dir"], "{tmp}/dir is a folder: give the name"),
+    (
+        ["vo-eval", "{tmp}/dir", "--out", "{tmp}/o.txt", "--distortion", "nan,0,0,0,0"],
+        "--distortion wants K1,K2,P1,P2,K3",
+    ),
     (["replay", "{tmp}/f.mcap", "--export-csv", "{tmp}/dir"], "{tmp}/dir is a folder"),
     (["replay", "{tmp}/f.mcap", "--screenshot", "{tmp}/dir"], "{tmp}/dir is a folder"),
 ]
