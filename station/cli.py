@@ -15,6 +15,7 @@ import select
 import signal
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from drone_link.errors import DroneLinkError
 from haptics.errors import HapticsError
@@ -33,7 +34,7 @@ class OneLineParser(argparse.ArgumentParser):
     ``PROG: error: MESSAGE``, exit 2 (argparse's own adds the usage, several lines for the
     longer commands; ``--help`` shows it)."""
 
-    def error(self, message: str) -> None:  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
