@@ -11,6 +11,8 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
+from station.commands._arguments import input_file
+
 NAME = "log-info"
 HELP = "show the topics, message counts, time span and session metadata of a flight log"
 ORDER = 70
@@ -48,7 +50,7 @@ class _Progress:
 def run(args: argparse.Namespace) -> int:
     from drone_link.flightlog import log_info
 
-    info = log_info(args.file, _Progress() if sys.stderr.isatty() else None)
+    info = log_info(input_file(args.file), _Progress() if sys.stderr.isatty() else None)
     if args.json:
         out = {
             "path": info.path,
