@@ -5,6 +5,11 @@ stop, signals and parent-death handling, shared by :mod:`station.haptic_process`
 A child's entry point is ``target(config, ready_pipe, parent_pid)``: it calls
 :func:`install_child_signals`, sends ``("ok", pid)`` or ``("error", text)`` on the pipe once
 it runs, checks :class:`ParentWatch` in its loop and exits cleanly when its stop event is set.
+
+Every child of the station is forked by :func:`launch` on one daemon thread that lives as long
+as the process: Linux sends the parent-death signal (``PR_SET_PDEATHSIG``) when the *thread*
+that forked the child ends, not the process, so a child forked on a short-lived thread (a
+training reset) would be stopped as soon as that thread returned.
 """
 
 from __future__ import annotations
@@ -12,16 +17,63 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import queue
 import signal
 import sys
 import threading
 from collections.abc import Callable
+from concurrent.futures import Future
+from typing import TypeVar
 
 from station.errors import StationError
 
 
 class ChildProcessError(StationError):
     """A child process did not come up (its message says why)."""
+
+
+T = TypeVar("T")
+
+
+class _Launcher:
+    """Runs the calls given to :meth:`run` on one daemon thread, started on first use."""
+
+    def __init__(self) -> None:
+        self._calls: queue.SimpleQueue[tuple[Future, Callable[[], object]]] = queue.SimpleQueue()
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+
+    def run(self, call: Callable[[], T]) -> T:
+        if threading.current_thread() is self._thread:
+            return call()
+        with self._lock:
+            if self._thread is None:
+                self._thread = threading.Thread(
+                    target=self._serve, name="child-launcher", daemon=True
+                )
+                self._thread.start()
+        future: Future = Future()
+        self._calls.put((future, call))
+        return future.result()
+
+    def _serve(self) -> None:
+        while True:
+            future, call = self._calls.get()
+            if future.set_running_or_notify_cancel():
+                try:
+                    future.set_result(call())
+                except BaseException as exc:  # handed to the caller's thread
+                    future.set_exception(exc)
+
+
+_LAUNCHER = _Launcher()
+"""The process's one launcher thread (a daemon: it ends with the process, never before)."""
+
+
+def launch(call: Callable[[], T]) -> T:
+    """Run ``call`` (a fork: ``subprocess.Popen``, ``Process.start``) on the launcher thread,
+    which lives as long as this process, and return its result or raise its exception."""
+    return _LAUNCHER.run(call)
 
 
 def install_child_signals(stop: threading.Event) -> None:
@@ -74,7 +126,7 @@ class ChildProcess:
         self._process = ctx.Process(
             target=self._target, args=(self.config, theirs, os.getpid()), name=self._name
         )
-        self._process.start()
+        launch(self._process.start)
         theirs.close()
         if not ours.poll(timeout_s):
             self.stop()

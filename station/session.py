@@ -14,8 +14,10 @@ and stops them in reverse order (haptic: forces to zero, commands stop and the d
 hover; recorder: last data and index; drone). No orphans: :meth:`stop` is registered with
 ``atexit``, SIGTERM/SIGHUP to this process stop the children before exiting (when started on
 the main thread), and on Linux every child also gets SIGTERM if this process dies
-(``PR_SET_PDEATHSIG``; for the drone it fires when the *thread* that started the session
-exits, so start it on the main thread or one that lives as long). The GUI connects to
+(``PR_SET_PDEATHSIG``). That signal fires when the *thread* that forked the child ends, so
+every child is forked on the one launcher thread of :func:`station.child_process.launch`,
+which lives as long as the process: :meth:`start` and :meth:`restart_training` may be called
+from any thread (a training reset runs on a short-lived one). The GUI connects to
 :attr:`haptic_control_url` / :attr:`haptic_state_url` (:meth:`haptic_client`) and,
 listen-only, to :attr:`drone`.
 """
@@ -38,6 +40,7 @@ from pathlib import Path
 
 from drone_link.flightlog import WriterOptions
 from drone_link.link.endpoints import Endpoints, free_port_pair
+from station.child_process import launch
 from station.errors import StationError
 from station.haptic_process import HapticClient, HapticProcess, HapticProcessConfig
 from station.recorder_process import RecorderConfig, RecorderProcess
@@ -209,13 +212,15 @@ class StationSession:
         args += ["--bind", f"tcp://127.0.0.1:{port}", *self.config.drone_args]
         self._drone_log = run_dir / "drone.log"
         with open(self._drone_log, "w") as log:
-            self._drone_proc = subprocess.Popen(
-                args,
-                stdout=subprocess.DEVNULL,
-                stderr=log,
-                text=True,
-                start_new_session=True,
-                preexec_fn=_linux_parent_death_signal if sys.platform == "linux" else None,
+            self._drone_proc = launch(
+                lambda: subprocess.Popen(
+                    args,
+                    stdout=subprocess.DEVNULL,
+                    stderr=log,
+                    text=True,
+                    start_new_session=True,
+                    preexec_fn=_linux_parent_death_signal if sys.platform == "linux" else None,
+                )
             )
         self._wait_for_drone()
 
