@@ -73,6 +73,13 @@ class RasterItem(pg.GraphicsObject):
             painter.drawImage(self._rect, self._qimage)
 
 
+def age_text(age_s: float) -> str:
+    """A frame's age, at most as long as "age 9999 ms": ms below 10 s, then s, then "> 999 s"."""
+    if age_s < 10.0:
+        return f"age {age_s * 1e3:.0f} ms"
+    return f"age {age_s:.0f} s" if age_s < 999.5 else "age > 999 s"
+
+
 class CameraView(QWidget):
     """The camera panel; call :meth:`refresh` from the bridge's ``refreshed`` signal."""
 
@@ -111,7 +118,7 @@ class CameraView(QWidget):
         self.colour_toggle = QCheckBox("Colour image (C)")
         self.colour_toggle.setFocusPolicy(Qt.FocusPolicy.NoFocus)
         self.colour_toggle.toggled.connect(self._force_redraw)
-        self.age_label = live_label("age 99999 ms", "no frame yet")
+        self.age_label = live_label(("age 9999 ms", "age > 999 s", "no frame yet"), "no frame yet")
         self.stale_badge = QLabel("STALE")
         self.stale_badge.setStyleSheet(
             "background:#c62828; color:white; font-weight:bold; padding:2px 8px; border-radius:3px"
@@ -151,7 +158,7 @@ class CameraView(QWidget):
         stale = model.frame_stale(now_s)
         self.stale_badge.setVisible(stale)
         age = model.frame_age_s()
-        self.age_label.setText("no frame yet" if math.isnan(age) else f"age {age * 1e3:.0f} ms")
+        self.age_label.setText("no frame yet" if math.isnan(age) else age_text(age))
         if model.frame_revision != self._shown_revision:
             self._shown_revision = model.frame_revision
             self._show_frame(model)

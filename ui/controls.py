@@ -1,9 +1,11 @@
 """Flight controls: arm, take off, land, emergency stop and settings, as window-wide actions.
 
-Each control is a ``QAction`` with a keyboard shortcut (:data:`SHORTCUTS`) that the main window
-adds to itself, so the keys work wherever the focus is; the buttons trigger the same actions
-and never take the focus (Space would otherwise "click" a focused button). The emergency stop
-has two keys, Space and Escape, and the largest, red button.
+Each control is a ``QAction``; the main window adds them to itself, so their keyboard
+shortcuts (:data:`SHORTCUTS`) work wherever the focus is in it; the buttons trigger the same
+actions and never take the focus (Space would otherwise "click" a focused button). The
+emergency stop has the largest, red button and two keys, Space and Esc, which are not
+shortcuts of its action but an application-wide filter (:mod:`ui.stop_keys`): they stop the
+drone from every window and dialog of the station, a text field included.
 """
 
 from __future__ import annotations
@@ -12,14 +14,18 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QGridLayout, QLabel, QPushButton, QSizePolicy, QVBoxLayout, QWidget
 
+from ui.stop_keys import STOP_KEY_NAMES
+
 SHORTCUTS: dict[str, tuple[str, ...]] = {
     "arm": ("Ctrl+A",),
     "take_off": ("Ctrl+T",),
     "land": ("Ctrl+L",),
-    "emergency_stop": ("Space", "Esc"),
+    "emergency_stop": (),
     "settings": ("Ctrl+,",),
 }
-"""Action name → key sequences (the first is shown on the button)."""
+"""Action name → key sequences of its window shortcut."""
+KEYS_SHOWN = {**SHORTCUTS, "emergency_stop": STOP_KEY_NAMES}
+"""Action name → the keys written on its button."""
 
 LABELS = {
     "arm": "Arm",
@@ -42,7 +48,7 @@ class FlightControls(QWidget):
             action.setShortcuts([QKeySequence(k) for k in keys])
             action.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
             self.actions[name] = action
-            button = QPushButton(f"{LABELS[name]}\n({' / '.join(keys)})")
+            button = QPushButton(f"{LABELS[name]}\n({' / '.join(KEYS_SHOWN[name])})")
             button.setFocusPolicy(Qt.FocusPolicy.NoFocus)
             button.clicked.connect(action.trigger)
             button.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)

@@ -1,7 +1,8 @@
 """The operator station's main window.
 
 Layout: a LINK LOST banner across the top (red, only while the link is lost; amber while
-waiting for the first message), the camera view (large, left) beside the live plots (right),
+waiting for the first message, with the drone's address and, after 10 s, why it may not
+answer), the camera view (large, left) beside the live plots (right),
 and along the bottom the haptic panel, the training pad (training only), the link and vehicle
 panel with the log, and the flight controls; the status bar (always visible) repeats the
 link state, flight mode, frame age and latency.
@@ -9,7 +10,10 @@ link state, flight mode, frame age and latency.
 Data comes in through one :class:`ui.bridge.StationBridge` (the views redraw on its
 ``refreshed`` signal, 30 Hz); operator actions go out through a
 :class:`station.operator_actions.StationActions`. An exception raised by an action becomes a
-line in the log, never a traceback or a frozen window.
+line in the log, never a traceback or a frozen window. The emergency stop keys (Space, Esc)
+work from the window and every dialog it owns (:mod:`ui.stop_keys`); Ctrl+Q quits from any of
+them. In training a first-run hint over the camera view explains the first minute
+(:mod:`ui.first_run_hint`).
 """
 
 from __future__ import annotations
@@ -18,22 +22,26 @@ import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from PySide6.QtCore import Qt
+from PySide6.QtCore import Qt, Slot
 from PySide6.QtGui import QAction, QCloseEvent, QKeyEvent, QKeySequence
-from PySide6.QtWidgets import QLabel, QMainWindow
+from PySide6.QtWidgets import QApplication, QLabel, QMainWindow
 
+from drone_link.messages import FlightMode
 from station.camera_projection import CameraGeometry
 from station.operator_actions import StationActions
-from station.settings import Settings, save_settings
+from station.settings import Settings, save_settings, settings_path
 from station.telemetry_model import Level, LinkState
 from ui.bridge import StationBridge
-from ui.camera_view import CameraView
+from ui.camera_view import CameraView, age_text
 from ui.controls import FlightControls
+from ui.first_run_hint import FirstRunHint, ui_state_path
 from ui.haptic_panel import HapticPanel
+from ui.link_state import NO_ANSWER_AFTER_S, shown_link_state, waiting_text
 from ui.live_label import live_label
 from ui.plots import LivePlots
 from ui.settings_dialog import SettingsDialog
 from ui.status_panel import LINK_COLOURS, StatusPanel, format_ms
+from ui.stop_keys import StopKeyFilter
 from ui.training_pad import TrainingPanel
 from ui.window_layout import station_layout
 
@@ -52,7 +60,9 @@ class StationWindow(QMainWindow):
     training : show the training pad, arena choice and reset.
     arenas : arena names offered for training.
     scenarios : scenario names offered for training (none: no scenario box).
-    settings_file : where accepted settings are saved (None: :func:`settings_path`).
+    settings_file : where accepted settings are saved (None: :func:`settings_path`); the
+        window's remembered state (the first-run hint) goes beside it.
+    drone_url : the drone's address, shown while waiting for it (None: not shown).
     start_on_show : start the bridge's refresh timer when the window is first shown (tests
         turn it off and call ``bridge.tick()`` themselves).
     """
@@ -68,6 +78,7 @@ class StationWindow(QMainWindow):
         arenas: Sequence[str] = (),
         scenarios: Sequence[str] = (),
         settings_file: Path | None = None,
+        drone_url: str | None = None,
         start_on_show: bool = True,
     ) -> None:
         super().__init__()
@@ -77,6 +88,9 @@ class StationWindow(QMainWindow):
         self.settings = settings
         self.settings_file = settings_file
         self.settings_dialog: SettingsDialog | None = None
+        self.drone_url = drone_url
+        self._waiting_since_s: float | None = None
+        self._no_answer_logged = False
         self.setWindowTitle("hapteleop — operator station" + (" (training)" if training else ""))
 
         self.banner = QLabel("")
@@ -95,14 +109,21 @@ class StationWindow(QMainWindow):
         central = station_layout(self.camera, self.plots, bottom, 290, above=[self.banner])
         self.setCentralWidget(central)
 
-        self.status_link = live_label("<b>link connected</b>")
-        self.status_mode = live_label("mode taking_off")
-        self.status_frame = live_label("frame age 99999 ms STALE")
+        self.status_link = live_label([f"<b>link {state.value}</b>" for state in LinkState])
+        self.status_mode = live_label(["mode –", *(f"mode {mode.value}" for mode in FlightMode)])
+        self.status_frame = live_label(["frame age 9999 ms STALE", "frame age > 999 s STALE"])
         self.status_latency = live_label("latency 9999.9 ms")
         for label in (self.status_link, self.status_mode, self.status_frame, self.status_latency):
             self.statusBar().addPermanentWidget(label)
         self._shown: dict[QLabel, str] = {}
+        self.hint = (
+            FirstRunHint(ui_state_path(settings_file or settings_path()), self.camera)
+            if training
+            else None
+        )
 
+        self.stop_keys = StopKeyFilter(self, self.controls.actions["emergency_stop"].trigger)
+        QApplication.instance().installEventFilter(self.stop_keys)
         self._connect_actions()
         self.bridge.refreshed.connect(self.refresh)
         self.resize(1600, 1000)
@@ -121,6 +142,11 @@ class StationWindow(QMainWindow):
         for name, action in self.controls.actions.items():
             action.triggered.connect(handlers[name])
             self.addAction(action)
+        quit_action = QAction("Quit", self)
+        quit_action.setShortcut(QKeySequence("Ctrl+Q"))
+        quit_action.setShortcutContext(Qt.ShortcutContext.ApplicationShortcut)
+        quit_action.triggered.connect(self.close)
+        self.addAction(quit_action)
         toggle = QAction("Toggle colour image", self)
         toggle.setShortcut(QKeySequence("C"))
         toggle.triggered.connect(self.camera.colour_toggle.toggle)
@@ -148,6 +174,12 @@ class StationWindow(QMainWindow):
             model.report(Level.INFO, f"{what} requested", now)
             self.refresh()
         return True
+
+    @Slot(str, str)
+    def report(self, level: str, text: str) -> None:
+        """Add a line to the log (GUI thread; a queued signal brings other threads' here)."""
+        self.bridge.model.report(Level(level), text, self.bridge.now())
+        self.refresh()
 
     def reset_training(self, arena: str, scenario: str = "") -> None:
         """Restart the training flight in ``arena`` (with ``scenario``) and clear the display."""
@@ -198,8 +230,8 @@ class StationWindow(QMainWindow):
     def refresh(self) -> None:
         """Redraw every panel from the model (the bridge calls this at 30 Hz)."""
         model, now = self.bridge.model, self.bridge.now()
-        state = model.link_state(now)
-        self._show_banner(state, now - model.last_rx_s)
+        state = shown_link_state(model, now)
+        self._show_banner(state, now)
         self.camera.refresh(model, now)
         self.plots.refresh(model)
         self.haptic.refresh(model)
@@ -214,20 +246,29 @@ class StationWindow(QMainWindow):
         self._set(self.status_mode, f"mode {mode}")
         age = model.frame_age_s()
         stale = " STALE" if model.frame_stale(now) and model.depth is not None else ""
-        frame = "no frame" if math.isnan(age) else f"frame age {age * 1e3:.0f} ms"
+        frame = "no frame" if math.isnan(age) else f"frame {age_text(age)}"
         self._set(self.status_frame, frame + stale)
         latency = format_ms(model.link.latency_p50_s) if model.link is not None else "–"
         self._set(self.status_latency, f"latency {latency}")
 
-    def _show_banner(self, state: LinkState, silence_s: float) -> None:
+    def _show_banner(self, state: LinkState, now_s: float) -> None:
+        if state is not LinkState.WAITING:
+            self._waiting_since_s = None
+            self._no_answer_logged = False
         if state is LinkState.CONNECTED:
             self.banner.setVisible(False)
             return
         if state is LinkState.LOST:
-            silent = f" — no telemetry for {silence_s:.1f} s" if math.isfinite(silence_s) else ""
-            text = "LINK LOST" + silent
+            silence_s = now_s - self.bridge.model.last_rx_s
+            text = f"LINK LOST — no telemetry for {silence_s:.1f} s"
         else:
-            text = "WAITING FOR THE DRONE"
+            if self._waiting_since_s is None:
+                self._waiting_since_s = now_s
+            waited_s = now_s - self._waiting_since_s
+            text = waiting_text(self.drone_url, waited_s, self.training is not None)
+            if waited_s >= NO_ANSWER_AFTER_S and not self._no_answer_logged:
+                self._no_answer_logged = True
+                self.bridge.model.report(Level.WARNING, text, now_s)
         self._set(self.banner, text)
         style = BANNER_STYLE.format(colour=LINK_COLOURS[state])
         if self.banner.styleSheet() != style:

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from PySide6.QtCore import QTimer
+from PySide6.QtCore import QObject, QTimer, Signal
 
 from drone_link.sim.camera import CameraConfig
 from haptics.gamepad import GamepadChoice
@@ -29,7 +29,8 @@ from station.link_client import ClientConfig, LinkClient
 from station.session import SessionConfig, StationSession
 from station.session_actions import HapticPoller, SessionActions
 from station.settings import Settings, settings_path
-from station.telemetry_inbox import LinkPoller, TelemetryInbox
+from station.telemetry_inbox import LinkPoller
+from station.telemetry_model import Level
 from ui.app import available_arenas, available_scenarios, make_application, run
 from ui.bridge import StationBridge
 from ui.gamepad_input import add_gamepad
@@ -73,14 +74,18 @@ class RunOptions:
     gamepad: GamepadChoice | None = None
 
 
-class TrainingReset:
+class TrainingReset(QObject):
     """Restarts the simulated flight off the GUI thread (it takes the drone's start-up time);
-    a second request while one runs is refused; the outcome goes to the window's log."""
+    a second request while one runs is refused; the outcome is emitted as :attr:`finished`
+    (queued to the window's log: an error, or the new flight as information)."""
 
-    def __init__(self, session: StationSession, plan: ResetPlan, inbox: TelemetryInbox) -> None:
+    finished = Signal(str, str)
+    """A :class:`~station.telemetry_model.Level` value and the text for the log."""
+
+    def __init__(self, session: StationSession, plan: ResetPlan) -> None:
+        super().__init__()
         self.session = session
         self.plan = plan
-        self.inbox = inbox
         self._thread: threading.Thread | None = None
 
     def __call__(self, arena: str, scenario: str) -> None:
@@ -96,10 +101,10 @@ class TrainingReset:
         try:
             self.session.restart_training(drone_args, record)
         except Exception as exc:  # shown in the window's log, never lost
-            self.inbox.post_error(f"training reset failed: {exc}")
+            self.finished.emit(Level.ERROR.value, f"training reset failed: {exc}")
         else:
             where = f", recording to {record}" if record is not None else ""
-            self.inbox.post_error(f"training reset: new flight started{where}")
+            self.finished.emit(Level.INFO.value, f"training reset: new flight started{where}")
 
 
 def check_display(environ: dict[str, str] | None = None) -> None:
@@ -131,7 +136,7 @@ def run_station(
         bridge.add_poller(HapticPoller(haptic))
         reset = None
         if options.training and options.reset_plan is not None:
-            reset = TrainingReset(session, options.reset_plan, bridge.inbox)
+            reset = TrainingReset(session, options.reset_plan)
         actions = SessionActions(haptic, loop, on_reset=reset)
         window = StationWindow(
             bridge,
@@ -142,7 +147,10 @@ def run_station(
             arenas=available_arenas(),
             scenarios=available_scenarios(),
             settings_file=settings_path(),
+            drone_url=session.drone.command_url if session.drone is not None else None,
         )
+        if reset is not None:
+            reset.finished.connect(window.report)  # queued: emitted on the reset's thread
         if session.log_path is not None:
             print(f"station: recording to {session.log_path}", file=sys.stderr)
         if options.gamepad is not None and window.training is not None:

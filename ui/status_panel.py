@@ -19,6 +19,7 @@ from drone_link.messages import (
     YawRate,
 )
 from station.telemetry_model import Level, LinkState, TelemetryModel
+from ui.link_state import shown_link_state
 from ui.live_label import live_label
 
 LINK_COLOURS = {
@@ -91,7 +92,7 @@ class StatusPanel(QWidget):
 
     def refresh(self, model: TelemetryModel, now_s: float) -> None:
         """Show the link and vehicle state and new log entries."""
-        state = model.link_state(now_s)
+        state = shown_link_state(model, now_s)
         silence = now_s - model.last_rx_s
         age = (
             f" ({silence:.1f} s silent)"

@@ -3,11 +3,16 @@
 A passive view with signals: the window connects them to the
 :class:`station.replay_model.ReplayModel` and calls :meth:`Timeline.show_position` at its
 refresh rate. The slider counts milliseconds of log time from the start of the log.
+
+The typed-time field takes the keyboard only while it is edited: Enter (with an accepted or a
+refused time) and Esc give the focus back to the window, so Space, ←/→, Home and End control
+the playback again without a click elsewhere.
 """
 
 from __future__ import annotations
 
 from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QKeyEvent
 from PySide6.QtWidgets import (
     QComboBox,
     QHBoxLayout,
@@ -24,6 +29,16 @@ from ui.live_label import live_label
 def speed_label(speed: float) -> str:
     """``1×``, ``0.5×``, ``−2×`` (reverse)."""
     return ("−" if speed < 0 else "") + f"{abs(speed):g}×"
+
+
+class TimeEdit(QLineEdit):
+    """The typed-time field: Esc gives the focus back (Enter does in :meth:`Timeline._typed`)."""
+
+    def keyPressEvent(self, event: QKeyEvent) -> None:
+        if event.key() == Qt.Key.Key_Escape:
+            self.clearFocus()
+            return
+        super().keyPressEvent(event)
 
 
 class Timeline(QWidget):
@@ -46,7 +61,7 @@ class Timeline(QWidget):
         self.speed_box.setCurrentIndex(SPEEDS.index(1.0))
         self.slider = QSlider(Qt.Orientation.Horizontal)
         self.slider.setRange(0, max(1, round((end_s - start_s) * 1000.0)))
-        self.time_edit = QLineEdit()
+        self.time_edit = TimeEdit()
         self.time_edit.setPlaceholderText("go to (s or m:ss)")
         self.time_edit.setFixedWidth(130)
         self.time_edit.setFocusPolicy(Qt.FocusPolicy.ClickFocus)  # Space is play/pause
@@ -84,6 +99,7 @@ class Timeline(QWidget):
             self._scrubbed(self.slider.sliderPosition())
 
     def _typed(self) -> None:
+        self.time_edit.clearFocus()  # the keys control the playback again
         try:
             t = parse_time(self.time_edit.text())
         except ReplayError as exc:
