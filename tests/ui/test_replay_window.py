@@ -153,3 +153,16 @@ def test_cli_screenshot(log: Path, tmp_path: Path, monkeypatch, capsys) -> None:
     assert "window at t = 3.000 s saved" in capsys.readouterr().out
     image = cv2.imread(str(out))
     assert image.shape[:2] == (1000, 1600)
+
+
+@pytest.mark.parametrize("key", [Qt.Key.Key_Return, Qt.Key.Key_Escape], ids=["Enter", "Esc"])
+def test_the_go_to_field_gives_the_keyboard_back(window, qtbot, key) -> None:
+    edit = window.timeline.time_edit
+    edit.setFocus()
+    qtbot.waitUntil(edit.hasFocus, timeout=2000)
+    qtbot.keyClicks(edit, "0:02")
+    qtbot.keyClick(edit, key)
+    assert not edit.hasFocus()
+    playing = window.replay.playback.playing
+    qtbot.keyClick(window, Qt.Key.Key_Space)  # play/pause again, not a space in the field
+    assert window.replay.playback.playing != playing and " " not in edit.text()
