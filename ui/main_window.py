@@ -91,6 +91,7 @@ class StationWindow(QMainWindow):
         self.drone_url = drone_url
         self._waiting_since_s: float | None = None
         self._no_answer_logged = False
+        self._resetting = False
         self.setWindowTitle("hapteleop — operator station" + (" (training)" if training else ""))
 
         self.banner = QLabel("")
@@ -175,19 +176,23 @@ class StationWindow(QMainWindow):
             self.refresh()
         return True
 
-    @Slot(str, str)
-    def report(self, level: str, text: str) -> None:
-        """Add a line to the log (GUI thread; a queued signal brings other threads' here)."""
-        self.bridge.model.report(Level(level), text, self.bridge.now())
-        self.refresh()
-
     def reset_training(self, arena: str, scenario: str = "") -> None:
-        """Restart the training flight in ``arena`` (with ``scenario``) and clear the display."""
+        """Restart the training flight in ``arena`` (with ``scenario``) and clear the display;
+        the banner says so until :meth:`reset_finished`."""
         what = f"reset training in {arena!r}" + (f", scenario {scenario!r}" if scenario else "")
         if self.invoke(what, lambda: self.actions_sink.reset_training(arena, scenario)):
+            self._resetting = True
             self.bridge.model.reset()
             self.plots.clear()
             self.refresh()
+
+    @Slot(str, str)
+    def reset_finished(self, level: str, text: str) -> None:
+        """The reset's outcome (a :class:`Level` value and a text) for the log; the banner shows
+        the link again. Runs on the GUI thread (a queued signal brings it from the reset's)."""
+        self._resetting = False
+        self.bridge.model.report(Level(level), text, self.bridge.now())
+        self.refresh()
 
     # --- settings --------------------------------------------------------------------------
     def open_settings(self) -> SettingsDialog:
@@ -252,6 +257,11 @@ class StationWindow(QMainWindow):
         self._set(self.status_latency, f"latency {latency}")
 
     def _show_banner(self, state: LinkState, now_s: float) -> None:
+        if self._resetting:  # the old drone stops, the new one starts: neither is "lost"
+            self._waiting_since_s = None
+            self._set(self.banner, "RESTARTING THE SIMULATED FLIGHT …")
+            self._banner_colour(LINK_COLOURS[LinkState.WAITING])
+            return
         if state is not LinkState.WAITING:
             self._waiting_since_s = None
             self._no_answer_logged = False
@@ -270,7 +280,10 @@ class StationWindow(QMainWindow):
                 self._no_answer_logged = True
                 self.bridge.model.report(Level.WARNING, text, now_s)
         self._set(self.banner, text)
-        style = BANNER_STYLE.format(colour=LINK_COLOURS[state])
+        self._banner_colour(LINK_COLOURS[state])
+
+    def _banner_colour(self, colour: str) -> None:
+        style = BANNER_STYLE.format(colour=colour)
         if self.banner.styleSheet() != style:
             self.banner.setStyleSheet(style)
         self.banner.setVisible(True)

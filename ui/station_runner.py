@@ -150,9 +150,11 @@ def run_station(
             drone_url=session.drone.command_url if session.drone is not None else None,
         )
         if reset is not None:
-            reset.finished.connect(window.report)  # queued: emitted on the reset's thread
+            reset.finished.connect(window.reset_finished)  # queued: emitted on the reset's thread
         if session.log_path is not None:
             print(f"station: recording to {session.log_path}", file=sys.stderr)
+        if not options.training and window.drone_url is not None:
+            print(f"station: waiting for the drone at {window.drone_url}", file=sys.stderr)
         if options.gamepad is not None and window.training is not None:
             gamepad = add_gamepad(window.training, options.gamepad, window.controls.actions)
             print(f"station: {gamepad.status}", file=sys.stderr)

@@ -174,11 +174,25 @@ def test_the_reset_outcome_is_logged_at_its_level(make_window, qtbot, error, lev
 
     window = make_window(training=True)
     reset = TrainingReset(FakeSession(error), lambda arena, scenario: ((), Path("/tmp/x.mcap")))
-    reset.finished.connect(window.report)
+    reset.finished.connect(window.reset_finished)
     with qtbot.waitSignal(reset.finished, timeout=5000):
         reset("paper", "")
     qtbot.waitUntil(lambda: window.bridge.model.log[-1].text == text, timeout=5000)
     assert window.bridge.model.log[-1].level is level
+
+
+def test_a_reset_in_progress_is_amber_not_link_lost(make_window, feed, clock, qtbot) -> None:
+    window = make_window(training=True)
+    feed(window, [Estimate(t=1.0)])
+    qtbot.keyClick(window, Qt.Key.Key_R, Qt.KeyboardModifier.ControlModifier)
+    feed(window, [Estimate(t=1.1)])  # the old drone streams until it is stopped ...
+    clock.now += 5.0  # ... then nothing comes during the new drone's start-up
+    window.bridge.tick()
+    assert window.banner.text() == "RESTARTING THE SIMULATED FLIGHT …"
+    assert "#f9a825" in window.banner.styleSheet()
+    window.reset_finished(Level.INFO.value, "training reset: new flight started")
+    feed(window, [Estimate(t=0.0)])
+    assert not window.banner.isVisible()
 
 
 # --- labels are not cut ------------------------------------------------------------------------
