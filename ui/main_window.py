@@ -259,6 +259,7 @@ class StationWindow(QMainWindow):
     def _show_banner(self, state: LinkState, now_s: float) -> None:
         if self._resetting:  # the old drone stops, the new one starts: neither is "lost"
             self._waiting_since_s = None
+            self._no_answer_logged = False
             self._set(self.banner, "RESTARTING THE SIMULATED FLIGHT …")
             self._banner_colour(LINK_COLOURS[LinkState.WAITING])
             return
