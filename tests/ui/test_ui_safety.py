@@ -91,6 +91,18 @@ def test_stop_keys_on_the_training_pad_and_in_the_main_window(
     assert actions.names() == ["emergency_stop", "emergency_stop"]
 
 
+@pytest.mark.parametrize("key", STOP_KEYS, ids=["Space", "Esc"])
+def test_stop_keys_in_an_open_combo_box_popup(make_window, actions, qtbot, key) -> None:
+    window = make_window(training=True)
+    box = window.training.arena_box
+    box.showPopup()
+    view = box.view()
+    qtbot.waitUntil(view.isVisible, timeout=2000)
+    qtbot.keyClick(view, key)
+    assert actions.names() == ["emergency_stop"]
+    box.hidePopup()
+
+
 def test_a_held_stop_key_stops_once_and_other_windows_are_not_the_station(
     make_window, actions, qtbot
 ) -> None:
