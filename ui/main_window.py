@@ -182,16 +182,24 @@ class StationWindow(QMainWindow):
         what = f"reset training in {arena!r}" + (f", scenario {scenario!r}" if scenario else "")
         if self.invoke(what, lambda: self.actions_sink.reset_training(arena, scenario)):
             self._resetting = True
-            self.bridge.model.reset()
-            self.plots.clear()
-            self.refresh()
+            self._clear_display()
 
     @Slot(str, str)
     def reset_finished(self, level: str, text: str) -> None:
         """The reset's outcome (a :class:`Level` value and a text) for the log; the banner shows
-        the link again. Runs on the GUI thread (a queued signal brings it from the reset's)."""
+        the link again; after a success the display is cleared once more, of the old drone's
+        last messages (the model's drone time only moves forward, so the new flight's clock,
+        restarted at 0, would be off the plots' window). Runs on the GUI thread (a queued
+        signal brings it from the reset's)."""
         self._resetting = False
+        if Level(level) is Level.INFO:
+            self._clear_display()
         self.bridge.model.report(Level(level), text, self.bridge.now())
+        self.refresh()
+
+    def _clear_display(self) -> None:
+        self.bridge.model.reset()
+        self.plots.forget_y_ranges()
         self.refresh()
 
     # --- settings --------------------------------------------------------------------------

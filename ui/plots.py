@@ -118,8 +118,10 @@ class LivePlots(pg.GraphicsLayoutWidget):
         self.window_s = window_s
         self._shown_revision = -1
 
-    def clear(self) -> None:
-        """Forget the y ranges (after a reset of the model)."""
+    def forget_y_ranges(self) -> None:
+        """Forget the y ranges (after a reset of the model). Not ``clear``: the
+        ``GraphicsLayoutWidget`` binds that name to its layout's ``clear``, which removes every
+        plot (the plots went blank after a training reset)."""
         self._y_ranges = [None] * len(self.plots)
         self._shown_revision = -1
 

@@ -103,7 +103,10 @@ class TrainingReset(QObject):
         except Exception as exc:  # shown in the window's log, never lost
             self.finished.emit(Level.ERROR.value, f"training reset failed: {exc}")
         else:
-            where = f", recording to {record}" if record is not None else ""
+            where = ""
+            if record is not None:  # the folder is long: the log names the file, stderr all
+                print(f"station: recording to {record}", file=sys.stderr)
+                where = f", recording to {record.name}"
             self.finished.emit(Level.INFO.value, f"training reset: new flight started{where}")
 
 

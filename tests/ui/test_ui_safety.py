@@ -177,7 +177,7 @@ class FakeSession:
 @pytest.mark.parametrize(
     ("error", "level", "text"),
     [
-        (None, Level.INFO, "training reset: new flight started, recording to /tmp/x.mcap"),
+        (None, Level.INFO, "training reset: new flight started, recording to x.mcap"),
         (StationError("no drone"), Level.ERROR, "training reset failed: no drone"),
     ],
 )
@@ -204,6 +204,22 @@ def test_a_reset_in_progress_is_amber_not_link_lost(make_window, feed, clock, qt
     assert "#f9a825" in window.banner.styleSheet()
     window.reset_finished(Level.INFO.value, "training reset: new flight started")
     feed(window, [Estimate(t=0.0)])
+    assert not window.banner.isVisible()
+
+
+def test_after_a_reset_the_plots_show_the_new_flight(
+    make_window, feed, synthetic_items, clock
+) -> None:
+    window = make_window(training=True)
+    feed(window, synthetic_items)  # 3 s of the old flight
+    window.reset_training("paper")
+    feed(window, [Estimate(t=3.1)])  # its last message, after the request
+    window.reset_finished(Level.INFO.value, "training reset: new flight started")
+    clock.now += 0.1
+    feed(window, [Estimate(t=0.5)])  # the new drone's clock started at 0
+    for plot in window.plots.plots:
+        assert plot.scene() is window.plots.scene()  # still drawn (they used to be removed)
+        assert plot.vb.viewRange()[0][1] == pytest.approx(0.5)
     assert not window.banner.isVisible()
 
 
