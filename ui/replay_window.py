@@ -6,7 +6,8 @@ window's own classes (:mod:`ui.camera_view`, :mod:`ui.plots`, :mod:`ui.haptic_pa
 a :class:`~station.replay_model.ReplayModel` keeps at the current log time; "now" for them is
 the log time. A ``QTimer`` at ``refresh_hz`` advances the replay by the wall time elapsed
 (times the speed) and redraws; the :class:`~ui.timeline.Timeline` below plays, pauses,
-changes speed, scrubs and takes typed times. Keys: Space play/pause, ←/→ ∓/± 1 s, Home/End.
+changes speed, scrubs and takes typed times. Keys: Space play/pause, ←/→ ∓/± 1 s, Home/End,
+Ctrl+Q quits.
 
 Export: :meth:`ReplayWindow.export_csv` writes the plotted series of the window shown
 (:mod:`station.export`), :meth:`ReplayWindow.save_png` a picture of the window or of one panel.
@@ -102,6 +103,7 @@ class ReplayWindow(QMainWindow):
             "Home": lambda: self.seek(self.replay.start_s),
             "End": lambda: self.seek(self.replay.end_s),
             "C": self.camera.colour_toggle.toggle,
+            "Ctrl+Q": self.close,
         }
         for key, call in keys.items():
             action = QAction(key, self)

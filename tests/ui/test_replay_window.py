@@ -166,3 +166,8 @@ def test_the_go_to_field_gives_the_keyboard_back(window, qtbot, key) -> None:
     playing = window.replay.playback.playing
     qtbot.keyClick(window, Qt.Key.Key_Space)  # play/pause again, not a space in the field
     assert window.replay.playback.playing != playing and " " not in edit.text()
+
+
+def test_ctrl_q_closes_the_replay(window, qtbot) -> None:
+    qtbot.keyClick(window, Qt.Key.Key_Q, Qt.KeyboardModifier.ControlModifier)
+    assert not window.isVisible()
