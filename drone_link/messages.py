@@ -73,6 +73,10 @@ def _convert(value: Any, annotation: str) -> Any:
         if not isinstance(value, str):
             raise MessageError(f"expected a string, got {value!r}")
         return value
+    if annotation == "tuple[float, ...]":
+        if not isinstance(value, list | tuple):
+            raise MessageError(f"expected a list of numbers, got {value!r}")
+        return tuple(_convert(v, "float") for v in value)
     if annotation == "tuple[Vec3, ...]":
         if not isinstance(value, list | tuple):
             raise MessageError(f"expected a list of 3-vectors, got {value!r}")
@@ -255,6 +259,56 @@ class HapticState(Message):
 
 
 @dataclass(frozen=True)
+class CameraInfo(Message):
+    """The onboard camera as the drone describes it (latched: sent on connect and at 1 Hz).
+
+    The first fields are Foxglove's ``foxglove.CameraCalibration`` (``frame_id``, ``width``,
+    ``height`` [px], ``distortion_model``, ``D``, row-major ``K`` 3×3, ``R`` 3×3 and ``P``
+    3×4), so Foxglove shows the camera; then the depth image's unit ``depth_scale_m`` [m per
+    unit] and range [m], the frame rate [Hz], the sensor's model name, and the mount: ``R_CQ``
+    (row-major 3×3, C coordinates to Q) and the optical centre ``p_QC_Q`` [m] in Q (NED).
+    Its consumer checks the shapes and the rotation
+    (:meth:`drone_link.vehicle.info.CameraGeometry.from_camera_info`)."""
+
+    TOPIC: ClassVar[str] = "/drone/camera_info"
+    frame_id: str = "camera_optical"
+    width: int = 0
+    height: int = 0
+    distortion_model: str = "plumb_bob"
+    D: tuple[float, ...] = field(default_factory=tuple)
+    K: tuple[float, ...] = field(default_factory=tuple)
+    R: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    P: tuple[float, ...] = field(default_factory=tuple)
+    depth_scale_m: float = 0.001
+    depth_min_m: float = 0.0
+    depth_max_m: float = 0.0
+    rate_hz: float = 0.0
+    model: str = ""
+    R_CQ: tuple[float, ...] = field(default_factory=tuple)
+    p_QC_Q: Vec3 = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class VehicleInfo(Message):
+    """Who the drone is (latched: sent on connect and at 1 Hz): the vehicle's name and the
+    SHA-256 of its description file, the body radius [m] (collisions, clearances), the speed
+    limits the drone enforces (horizontal [m/s], vertical [m/s], yaw rate [rad/s]), the
+    backend (``sim`` or a bridge), the estimator's configuration (a short text) and the
+    software version."""
+
+    TOPIC: ClassVar[str] = "/drone/vehicle_info"
+    name: str = ""
+    sha256: str = ""
+    body_radius_m: float = 0.0
+    max_speed_mps: float = 0.0
+    max_climb_mps: float = 0.0
+    max_yaw_rate: float = 0.0
+    backend: str = ""
+    estimator: str = ""
+    software_version: str = ""
+
+
+@dataclass(frozen=True)
 class DepthImage:
     """Depth frame of camera C: ``depth_mm`` uint16 (H×W) in millimetres, 0 = no reading."""
 
@@ -282,5 +336,7 @@ SMALL_MESSAGES: tuple[type[Message], ...] = (
     DroneStatus,
     HapticState,
     ModeRequest,
+    CameraInfo,
+    VehicleInfo,
 )
 MESSAGE_BY_TOPIC: dict[str, type[Message]] = {m.TOPIC: m for m in SMALL_MESSAGES}

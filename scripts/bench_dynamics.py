@@ -21,7 +21,7 @@ from drone_link.control.velocity_tracker import VelocityTracker
 from drone_link.frames import R_X_PI, quat_from_matrix
 from drone_link.sim.dynamics import STATE_SIZE, VehicleState, derivative, step
 from drone_link.sim.imu import ImuModel
-from drone_link.sim.vehicle_params import MK_QUADRO
+from drone_link.vehicle.description import default_vehicle
 
 DT = 0.001
 REPEATS = 7
@@ -44,7 +44,7 @@ def _report(label: str, us: tuple[float, float], note: str = "") -> None:
 
 
 def main() -> None:
-    P = MK_QUADRO
+    P = default_vehicle().airframe
     x = np.zeros(STATE_SIZE)
     x[2] = 1.0
     x[6:10] = quat_from_matrix(R_X_PI)

@@ -63,7 +63,6 @@ def main() -> int:
     from PySide6.QtCore import QEvent, QEventLoop, QObject, QTimer
 
     from drone_link.messages import ColorImage, DepthImage
-    from station.camera_projection import CameraGeometry
     from station.settings import Settings
     from station.synthetic_stream import SyntheticConfig, SyntheticStream
     from ui.app import make_application
@@ -79,7 +78,7 @@ def main() -> int:
         bridge,
         _NoActions(),
         Settings(),
-        geometry=CameraGeometry.simulated(config.camera),
+        geometry=config.camera.geometry,
         settings_file=None,
     )
     window.resize(1600, 1000)

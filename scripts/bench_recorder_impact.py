@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from drone_link.messages import ModeRequestKind
+from drone_link.vehicle.description import default_vehicle
 from station.experiment import demo_hand
 from station.haptic_loop import HapticLoopConfig
 from station.haptic_process import HapticProcessConfig
@@ -65,7 +66,9 @@ def run(seconds: float, record: Path | None, with_gui: bool) -> dict[str, float]
     loop = HapticLoopConfig()
     config = SessionConfig(
         drone_args=("--velocity-source", "oracle", "--start=-2.3,0,0"),
-        haptic=HapticProcessConfig("", "", loop=loop, scripted_hand=demo_hand(loop)),
+        haptic=HapticProcessConfig(
+            "", "", loop=loop, scripted_hand=demo_hand(loop, default_vehicle().mount.heading_rad)
+        ),
         record=record,
     )
     with StationSession(config) as session:

@@ -29,7 +29,7 @@ def main() -> int:
         print("rotorpy is not installed: pip install rotorpy==3.0.0", file=sys.stderr)
         return 1
     from drone_link.sim.rotorpy_compare import compare_with_rotorpy
-    from drone_link.sim.vehicle_params import params_from_rotorpy
+    from drone_link.vehicle.airframe import params_from_rotorpy
 
     print(
         f"flying {args.duration:g} s, commands held {args.hold_dt * 1e3:g} ms, "

@@ -44,7 +44,6 @@ def main() -> int:
     import numpy as np
 
     from drone_link.messages import ColorImage, DepthImage
-    from station.camera_projection import CameraGeometry
     from station.settings import Settings
     from station.synthetic_stream import SyntheticConfig, SyntheticStream
     from ui.app import available_arenas, available_scenarios, make_application
@@ -60,7 +59,7 @@ def main() -> int:
         bridge,
         _NoActions(),
         Settings(plot_window_s=10.0),
-        geometry=CameraGeometry.simulated(config.camera),
+        geometry=config.camera.geometry,
         training=args.training,
         arenas=available_arenas(),
         scenarios=available_scenarios(),

@@ -1,6 +1,6 @@
 """Velocity-step figures of docs/simulator.md: 0 → 0.5 m/s with oracle feedback.
 
-    .venv/bin/python scripts/velocity_step.py          # the defaults (MK_QUADRO)
+    .venv/bin/python scripts/velocity_step.py          # the defaults (default_vehicle().airframe)
     .venv/bin/python scripts/velocity_step.py --scan   # + attitude gains × motor lag
 
 Prints overshoot, settling times (5 % and 2 % bands) and the largest vertical speed.
@@ -15,7 +15,7 @@ import numpy as np
 
 from drone_link.control.attitude_controller import AttitudeGains
 from drone_link.sim.step_response import fly_velocity_step
-from drone_link.sim.vehicle_params import MK_QUADRO
+from drone_link.vehicle.description import default_vehicle
 
 
 def _row(label: str, params, gains: AttitudeGains | None = None) -> None:
@@ -32,11 +32,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scan", action="store_true", help="also scan gains and motor lag")
     args = parser.parse_args()
-    _row("defaults", MK_QUADRO)
+    _row("defaults", default_vehicle().airframe)
     if not args.scan:
         return
     for tau in (0.03, 0.04, 0.05):
-        params = replace(MK_QUADRO, motor_time_constant_s=tau)
+        params = replace(default_vehicle().airframe, motor_time_constant_s=tau)
         for k_angle, k_rate in ((200.0, 25.0), (300.0, 30.0), (400.0, 35.0), (600.0, 50.0)):
             gains = AttitudeGains((k_angle, k_angle, 0.0), (k_rate, k_rate, 12.0))
             _row(f"tau {tau * 1e3:.0f} ms, k_R {k_angle:.0f}, k_w {k_rate:.0f}", params, gains)

@@ -2,7 +2,8 @@
 
 The drone reports the obstacle minima of §3.1 as points ``p_H`` relative to O_Q in the
 horizontal frame H (:class:`drone_link.messages.Obstacle`). The station knows the camera from
-the session metadata: intrinsics, ``R_CQ`` (C → Q) and the optical centre ``p_QC_Q``; the
+the drone's ``/drone/camera_info`` (:class:`drone_link.vehicle.info.CameraGeometry`):
+intrinsics, ``R_CQ`` (C → Q) and the optical centre ``p_QC_Q``; the
 roll/pitch estimate of the same instant gives ``R_QH = R_y(θ) R_x(φ)``
 (:func:`drone_link.frames.R_QH_from_roll_pitch`, the paper's eq. 5 rotation). Then
 
@@ -15,37 +16,10 @@ at integer coordinates). This is the inverse of the back-projection in
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from drone_link.frames import R_QH_from_roll_pitch
-from drone_link.intrinsics import PinholeIntrinsics
-from drone_link.sim.camera import CameraConfig
-
-
-@dataclass(frozen=True, eq=False)
-class CameraGeometry:
-    """Intrinsics and extrinsics of the onboard camera C in Q (from the session metadata).
-
-    intrinsics : pinhole model of C.
-    R_CQ       : (3, 3) rotation C → Q.
-    p_QC_Q     : (3,) optical centre relative to O_Q in Q [m].
-    """
-
-    intrinsics: PinholeIntrinsics
-    R_CQ: np.ndarray
-    p_QC_Q: np.ndarray
-
-    @classmethod
-    def simulated(cls, config: CameraConfig | None = None) -> CameraGeometry:
-        """The geometry of the simulator's camera (:class:`drone_link.sim.camera.CameraConfig`)."""
-        config = CameraConfig() if config is None else config
-        return cls(
-            intrinsics=config.intrinsics,
-            R_CQ=np.asarray(config.mount.R_CQ, dtype=float),
-            p_QC_Q=np.asarray(config.mount.p_QC_Q, dtype=float),
-        )
+from drone_link.vehicle.info import CameraGeometry
 
 
 def project_points_H(

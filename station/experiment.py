@@ -30,6 +30,7 @@ import numpy as np
 
 from drone_link.messages import DroneStatus, ModeRequestKind
 from drone_link.sim.scenarios import Scenario, get_scenario
+from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
 from haptics.mock import MockParams
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.errors import StationError
@@ -57,6 +58,7 @@ class ExperimentConfig:
     seed             : simulator seed (``hapteleop drone --sim --seed``).
     velocity_source  : what the simulated drone flies on: ``estimate`` (the paper) or ``oracle``.
     arena            : arena name or file (the paper's 4 m × 6 m room with the box).
+    vehicle          : vehicle name or description file (``hapteleop drone --vehicle``).
     overwrite        : replace the outputs of an earlier run in ``out_dir``.
     hand_rate_hz     : rate of the hand targets sent to the haptic process [Hz].
     telemetry_timeout_s : abort when the drone's time stops advancing for this long [s].
@@ -66,6 +68,7 @@ class ExperimentConfig:
     seed: int = 0
     velocity_source: str = "estimate"
     arena: str = "paper"
+    vehicle: str = DEFAULT_VEHICLE
     overwrite: bool = False
     hand_rate_hz: float = 50.0
     telemetry_timeout_s: float = 10.0
@@ -88,26 +91,30 @@ def hand_reach(loop: HapticLoopConfig, mock: MockParams) -> float:
     return (k_h - loop.cue.k_p_N_per_m) / k_h
 
 
-def _hand_target(v_H, yaw_rate: float, loop: HapticLoopConfig, reach: float):
-    p = reach * device_from_command(
-        np.asarray(v_H, dtype=float), yaw_rate, loop.alpha_rad, loop.mapping
-    )
+def _hand_target(v_H, yaw_rate: float, loop: HapticLoopConfig, alpha_rad: float, reach: float):
+    p = reach * device_from_command(np.asarray(v_H, dtype=float), yaw_rate, alpha_rad, loop.mapping)
     return (float(p[0]), float(p[1]), float(p[2]))
 
 
 def paper_hand(
-    loop: HapticLoopConfig, mock: MockParams, scenario: Scenario, ramp_s: float = 0.3
+    loop: HapticLoopConfig,
+    mock: MockParams,
+    scenario: Scenario,
+    alpha_rad: float,
+    ramp_s: float = 0.3,
 ) -> ScriptedHand:
     """A hand that flies ``scenario``'s command segments (times in drone time [s]) holding the
-    dead-man: for each segment, a minimum-jerk move over ``ramp_s`` to the handle position
-    whose command (eq. 6–10, :func:`~station.mapping.device_from_command`) is the segment's,
-    held to the segment's end, then back to the centre unless the next segment follows."""
+    dead-man, for a camera looking ``alpha_rad`` right of the nose (the operator knows where
+    the camera looks): for each segment, a minimum-jerk move over ``ramp_s`` to the handle
+    position whose command (eq. 6–10, :func:`~station.mapping.device_from_command`) is the
+    segment's, held to the segment's end, then back to the centre unless the next segment
+    follows."""
     held = 1 << loop.deadman_button
     reach = hand_reach(loop, mock)
     centre = (0.0, 0.0, 0.0)
     points = [HandWaypoint(0.0, centre, held)]
     for seg in scenario.segments:
-        target = _hand_target(seg.v_des_H, seg.yaw_rate, loop, reach)
+        target = _hand_target(seg.v_des_H, seg.yaw_rate, loop, alpha_rad, reach)
         if seg.t_start > points[-1].t:
             points.append(HandWaypoint(seg.t_start, points[-1].p_D, held))
         points.append(HandWaypoint(seg.t_start + ramp_s, target, held))
@@ -122,10 +129,11 @@ def paper_hand(
     return ScriptedHand(merged)
 
 
-def demo_hand(loop: HapticLoopConfig) -> ScriptedHand:
-    """The paper's hand pattern from script time 0 (``hapteleop train --demo``): the paper
-    scenario's segments shifted so that the turn toward the box starts at 0.5 s."""
-    scenario = get_scenario("paper")
+def demo_hand(loop: HapticLoopConfig, alpha_rad: float) -> ScriptedHand:
+    """The paper's hand pattern from script time 0 (``hapteleop train --demo``) for a camera
+    looking ``alpha_rad`` right of the nose: the paper scenario's segments shifted so that the
+    turn toward the box starts at 0.5 s."""
+    scenario = get_scenario("paper", alpha_rad)
     first = scenario.segments[0].t_start - 0.5
     shifted = Scenario(
         name="demo",
@@ -135,7 +143,7 @@ def demo_hand(loop: HapticLoopConfig) -> ScriptedHand:
             for s in scenario.segments
         ),
     )
-    return paper_hand(loop, MockParams(), shifted)
+    return paper_hand(loop, MockParams(), shifted, alpha_rad)
 
 
 def _mode_schedule(scenario: Scenario) -> list[tuple[float, ModeRequestKind]]:
@@ -178,12 +186,14 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     from station.link_client import ClientConfig, LinkClient
     from station.session import SessionConfig, StationSession
 
-    scenario = get_scenario("paper")
-    loop = HapticLoopConfig()
+    vehicle = load_vehicle(config.vehicle)
+    scenario = get_scenario("paper", vehicle.mount.heading_rad)
+    loop = HapticLoopConfig()  # α comes from the drone's camera_info
     mock = MockParams()
-    hand = paper_hand(loop, mock, scenario)
+    hand = paper_hand(loop, mock, scenario, vehicle.mount.heading_rad)
     x0, y0 = scenario.start_xy_W
     drone_args = ("--arena", config.arena, "--velocity-source", config.velocity_source)
+    drone_args += ("--vehicle", vehicle.source)
     drone_args += (
         "--seed",
         str(config.seed),
@@ -199,6 +209,8 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
             "scenario": scenario.name,
             "seed": str(config.seed),
             "arena": config.arena,
+            "vehicle": vehicle.name,
+            "vehicle_sha256": vehicle.sha256,
             "velocity_source": config.velocity_source,
         },
     )
@@ -263,7 +275,9 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
     log = _prepare_out_dir(config)
     timing = fly(config, log, progress)
     progress(f"experiment: analysing {log} ...")
-    summary, series = analyse_log(log, config.arena, get_scenario("paper").duration_s)
+    vehicle = load_vehicle(config.vehicle)
+    t_end = get_scenario("paper", vehicle.mount.heading_rad).duration_s
+    summary, series = analyse_log(log, config.arena, t_end, vehicle)
     summary.update(
         {
             "seed": config.seed,

@@ -41,7 +41,7 @@ from drone_link.sim.arena import load_arena
 from drone_link.sim.flight_runner import FlightScore
 from drone_link.sim.scenarios import get_scenario
 from drone_link.sim.simulated_drone import lateral_clearance
-from drone_link.sim.vehicle_params import MK_QUADRO
+from drone_link.vehicle.description import VehicleDescription, default_vehicle
 
 PUSH_SPEED_MPS = 0.3
 """Command segments at least this fast are the pushes against the box."""
@@ -75,11 +75,13 @@ def _stack(rows: list, width: int) -> np.ndarray:
     return np.asarray(rows, dtype=float).reshape(-1, width)
 
 
-def estimator_fps(log: Path, t_start: float, t_end: float, max_frames: int = 150) -> float | None:
+def estimator_fps(
+    log: Path, t_start: float, t_end: float, vehicle: VehicleDescription, max_frames: int = 150
+) -> float | None:
     """Frames per second of :meth:`OnboardEstimator.on_rgbd` on the recorded RGB-D frames
-    with ``t_start ≤ t < t_end`` (at most ``max_frames``; None without two frames)."""
+    with ``t_start ≤ t < t_end`` (at most ``max_frames``; None without two frames), with the
+    camera of ``vehicle`` at the recorded image size."""
     from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator
-    from drone_link.sim.camera import CameraConfig
 
     depth: dict[float, DepthImage] = {}
     pairs: list[tuple[DepthImage, ColorImage]] = []
@@ -96,9 +98,12 @@ def estimator_fps(log: Path, t_start: float, t_end: float, max_frames: int = 150
     if len(pairs) < 2:
         return None
     h, w = pairs[0][0].depth_mm.shape
-    camera = CameraConfig(width=w, height=h)
+    camera = vehicle.camera.resized(w, h)
     estimator = OnboardEstimator(
-        EstimatorConfig(), camera.intrinsics, camera.mount.R_CQ, np.asarray(camera.mount.p_QC_Q)
+        EstimatorConfig(depth_scale_m=camera.depth_scale_m),
+        camera.intrinsics,
+        vehicle.mount.R_CQ,
+        np.asarray(vehicle.mount.p_QC_Q),
     )
     estimator.on_rgbd(*pairs[0])  # the first frame only initialises the odometry
     t0 = time.perf_counter()
@@ -108,12 +113,18 @@ def estimator_fps(log: Path, t_start: float, t_end: float, max_frames: int = 150
 
 
 def analyse_log(
-    log: Path, arena_name: str, t_end_s: float | None = None
+    log: Path,
+    arena_name: str,
+    t_end_s: float | None = None,
+    vehicle: VehicleDescription | None = None,
 ) -> tuple[dict[str, object], FlightSeries]:
-    """Summary figures and time series of the experiment's flight log ``log``, up to the drone
-    time ``t_end_s`` [s] (the end of the experiment's timeline; None: the whole log). The drone
+    """Summary figures and time series of the experiment's flight log ``log`` flown by
+    ``vehicle`` (its body radius for the clearance, its camera for the estimator's speed; None:
+    the default vehicle), up to the drone time ``t_end_s`` [s] (the end of the experiment's
+    timeline; None: the whole log). The drone
     keeps flying while the station's processes stop after the timeline, for as long as that
     takes on the host: those messages are not part of the experiment."""
+    vehicle = default_vehicle() if vehicle is None else vehicle
     score = FlightScore()
     est, gt, pos, cmd, obs, yaw = [], [], [], [], [], []
     flying: list[float] = []
@@ -144,7 +155,7 @@ def analyse_log(
                 t_last = max(t_last, m.t)
     arena = load_arena(arena_name)
     clearance = [lateral_clearance(arena, np.asarray(p)) for p in pos]
-    scenario = get_scenario("paper")
+    scenario = get_scenario("paper", vehicle.mount.heading_rad)
     pushes = tuple(
         (s.t_start, s.t_end)
         for s in scenario.segments
@@ -157,7 +168,7 @@ def analyse_log(
     )  # fmt: skip
     speed_obs = np.linalg.norm(series.v_obs_H, axis=1)
 
-    clearance_m = np.asarray(clearance) - MK_QUADRO.body_radius_m
+    clearance_m = np.asarray(clearance) - vehicle.airframe.body_radius_m
 
     def peak(t0: float, t1: float) -> float:
         inside = (series.t_obs >= t0) & (series.t_obs < t1)
@@ -168,7 +179,7 @@ def analyse_log(
         return float(clearance_m[inside].min()) if inside.any() else None
 
     forward = next(s for s in scenario.segments if 0.0 < np.linalg.norm(s.v_des_H) < PUSH_SPEED_MPS)
-    fps = estimator_fps(log, flying[0], flying[-1]) if flying else None
+    fps = estimator_fps(log, flying[0], flying[-1], vehicle) if flying else None
     gaps = np.diff(series.t_est)
     lost = gaps[gaps > GAP_S]
     summary: dict[str, object] = {

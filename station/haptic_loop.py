@@ -41,12 +41,7 @@ class HapticLoopError(StationError, ValueError):
     """Loop configuration out of range."""
 
 
-def default_camera_heading() -> float:
-    """α [rad] of eq. 9 for the default camera mount of the simulator (45° right)."""
-    from drone_link.frames import camera_heading
-    from drone_link.sim.camera import CameraMount
-
-    return camera_heading(CameraMount().R_CQ)
+_NO_CUE = CueTerms(ZERO, ZERO, ZERO, ZERO, ZERO, 0.0)
 
 
 @dataclass(frozen=True)
@@ -55,14 +50,16 @@ class HapticLoopConfig:
 
     rate_hz         : servo rate [Hz] (omega.6 up to 4 kHz).
     command_rate_hz : rate of the commands handed to the link [Hz].
-    alpha_rad       : camera heading α of eq. 9 [rad] (from the drone's extrinsics R_CQ).
+    alpha_rad       : camera heading α of eq. 9 [rad], from the drone's ``/drone/camera_info``
+                      (its R_CQ); None until the drone has described its camera: the loop
+                      then commands zero (hover) and renders no cue.
     deadman_button  : bit of the device's button mask that is the dead-man switch.
     spin_s          : the pacer busy-waits this last part of every period [s].
     """
 
     rate_hz: float = 1000.0
     command_rate_hz: float = 100.0
-    alpha_rad: float = field(default_factory=default_camera_heading)
+    alpha_rad: float | None = None
     mapping: MappingParams = field(default_factory=MappingParams)
     cue: ForceCueParams = field(default_factory=ForceCueParams)
     deadman_button: int = 0
@@ -73,7 +70,7 @@ class HapticLoopConfig:
             raise HapticLoopError(f"rate_hz must be in [10, 10000], got {self.rate_hz}")
         if not 0.0 < self.command_rate_hz <= self.rate_hz:
             raise HapticLoopError(f"command_rate_hz must be in (0, rate_hz], got {self}")
-        if not math.isfinite(self.alpha_rad):
+        if self.alpha_rad is not None and not math.isfinite(self.alpha_rad):
             raise HapticLoopError("alpha_rad must be finite")
         if not 0 <= self.deadman_button <= 31:
             raise HapticLoopError(f"deadman_button must be in 0..31, got {self.deadman_button}")
@@ -148,6 +145,8 @@ class HapticLoop:
         cfg = self.config
         state = self.device.read(t)
         deadman = bool((state.buttons >> cfg.deadman_button) & 1)
+        if cfg.alpha_rad is None:  # the drone has not described its camera yet
+            return self._undescribed(t, state)
         if deadman:
             v_H, yaw_rate = command_from_device(
                 np.asarray(state.position), cfg.alpha_rad, cfg.mapping
@@ -182,6 +181,25 @@ class HapticLoop:
             buttons=state.buttons,
         )
         return CycleOutput(out_state, command, sent, deadman, cue)
+
+    def _undescribed(self, t: float, state: HapticState) -> CycleOutput:
+        """A cycle before the camera's heading is known: zero command, zero force (still
+        written every cycle, for the device's gravity compensation)."""
+        command = Command(t=t)
+        sent = t >= self._next_send
+        if sent:
+            self._next_send = max(self._next_send + 1.0 / self.config.command_rate_hz, t)
+            if self._send is not None:
+                self._send(command)
+        f_sent = self.device.set_force(ZERO, t)
+        out_state = HapticState(
+            t=t,
+            position=state.position,
+            velocity=state.velocity,
+            force=f_sent,
+            buttons=state.buttons,
+        )
+        return CycleOutput(out_state, command, sent, False, _NO_CUE)
 
 
 class Pacer:

@@ -48,6 +48,7 @@ import zmq
 from drone_link.link.endpoints import Endpoints
 from drone_link.link.security import ClientSecurity
 from drone_link.messages import (
+    CameraInfo,
     Command,
     Estimate,
     HapticState,
@@ -55,6 +56,7 @@ from drone_link.messages import (
     ModeRequest,
     ModeRequestKind,
 )
+from drone_link.vehicle.info import CameraGeometry
 from haptics.device import DeviceKind, HapticDevice
 from haptics.errors import HapticsError
 from haptics.mock import MockDevice, MockParams
@@ -132,8 +134,9 @@ class HapticProcessConfig:
 class LoopStatus:
     """Health of the running loop (10 Hz): period statistics [s] over the last 10 s, gaps
     above 5 ms and overruns since start, dead-man / force / link state, estimate age [s],
-    whether the loop thread runs with real-time (SCHED_FIFO) priority, and the CPU it is
-    pinned to (None: not pinned)."""
+    whether the loop thread runs with real-time (SCHED_FIFO) priority, the CPU it is
+    pinned to (None: not pinned), and the camera heading α [rad] of eq. 9 the loop maps with
+    (None until the drone's ``/drone/camera_info`` has arrived: no motion, no cue)."""
 
     t: float
     cycles: int
@@ -150,6 +153,7 @@ class LoopStatus:
     estimate_age_s: float
     realtime: bool
     cpu: int | None = None
+    alpha_rad: float | None = None
 
 
 class StationClock:
@@ -269,7 +273,7 @@ class _Child:
         try:
             self.device.open()
             if cfg.link is not None:
-                topics = (Estimate.TOPIC, "/drone/status", "/drone/heartbeat")
+                topics = (Estimate.TOPIC, CameraInfo.TOPIC, "/drone/status", "/drone/heartbeat")
                 self.link = LinkClient(
                     cfg.link, config=ClientConfig(topics=topics, history=1), security=cfg.security
                 ).start()
@@ -298,7 +302,7 @@ class _Child:
         next_publish = next_status = 0.0
         states: list[dict[str, Any]] = []
         commands: list[dict[str, Any]] = []
-        last_estimate = None
+        last_estimate = last_camera = None
         # No automatic collections in the loop (a full one costs milliseconds): the young
         # generations are collected at the status rate below (≈ 0.03 ms each).
         gc.freeze()
@@ -322,6 +326,11 @@ class _Child:
                 if got is not None and got is not last_estimate:
                     last_estimate = got
                     loop.update_estimate(got.message, t)
+                if cycle % 10 == 0:
+                    camera = self.link.latest(CameraInfo.TOPIC)
+                    if camera is not None and camera is not last_camera:
+                        last_camera = camera
+                        self._describe_camera(camera.message)
             out = loop.step(t)
             states.append(out.state.to_dict())
             if out.sent:
@@ -355,8 +364,21 @@ class _Child:
             estimate_age_s=self.loop.estimate_age(t),
             realtime=self.realtime,
             cpu=self.cpu,
+            alpha_rad=self.loop.config.alpha_rad,
         )
         return {**dataclasses.asdict(status), "modes": list(self.mode_requests)}
+
+    def _describe_camera(self, info: CameraInfo) -> None:
+        """A camera_info from the drone: map along its heading from now on (eq. 9)."""
+        loop = self.loop
+        assert loop is not None
+        try:
+            alpha = CameraGeometry.from_camera_info(info).heading_rad
+        except ValueError as exc:
+            self._send(pack(TOPIC_ERROR, {"text": f"haptic loop: bad camera_info: {exc}"}))
+            return
+        if loop.config.alpha_rad is None or not math.isclose(alpha, loop.config.alpha_rad):
+            loop.set_config(dataclasses.replace(loop.config, alpha_rad=alpha))
 
     def _send(self, frames: list[bytes]) -> None:
         with contextlib.suppress(zmq.Again):
@@ -394,8 +416,9 @@ class _Child:
             self._update_mock_buttons(self._mock())
         elif kind is ControlKind.FORCES:
             self.device.enable_force(bool(body.get("on")), t)
-        elif kind is ControlKind.CONFIG:
-            loop.set_config(loop_config_from_dict(body["config"]))
+        elif kind is ControlKind.CONFIG:  # the operator's gains; α stays the drone's
+            new = loop_config_from_dict(body["config"])
+            loop.set_config(dataclasses.replace(new, alpha_rad=loop.config.alpha_rad))
         elif kind is ControlKind.MODE:
             if self.link is None:
                 raise HapticProcessError("no drone link: mode requests cannot be sent")

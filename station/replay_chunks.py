@@ -35,6 +35,7 @@ from mcap.summary import Summary
 
 from drone_link.flightlog import RecordingError, images, schemas
 from drone_link.messages import (
+    CameraInfo,
     ColorImage,
     Command,
     DepthImage,
@@ -44,13 +45,24 @@ from drone_link.messages import (
     HapticState,
     ModeRequest,
     Obstacle,
+    VehicleInfo,
     YawRate,
 )
 from drone_link.messages import Message as SmallMessage
 
 ORDERED_TOPICS: dict[str, type[SmallMessage]] = {
     c.TOPIC: c
-    for c in (Estimate, GroundTruth, Command, Obstacle, YawRate, DroneStatus, ModeRequest)
+    for c in (
+        CameraInfo,
+        VehicleInfo,
+        Estimate,
+        GroundTruth,
+        Command,
+        Obstacle,
+        YawRate,
+        DroneStatus,
+        ModeRequest,
+    )
 }
 """Topics fed to the telemetry model message by message, in log order (plots, status, and
 the operator's mode requests for the log panel)."""

@@ -40,7 +40,8 @@ from drone_link.messages import (
     YawRate,
 )
 from drone_link.sim.arena import load_arena
-from drone_link.sim.camera import CameraConfig, CameraMount, RgbdCamera
+from drone_link.sim.camera import CameraConfig, RgbdCamera
+from drone_link.vehicle.description import default_vehicle
 
 Item = Message | DepthImage | ColorImage
 
@@ -62,7 +63,7 @@ class SyntheticConfig:
     @property
     def camera(self) -> CameraConfig:
         """The simulator camera of this stream (default mount: 45° right, 30° down)."""
-        return CameraConfig(width=self.width, height=self.height, mount=CameraMount())
+        return CameraConfig(width=self.width, height=self.height, mount=default_vehicle().mount)
 
 
 YAW_RAD = -math.radians(45.0)

@@ -24,6 +24,7 @@ Thread safety: none. The model lives on the GUI thread; other threads hand data 
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -31,6 +32,7 @@ from enum import StrEnum
 from typing import Protocol
 
 from drone_link.messages import (
+    CameraInfo,
     ColorImage,
     Command,
     DepthImage,
@@ -42,8 +44,10 @@ from drone_link.messages import (
     Message,
     ModeRequest,
     Obstacle,
+    VehicleInfo,
     YawRate,
 )
+from drone_link.vehicle.info import CameraGeometry
 from station.ring_series import RingSeries
 
 
@@ -142,6 +146,8 @@ class TelemetryModel:
             DroneStatus: self._on_status,
             HapticState: self._on_haptic,
             ModeRequest: self._on_mode_request,
+            CameraInfo: self._on_camera_info,
+            VehicleInfo: self._on_vehicle_info,
             Imu: _not_shown,
         }
         self._newest_request_t = -math.inf
@@ -161,6 +167,10 @@ class TelemetryModel:
         self.estimate: Estimate | None = None
         self.obstacle: Obstacle | None = None
         self.status: DroneStatus | None = None
+        self.camera_info: CameraInfo | None = None
+        self.geometry: CameraGeometry | None = None
+        """The camera as the drone described it (None before its first camera_info)."""
+        self.vehicle_info: VehicleInfo | None = None
         self.haptic: HapticState | None = None
         self.depth: DepthImage | None = None
         self.color: ColorImage | None = None
@@ -292,6 +302,23 @@ class TelemetryModel:
 
     def _on_status(self, m: DroneStatus) -> None:
         self.status = m
+
+    def _on_camera_info(self, m: CameraInfo) -> None:
+        previous = self.camera_info
+        self.camera_info = m
+        if previous is not None and dataclasses.replace(previous, t=m.t) == m:
+            return
+        self.geometry = CameraGeometry.from_camera_info(m)
+        alpha = math.degrees(self.geometry.heading_rad)
+        what = "camera described" if previous is None else "camera description CHANGED"
+        level = Level.INFO if previous is None else Level.WARNING
+        text = f"{what}: {m.model} {m.width}×{m.height}, heading α = {alpha:+.1f}°"
+        self.report(level, text, m.t)
+
+    def _on_vehicle_info(self, m: VehicleInfo) -> None:
+        if self.vehicle_info is None or self.vehicle_info.sha256 != m.sha256:
+            self.report(Level.INFO, f"vehicle: {m.name} ({m.backend}, {m.estimator})", m.t)
+        self.vehicle_info = m
 
     def _on_haptic(self, m: HapticState) -> None:
         self.haptic = m

@@ -178,7 +178,8 @@ class CameraView(QWidget):
             self.view.autoRange(padding=0.0)
 
     def _show_minima(self, model: TelemetryModel) -> None:
-        obstacle, estimate, geometry = model.obstacle, model.estimate, self.geometry
+        obstacle, estimate = model.obstacle, model.estimate
+        geometry = model.geometry if model.geometry is not None else self.geometry
         if obstacle is None or not obstacle.points:
             self.minima.setData([], [])
             self.minima_label.setText("")

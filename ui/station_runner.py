@@ -19,9 +19,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QTimer
 
-from drone_link.sim.camera import CameraConfig
 from haptics.gamepad import GamepadChoice
-from station.camera_projection import CameraGeometry
 from station.errors import StationError
 from station.experiment import demo_hand as demo_hand
 from station.haptic_loop import HapticLoopConfig
@@ -137,7 +135,7 @@ def run_station(
             bridge,
             actions,
             settings,
-            geometry=CameraGeometry.simulated(CameraConfig(width=320, height=240)),
+            geometry=None,  # from the drone's /drone/camera_info
             training=options.training,
             arenas=available_arenas(),
             scenarios=available_scenarios(),

@@ -98,6 +98,8 @@ class StatusPanel(QWidget):
             if state is LinkState.LOST and math.isfinite(silence)
             else ""
         )
+        if model.camera_info is None and state is not LinkState.LOST:
+            age += " " + badge("waiting for the drone's camera description", "#b8860b")
         self._set(self.link_label, badge(state.value.upper(), LINK_COLOURS[state]) + age)
         link = model.link
         if link is not None:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drone_link.sim.vehicle_params import VehicleParams
+from drone_link.vehicle.airframe import VehicleParams
 
 Vec3 = tuple[float, float, float]
 
@@ -47,8 +47,8 @@ class AttitudeGains:
     """Gains of :class:`AttitudeController` (per body axis x, y, z of Q).
 
     Defaults: tilt loop of 20 rad/s natural frequency and damping 0.875 without motor lag;
-    with the 30 ms lag of :data:`~drone_link.sim.vehicle_params.MK_QUADRO` they give the
-    velocity-step response in docs/simulator.md (chosen from a scan there).
+    with the 30 ms motor lag of the paper's platform (``assets/vehicles/mk_quadro.json``) they
+    give the velocity-step response in docs/simulator.md (chosen from a scan there).
     """
 
     k_angle: Vec3 = (400.0, 400.0, 0.0)

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drone_link.control.attitude_controller import AttitudeSetpoint
-from drone_link.sim.vehicle_params import VehicleParams
+from drone_link.vehicle.airframe import VehicleParams
 
 Vec3 = tuple[float, float, float]
 

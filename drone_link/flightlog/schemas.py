@@ -37,6 +37,7 @@ _FIELD_SCHEMAS: dict[str, dict[str, Any]] = {
     "str": {"type": "string"},
     "Vec3": _VEC3,
     "tuple[Vec3, ...]": {"type": "array", "items": _VEC3},
+    "tuple[float, ...]": {"type": "array", "items": _NUMBER},
     "FlightMode": {"type": "string", "enum": [m.value for m in FlightMode]},
     "Health": {"type": "string", "enum": [h.value for h in Health]},
 }

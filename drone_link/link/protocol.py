@@ -28,6 +28,7 @@ import numpy as np
 from drone_link.link.control import DroneHeartbeat, StationHeartbeat
 from drone_link.link.errors import DropReason, ProtocolError
 from drone_link.messages import (
+    CameraInfo,
     ColorImage,
     Command,
     DepthImage,
@@ -39,6 +40,7 @@ from drone_link.messages import (
     MessageError,
     ModeRequest,
     Obstacle,
+    VehicleInfo,
     YawRate,
 )
 
@@ -106,6 +108,8 @@ DRONE_TELEMETRY: tuple[type[Message], ...] = (
     DroneStatus,
     GroundTruth,
     DroneHeartbeat,
+    CameraInfo,
+    VehicleInfo,
 )
 DRONE_TO_STATION = TopicTable(
     small={m.TOPIC: m for m in DRONE_TELEMETRY},

@@ -1,8 +1,10 @@
 """RGB-D camera of the platform (Asus Xtion, paper §2) rendered by vectorised ray casting.
 
 The camera C (optical frame: x right, y down, z forward) is mounted rigidly on the body Q with
-``R_CQ`` (``frames.camera_R_CQ``, ≈ 45° right, ≈ 30° down) and optical centre ``p_QC_Q``. Its
-intrinsics follow from the field of view (58° × 45° at 640×480 gives f ≈ 577 px). Each frame:
+``R_CQ`` and optical centre ``p_QC_Q`` (:class:`~drone_link.vehicle.camera_model.CameraMount`
+of the vehicle's description; the paper's ≈ 45° right, ≈ 30° down by default). Its
+intrinsics are the vehicle's, or follow from the field of view (58° × 45° at 640×480 gives
+f ≈ 577 px). Each frame:
 
 1. camera pose from the vehicle pose: ``R_CW = R_QW R_CQ``, ``p_WC_W = p_WQ_W + R_QW p_QC_Q``;
 2. the per-pixel rays ``(x/z, y/z, 1)`` in C (precomputed) rotated into W with one matmul, cast
@@ -17,17 +19,19 @@ intrinsics follow from the field of view (58° × 45° at 640×480 gives f ≈ 5
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 import cv2
 import numpy as np
 
-from drone_link.frames import camera_R_CQ, rot_z
 from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.messages import ColorImage, DepthImage
 from drone_link.sim.arena import NO_HIT_M, Arena, RayCaster
 from drone_link.sim.arena_texture import build_atlas
+from drone_link.vehicle.camera_model import CameraModel, CameraMount
+from drone_link.vehicle.description import default_vehicle
+from drone_link.vehicle.info import CameraGeometry
 
 XTION_FOV_X_RAD = math.radians(58.0)
 """Horizontal field of view of the Asus Xtion depth camera [rad] (facts.md §1)."""
@@ -49,24 +53,6 @@ def intrinsics_from_fov(
         width=width,
         height=height,
     )
-
-
-@dataclass(frozen=True)
-class CameraMount:
-    """Extrinsics of C in Q: optical axis ``yaw_right_rad`` right of the nose and
-    ``pitch_down_rad`` below the horizontal plane of Q, then ``roll_optical_rad`` about the
-    optical axis (π/2 for the paper's "vertically mounted" sensor); optical centre ``p_QC_Q``
-    [m] in Q (NED). The default offset is the lab calibration of facts.md §1."""
-
-    yaw_right_rad: float = math.radians(45.0)
-    pitch_down_rad: float = math.radians(30.0)
-    roll_optical_rad: float = 0.0
-    p_QC_Q: tuple[float, float, float] = (0.026, -0.011, 0.021)
-
-    @property
-    def R_CQ(self) -> np.ndarray:
-        """:math:`R_C^Q` (3×3): C coordinates to Q coordinates."""
-        return camera_R_CQ(self.yaw_right_rad, self.pitch_down_rad) @ rot_z(self.roll_optical_rad)
 
 
 class Quantisation(StrEnum):
@@ -108,19 +94,49 @@ NOISELESS = DepthNoise(
 
 @dataclass(frozen=True)
 class CameraConfig:
-    """The RGB-D camera: image size [px], fields of view [rad], frame rate [Hz], mount, noise.
-    640×480 at 30 Hz is the Xtion's VGA mode; 320×240 its QVGA mode."""
+    """The simulated RGB-D camera: image size [px], fields of view [rad] or explicit pinhole
+    intrinsics (``pinhole``, which wins), frame rate [Hz], mount, noise. 640×480 at 30 Hz is
+    the Xtion's VGA mode; 320×240 its QVGA mode. :meth:`of_model` builds it from a vehicle's
+    camera description; the mount defaults to the default vehicle's."""
 
     width: int = 640
     height: int = 480
     fov_x_rad: float = XTION_FOV_X_RAD
     fov_y_rad: float = XTION_FOV_Y_RAD
     rate_hz: float = 30.0
-    mount: CameraMount = field(default_factory=CameraMount)
+    mount: CameraMount = field(default_factory=lambda: default_vehicle().mount)
     noise: DepthNoise = field(default_factory=DepthNoise)
+    pinhole: PinholeIntrinsics | None = None
+
+    @classmethod
+    def of_model(
+        cls, model: CameraModel, mount: CameraMount, noise: DepthNoise | None = None
+    ) -> CameraConfig:
+        """The camera a vehicle describes, simulated with ``noise`` (default
+        :class:`DepthNoise`) limited to the model's depth range."""
+        noise = DepthNoise() if noise is None else noise
+        return cls(
+            width=model.width,
+            height=model.height,
+            fov_x_rad=model.fov_rad[0],
+            fov_y_rad=model.fov_rad[1],
+            rate_hz=model.rate_hz,
+            mount=mount,
+            noise=replace(noise, z_min_m=model.depth_min_m, z_max_m=model.depth_max_m),
+            pinhole=model.intrinsics,
+        )
+
+    @property
+    def geometry(self) -> CameraGeometry:
+        """The camera as a station would know it from its ``/drone/camera_info``."""
+        return CameraGeometry(
+            self.intrinsics, np.asarray(self.mount.R_CQ), np.asarray(self.mount.p_QC_Q, float)
+        )
 
     @property
     def intrinsics(self) -> PinholeIntrinsics:
+        if self.pinhole is not None:
+            return self.pinhole
         return intrinsics_from_fov(self.width, self.height, self.fov_x_rad, self.fov_y_rad)
 
 

@@ -4,7 +4,7 @@ fixed-step RK4 integrator with first-order motor lag, drag and ground contact.
 State vector ``x`` (17,): ``p_W`` [m] (O_Q in W), ``v_W`` [m/s], ``q_QW`` (scalar-first
 quaternion of ``R_QW``), ``omega_Q`` [rad/s] (angular velocity of Q in Q), rotor speeds Ω
 [rad/s]. With rotor thrusts ``f_i = k_T Ω_i²`` and the allocation ``A`` of
-:class:`~drone_link.sim.vehicle_params.VehicleParams`::
+:class:`~drone_link.vehicle.airframe.VehicleParams`::
 
     ṗ_W = v_W
     v̇_W = g_W + R_QW F_Q / m,   F_Q = (0, 0, -Σ f_i) - c_lin ⊙ v_Q - |v_Q| c_quad ⊙ v_Q
@@ -30,7 +30,7 @@ import numpy as np
 
 from drone_link.frames import R_X_PI, euler_from_R_QW, quat_from_matrix, quat_to_matrix, rot_z
 from drone_link.messages import GroundTruth
-from drone_link.sim.vehicle_params import VehicleParams
+from drone_link.vehicle.airframe import VehicleParams
 
 STATE_SIZE = 17
 P, V, Q, W, OMEGA = slice(0, 3), slice(3, 6), slice(6, 10), slice(10, 13), slice(13, 17)

@@ -2,7 +2,7 @@
 model; optional dependency, imported when :func:`compare_with_rotorpy` runs).
 
 Both models fly RotorPy's 1.0 kg ``px4_sihsim_quadx`` preset (converted by
-:func:`~drone_link.sim.vehicle_params.params_from_rotorpy`; its aero terms other than the
+:func:`~drone_link.vehicle.airframe.params_from_rotorpy`; its aero terms other than the
 parasitic drag are zero) from the same hover state, open loop, under one rotor-speed sequence,
 held for ``hold_dt`` each. The sequence comes from our own controllers flying a manoeuvre
 (accelerate north, climb, yaw, stop), so it excites every axis while staying flyable. Frames:
@@ -20,7 +20,7 @@ from drone_link.control.attitude_controller import AttitudeController, AttitudeG
 from drone_link.control.velocity_tracker import VelocityTracker
 from drone_link.frames import R_X_PI, quat_from_matrix, quat_to_matrix, so3_log
 from drone_link.sim.dynamics import STATE_SIZE, VehicleState, step
-from drone_link.sim.vehicle_params import VehicleParams, params_from_rotorpy
+from drone_link.vehicle.airframe import VehicleParams, params_from_rotorpy
 
 
 @dataclass(frozen=True)

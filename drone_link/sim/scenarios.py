@@ -62,21 +62,18 @@ def _along(heading: float, speed: float) -> Vec3:
     return (speed * math.cos(heading), speed * math.sin(heading), 0.0)
 
 
-CAMERA_YAW_RAD = math.radians(45.0)
-"""Default camera heading α of eq. 9 (the mount of :class:`~drone_link.sim.camera.CameraMount`)."""
-
 _PAPER_START = (-2.3, 0.0)
 """2.0 m south of the box face, 0.7 m from the south wall, on the arena's long axis."""
 _BOX_BEARING_NED = math.atan2(-(0.0 - _PAPER_START[1]), 0.0 - _PAPER_START[0])
-_PAPER_TURN = _BOX_BEARING_NED - CAMERA_YAW_RAD
 _TURN_S = 3.0
 
 
-def _paper() -> Scenario:
+def _paper(alpha: float) -> Scenario:
     """Paper §4: take-off at 15 s, turn the camera toward the box, drive toward it at constant
     speed (20–28 s), push against it (28–32 s, then ≈ 41 s and ≈ 46 s), land at 51 s."""
-    forward = _along(CAMERA_YAW_RAD, 0.12)
-    push = _along(CAMERA_YAW_RAD, 0.35)
+    forward = _along(alpha, 0.12)
+    push = _along(alpha, 0.35)
+    turn = _BOX_BEARING_NED - alpha
     return Scenario(
         name="paper",
         duration_s=56.0,
@@ -84,7 +81,7 @@ def _paper() -> Scenario:
         start_yaw=0.0,
         events=((12.0, FlightEvent.ARM), (15.0, FlightEvent.TAKE_OFF), (51.0, FlightEvent.LAND)),
         segments=(
-            CommandSegment(17.0, 17.0 + _TURN_S, yaw_rate=_PAPER_TURN / _TURN_S),
+            CommandSegment(17.0, 17.0 + _TURN_S, yaw_rate=turn / _TURN_S),
             CommandSegment(20.0, 28.0, v_des_H=forward),
             CommandSegment(28.0, 32.0, v_des_H=push),
             CommandSegment(41.0, 42.5, v_des_H=push),
@@ -94,7 +91,7 @@ def _paper() -> Scenario:
     )
 
 
-def _hover() -> Scenario:
+def _hover(_alpha: float) -> Scenario:
     """Take off at 1 s, hover at 1 m, land at 16 s."""
     return Scenario(
         name="hover",
@@ -105,15 +102,15 @@ def _hover() -> Scenario:
     )
 
 
-def _box_approach() -> Scenario:
+def _box_approach(alpha: float) -> Scenario:
     """Camera turned at the box, then 0.5 m/s straight at it for 10 s (avoidance must stop it)."""
     return Scenario(
         name="box_approach",
         duration_s=22.0,
         start_xy_W=_PAPER_START,
-        start_yaw=_PAPER_TURN,
+        start_yaw=_BOX_BEARING_NED - alpha,
         events=((0.5, FlightEvent.ARM), (1.0, FlightEvent.TAKE_OFF), (18.0, FlightEvent.LAND)),
-        segments=(CommandSegment(6.0, 16.0, v_des_H=_along(CAMERA_YAW_RAD, 0.5)),),
+        segments=(CommandSegment(6.0, 16.0, v_des_H=_along(alpha, 0.5)),),
         description=_box_approach.__doc__ or "",
     )
 
@@ -122,10 +119,16 @@ SCENARIOS = {"paper": _paper, "hover": _hover, "box_approach": _box_approach}
 """Scenario factories by name."""
 
 
-def get_scenario(name: str) -> Scenario:
-    """The scenario called ``name``; :class:`ScenarioError` lists the known ones otherwise."""
+def get_scenario(name: str, camera_heading_rad: float | None = None) -> Scenario:
+    """The scenario called ``name`` for a vehicle whose camera looks ``camera_heading_rad``
+    (α of eq. 9, right of the nose; None: the default vehicle's); :class:`ScenarioError` lists
+    the known ones otherwise."""
+    if camera_heading_rad is None:
+        from drone_link.vehicle.description import default_vehicle
+
+        camera_heading_rad = default_vehicle().mount.heading_rad
     try:
-        return SCENARIOS[name]()
+        return SCENARIOS[name](camera_heading_rad)
     except KeyError:
         known = ", ".join(sorted(SCENARIOS))
         raise ScenarioError(f"unknown scenario {name!r} (known: {known})") from None

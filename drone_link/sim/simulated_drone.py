@@ -12,13 +12,16 @@ Ground truth leaves this module only as ``GroundTruth`` telemetry; the estimator
 avoidance see sensor messages only.
 
 Outputs go to a sink callback, one call per message, in time order: small messages
-(:mod:`drone_link.messages`) and the camera frames (``DepthImage``, ``ColorImage``).
+(:mod:`drone_link.messages`) and the camera frames (``DepthImage``, ``ColorImage``). The
+vehicle's description (``CameraInfo``, ``VehicleInfo``, :mod:`drone_link.vehicle.info`) goes
+out with the first telemetry and then once per second.
 Contacts with walls, ceiling or boxes (the body sphere of ``VehicleParams.body_radius_m``)
 are checked every physics step and counted by the flight-mode machine as collisions.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -34,7 +37,7 @@ from drone_link.control.flight_modes import (
     MotorMode,
 )
 from drone_link.control.obstacle_avoidance import AvoidanceParams, ObstacleAvoidance
-from drone_link.control.velocity_tracker import TrackerGains, VelocityTracker
+from drone_link.control.velocity_tracker import VelocityTracker
 from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator
 from drone_link.messages import (
     Command,
@@ -48,10 +51,12 @@ from drone_link.messages import (
 )
 from drone_link.sim.arena import Arena, load_arena
 from drone_link.sim.barometer import Barometer
-from drone_link.sim.camera import CameraConfig, RgbdCamera
+from drone_link.sim.camera import CameraConfig, DepthNoise, RgbdCamera
 from drone_link.sim.dynamics import VehicleState, step
 from drone_link.sim.imu import ImuModel
-from drone_link.sim.vehicle_params import MK_QUADRO, VehicleParams
+from drone_link.vehicle.camera_model import CameraModel
+from drone_link.vehicle.description import VehicleDescription, default_vehicle
+from drone_link.vehicle.info import DESCRIBE_PERIOD_S, camera_info, vehicle_info
 
 Sink = Callable[[object], None]
 """Receives every output message of the simulated drone."""
@@ -66,23 +71,45 @@ class VelocitySource(StrEnum):
 
 @dataclass(frozen=True)
 class SimConfig:
-    """Rates [Hz], the vehicle, the camera (320×240 by default: the Xtion's QVGA mode, as
-    dvo's real-time settings), the arena file or name, and the controllers' parameters."""
+    """The vehicle (airframe, gains, camera and mount: its description file; the paper's
+    MK-Quadro with the Xtion at 320×240 by default), rates [Hz], the arena file or name, and
+    the parameters of the flight modes, the avoidance and the estimator.
+
+    ``camera_size``: the simulated camera's image size [px] when it should differ from the
+    vehicle's (the same optics, intrinsics scaled); ``depth_noise``: the simulated sensor's
+    noise model (its range is the vehicle camera's); ``avoidance``: None takes the defaults
+    with the vehicle's body radius."""
 
     arena: str = "paper"
-    vehicle: VehicleParams = MK_QUADRO
-    camera: CameraConfig = field(default_factory=lambda: CameraConfig(width=320, height=240))
+    vehicle: VehicleDescription = field(default_factory=default_vehicle)
+    camera_size: tuple[int, int] | None = None
+    depth_noise: DepthNoise = field(default_factory=DepthNoise)
     physics_rate_hz: float = 1000.0
     control_rate_hz: float = 100.0
     telemetry_rate_hz: float = 100.0
     velocity_source: VelocitySource = VelocitySource.ESTIMATE
     avoidance_enabled: bool = True
-    avoidance: AvoidanceParams = field(
-        default_factory=lambda: AvoidanceParams(body_radius_m=MK_QUADRO.body_radius_m)
-    )
-    tracker: TrackerGains = field(default_factory=TrackerGains)
+    avoidance: AvoidanceParams | None = None
     modes: FlightModeConfig = field(default_factory=FlightModeConfig)
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+
+    @property
+    def camera_model(self) -> CameraModel:
+        """The camera as the drone describes it (``camera_size`` applied)."""
+        model = self.vehicle.camera
+        return model if self.camera_size is None else model.resized(*self.camera_size)
+
+    @property
+    def camera(self) -> CameraConfig:
+        """The simulated camera: the vehicle's model and mount, ``depth_noise``."""
+        return CameraConfig.of_model(self.camera_model, self.vehicle.mount, self.depth_noise)
+
+    @property
+    def avoidance_params(self) -> AvoidanceParams:
+        """``avoidance``, or the defaults with the vehicle's body radius."""
+        if self.avoidance is not None:
+            return self.avoidance
+        return AvoidanceParams(body_radius_m=self.vehicle.airframe.body_radius_m)
 
 
 def lateral_clearance(arena: Arena, p_W: np.ndarray) -> float:
@@ -138,7 +165,7 @@ class SimulatedDrone:
         self.config = config
         self.rng = rng
         self.arena = arena or load_arena(config.arena)
-        p = config.vehicle
+        p = config.vehicle.airframe
         self.params = p
         self.state = VehicleState.standing(p, start_xy_W[0], start_xy_W[1], start_yaw)
         self.t = 0.0
@@ -151,15 +178,18 @@ class SimulatedDrone:
         self.imu = ImuModel(rng)
         self.barometer = Barometer.at_start(self.state)
         self.camera = RgbdCamera(config.camera, self.arena)
+        estimator = dataclasses.replace(
+            config.estimator, depth_scale_m=config.camera_model.depth_scale_m
+        )
         self.estimator = OnboardEstimator(
-            config.estimator, self.camera.intrinsics, self.camera.R_CQ, self.camera.p_QC_Q
+            estimator, self.camera.intrinsics, self.camera.R_CQ, self.camera.p_QC_Q
         )
         self.avoidance = ObstacleAvoidance(
-            self.camera.intrinsics, self.camera.R_CQ, self.camera.p_QC_Q, config.avoidance
+            self.camera.intrinsics, self.camera.R_CQ, self.camera.p_QC_Q, config.avoidance_params
         )
         self.modes = FlightModeMachine(config.modes)
-        self.tracker = VelocityTracker(p, config.tracker)
-        self.attitude = AttitudeController(p)
+        self.tracker = VelocityTracker(p, config.vehicle.tracker)
+        self.attitude = AttitudeController(p, config.vehicle.attitude)
         self.command = Command(t=0.0)
         self.v_obs_H: Vec3 = (0.0, 0.0, 0.0)
         self.setpoint: AttitudeSetpoint | None = None
@@ -176,6 +206,12 @@ class SimulatedDrone:
         self.frames = 0
         """Camera frames rendered."""
         self._yaw_rate_cmd = 0.0
+        self._next_describe_t = 0.0
+        estimator_kind = "fused" if config.estimator.fusion is not None else "paper"
+        self._vehicle_info = vehicle_info(
+            0.0, config.vehicle, backend="sim", estimator=estimator_kind
+        )
+        self._camera_info = camera_info(0.0, config.camera_model, config.vehicle.mount)
 
     def set_command(self, command: Command) -> None:
         """The operator's latest command (v*_des in H [m/s], yaw rate [rad/s])."""
@@ -271,6 +307,10 @@ class SimulatedDrone:
 
     def _telemetry(self, sink: Sink, imu: Imu) -> None:
         t = self.t
+        if t >= self._next_describe_t:
+            self._next_describe_t = t + DESCRIBE_PERIOD_S
+            sink(dataclasses.replace(self._camera_info, t=t))
+            sink(dataclasses.replace(self._vehicle_info, t=t))
         est: Estimate = self.estimator.estimate(t)
         sink(est)
         sink(self.state.ground_truth(t))

@@ -15,7 +15,7 @@ from drone_link.control.attitude_controller import AttitudeController, AttitudeG
 from drone_link.control.velocity_tracker import TrackerGains, VelocityTracker
 from drone_link.frames import R_QW_from_euler, quat_from_matrix
 from drone_link.sim.dynamics import STATE_SIZE, VehicleState, step
-from drone_link.sim.vehicle_params import VehicleParams
+from drone_link.vehicle.airframe import VehicleParams
 
 
 @dataclass(frozen=True, eq=False)

@@ -76,9 +76,9 @@ def run(args: argparse.Namespace) -> int:
     from drone_link.link.security import check_bind_policy, load_server_security
     from drone_link.link.server import serve
     from drone_link.sim.arena import load_arena
-    from drone_link.sim.camera import CameraConfig
     from drone_link.sim.sim_backend import SimBackend
-    from drone_link.sim.simulated_drone import SimConfig, SimulatedDrone, VelocitySource
+    from drone_link.sim.simulated_drone import SimulatedDrone
+    from station.commands._simulator_options import sim_config_from_args
     from station.errors import StationError
 
     endpoints = endpoints_from_url(args.bind)
@@ -90,12 +90,7 @@ def run(args: argparse.Namespace) -> int:
     check_bind_policy(endpoints, security, allow_insecure=args.allow_insecure)
     x, y, yaw = _start_pose(args.start)
     arena = load_arena(args.arena)
-    width, height = (int(v) for v in args.camera.split("x"))
-    config = SimConfig(
-        arena=args.arena,
-        camera=CameraConfig(width=width, height=height),
-        velocity_source=VelocitySource(args.velocity_source),
-    )
+    config = sim_config_from_args(args)
     drone = SimulatedDrone(config, np.random.default_rng(args.seed), (x, y), yaw, arena=arena)
     backend = SimBackend(drone, realtime=not args.fast)
     backend.start()

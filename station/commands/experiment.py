@@ -39,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         velocity_source=args.velocity_source,
         arena=args.arena,
+        vehicle=args.vehicle,
         overwrite=args.force,
     )
 

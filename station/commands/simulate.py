@@ -36,23 +36,16 @@ def run(args: argparse.Namespace) -> int:
     from drone_link.flightlog.writer import FlightLogWriter, WriterOptions
     from drone_link.messages import ColorImage, DepthImage, Message
     from drone_link.sim.arena import load_arena
-    from drone_link.sim.camera import CameraConfig
     from drone_link.sim.flight_runner import run_scenario
     from drone_link.sim.scenarios import get_scenario
-    from drone_link.sim.simulated_drone import SimConfig, VelocitySource
+    from station.commands._simulator_options import sim_config_from_args
     from station.errors import StationError
 
-    scenario = get_scenario(args.scenario)
     if args.duration is not None and not args.duration > 0:
         raise StationError(f"--duration must be positive, got {args.duration}")
     load_arena(args.arena)
-    width, height = (int(v) for v in args.camera.split("x"))
-    config = SimConfig(
-        arena=args.arena,
-        camera=CameraConfig(width=width, height=height),
-        velocity_source=VelocitySource(args.velocity_source),
-        avoidance_enabled=not args.no_avoidance,
-    )
+    config = sim_config_from_args(args, avoidance_enabled=not args.no_avoidance)
+    scenario = get_scenario(args.scenario, config.vehicle.mount.heading_rad)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "flight.mcap"
@@ -63,12 +56,18 @@ def run(args: argparse.Namespace) -> int:
         "seed": str(args.seed),
         "velocity_source": args.velocity_source,
         "arena": args.arena,
-        "camera": args.camera,
+        "camera": f"{config.camera.width}x{config.camera.height}",
         "avoidance": str(not args.no_avoidance),
+        "vehicle": config.vehicle.name,
+        "vehicle_sha256": config.vehicle.sha256,
         "extrinsics_R_CQ": json.dumps(config.camera.mount.R_CQ.tolist()),
         "extrinsics_p_QC_Q": json.dumps(list(config.camera.mount.p_QC_Q)),
         "tracker_gains": json.dumps(
-            {"k_p": config.tracker.k_p, "k_i": config.tracker.k_i, "k_d": config.tracker.k_d}
+            {
+                "k_p": config.vehicle.tracker.k_p,
+                "k_i": config.vehicle.tracker.k_i,
+                "k_d": config.vehicle.tracker.k_d,
+            }
         ),
     }
     options = WriterOptions.lossless() if args.lossless else WriterOptions()

@@ -11,13 +11,13 @@ import pytest
 
 from drone_link.control.obstacle_avoidance import AvoidanceParams, ObstacleAvoidance
 from drone_link.frames import R_QH_from_roll_pitch
-from drone_link.sim.camera import CameraConfig, CameraMount
+from drone_link.sim.camera import CameraConfig
 from station.camera_projection import CameraGeometry, project_points_H
 
 
 @pytest.fixture
 def geometry() -> CameraGeometry:
-    return CameraGeometry.simulated(CameraConfig(mount=CameraMount()))
+    return CameraConfig().geometry
 
 
 def test_matches_opencv_project_points(geometry: CameraGeometry) -> None:

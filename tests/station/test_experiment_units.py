@@ -21,6 +21,7 @@ from drone_link.messages import (
     YawRate,
 )
 from drone_link.sim.scenarios import get_scenario
+from drone_link.vehicle.description import default_vehicle
 from haptics.mock import MockDevice, MockParams
 from station.cli import main
 from station.experiment import (
@@ -37,11 +38,12 @@ from station.haptic_loop import HapticLoopConfig
 
 LOOP = HapticLoopConfig()
 MOCK = MockParams()
+ALPHA = default_vehicle().mount.heading_rad
 
 
 def _command_eq_6_to_10(p_D: np.ndarray) -> tuple[np.ndarray, float]:
     """Paper eq. 6–10 with the deadband, written out (independent of station.mapping)."""
-    m, a = LOOP.mapping, LOOP.alpha_rad
+    m, a = LOOP.mapping, ALPHA
     p = np.sign(p_D) * np.maximum(np.abs(p_D) - m.deadband_m, 0.0)
     v = np.array([m.k_v * p[0] * math.cos(a), m.k_v * p[0] * math.sin(a), -m.k_v * p[2]])
     return v, -m.k_psi * p[1]
@@ -49,7 +51,7 @@ def _command_eq_6_to_10(p_D: np.ndarray) -> tuple[np.ndarray, float]:
 
 def test_the_paper_hand_commands_each_segment_of_the_paper_timeline() -> None:
     scenario = get_scenario("paper")
-    hand = paper_hand(LOOP, MOCK, scenario)
+    hand = paper_hand(LOOP, MOCK, scenario, ALPHA)
     reach = hand_reach(LOOP, MOCK)
     for seg in scenario.segments:
         t_mid = 0.5 * (seg.t_start + seg.t_end)
@@ -81,7 +83,7 @@ def test_hand_reach_puts_the_mock_handle_where_the_command_is() -> None:
 
 
 def test_the_demo_hand_starts_the_turn_half_a_second_into_the_script() -> None:
-    hand = demo_hand(LOOP)
+    hand = demo_hand(LOOP, ALPHA)
     assert hand.target(0.49) == (0.0, 0.0, 0.0)
     assert hand.target(2.0)[1] > 0.02  # left turn: handle to the left (eq. 10)
     pushes = [w.t for w in hand.waypoints if w.p_D[0] > 0.035]
@@ -119,7 +121,7 @@ def test_an_earlier_run_is_kept_unless_forced(tmp_path: Path, capsys) -> None:
 
 BOX_FACE_X = -0.3  # the paper arena's box: centre (0, 0), 0.6 m wide
 CLOSEST_M = 0.1
-BODY_RADIUS_M = 0.377  # MK_QUADRO.body_radius_m, written out
+BODY_RADIUS_M = 0.377  # default_vehicle().airframe.body_radius_m, written out
 
 
 def _synthetic_log(path: Path) -> int:

@@ -7,9 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from drone_link.frames import camera_heading
 from drone_link.messages import Command, Estimate
-from drone_link.sim.camera import CameraMount
 from haptics.force_shaping import ForceLimits
 from haptics.mock import MockDevice, MockParams
 from station.force_cue import ForceCueParams
@@ -45,9 +43,19 @@ def _run(loop: HapticLoop, t0: float, seconds: float, each=None):
     return out
 
 
-def test_default_alpha_is_the_camera_heading_of_the_default_mount() -> None:
-    assert HapticLoopConfig().alpha_rad == pytest.approx(camera_heading(CameraMount().R_CQ))
-    assert HapticLoopConfig().alpha_rad == pytest.approx(ALPHA)
+def test_before_the_camera_is_described_the_loop_commands_nothing_and_renders_no_cue() -> None:
+    dev = _device()
+    dev.set_hand_target((0.04, 0.0, 0.0))
+    dev.set_buttons(1)
+    sent: list[Command] = []
+    loop = HapticLoop(dev, HapticLoopConfig(), sent.append)
+    out = _run(loop, 0.0, 1.0)
+    assert dev.position_D[0] > 0.03  # the hand pushed the handle away ...
+    assert sent and all(c.v_des == (0.0, 0.0, 0.0) and c.yaw_rate == 0.0 for c in sent)
+    assert out.state.force == (0.0, 0.0, 0.0) and not out.deadman  # ... and nothing followed
+    loop.set_config(HapticLoopConfig(alpha_rad=ALPHA))  # the drone's camera_info arrived
+    out = _run(loop, 1.0, 0.1)
+    assert out.command.v_des[0] > 0.1 and out.state.force[0] < 0.0
 
 
 def test_held_handle_settles_where_hand_and_centring_spring_balance() -> None:

@@ -4,6 +4,7 @@ source), the haptic process (mock device + scripted hand), the recorder; this te
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from pathlib import Path
@@ -12,7 +13,16 @@ import numpy as np
 import pytest
 
 from drone_link.flightlog import FlightLogReader
-from drone_link.messages import DroneStatus, FlightMode, GroundTruth, ModeRequest, ModeRequestKind
+from drone_link.messages import (
+    CameraInfo,
+    DroneStatus,
+    FlightMode,
+    GroundTruth,
+    ModeRequest,
+    ModeRequestKind,
+)
+from drone_link.vehicle.description import vehicle_path
+from drone_link.vehicle.info import CameraGeometry
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.haptic_loop import HapticLoopConfig
 from station.haptic_process import HapticClient, HapticProcessConfig, HapticUpdate
@@ -134,3 +144,74 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
         e.message.t for e in entries if e.topic == DroneStatus.TOPIC and e.message.mode == "flying"
     )
     assert requests[0].t < requests[1].t < first_flying
+
+
+def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path: Path) -> None:
+    # A vehicle whose camera looks 30° left (the simulator's default is 45° right): the station
+    # must take α from the drone's /drone/camera_info, so a push "away" flies where it looks.
+    data = json.loads(vehicle_path("mk_quadro").read_text())
+    data["mount"]["yaw_deg"] = -30.0
+    vehicle = tmp_path / "left_camera.json"
+    vehicle.write_text(json.dumps(data))
+    start_yaw = math.radians(30.0)  # nose 30° right of north: the camera looks north
+    hand = ScriptedHand(
+        [
+            HandWaypoint(0.0, (0.0, 0.0, 0.0), buttons=1),
+            HandWaypoint(1.0, (0.04, 0.0, 0.0), buttons=1),
+            HandWaypoint(PUSH_S, (0.04, 0.0, 0.0), buttons=1),
+        ]
+    )
+    log = tmp_path / "flight.mcap"
+    config = SessionConfig(
+        training=True,
+        drone_args=(
+            "--vehicle",
+            str(vehicle),
+            "--velocity-source",
+            "oracle",
+            f"--start=-2.0,1.0,{math.degrees(start_yaw)}",
+        ),
+        haptic=HapticProcessConfig("", "", loop=HapticLoopConfig(), scripted_hand=hand),
+        record=log,
+    )
+    got = HapticUpdate()
+    with StationSession(config) as session:
+        monitor = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
+        client = session.haptic_client()
+        try:
+
+            def mode() -> FlightMode | None:
+                r = monitor.latest(DroneStatus.TOPIC)
+                return None if r is None else r.message.mode
+
+            def alpha() -> float | None:
+                u = client.poll()
+                got.status = u.status or got.status
+                return None if got.status is None else got.status.alpha_rad
+
+            _wait_for(lambda: alpha() is not None, 15.0, "the loop to adopt the camera_info")
+            assert math.degrees(alpha()) == pytest.approx(-30.0, abs=1e-6)
+            client.request_mode(ModeRequestKind.ARM)
+            _wait_for(lambda: mode() is FlightMode.ARMED, 10.0, "ARMED")
+            client.request_mode(ModeRequestKind.TAKE_OFF)
+            _wait_for(lambda: mode() is FlightMode.FLYING, 15.0, "FLYING")
+            start = monitor.latest(GroundTruth.TOPIC).message
+            client.start_script()
+            t_end = time.monotonic() + PUSH_S
+            while time.monotonic() < t_end:
+                time.sleep(0.05)
+                _collect(client, got)
+            end = monitor.latest(GroundTruth.TOPIC).message
+        finally:
+            client.close()
+            monitor.stop()
+    d = np.subtract(end.position[:2], start.position[:2])
+    assert np.linalg.norm(d) > 0.5, d
+    off_north = math.degrees(math.atan2(d[1], d[0]))  # NWU: north is +x
+    assert abs(off_north) < 5.0, d
+    t0 = got.cues[0]["t"]
+    accelerating = [c for c in got.cues if 0.5 <= c["t"] - t0 <= 1.5]
+    assert min(c["mismatch"][0] for c in accelerating) < -0.5  # the cue pushes back along it
+    with FlightLogReader(log) as reader:
+        (info, *_) = [e.message for e in reader.iter_messages(CameraInfo.TOPIC)]
+    assert math.degrees(CameraGeometry.from_camera_info(info).heading_rad) == pytest.approx(-30.0)

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from drone_link.messages import ColorImage, DepthImage
-from station.camera_projection import CameraGeometry
 from station.settings import Settings
 from station.synthetic_stream import SyntheticConfig, SyntheticStream
 
@@ -96,7 +95,7 @@ def make_window(qtbot, clock: FakeClock, actions: RecordingActions, tmp_path: Pa
             bridge,
             actions,
             kwargs.pop("settings", Settings()),
-            geometry=CameraGeometry.simulated(SMALL.camera),
+            geometry=SMALL.camera.geometry,
             training=training,
             arenas=("paper", "empty_room"),
             scenarios=kwargs.pop("scenarios", ()),

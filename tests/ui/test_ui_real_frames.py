@@ -14,7 +14,7 @@ from drone_link.control.obstacle_avoidance import AvoidanceParams, ObstacleAvoid
 from drone_link.frames import R_QH_from_roll_pitch
 from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.messages import ColorImage, DepthImage, Estimate
-from drone_link.sim.camera import CameraMount
+from drone_link.vehicle.description import default_vehicle
 from station.camera_projection import CameraGeometry
 from station.depth_colormap import depth_index_table
 from ui.camera_view import depth_palette
@@ -42,7 +42,7 @@ def test_sun3d_frames_and_their_minima(make_window, feed, shared_data: Path) -> 
     folder = shared_data / "sun3d_fragment1"
     frames = _frames(folder, 5)
     k = PinholeIntrinsics(fx=570.342, fy=570.342, cx=320.0, cy=240.0)
-    mount = CameraMount()
+    mount = default_vehicle().mount
     geometry = CameraGeometry(k, mount.R_CQ, np.asarray(mount.p_QC_Q))
     avoid = ObstacleAvoidance(
         k, geometry.R_CQ, geometry.p_QC_Q, AvoidanceParams(memory_s=0.0, influence_m=4.0)

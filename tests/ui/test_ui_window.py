@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
 
 from drone_link.messages import DepthImage, DroneStatus, Estimate, FlightMode, Health, Obstacle
+from drone_link.vehicle.camera_model import CameraModel, CameraMount
+from drone_link.vehicle.info import camera_info
 from station.camera_projection import project_points_H
 from station.depth_colormap import depth_index_table
 from station.haptic_process import HapticUpdate, LoopStatus
@@ -201,3 +204,28 @@ def test_the_haptic_loop_health_is_shown_and_turns_amber_when_it_is_not_real_tim
     window.bridge.tick()
     assert label.text() == "loop 1000 Hz · p99.9 6.20 ms · 0 > 5 ms · NOT real-time"
     assert "#ffb300" in label.styleSheet()
+
+
+def test_the_camera_geometry_comes_from_the_drones_camera_info(make_window, feed) -> None:
+    window = make_window()
+    window.camera.geometry = None  # nothing assumed about the vehicle
+    feed(window, [Estimate(t=1.0)])
+    assert "waiting for the drone's camera description" in window.status.link_label.text()
+    mount = CameraMount(math.radians(-30.0), math.radians(10.0), 0.0, (0.1, 0.0, 0.0))
+    model = CameraModel("test camera", 160, 120, 150.0, 150.0, 79.5, 59.5)
+    points = ((1.0, -0.4, 0.2), (1.2, -0.5, 0.1))
+    items = [
+        camera_info(1.0, model, mount),
+        Estimate(t=1.1),
+        Obstacle(t=1.1, points=points),
+        DepthImage(t=1.1, depth_mm=np.full((120, 160), 1500, np.uint16)),
+    ]
+    feed(window, items)
+    assert "waiting for" not in window.status.link_label.text()
+    geometry = window.bridge.model.geometry
+    assert math.degrees(geometry.heading_rad) == pytest.approx(-30.0)
+    uv, visible = project_points_H(np.asarray(points), 0.0, 0.0, geometry)
+    assert visible.any()
+    x, y = window.camera.minima.getData()
+    np.testing.assert_allclose(np.column_stack([x, y]), uv[visible] + 0.5)
+    assert any("heading α = -30.0°" in e.text for e in window.bridge.model.log)

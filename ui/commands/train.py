@@ -59,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
 
     from drone_link.sim.arena import load_arena
     from drone_link.sim.scenarios import get_scenario
+    from drone_link.vehicle.description import load_vehicle
     from haptics.device import DeviceKind
     from haptics.gamepad import gamepad_choice
     from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
@@ -71,16 +72,19 @@ def run(args: argparse.Namespace) -> int:
     settings = load_settings()
     arena = args.arena or settings.arena
     load_arena(arena)
-    loop = loop_config_from_settings(settings, HapticLoopConfig())
-    hand = demo_hand(loop)
+    vehicle = load_vehicle(args.vehicle)
+    alpha = vehicle.mount.heading_rad
+    loop = loop_config_from_settings(settings, HapticLoopConfig())  # α: the drone's camera_info
+    hand = demo_hand(loop, alpha)
     record = None if args.no_record else new_log_path(args.log_dir or default_log_dir())
 
     def drone_args(arena_name: str, scenario: str) -> tuple[str, ...]:
         start = "-2.3,0,0"
         if scenario:
-            sc = get_scenario(scenario)
+            sc = get_scenario(scenario, alpha)
             start = f"{sc.start_xy_W[0]},{sc.start_xy_W[1]},{math.degrees(sc.start_yaw)}"
         return (
+            "--vehicle", vehicle.source,
             "--arena", arena_name,
             "--velocity-source", args.velocity_source,
             "--seed", str(args.seed),
@@ -99,7 +103,13 @@ def run(args: argparse.Namespace) -> int:
             "", "", device=DeviceKind.MOCK, loop=loop, scripted_hand=hand if args.demo else None
         ),
         record=record,
-        metadata={"mode": "train", "arena": arena, "velocity_source": args.velocity_source},
+        metadata={
+            "mode": "train",
+            "arena": arena,
+            "vehicle": vehicle.name,
+            "vehicle_sha256": vehicle.sha256,
+            "velocity_source": args.velocity_source,
+        },
     )
     options = RunOptions(
         training=True,

@@ -10,9 +10,9 @@ import pytest
 from drone_link.control.attitude_controller import AttitudeController, AttitudeSetpoint
 from drone_link.frames import R_QH_from_roll_pitch, R_QW_from_euler, quat_from_matrix
 from drone_link.sim.dynamics import STATE_SIZE, VehicleState, step
-from drone_link.sim.vehicle_params import MK_QUADRO
+from drone_link.vehicle.description import default_vehicle
 
-P = MK_QUADRO
+P = default_vehicle().airframe
 DT = 0.001
 
 

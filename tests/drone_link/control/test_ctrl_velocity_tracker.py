@@ -11,9 +11,9 @@ import pytest
 from drone_link.control.velocity_tracker import TrackerGains, VelocityTracker
 from drone_link.frames import GRAVITY, R_QH_from_roll_pitch
 from drone_link.sim.step_response import StepResponse, fly_velocity_step
-from drone_link.sim.vehicle_params import MK_QUADRO
+from drone_link.vehicle.description import default_vehicle
 
-P = MK_QUADRO
+P = default_vehicle().airframe
 DT = 0.002
 P_ONLY = TrackerGains(k_i=(0.0, 0.0, 0.0))
 

@@ -12,9 +12,9 @@ from drone_link.control.velocity_tracker import VelocityTracker
 from drone_link.messages import FlightMode
 from drone_link.sim.barometer import Barometer
 from drone_link.sim.dynamics import VehicleState, step
-from drone_link.sim.vehicle_params import MK_QUADRO
+from drone_link.vehicle.description import default_vehicle
 
-P = MK_QUADRO
+P = default_vehicle().airframe
 DT = 0.002
 
 

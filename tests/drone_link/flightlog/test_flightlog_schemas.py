@@ -83,6 +83,8 @@ def _random(cls: type[Message], rng: np.random.Generator) -> Message:
             kwargs[f.name] = tuple(rng.normal(size=3).tolist())
         elif kind == "tuple[Vec3, ...]":
             kwargs[f.name] = tuple(tuple(p) for p in rng.normal(size=(4, 3)).tolist())
+        elif kind == "tuple[float, ...]":
+            kwargs[f.name] = tuple(rng.normal(size=9).tolist())
     return cls(**kwargs)
 
 

@@ -49,6 +49,7 @@ FIELD_STRATEGIES = {
     "str": st.text(max_size=20),
     "Vec3": vec3,
     "tuple[Vec3, ...]": st.lists(vec3, max_size=5).map(tuple),
+    "tuple[float, ...]": st.lists(floats, max_size=12).map(tuple),
     "FlightMode": st.sampled_from(FlightMode),
     "Health": st.sampled_from(Health),
 }

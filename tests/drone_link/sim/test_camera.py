@@ -16,17 +16,20 @@ from drone_link.sim.arena import load_arena
 from drone_link.sim.camera import (
     NOISELESS,
     CameraConfig,
-    CameraMount,
     DepthNoise,
     Quantisation,
     RgbdCamera,
     intrinsics_from_fov,
     measure_depth_mm,
 )
+from drone_link.vehicle.camera_model import CameraMount
+from drone_link.vehicle.description import default_vehicle
 
 LEVEL_NORTH = R_QW_from_euler(0.0, 0.0, 0.0)
 """Level vehicle with its nose north (+x_W)."""
-FORWARD = CameraMount(yaw_right_rad=0.0, pitch_down_rad=0.0, p_QC_Q=(0.0, 0.0, 0.0))
+FORWARD = CameraMount(
+    yaw_right_rad=0.0, pitch_down_rad=0.0, roll_optical_rad=0.0, p_QC_Q=(0.0, 0.0, 0.0)
+)
 """A camera looking straight along the nose, at O_Q."""
 
 
@@ -60,7 +63,7 @@ def test_camera_pose_follows_the_mount() -> None:
     # The NED offset (0.026, −0.011, 0.021) is (0.026, +0.011, −0.021) in NWU.
     np.testing.assert_allclose(p_WC_W, [1.026, 2.011, 0.979], atol=1e-12)
     assert camera_heading(camera.R_CQ) == pytest.approx(math.pi / 4)
-    rolled = CameraMount(roll_optical_rad=math.pi / 2).R_CQ
+    rolled = dataclasses.replace(default_vehicle().mount, roll_optical_rad=math.pi / 2).R_CQ
     np.testing.assert_allclose(rolled[:, 2], camera.R_CQ[:, 2], atol=1e-12)  # same axis
     np.testing.assert_allclose(rolled[:, 0], camera.R_CQ[:, 1], atol=1e-12)  # x_C' = y_C
 
@@ -73,7 +76,7 @@ def test_depth_of_a_fronto_parallel_wall_is_constant(arena) -> None:
 
 
 def test_depth_of_the_floor_matches_the_plane_formula(arena) -> None:
-    mount = CameraMount(pitch_down_rad=math.radians(80.0))
+    mount = dataclasses.replace(default_vehicle().mount, pitch_down_rad=math.radians(80.0))
     camera = RgbdCamera(CameraConfig(width=320, height=240, mount=mount), arena)
     R_QW = R_QW_from_euler(0.1, -0.05, 0.7)
     p_W = np.array([-1.5, -1.0, 1.0])

@@ -7,7 +7,7 @@ import pytest
 
 from drone_link.sim.barometer import Barometer, BarometerParams
 from drone_link.sim.dynamics import STATE_SIZE, VehicleState
-from drone_link.sim.vehicle_params import MK_QUADRO
+from drone_link.vehicle.description import default_vehicle
 
 
 def at_height(z_W):
@@ -18,11 +18,11 @@ def at_height(z_W):
 
 
 def test_reads_height_above_the_start_with_stated_noise():
-    start = VehicleState.standing(MK_QUADRO)
+    start = VehicleState.standing(default_vehicle().airframe)
     params = BarometerParams(drift_std_m_per_sqrt_s=0.0, resolution_m=1e-6)
     baro = Barometer.at_start(start, params)
     rng = np.random.default_rng(2)
-    flying = at_height(MK_QUADRO.rest_height_m + 1.0)
+    flying = at_height(default_vehicle().airframe.rest_height_m + 1.0)
     h = np.array([baro.sample(0.02, flying, rng) for _ in range(5000)])
     assert h.mean() == pytest.approx(1.0, abs=3 * params.noise_std_m / np.sqrt(5000))
     assert h.std() == pytest.approx(params.noise_std_m, rel=0.05)

@@ -9,7 +9,7 @@ import pytest
 pytest.importorskip("rotorpy", reason="rotorpy (test extra, PyPI rotorpy==3.0.0) is not installed")
 
 from drone_link.sim.rotorpy_compare import compare_with_rotorpy
-from drone_link.sim.vehicle_params import params_from_rotorpy
+from drone_link.vehicle.airframe import params_from_rotorpy
 
 TOLERANCE = {"position_m": 1e-4, "velocity_m_s": 1e-4, "attitude_rad": 1e-5, "rate_rad_s": 1e-4}
 """Stated tolerance over 5 s at 2 ms RK4 steps (measured: 2.2e-6 m, 1.5e-6 m/s, 8.6e-8 rad)."""

@@ -7,11 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from drone_link.sim.vehicle_params import MK_QUADRO, VehicleParamsError, params_from_rotorpy
+from drone_link.vehicle.airframe import VehicleParamsError, params_from_rotorpy
+from drone_link.vehicle.description import default_vehicle
 
 
 def test_mk_preset_matches_the_paper_platform():
-    p = MK_QUADRO
+    p = default_vehicle().airframe
     assert p.mass_kg == pytest.approx(1.0)
     spans = [math.hypot(x, y) for x, y, _ in p.rotor_positions_Q]
     assert 2 * max(spans) == pytest.approx(0.5)
@@ -22,7 +23,7 @@ def test_mk_preset_matches_the_paper_platform():
 
 
 def test_hover_speed_carries_the_weight():
-    p = MK_QUADRO
+    p = default_vehicle().airframe
     f = np.full(4, p.k_thrust * p.hover_rotor_speed**2)
     wrench = p.allocation @ f
     assert wrench == pytest.approx([p.weight_N, 0.0, 0.0, 0.0], abs=1e-12)
@@ -31,7 +32,7 @@ def test_hover_speed_carries_the_weight():
 
 def test_derived_arrays_are_read_only():
     with pytest.raises(ValueError):
-        MK_QUADRO.inertia_Q[0, 0] = 1.0
+        default_vehicle().airframe.inertia_Q[0, 0] = 1.0
 
 
 def test_conversion_reproduces_rotorpy_allocation():

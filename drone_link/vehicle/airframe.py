@@ -1,4 +1,4 @@
-"""Airframe parameters of the simulated quadrotor, with units and sources.
+"""Airframe parameters of a quadrotor (rigid body, rotors, drag, landing gear), SI units.
 
 Conventions: body frame Q is NED (x nose, y right, z down), rotor positions ``p_QR_Q`` are
 relative to the centre of mass O_Q, each rotor pushes along ``-z_Q`` with thrust
@@ -6,8 +6,8 @@ relative to the centre of mass O_Q, each rotor pushes along ``-z_Q`` with thrust
 The floor is the plane ``z_W = 0`` of the world W (NWU); standing on it, O_Q is
 ``rest_height`` above it.
 
-Tags as in ``/work/shared/reference/facts.md``: *paper* (§2 of Stegagno et al. 2013),
-*facts* (facts.md), *estimated* (computed here from a stated assumption), *assumed*.
+The numbers of a real vehicle live in its description file (``assets/vehicles/*.json``, read by
+:mod:`drone_link.vehicle.description`), with their sources.
 """
 
 from __future__ import annotations
@@ -126,39 +126,6 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     a.setflags(write=False)
     return a
 
-
-MK_ARM_M = 0.25
-"""Hub distance from O_Q [m]: the paper's 0.5 m span read as motor-to-motor across (paper §2)."""
-
-MK_QUADRO = VehicleParams(
-    name="MK-Quadro + Xtion (paper §2)",
-    mass_kg=1.0,  # facts §1: ≈ 1.0 kg with camera and 2600 mAh battery
-    # estimated: 4 × 65 g motor+prop at 0.25 m, 4 × 30 g arms, 0.55 kg hub/battery/camera box
-    # (0.12 × 0.12 × 0.08 m): I_xx = I_yy ≈ 0.0103, I_zz ≈ 0.0201 kg·m².
-    inertia_diag_Q=(0.0105, 0.0105, 0.020),
-    inertia_products_Q=(0.0, 0.0, 0.0),
-    # "+" configuration of the MikroKopter mixer (motor 1 front, then right, rear, left) [assumed]
-    rotor_positions_Q=(
-        (MK_ARM_M, 0.0, 0.0),
-        (0.0, MK_ARM_M, 0.0),
-        (-MK_ARM_M, 0.0, 0.0),
-        (0.0, -MK_ARM_M, 0.0),
-    ),
-    rotor_yaw_signs=(1.0, -1.0, 1.0, -1.0),
-    # estimated for 0.254 m (10 × 4.5") props (paper §2): C_T ≈ 0.10, C_P ≈ 0.045, ρ = 1.225
-    # kg/m³; T = C_T ρ n² D⁴, Q = C_P/(2π) ρ n² D⁵ with n [rev/s]; hover at ≈ 434 rad/s.
-    k_thrust=1.3e-5,
-    k_torque=2.4e-7,
-    motor_time_constant_s=0.03,  # assumed: brushless motor with 10" prop, 20–50 ms
-    rotor_speed_min=0.0,
-    rotor_speed_max=750.0,  # assumed: ≈ 7200 rpm loaded on 3S, thrust/weight ≈ 3
-    rotor_speed_idle=150.0,  # assumed: ≈ 5 % of the weight
-    drag_linear_Q=(0.25, 0.25, 0.35),  # assumed: rotor drag, k/m ≈ 0.25–0.35 s⁻¹
-    drag_quadratic_Q=(0.0, 0.0, 0.0),
-    rest_height_m=0.10,  # assumed: landing gear
-    body_radius_m=MK_ARM_M + 0.127,  # arm + propeller radius (paper §2)
-)
-"""The paper's platform; see the tags on each line and docs/simulator.md."""
 
 _FLU_TO_NED = R_X_PI
 """diag(1, −1, −1): RotorPy's FLU body axes to the NED axes of Q (facts §4)."""
