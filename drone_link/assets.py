@@ -1,12 +1,15 @@
-"""Where the repository's data files live: the ``assets/`` directory (arenas, ...).
+"""Where the data files live: the ``assets/`` directory (arenas, vehicle descriptions).
 
-The directory is ``<repo>/assets`` beside the packages; the environment variable
-``HAPTELEOP_ASSETS`` overrides it (e.g. for an installed copy or a user's own arenas).
+Run from a checkout (or an editable install) it is ``<repo>/assets`` beside the packages; an
+installed copy (``pip install .``) has it under the environment's data directory,
+``<prefix>/share/hapteleop/assets`` (pyproject's ``data-files``). The environment variable
+``HAPTELEOP_ASSETS`` overrides both (e.g. for a user's own arenas and vehicles).
 """
 
 from __future__ import annotations
 
 import os
+import sysconfig
 from pathlib import Path
 
 from drone_link.errors import DroneLinkError
@@ -25,11 +28,17 @@ def assets_dir() -> Path:
     Raises :class:`AssetError` when the directory does not exist.
     """
     override = os.environ.get(ASSETS_ENV)
-    path = Path(override) if override else Path(__file__).resolve().parents[1] / "assets"
-    if not path.is_dir():
-        source = f"${ASSETS_ENV}" if override else "the repository"
-        raise AssetError(f"assets directory {path} (from {source}) does not exist")
-    return path
+    if override:
+        path = Path(override)
+        if not path.is_dir():
+            raise AssetError(f"assets directory {path} (from ${ASSETS_ENV}) does not exist")
+        return path
+    checkout = Path(__file__).resolve().parents[1] / "assets"
+    installed = Path(sysconfig.get_path("data")) / "share" / "hapteleop" / "assets"
+    for path in (checkout, installed):
+        if path.is_dir():
+            return path
+    raise AssetError(f"no assets directory: neither {checkout} nor {installed} exists")
 
 
 def asset_path(*parts: str) -> Path:
