@@ -19,6 +19,7 @@ collapsed stacks (py-spy's ``raw`` format: one line per stack with its sample co
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import subprocess
@@ -28,6 +29,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from drone_link.vehicle.description import default_vehicle
 from station.experiment import demo_hand
 from station.haptic_loop import HapticLoopConfig
 from station.haptic_process import HapticClient, HapticProcess, HapticProcessConfig
@@ -67,13 +69,16 @@ def cpu_times(pid: int) -> CpuTimes:
 def measure(seconds: float, spin_s: float | None, profile: Path | None):
     """Per cent of one core the haptic process used over ``seconds`` (total, user, system,
     loop thread), and its last status."""
-    loop = HapticLoopConfig() if spin_s is None else HapticLoopConfig(spin_s=spin_s)
+    alpha = default_vehicle().mount.heading_rad  # no drone here to describe its camera
+    loop = HapticLoopConfig(alpha_rad=alpha)
+    if spin_s is not None:
+        loop = dataclasses.replace(loop, spin_s=spin_s)
     with tempfile.TemporaryDirectory(prefix="bench-haptic-cpu-") as tmp:
         config = HapticProcessConfig(
             control_url=f"ipc://{tmp}/c",
             state_url=f"ipc://{tmp}/s",
             loop=loop,
-            scripted_hand=demo_hand(loop),
+            scripted_hand=demo_hand(loop, alpha),
         )
         proc = HapticProcess(config).start()
         status = None

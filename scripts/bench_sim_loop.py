@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import statistics
 
-from drone_link.sim.camera import CameraConfig
 from drone_link.sim.flight_runner import run_scenario
 from drone_link.sim.scenarios import get_scenario
 from drone_link.sim.simulated_drone import SimConfig
@@ -27,7 +26,7 @@ def main() -> None:
     scenario = get_scenario(args.scenario)
     rows = []
     for width, height in ((320, 240), (640, 480)):
-        config = SimConfig(camera=CameraConfig(width=width, height=height))
+        config = SimConfig(camera_size=(width, height))
         rtf, fps = [], []
         for seed in range(args.repeats):
             summary = run_scenario(

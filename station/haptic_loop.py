@@ -42,12 +42,7 @@ class HapticLoopError(StationError, ValueError):
     """Loop configuration out of range."""
 
 
-def default_camera_heading() -> float:
-    """α [rad] of eq. 9 for the default camera mount of the simulator (45° right)."""
-    from drone_link.frames import camera_heading
-    from drone_link.sim.camera import CameraMount
-
-    return camera_heading(CameraMount().R_CQ)
+_NO_CUE = CueTerms(ZERO, ZERO, ZERO, ZERO, ZERO, 0.0)
 
 
 @dataclass(frozen=True)
@@ -56,7 +51,9 @@ class HapticLoopConfig:
 
     rate_hz         : servo rate [Hz] (omega.6 up to 4 kHz).
     command_rate_hz : rate of the commands handed to the link [Hz].
-    alpha_rad       : camera heading α of eq. 9 [rad] (from the drone's extrinsics R_CQ).
+    alpha_rad       : camera heading α of eq. 9 [rad], from the drone's ``/drone/camera_info``
+                      (its R_CQ); None until the drone has described its camera: the loop
+                      then commands zero (hover) and renders no cue.
     deadman_button  : bit of the device's button mask that is the dead-man switch.
     spin_s          : the pacer busy-waits this last part of every period [s]; each µs of
         it costs up to 0.1 % of a core at 1 kHz, and it does not shorten the period's tail
@@ -65,7 +62,7 @@ class HapticLoopConfig:
 
     rate_hz: float = 1000.0
     command_rate_hz: float = 100.0
-    alpha_rad: float = field(default_factory=default_camera_heading)
+    alpha_rad: float | None = None
     mapping: MappingParams = field(default_factory=MappingParams)
     cue: ForceCueParams = field(default_factory=ForceCueParams)
     deadman_button: int = 0
@@ -76,7 +73,7 @@ class HapticLoopConfig:
             raise HapticLoopError(f"rate_hz must be in [10, 10000], got {self.rate_hz}")
         if not 0.0 < self.command_rate_hz <= self.rate_hz:
             raise HapticLoopError(f"command_rate_hz must be in (0, rate_hz], got {self}")
-        if not math.isfinite(self.alpha_rad):
+        if self.alpha_rad is not None and not math.isfinite(self.alpha_rad):
             raise HapticLoopError("alpha_rad must be finite")
         if not 0 <= self.deadman_button <= 31:
             raise HapticLoopError(f"deadman_button must be in 0..31, got {self.deadman_button}")
@@ -136,7 +133,8 @@ class HapticLoop:
     def set_config(self, config: HapticLoopConfig) -> None:
         """Use new gains, α or rates from the next cycle on."""
         self.config = config
-        self._cos_alpha, self._sin_alpha = math.cos(config.alpha_rad), math.sin(config.alpha_rad)
+        alpha = 0.0 if config.alpha_rad is None else config.alpha_rad  # None: not used
+        self._cos_alpha, self._sin_alpha = math.cos(alpha), math.sin(alpha)
 
     def update_estimate(self, estimate: Estimate, t_arrival: float) -> None:
         """A new onboard estimate ĉ that arrived at ``t_arrival`` [s, loop clock]."""
@@ -152,6 +150,8 @@ class HapticLoop:
         cfg = self.config
         state = self.device.read(t)
         deadman = bool((state.buttons >> cfg.deadman_button) & 1)
+        if cfg.alpha_rad is None:  # the drone has not described its camera yet
+            return self._undescribed(t, state)
         v_cmd: Vec3
         if deadman:
             v_cmd, r_cmd = command_of_handle(
@@ -185,6 +185,25 @@ class HapticLoop:
             buttons=state.buttons,
         )
         return CycleOutput(out_state, command, sent, deadman, cue)
+
+    def _undescribed(self, t: float, state: HapticState) -> CycleOutput:
+        """A cycle before the camera's heading is known: zero command, zero force (still
+        written every cycle, for the device's gravity compensation)."""
+        command = Command(t=t)
+        sent = t >= self._next_send
+        if sent:
+            self._next_send = max(self._next_send + 1.0 / self.config.command_rate_hz, t)
+            if self._send is not None:
+                self._send(command)
+        f_sent = self.device.set_force(ZERO, t)
+        out_state = HapticState(
+            t=t,
+            position=state.position,
+            velocity=state.velocity,
+            force=f_sent,
+            buttons=state.buttons,
+        )
+        return CycleOutput(out_state, command, sent, False, _NO_CUE)
 
 
 class Pacer:

@@ -1,4 +1,6 @@
-"""CPU cost of the 1 kHz servo loop (issue 15 §1), as ratios measured in the same run: the
+"""CPU cost of the 1 kHz servo loop (issue 15 §1), as ratios measured in the same run (opt-in
+benchmarks, ``-m benchmark -s``, figures in docs/haptics.md; the float mapping's agreement with
+the numpy one runs by default): the
 pacer's CPU time against the wall time it paces, a cycle's CPU time against a reference loop
 of pure-Python additions (thread CPU time, best of several rounds, so other load on the
 machine does not count)."""
@@ -8,9 +10,11 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from drone_link.vehicle.description import default_vehicle
 from haptics.mock import MockDevice
 from station.experiment import demo_hand
 from station.haptic_loop import HapticLoop, HapticLoopConfig, Pacer
@@ -34,6 +38,7 @@ def _best_cpu_s(f, rounds: int = 9) -> float:
     return best
 
 
+@pytest.mark.benchmark
 def test_the_pacer_sleeps_most_of_each_period() -> None:
     pacer = Pacer(1e-3, HapticLoopConfig().spin_s)
     pacer.wait()
@@ -41,15 +46,18 @@ def test_the_pacer_sleeps_most_of_each_period() -> None:
     for _ in range(1000):
         pacer.wait()
     cpu_fraction = (time.thread_time() - c0) / (time.perf_counter() - w0)
+    print(f"pacer CPU: {100 * cpu_fraction:.1f} % of the wall time it paces")
     assert cpu_fraction < 0.05  # with the 0.2 ms spin of before: 0.08–0.12 here, loaded
 
 
+@pytest.mark.benchmark
 def test_a_loop_cycle_costs_less_than_a_thousand_python_additions() -> None:
-    config = HapticLoopConfig()
+    alpha = default_vehicle().mount.heading_rad
+    config = HapticLoopConfig(alpha_rad=alpha)
     device = MockDevice()
     device.open()
     device.enable_force(True, 0.0)
-    hand = demo_hand(config)
+    hand = demo_hand(config, alpha)
     loop = HapticLoop(device, config)
     clock = [10.0]  # script time [s]: the hand moves and holds the dead-man
 
@@ -63,7 +71,7 @@ def test_a_loop_cycle_costs_less_than_a_thousand_python_additions() -> None:
 
     per_cycle = _best_cpu_s(cycles) / 1000
     per_addition = _best_cpu_s(_reference) / ADDITIONS
-    # ≈ 300–600 additions here; ≈ 1 300–1 500 with numpy on the 3-vectors (before)
+    print(f"one loop cycle: {per_cycle / per_addition:.0f} pure-Python additions")
     assert per_cycle < 1000 * per_addition
 
 
