@@ -116,7 +116,8 @@ def check_target(value: Any) -> Vec3 | None:
 
 def _params(cls: type, data: Any, what: str, nested: dict[str, Any]) -> dict[str, Any]:
     """The keyword arguments of dataclass ``cls`` from ``data``: exactly its fields, numbers
-    for ``float`` fields, integers for ``int`` fields, ``nested`` for the others."""
+    for ``float`` fields (or None for ``float | None``), integers for ``int`` fields,
+    ``nested`` for the others."""
     if not isinstance(data, dict):
         raise ControlError(f"config: {what} must be a map, got {type(data).__name__}")
     fields = {f.name: str(f.type) for f in dataclasses.fields(cls)}
@@ -132,6 +133,8 @@ def _params(cls: type, data: Any, what: str, nested: dict[str, Any]) -> dict[str
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ControlError(f"config: {what}.{name} must be an integer, got {value!r:.40}")
             out[name] = value
+        elif annotation == "float | None" and value is None:
+            out[name] = None
         else:
             out[name] = _number(value, f"config: {what}.{name}")
     return out

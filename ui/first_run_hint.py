@@ -1,10 +1,10 @@
 """A trainee's first minute: a hint over the camera view, shown until dismissed once.
 
 It says why the camera is black on the ground (the floor is nearer than the depth camera's
-0.8 m minimum range), that the box starts out of view (the camera looks 45° right of the
-nose), which keys fly, stop and quit. "Got it" hides it and remembers that in
-``ui-state.ini`` beside the settings file (``QSettings``, INI format), so it is not shown
-again; deleting that file brings it back.
+minimum range), that the box may start out of view (the camera looks where the drone's
+camera description says, shown in the log panel), which keys fly, stop and quit. "Got it"
+hides it and remembers that in ``ui-state.ini`` beside the settings file (``QSettings``, INI
+format), so it is not shown again; deleting that file brings it back.
 """
 
 from __future__ import annotations
@@ -20,9 +20,9 @@ SEEN_KEY = "hints/first_run_seen"
 TEXT = (
     "<b>First flight in the simulator</b><ul>"
     "<li>On the ground the camera is <b>black</b>: the floor is nearer than the depth "
-    "camera's 0.8 m minimum range. The picture appears after take-off.</li>"
-    "<li>The camera looks 45° right of the nose, so the <b>box</b> ahead starts out of view: "
-    "hold ← (handle left) to yaw left until it appears.</li>"
+    "camera's minimum range. The picture appears after take-off.</li>"
+    "<li>The camera need not look along the nose (its heading α is in the log panel), so "
+    "the <b>box</b> may start out of view: yaw with the handle (← / →) until it appears.</li>"
     "<li>Arm <b>Ctrl+A</b>, take off <b>Ctrl+T</b>, land <b>Ctrl+L</b>; move with the pad "
     "(arrows, PgUp/PgDn) or a gamepad.</li>"
     "<li>Emergency stop: <b>Space</b> or <b>Esc</b>, from any window.</li>"

@@ -28,13 +28,12 @@ from drone_link.assets import AssetError, assets_dir
 from drone_link.control.attitude_controller import AttitudeGains
 from drone_link.control.velocity_tracker import TrackerGains
 from drone_link.errors import DroneLinkError
+from drone_link.vehicle import DEFAULT_VEHICLE
 from drone_link.vehicle.airframe import VehicleParams
 from drone_link.vehicle.camera_model import CameraModel, CameraModelError, CameraMount
 
 FORMAT = "hapteleop.vehicle/1"
 """The ``format`` key of the files this module reads."""
-DEFAULT_VEHICLE = "mk_quadro"
-"""The vehicle of ``--vehicle`` when none is given: the paper's platform."""
 
 
 class VehicleFileError(DroneLinkError, ValueError):

@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING, Any
 
-from drone_link.vehicle.description import DEFAULT_VEHICLE
+from drone_link.vehicle import DEFAULT_VEHICLE
 from station.commands._arguments import SEED_MAX, seed
 
 if TYPE_CHECKING:

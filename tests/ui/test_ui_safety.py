@@ -248,7 +248,7 @@ def test_the_first_run_hint_explains_the_first_minute_until_dismissed(make_windo
     hint = window.hint
     assert hint.isVisible()
     text = hint.label.text()
-    for words in ("black", "0.8 m", "box", "out of view", "Ctrl+Q", "Space", "Esc"):
+    for words in ("black", "minimum range", "box", "out of view", "Ctrl+Q", "Space", "Esc"):
         assert words in text
     hint.dismiss()
     assert not hint.isVisible()
