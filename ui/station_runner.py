@@ -126,6 +126,17 @@ def run_station(
     """Start the session, show the window until it closes, stop everything (no orphans)."""
     check_display()
     app = make_application()
+    # Ctrl-C and SIGTERM close the window the normal way, so the finally below stops every
+    # child in order (the handlers run on the 30 Hz bridge tick, in the GUI thread). Installed
+    # before anything starts: a signal during start-up stops the station as cleanly.
+    stop_requested = threading.Event()
+
+    def request_stop(*_: object) -> None:
+        stop_requested.set()
+        app.quit()
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, request_stop)
     print("station: starting the drone link, the haptic loop and the recorder ...", file=sys.stderr)
     session = StationSession(session_config).start()
     link = haptic = None
@@ -167,10 +178,9 @@ def run_station(
         if options.quit_after_s is not None:
             QTimer.singleShot(int(options.quit_after_s * 1000), window.close)
         app.aboutToQuit.connect(bridge.stop)
-        # Ctrl-C and SIGTERM close the window the normal way, so the finally below stops every
-        # child in order (the handlers run on the 30 Hz bridge tick, in the GUI thread).
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: app.quit())
+        if stop_requested.is_set():  # signalled while starting: no window
+            return 0
+        QTimer.singleShot(0, lambda: stop_requested.is_set() and app.quit())
         return run(window)
     finally:
         if link is not None:

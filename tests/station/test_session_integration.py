@@ -21,7 +21,7 @@ from drone_link.messages import (
     ModeRequest,
     ModeRequestKind,
 )
-from drone_link.vehicle.description import vehicle_path
+from drone_link.vehicle.description import default_vehicle, vehicle_path
 from drone_link.vehicle.info import CameraGeometry
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.haptic_loop import HapticLoopConfig
@@ -32,6 +32,7 @@ from station.session import SessionConfig, StationSession
 pytestmark = pytest.mark.integration
 START_YAW = math.radians(-45.0)  # nose 45° left of north: the camera (45° right) looks north
 PUSH_S = 4.0
+"""How long the hand pushes, in drone time [s]."""
 
 
 def _wait_for(predicate, timeout_s: float, what: str) -> None:
@@ -46,6 +47,19 @@ def _collect(client: HapticClient, into: HapticUpdate) -> None:
     into.states += u.states
     into.commands += u.commands
     into.cues += u.cues
+
+
+def _push_for_drone_time(
+    monitor: LinkClient, client: HapticClient, into: HapticUpdate, t_end: float
+) -> GroundTruth:
+    """Collect the haptic updates until the drone's clock reaches ``t_end`` [s] (however slow
+    a loaded machine makes the simulator); the ground truth then."""
+    deadline = time.monotonic() + 120.0
+    while (truth := monitor.latest(GroundTruth.TOPIC).message).t < t_end:
+        assert time.monotonic() < deadline, f"the drone's clock stopped at {truth.t:.2f} s"
+        time.sleep(0.05)
+        _collect(client, into)
+    return truth
 
 
 def _alive(pid: int) -> bool:
@@ -92,24 +106,21 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
             start = monitor.latest(GroundTruth.TOPIC).message
             client.poll()
             client.start_script()
-            t_end = time.monotonic() + PUSH_S
-            while time.monotonic() < t_end:
-                time.sleep(0.05)
-                _collect(client, got)
-            end = monitor.latest(GroundTruth.TOPIC).message
+            end = _push_for_drone_time(monitor, client, got, start.t + PUSH_S)
         finally:
             client.close()
             monitor.stop()
     assert not any(_alive(pid) for pid in pids), "a child process outlived the session"
 
     # The drone moved along the camera heading: north in W (NWU), heading ψ + α = 0 in NED.
-    heading_W = START_YAW + loop.alpha_rad
+    alpha = default_vehicle().mount.heading_rad  # what the simulated drone describes
+    heading_W = START_YAW + alpha
     d = np.subtract(end.position[:2], start.position[:2])
     assert np.linalg.norm(d) > 0.5, d
     expected = np.array([math.cos(heading_W), -math.sin(heading_W)])  # NED yaw → NWU xy
     assert math.degrees(math.acos(np.dot(d, expected) / np.linalg.norm(d))) < 15.0, d
     v_dir = math.atan2(end.v[1], end.v[0])  # in H: α to the right of the nose
-    assert math.degrees(abs(v_dir - loop.alpha_rad)) < 20.0, end.v
+    assert math.degrees(abs(v_dir - alpha)) < 20.0, end.v
 
     # Force feedback: while the drone accelerates it is slower than commanded and the cue
     # pushes the handle back toward the operator (x < 0), beyond the centring spring.
@@ -196,12 +207,9 @@ def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path:
             client.request_mode(ModeRequestKind.TAKE_OFF)
             _wait_for(lambda: mode() is FlightMode.FLYING, 15.0, "FLYING")
             start = monitor.latest(GroundTruth.TOPIC).message
+            client.poll()  # the cues from the script on
             client.start_script()
-            t_end = time.monotonic() + PUSH_S
-            while time.monotonic() < t_end:
-                time.sleep(0.05)
-                _collect(client, got)
-            end = monitor.latest(GroundTruth.TOPIC).message
+            end = _push_for_drone_time(monitor, client, got, start.t + PUSH_S)
         finally:
             client.close()
             monitor.stop()
