@@ -1,29 +1,43 @@
 """The station's recorder logic: drone telemetry and station messages into one flight log.
 
-Drone messages carry the drone's clock (simulated time on the simulator); the haptic process
-stamps :class:`~drone_link.messages.HapticState` and :class:`~drone_link.messages.Command` with
-the station's wall clock. A flight log has one time base (docs/recording.md), the drone's, so
-station times are mapped by :class:`DroneClock`:
+Time bases (docs/recording.md). Every message is stamped at its source: drone messages with the
+drone's clock (simulated time on the simulator), the haptic process's
+:class:`~drone_link.messages.HapticState`, :class:`~drone_link.messages.Command` and
+:class:`~drone_link.messages.ModeRequest` with the station's wall clock [s, Unix]. The log's
+time axis is the drone's: a drone message is written at its own ``t``; a station message
+stamped ``w`` is written at the drone time the station had heard by ``w``,
 
-    t_drone ≈ t_station + offset,   offset = max over the last ``window_s`` of (t − t_recv)
+    t_log = D(w),   D piecewise linear through (t_recv, t_drone) of the drone messages,
 
-over the drone messages of the flight log's types (``t`` their drone time, ``t_recv`` the
-recorder's wall time at receipt; the link heartbeat carries the drone's wall clock and is left
-out): the least-delayed message bounds the offset best, and the window follows a
-simulator that runs slower than real time. Station messages that arrive before the first drone
-message wait (bounded); if no drone message ever arrives they are written on the station's
-wall clock and the ``recorder`` metadata says so. A recorder without a drone
-(``drone=False``) writes station messages on the station's wall clock [s, Unix] right away.
+``t_recv`` the recorder's wall time at receipt (:class:`DroneClock`). ``D`` never decreases,
+follows a simulator slower than real time, and keeps the station's own stamp as MCAP
+``publish_time``. Station messages wait until a drone message received after their stamp
+gives ``D(w)``; after ``hold_s`` of drone silence ``D`` is extended at the wall clock's rate.
+
+Order. Messages wait ``reorder_s`` of drone time in a heap and are written in log-time order,
+so the writer's chunks are about a second long and do not overlap; the log time of each topic
+never decreases (a drone message older than the last one of its topic is written at that
+one's time, its own stamp as ``publish_time``).
+
+The 1 kHz haptic states are written as one ``hapteleop.HapticStateBatch`` message per batch
+(:meth:`FlightLogWriter.write_haptic_batch`). A recorder without a drone (``drone=False``)
+writes on the station's wall clock right away; one whose drone never speaks writes the
+station messages on the station's wall clock at :meth:`close`, and its ``recorder`` metadata
+says so.
 """
 
 from __future__ import annotations
 
+import bisect
 import collections
 import dataclasses
-from collections.abc import Iterable
+import heapq
+import itertools
+import math
+from collections.abc import Callable, Iterable
 
 from drone_link.flightlog import FlightLogWriter
-from drone_link.messages import MESSAGE_BY_TOPIC, ColorImage, DepthImage, Message
+from drone_link.messages import MESSAGE_BY_TOPIC, ColorImage, DepthImage, HapticState, Message
 from station.link_client import Received
 
 
@@ -33,103 +47,221 @@ def _loggable(message: Message) -> bool:
 
 
 class DroneClock:
-    """Sliding-window maximum of ``t_drone − t_recv`` [s] (a monotonic deque, O(1) amortised)."""
+    """The drone time heard by the station: samples ``(t_recv, t_drone)`` [s] of the newest
+    drone message of each write, kept for ``window_s`` of ``t_recv``, both non-decreasing."""
 
-    def __init__(self, window_s: float = 2.0) -> None:
+    def __init__(self, window_s: float = 5.0) -> None:
         self.window_s = window_s
-        self._max: collections.deque[tuple[float, float]] = collections.deque()
+        self._recv: list[float] = []
+        self._drone: list[float] = []
 
     def observe(self, t_drone: float, t_recv: float) -> None:
-        """One drone message of time ``t_drone`` received at station wall time ``t_recv``."""
-        value = t_drone - t_recv
-        q = self._max
-        while q and q[-1][1] <= value:
-            q.pop()
-        q.append((t_recv, value))
-        while q[0][0] < t_recv - self.window_s:
-            q.popleft()
+        """The newest drone message of time ``t_drone``, received at station wall time
+        ``t_recv``."""
+        if self._recv:
+            t_recv = max(t_recv, self._recv[-1])
+            t_drone = max(t_drone, self._drone[-1])
+        self._recv.append(t_recv)
+        self._drone.append(t_drone)
+        if self._recv[0] < t_recv - self.window_s and len(self._recv) > 64:
+            cut = bisect.bisect_left(self._recv, t_recv - self.window_s)
+            del self._recv[:cut], self._drone[:cut]
 
     @property
-    def offset(self) -> float | None:
-        """Drone time − station wall time [s] (None before the first observation)."""
-        return self._max[0][1] if self._max else None
+    def heard_until(self) -> float | None:
+        """Station wall time [s] of the newest sample (None before the first)."""
+        return self._recv[-1] if self._recv else None
+
+    @property
+    def latest(self) -> float | None:
+        """The newest drone time heard [s] (None before the first sample)."""
+        return self._drone[-1] if self._drone else None
+
+    def to_drone(self, w: float) -> float:
+        """``D(w)``: the drone time heard by station wall time ``w`` [s], interpolated between
+        samples, extended at rate 1 outside them. Needs one sample."""
+        recv, drone = self._recv, self._drone
+        i = bisect.bisect_right(recv, w)
+        if i == 0:
+            return drone[0] - (recv[0] - w)
+        if i == len(recv):
+            return drone[-1] + (w - recv[-1])
+        r0, r1 = recv[i - 1], recv[i]
+        return drone[i - 1] + (drone[i] - drone[i - 1]) * (w - r0) / (r1 - r0)
+
+
+@dataclasses.dataclass
+class _Waiting:
+    """Station messages of one arrival (a haptic batch, or one command / mode request)."""
+
+    messages: list[Message]
+    arrived: float
 
 
 class Recorder:
-    """Writes what the link and the haptic process deliver; call :meth:`close` at the end.
+    """Writes what the link and the haptic process deliver; call :meth:`write_ready` after each
+    delivery and :meth:`close` at the end.
 
-    Counters: ``written`` per topic, ``skipped`` per topic (messages the flight log has no
-    schema for, e.g. the link heartbeat, or mapped before the drone's time 0), ``dropped``
-    (station messages pushed out of the pre-drone buffer of ``pending_limit``).
+    Counters: ``written`` per topic (messages; haptic states one by one), ``skipped`` per topic
+    (messages the flight log has no schema for, e.g. the link heartbeat, or before the drone's
+    time 0), ``dropped`` (station messages pushed out of ``pending_limit`` before the first
+    drone message), ``reordered`` (drone messages older than their topic's last one).
     """
 
     def __init__(
         self,
         writer: FlightLogWriter,
         clock: DroneClock | None = None,
-        pending_limit: int = 20_000,
+        *,
         drone: bool = True,
+        reorder_s: float = 0.1,
+        hold_s: float = 0.5,
+        pending_limit: int = 20_000,
     ) -> None:
         self.writer = writer
         self.clock = clock if clock is not None else DroneClock()
         self.drone = drone
-        self._pending: collections.deque[Message] = collections.deque(maxlen=pending_limit)
+        self.reorder_s = reorder_s
+        self.hold_s = hold_s
+        self.pending_limit = pending_limit
+        self._waiting: collections.deque[_Waiting] = collections.deque()
+        self._n_waiting = 0
+        self._heap: list[tuple[float, int, Callable[[], None]]] = []
+        self._order = itertools.count()
+        self._last_t: dict[str, float] = {}
         self.written: collections.Counter[str] = collections.Counter()
         self.skipped: collections.Counter[str] = collections.Counter()
         self.dropped = 0
+        self.reordered = 0
 
+    # --- input -----------------------------------------------------------------------------
     def add_received(self, items: Iterable[Received]) -> None:
         """Drone messages and frames from :meth:`LinkClient.drain` / ``drain_frames``."""
+        newest: Received | None = None
         for item in items:
             message = item.message
-            if isinstance(message, DepthImage | ColorImage) or _loggable(message):
-                self.clock.observe(message.t, item.t_recv)
             if isinstance(message, DepthImage):
-                if self.writer.write_depth(message):
-                    self.written[item.topic] += 1
+                self._push(message.t, lambda m=message: self._frame(self.writer.write_depth, m))
             elif isinstance(message, ColorImage):
-                if self.writer.write_color(message):
-                    self.written[item.topic] += 1
+                self._push(message.t, lambda m=message: self._frame(self.writer.write_color, m))
+            elif _loggable(message):
+                t = self._monotonic(type(message).TOPIC, message.t)
+                if t != message.t:
+                    self.reordered += 1
+                    stamp = message.t
+                    message = dataclasses.replace(message, t=t)
+                    self._push(t, lambda m=message, s=stamp: self._write(m, s))
+                else:
+                    self._push(t, lambda m=message: self._write(m, None))
             else:
-                self._write(message, message.t)
-        if self._pending and self.clock.offset is not None:
-            self._flush_pending(self.clock.offset)
+                self.skipped[type(message).TOPIC] += 1
+                continue
+            if newest is None or message.t >= newest.message.t:
+                newest = item
+        if newest is not None and self.drone:
+            self.clock.observe(newest.message.t, newest.t_recv)
 
-    def add_station(self, messages: Iterable[Message]) -> None:
-        """Station messages stamped with the station's wall clock (haptic state, commands)."""
-        offset = self.clock.offset if self.drone else 0.0
+    def add_station(self, messages: Iterable[Message], now: float) -> None:
+        """Station messages (commands, mode requests) stamped with the station's wall clock,
+        arrived at station wall time ``now`` [s]; each is written on its own."""
         for message in messages:
-            if offset is None:
-                if len(self._pending) == self._pending.maxlen:
-                    self.dropped += 1
-                self._pending.append(message)
-            else:
-                self._write(message, message.t + offset)
+            self._wait([message], now)
 
-    def _flush_pending(self, offset: float) -> None:
-        pending, self._pending = self._pending, collections.deque(maxlen=self._pending.maxlen)
-        for message in pending:
-            self._write(message, message.t + offset)
+    def add_haptic(self, states: list[HapticState], now: float) -> None:
+        """Consecutive haptic states, arrived at ``now`` [s]: written as one batch message."""
+        if states:
+            self._wait(list(states), now)
 
-    def _write(self, message: Message, t: float) -> None:
-        if not (_loggable(message) and t >= 0.0):
-            self.skipped[type(message).TOPIC] += 1
+    def _wait(self, messages: list[Message], now: float) -> None:
+        self._waiting.append(_Waiting(messages, now))
+        self._n_waiting += len(messages)
+        while self._n_waiting > self.pending_limit:
+            gone = self._waiting.popleft()
+            self._n_waiting -= len(gone.messages)
+            self.dropped += len(gone.messages)
+
+    # --- output ----------------------------------------------------------------------------
+    def write_ready(self, now: float) -> None:
+        """Place the station messages whose drone time is known (or that waited ``hold_s``)
+        and write, in log-time order, what is older than ``reorder_s`` before the newest drone
+        time heard (everything after ``hold_s`` of drone silence)."""
+        if not self.drone:
+            self._place_waiting(lambda w: w, math.inf)
+            self._write_heap(math.inf)
             return
-        self.writer.write(message if t == message.t else dataclasses.replace(message, t=t))
-        self.written[type(message).TOPIC] += 1
+        heard = self.clock.heard_until
+        if heard is None:
+            return
+        silent = now - heard > self.hold_s
+        self._place_waiting(self.clock.to_drone, math.inf if silent else heard)
+        latest = self.clock.latest
+        assert latest is not None
+        self._write_heap(self.clock.to_drone(now) if silent else latest - self.reorder_s)
+
+    def _place_waiting(self, to_log: Callable[[float], float], upto_w: float) -> None:
+        while self._waiting and self._waiting[0].messages[-1].t <= upto_w:
+            item = self._waiting.popleft()
+            self._n_waiting -= len(item.messages)
+            first = item.messages[0]
+            topic = type(first).TOPIC
+            times = [self._monotonic(topic, to_log(m.t)) for m in item.messages]
+            if isinstance(first, HapticState):
+                states = item.messages
+                self._push(times[0], lambda s=states, ts=times: self._write_batch(s, ts))
+            else:
+                moved = dataclasses.replace(first, t=times[0])
+                self._push(times[0], lambda m=moved, s=first.t: self._write(m, s))
+
+    def _monotonic(self, topic: str, t: float) -> float:
+        t = max(t, self._last_t.get(topic, -math.inf))
+        self._last_t[topic] = t
+        return t
+
+    def _push(self, t: float, write: Callable[[], None]) -> None:
+        heapq.heappush(self._heap, (t, next(self._order), write))
+
+    def _write_heap(self, upto_t: float) -> None:
+        heap = self._heap
+        while heap and heap[0][0] <= upto_t:
+            heapq.heappop(heap)[2]()
+
+    def _write(self, message: Message, stamp: float | None) -> None:
+        topic = type(message).TOPIC
+        if message.t < 0.0:
+            self.skipped[topic] += 1
+            return
+        self.writer.write(message, publish_t=stamp)
+        self.written[topic] += 1
+
+    def _write_batch(self, states: list[Message], times: list[float]) -> None:
+        keep = [i for i, t in enumerate(times) if t >= 0.0]
+        self.skipped[HapticState.TOPIC] += len(states) - len(keep)
+        if keep:
+            kept = [states[i] for i in keep]
+            self.writer.write_haptic_batch(kept, [times[i] for i in keep])  # type: ignore[arg-type]
+            self.written[HapticState.TOPIC] += len(kept)
+
+    def _frame(self, write: Callable[[DepthImage | ColorImage], bool], frame) -> None:
+        if write(frame):
+            self.written[frame.TOPIC] += 1
 
     def close(self) -> dict[str, str]:
         """Write what still waits, the ``recorder`` metadata, and close; returns that record."""
         time_base = "drone" if self.drone else "station wall clock"
-        if self._pending:
-            time_base = "station wall clock (no drone message received)"
-            self._flush_pending(0.0)
+        if self.clock.heard_until is None and self.drone:
+            if self._waiting:
+                time_base = "station wall clock (no drone message received)"
+            self._place_waiting(lambda w: w, math.inf)
+        else:
+            self._place_waiting(self.clock.to_drone if self.drone else lambda w: w, math.inf)
+        self._write_heap(math.inf)
         record = {
             "time_base": time_base,
-            "clock_offset_s": repr(self.clock.offset),
+            "clock_latest_drone_s": repr(self.clock.latest),
             "written": ",".join(f"{k}={v}" for k, v in sorted(self.written.items())),
             "skipped": ",".join(f"{k}={v}" for k, v in sorted(self.skipped.items())),
             "dropped_before_drone_time": str(self.dropped),
+            "reordered": str(self.reordered),
         }
         self.writer.add_metadata("recorder", record)
         self.writer.close()

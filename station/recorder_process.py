@@ -8,10 +8,13 @@ Writing the log from a thread of the GUI process slows the GUI thread (docs/reco
 * listens to the haptic process's state stream (:class:`~station.haptic_process.HapticClient`
   with ``send_control=False``): every :class:`HapticState` (1 kHz), every command sent and
   the operator's mode requests;
-* every ``poll_s`` (20 ms) writes what arrived through :class:`station.recorder.Recorder`
-  into a :class:`~drone_link.flightlog.FlightLogWriter` with the session metadata.
+* every ``poll_s`` (20 ms) hands what arrived to :class:`station.recorder.Recorder`, which
+  puts it on the drone's time axis and writes it in log-time order (the haptic states of
+  each poll as one batch message) into a :class:`~drone_link.flightlog.FlightLogWriter` with
+  the session metadata.
 
-The writer closes a chunk at least every second, so a crash loses at most about a second
+The writer closes a chunk at least every second and the recorder holds messages for
+``reorder_s`` (0.1 s) of drone time, so a crash loses at most about a second
 (``hapteleop recover`` re-indexes such a file). SIGTERM (or the parent's death) closes the
 log cleanly: a last drain, the ``recorder`` metadata record, the index.
 """
@@ -85,11 +88,13 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
             if link is not None:
                 recorder.add_received(link.drain())
                 recorder.add_received(link.drain_frames())
+            now = time.time()
             if haptic is not None:
                 update = haptic.poll()
-                recorder.add_station(update.states)
-                recorder.add_station(update.commands)
-                recorder.add_station(update.modes)
+                recorder.add_haptic(update.states, now)
+                recorder.add_station(update.commands, now)
+                recorder.add_station(update.modes, now)
+            recorder.write_ready(now)
             if done:
                 break
     finally:

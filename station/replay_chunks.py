@@ -9,7 +9,9 @@ comes out at once. :func:`read_chunk` keeps
   times ``t`` [s] in an array for bisection;
 * the haptic state (1 kHz) and the camera frames as times plus undecoded records, decoded only
   when one is shown (:meth:`ChunkData.haptic_at`, :func:`decode_frame`); the IMU is dropped
-  (the window does not show it).
+  (the window does not show it). Haptic states come one per record (format 1) or in
+  ``hapteleop.HapticStateBatch`` records (format 2, the recorder's), whose per-state times
+  are read when the chunk is.
 
 Frame records are large (≈ 0.8 MB per 640×480 depth frame), so :class:`ChunkData` keeps only
 their times; :class:`FrameCache` keeps the records of the few chunks read last.
@@ -65,7 +67,10 @@ class ChunkData:
     start_ns, end_ns : log times of its first and last message [ns].
     t_ns       : (n,) int64 log times [ns] of ``messages`` (non-decreasing).
     messages   : the typed messages of :data:`ORDERED_TOPICS`, in log order.
-    haptic_ns  : (m,) log times [ns] of the haptic states; ``haptic_data`` their JSON bytes.
+    haptic_ns  : (m,) log times [ns] of the haptic states, non-decreasing.
+    haptic_data: the JSON bytes of their records (one state each, or a batch);
+                 ``haptic_record`` (m,) which record holds each state, ``haptic_slot`` (m,)
+                 its place in that record.
     frame_ns   : per frame topic, (k,) log times [ns] of its frames.
 
     Times are MCAP log times, ``round(t · 10⁹)`` of the source times: integer comparisons
@@ -79,8 +84,10 @@ class ChunkData:
     messages: list[SmallMessage]
     haptic_ns: np.ndarray
     haptic_data: list[bytes]
+    haptic_record: np.ndarray
+    haptic_slot: np.ndarray
     frame_ns: dict[str, np.ndarray]
-    _haptic: dict[int, HapticState] = field(default_factory=dict)
+    _haptic: dict[int, list[HapticState]] = field(default_factory=dict)
 
     def between(self, after_ns: int, upto_ns: int) -> list[SmallMessage]:
         """The ordered messages with ``after_ns < log time ≤ upto_ns``."""
@@ -93,12 +100,11 @@ class ChunkData:
         k = int(np.searchsorted(self.haptic_ns, t_ns, side="right")) - 1
         if k < 0:
             return None
-        state = self._haptic.get(k)
-        if state is None:
-            message, _ = schemas.decode_message(HapticState, self.haptic_data[k])
-            assert isinstance(message, HapticState)
-            state = self._haptic[k] = message
-        return state
+        r = int(self.haptic_record[k])
+        states = self._haptic.get(r)
+        if states is None:
+            states = self._haptic[r] = _haptic_states(self.haptic_data[r])
+        return states[int(self.haptic_slot[k])]
 
     def frame_index(self, topic: str, t_ns: int) -> int:
         """Index of the newest frame of ``topic`` with log time ``≤ t_ns`` (−1 if none)."""
@@ -106,6 +112,22 @@ class ChunkData:
         if times is None:
             return -1
         return int(np.searchsorted(times, t_ns, side="right")) - 1
+
+
+def _haptic_states(data: bytes) -> list[HapticState]:
+    raw = _json(data)
+    if "t_station" in raw:
+        return schemas.decode_haptic_batch(raw)
+    message, _ = schemas.decode_message(HapticState, data)
+    assert isinstance(message, HapticState)
+    return [message]
+
+
+def _batch_ns(data: bytes) -> list[int]:
+    try:
+        return [to_ns(t) for t in _json(data)["t"]]
+    except (KeyError, TypeError) as exc:
+        raise RecordingError(f"bad haptic state batch: {exc}") from exc
 
 
 def chunk_table(summary: Summary) -> list[ChunkIndex]:
@@ -141,8 +163,15 @@ def read_chunk(
     messages: list[SmallMessage] = []
     haptic_t: list[int] = []
     haptic_data: list[bytes] = []
+    haptic_record: list[int] = []
+    haptic_slot: list[int] = []
     frames: dict[str, list[Message]] = {topic: [] for topic in FRAME_TOPICS}
     topics = {cid: ch.topic for cid, ch in summary.channels.items()}
+    batched = {
+        cid
+        for cid, ch in summary.channels.items()
+        if getattr(summary.schemas.get(ch.schema_id), "name", "") == schemas.HAPTIC_BATCH
+    }
     for record in _records(file, index):
         if not isinstance(record, Message):
             continue
@@ -153,7 +182,10 @@ def read_chunk(
             t.append(record.log_time)
             messages.append(message)
         elif topic == HapticState.TOPIC:
-            haptic_t.append(record.log_time)
+            times = _batch_ns(record.data) if record.channel_id in batched else [record.log_time]
+            haptic_t.extend(times)
+            haptic_record.extend([len(haptic_data)] * len(times))
+            haptic_slot.extend(range(len(times)))
             haptic_data.append(record.data)
         elif topic in frames:
             frames[topic].append(record)
@@ -166,6 +198,8 @@ def read_chunk(
         messages=[messages[i] for i in order],
         haptic_ns=np.asarray(haptic_t, dtype=np.int64),
         haptic_data=haptic_data,
+        haptic_record=np.asarray(haptic_record, dtype=np.int64),
+        haptic_slot=np.asarray(haptic_slot, dtype=np.int64),
         frame_ns={
             k: np.array([r.log_time for r in v], dtype=np.int64) for k, v in frames.items() if v
         },

@@ -273,7 +273,7 @@ class ReplayModel:
             self.telemetry.report(Level.ERROR, f"{self.path.name}: {exc}", self.position_s)
             start, end = index.message_start_time, index.message_end_time
             empty = np.zeros(0, np.int64)
-            return ChunkData(i, start, end, empty, [], empty, [], {})
+            return ChunkData(i, start, end, empty, [], empty, [], empty, empty, {})
         if i >= self._hi - self.config.frame_chunks:  # backfilled chunks keep no frames
             self._frames.put(i, frames)
         return data

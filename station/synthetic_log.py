@@ -114,6 +114,10 @@ def synthetic_flight(
                 yield _small(kind, t, rng)
 
 
+HAPTIC_BATCH = 10
+"""Haptic states per batch message (the haptic process publishes 10 per 10 ms)."""
+
+
 def write_synthetic_log(
     path: str | os.PathLike[str],
     items: Iterator[Item],
@@ -121,17 +125,26 @@ def write_synthetic_log(
     progress: Callable[[float], None] | None = None,
 ) -> int:
     """Write ``items`` (e.g. :func:`synthetic_flight`) to a new log at ``path`` (replaced if
-    it exists); ``progress`` gets the time of every 1000th item [s]. Returns the items written."""
+    it exists), the haptic states in batches of :data:`HAPTIC_BATCH` as the recorder writes
+    them; ``progress`` gets the time of every 1000th item [s]. Returns the items written."""
     n = 0
+    haptic: list[HapticState] = []
     with FlightLogWriter(path, options=options, overwrite=True) as log:
         for item in items:
             if isinstance(item, DepthImage):
                 log.write_depth(item)
             elif isinstance(item, ColorImage):
                 log.write_color(item)
+            elif isinstance(item, HapticState):
+                haptic.append(item)
+                if len(haptic) == HAPTIC_BATCH:
+                    log.write_haptic_batch(haptic, [s.t for s in haptic])
+                    haptic = []
             else:
                 log.write(item)
             n += 1
             if progress is not None and n % 1000 == 0:
                 progress(item.t)
+        if haptic:
+            log.write_haptic_batch(haptic, [s.t for s in haptic])
     return n

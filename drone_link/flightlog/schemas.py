@@ -21,9 +21,11 @@ from drone_link.flightlog.errors import RecordingError
 from drone_link.messages import (
     SMALL_MESSAGES,
     FlightMode,
+    HapticState,
     Health,
     Message,
     MessageError,
+    vec3,
 )
 
 SCHEMA_PREFIX = "hapteleop."
@@ -118,3 +120,69 @@ def decode_message(cls: type[Message], data: bytes) -> tuple[Message, dict[str, 
 
 CLASS_BY_SCHEMA: dict[str, type[Message]] = {schema_name(c): c for c in SMALL_MESSAGES}
 """Message class of every ``hapteleop.*`` schema name."""
+
+
+HAPTIC_BATCH = SCHEMA_PREFIX + "HapticStateBatch"
+"""Schema of ``/haptic/state`` as written by the recorder: consecutive states in one message."""
+_HAPTIC_FIELDS = ("position", "velocity", "force")
+
+
+def haptic_batch_schema() -> dict[str, Any]:
+    """JSON Schema of :data:`HAPTIC_BATCH`: parallel arrays, one entry per 1 kHz state."""
+    vectors = {"type": "array", "items": _VEC3}
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": HAPTIC_BATCH,
+        "description": (
+            "Consecutive haptic states (HapticState) of the station's 1 kHz loop, in time order. "
+            f"Topic {HapticState.TOPIC}."
+        ),
+        "type": "object",
+        "properties": {
+            "t": {"type": "array", "items": _NUMBER, "description": "log time [s]"},
+            "t_station": {
+                "type": "array",
+                "items": _NUMBER,
+                "description": "source stamp, the station's wall clock [s, Unix]",
+            },
+            **{name: dict(vectors) for name in _HAPTIC_FIELDS},
+            "buttons": {"type": "array", "items": {"type": "integer"}},
+        },
+        "required": ["t", "t_station", *_HAPTIC_FIELDS, "buttons"],
+    }
+
+
+def encode_haptic_batch(states: list[HapticState], t_s: list[float]) -> bytes:
+    """Compact JSON of :data:`HAPTIC_BATCH`: ``states`` (stamped on the station's clock) at log
+    times ``t_s`` [s] (one per state), non-finite numbers as null."""
+    fields = {
+        "t": t_s,
+        "t_station": [s.t for s in states],
+        "position": [s.position for s in states],
+        "velocity": [s.velocity for s in states],
+        "force": [s.force for s in states],
+        "buttons": [s.buttons for s in states],
+    }
+    try:
+        return json.dumps(fields, **_COMPACT).encode()
+    except ValueError:
+        cleaned = {k: _null_non_finite(v) for k, v in fields.items()}
+        return json.dumps(cleaned, **_COMPACT).encode()
+
+
+def decode_haptic_batch(raw: dict[str, Any]) -> list[HapticState]:
+    """The states of one decoded :data:`HAPTIC_BATCH` message, with ``t`` their log times [s].
+
+    Raises :class:`RecordingError` when the arrays are missing or of unequal lengths.
+    """
+    try:
+        columns = [raw["t"], *(raw[name] for name in _HAPTIC_FIELDS), raw["buttons"]]
+        if len({len(c) for c in columns}) != 1:
+            raise RecordingError("haptic state batch: arrays of unequal lengths")
+        n = _nan_for_null
+        return [
+            HapticState(float(n(t)), vec3(n(p)), vec3(n(v)), vec3(n(f)), int(b))
+            for t, p, v, f, b in zip(*columns, strict=True)
+        ]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise RecordingError(f"bad haptic state batch: {exc}") from exc

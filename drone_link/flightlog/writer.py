@@ -1,12 +1,16 @@
 """Flight-log writer: typed messages and camera frames into a chunked, compressed MCAP file.
 
-MCAP ``log_time`` and ``publish_time`` are both the message's source time ``t`` in integer
-nanoseconds (simulated time on the simulator, drone time in flight), so a log replays on the
-clock it was recorded with; ``sequence`` counts the messages of each channel from 0.
+MCAP ``log_time`` is the message's time ``t`` in integer nanoseconds, on the log's time axis
+(simulated time on the simulator, drone time in flight), so a log replays on the clock it was
+recorded with; ``publish_time`` is the source's own stamp when the caller gives it (the
+station's wall clock for station messages), else ``t`` too; ``sequence`` counts the messages
+of each channel from 0.
 
-Crash safety: the writer closes the open chunk (and flushes it to the OS) when it holds
-``chunk_size_bytes`` of messages, spans ``max_chunk_duration_s`` of log time, or is that old by
-the wall clock, so a crash loses at most about a second; :mod:`drone_link.flightlog.recover`
+Chunks and crash safety: the writer closes the open chunk (and flushes it to the OS) when it
+holds ``chunk_size_bytes`` of messages, when the next message would make it span
+``max_chunk_duration_s`` of log time, or when it is that old by the wall clock. Messages written
+in log-time order (the recorder sorts them) so give chunks of about a second that do not
+overlap, and a crash loses at most about a second; :mod:`drone_link.flightlog.recover`
 rebuilds the index of such a file. Session metadata are MCAP metadata records.
 """
 
@@ -30,9 +34,9 @@ from mcap.writer import Writer as McapWriter
 from drone_link.flightlog import images, schemas
 from drone_link.flightlog.errors import RecordingError
 from drone_link.flightlog.images import ColorFormat
-from drone_link.messages import MESSAGE_BY_TOPIC, ColorImage, DepthImage, Message
+from drone_link.messages import MESSAGE_BY_TOPIC, ColorImage, DepthImage, HapticState, Message
 
-FORMAT_VERSION = "1"
+FORMAT_VERSION = "2"
 """Version of the layout in docs/recording.md, stored as metadata ``hapteleop/format_version``."""
 SESSION_METADATA = "session"
 """Name of the metadata record that holds the caller's session dictionary."""
@@ -89,7 +93,7 @@ class WriterOptions:
     """Chunking and compression of a flight log (defaults: docs/recording.md)."""
 
     compression: Compression = Compression.ZSTD
-    chunk_size_bytes: int = 4 << 20
+    chunk_size_bytes: int = 32 << 20
     max_chunk_duration_s: float = 1.0
     images: ImagePolicy = field(default_factory=ImagePolicy)
 
@@ -104,6 +108,12 @@ class WriterOptions:
             raise RecordingError(f"chunk_size_bytes must be ≥ 1024, got {self.chunk_size_bytes}")
         if not self.max_chunk_duration_s > 0:
             raise RecordingError("max_chunk_duration_s must be positive")
+
+
+def _publish_ns(t: float) -> int:
+    if not 0 <= t <= 1.8e10:
+        raise RecordingError(f"publish time must be finite and ≥ 0 s, got {t!r}")
+    return round(t * 1e9)
 
 
 def software_version() -> str:
@@ -172,6 +182,7 @@ class FlightLogWriter:
             self._mcap.add_metadata(SESSION_METADATA, session)
         self._clock = clock
         self._channels: dict[str, int] = {}
+        self._schemas: dict[str, str] = {}
         self._sequence: dict[int, int] = {}
         self._last_image_t: dict[str, float] = {}
         self._chunk_bytes = 0
@@ -184,10 +195,13 @@ class FlightLogWriter:
 
     def _channel(self, topic: str, schema: str, schema_data: bytes) -> int:
         channel_id = self._channels.get(topic)
+        if channel_id is not None and self._schemas[topic] != schema:
+            raise RecordingError(f"{topic} is recorded as {self._schemas[topic]}, not {schema}")
         if channel_id is None:
             schema_id = self._mcap.register_schema(schema, SchemaEncoding.JSONSchema, schema_data)
             channel_id = self._mcap.register_channel(topic, MessageEncoding.JSON, schema_id)
             self._channels[topic] = channel_id
+            self._schemas[topic] = schema
             self._sequence[channel_id] = 0
         return channel_id
 
@@ -195,10 +209,11 @@ class FlightLogWriter:
         if self._closed:
             raise RecordingError("the flight log is closed")
 
-    def _add(self, channel_id: int, t: float, data: bytes) -> None:
+    def _add(self, channel_id: int, t: float, data: bytes, publish_t: float | None = None) -> None:
         if not t >= 0 or t > 1.8e10:
             raise RecordingError(f"message time t must be finite and ≥ 0 s, got {t!r}")
         ns = round(t * 1e9)
+        publish_ns = ns if publish_t is None else _publish_ns(publish_t)
         limit_s = self.options.max_chunk_duration_s
         if self._chunk_bytes and abs(ns - self._chunk_t0_ns) >= limit_s * 1e9:
             self.flush()
@@ -207,7 +222,7 @@ class FlightLogWriter:
             self._chunk_wall0 = self._clock()
         seq = self._sequence[channel_id]
         self._sequence[channel_id] = seq + 1
-        self._mcap.add_message(channel_id, ns, data, ns, seq)
+        self._mcap.add_message(channel_id, ns, data, publish_ns, seq)
         self.messages_written += 1
         self._chunk_bytes += len(data) + _RECORD_OVERHEAD
         if (
@@ -216,17 +231,32 @@ class FlightLogWriter:
         ):
             self.flush()
 
-    def write(self, msg: Message) -> None:
-        """Record one small message on its topic (``type(msg).TOPIC``)."""
+    def write(self, msg: Message, *, publish_t: float | None = None) -> None:
+        """Record one small message on its topic (``type(msg).TOPIC``) at log time ``msg.t``;
+        ``publish_t`` [s]: the source's own stamp when it differs (MCAP ``publish_time``)."""
         self._check_open()
         cls = type(msg)
         channel_id = self._channels.get(cls.TOPIC)
-        if channel_id is None:
+        if channel_id is None or self._schemas[cls.TOPIC] == schemas.HAPTIC_BATCH:
             if MESSAGE_BY_TOPIC.get(cls.TOPIC) is not cls:
                 raise RecordingError(f"not a flight-log message: {cls.__name__}")
             name, data = schemas.schema_name(cls), schemas.schema_bytes(cls)
             channel_id = self._channel(cls.TOPIC, name, data)
-        self._add(channel_id, msg.t, schemas.encode_message(msg))
+        self._add(channel_id, msg.t, schemas.encode_message(msg), publish_t)
+
+    def write_haptic_batch(self, states: list[HapticState], t_s: list[float]) -> None:
+        """Record consecutive haptic states as one ``hapteleop.HapticStateBatch`` message on
+        ``/haptic/state``: log times ``t_s`` [s] (non-decreasing, one per state), the states'
+        own ``t`` (the station's clock) kept as ``t_station``; MCAP ``log_time`` is ``t_s[0]``,
+        ``publish_time`` the first state's ``t``."""
+        self._check_open()
+        if not states or len(states) != len(t_s):
+            raise RecordingError("a haptic batch needs one log time per state, and a state")
+        channel_id = self._channels.get(HapticState.TOPIC)
+        if channel_id is None or self._schemas[HapticState.TOPIC] != schemas.HAPTIC_BATCH:
+            schema = json.dumps(schemas.haptic_batch_schema(), indent=1).encode()
+            channel_id = self._channel(HapticState.TOPIC, schemas.HAPTIC_BATCH, schema)
+        self._add(channel_id, t_s[0], schemas.encode_haptic_batch(states, t_s), states[0].t)
 
     def _keep_frame(self, topic: str, t: float) -> bool:
         rate = self.options.images.max_rate_hz

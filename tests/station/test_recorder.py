@@ -6,8 +6,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
 
-from drone_link.flightlog import FlightLogReader, FlightLogWriter
+from drone_link.flightlog import FlightLogReader, FlightLogWriter, schemas
 from drone_link.link.control import DroneHeartbeat
 from drone_link.messages import Command, DepthImage, Estimate, HapticState
 from station.link_client import Received
@@ -21,61 +22,75 @@ def _rx(message, t_recv: float, topic: str | None = None) -> Received:
     return Received(topic, message, seq=0, stamp=t_recv, t_recv=t_recv)
 
 
-def test_drone_clock_keeps_the_least_delayed_offset_of_its_window() -> None:
+def test_the_drone_clock_interpolates_the_drone_time_heard() -> None:
     clock = DroneClock(window_s=2.0)
-    assert clock.offset is None
-    # drone time = wall − 1000 s; latencies 30, 5, 20 ms
-    for t_recv, latency in ((WALL0, 0.03), (WALL0 + 0.5, 0.005), (WALL0 + 1.0, 0.02)):
-        clock.observe(t_recv - 1000.0 - latency, t_recv)
-    assert clock.offset == pytest.approx(-1000.005)
-    # 2 s later the 5 ms sample has left the window
-    clock.observe(WALL0 + 2.6 - 1000.0 - 0.02, WALL0 + 2.6)
-    assert clock.offset == pytest.approx(-1000.02)
+    assert clock.heard_until is None and clock.latest is None
+    # a drone at half the wall clock's rate, then a stall, heard 2 ms after each stamp
+    for w, t in ((WALL0, 5.0), (WALL0 + 0.02, 5.01), (WALL0 + 0.04, 5.01), (WALL0 + 0.06, 5.02)):
+        clock.observe(t, w + 0.002)
+    assert clock.to_drone(WALL0 + 0.012) == pytest.approx(5.005)
+    assert clock.to_drone(WALL0 + 0.032) == pytest.approx(5.01)  # the stall: no time passes
+    assert clock.to_drone(WALL0 + 0.062) == pytest.approx(5.02)
+    assert clock.to_drone(WALL0 + 0.162) == pytest.approx(5.12)  # after: the wall clock's rate
+    assert clock.to_drone(WALL0 - 0.998) == pytest.approx(4.0)  # before: the same
+    clock.observe(4.0, WALL0 + 0.07)  # an older drone time: the clock never goes back
+    assert clock.latest == 5.02
 
 
 def test_station_messages_are_put_on_the_drone_clock(tmp_path: Path) -> None:
     path = tmp_path / "log.mcap"
-    recorder = Recorder(FlightLogWriter(path, metadata={"run": "1"}))
+    recorder = Recorder(FlightLogWriter(path, metadata={"run": "1"}), reorder_s=0.0)
     # a haptic state arrives before any drone message: it waits for the time base
-    recorder.add_station([HapticState(t=WALL0 + 0.001, position=(0.01, 0.0, 0.0), buttons=1)])
+    recorder.add_haptic([HapticState(t=WALL0 + 0.011, position=(0.01, 0.0, 0.0), buttons=1)], WALL0)
+    recorder.write_ready(WALL0 + 0.011)
+    recorder.add_received([_rx(Estimate(t=5.0, v=(0.1, 0.0, 0.0)), WALL0 + 0.010)])
     recorder.add_received(
         [
-            _rx(Estimate(t=5.0, v=(0.1, 0.0, 0.0)), WALL0 + 0.010),  # latency 10 ms
-            _rx(Estimate(t=5.01), WALL0 + 0.012),  # latency 2 ms: the offset is WALL0 − 4.998 s
             _rx(DroneHeartbeat(t=WALL0), WALL0 + 0.013),  # no flight-log schema: skipped
-            _rx(DepthImage(t=5.02, depth_mm=np.full((4, 6), 1500, np.uint16)), WALL0 + 0.03),
+            _rx(DepthImage(t=5.01, depth_mm=np.full((4, 6), 1500, np.uint16)), WALL0 + 0.019),
+            _rx(Estimate(t=5.02), WALL0 + 0.020),
         ]
     )
-    recorder.add_station([Command(t=WALL0 + 0.02, v_des=(0.2, 0.2, 0.0))])
+    recorder.add_station([Command(t=WALL0 + 0.015, v_des=(0.2, 0.2, 0.0))], WALL0 + 0.02)
+    recorder.write_ready(WALL0 + 0.021)
     record = recorder.close()
     assert record["time_base"] == "drone"
     assert "/drone/heartbeat=1" in record["skipped"]
     with FlightLogReader(path) as log:
         entries = {e.topic: e for e in log.iter_messages()}  # the last of each topic
         meta = log.metadata()
-    offset = 5.01 - (WALL0 + 0.012)
-    assert entries["/haptic/state"].message.t == pytest.approx(WALL0 + 0.001 + offset, abs=1e-6)
-    assert entries["/haptic/state"].message.position == (0.01, 0.0, 0.0)
-    assert entries["/station/command"].message.t == pytest.approx(5.018, abs=1e-6)
-    assert entries["/drone/estimate"].message.t == 5.01  # drone messages keep their time
+    # the drone clock's samples, the newest of each write: (wall + 10 ms, 5.0), (wall + 20 ms, 5.02)
+    haptic = schemas.decode_haptic_batch(entries["/haptic/state"].raw)
+    assert haptic[0].t == pytest.approx(5.0 + 0.02 * 0.1, abs=1e-6)  # D(wall + 0.011)
+    assert haptic[0].position == (0.01, 0.0, 0.0)
+    assert entries["/station/command"].message.t == pytest.approx(5.0 + 0.02 * 0.5, abs=1e-6)
+    assert entries["/drone/estimate"].message.t == 5.02  # drone messages keep their time
     assert entries["/camera/depth"].message.depth_mm[0, 0] == 1500
     assert meta["session"] == {"run": "1"}
     assert meta["recorder"]["written"].count("=") == 4
+    # the station's own stamps are the MCAP publish times
+    with open(path, "rb") as f:
+        publish = {ch.topic: m.publish_time for _, ch, m in make_reader(f).iter_messages()}
+    assert publish["/station/command"] == round((WALL0 + 0.015) * 1e9)
+    assert publish["/haptic/state"] == round((WALL0 + 0.011) * 1e9)
 
 
 @pytest.mark.parametrize("drone", [True, False])
 def test_without_drone_messages_the_log_uses_the_station_clock(tmp_path: Path, drone) -> None:
     path = tmp_path / "log.mcap"
     recorder = Recorder(FlightLogWriter(path), drone=drone)
-    recorder.add_station([HapticState(t=WALL0 + k * 1e-3) for k in range(5)])
+    recorder.add_haptic([HapticState(t=WALL0 + k * 1e-3) for k in range(5)], WALL0 + 0.01)
+    recorder.write_ready(WALL0 + 0.01)
     assert recorder.close()["time_base"].startswith("station wall clock")
     with FlightLogReader(path) as log:
-        times = [e.message.t for e in log.iter_messages()]
+        [entry] = list(log.iter_messages())
+    times = [s.t for s in schemas.decode_haptic_batch(entry.raw)]
     assert times == [WALL0 + k * 1e-3 for k in range(5)]
 
 
 def test_the_waiting_buffer_is_bounded(tmp_path: Path) -> None:
     recorder = Recorder(FlightLogWriter(tmp_path / "log.mcap"), pending_limit=10)
-    recorder.add_station([HapticState(t=WALL0 + k * 1e-3) for k in range(25)])
+    for k in range(25):
+        recorder.add_station([Command(t=WALL0 + k * 1e-3)], WALL0 + k * 1e-3)
     assert recorder.dropped == 15
     recorder.close()

@@ -3,6 +3,7 @@ SIGTERM, and at most about a second lost when it is killed."""
 
 from __future__ import annotations
 
+import itertools
 import os
 import signal
 import threading
@@ -11,11 +12,12 @@ from pathlib import Path
 
 import pytest
 import zmq
+from mcap.reader import make_reader
 
-from drone_link.flightlog import FlightLogReader, TruncatedLogError, stream_messages
+from drone_link.flightlog import FlightLogReader, TruncatedLogError, schemas, stream_messages
 from drone_link.link.endpoints import Endpoints, free_port_pair
 from drone_link.link.protocol import Sequencer, encode_message
-from drone_link.messages import Command, Estimate, HapticState
+from drone_link.messages import Command, Estimate, HapticState, Imu
 from station.haptic_process import TOPIC_BATCH, pack
 from station.recorder_process import RecorderConfig, RecorderError, RecorderProcess
 
@@ -24,10 +26,13 @@ DRONE_CLOCK_OFFSET = -1.7e9  # the fake drone's clock: wall time − 1.7e9 s
 
 
 class FakeSources:
-    """A drone publishing estimates at 100 Hz and a haptic process publishing 10 states and a
-    command every 10 ms, both from one thread, until stopped."""
+    """A drone publishing an estimate and an IMU sample every 10 ms of wall time, its clock
+    running at ``drone_rate`` × the wall clock's rate, and a haptic process publishing 10
+    states and a command every 10 ms, both from one thread, until stopped."""
 
-    def __init__(self, tmp_path: Path) -> None:
+    def __init__(self, tmp_path: Path, drone_rate: float = 1.0) -> None:
+        self.drone_rate = drone_rate
+        self.wall0 = time.time()
         self.endpoints = Endpoints("127.0.0.1", free_port_pair())
         self.state_url = f"ipc://{tmp_path}/state"
         self._stop = threading.Event()
@@ -44,9 +49,9 @@ class FakeSources:
         seq = Sequencer(7)
         while not self._stop.is_set():
             now = time.time()
-            t_drone = now + DRONE_CLOCK_OFFSET
-            estimate = Estimate(t=t_drone, v=(0.1, 0.0, 0.0))
-            self._drone.send_multipart(encode_message(estimate, seq.next(now)))
+            t_drone = self.drone_time(now)
+            for message in (Estimate(t=t_drone, v=(0.1, 0.0, 0.0)), Imu(t=t_drone)):
+                self._drone.send_multipart(encode_message(message, seq.next(now)))
             states = [HapticState(t=now - 1e-3 * k, buttons=1).to_dict() for k in range(10)]
             command = Command(t=now, v_des=(0.2, 0.0, 0.0)).to_dict()
             self._haptic.send_multipart(
@@ -54,6 +59,10 @@ class FakeSources:
             )
             self.last_sent_drone_t = t_drone
             time.sleep(0.01)
+
+    def drone_time(self, wall: float) -> float:
+        """The fake drone's clock [s] at station wall time ``wall``."""
+        return self.wall0 + DRONE_CLOCK_OFFSET + self.drone_rate * (wall - self.wall0)
 
     def close(self) -> None:
         self._stop.set()
@@ -87,7 +96,7 @@ def test_sigterm_closes_a_complete_log_on_the_drone_clock(sources, tmp_path: Pat
         entries = list(log.iter_messages())
         meta = log.metadata()
     topics = {e.topic for e in entries}
-    assert topics == {"/drone/estimate", "/haptic/state", "/station/command"}
+    assert topics == {"/drone/estimate", "/drone/imu", "/haptic/state", "/station/command"}
     assert meta["session"] == {"operator": "test"}
     assert meta["recorder"]["time_base"] == "drone"
     # station messages mapped onto the drone clock: within a few ms of the drone messages
@@ -95,7 +104,9 @@ def test_sigterm_closes_a_complete_log_on_the_drone_clock(sources, tmp_path: Pat
     station_t = [e.message.t for e in entries if e.topic == "/station/command"]
     assert abs(min(station_t) - min(drone_t)) < 0.5
     assert max(station_t) == pytest.approx(max(drone_t), abs=0.05)
-    assert sum(e.topic == "/haptic/state" for e in entries) > 1000
+    batches = [schemas.decode_haptic_batch(e.raw) for e in entries if e.topic == "/haptic/state"]
+    assert sum(map(len, batches)) > 1000
+    assert len(batches) < 200  # one message per write (50 Hz), not per state
 
 
 def test_a_killed_recorder_loses_at_most_about_a_second(sources, tmp_path: Path) -> None:
@@ -119,3 +130,40 @@ def test_an_existing_file_is_refused(sources, tmp_path: Path) -> None:
     with pytest.raises(RecorderError, match="failed to start"):
         _start(sources, path)
     assert path.read_bytes() == b"precious"
+
+
+def test_a_drone_slower_than_the_wall_clock_gives_ordered_one_second_chunks(tmp_path: Path) -> None:
+    """The issue's case: the simulator at half the wall clock's rate. Per topic the log time
+    never decreases, station messages sit at the drone time of their instant, and the chunks
+    (read from the summary with the mcap reader) follow each other without overlapping."""
+    fake = FakeSources(tmp_path, drone_rate=0.5)
+    try:
+        path = tmp_path / "flight.mcap"
+        recorder = _start(fake, path)
+        time.sleep(4.5)
+        assert recorder.stop() == 0
+    finally:
+        fake.close()
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        records = [(ch.topic, m) for _, ch, m in reader.iter_messages(log_time_order=False)]
+    by_topic: dict[str, list[int]] = {}
+    for topic, m in records:  # file order
+        by_topic.setdefault(topic, []).append(m.log_time)
+    commands = [(m.log_time, m.publish_time) for topic, m in records if topic == Command.TOPIC]
+    assert set(by_topic) == {"/drone/estimate", "/drone/imu", "/haptic/state", "/station/command"}
+    for topic, times in by_topic.items():
+        assert all(b >= a for a, b in itertools.pairwise(times)), topic
+    chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+    spans = [(c.message_end_time - c.message_start_time) * 1e-9 for c in chunks]
+    print(f"{len(chunks)} chunks, log-time spans {[round(s, 3) for s in spans]} s")
+    for before, after in itertools.pairwise(chunks):
+        assert after.message_start_time >= before.message_end_time
+    # closed after 1 s of log time or of wall time: 0.5 s of this drone's time
+    assert len(chunks) >= 3
+    assert all(0.3 <= s <= 1.0 for s in spans[:-1])
+    # a command stamped at station wall time w (its publish time) sits at the drone time of w
+    drone_at = fake.drone_time  # the fake drone's clock as a function of the wall clock
+    errors = [abs(log_t * 1e-9 - drone_at(w * 1e-9)) for log_t, w in commands]
+    assert len(errors) > 100 and max(errors) < 0.03

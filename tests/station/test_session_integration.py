@@ -12,7 +12,15 @@ import numpy as np
 import pytest
 
 from drone_link.flightlog import FlightLogReader
-from drone_link.messages import DroneStatus, FlightMode, GroundTruth, ModeRequest, ModeRequestKind
+from drone_link.flightlog.schemas import decode_haptic_batch
+from drone_link.messages import (
+    DroneStatus,
+    FlightMode,
+    GroundTruth,
+    HapticState,
+    ModeRequest,
+    ModeRequestKind,
+)
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.haptic_loop import HapticLoopConfig
 from station.haptic_process import HapticClient, HapticProcessConfig, HapticUpdate
@@ -119,7 +127,10 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
         meta = reader.metadata()
     by_topic: dict[str, list[float]] = {}
     for e in entries:
-        by_topic.setdefault(e.topic, []).append(e.message.t)
+        if e.topic == HapticState.TOPIC:  # batches of states
+            by_topic.setdefault(e.topic, []).extend(s.t for s in decode_haptic_batch(e.raw))
+        else:
+            by_topic.setdefault(e.topic, []).append(e.message.t)
     for topic in ("/haptic/state", "/station/command", "/drone/estimate", "/drone/ground_truth"):
         assert len(by_topic.get(topic, ())) > 50, topic
     drone_span = (min(by_topic["/drone/estimate"]), max(by_topic["/drone/estimate"]))

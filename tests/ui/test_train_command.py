@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from drone_link.flightlog.reader import FlightLogReader
+from drone_link.flightlog.schemas import decode_haptic_batch
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 pytestmark = [pytest.mark.gui, pytest.mark.integration]
@@ -66,7 +67,9 @@ def test_train_demo_flies_records_and_leaves_no_orphans(tmp_path: Path) -> None:
     (log,) = (tmp_path / "logs").glob("*.mcap")
     with FlightLogReader(log) as reader:
         commands = [e.message for e in reader.iter_messages("/station/command")]
-        states = [e.message for e in reader.iter_messages("/haptic/state")]
+        states = [
+            s for e in reader.iter_messages("/haptic/state") for s in decode_haptic_batch(e.raw)
+        ]
         modes = {e.message.mode.value for e in reader.iter_messages("/drone/status")}
         truth = [e.message for e in reader.iter_messages("/drone/ground_truth")]
     assert {"landed", "armed", "taking_off", "flying"} <= modes

@@ -41,7 +41,7 @@ def test_round_trip_is_exact_in_log_time_order(
     assert len(back) == len(items)
     assert all(same_item(a, b) for a, b in zip(back, expected, strict=True))
     assert meta["session"] == {"gain": "7.5"}
-    assert meta["hapteleop"]["format_version"] == "1"
+    assert meta["hapteleop"]["format_version"] == "2"
 
 
 def test_mcap_package_reads_the_layout(tmp_path, rng, make_flight, write_log, small_frames):
