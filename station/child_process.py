@@ -94,6 +94,12 @@ class ChildProcess:
         """Process id (None before :meth:`start`)."""
         return None if self._process is None else self._process.pid
 
+    @property
+    def sentinel(self) -> int | None:
+        """A handle that becomes ready when the process ends (``multiprocessing.connection.
+        wait``); None before :meth:`start`."""
+        return None if self._process is None else self._process.sentinel
+
     def is_alive(self) -> bool:
         """True while the process runs."""
         return self._process is not None and self._process.is_alive()

@@ -446,6 +446,9 @@ class HapticUpdate:
     """Everything received by one :meth:`HapticClient.poll`, oldest first."""
 
     states: list[HapticState] = field(default_factory=list)
+    raw_states: list[dict[str, Any]] = field(default_factory=list)
+    """Instead of ``states`` for a client with ``typed_states=False``: the states as the IPC
+    carries them (:meth:`HapticState.to_dict` layout, not checked)."""
     commands: list[Command] = field(default_factory=list)
     modes: list[ModeRequest] = field(default_factory=list)
     """The operator's mode requests handed to the link since the previous poll (each once),
@@ -457,10 +460,20 @@ class HapticUpdate:
 
 
 class HapticClient:
-    """GUI / recorder side of the IPC; never blocks. ``send_control=False``: listen only.
-    Use it from one thread (ZeroMQ sockets are not thread-safe)."""
+    """GUI / recorder side of the IPC; never blocks. ``send_control=False``: listen only;
+    ``typed_states=False``: the 1 kHz states as dictionaries (:attr:`HapticUpdate.raw_states`,
+    for the recorder, which writes them as they are). Use it from one thread (ZeroMQ sockets
+    are not thread-safe)."""
 
-    def __init__(self, control_url: str, state_url: str, *, send_control: bool = True) -> None:
+    def __init__(
+        self,
+        control_url: str,
+        state_url: str,
+        *,
+        send_control: bool = True,
+        typed_states: bool = True,
+    ) -> None:
+        self._typed_states = typed_states
         self._context = zmq.Context()
         self._sub = self._context.socket(zmq.SUB)
         self._sub.linger = 0
@@ -534,7 +547,10 @@ class HapticClient:
             try:
                 topic, body = unpack(frames)
                 if topic == TOPIC_BATCH:
-                    update.states.extend(HapticState.from_dict(s) for s in body["states"])
+                    if self._typed_states:
+                        update.states.extend(HapticState.from_dict(s) for s in body["states"])
+                    else:
+                        update.raw_states.extend(body["states"])
                     update.commands.extend(Command.from_dict(c) for c in body["commands"])
                     if body["cue"] is not None:
                         update.cues.append(body["cue"])

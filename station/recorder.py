@@ -34,9 +34,10 @@ import dataclasses
 import heapq
 import itertools
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
+from typing import Any
 
-from drone_link.flightlog import FlightLogWriter
+from drone_link.flightlog import FlightLogWriter, RecordingError
 from drone_link.messages import MESSAGE_BY_TOPIC, ColorImage, DepthImage, HapticState, Message
 from station.link_client import Received
 
@@ -90,12 +91,14 @@ class DroneClock:
         return drone[i - 1] + (drone[i] - drone[i - 1]) * (w - r0) / (r1 - r0)
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(frozen=True)
 class _Waiting:
-    """Station messages of one arrival (a haptic batch, or one command / mode request)."""
+    """What waits for the drone clock: one command or mode request (``message``), or the
+    haptic states of one delivery (``states``); ``stamps`` their station times [s]."""
 
-    messages: list[Message]
-    arrived: float
+    stamps: list[float]
+    message: Message | None = None
+    states: list[Mapping[str, Any]] | None = None
 
 
 class Recorder:
@@ -161,24 +164,30 @@ class Recorder:
         if newest is not None and self.drone:
             self.clock.observe(newest.message.t, newest.t_recv)
 
-    def add_station(self, messages: Iterable[Message], now: float) -> None:
-        """Station messages (commands, mode requests) stamped with the station's wall clock,
-        arrived at station wall time ``now`` [s]; each is written on its own."""
+    def add_station(self, messages: Iterable[Message]) -> None:
+        """Station messages (commands, mode requests) stamped with the station's wall clock;
+        each is written on its own."""
         for message in messages:
-            self._wait([message], now)
+            self._wait(_Waiting([message.t], message=message))
 
-    def add_haptic(self, states: list[HapticState], now: float) -> None:
-        """Consecutive haptic states, arrived at ``now`` [s]: written as one batch message."""
-        if states:
-            self._wait(list(states), now)
+    def add_haptic(self, states: list[Mapping[str, Any]]) -> None:
+        """Consecutive haptic states as the haptic process sends them (``HapticState.to_dict``
+        layout, stamped with the station's wall clock): written as one batch message."""
+        try:
+            stamps = [float(s["t"]) for s in states]
+        except (KeyError, TypeError, ValueError):  # not from the haptic process: never written
+            self.skipped[HapticState.TOPIC] += len(states)
+            return
+        if stamps:
+            self._wait(_Waiting(stamps, states=states))
 
-    def _wait(self, messages: list[Message], now: float) -> None:
-        self._waiting.append(_Waiting(messages, now))
-        self._n_waiting += len(messages)
+    def _wait(self, item: _Waiting) -> None:
+        self._waiting.append(item)
+        self._n_waiting += len(item.stamps)
         while self._n_waiting > self.pending_limit:
             gone = self._waiting.popleft()
-            self._n_waiting -= len(gone.messages)
-            self.dropped += len(gone.messages)
+            self._n_waiting -= len(gone.stamps)
+            self.dropped += len(gone.stamps)
 
     # --- output ----------------------------------------------------------------------------
     def write_ready(self, now: float) -> None:
@@ -199,18 +208,18 @@ class Recorder:
         self._write_heap(self.clock.to_drone(now) if silent else latest - self.reorder_s)
 
     def _place_waiting(self, to_log: Callable[[float], float], upto_w: float) -> None:
-        while self._waiting and self._waiting[0].messages[-1].t <= upto_w:
+        while self._waiting and self._waiting[0].stamps[-1] <= upto_w:
             item = self._waiting.popleft()
-            self._n_waiting -= len(item.messages)
-            first = item.messages[0]
-            topic = type(first).TOPIC
-            times = [self._monotonic(topic, to_log(m.t)) for m in item.messages]
-            if isinstance(first, HapticState):
-                states = item.messages
+            self._n_waiting -= len(item.stamps)
+            message = item.message
+            topic = HapticState.TOPIC if message is None else type(message).TOPIC
+            times = [self._monotonic(topic, to_log(w)) for w in item.stamps]
+            if message is None:
+                states = item.states
                 self._push(times[0], lambda s=states, ts=times: self._write_batch(s, ts))
             else:
-                moved = dataclasses.replace(first, t=times[0])
-                self._push(times[0], lambda m=moved, s=first.t: self._write(m, s))
+                moved = dataclasses.replace(message, t=times[0])
+                self._push(times[0], lambda m=moved, s=message.t: self._write(m, s))
 
     def _monotonic(self, topic: str, t: float) -> float:
         t = max(t, self._last_t.get(topic, -math.inf))
@@ -227,19 +236,27 @@ class Recorder:
 
     def _write(self, message: Message, stamp: float | None) -> None:
         topic = type(message).TOPIC
-        if message.t < 0.0:
+        try:
+            self.writer.write(message, publish_t=stamp)
+        except RecordingError:  # before the drone's time 0, or a time that is not finite
             self.skipped[topic] += 1
             return
-        self.writer.write(message, publish_t=stamp)
         self.written[topic] += 1
 
-    def _write_batch(self, states: list[Message], times: list[float]) -> None:
-        keep = [i for i, t in enumerate(times) if t >= 0.0]
-        self.skipped[HapticState.TOPIC] += len(states) - len(keep)
-        if keep:
-            kept = [states[i] for i in keep]
-            self.writer.write_haptic_batch(kept, [times[i] for i in keep])  # type: ignore[arg-type]
-            self.written[HapticState.TOPIC] += len(kept)
+    def _write_batch(self, states: list[Mapping[str, Any]], times: list[float]) -> None:
+        topic = HapticState.TOPIC
+        if times[0] < 0.0:
+            keep = [i for i, t in enumerate(times) if t >= 0.0]
+            self.skipped[topic] += len(states) - len(keep)
+            states, times = [states[i] for i in keep], [times[i] for i in keep]
+            if not states:
+                return
+        try:
+            self.writer.write_haptic_batch(states, times)
+        except RecordingError:  # a state the haptic process should not have sent
+            self.skipped[topic] += len(states)
+            return
+        self.written[topic] += len(states)
 
     def _frame(self, write: Callable[[DepthImage | ColorImage], bool], frame) -> None:
         if write(frame):

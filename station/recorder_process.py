@@ -6,8 +6,8 @@ Writing the log from a thread of the GUI process slows the GUI thread (docs/reco
 * listens to the drone with a listen-only :class:`~station.link_client.LinkClient`
   (``ClientConfig(send_commands=False, frame_history=90)``: 3 s of frames at 30 Hz buffered);
 * listens to the haptic process's state stream (:class:`~station.haptic_process.HapticClient`
-  with ``send_control=False``): every :class:`HapticState` (1 kHz), every command sent and
-  the operator's mode requests;
+  with ``send_control=False, typed_states=False``): every haptic state (1 kHz, as the
+  dictionaries the IPC carries), every command sent and the operator's mode requests;
 * every ``poll_s`` (20 ms) hands what arrived to :class:`station.recorder.Recorder`, which
   puts it on the drone's time axis and writes it in log-time order (the haptic states of
   each poll as one batch message) into a :class:`~drone_link.flightlog.FlightLogWriter` with
@@ -81,20 +81,21 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
             link = LinkClient(config.link, config=client_config, security=config.security)
             link.start()
         if config.haptic_state_url is not None:
-            haptic = HapticClient("", config.haptic_state_url, send_control=False)
+            haptic = HapticClient(
+                "", config.haptic_state_url, send_control=False, typed_states=False
+            )
         ready.send(("ok", os.getpid()))
         while True:
             done = stop.wait(config.poll_s) or watch.gone(time.monotonic())
             if link is not None:
                 recorder.add_received(link.drain())
                 recorder.add_received(link.drain_frames())
-            now = time.time()
             if haptic is not None:
                 update = haptic.poll()
-                recorder.add_haptic(update.states, now)
-                recorder.add_station(update.commands, now)
-                recorder.add_station(update.modes, now)
-            recorder.write_ready(now)
+                recorder.add_haptic(update.raw_states)
+                recorder.add_station(update.commands)
+                recorder.add_station(update.modes)
+            recorder.write_ready(time.time())
             if done:
                 break
     finally:

@@ -6,7 +6,9 @@
    loopback port pair (its own session, so a Ctrl-C in the terminal reaches this process
    only and the children are stopped in order);
 2. the recorder process (:class:`~station.recorder_process.RecorderProcess`) when a log path
-   is given, so it hears the first commands;
+   is given, so it hears the first commands, under a
+   :class:`~station.recorder_supervisor.RecorderSupervisor` that notices its death at once
+   and restarts it on a new segment file (:meth:`recording_status`);
 3. the haptic process (:class:`~station.haptic_process.HapticProcess`), the one station
    session that commands the drone;
 
@@ -40,7 +42,8 @@ from drone_link.flightlog import WriterOptions
 from drone_link.link.endpoints import Endpoints, free_port_pair
 from station.errors import StationError
 from station.haptic_process import HapticClient, HapticProcess, HapticProcessConfig
-from station.recorder_process import RecorderConfig, RecorderProcess
+from station.recorder_process import RecorderConfig
+from station.recorder_supervisor import RecorderSupervisor, RecordingStatus
 
 
 class SessionError(StationError):
@@ -89,7 +92,8 @@ class StationSession:
         self._run_dir: Path | None = None
         self._drone_proc: subprocess.Popen[str] | None = None
         self._drone_log: Path | None = None
-        self.recorder: RecorderProcess | None = None
+        self.recorder: RecorderSupervisor | None = None
+        self._recordings: list[RecordingStatus] = []
         self.haptic: HapticProcess | None = None
         self._previous_handlers: dict[int, object] = {}
         self._stopped = False
@@ -106,8 +110,7 @@ class StationSession:
                 self._start_drone(self._run_dir)
             elif self.drone is None:
                 raise SessionError("flying needs the drone's endpoints (SessionConfig.drone)")
-            if self.config.record is not None:
-                self.recorder = RecorderProcess(self._recorder_config()).start()
+            self._start_recorder()
             haptic = dataclasses.replace(
                 self.config.haptic,
                 control_url=self.haptic_control_url,
@@ -127,8 +130,7 @@ class StationSession:
         self._stopped = True
         if self.haptic is not None:
             self.haptic.stop()
-        if self.recorder is not None:
-            self.recorder.stop(timeout_s=15.0)
+        self._stop_recorder()
         self._stop_drone()
         if self._run_dir is not None:
             shutil.rmtree(self._run_dir, ignore_errors=True)
@@ -142,14 +144,11 @@ class StationSession:
         the drone's start-up (seconds): call it off the GUI thread."""
         if not self.config.training or self.drone is None or self._run_dir is None:
             raise SessionError("only a running training session can be reset")
-        if self.recorder is not None:
-            self.recorder.stop(timeout_s=15.0)
-            self.recorder = None
+        self._stop_recorder()
         self._stop_drone()
         self.config = dataclasses.replace(self.config, drone_args=drone_args, record=record)
         self._start_drone(self._run_dir, port=self.drone.port)
-        if record is not None:
-            self.recorder = RecorderProcess(self._recorder_config()).start()
+        self._start_recorder()
 
     def __enter__(self) -> StationSession:
         return self.start()
@@ -167,13 +166,32 @@ class StationSession:
         """The flight log being written (None without a recorder)."""
         return self.config.record
 
+    def recording_status(self) -> RecordingStatus | None:
+        """The current flight log's recording status (None without a recorder)."""
+        return None if self.recorder is None else self.recorder.status()
+
+    @property
+    def recordings(self) -> tuple[RecordingStatus, ...]:
+        """The final status of every flight log of this session that has ended (training
+        resets start a new one)."""
+        return tuple(self._recordings)
+
+    def recording_loss(self) -> str | None:
+        """One line naming the segments of every flight log of this session whose recorder
+        died at some time (None when recording was never lost)."""
+        current = self.recording_status()
+        ended = [*self._recordings, *([current] if current is not None else [])]
+        lost = [status.summary() for status in ended if status.lost]
+        return "; ".join(lost) if lost else None
+
     @property
     def pids(self) -> dict[str, int]:
         """Process ids of the children still running: ``haptic``, ``recorder``, ``drone``."""
         out: dict[str, int] = {}
-        for name, child in (("haptic", self.haptic), ("recorder", self.recorder)):
-            if child is not None and child.is_alive() and child.pid is not None:
-                out[name] = child.pid
+        if self.haptic is not None and self.haptic.is_alive() and self.haptic.pid is not None:
+            out["haptic"] = self.haptic.pid
+        if self.recorder is not None and self.recorder.pid is not None:
+            out["recorder"] = self.recorder.pid
         if self._drone_proc is not None and self._drone_proc.poll() is None:
             out["drone"] = self._drone_proc.pid
         return out
@@ -235,6 +253,16 @@ class StationSession:
                         f"{self.config.drone_timeout_s} s"
                     )
                 time.sleep(0.05)
+
+    def _start_recorder(self) -> None:
+        if self.config.record is not None:
+            self.recorder = RecorderSupervisor(self._recorder_config()).start()
+
+    def _stop_recorder(self) -> None:
+        if self.recorder is not None:
+            self.recorder.stop(timeout_s=15.0)
+            self._recordings.append(self.recorder.status())
+            self.recorder = None
 
     def _recorder_config(self) -> RecorderConfig:
         loop = self.config.haptic.loop

@@ -14,6 +14,7 @@ import math
 import os
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -128,7 +129,7 @@ def write_synthetic_log(
     it exists), the haptic states in batches of :data:`HAPTIC_BATCH` as the recorder writes
     them; ``progress`` gets the time of every 1000th item [s]. Returns the items written."""
     n = 0
-    haptic: list[HapticState] = []
+    haptic: list[dict[str, Any]] = []
     with FlightLogWriter(path, options=options, overwrite=True) as log:
         for item in items:
             if isinstance(item, DepthImage):
@@ -136,9 +137,9 @@ def write_synthetic_log(
             elif isinstance(item, ColorImage):
                 log.write_color(item)
             elif isinstance(item, HapticState):
-                haptic.append(item)
+                haptic.append(item.to_dict())
                 if len(haptic) == HAPTIC_BATCH:
-                    log.write_haptic_batch(haptic, [s.t for s in haptic])
+                    log.write_haptic_batch(haptic, [s["t"] for s in haptic])
                     haptic = []
             else:
                 log.write(item)
@@ -146,5 +147,5 @@ def write_synthetic_log(
             if progress is not None and n % 1000 == 0:
                 progress(item.t)
         if haptic:
-            log.write_haptic_batch(haptic, [s.t for s in haptic])
+            log.write_haptic_batch(haptic, [s["t"] for s in haptic])
     return n

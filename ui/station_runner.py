@@ -117,7 +117,9 @@ def check_display(environ: dict[str, str] | None = None) -> None:
 def run_station(
     session_config: SessionConfig, settings: Settings, loop: HapticLoopConfig, options: RunOptions
 ) -> int:
-    """Start the session, show the window until it closes, stop everything (no orphans)."""
+    """Start the session, show the window until it closes, stop everything (no orphans).
+    Returns the exit status: non-zero when recording was lost at any time (one line on
+    stderr names the segment files)."""
     check_display()
     app = make_application()
     print("station: starting the drone link, the haptic loop and the recorder ...", file=sys.stderr)
@@ -156,14 +158,20 @@ def run_station(
         if options.quit_after_s is not None:
             QTimer.singleShot(int(options.quit_after_s * 1000), window.close)
         app.aboutToQuit.connect(bridge.stop)
+        bridge.refreshed.connect(lambda: window.status.show_recording(session.recording_status()))
         # Ctrl-C and SIGTERM close the window the normal way, so the finally below stops every
         # child in order (the handlers run on the 30 Hz bridge tick, in the GUI thread).
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: app.quit())
-        return run(window)
+        code = run(window)
     finally:
         if link is not None:
             link.stop()
         if haptic is not None:
             haptic.close()
         session.stop()
+    loss = session.recording_loss()
+    if loss is not None:
+        print(f"station: {loss}", file=sys.stderr)
+        return code or 1
+    return code

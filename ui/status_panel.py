@@ -1,5 +1,6 @@
 """Link and vehicle panel: connected / lost, latency, message rates, flight mode, estimator
-health, collisions, and the log of operator-visible messages (errors, refused requests)."""
+health, collisions, whether the flight is being recorded, and the log of operator-visible
+messages (errors, refused requests)."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from drone_link.messages import (
     Obstacle,
     YawRate,
 )
+from station.recorder_supervisor import RecordingState, RecordingStatus
 from station.telemetry_model import Level, LinkState, TelemetryModel
 from ui.live_label import live_label
 
@@ -63,6 +65,7 @@ class StatusPanel(QWidget):
         self.mode_label = QLabel("–")
         self.health_label = QLabel("–")
         self.collisions_label = QLabel("–")
+        self.recording_label = QLabel("off")
         self.detail_label = QLabel("")
         self.detail_label.setWordWrap(True)
         self.log_list = QListWidget()
@@ -75,6 +78,7 @@ class StatusPanel(QWidget):
         form.addRow("Mode", self.mode_label)
         form.addRow("Estimator", self.health_label)
         form.addRow("Collisions", self.collisions_label)
+        form.addRow("Recording", self.recording_label)
         form.addRow("Detail", self.detail_label)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
@@ -119,6 +123,18 @@ class StatusPanel(QWidget):
             self._set(self.collisions_label, str(status.collisions))
             self._set(self.detail_label, status.detail)
         self._refresh_log(model)
+
+    def show_recording(self, status: RecordingStatus | None) -> None:
+        """Recording state: red NOT RECORDING while the recorder is down (it restarts on a
+        new segment), else the file being written; "off" without a recorder."""
+        if status is None:
+            text = "off"
+        elif status.state is RecordingState.NOT_RECORDING:
+            text = badge("NOT RECORDING", LINK_COLOURS[LinkState.LOST])
+        else:
+            lost = f" (segment {len(status.segments)})" if status.lost else ""
+            text = f"{status.segments[-1].name}{lost}"
+        self._set(self.recording_label, text)
 
     def _refresh_log(self, model: TelemetryModel) -> None:
         last = model.log[-1] if model.log else None

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections.abc import Mapping
 from typing import Any
 
 from drone_link.flightlog.errors import RecordingError
@@ -152,22 +153,24 @@ def haptic_batch_schema() -> dict[str, Any]:
     }
 
 
-def encode_haptic_batch(states: list[HapticState], t_s: list[float]) -> bytes:
-    """Compact JSON of :data:`HAPTIC_BATCH`: ``states`` (stamped on the station's clock) at log
-    times ``t_s`` [s] (one per state), non-finite numbers as null."""
-    fields = {
-        "t": t_s,
-        "t_station": [s.t for s in states],
-        "position": [s.position for s in states],
-        "velocity": [s.velocity for s in states],
-        "force": [s.force for s in states],
-        "buttons": [s.buttons for s in states],
-    }
+def encode_haptic_batch(states: list[Mapping[str, Any]], t_s: list[float]) -> bytes:
+    """Compact JSON of :data:`HAPTIC_BATCH`: ``states`` in the :meth:`HapticState.to_dict`
+    layout, stamped on the station's clock, at log times ``t_s`` [s] (one per state);
+    non-finite numbers as null. The fields are not checked beyond being JSON numbers, lists
+    and integers (the fast path of the recorder); raises :class:`RecordingError` otherwise."""
     try:
-        return json.dumps(fields, **_COMPACT).encode()
-    except ValueError:
-        cleaned = {k: _null_non_finite(v) for k, v in fields.items()}
-        return json.dumps(cleaned, **_COMPACT).encode()
+        fields = {
+            "t": t_s,
+            "t_station": [s["t"] for s in states],
+            **{name: [s[name] for s in states] for name in (*_HAPTIC_FIELDS, "buttons")},
+        }
+        try:
+            return json.dumps(fields, **_COMPACT).encode()
+        except ValueError:
+            cleaned = {k: _null_non_finite(v) for k, v in fields.items()}
+            return json.dumps(cleaned, **_COMPACT).encode()
+    except (KeyError, TypeError, ValueError) as exc:
+        raise RecordingError(f"bad haptic state: {exc}") from exc
 
 
 def decode_haptic_batch(raw: dict[str, Any]) -> list[HapticState]:

@@ -25,7 +25,7 @@ from enum import StrEnum
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from types import TracebackType
-from typing import IO
+from typing import IO, Any
 
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType
@@ -244,11 +244,12 @@ class FlightLogWriter:
             channel_id = self._channel(cls.TOPIC, name, data)
         self._add(channel_id, msg.t, schemas.encode_message(msg), publish_t)
 
-    def write_haptic_batch(self, states: list[HapticState], t_s: list[float]) -> None:
-        """Record consecutive haptic states as one ``hapteleop.HapticStateBatch`` message on
-        ``/haptic/state``: log times ``t_s`` [s] (non-decreasing, one per state), the states'
-        own ``t`` (the station's clock) kept as ``t_station``; MCAP ``log_time`` is ``t_s[0]``,
-        ``publish_time`` the first state's ``t``."""
+    def write_haptic_batch(self, states: list[Mapping[str, Any]], t_s: list[float]) -> None:
+        """Record consecutive haptic states (:meth:`HapticState.to_dict` layout) as one
+        ``hapteleop.HapticStateBatch`` message on ``/haptic/state``: log times ``t_s`` [s]
+        (non-decreasing, one per state), the states' own ``t`` (the station's clock) kept as
+        ``t_station``; MCAP ``log_time`` is ``t_s[0]``, ``publish_time`` the first state's
+        ``t``."""
         self._check_open()
         if not states or len(states) != len(t_s):
             raise RecordingError("a haptic batch needs one log time per state, and a state")
@@ -256,7 +257,8 @@ class FlightLogWriter:
         if channel_id is None or self._schemas[HapticState.TOPIC] != schemas.HAPTIC_BATCH:
             schema = json.dumps(schemas.haptic_batch_schema(), indent=1).encode()
             channel_id = self._channel(HapticState.TOPIC, schemas.HAPTIC_BATCH, schema)
-        self._add(channel_id, t_s[0], schemas.encode_haptic_batch(states, t_s), states[0].t)
+        data = schemas.encode_haptic_batch(states, t_s)
+        self._add(channel_id, t_s[0], data, states[0]["t"])
 
     def _keep_frame(self, topic: str, t: float) -> bool:
         rate = self.options.images.max_rate_hz

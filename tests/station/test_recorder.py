@@ -41,7 +41,9 @@ def test_station_messages_are_put_on_the_drone_clock(tmp_path: Path) -> None:
     path = tmp_path / "log.mcap"
     recorder = Recorder(FlightLogWriter(path, metadata={"run": "1"}), reorder_s=0.0)
     # a haptic state arrives before any drone message: it waits for the time base
-    recorder.add_haptic([HapticState(t=WALL0 + 0.011, position=(0.01, 0.0, 0.0), buttons=1)], WALL0)
+    recorder.add_haptic(
+        [HapticState(t=WALL0 + 0.011, position=(0.01, 0.0, 0.0), buttons=1).to_dict()]
+    )
     recorder.write_ready(WALL0 + 0.011)
     recorder.add_received([_rx(Estimate(t=5.0, v=(0.1, 0.0, 0.0)), WALL0 + 0.010)])
     recorder.add_received(
@@ -51,7 +53,7 @@ def test_station_messages_are_put_on_the_drone_clock(tmp_path: Path) -> None:
             _rx(Estimate(t=5.02), WALL0 + 0.020),
         ]
     )
-    recorder.add_station([Command(t=WALL0 + 0.015, v_des=(0.2, 0.2, 0.0))], WALL0 + 0.02)
+    recorder.add_station([Command(t=WALL0 + 0.015, v_des=(0.2, 0.2, 0.0))])
     recorder.write_ready(WALL0 + 0.021)
     record = recorder.close()
     assert record["time_base"] == "drone"
@@ -79,7 +81,7 @@ def test_station_messages_are_put_on_the_drone_clock(tmp_path: Path) -> None:
 def test_without_drone_messages_the_log_uses_the_station_clock(tmp_path: Path, drone) -> None:
     path = tmp_path / "log.mcap"
     recorder = Recorder(FlightLogWriter(path), drone=drone)
-    recorder.add_haptic([HapticState(t=WALL0 + k * 1e-3) for k in range(5)], WALL0 + 0.01)
+    recorder.add_haptic([HapticState(t=WALL0 + k * 1e-3).to_dict() for k in range(5)])
     recorder.write_ready(WALL0 + 0.01)
     assert recorder.close()["time_base"].startswith("station wall clock")
     with FlightLogReader(path) as log:
@@ -91,6 +93,6 @@ def test_without_drone_messages_the_log_uses_the_station_clock(tmp_path: Path, d
 def test_the_waiting_buffer_is_bounded(tmp_path: Path) -> None:
     recorder = Recorder(FlightLogWriter(tmp_path / "log.mcap"), pending_limit=10)
     for k in range(25):
-        recorder.add_station([Command(t=WALL0 + k * 1e-3)], WALL0 + k * 1e-3)
+        recorder.add_station([Command(t=WALL0 + k * 1e-3)])
     assert recorder.dropped == 15
     recorder.close()

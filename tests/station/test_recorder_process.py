@@ -14,12 +14,19 @@ import pytest
 import zmq
 from mcap.reader import make_reader
 
-from drone_link.flightlog import FlightLogReader, TruncatedLogError, schemas, stream_messages
+from drone_link.flightlog import (
+    FlightLogReader,
+    NotAFlightLogError,
+    TruncatedLogError,
+    schemas,
+    stream_messages,
+)
 from drone_link.link.endpoints import Endpoints, free_port_pair
 from drone_link.link.protocol import Sequencer, encode_message
 from drone_link.messages import Command, Estimate, HapticState, Imu
 from station.haptic_process import TOPIC_BATCH, pack
 from station.recorder_process import RecorderConfig, RecorderError, RecorderProcess
+from station.recorder_supervisor import RecorderSupervisor, RecordingState
 
 pytestmark = pytest.mark.integration
 DRONE_CLOCK_OFFSET = -1.7e9  # the fake drone's clock: wall time − 1.7e9 s
@@ -77,14 +84,26 @@ def sources(tmp_path: Path):
     fake.close()
 
 
-def _start(sources: FakeSources, path: Path) -> RecorderProcess:
-    config = RecorderConfig(
+def _config(sources: FakeSources, path: Path) -> RecorderConfig:
+    return RecorderConfig(
         path=path,
         link=sources.endpoints,
         haptic_state_url=sources.state_url,
         metadata={"operator": "test"},
     )
-    return RecorderProcess(config).start()
+
+
+def _start(sources: FakeSources, path: Path) -> RecorderProcess:
+    return RecorderProcess(_config(sources, path)).start()
+
+
+def _wait_for(condition, timeout_s: float, poll_s: float = 0.005) -> float:
+    """Seconds until ``condition()`` held; fails after ``timeout_s``."""
+    t0 = time.monotonic()
+    while not condition():
+        assert time.monotonic() - t0 < timeout_s, f"{condition} not met in {timeout_s} s"
+        time.sleep(poll_s)
+    return time.monotonic() - t0
 
 
 def test_sigterm_closes_a_complete_log_on_the_drone_clock(sources, tmp_path: Path) -> None:
@@ -167,3 +186,45 @@ def test_a_drone_slower_than_the_wall_clock_gives_ordered_one_second_chunks(tmp_
     drone_at = fake.drone_time  # the fake drone's clock as a function of the wall clock
     errors = [abs(log_t * 1e-9 - drone_at(w * 1e-9)) for log_t, w in commands]
     assert len(errors) > 100 and max(errors) < 0.03
+
+
+def _has_messages(path: Path) -> bool:
+    """Whether a chunk of the log being written has reached the file."""
+    try:
+        return any(True for _ in stream_messages(path))
+    except NotAFlightLogError:  # not even the header yet
+        return False
+
+
+def test_a_killed_recorder_is_noticed_and_restarted_on_a_new_segment(
+    sources, tmp_path: Path
+) -> None:
+    path = tmp_path / "flight.mcap"
+    supervisor = RecorderSupervisor(_config(sources, path)).start()
+    try:
+        assert supervisor.status().state is RecordingState.RECORDING
+        _wait_for(lambda: _has_messages(path), timeout_s=30.0, poll_s=0.1)
+        os.kill(supervisor.pid, signal.SIGKILL)
+        noticed_s = _wait_for(
+            lambda: supervisor.status().state is RecordingState.NOT_RECORDING, timeout_s=5.0
+        )
+        print(f"recorder death noticed after {noticed_s * 1e3:.0f} ms")
+        assert noticed_s < 1.0
+        _wait_for(lambda: supervisor.status().state is RecordingState.RECORDING, 60.0, 0.05)
+        time.sleep(1.0)  # some data in the second segment
+    finally:
+        supervisor.stop()
+    second = tmp_path / "flight-seg2.mcap"
+    status = supervisor.status()
+    assert status.segments == (path, second) and status.losses == 1
+    assert "code -9" in status.detail
+    line = status.summary()
+    assert "\n" not in line and str(path) in line and str(second) in line
+    with pytest.raises(TruncatedLogError):  # the cut segment: complete chunks only
+        FlightLogReader(path)
+    assert any(e.topic == "/drone/estimate" for e in stream_messages(path))
+    with FlightLogReader(second) as log:  # the new one is a complete log of its own
+        topics = {e.topic for e in log.iter_messages()}
+        meta = log.metadata()
+    assert {"/drone/estimate", "/haptic/state", "/station/command"} <= topics
+    assert meta["session"] == {"operator": "test", "segment": "2", "previous_segment": path.name}

@@ -1,0 +1,182 @@
+"""CPU of the recorder process per second of recording, on a fixed stream (docs/recording.md).
+
+A publisher thread in this process plays a training flight's traffic to a
+:class:`~station.recorder_process.RecorderProcess`: on the drone's link, every 10 ms an
+estimate, ground truth, IMU sample, status and yaw rate, an obstacle at 30 Hz and 320×240
+depth + colour frames at 30 Hz (the training camera); on the haptic process's state stream,
+every 10 ms a batch of 10 haptic states (1 kHz) and a command. The figure is the recorder's
+user + system CPU time [s] (Linux /proc) over the wall time of ``--seconds`` of recording,
+also as a ratio to a reference loop of 10⁷ Python additions timed in the same run (machines
+of this kind differ up to ~4× in speed; issue 15).
+
+    .venv/bin/python scripts/bench_recorder_cpu.py [--seconds 20] [--repeat 3] [--only haptic|drone]
+
+``--only haptic`` plays the haptic stream and, as the time base, the drone's estimates alone;
+``--only drone`` the drone's stream alone.
+
+Only the public ``RecorderProcess`` API is used, so the same script measures an older tree
+(``PYTHONPATH=old-tree python scripts/bench_recorder_cpu.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import zmq
+
+from drone_link.link.endpoints import Endpoints, free_port_pair
+from drone_link.link.protocol import Sequencer, encode_image, encode_message
+from drone_link.messages import (
+    ColorImage,
+    Command,
+    DepthImage,
+    DroneStatus,
+    Estimate,
+    GroundTruth,
+    HapticState,
+    Imu,
+    Obstacle,
+    YawRate,
+)
+from station.haptic_process import TOPIC_BATCH, pack
+from station.recorder_process import RecorderConfig, RecorderProcess
+
+TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time [s] of ``pid`` so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICKS
+
+
+def reference_loop_s() -> float:
+    """Seconds of CPU time of 10⁷ additions in a pure-Python loop."""
+    t0 = time.process_time()
+    total = 0
+    for i in range(10_000_000):
+        total += i
+    return time.process_time() - t0
+
+
+class Traffic:
+    """The publisher thread (see the module docstring); ``wall0`` is the drone clock's zero."""
+
+    def __init__(self, state_url: str, streams: frozenset[str]) -> None:
+        self.streams = streams
+        self.endpoints = Endpoints("127.0.0.1", free_port_pair())
+        self._context = zmq.Context()
+        self._drone = self._context.socket(zmq.PUB)
+        self._drone.bind(self.endpoints.telemetry_url)
+        self._haptic = self._context.socket(zmq.PUB)
+        self._haptic.bind(state_url)
+        rng = np.random.default_rng(0)
+        self._depth = rng.integers(500, 4000, (240, 320), dtype=np.uint16)
+        self._rgb = rng.integers(0, 256, (240, 320, 3), dtype=np.uint8)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def _run(self) -> None:
+        seq = Sequencer(3)
+        wall0 = time.time()
+        tick = 0
+        while not self._stop.is_set():
+            now = time.time()
+            t = now - wall0
+            small = [
+                Estimate(t=t, v=(0.3, 0.0, 0.0)),
+                GroundTruth(t=t, v=(0.3, 0.0, 0.0), position=(1.0, 0.0, 1.0)),
+                Imu(t=t, gyro=(0.0, 0.01, 0.0), accel=(0.0, 0.0, -9.81)),
+                DroneStatus(t=t),
+                YawRate(t=t, commanded=0.1, measured=0.09),
+            ]
+            if tick % 3 == 0:
+                small.append(Obstacle(t=t, v_obs=(-0.1, 0.0, 0.0), points=((1.2, 0.1, 0.0),) * 8))
+            for message in small if "drone" in self.streams else small[:1]:
+                self._drone.send_multipart(encode_message(message, seq.next(now)))
+            if tick % 3 == 0 and "drone" in self.streams:
+                for image in (
+                    DepthImage(t=t, depth_mm=self._depth),
+                    ColorImage(t=t, rgb=self._rgb),
+                ):
+                    self._drone.send_multipart(encode_image(image, seq.next(now)), copy=False)
+            states = [
+                HapticState(
+                    t=now - 1e-3 * (9 - k),
+                    position=(0.01, 0.002 * k, 0.0),
+                    velocity=(0.1, 0.0, 0.0),
+                    force=(-0.2, 0.0, 0.0),
+                    buttons=1,
+                ).to_dict()
+                for k in range(10)
+            ]
+            command = Command(t=now, v_des=(0.3, 0.0, 0.0), yaw_rate=0.0).to_dict()
+            body = {"states": states, "commands": [command], "cue": None}
+            if "haptic" in self.streams:
+                self._haptic.send_multipart(pack(TOPIC_BATCH, body))
+            tick += 1
+            time.sleep(max(0.0, wall0 + 0.01 * tick - time.time()))
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(2.0)
+        self._context.destroy(linger=0)
+
+
+def measure(seconds: float, tmp: Path, run: int, streams: frozenset[str]) -> float:
+    """Recorder CPU seconds per second of recording, one run."""
+    state_url = f"ipc://{tmp}/state-{run}"
+    traffic = Traffic(state_url, streams)
+    traffic.start()
+    config = RecorderConfig(
+        path=tmp / f"flight-{run}.mcap", link=traffic.endpoints, haptic_state_url=state_url
+    )
+    recorder = RecorderProcess(config).start()
+    try:
+        time.sleep(2.0)  # connected, first chunk written
+        assert recorder.pid is not None
+        cpu0, t0 = cpu_seconds(recorder.pid), time.monotonic()
+        time.sleep(seconds)
+        cpu = cpu_seconds(recorder.pid) - cpu0
+        wall = time.monotonic() - t0
+    finally:
+        recorder.stop()
+        traffic.close()
+    return cpu / wall
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--only", choices=("haptic", "drone"), default=None)
+    args = parser.parse_args()
+    streams = frozenset([args.only] if args.only else ["haptic", "drone"])
+    refs, cpus = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for run in range(args.repeat):
+            refs.append(reference_loop_s())
+            cpus.append(measure(args.seconds, Path(tmp), run, streams))
+            print(f"run {run + 1}: recorder {cpus[-1] * 1e3:.0f} ms CPU per s, "
+                  f"reference loop {refs[-1]:.2f} s")  # fmt: skip
+    cpu, ref = statistics.median(cpus), statistics.median(refs)
+    print(
+        f"{' + '.join(sorted(streams))}, median over {args.repeat} runs of {args.seconds:.0f} s: "
+        f"recorder {cpu * 1e3:.0f} ms "
+        f"CPU per second of recording ({cpu:.1%} of a core) = {cpu / ref:.3f} × the reference "
+        f"loop ({ref:.2f} s)"
+    )
+
+
+if __name__ == "__main__":
+    main()
