@@ -2,7 +2,10 @@
 haptic process with the mock device and a scripted hand) runs twice for the same time, without
 and with the recorder process, and prints the loop's period statistics (over its last 10 s),
 the CPU each child process used and, with ``--with-gui``, the figures of
-``scripts/bench_gui.py`` (the station window under a 30 Hz depth stream) run alongside.
+``scripts/bench_gui.py`` (the station window under a 30 Hz depth stream) run alongside, and
+the shape of the log written (read with the ``mcap`` reader: chunks, how many overlap the one
+before, their median span of log time, backward steps of log time per topic, drone time over
+wall time).
 
     .venv/bin/python scripts/bench_recorder_impact.py [--seconds 30] [--with-gui]
 
@@ -12,13 +15,17 @@ The run without the recorder is the baseline; the ratios compare the two in the 
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from mcap.reader import make_reader
 
 from drone_link.messages import ModeRequestKind
 from station.experiment import demo_hand
@@ -62,6 +69,7 @@ def gui_figures(proc: subprocess.Popen[str]) -> dict[str, float]:
 
 
 def run(seconds: float, record: Path | None, with_gui: bool) -> dict[str, float]:
+    """One session of ``seconds`` after take-off; ``wall_s`` is its length after start-up."""
     loop = HapticLoopConfig()
     config = SessionConfig(
         drone_args=("--velocity-source", "oracle", "--start=-2.3,0,0"),
@@ -69,6 +77,7 @@ def run(seconds: float, record: Path | None, with_gui: bool) -> dict[str, float]
         record=record,
     )
     with StationSession(config) as session:
+        t_start = time.monotonic()
         client = session.haptic_client()
         client.request_mode(ModeRequestKind.ARM)
         time.sleep(1.0)
@@ -88,6 +97,7 @@ def run(seconds: float, record: Path | None, with_gui: bool) -> dict[str, float]
         cpu = {name: (cpu_seconds(pid) - cpu0[name]) / wall for name, pid in pids.items()}
         client.close()
         extra = gui_figures(gui) if gui is not None else {}
+    extra["wall_s"] = time.monotonic() - t_start
     return {
         "p50_ms": status.p50_s * 1e3,
         "p99_ms": status.p99_s * 1e3,
@@ -100,6 +110,27 @@ def run(seconds: float, record: Path | None, with_gui: bool) -> dict[str, float]
     }
 
 
+def log_shape(path: Path, wall_s: float) -> str:
+    """Chunks, overlaps, median chunk span, per-topic backward steps, drone / wall time."""
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        chunks = sorted(reader.get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
+        times: dict[str, list[int]] = {}
+        for _, channel, message in reader.iter_messages(log_time_order=False):
+            times.setdefault(channel.topic, []).append(message.log_time)
+    overlapping = sum(
+        b.message_start_time < a.message_end_time for a, b in itertools.pairwise(chunks)
+    )
+    spans = [(c.message_end_time - c.message_start_time) * 1e-9 for c in chunks]
+    backwards = sum(b < a for t in times.values() for a, b in itertools.pairwise(t))
+    drone_s = (max(map(max, times.values())) - min(map(min, times.values()))) * 1e-9
+    return (
+        f"log: {len(chunks)} chunks, {overlapping} overlapping the one before, median span "
+        f"{statistics.median(spans):.3f} s; {backwards} backward steps of log time within a "
+        f"topic; drone time {drone_s:.1f} s over {wall_s:.1f} s of wall time"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=30.0)
@@ -108,6 +139,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         base = run(args.seconds, None, args.with_gui)
         rec = run(args.seconds, Path(tmp) / "flight.mcap", args.with_gui)
+        shape = log_shape(Path(tmp) / "flight.mcap", rec["wall_s"])
     print(f"training session, {args.seconds:.0f} s each, loop statistics over its last 10 s")
     print(f"{'figure':>14} {'no recorder':>12} {'recorder':>10} {'ratio':>7}")
     keys = ["p50_ms", "p99_ms", "p999_ms", "max_ms", "gaps_5ms", "cpu_haptic", "cpu_drone"]
@@ -119,6 +151,7 @@ def main() -> None:
         print(f"{key:>14} {a:12.3f} {b:10.3f} {ratio}")
     print(f"{'cpu_recorder':>14} {'-':>12} {rec['cpu_recorder']:10.3f}")
     print(f"loop under SCHED_FIFO: {base['realtime']} / {rec['realtime']}")
+    print(shape)
 
 
 if __name__ == "__main__":

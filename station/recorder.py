@@ -15,9 +15,10 @@ follows a simulator slower than real time, and keeps the station's own stamp as 
 gives ``D(w)``; after ``hold_s`` of drone silence ``D`` is extended at the wall clock's rate.
 
 Order. Messages wait ``reorder_s`` of drone time in a heap and are written in log-time order,
-so the writer's chunks are about a second long and do not overlap; the log time of each topic
-never decreases (a drone message older than the last one of its topic is written at that
-one's time, its own stamp as ``publish_time``).
+so the writer's chunks are about a second long and do not overlap: a message that comes later
+still (a starved haptic process) is written at the log time written last, and one older than
+the last one of its topic at that one's time, each with its own stamp as ``publish_time``.
+Frames keep their time.
 
 The 1 kHz haptic states are written as one ``hapteleop.HapticStateBatch`` message per batch
 (:meth:`FlightLogWriter.write_haptic_batch`). A recorder without a drone (``drone=False``)
@@ -108,7 +109,9 @@ class Recorder:
     Counters: ``written`` per topic (messages; haptic states one by one), ``skipped`` per topic
     (messages the flight log has no schema for, e.g. the link heartbeat, or before the drone's
     time 0), ``dropped`` (station messages pushed out of ``pending_limit`` before the first
-    drone message), ``reordered`` (drone messages older than their topic's last one).
+    drone message), ``reordered`` (drone messages older than their topic's last one),
+    ``late`` per topic (messages that came more than ``reorder_s`` late: small ones written
+    at the time written last, so the log stays in time order; frames at their own time).
     """
 
     def __init__(
@@ -129,13 +132,15 @@ class Recorder:
         self.pending_limit = pending_limit
         self._waiting: collections.deque[_Waiting] = collections.deque()
         self._n_waiting = 0
-        self._heap: list[tuple[float, int, Callable[[], None]]] = []
+        self._heap: list[tuple[float, int, str, Callable[[float], None]]] = []
         self._order = itertools.count()
         self._last_t: dict[str, float] = {}
         self.written: collections.Counter[str] = collections.Counter()
         self.skipped: collections.Counter[str] = collections.Counter()
         self.dropped = 0
         self.reordered = 0
+        self.late: collections.Counter[str] = collections.Counter()
+        self._written_t = -math.inf
 
     # --- input -----------------------------------------------------------------------------
     def add_received(self, items: Iterable[Received]) -> None:
@@ -143,19 +148,13 @@ class Recorder:
         newest: Received | None = None
         for item in items:
             message = item.message
-            if isinstance(message, DepthImage):
-                self._push(message.t, lambda m=message: self._frame(self.writer.write_depth, m))
-            elif isinstance(message, ColorImage):
-                self._push(message.t, lambda m=message: self._frame(self.writer.write_color, m))
+            if isinstance(message, DepthImage | ColorImage):
+                self._push(message.t, message.TOPIC, lambda _, m=message: self._frame(m))
             elif _loggable(message):
-                t = self._monotonic(type(message).TOPIC, message.t)
-                if t != message.t:
-                    self.reordered += 1
-                    stamp = message.t
-                    message = dataclasses.replace(message, t=t)
-                    self._push(t, lambda m=message, s=stamp: self._write(m, s))
-                else:
-                    self._push(t, lambda m=message: self._write(m, None))
+                topic = type(message).TOPIC
+                t = self._monotonic(topic, message.t)
+                self.reordered += t != message.t
+                self._push(t, topic, lambda t_log, m=message: self._write(m, t_log))
             else:
                 self.skipped[type(message).TOPIC] += 1
                 continue
@@ -216,35 +215,50 @@ class Recorder:
             times = [self._monotonic(topic, to_log(w)) for w in item.stamps]
             if message is None:
                 states = item.states
-                self._push(times[0], lambda s=states, ts=times: self._write_batch(s, ts))
+                self._push(
+                    times[0],
+                    topic,
+                    lambda t_log, s=states, ts=times: self._write_batch(s, ts, t_log),
+                )
             else:
-                moved = dataclasses.replace(message, t=times[0])
-                self._push(times[0], lambda m=moved, s=message.t: self._write(m, s))
+                self._push(times[0], topic, lambda t_log, m=message: self._write(m, t_log))
 
     def _monotonic(self, topic: str, t: float) -> float:
         t = max(t, self._last_t.get(topic, -math.inf))
         self._last_t[topic] = t
         return t
 
-    def _push(self, t: float, write: Callable[[], None]) -> None:
-        heapq.heappush(self._heap, (t, next(self._order), write))
+    def _push(self, t: float, topic: str, write: Callable[[float], None]) -> None:
+        heapq.heappush(self._heap, (t, next(self._order), topic, write))
 
     def _write_heap(self, upto_t: float) -> None:
+        """Write the heap up to ``upto_t``; a message older than what was written already
+        (it came later than ``reorder_s``) is written at that time, counted in ``late``."""
         heap = self._heap
         while heap and heap[0][0] <= upto_t:
-            heapq.heappop(heap)[2]()
+            t, _, topic, write = heapq.heappop(heap)
+            if t < self._written_t:
+                self.late[topic] += 1
+                t = self._written_t
+            write(t)
+            self._written_t = t
 
-    def _write(self, message: Message, stamp: float | None) -> None:
+    def _write(self, message: Message, t: float) -> None:
         topic = type(message).TOPIC
         try:
-            self.writer.write(message, publish_t=stamp)
+            if t == message.t:
+                self.writer.write(message)
+            else:
+                self.writer.write(dataclasses.replace(message, t=t), publish_t=message.t)
         except RecordingError:  # before the drone's time 0, or a time that is not finite
             self.skipped[topic] += 1
             return
         self.written[topic] += 1
 
-    def _write_batch(self, states: list[Mapping[str, Any]], times: list[float]) -> None:
+    def _write_batch(self, states: list[Mapping[str, Any]], times: list[float], t: float) -> None:
         topic = HapticState.TOPIC
+        if t > times[0]:
+            times = [max(x, t) for x in times]
         if times[0] < 0.0:
             keep = [i for i, t in enumerate(times) if t >= 0.0]
             self.skipped[topic] += len(states) - len(keep)
@@ -258,8 +272,12 @@ class Recorder:
             return
         self.written[topic] += len(states)
 
-    def _frame(self, write: Callable[[DepthImage | ColorImage], bool], frame) -> None:
-        if write(frame):
+    def _frame(self, frame: DepthImage | ColorImage) -> None:
+        if isinstance(frame, DepthImage):
+            kept = self.writer.write_depth(frame)
+        else:
+            kept = self.writer.write_color(frame)
+        if kept:
             self.written[frame.TOPIC] += 1
 
     def close(self) -> dict[str, str]:
@@ -279,6 +297,7 @@ class Recorder:
             "skipped": ",".join(f"{k}={v}" for k, v in sorted(self.skipped.items())),
             "dropped_before_drone_time": str(self.dropped),
             "reordered": str(self.reordered),
+            "late": ",".join(f"{k}={v}" for k, v in sorted(self.late.items())),
         }
         self.writer.add_metadata("recorder", record)
         self.writer.close()

@@ -95,6 +95,7 @@ class RecorderSupervisor:
         self._losses = 0
         self._detail = ""
         self._thread: threading.Thread | None = None
+        self._stop_timeout_s = 15.0
 
     # --- lifecycle -------------------------------------------------------------------------
     def start(self) -> RecorderSupervisor:
@@ -110,14 +111,13 @@ class RecorderSupervisor:
         return self
 
     def stop(self, timeout_s: float = 15.0) -> None:
-        """Stop supervising and close the current recorder (last data, index); idempotent."""
+        """Stop supervising and close the current recorder (last data, index); idempotent.
+        The supervising thread stops it: the recorder's parent-death signal would fire when
+        that thread ends."""
+        self._stop_timeout_s = timeout_s
         self._stop.set()
         if self._thread is not None:
             self._thread.join()
-        with self._lock:
-            process, self._process = self._process, None
-        if process is not None:
-            process.stop(timeout_s=timeout_s)
 
     # --- for the session and the window ----------------------------------------------------
     def status(self) -> RecordingStatus:
@@ -141,6 +141,15 @@ class RecorderSupervisor:
             return
         finally:
             self._started.set()
+        try:
+            self._supervise()
+        finally:
+            with self._lock:
+                process, self._process = self._process, None
+            if process is not None:
+                process.stop(timeout_s=self._stop_timeout_s)
+
+    def _supervise(self) -> None:
         while not self._stop.is_set():
             with self._lock:
                 process = self._process

@@ -111,7 +111,7 @@ class WriterOptions:
 
 
 def _publish_ns(t: float) -> int:
-    if not 0 <= t <= 1.8e10:
+    if not (isinstance(t, int | float) and 0 <= t <= 1.8e10):
         raise RecordingError(f"publish time must be finite and ≥ 0 s, got {t!r}")
     return round(t * 1e9)
 
