@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from drone_link.flightlog import FlightLogReader
+from drone_link.flightlog import FlightLogReader, NotAFlightLogError, stream_messages
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 pytestmark = [pytest.mark.gui, pytest.mark.integration]
@@ -33,6 +33,14 @@ def _writer_of(directory: Path, marker: str) -> tuple[int, Path] | None:
         except OSError:
             continue
     return None
+
+
+def _has_messages(path: Path) -> bool:
+    """Whether a chunk of the log being written has reached the file."""
+    try:
+        return any(True for _ in stream_messages(path))
+    except NotAFlightLogError:  # not even the header yet
+        return False
 
 
 def _wait_for(find, timeout_s: float):
@@ -68,6 +76,7 @@ def test_train_exits_non_zero_when_its_recorder_was_killed(tmp_path: Path) -> No
     marker = f"{key}={value}"
     try:
         pid, first = _wait_for(lambda: _writer_of(logs, marker), timeout_s=90.0)
+        _wait_for(lambda: True if _has_messages(first) else None, timeout_s=60.0)  # recording
         os.kill(pid, signal.SIGKILL)
         second = first.with_name(f"{first.stem}-seg2.mcap")
 
