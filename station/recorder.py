@@ -12,7 +12,8 @@ stamped ``w`` is written at the drone time the station had heard by ``w``,
 ``t_recv`` the recorder's wall time at receipt (:class:`DroneClock`). ``D`` never decreases,
 follows a simulator slower than real time, and keeps the station's own stamp as MCAP
 ``publish_time``. Station messages wait until a drone message received after their stamp
-gives ``D(w)``; after ``hold_s`` of drone silence ``D`` is extended at the wall clock's rate.
+gives ``D(w)``; after ``hold_s`` of drone silence they are written at the newest drone time
+heard, which is ``D(w)`` then.
 
 Order. Messages wait ``reorder_s`` of drone time in a heap and are written in log-time order,
 so the writer's chunks are about a second long and do not overlap: a message that comes later
@@ -20,11 +21,11 @@ still (a starved haptic process) is written at the log time written last, and on
 the last one of its topic at that one's time, each with its own stamp as ``publish_time``.
 Frames keep their time.
 
-The 1 kHz haptic states are written as one ``hapteleop.HapticStateBatch`` message per batch
-(:meth:`FlightLogWriter.write_haptic_batch`). A recorder without a drone (``drone=False``)
-writes on the station's wall clock right away; one whose drone never speaks writes the
-station messages on the station's wall clock at :meth:`close`, and its ``recorder`` metadata
-says so.
+The 1 kHz haptic states of each delivery (one poll of the recorder, ≈ 20 states) are written
+as one ``hapteleop.HapticStateBatch`` message (:meth:`FlightLogWriter.write_haptic_batch`). A
+recorder without a drone (``drone=False``) writes on the station's wall clock right away; one
+whose drone never speaks writes the station messages on the station's wall clock at
+:meth:`close`, and its ``recorder`` metadata says so.
 """
 
 from __future__ import annotations
@@ -81,13 +82,14 @@ class DroneClock:
 
     def to_drone(self, w: float) -> float:
         """``D(w)``: the drone time heard by station wall time ``w`` [s], interpolated between
-        samples, extended at rate 1 outside them. Needs one sample."""
+        samples, the newest after the last one, extended back at rate 1 before the first one
+        (older than the window). Needs one sample."""
         recv, drone = self._recv, self._drone
         i = bisect.bisect_right(recv, w)
         if i == 0:
             return drone[0] - (recv[0] - w)
         if i == len(recv):
-            return drone[-1] + (w - recv[-1])
+            return drone[-1]
         r0, r1 = recv[i - 1], recv[i]
         return drone[i - 1] + (drone[i] - drone[i - 1]) * (w - r0) / (r1 - r0)
 
@@ -192,7 +194,7 @@ class Recorder:
     def write_ready(self, now: float) -> None:
         """Place the station messages whose drone time is known (or that waited ``hold_s``)
         and write, in log-time order, what is older than ``reorder_s`` before the newest drone
-        time heard (everything after ``hold_s`` of drone silence)."""
+        time heard (everything up to it after ``hold_s`` of drone silence)."""
         if not self.drone:
             self._place_waiting(lambda w: w, math.inf)
             self._write_heap(math.inf)
@@ -204,7 +206,7 @@ class Recorder:
         self._place_waiting(self.clock.to_drone, math.inf if silent else heard)
         latest = self.clock.latest
         assert latest is not None
-        self._write_heap(self.clock.to_drone(now) if silent else latest - self.reorder_s)
+        self._write_heap(latest if silent else latest - self.reorder_s)
 
     def _place_waiting(self, to_log: Callable[[float], float], upto_w: float) -> None:
         while self._waiting and self._waiting[0].stamps[-1] <= upto_w:

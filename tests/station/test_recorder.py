@@ -31,7 +31,7 @@ def test_the_drone_clock_interpolates_the_drone_time_heard() -> None:
     assert clock.to_drone(WALL0 + 0.012) == pytest.approx(5.005)
     assert clock.to_drone(WALL0 + 0.032) == pytest.approx(5.01)  # the stall: no time passes
     assert clock.to_drone(WALL0 + 0.062) == pytest.approx(5.02)
-    assert clock.to_drone(WALL0 + 0.162) == pytest.approx(5.12)  # after: the wall clock's rate
+    assert clock.to_drone(WALL0 + 0.162) == 5.02  # after: the newest drone time heard
     assert clock.to_drone(WALL0 - 0.998) == pytest.approx(4.0)  # before: the same
     clock.observe(4.0, WALL0 + 0.07)  # an older drone time: the clock never goes back
     assert clock.latest == 5.02
@@ -96,3 +96,21 @@ def test_the_waiting_buffer_is_bounded(tmp_path: Path) -> None:
         recorder.add_station([Command(t=WALL0 + k * 1e-3)])
     assert recorder.dropped == 15
     recorder.close()
+
+
+def test_during_drone_silence_station_messages_sit_at_the_drone_time_heard(tmp_path: Path) -> None:
+    path = tmp_path / "log.mcap"
+    recorder = Recorder(FlightLogWriter(path))
+    recorder.add_received([_rx(Estimate(t=5.0), WALL0)])
+    recorder.write_ready(WALL0)
+    for k in range(1, 10):  # the drone is silent for 0.9 s while commands go on
+        recorder.add_station([Command(t=WALL0 + 0.1 * k)])
+        recorder.write_ready(WALL0 + 0.1 * k + 0.001)
+    recorder.add_received([_rx(Estimate(t=5.3), WALL0 + 1.0)])  # it speaks again
+    recorder.write_ready(WALL0 + 1.0)
+    record = recorder.close()
+    assert record["late"] == "" and record["reordered"] == "0"
+    with FlightLogReader(path) as log:
+        entries = list(log.iter_messages())
+    assert [e.message.t for e in entries if e.topic == "/station/command"] == [5.0] * 9
+    assert [e.message.t for e in entries if e.topic == "/drone/estimate"] == [5.0, 5.3]
