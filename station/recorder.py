@@ -15,7 +15,8 @@ follows a simulator slower than real time, and keeps the station's own stamp as 
 gives ``D(w)``; after ``hold_s`` of drone silence they are written at the newest drone time
 heard, which is ``D(w)`` then.
 
-Order. Messages wait ``reorder_s`` of drone time in a heap and are written in log-time order,
+Order. Messages wait ``reorder_s`` of drone time (and behind the drone time heard ``reorder_s``
+of wall time ago) in a heap and are written in log-time order,
 so the writer's chunks are about a second long and do not overlap: a message that comes later
 still (a starved haptic process) is written at the log time written last, and one older than
 the last one of its topic at that one's time, each with its own stamp as ``publish_time``.
@@ -193,8 +194,10 @@ class Recorder:
     # --- output ----------------------------------------------------------------------------
     def write_ready(self, now: float) -> None:
         """Place the station messages whose drone time is known (or that waited ``hold_s``)
-        and write, in log-time order, what is older than ``reorder_s`` before the newest drone
-        time heard (everything up to it after ``hold_s`` of drone silence)."""
+        and write, in log-time order, what is older than both ``reorder_s`` before the newest
+        drone time heard and the drone time heard ``reorder_s`` of wall time ago (so that
+        station messages still on their way are not passed when the drone's time jumps);
+        everything up to the newest drone time heard after ``hold_s`` of drone silence."""
         if not self.drone:
             self._place_waiting(lambda w: w, math.inf)
             self._write_heap(math.inf)
@@ -206,7 +209,11 @@ class Recorder:
         self._place_waiting(self.clock.to_drone, math.inf if silent else heard)
         latest = self.clock.latest
         assert latest is not None
-        self._write_heap(latest if silent else latest - self.reorder_s)
+        if silent:
+            self._write_heap(latest)
+        else:  # a jump of the drone's time (a simulator catching up) holds back as well
+            recent = self.clock.to_drone(heard - self.reorder_s)
+            self._write_heap(min(latest - self.reorder_s, recent))
 
     def _place_waiting(self, to_log: Callable[[float], float], upto_w: float) -> None:
         while self._waiting and self._waiting[0].stamps[-1] <= upto_w:
