@@ -6,12 +6,15 @@ Writing the log from a thread of the GUI process slows the GUI thread (docs/reco
 * listens to the drone with a listen-only :class:`~station.link_client.LinkClient`
   (``ClientConfig(send_commands=False, frame_history=90)``: 3 s of frames at 30 Hz buffered);
 * listens to the haptic process's state stream (:class:`~station.haptic_process.HapticClient`
-  with ``send_control=False``): every :class:`HapticState` (1 kHz), every command sent and
-  the operator's mode requests;
-* every ``poll_s`` (20 ms) writes what arrived through :class:`station.recorder.Recorder`
-  into a :class:`~drone_link.flightlog.FlightLogWriter` with the session metadata.
+  with ``send_control=False, typed_states=False``): every haptic state (1 kHz, as the
+  dictionaries the IPC carries), every command sent and the operator's mode requests;
+* every ``poll_s`` (20 ms) hands what arrived to :class:`station.recorder.Recorder`, which
+  puts it on the drone's time axis and writes it in log-time order (the haptic states of
+  each poll as one batch message) into a :class:`~drone_link.flightlog.FlightLogWriter` with
+  the session metadata.
 
-The writer closes a chunk at least every second, so a crash loses at most about a second
+The writer closes a chunk at least every second and the recorder holds messages for
+``reorder_s`` (0.1 s) of drone time, so a crash loses at most about a second
 (``hapteleop recover`` re-indexes such a file). SIGTERM (or the parent's death) closes the
 log cleanly: a last drain, the ``recorder`` metadata record, the index.
 """
@@ -78,7 +81,9 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
             link = LinkClient(config.link, config=client_config, security=config.security)
             link.start()
         if config.haptic_state_url is not None:
-            haptic = HapticClient("", config.haptic_state_url, send_control=False)
+            haptic = HapticClient(
+                "", config.haptic_state_url, send_control=False, typed_states=False
+            )
         ready.send(("ok", os.getpid()))
         while True:
             done = stop.wait(config.poll_s) or watch.gone(time.monotonic())
@@ -87,9 +92,10 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
                 recorder.add_received(link.drain_frames())
             if haptic is not None:
                 update = haptic.poll()
-                recorder.add_station(update.states)
+                recorder.add_haptic(update.raw_states)
                 recorder.add_station(update.commands)
                 recorder.add_station(update.modes)
+            recorder.write_ready(time.time())
             if done:
                 break
     finally:

@@ -123,7 +123,9 @@ def check_display(environ: dict[str, str] | None = None) -> None:
 def run_station(
     session_config: SessionConfig, settings: Settings, loop: HapticLoopConfig, options: RunOptions
 ) -> int:
-    """Start the session, show the window until it closes, stop everything (no orphans)."""
+    """Start the session, show the window until it closes, stop everything (no orphans).
+    Returns the exit status: non-zero when recording was lost at any time (one line on
+    stderr names the segment files)."""
     check_display()
     app = make_application()
     # Ctrl-C and SIGTERM close the window the normal way, so the finally below stops every
@@ -178,13 +180,20 @@ def run_station(
         if options.quit_after_s is not None:
             QTimer.singleShot(int(options.quit_after_s * 1000), window.close)
         app.aboutToQuit.connect(bridge.stop)
+        bridge.refreshed.connect(lambda: window.status.show_recording(session.recording_status()))
         if stop_requested.is_set():  # signalled while starting: no window
-            return 0
-        QTimer.singleShot(0, lambda: stop_requested.is_set() and app.quit())
-        return run(window)
+            code = 0
+        else:
+            QTimer.singleShot(0, lambda: stop_requested.is_set() and app.quit())
+            code = run(window)
     finally:
         if link is not None:
             link.stop()
         if haptic is not None:
             haptic.close()
         session.stop()
+    loss = session.recording_loss()
+    if loss is not None:
+        print(f"station: {loss}", file=sys.stderr)
+        return code or 1
+    return code
