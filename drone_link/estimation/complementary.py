@@ -22,14 +22,21 @@ reads exactly zero; this filter does neither. On an accelerometer reading of exa
 correction is skipped. With a constant gyro bias ``b`` about a horizontal axis and k_I = 0 the
 tilt settles at an error of asin(|b|/k_P); the tests check it.
 
-Plain Python floats (no array allocation): one :meth:`ComplementaryFilter.update` per IMU
-sample at ≈ 1 kHz.
+The step is compiled (:func:`complementary_update`, numba, no allocation) so the estimator's
+1 kHz path (:func:`drone_link.estimation.onboard.imu_update`) runs it without the interpreter;
+:class:`ComplementaryFilter` keeps its state in one float array (``STATE_SIZE``) for it.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+STATE_SIZE = 8
+"""Filter state: ``q`` (w, x, y, z) of :math:`R_Q^N`, gyro bias ``b`` [rad/s], initialised (0/1)."""
 
 
 @dataclass(frozen=True)
@@ -47,11 +54,89 @@ class ComplementaryParams:
             raise ValueError(f"k_i must be finite and >= 0, got {self.k_i!r}")
 
 
+@numba.njit(cache=True)
+def _tilt(fx: float, fy: float, fz: float) -> tuple[float, float]:
+    return math.atan2(-fy, -fz), math.atan2(fx, math.hypot(fy, fz))
+
+
 def tilt_from_accel(accel: tuple[float, float, float]) -> tuple[float, float]:
     """Roll and pitch [rad] of a body at rest whose accelerometer reads ``accel`` [m/s²]
     (specific force in Q, NED: ≈ (0, 0, −g) when level)."""
-    fx, fy, fz = accel
-    return math.atan2(-fy, -fz), math.atan2(fx, math.hypot(fy, fz))
+    return _tilt(float(accel[0]), float(accel[1]), float(accel[2]))
+
+
+@numba.njit(cache=True)
+def set_tilt(s: np.ndarray, roll: float, pitch: float) -> None:
+    """Set the quaternion of the state ``s`` (``STATE_SIZE``,) to ``roll``, ``pitch`` [rad]
+    and yaw 0."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    s[0], s[1], s[2], s[3] = cp * cr, cp * sr, sp * cr, -sp * sr
+
+
+@numba.njit(cache=True)
+def roll_pitch_of(s: np.ndarray) -> tuple[float, float]:
+    """Roll φ and pitch θ [rad] of the state ``s`` (``STATE_SIZE``,)."""
+    w, x, y, z = s[0], s[1], s[2], s[3]
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    p = 2.0 * (w * y - x * z)
+    pitch = math.asin(1.0 if p > 1.0 else -1.0 if p < -1.0 else p)
+    return roll, pitch
+
+
+@numba.njit(cache=True)
+def complementary_update(
+    s: np.ndarray,
+    k_p: float,
+    k_i: float,
+    dt: float,
+    wx: float,
+    wy: float,
+    wz: float,
+    fx: float,
+    fy: float,
+    fz: float,
+) -> None:
+    """One IMU sample (gyro [rad/s], specific force [m/s²], in Q, ``dt`` [s] since the
+    previous one) applied to the state ``s`` (``STATE_SIZE``,) in place (module docstring)."""
+    norm_f = math.sqrt(fx * fx + fy * fy + fz * fz)
+    if s[7] == 0.0 and norm_f > 0.0:
+        roll, pitch = _tilt(fx, fy, fz)
+        set_tilt(s, roll, pitch)
+        s[7] = 1.0
+        return
+    w, x, y, z = s[0], s[1], s[2], s[3]
+    if norm_f > 0.0:
+        dx, dy, dz = -fx / norm_f, -fy / norm_f, -fz / norm_f
+        ex = 2.0 * (x * z - w * y)
+        ey = 2.0 * (y * z + w * x)
+        ez = 1.0 - 2.0 * (x * x + y * y)
+        mx = dy * ez - dz * ey
+        my = dz * ex - dx * ez
+        mz = dx * ey - dy * ex
+        k_i_dt = k_i * dt
+        s[4] -= k_i_dt * mx
+        s[5] -= k_i_dt * my
+        s[6] -= k_i_dt * mz
+        wx += k_p * mx
+        wy += k_p * my
+        wz += k_p * mz
+    wx -= s[4]
+    wy -= s[5]
+    wz -= s[6]
+    rate = math.sqrt(wx * wx + wy * wy + wz * wz)
+    half = 0.5 * rate * dt
+    if half < 1e-6:
+        c, k = 1.0 - 0.5 * half * half, 0.5 * dt * (1.0 - half * half / 6.0)
+    else:
+        c, k = math.cos(half), math.sin(half) / rate
+    rx, ry, rz = k * wx, k * wy, k * wz
+    qw = w * c - x * rx - y * ry - z * rz
+    qx = w * rx + x * c + y * rz - z * ry
+    qy = w * ry - x * rz + y * c + z * rx
+    qz = w * rz + x * ry - y * rx + z * c
+    n = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    s[0], s[1], s[2], s[3] = qw * n, qx * n, qy * n, qz * n
 
 
 class ComplementaryFilter:
@@ -70,41 +155,36 @@ class ComplementaryFilter:
         self.params = params if params is not None else ComplementaryParams()
         self._roll0 = roll0
         self._pitch0 = pitch0
+        self.state = np.zeros(STATE_SIZE)
+        """The filter state (``STATE_SIZE``,) that :func:`complementary_update` advances."""
         self.reset()
 
     def reset(self) -> None:
         """Back to the initial state (bias estimate zero)."""
-        self._bx = self._by = self._bz = 0.0
-        self._initialised = False
+        s = self.state
+        s[:] = 0.0
         if self._roll0 is not None or self._pitch0 is not None:
-            self._set_tilt(self._roll0 or 0.0, self._pitch0 or 0.0)
-            self._initialised = True
+            set_tilt(s, self._roll0 or 0.0, self._pitch0 or 0.0)
+            s[7] = 1.0
         else:
-            self._qw, self._qx, self._qy, self._qz = 1.0, 0.0, 0.0, 0.0
-
-    def _set_tilt(self, roll: float, pitch: float) -> None:
-        cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-        cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-        self._qw, self._qx, self._qy, self._qz = cp * cr, cp * sr, sp * cr, -sp * sr
+            s[0] = 1.0
 
     @property
     def quaternion(self) -> tuple[float, float, float, float]:
         """``q`` (w, x, y, z) of :math:`R_Q^N` (local NED frame, drifting yaw)."""
-        return (self._qw, self._qx, self._qy, self._qz)
+        s = self.state.tolist()
+        return (s[0], s[1], s[2], s[3])
 
     @property
     def bias(self) -> tuple[float, float, float]:
         """Gyro-bias estimate ``b`` [rad/s] in Q."""
-        return (self._bx, self._by, self._bz)
+        s = self.state.tolist()
+        return (s[4], s[5], s[6])
 
     @property
     def roll_pitch(self) -> tuple[float, float]:
         """Current roll φ and pitch θ [rad]."""
-        w, x, y, z = self._qw, self._qx, self._qy, self._qz
-        roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-        s = 2.0 * (w * y - x * z)
-        pitch = math.asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
-        return roll, pitch
+        return roll_pitch_of(self.state)
 
     def update(
         self,
@@ -114,44 +194,17 @@ class ComplementaryFilter:
     ) -> tuple[float, float]:
         """Feed one IMU sample: ``gyro`` [rad/s] and ``accel`` (specific force) [m/s²] in Q,
         ``dt`` [s] since the previous sample. Returns ``(roll, pitch)`` [rad]."""
-        fx, fy, fz = accel
-        norm_f = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if not self._initialised and norm_f > 0.0:
-            self._set_tilt(*tilt_from_accel(accel))
-            self._initialised = True
-            return self.roll_pitch
-        wx, wy, wz = gyro
-        w, x, y, z = self._qw, self._qx, self._qy, self._qz
-        if norm_f > 0.0:
-            dx, dy, dz = -fx / norm_f, -fy / norm_f, -fz / norm_f
-            ex = 2.0 * (x * z - w * y)
-            ey = 2.0 * (y * z + w * x)
-            ez = 1.0 - 2.0 * (x * x + y * y)
-            mx = dy * ez - dz * ey
-            my = dz * ex - dx * ez
-            mz = dx * ey - dy * ex
-            k_i_dt = self.params.k_i * dt
-            self._bx -= k_i_dt * mx
-            self._by -= k_i_dt * my
-            self._bz -= k_i_dt * mz
-            k_p = self.params.k_p
-            wx += k_p * mx
-            wy += k_p * my
-            wz += k_p * mz
-        wx -= self._bx
-        wy -= self._by
-        wz -= self._bz
-        rate = math.sqrt(wx * wx + wy * wy + wz * wz)
-        half = 0.5 * rate * dt
-        if half < 1e-6:
-            c, k = 1.0 - 0.5 * half * half, 0.5 * dt * (1.0 - half * half / 6.0)
-        else:
-            c, k = math.cos(half), math.sin(half) / rate
-        rx, ry, rz = k * wx, k * wy, k * wz
-        qw = w * c - x * rx - y * ry - z * rz
-        qx = w * rx + x * c + y * rz - z * ry
-        qy = w * ry - x * rz + y * c + z * rx
-        qz = w * rz + x * ry - y * rx + z * c
-        n = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-        self._qw, self._qx, self._qy, self._qz = qw * n, qx * n, qy * n, qz * n
-        return self.roll_pitch
+        p = self.params
+        complementary_update(
+            self.state,
+            p.k_p,
+            p.k_i,
+            float(dt),
+            float(gyro[0]),
+            float(gyro[1]),
+            float(gyro[2]),
+            float(accel[0]),
+            float(accel[1]),
+            float(accel[2]),
+        )
+        return roll_pitch_of(self.state)

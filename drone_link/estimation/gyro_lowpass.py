@@ -16,6 +16,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
+import numpy as np
+
 LAB_IMU_RATE_HZ = 1080.0
 """IMU rate [Hz] assumed by the lab code (1/1080 s per sample)."""
 
@@ -46,42 +49,54 @@ class GyroLowPassParams:
         return 1.0 / (2.0 * math.pi * self.cutoff_hz)
 
 
+STATE_SIZE = 6
+"""Low-pass state: ω̂ (3) [rad/s], initialised (0/1), the Δt [s] the weight was computed for,
+the weight ``a``."""
+
+
+@numba.njit(cache=True)
+def lowpass_update(s: np.ndarray, k: float, dt: float, wx: float, wy: float, wz: float) -> None:
+    """One gyro sample [rad/s], ``dt`` [s] after the previous one, applied to the state ``s``
+    (``STATE_SIZE``,) in place; ``k = −2π f_c``. The first sample initialises the state."""
+    if s[3] == 0.0:
+        s[0], s[1], s[2], s[3] = wx, wy, wz, 1.0
+        return
+    if dt != s[4]:
+        s[4] = dt
+        s[5] = -math.expm1(k * dt)
+    a = s[5]
+    s[0] += a * (wx - s[0])
+    s[1] += a * (wy - s[1])
+    s[2] += a * (wz - s[2])
+
+
 class GyroLowPass:
     """Stateful first-order low-pass of a 3-vector rate [rad/s], one IMU sample per call.
 
-    Plain Python floats (no array allocation) for the ≈ 1 kHz loop. The first sample
-    initialises the state.
+    The step is compiled (:func:`lowpass_update`, also run by the estimator's 1 kHz path);
+    the state lives in :attr:`state`. The first sample initialises it.
     """
 
     def __init__(self, params: GyroLowPassParams | None = None) -> None:
         self.params = params if params is not None else GyroLowPassParams()
-        self._k = -2.0 * math.pi * self.params.cutoff_hz
-        self._dt_cached = -1.0
-        self._a = 0.0
+        self.k = -2.0 * math.pi * self.params.cutoff_hz
+        """``−2π f_c`` [rad/s], the constant of :func:`lowpass_update`."""
+        self.state = np.zeros(STATE_SIZE)
         self.reset()
 
     def reset(self) -> None:
         """Forget the state; the next sample initialises it."""
-        self._initialised = False
-        self._x = self._y = self._z = 0.0
+        self.state[:] = (0.0, 0.0, 0.0, 0.0, -1.0, 0.0)
 
     @property
     def value(self) -> tuple[float, float, float]:
         """Current estimate ω̂ [rad/s] (zeros before the first sample)."""
-        return (self._x, self._y, self._z)
+        s = self.state.tolist()
+        return (s[0], s[1], s[2])
 
     def update(self, dt: float, omega: tuple[float, float, float]) -> tuple[float, float, float]:
         """Feed one gyro sample ``omega`` [rad/s] taken ``dt`` [s] after the previous one."""
-        wx, wy, wz = omega
-        if not self._initialised:
-            self._initialised = True
-            self._x, self._y, self._z = float(wx), float(wy), float(wz)
-            return self.value
-        if dt != self._dt_cached:
-            self._dt_cached = dt
-            self._a = -math.expm1(self._k * dt)
-        a = self._a
-        self._x += a * (wx - self._x)
-        self._y += a * (wy - self._y)
-        self._z += a * (wz - self._z)
+        lowpass_update(
+            self.state, self.k, float(dt), float(omega[0]), float(omega[1]), float(omega[2])
+        )
         return self.value

@@ -37,13 +37,24 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
-from drone_link.estimation.complementary import ComplementaryFilter, ComplementaryParams
+from drone_link.estimation.complementary import (
+    ComplementaryFilter,
+    ComplementaryParams,
+    complementary_update,
+    roll_pitch_of,
+)
 from drone_link.estimation.dvo.odometry import DenseRgbdOdometry, DvoParams, TrackingFailure
-from drone_link.estimation.gyro_lowpass import GyroLowPass, GyroLowPassParams
+from drone_link.estimation.gyro_lowpass import GyroLowPass, GyroLowPassParams, lowpass_update
 from drone_link.estimation.one_euro import OneEuroParams
-from drone_link.estimation.velocity_fusion import FusionParams, VelocityFusion
+from drone_link.estimation.velocity_fusion import (
+    FusionParams,
+    VelocityFusion,
+    fusion_lose_velocity,
+    fusion_propagate,
+)
 from drone_link.estimation.vo_velocity import (
     CameraExtrinsics,
     VoVelocityEstimator,
@@ -104,6 +115,62 @@ FUSION_ONE_EURO = OneEuroParams(freq_hz=30.0, min_cutoff_hz=4.0, beta=1.0, d_cut
 """1€ setting on the odometry poses when they feed the fusion: light (τ ≈ 40 ms at rest)."""
 
 
+IMU_STATE_SIZE = 15
+"""State of :func:`imu_update` besides its filters': time of the last sample [s], has one
+(0/1), accelerometer mean (3) [m/s²], has one (0/1), accelerometer offset (3) [m/s²],
+clipped samples, roll and pitch [rad], last raw gyro (3) [rad/s]."""
+_T, _HAS_T, _MEAN, _HAS_MEAN, _OFFSET, _CLIPS = 0, 1, 2, 5, 6, 9
+I_ROLL, I_PITCH, I_GYRO = 10, 11, 12
+"""Where :func:`imu_update` leaves roll, pitch [rad] and the raw gyro (3) [rad/s]."""
+
+
+@numba.njit(cache=True)
+def imu_update(
+    e: np.ndarray,
+    p: np.ndarray,
+    attitude: np.ndarray,
+    gyro_lp: np.ndarray,
+    fusion: np.ndarray,
+    history: np.ndarray,
+    t: float,
+    gx: float,
+    gy: float,
+    gz: float,
+    fx: float,
+    fy: float,
+    fz: float,
+) -> None:
+    """The estimator's 1 kHz path for one IMU sample at ``t`` [s] (gyro [rad/s], specific force
+    [m/s²], in Q): level calibration, complementary filter, gyro low-pass and the fusion's
+    propagation, on the states ``e`` (``IMU_STATE_SIZE``,), ``attitude``, ``gyro_lp``,
+    ``fusion`` and ``history`` in place. ``p`` holds the constants
+    (:meth:`OnboardEstimator.imu_constants`). Sensor data only: this is what the simulator's
+    compiled loop calls too."""
+    dt = 0.0 if e[_HAS_T] == 0.0 else t - e[_T]
+    e[_T], e[_HAS_T] = t, 1.0
+    tau = p[0]
+    if tau > 0.0:
+        if e[_HAS_MEAN] == 0.0:
+            e[_MEAN], e[_MEAN + 1], e[_MEAN + 2], e[_HAS_MEAN] = fx, fy, fz, 1.0
+        else:
+            k = min(dt / tau, 1.0)
+            e[_MEAN] += k * (fx - e[_MEAN])
+            e[_MEAN + 1] += k * (fy - e[_MEAN + 1])
+            e[_MEAN + 2] += k * (fz - e[_MEAN + 2])
+    ax, ay, az = fx - e[_OFFSET], fy - e[_OFFSET + 1], fz - e[_OFFSET + 2]
+    complementary_update(attitude, p[1], p[2], dt, gx, gy, gz, ax, ay, az)
+    roll, pitch = roll_pitch_of(attitude)
+    e[I_ROLL], e[I_PITCH] = roll, pitch
+    lowpass_update(gyro_lp, p[3], dt, gx, gy, gz)
+    e[I_GYRO], e[I_GYRO + 1], e[I_GYRO + 2] = gx, gy, gz
+    if p[5] != 0.0 and dt > 0.0:
+        if max(abs(fx), abs(fy), abs(fz)) >= p[4]:
+            fusion_lose_velocity(fusion)
+            e[_CLIPS] += 1.0
+        else:
+            fusion_propagate(fusion, history, p[6], p[7], t, dt, ax, ay, az, gy, gz, roll, pitch)
+
+
 class OnboardEstimator:
     """Roll, pitch, ω̂ and v̂_H from IMU samples and RGB-D frames (module docstring)."""
 
@@ -120,13 +187,18 @@ class OnboardEstimator:
         self.odometry = DenseRgbdOdometry(intrinsics, config.dvo)
         self.vo = VoVelocityEstimator(CameraExtrinsics(R_CQ, p_QC_Q), config.vo_velocity)
         self.fusion = None if config.fusion is None else VelocityFusion(config.fusion)
-        self.roll = 0.0
-        self.pitch = 0.0
-        self.omega_Q: Vec3 = (0.0, 0.0, 0.0)
-        """Low-passed gyro ω̂ [rad/s] in Q."""
-        self.omega_raw_Q: Vec3 = (0.0, 0.0, 0.0)
-        """Latest raw gyro sample [rad/s] in Q (for the attitude controller)."""
-        self._t_imu: float | None = None
+        self.imu_state = np.zeros(IMU_STATE_SIZE)
+        """State of :func:`imu_update` (``IMU_STATE_SIZE``,)."""
+        fusion = self.fusion or VelocityFusion()
+        self.imu_arrays = (
+            self.imu_state,
+            self.imu_constants(),
+            self.attitude.state,
+            self.gyro.state,
+            fusion.state,
+            fusion.history,
+        )
+        """The arrays :func:`imu_update` takes before the sample, in its order."""
         self._v_H = np.zeros(3)
         self._t_good: float | None = None
         self._t_frame: float | None = None
@@ -134,40 +206,72 @@ class OnboardEstimator:
         self._confidence = 0.0
         self.failures = 0
         """Odometry failures since start."""
-        self.accel_clips = 0
-        """Clipped accelerometer samples since start (each made the fusion forget its velocity)."""
         self.last_failure = ""
-        self._accel_mean: list[float] | None = None
-        self.accel_offset: Vec3 = (0.0, 0.0, 0.0)
+
+    def imu_constants(self) -> np.ndarray:
+        """The constants of :func:`imu_update`: level-calibration τ [s], k_P, k_I, −2π f_c of
+        the gyro low-pass, the accelerometer clip level [m/s²], fusion on (0/1), g [m/s²], the
+        fusion's history [s]."""
+        c = self.config
+        fusion = c.fusion or FusionParams()
+        return np.array(
+            [
+                c.level_calibration_s,
+                c.complementary.k_p,
+                c.complementary.k_i,
+                self.gyro.k,
+                0.99 * c.accel_full_scale_mps2,
+                0.0 if c.fusion is None else 1.0,
+                fusion.gravity,
+                fusion.history_s,
+            ]
+        )
+
+    @property
+    def roll(self) -> float:
+        """Estimated roll [rad]."""
+        return float(self.imu_state[I_ROLL])
+
+    @property
+    def pitch(self) -> float:
+        """Estimated pitch [rad]."""
+        return float(self.imu_state[I_PITCH])
+
+    @property
+    def omega_Q(self) -> Vec3:
+        """Low-passed gyro ω̂ [rad/s] in Q."""
+        return self.gyro.value
+
+    @property
+    def omega_raw_Q(self) -> Vec3:
+        """Latest raw gyro sample [rad/s] in Q (for the attitude controller)."""
+        g = self.imu_state[I_GYRO : I_GYRO + 3].tolist()
+        return (g[0], g[1], g[2])
+
+    @property
+    def accel_clips(self) -> int:
+        """Clipped accelerometer samples since start (each made the fusion forget its velocity)."""
+        return int(self.imu_state[_CLIPS])
+
+    @property
+    def accel_offset(self) -> Vec3:
         """Accelerometer offset [m/s², Q] subtracted from every sample (level calibration)."""
+        o = self.imu_state[_OFFSET : _OFFSET + 3].tolist()
+        return (o[0], o[1], o[2])
 
     def on_imu(self, imu: Imu) -> None:
         """One IMU sample (gyro [rad/s], specific force [m/s²], in Q)."""
-        dt = 0.0 if self._t_imu is None else imu.t - self._t_imu
-        self._t_imu = imu.t
-        fx, fy, fz = imu.accel
-        tau = self.config.level_calibration_s
-        if tau > 0.0:
-            m = self._accel_mean
-            if m is None:
-                self._accel_mean = [fx, fy, fz]
-            else:
-                k = min(dt / tau, 1.0)
-                m[0] += k * (fx - m[0])
-                m[1] += k * (fy - m[1])
-                m[2] += k * (fz - m[2])
-        ox, oy, oz = self.accel_offset
-        accel = (fx - ox, fy - oy, fz - oz)
-        self.roll, self.pitch = self.attitude.update(dt, imu.gyro, accel)
-        self.omega_Q = self.gyro.update(dt, imu.gyro)
-        self.omega_raw_Q = imu.gyro
-        if self.fusion is not None and dt > 0.0:
-            clip = 0.99 * self.config.accel_full_scale_mps2
-            if max(abs(fx), abs(fy), abs(fz)) >= clip:
-                self.fusion.lose_velocity()
-                self.accel_clips += 1
-            else:
-                self.fusion.propagate(imu.t, dt, accel, imu.gyro, self.roll, self.pitch)
+        g, f = imu.gyro, imu.accel
+        imu_update(
+            *self.imu_arrays,
+            float(imu.t),
+            float(g[0]),
+            float(g[1]),
+            float(g[2]),
+            float(f[0]),
+            float(f[1]),
+            float(f[2]),
+        )
 
     def on_rgbd(self, depth: DepthImage, color: ColorImage) -> None:
         """One registered RGB-D frame: odometry, then eq. 2–5. The frame's time is the colour
@@ -213,9 +317,10 @@ class OnboardEstimator:
         self._t_rest = t
         if self.fusion is not None:
             self.fusion.set_velocity((0.0, 0.0, 0.0))
-        m = self._accel_mean
-        if self.config.level_calibration_s > 0.0 and m is not None:
-            self.accel_offset = (m[0], m[1], m[2] + GRAVITY)
+        e = self.imu_state
+        if self.config.level_calibration_s > 0.0 and e[_HAS_MEAN]:
+            e[_OFFSET : _OFFSET + 3] = e[_MEAN : _MEAN + 3]
+            e[_OFFSET + 2] += GRAVITY
 
     def health(self, t: float) -> Health:
         """``OK`` within ``ok_age_s`` of the last good odometry, then ``DEGRADED`` up to

@@ -17,16 +17,26 @@ filters' delay), with ``e = v_m − v_H(t_m)`` taken from the recent history:
 ``gate_mps`` is rejected as an odometry outlier; ``max_rejections`` rejections in a row accept
 the next one whole (the vehicle really changed speed while the filter drifted).
 
-Plain floats on the 1 kHz path (no arrays).
+The propagation is compiled (:func:`fusion_propagate`, numba, no allocation; also run by the
+estimator's 1 kHz path); the state and the history (a ring buffer of ``HISTORY_CAPACITY``
+samples, 0.3 s up to ≈ 6.8 kHz) live in arrays of :class:`VelocityFusion`.
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
+import numba
+import numpy as np
+
 from drone_link.frames import GRAVITY
+
+STATE_SIZE = 10
+"""Fusion state: ``v`` (3) [m/s], ``bias`` (3) [m/s²], initialised (0/1), history head and
+count, rejections in a row."""
+HISTORY_CAPACITY = 2048
+"""Samples the history holds; past it the oldest are dropped (only above ≈ 6.8 kHz)."""
 
 
 @dataclass(frozen=True)
@@ -44,36 +54,113 @@ class FusionParams:
     gravity: float = GRAVITY
 
 
+@numba.njit(cache=True)
+def fusion_lose_velocity(s: np.ndarray) -> None:
+    """Forget the velocity of the state ``s`` (``STATE_SIZE``,) and its history; keep the bias."""
+    s[0] = s[1] = s[2] = 0.0
+    s[6] = s[7] = s[8] = s[9] = 0.0
+
+
+@numba.njit(cache=True)
+def fusion_propagate(
+    s: np.ndarray,
+    history: np.ndarray,
+    gravity: float,
+    history_s: float,
+    t: float,
+    dt: float,
+    fx: float,
+    fy: float,
+    fz: float,
+    wy: float,
+    wz: float,
+    roll: float,
+    pitch: float,
+) -> None:
+    """One IMU sample at ``t`` [s], ``dt`` [s] after the previous one (specific force ``f``
+    [m/s²] and gyro y, z [rad/s] in Q; estimated ``roll``, ``pitch`` [rad]) applied to the
+    state ``s`` (``STATE_SIZE``,) and the ``history`` (``HISTORY_CAPACITY``, 4) of
+    ``(t, v)`` in place."""
+    if s[6] == 0.0:
+        return
+    sr, cr = math.sin(roll), math.cos(roll)
+    sp, cp = math.sin(pitch), math.cos(pitch)
+    # R_QH = Ry(θ) Rx(φ) applied to f_Q.
+    y1 = cr * fy - sr * fz
+    z1 = sr * fy + cr * fz
+    ax = cp * fx + sp * z1 - s[3]
+    ay = y1 - s[4]
+    az = -sp * fx + cp * z1 + gravity - s[5]
+    yaw_rate = (wy * sr + wz * cr) / cp
+    c, sn = math.cos(yaw_rate * dt), math.sin(yaw_rate * dt)
+    vx, vy, vz = s[0], s[1], s[2]
+    s[0] = c * vx + sn * vy + ax * dt
+    s[1] = -sn * vx + c * vy + ay * dt
+    s[2] = vz + az * dt
+    capacity = history.shape[0]
+    head, count = int(s[7]), int(s[8])
+    if count == capacity:
+        head = (head + 1) % capacity
+        count -= 1
+    i = (head + count) % capacity
+    history[i, 0], history[i, 1], history[i, 2], history[i, 3] = t, s[0], s[1], s[2]
+    count += 1
+    while count > 0 and history[head, 0] < t - history_s:
+        head = (head + 1) % capacity
+        count -= 1
+    s[7], s[8] = head, count
+
+
 class VelocityFusion:
-    """State ``v`` (velocity of Q in H [m/s]) and ``bias`` (acceleration bias in H [m/s²])."""
+    """State ``v`` (velocity of Q in H [m/s]) and ``bias`` (acceleration bias in H [m/s²]),
+    kept in :attr:`state` with the history in :attr:`history` (module docstring)."""
 
     def __init__(self, params: FusionParams | None = None) -> None:
         self.params = params or FusionParams()
+        self.state = np.zeros(STATE_SIZE)
+        self.history = np.zeros((HISTORY_CAPACITY, 4))
         self.reset()
+
+    @property
+    def v(self) -> list[float]:
+        """Velocity of Q in H [m/s] (3 floats)."""
+        return self.state[0:3].tolist()
+
+    @property
+    def bias(self) -> list[float]:
+        """Acceleration bias in H [m/s²] (3 floats)."""
+        return self.state[3:6].tolist()
+
+    @bias.setter
+    def bias(self, b: tuple[float, float, float] | list[float]) -> None:
+        self.state[3:6] = b
+
+    @property
+    def initialised(self) -> bool:
+        """True while the velocity is known."""
+        return bool(self.state[6])
+
+    @property
+    def rejections(self) -> int:
+        """Measurements rejected in a row."""
+        return int(self.state[9])
 
     def reset(self) -> None:
         """Unknown velocity: the next measurement initialises it."""
-        self.v = [0.0, 0.0, 0.0]
-        self.bias = [0.0, 0.0, 0.0]
-        self.initialised = False
-        self.rejections = 0
+        self.state[3:6] = 0.0
         self.rejected_total = 0
-        self._history: deque[tuple[float, float, float, float]] = deque()
+        fusion_lose_velocity(self.state)
 
     def lose_velocity(self) -> None:
         """The velocity is no longer known (an unusable IMU sample); the bias estimate stays.
         Zero until the next measurement or :meth:`set_velocity` initialises it again."""
-        self.v = [0.0, 0.0, 0.0]
-        self.initialised = False
-        self.rejections = 0
-        self._history.clear()
+        fusion_lose_velocity(self.state)
 
     def set_velocity(self, v: tuple[float, float, float]) -> None:
         """Known velocity [m/s] (e.g. zero while standing on the floor)."""
-        self.v = [float(v[0]), float(v[1]), float(v[2])]
-        self.initialised = True
-        self.rejections = 0
-        self._history.clear()
+        fusion_lose_velocity(self.state)
+        self.state[0:3] = (float(v[0]), float(v[1]), float(v[2]))
+        self.state[6] = 1.0
 
     def propagate(
         self,
@@ -85,35 +172,26 @@ class VelocityFusion:
         pitch: float,
     ) -> None:
         """One IMU sample at ``t`` [s], ``dt`` [s] after the previous one."""
-        if not self.initialised:
-            return
-        sr, cr = math.sin(roll), math.cos(roll)
-        sp, cp = math.sin(pitch), math.cos(pitch)
-        fx, fy, fz = accel_Q
-        # R_QH = Ry(θ) Rx(φ) applied to f_Q.
-        y1 = cr * fy - sr * fz
-        z1 = sr * fy + cr * fz
-        ax = cp * fx + sp * z1 - self.bias[0]
-        ay = y1 - self.bias[1]
-        az = -sp * fx + cp * z1 + self.params.gravity - self.bias[2]
-        _, wy, wz = gyro_Q
-        yaw_rate = (wy * sr + wz * cr) / cp
-        c, s = math.cos(yaw_rate * dt), math.sin(yaw_rate * dt)
-        vx, vy, vz = self.v
-        self.v = [c * vx + s * vy + ax * dt, -s * vx + c * vy + ay * dt, vz + az * dt]
-        history = self._history
-        history.append((t, self.v[0], self.v[1], self.v[2]))
-        while history and history[0][0] < t - self.params.history_s:
-            history.popleft()
+        p = self.params
+        fusion_propagate(
+            self.state,
+            self.history,
+            p.gravity,
+            p.history_s,
+            float(t),
+            float(dt),
+            float(accel_Q[0]),
+            float(accel_Q[1]),
+            float(accel_Q[2]),
+            float(gyro_Q[1]),
+            float(gyro_Q[2]),
+            float(roll),
+            float(pitch),
+        )
 
-    def _state_at(self, t: float) -> tuple[float, float, float]:
-        best = None
-        for entry in self._history:
-            if best is None or abs(entry[0] - t) < abs(best[0] - t):
-                best = entry
-        if best is None:
-            return self.v[0], self.v[1], self.v[2]
-        return best[1], best[2], best[3]
+    def _history_rows(self) -> np.ndarray:
+        head, count = int(self.state[7]), int(self.state[8])
+        return (head + np.arange(count)) % HISTORY_CAPACITY
 
     def correct(self, t_meas: float, v_meas: tuple[float, float, float], dt_frame: float) -> bool:
         """Correct with a visual velocity valid at ``t_meas`` [s]; False if rejected."""
@@ -121,25 +199,27 @@ class VelocityFusion:
         if not self.initialised:
             self.set_velocity(v_meas)
             return True
-        vx, vy, vz = self._state_at(t_meas)
+        rows = self._history_rows()
+        if rows.size:
+            nearest = rows[np.argmin(np.abs(self.history[rows, 0] - t_meas))]
+            vx, vy, vz = self.history[nearest, 1:4].tolist()
+        else:
+            vx, vy, vz = self.v
         ex, ey, ez = v_meas[0] - vx, v_meas[1] - vy, v_meas[2] - vz
         if math.sqrt(ex * ex + ey * ey + ez * ez) > p.gate_mps:
             if self.rejections < p.max_rejections:
-                self.rejections += 1
+                self.state[9] += 1.0
                 self.rejected_total += 1
                 return False
             k = 1.0
         else:
             k = 1.0 - math.exp(-dt_frame / p.correction_time_s)
-        self.rejections = 0
-        self.v = [self.v[0] + k * ex, self.v[1] + k * ey, self.v[2] + k * ez]
+        self.state[9] = 0.0
+        shift = np.array([k * ex, k * ey, k * ez])
+        self.state[0:3] += shift
         kb = p.bias_gain * dt_frame
-        self.bias = [
-            min(max(b - kb * e, -p.max_bias), p.max_bias)
-            for b, e in zip(self.bias, (ex, ey, ez), strict=True)
-        ]
-        shift = (k * ex, k * ey, k * ez)
-        self._history = deque(
-            (ts, hx + shift[0], hy + shift[1], hz + shift[2]) for ts, hx, hy, hz in self._history
+        self.state[3:6] = np.clip(
+            self.state[3:6] - kb * np.array([ex, ey, ez]), -p.max_bias, p.max_bias
         )
+        self.history[rows, 1:4] += shift
         return True

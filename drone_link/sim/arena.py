@@ -10,7 +10,7 @@ Every surface is a *face*: an axis-aligned rectangle with its normal along W axi
 1 at ``max``), then six per box in the same order. A face's in-plane texture coordinates are the
 two other W axes in increasing order (``FACE_UV_AXES``).
 
-:class:`RayCaster` intersects many rays at once (slab method, vectorised, no per-pixel Python);
+:class:`RayCaster` intersects many rays at once (slab method, compiled: :func:`cast_ray` per ray);
 :meth:`Arena.clearance` and :meth:`Arena.sphere_touches` answer collision queries.
 """
 
@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 
 from drone_link.assets import asset_path
@@ -144,8 +145,80 @@ def _face(axis: int, plane: float, lo: np.ndarray, hi: np.ndarray, tex: Texture)
     return Face(axis, plane, (float(lo[ua]), float(hi[ua])), (float(lo[va]), float(hi[va])), tex)
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def cast_ray(
+    room_lo: np.ndarray,
+    room_hi: np.ndarray,
+    boxes: np.ndarray,
+    ox: float,
+    oy: float,
+    oz: float,
+    dx: float,
+    dy: float,
+    dz: float,
+) -> tuple[float, int]:
+    """Ray parameter ``t`` of the first hit (``NO_HIT_M`` if none) and the hit face (−1 if
+    none) of the ray ``o + t d`` (``d`` need not be unit) in the room ``room_lo``–``room_hi``
+    (3,) with ``boxes`` (n, 6: min then max corner). The origin must be inside the room and
+    outside every box."""
+    ix, iy, iz = 1.0 / dx, 1.0 / dy, 1.0 / dz
+    # Room from inside: exit parameter per axis is the larger of the two slab parameters
+    # (the max side when the direction is positive along the axis).
+    t = ((room_hi[0] if ix > 0.0 else room_lo[0]) - ox) * ix
+    face = 1 if ix > 0.0 else 0
+    ty = ((room_hi[1] if iy > 0.0 else room_lo[1]) - oy) * iy
+    if ty < t:
+        t, face = ty, 3 if iy > 0.0 else 2
+    tz = ((room_hi[2] if iz > 0.0 else room_lo[2]) - oz) * iz
+    if tz < t:
+        t, face = tz, 5 if iz > 0.0 else 4
+    if not (t > 0.0 and t < NO_HIT_M):  # behind, NaN or inf
+        t = NO_HIT_M
+    for b in range(boxes.shape[0]):
+        # Slab parameters of the near (entry) and far side per axis.
+        nx = ((boxes[b, 0] if ix > 0.0 else boxes[b, 3]) - ox) * ix
+        fx = ((boxes[b, 3] if ix > 0.0 else boxes[b, 0]) - ox) * ix
+        ny = ((boxes[b, 1] if iy > 0.0 else boxes[b, 4]) - oy) * iy
+        fy = ((boxes[b, 4] if iy > 0.0 else boxes[b, 1]) - oy) * iy
+        nz = ((boxes[b, 2] if iz > 0.0 else boxes[b, 5]) - oz) * iz
+        fz = ((boxes[b, 5] if iz > 0.0 else boxes[b, 2]) - oz) * iz
+        near = nx if nx > ny else ny
+        near = near if near > nz else nz
+        far = fx if fx < fy else fy
+        far = far if far < fz else fz
+        if near <= far and near > 0.0 and near < t:
+            t = near
+            # Entry face: the first axis whose near slab parameter is the largest, through
+            # the ``min`` side when the direction is positive along it.
+            if nx >= near:
+                face = 6 + 6 * b + (0 if ix > 0.0 else 1)
+            elif ny >= near:
+                face = 8 + 6 * b + (0 if iy > 0.0 else 1)
+            else:
+                face = 10 + 6 * b + (0 if iz > 0.0 else 1)
+    if t >= NO_HIT_M:
+        face = -1
+    return t, face
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _cast_rays(
+    room_lo: np.ndarray,
+    room_hi: np.ndarray,
+    boxes: np.ndarray,
+    o: np.ndarray,
+    dirs: np.ndarray,
+    t_out: np.ndarray,
+    face_out: np.ndarray,
+) -> None:
+    for i in range(dirs.shape[1]):
+        t_out[i], face_out[i] = cast_ray(
+            room_lo, room_hi, boxes, o[0], o[1], o[2], dirs[0, i], dirs[1, i], dirs[2, i]
+        )
+
+
 class RayCaster:
-    """Nearest intersection of a bundle of rays with an arena, vectorised over rays.
+    """Nearest intersection of a bundle of rays with an arena (:func:`cast_ray` per ray).
 
     Rays are ``origin_W + t * dirs_W[:, i]``; directions need not be unit, so ``t`` is in units
     of the direction's length (a camera passes directions with ``z_C = 1`` and gets depth).
@@ -156,72 +229,29 @@ class RayCaster:
     def __init__(self, arena: Arena, n_rays: int) -> None:
         self.arena = arena
         self.n_rays = n_rays
-        self._room_lo = np.asarray(arena.room.min_m, dtype=np.float32)
-        self._room_hi = np.asarray(arena.room.max_m, dtype=np.float32)
-        self._boxes = [
-            (b.min_m.astype(np.float32), b.max_m.astype(np.float32)) for b in arena.boxes
-        ]
-        self._inv = np.empty((3, n_rays), np.float32)
-        self._ta = np.empty((3, n_rays), np.float32)
-        self._tb = np.empty((3, n_rays), np.float32)
-        self._tn = np.empty((3, n_rays), np.float32)
-        self._near = np.empty(n_rays, np.float32)
-        self._far = np.empty(n_rays, np.float32)
+        self.room_lo = np.asarray(arena.room.min_m, dtype=float)
+        self.room_hi = np.asarray(arena.room.max_m, dtype=float)
+        self.boxes = np.array([[*b.min_m, *b.max_m] for b in arena.boxes], dtype=float).reshape(
+            -1, 6
+        )
+        """Per box its min and max corner [m] (n, 6)."""
         self._t = np.empty(n_rays, np.float32)
         self._face = np.empty(n_rays, np.int16)
-        self._positive = np.empty((3, n_rays), bool)
-        self._mask = np.empty(n_rays, bool)
 
     def cast(self, origin_W: np.ndarray, dirs_W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Ray parameter ``t`` (N,) float32 of the first hit (``NO_HIT_M`` if none) and the hit
         face index (N,) int16 (−1 if none) for rays from ``origin_W`` (3,) along ``dirs_W``
         (3, N) float32. The origin must be inside the room and outside every box."""
-        o = np.asarray(origin_W, dtype=np.float32)
-        inv, ta, tb, pos = self._inv, self._ta, self._tb, self._positive
-        with np.errstate(divide="ignore"):
-            np.divide(1.0, dirs_W, out=inv)
-        np.greater(inv, 0.0, out=pos)
-        # Room from inside: exit parameter per axis is the larger of the two slab parameters.
-        np.multiply((self._room_lo - o)[:, None], inv, out=ta)
-        np.multiply((self._room_hi - o)[:, None], inv, out=tb)
-        np.maximum(ta, tb, out=ta)
-        t, face = self._t, self._face
-        t[:] = ta[0]
-        face[:] = pos[0]
-        for axis in (1, 2):
-            np.less(ta[axis], t, out=self._mask)
-            np.copyto(t, ta[axis], where=self._mask)
-            np.copyto(face, (2 * axis + pos[axis]).astype(np.int16), where=self._mask)
-        np.copyto(t, NO_HIT_M, where=~((t > 0.0) & (t < NO_HIT_M)))  # behind, NaN or inf
-        for index, (lo, hi) in enumerate(self._boxes):
-            self._cast_box(o, lo, hi, 6 + 6 * index)
-        np.copyto(face, -1, where=t >= NO_HIT_M)
-        return t, face
-
-    def _cast_box(self, o: np.ndarray, lo: np.ndarray, hi: np.ndarray, first_face: int) -> None:
-        inv, ta, tb, tn = self._inv, self._ta, self._tb, self._tn
-        near, far, hit = self._near, self._far, self._mask
-        np.multiply((lo - o)[:, None], inv, out=ta)
-        np.multiply((hi - o)[:, None], inv, out=tb)
-        np.minimum(ta, tb, out=tn)
-        np.maximum(ta, tb, out=tb)
-        np.maximum(tn[0], tn[1], out=near)
-        np.maximum(near, tn[2], out=near)
-        np.minimum(tb[0], tb[1], out=far)
-        np.minimum(far, tb[2], out=far)
-        np.less_equal(near, far, out=hit)
-        hit &= near > 0.0
-        hit &= near < self._t
-        idx = np.flatnonzero(hit)
-        if idx.size == 0:
-            return
-        # Entry face: the axis whose near slab parameter is the largest; entering through the
-        # ``min`` side when the direction is positive along it.
-        t_hit = near[idx]
-        axis = np.where(tn[0, idx] >= t_hit, 0, np.where(tn[1, idx] >= t_hit, 1, 2))
-        side = 1 - self._positive[axis, idx]
-        self._t[idx] = t_hit
-        self._face[idx] = first_face + 2 * axis + side
+        _cast_rays(
+            self.room_lo,
+            self.room_hi,
+            self.boxes,
+            np.asarray(origin_W, dtype=float),
+            dirs_W,
+            self._t,
+            self._face,
+        )
+        return self._t, self._face
 
 
 def _triple(value: Any, what: str, positive: bool = False) -> tuple[float, float, float]:

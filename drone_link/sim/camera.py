@@ -5,9 +5,10 @@ The camera C (optical frame: x right, y down, z forward) is mounted rigidly on t
 intrinsics follow from the field of view (58° × 45° at 640×480 gives f ≈ 577 px). Each frame:
 
 1. camera pose from the vehicle pose: ``R_CW = R_QW R_CQ``, ``p_WC_W = p_WQ_W + R_QW p_QC_Q``;
-2. the per-pixel rays ``(x/z, y/z, 1)`` in C (precomputed) rotated into W with one matmul, cast
-   into the arena (:class:`drone_link.sim.arena.RayCaster`); because the rays have ``z_C = 1``
-   the ray parameter *is* the depth ``z_C`` [m];
+2. the per-pixel rays ``(x/z, y/z, 1)`` in C (precomputed) rotated into W, cast into the arena
+   (:func:`drone_link.sim.arena.cast_ray`) and turned into texture coordinates, in one compiled
+   pass (:func:`render_maps`); because the rays have ``z_C = 1`` the ray parameter *is* the
+   depth ``z_C`` [m];
 3. colour from the arena's texture atlas at the hit points (``cv2.remap``, bilinear), so colour
    is registered to depth pixel for pixel;
 4. depth noise (:func:`measure_depth_mm`): axial σ_z(z) = a + b (z − z0)² (Nguyen, Izadi, Lovell
@@ -21,12 +22,13 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 
 import cv2
+import numba
 import numpy as np
 
 from drone_link.frames import camera_R_CQ, rot_z
 from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.messages import ColorImage, DepthImage
-from drone_link.sim.arena import NO_HIT_M, Arena, RayCaster
+from drone_link.sim.arena import NO_HIT_M, Arena, RayCaster, cast_ray
 from drone_link.sim.arena_texture import build_atlas
 
 XTION_FOV_X_RAD = math.radians(58.0)
@@ -137,30 +139,93 @@ class RgbdFrame:
     p_WC_W: np.ndarray
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _measure_into(
+    depth_m: np.ndarray,
+    normal: np.ndarray,
+    uniform: np.ndarray,
+    c: np.ndarray,
+    disparity: bool,
+    out: np.ndarray,
+) -> None:
+    """:func:`measure_depth_mm` per pixel in float32 with the draws ``normal`` and ``uniform``
+    (empty when unused); ``c``: σ a, b, z0, disparity factor f·b·subpixel, z min, z max,
+    dropout."""
+    a, b, z0, fb, z_min, z_max, dropout = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
+    thousand = np.float32(1000.0)
+    for i in range(depth_m.shape[0]):
+        z = depth_m[i]
+        valid = z > 0.0
+        if normal.shape[0]:
+            dz = z - z0
+            z = z + (a + b * (dz * dz)) * normal[i]
+        if disparity:
+            z = fb / np.rint(fb / z)
+        valid = valid and z >= z_min and z <= z_max
+        if uniform.shape[0]:
+            valid = valid and uniform[i] >= dropout
+        out[i] = np.uint16(np.rint(z * thousand)) if valid else 0
+
+
 def measure_depth_mm(
     depth_m: np.ndarray, noise: DepthNoise, rng: np.random.Generator
 ) -> np.ndarray:
     """Sensor reading (uint16 mm, same shape) of the true depth ``depth_m`` [m] (0 = no
-    surface) under ``noise``; all randomness from ``rng``."""
-    z = depth_m.astype(np.float32, copy=True)
-    valid = z > 0.0
-    if noise.sigma_a_m > 0.0 or noise.sigma_b_per_m > 0.0:
-        sigma = noise.sigma_m(z)
-        sigma *= rng.standard_normal(z.shape, dtype=np.float32)
-        z += sigma
-    if noise.quantisation is Quantisation.DISPARITY:
-        fb = np.float32(noise.disparity_focal_px * noise.baseline_m * noise.disparity_subpixel)
-        with np.errstate(divide="ignore"):
-            disparity = np.rint(fb / z)
-            z = fb / disparity
-    valid &= (z >= noise.z_min_m) & (z <= noise.z_max_m)
-    if noise.dropout > 0.0:
-        valid &= rng.random(z.shape, dtype=np.float32) >= noise.dropout
-    z *= 1000.0
-    np.rint(z, out=z)
-    out = z.astype(np.uint16)
-    out[~valid] = 0
-    return out
+    surface) under ``noise``; all randomness from ``rng`` (one standard normal, then one
+    uniform, per pixel, in float32)."""
+    z = np.ascontiguousarray(depth_m, dtype=np.float32).reshape(-1)
+    none = np.empty(0, np.float32)
+    noisy = noise.sigma_a_m > 0.0 or noise.sigma_b_per_m > 0.0
+    normal = rng.standard_normal(z.shape, dtype=np.float32) if noisy else none
+    uniform = rng.random(z.shape, dtype=np.float32) if noise.dropout > 0.0 else none
+    fb = noise.disparity_focal_px * noise.baseline_m * noise.disparity_subpixel
+    c = np.array(
+        [
+            noise.sigma_a_m,
+            noise.sigma_b_per_m,
+            noise.sigma_z0_m,
+            fb,
+            noise.z_min_m,
+            noise.z_max_m,
+            noise.dropout,
+        ],
+        dtype=np.float32,
+    )
+    out = np.empty(z.shape, np.uint16)
+    _measure_into(z, normal, uniform, c, noise.quantisation is Quantisation.DISPARITY, out)
+    return out.reshape(np.shape(depth_m))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def render_maps(
+    rays_C: np.ndarray,
+    R_CW: np.ndarray,
+    p_WC_W: np.ndarray,
+    caster: tuple,
+    texture: tuple,
+    depth_out: np.ndarray,
+    map_x: np.ndarray,
+    map_y: np.ndarray,
+) -> None:
+    """Per pixel: the ray ``rays_C[:, i]`` (z_C = 1) rotated into W by ``R_CW``, cast from
+    ``p_WC_W`` into the arena (``caster``: room min, max, boxes of
+    :class:`~drone_link.sim.arena.RayCaster`), its depth [m] (0 where no surface) and the
+    atlas coordinates of its hit point (``texture``: face axis, u and v offsets per face, with
+    a far-off last entry for no hit, and 1/texel [1/m])."""
+    room_lo, room_hi, boxes = caster
+    face_axis, u_off, v_off, inv = texture
+    ox, oy, oz = p_WC_W[0], p_WC_W[1], p_WC_W[2]
+    for i in range(rays_C.shape[1]):
+        rx, ry = rays_C[0, i], rays_C[1, i]
+        dx = R_CW[0, 0] * rx + R_CW[0, 1] * ry + R_CW[0, 2]
+        dy = R_CW[1, 0] * rx + R_CW[1, 1] * ry + R_CW[1, 2]
+        dz = R_CW[2, 0] * rx + R_CW[2, 1] * ry + R_CW[2, 2]
+        t, face = cast_ray(room_lo, room_hi, boxes, ox, oy, oz, dx, dy, dz)
+        hx, hy, hz = ox + t * dx, oy + t * dy, oz + t * dz
+        axis = face_axis[face]
+        map_x[i] = (hy if axis == 0 else hx) * inv + u_off[face]
+        map_y[i] = (hy if axis == 2 else hz) * inv + v_off[face]
+        depth_out[i] = t if t < NO_HIT_M else 0.0
 
 
 class RgbdCamera:
@@ -178,29 +243,19 @@ class RgbdCamera:
         self._rays_C = np.stack(
             [((u - k.cx) / k.fx).ravel(), ((v - k.cy) / k.fy).ravel(), np.ones(n, np.float32)]
         )
-        self._dirs_W = np.empty((3, n), np.float32)
-        self._hit = np.empty((3, n), np.float32)
         self._caster = RayCaster(arena, n)
         atlas = build_atlas(arena)
         self._atlas = atlas.image
-        self._inv_texel = np.float32(atlas.inv_texel)
         n_faces = len(atlas.u_offset)
         # Index −1 (no hit) reads the last entry: a far-off texel, rendered black.
-        self._face_axis = np.append(
-            np.tile(np.repeat(np.arange(3, dtype=np.int8), 2), n_faces // 6), 0
+        self._texture = (
+            np.append(np.tile(np.repeat(np.arange(3, dtype=np.int8), 2), n_faces // 6), 0),
+            np.append(atlas.u_offset, np.float32(-1.0e9)).astype(float),
+            np.append(atlas.v_offset, np.float32(-1.0e9)).astype(float),
+            float(atlas.inv_texel),
         )
-        self._u_off = np.append(atlas.u_offset, np.float32(-1.0e9))
-        self._v_off = np.append(atlas.v_offset, np.float32(-1.0e9))
-
-    def _rotate_rays(self, R_CW: np.ndarray) -> None:
-        """``dirs_W = R_CW @ rays_C`` as nine multiply-adds: a BLAS matmul of this shape is
-        no faster on one core and spins threads on a loaded machine."""
-        rays, dirs, tmp = self._rays_C, self._dirs_W, self._hit[0]
-        for i in range(3):
-            np.multiply(rays[0], R_CW[i, 0], out=dirs[i])
-            np.multiply(rays[1], R_CW[i, 1], out=tmp)
-            dirs[i] += tmp
-            dirs[i] += R_CW[i, 2]  # rays_C[2] is 1
+        self._map_x = np.empty((k.height, k.width), np.float32)
+        self._map_y = np.empty((k.height, k.width), np.float32)
 
     def camera_pose_W(self, R_QW: np.ndarray, p_WQ_W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(R_CW, p_WC_W)`` of the camera for the vehicle attitude ``R_QW`` and position
@@ -217,30 +272,21 @@ class RgbdCamera:
         """:meth:`render` for a camera pose given directly: ``R_CW`` takes C coordinates to W,
         ``p_WC_W`` [m] is the optical centre in W (no vehicle, no mount)."""
         k = self.intrinsics
-        R_CW = np.asarray(R_CW, dtype=float)
-        p_WC_W = np.asarray(p_WC_W, dtype=float)
-        self._rotate_rays(R_CW.astype(np.float32))
-        t, face = self._caster.cast(p_WC_W, self._dirs_W)
-        hit = self._hit
-        np.multiply(self._dirs_W, t, out=hit)
-        hit += p_WC_W.astype(np.float32)[:, None]
-        axis = self._face_axis[face]
-        inv = self._inv_texel
-        map_x = np.where(axis == 0, hit[1], hit[0])
-        map_x *= inv
-        map_x += self._u_off[face]
-        map_y = np.where(axis == 2, hit[1], hit[2])
-        map_y *= inv
-        map_y += self._v_off[face]
-        rgb = cv2.remap(
-            self._atlas,
-            map_x.reshape(k.height, k.width),
-            map_y.reshape(k.height, k.width),
-            cv2.INTER_LINEAR,
-            borderMode=cv2.BORDER_CONSTANT,
+        c = self._caster
+        depth = np.empty((k.height, k.width), np.float32)
+        render_maps(
+            self._rays_C,
+            np.asarray(R_CW, dtype=float),
+            np.asarray(p_WC_W, dtype=float),
+            (c.room_lo, c.room_hi, c.boxes),
+            self._texture,
+            depth.reshape(-1),
+            self._map_x.reshape(-1),
+            self._map_y.reshape(-1),
         )
-        depth = t.reshape(k.height, k.width).copy()
-        depth[depth >= NO_HIT_M] = 0.0
+        rgb = cv2.remap(
+            self._atlas, self._map_x, self._map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT
+        )
         return depth, rgb
 
     def capture(

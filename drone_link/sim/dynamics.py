@@ -16,7 +16,10 @@ with ``g_W = (0, 0, -g)`` and ``v_Q = R_QWᵀ v_W``. Ground contact (floor ``z_W
 constraint applied after each step: O_Q never goes below ``rest_height_m``; when the vehicle
 touches the floor and its thrust does not lift it, it stands (level, same yaw, at rest).
 
-The hot path works on plain floats (≈ 10× faster than 3-vector numpy at this size).
+The hot path is compiled (numba, no allocation): :func:`derivative_into`, :func:`rk4_step_into`
+and :func:`ground_contact` work on flat arrays with the constants of
+:attr:`~drone_link.sim.vehicle_params.VehicleParams.kernel_constants`; :func:`derivative`,
+:func:`derivative` and :func:`step` are their Python entry points.
 """
 
 from __future__ import annotations
@@ -26,11 +29,27 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
+import numba
 import numpy as np
 
 from drone_link.frames import R_X_PI, euler_from_R_QW, quat_from_matrix, quat_to_matrix, rot_z
 from drone_link.messages import GroundTruth
-from drone_link.sim.vehicle_params import VehicleParams
+from drone_link.sim.vehicle_params import (
+    KC_A,
+    KC_CL,
+    KC_CQ,
+    KC_G,
+    KC_INV_M,
+    KC_INV_TAU,
+    KC_J,
+    KC_JI,
+    KC_K,
+    KC_REST,
+    KC_RMAX,
+    KC_RMIN,
+    KC_WEIGHT,
+    VehicleParams,
+)
 
 STATE_SIZE = 17
 P, V, Q, W, OMEGA = slice(0, 3), slice(3, 6), slice(6, 10), slice(10, 13), slice(13, 17)
@@ -114,11 +133,14 @@ class VehicleState:
         return cls(x, np.zeros(3))
 
 
-def derivative(x: Sequence[float], rotor_cmd: Sequence[float], params: VehicleParams) -> list:
-    """``ẋ`` (17 floats) of the free flight dynamics (module docstring) for the state ``x``
-    and the rotor command ``rotor_cmd`` [rad/s] (4,), already clipped to the motor range.
-    No ground contact here."""
-    (_, _, _, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, r0, r1, r2, r3) = x
+@numba.njit(cache=True)
+def derivative_into(x: np.ndarray, cmd: np.ndarray, c: np.ndarray, out: np.ndarray) -> None:
+    """``ẋ`` (17,) into ``out`` of the free flight dynamics (module docstring) for the state
+    ``x`` (17,) and the rotor command ``cmd`` [rad/s] (4,), already clipped to the motor
+    range; ``c`` are the vehicle's ``kernel_constants``. No ground contact here."""
+    vx, vy, vz = x[3], x[4], x[5]
+    qw, qx, qy, qz = x[6], x[7], x[8], x[9]
+    wx, wy, wz = x[10], x[11], x[12]
     n = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     qw, qx, qy, qz = qw * n, qx * n, qy * n, qz * n
     R00 = 1.0 - 2.0 * (qy * qy + qz * qz)
@@ -130,78 +152,45 @@ def derivative(x: Sequence[float], rotor_cmd: Sequence[float], params: VehiclePa
     R20 = 2.0 * (qx * qz - qw * qy)
     R21 = 2.0 * (qy * qz + qw * qx)
     R22 = 1.0 - 2.0 * (qx * qx + qy * qy)
-    A, J, Ji = params.hot_loop_constants
-    k = params.k_thrust
-    f0, f1, f2, f3 = k * r0 * r0, k * r1 * r1, k * r2 * r2, k * r3 * r3
-    tx = A[0][0] * f0 + A[0][1] * f1 + A[0][2] * f2 + A[0][3] * f3
-    ty = A[1][0] * f0 + A[1][1] * f1 + A[1][2] * f2 + A[1][3] * f3
-    tz = A[2][0] * f0 + A[2][1] * f1 + A[2][2] * f2 + A[2][3] * f3
+    k = c[KC_K]
+    f0, f1, f2, f3 = k * x[13] * x[13], k * x[14] * x[14], k * x[15] * x[15], k * x[16] * x[16]
+    A = KC_A
+    tx = c[A + 0] * f0 + c[A + 1] * f1 + c[A + 2] * f2 + c[A + 3] * f3
+    ty = c[A + 4] * f0 + c[A + 5] * f1 + c[A + 6] * f2 + c[A + 7] * f3
+    tz = c[A + 8] * f0 + c[A + 9] * f1 + c[A + 10] * f2 + c[A + 11] * f3
     ux = R00 * vx + R10 * vy + R20 * vz  # v_Q = R_QWᵀ v_W
     uy = R01 * vx + R11 * vy + R21 * vz
     uz = R02 * vx + R12 * vy + R22 * vz
     speed = math.sqrt(ux * ux + uy * uy + uz * uz)
-    cl, cq = params.drag_linear_Q, params.drag_quadratic_Q
-    Fx = -(cl[0] + speed * cq[0]) * ux
-    Fy = -(cl[1] + speed * cq[1]) * uy
-    Fz = -(cl[2] + speed * cq[2]) * uz - (f0 + f1 + f2 + f3)
-    Lx = J[0][0] * wx + J[0][1] * wy + J[0][2] * wz
-    Ly = J[1][0] * wx + J[1][1] * wy + J[1][2] * wz
-    Lz = J[2][0] * wx + J[2][1] * wy + J[2][2] * wz
+    Fx = -(c[KC_CL] + speed * c[KC_CQ]) * ux
+    Fy = -(c[KC_CL + 1] + speed * c[KC_CQ + 1]) * uy
+    Fz = -(c[KC_CL + 2] + speed * c[KC_CQ + 2]) * uz - (f0 + f1 + f2 + f3)
+    J = KC_J
+    Lx = c[J + 0] * wx + c[J + 1] * wy + c[J + 2] * wz
+    Ly = c[J + 3] * wx + c[J + 4] * wy + c[J + 5] * wz
+    Lz = c[J + 6] * wx + c[J + 7] * wy + c[J + 8] * wz
     mx = tx - (wy * Lz - wz * Ly)
     my = ty - (wz * Lx - wx * Lz)
     mz = tz - (wx * Ly - wy * Lx)
-    inv_m = 1.0 / params.mass_kg
-    inv_tau = 1.0 / params.motor_time_constant_s
-    c0, c1, c2, c3 = rotor_cmd
-    return [
-        vx,
-        vy,
-        vz,
-        (R00 * Fx + R01 * Fy + R02 * Fz) * inv_m,
-        (R10 * Fx + R11 * Fy + R12 * Fz) * inv_m,
-        (R20 * Fx + R21 * Fy + R22 * Fz) * inv_m - params.gravity,
-        -0.5 * (qx * wx + qy * wy + qz * wz),
-        0.5 * (qw * wx + qy * wz - qz * wy),
-        0.5 * (qw * wy - qx * wz + qz * wx),
-        0.5 * (qw * wz + qx * wy - qy * wx),
-        Ji[0][0] * mx + Ji[0][1] * my + Ji[0][2] * mz,
-        Ji[1][0] * mx + Ji[1][1] * my + Ji[1][2] * mz,
-        Ji[2][0] * mx + Ji[2][1] * my + Ji[2][2] * mz,
-        (c0 - r0) * inv_tau,
-        (c1 - r1) * inv_tau,
-        (c2 - r2) * inv_tau,
-        (c3 - r3) * inv_tau,
-    ]
+    inv_m, inv_tau = c[KC_INV_M], c[KC_INV_TAU]
+    Ji = KC_JI
+    out[0], out[1], out[2] = vx, vy, vz
+    out[3] = (R00 * Fx + R01 * Fy + R02 * Fz) * inv_m
+    out[4] = (R10 * Fx + R11 * Fy + R12 * Fz) * inv_m
+    out[5] = (R20 * Fx + R21 * Fy + R22 * Fz) * inv_m - c[KC_G]
+    out[6] = -0.5 * (qx * wx + qy * wy + qz * wz)
+    out[7] = 0.5 * (qw * wx + qy * wz - qz * wy)
+    out[8] = 0.5 * (qw * wy - qx * wz + qz * wx)
+    out[9] = 0.5 * (qw * wz + qx * wy - qy * wx)
+    out[10] = c[Ji + 0] * mx + c[Ji + 1] * my + c[Ji + 2] * mz
+    out[11] = c[Ji + 3] * mx + c[Ji + 4] * my + c[Ji + 5] * mz
+    out[12] = c[Ji + 6] * mx + c[Ji + 7] * my + c[Ji + 8] * mz
+    for i in range(4):
+        out[13 + i] = (cmd[i] - x[13 + i]) * inv_tau
 
 
-def step(
-    state: VehicleState, rotor_cmd: Sequence[float], dt: float, params: VehicleParams
-) -> VehicleState:
-    """Advance ``state`` by ``dt`` [s] (≤ 2 ms recommended) under the rotor-speed command
-    ``rotor_cmd`` [rad/s] (4,), held constant over the step: one RK4 step of
-    :func:`derivative`, quaternion renormalised, then the ground-contact constraint.
-    Deterministic: no randomness."""
-    lo, hi = params.rotor_speed_min, params.rotor_speed_max
-    cmd = [min(max(float(c), lo), hi) for c in rotor_cmd]
-    x = state.x.tolist()
-    h = 0.5 * dt
-    k1 = derivative(x, cmd, params)
-    k2 = derivative([a + h * b for a, b in zip(x, k1, strict=True)], cmd, params)
-    k3 = derivative([a + h * b for a, b in zip(x, k2, strict=True)], cmd, params)
-    k4 = derivative([a + dt * b for a, b in zip(x, k3, strict=True)], cmd, params)
-    s = dt / 6.0
-    x_new = np.array(
-        [
-            a + s * (b1 + 2.0 * (b2 + b3) + b4)
-            for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4, strict=True)
-        ]
-    )
-    x_new[Q] *= 1.0 / math.sqrt(x_new[6:10] @ x_new[6:10])
-    apply_ground_contact(x_new, params)
-    return VehicleState(x_new, (x_new[V] - state.x[V]) * (1.0 / dt))
-
-
-def apply_ground_contact(x: np.ndarray, params: VehicleParams) -> bool:
+@numba.njit(cache=True)
+def ground_contact(x: np.ndarray, c: np.ndarray) -> bool:
     """Enforce the floor on the state vector ``x`` in place; True when the vehicle stands.
 
     Below the floor, O_Q is put back at ``rest_height_m`` and any downward velocity removed
@@ -209,18 +198,78 @@ def apply_ground_contact(x: np.ndarray, params: VehicleParams) -> bool:
     the weight, the landing gear carries it: velocity and angular velocity zero, roll and pitch
     zero, yaw kept (static friction, flat gear).
     """
-    floor = params.rest_height_m
+    floor = c[KC_REST]
     if x[2] > floor:
         return False
     x[2] = floor
     x[5] = max(x[5], 0.0)
     qw, qx, qy, qz = x[6], x[7], x[8], x[9]
     r22 = 1.0 - 2.0 * (qx * qx + qy * qy)  # R_QW[2, 2]: thrust (along -z_Q) has z_W part -r22
-    lift = -r22 * params.k_thrust * float(x[OMEGA] @ x[OMEGA])
-    if lift > params.weight_N:
+    omega2 = x[13] * x[13] + x[14] * x[14] + x[15] * x[15] + x[16] * x[16]
+    if -r22 * c[KC_K] * omega2 > c[KC_WEIGHT]:
         return False
     yaw = math.atan2(-2.0 * (qx * qy + qw * qz), 1.0 - 2.0 * (qy * qy + qz * qz))
-    x[V] = 0.0
-    x[W] = 0.0
-    x[Q] = quat_from_matrix(R_X_PI @ rot_z(yaw))
+    x[3:6] = 0.0
+    x[10:13] = 0.0
+    # q of R_QW = Rx(π) Rz(ψ): (0, 1, 0, 0) ⊗ (cos ψ/2, 0, 0, sin ψ/2)
+    x[6], x[7], x[8], x[9] = 0.0, math.cos(0.5 * yaw), -math.sin(0.5 * yaw), 0.0
     return True
+
+
+@numba.njit(cache=True)
+def rk4_step_into(
+    x: np.ndarray, rotor_cmd: np.ndarray, dt: float, c: np.ndarray, work: np.ndarray
+) -> None:
+    """Advance the state vector ``x`` (17,) in place by ``dt`` [s] under ``rotor_cmd`` [rad/s]
+    (4,), held over the step: clipped to the motor range, one RK4 step of
+    :func:`derivative_into`, quaternion renormalised, then :func:`ground_contact`. ``work`` is
+    scratch space (7, 17)."""
+    cmd = work[6, 0:4]
+    for i in range(4):
+        cmd[i] = min(max(rotor_cmd[i], c[KC_RMIN]), c[KC_RMAX])
+    k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
+    h = 0.5 * dt
+    derivative_into(x, cmd, c, k1)
+    for i in range(17):
+        xt[i] = x[i] + h * k1[i]
+    derivative_into(xt, cmd, c, k2)
+    for i in range(17):
+        xt[i] = x[i] + h * k2[i]
+    derivative_into(xt, cmd, c, k3)
+    for i in range(17):
+        xt[i] = x[i] + dt * k3[i]
+    derivative_into(xt, cmd, c, k4)
+    s = dt / 6.0
+    for i in range(17):
+        x[i] = x[i] + s * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+    n = 1.0 / math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
+    for i in range(6, 10):
+        x[i] *= n
+    ground_contact(x, c)
+
+
+def derivative(x: Sequence[float], rotor_cmd: Sequence[float], params: VehicleParams) -> list:
+    """``ẋ`` (17 floats) of :func:`derivative_into` for the state ``x`` and the rotor
+    command ``rotor_cmd`` [rad/s] (4,), already clipped to the motor range."""
+    out = np.empty(STATE_SIZE)
+    derivative_into(
+        np.asarray(x, dtype=float), np.asarray(rotor_cmd, dtype=float), params.kernel_constants, out
+    )
+    return out.tolist()
+
+
+def step(
+    state: VehicleState, rotor_cmd: Sequence[float], dt: float, params: VehicleParams
+) -> VehicleState:
+    """Advance ``state`` by ``dt`` [s] (≤ 2 ms recommended) under the rotor-speed command
+    ``rotor_cmd`` [rad/s] (4,), held constant over the step (:func:`rk4_step_into`).
+    Deterministic: no randomness."""
+    x_new = np.array(state.x, dtype=float)
+    rk4_step_into(
+        x_new,
+        np.asarray(rotor_cmd, dtype=float),
+        float(dt),
+        params.kernel_constants,
+        np.empty((7, STATE_SIZE)),
+    )
+    return VehicleState(x_new, (x_new[V] - state.x[V]) * (1.0 / dt))

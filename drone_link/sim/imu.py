@@ -6,6 +6,10 @@ specific force ``f_Q = R_QWᵀ (a_W - g_W)``, ≈ (0, 0, -g) when level at rest)
 does a random walk ``b ← b + σ_b √dt · N(0, 1)``, and white noise n with
 ``σ = noise_density / √dt`` (the convention σ = ND √fs of facts.md §1, with no anti-alias
 band limit), quantised to the ADC step and clipped to its range (1024 levels).
+
+The sample is compiled (:func:`imu_sample_into`, numba): the simulator's 1 kHz loop draws the
+twelve standard normals of each sample from its ``numpy.random.Generator`` in blocks and
+passes them in; :meth:`ImuModel.sample` is the Python entry point, one sample at a time.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from drone_link.frames import GRAVITY
@@ -72,11 +77,12 @@ class ImuParams:
     accel: InertialSensorSpec = field(default=LIS344ALH)
 
 
+@numba.njit(cache=True)
 def quantise(x: float, resolution: float, levels: int) -> float:
     """ADC reading of ``x`` [unit]: the nearest step of ``resolution``, clipped to the codes
     ``-levels/2 … levels/2 - 1`` (ties round to even)."""
     half = levels // 2
-    return min(max(round(x / resolution), -half), half - 1) * resolution
+    return min(max(np.rint(x / resolution), -half), half - 1) * resolution
 
 
 def specific_force_Q(state: VehicleState, gravity: float = GRAVITY) -> np.ndarray:
@@ -87,13 +93,83 @@ def specific_force_Q(state: VehicleState, gravity: float = GRAVITY) -> np.ndarra
     return a @ state.R_QW
 
 
+@numba.njit(cache=True)
+def imu_sample_into(
+    x: np.ndarray,
+    a_W: np.ndarray,
+    bias: np.ndarray,
+    z: np.ndarray,
+    dt: float,
+    ic: np.ndarray,
+    gravity: float,
+    out: np.ndarray,
+) -> None:
+    """One IMU reading into ``out`` (gyro [rad/s], then specific force [m/s²], in Q) of the
+    state vector ``x`` (17,) with the mean acceleration ``a_W`` [m/s²] of its last step;
+    ``bias`` (gyro, accelerometer) walks in place; ``z`` twelve standard normals (gyro bias
+    walk, accelerometer bias walk, gyro noise, accelerometer noise); ``ic`` the sensor
+    constants (:meth:`ImuModel.constants`); ``dt`` [s] since the previous sample."""
+    sqrt_dt = math.sqrt(dt)
+    for i in range(3):
+        bias[i] += (ic[0] * sqrt_dt) * z[i]
+        bias[3 + i] += (ic[1] * sqrt_dt) * z[3 + i]
+    qw, qx, qy, qz = x[6], x[7], x[8], x[9]
+    n = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    w, qx, qy, qz = qw * n, qx * n, qy * n, qz * n
+    ax, ay, az = a_W[0], a_W[1], a_W[2] + gravity
+    f0 = ax * (1 - 2 * (qy * qy + qz * qz)) + ay * (2 * (qx * qy + w * qz))
+    f0 += az * (2 * (qx * qz - w * qy))
+    f1 = ax * (2 * (qx * qy - w * qz)) + ay * (1 - 2 * (qx * qx + qz * qz))
+    f1 += az * (2 * (qy * qz + w * qx))
+    f2 = ax * (2 * (qx * qz + w * qy)) + ay * (2 * (qy * qz - w * qx))
+    f2 += az * (1 - 2 * (qx * qx + qy * qy))
+    gn, an = ic[2] / sqrt_dt, ic[3] / sqrt_dt
+    gl, al = int(ic[5]), int(ic[7])
+    for i in range(3):
+        out[i] = quantise(x[10 + i] + bias[i] + gn * z[6 + i], ic[4], gl)
+    out[3] = quantise(f0 + bias[3] + an * z[9], ic[6], al)
+    out[4] = quantise(f1 + bias[4] + an * z[10], ic[6], al)
+    out[5] = quantise(f2 + bias[5] + an * z[11], ic[6], al)
+
+
 class ImuModel:
     """Gyro + accelerometer with their bias states; one :meth:`sample` per IMU period."""
 
     def __init__(self, rng: np.random.Generator, params: ImuParams | None = None) -> None:
         self.params = params or ImuParams()
-        self.gyro_bias = self.params.gyro.initial_bias_std * rng.standard_normal(3)
-        self.accel_bias = self.params.accel.initial_bias_std * rng.standard_normal(3)
+        g, a = self.params.gyro, self.params.accel
+        self.bias = np.concatenate(
+            [
+                g.initial_bias_std * rng.standard_normal(3),
+                a.initial_bias_std * rng.standard_normal(3),
+            ]
+        )
+        """Gyro bias [rad/s] then accelerometer bias [m/s²] (6,)."""
+        self.constants = np.array(
+            [
+                g.bias_random_walk,
+                a.bias_random_walk,
+                g.noise_density,
+                a.noise_density,
+                g.resolution,
+                g.levels,
+                a.resolution,
+                a.levels,
+            ],
+            dtype=float,
+        )
+        """Bias random walks, noise densities, gyro ADC step and levels, accelerometer ADC
+        step and levels: the ``ic`` of :func:`imu_sample_into`."""
+
+    @property
+    def gyro_bias(self) -> np.ndarray:
+        """Gyro bias [rad/s] (3,), a view of :attr:`bias`."""
+        return self.bias[0:3]
+
+    @property
+    def accel_bias(self) -> np.ndarray:
+        """Accelerometer bias [m/s²] (3,), a view of :attr:`bias`."""
+        return self.bias[3:6]
 
     def sample(
         self,
@@ -106,24 +182,16 @@ class ImuModel:
         """IMU message at time ``t`` [s] for the true ``state``; ``dt`` [s] is the time since
         the previous sample (bias walk and noise bandwidth); ``gravity`` [m/s²] must match
         the dynamics' (``VehicleParams.gravity``)."""
-        g, a = self.params.gyro, self.params.accel
-        z = rng.standard_normal(12)
-        sqrt_dt = math.sqrt(dt)
-        self.gyro_bias += (g.bias_random_walk * sqrt_dt) * z[0:3]
-        self.accel_bias += (a.bias_random_walk * sqrt_dt) * z[3:6]
-        gyro = (state.omega_Q + self.gyro_bias + (g.noise_density / sqrt_dt) * z[6:9]).tolist()
-        accel = (
-            specific_force_Q(state, gravity)
-            + self.accel_bias
-            + (a.noise_density / sqrt_dt) * z[9:12]
-        ).tolist()
-        rg, ng, ra, na = g.resolution, g.levels, a.resolution, a.levels
-        return Imu(
-            t=t,
-            gyro=(quantise(gyro[0], rg, ng), quantise(gyro[1], rg, ng), quantise(gyro[2], rg, ng)),
-            accel=(
-                quantise(accel[0], ra, na),
-                quantise(accel[1], ra, na),
-                quantise(accel[2], ra, na),
-            ),
+        out = np.empty(6)
+        imu_sample_into(
+            state.x,
+            state.a_W,
+            self.bias,
+            rng.standard_normal(12),
+            float(dt),
+            self.constants,
+            float(gravity),
+            out,
         )
+        g = out.tolist()
+        return Imu(t=t, gyro=(g[0], g[1], g[2]), accel=(g[3], g[4], g[5]))

@@ -2,7 +2,9 @@
 in simulated time (paper §3, Fig. 2 and 4).
 
 Per physics step (``physics_rate_hz``, default 1 kHz): the low-level attitude controller drives
-the rotors, the dynamics advance, the IMU is sampled and fed to the onboard estimator.
+the rotors, the dynamics advance, the IMU is sampled and fed to the onboard estimator; this
+loop is compiled (:mod:`drone_link.sim.physics_loop`) and runs in blocks up to the next event
+of the slower loops below.
 Per control step (``control_rate_hz``): the flight-mode machine and the velocity tracker run on
 ``v_des = v*_des + v_obs`` and the velocity source (the onboard estimate, or the true velocity
 under ``VelocitySource.ORACLE``). Per camera frame (``CameraConfig.rate_hz``): the RGB-D camera
@@ -49,8 +51,16 @@ from drone_link.messages import (
 from drone_link.sim.arena import Arena, load_arena
 from drone_link.sim.barometer import Barometer
 from drone_link.sim.camera import CameraConfig, RgbdCamera
-from drone_link.sim.dynamics import VehicleState, step
+from drone_link.sim.dynamics import STATE_SIZE, VehicleState
 from drone_link.sim.imu import ImuModel
+from drone_link.sim.physics_loop import (
+    MOTORS_CONTROL,
+    MOTORS_IDLE,
+    MOTORS_OFF,
+    arena_arrays,
+    clearance,
+    run_steps,
+)
 from drone_link.sim.vehicle_params import MK_QUADRO, VehicleParams
 
 Sink = Callable[[object], None]
@@ -88,36 +98,8 @@ class SimConfig:
 def lateral_clearance(arena: Arena, p_W: np.ndarray) -> float:
     """Distance [m] from ``p_W`` to the nearest wall, the ceiling or a box (the floor, where the
     vehicle stands and lands, is excluded); negative inside an obstacle."""
-    lo, hi = np.asarray(arena.room.min_m), np.asarray(arena.room.max_m)
-    d = float(min(p_W[0] - lo[0], hi[0] - p_W[0], p_W[1] - lo[1], hi[1] - p_W[1], hi[2] - p_W[2]))
-    for box in arena.boxes:
-        q = np.abs(p_W - np.asarray(box.center_m)) - 0.5 * np.asarray(box.size_m)
-        d = min(d, float(np.linalg.norm(np.maximum(q, 0.0)) + min(q.max(), 0.0)))
-    return d
-
-
-def push_out(arena: Arena, state: VehicleState, radius_m: float) -> VehicleState:
-    """The vehicle's body sphere (``radius_m``) moved out of a wall, the ceiling or a box along
-    the surface normal, with the velocity into the surface removed: contact, no pass-through."""
-    p = np.array(state.p_W, dtype=float)
-    h = 1e-4
-    normal = np.array(
-        [
-            lateral_clearance(arena, p + h * e) - lateral_clearance(arena, p - h * e)
-            for e in np.eye(3)
-        ]
-    )
-    norm = float(np.linalg.norm(normal))
-    if norm == 0.0:
-        return state
-    normal /= norm
-    x = np.array(state.x)
-    x[0:3] = p + (radius_m - lateral_clearance(arena, p)) * normal
-    v = x[3:6]
-    inward = float(v @ normal)
-    if inward < 0.0:
-        x[3:6] = v - inward * normal
-    return VehicleState.from_vector(x, state.a_W)
+    p = np.asarray(p_W, dtype=float)
+    return float(clearance(*arena_arrays(arena), p[0], p[1], p[2]))
 
 
 class SimulatedDrone:
@@ -165,17 +147,29 @@ class SimulatedDrone:
         self.setpoint: AttitudeSetpoint | None = None
         self.motors = MotorMode.OFF
         self.rotor_cmd = self.attitude.off()
+        """Latest rotor-speed command [rad/s] (4,), written by the physics loop."""
         self.height_m = 0.0
         self.min_clearance_m = math.inf
         self._in_contact = False
         self._contact_latched = False
-        self._last_imu: Imu | None = None
         self._perf_clock = perf_clock
         self.estimator_time_s = 0.0
         """Time spent in the estimator's camera-frame processing [s] (with ``perf_clock``)."""
         self.frames = 0
         """Camera frames rendered."""
         self._yaw_rate_cmd = 0.0
+        self._x = np.array(self.state.x)
+        self._a_W = np.zeros(3)
+        self._work = np.empty((7, STATE_SIZE))
+        self._setpoint = np.zeros(4)
+        self._imu = np.zeros(6)
+        self._arena_arrays = arena_arrays(self.arena)
+        self._event_every = (
+            self._control_every,
+            self._telemetry_every,
+            self._camera_every,
+            self._baro_every,
+        )
 
     def set_command(self, command: Command) -> None:
         """The operator's latest command (v*_des in H [m/s], yaw rate [rad/s])."""
@@ -187,35 +181,57 @@ class SimulatedDrone:
 
     def advance_to(self, t_end: float, sink: Sink) -> None:
         """Run every physics step up to simulated time ``t_end`` [s]."""
-        while self.t + 0.5 * self.dt < t_end:
-            self._step(sink)
+        dt = self.dt
+        while self.t + 0.5 * dt < t_end:
+            n = self._n
+            if n % self._control_every == 0:
+                self._control(sink)
+            k = min(every - n % every for every in self._event_every)
+            while k > 1 and (n + k - 1) * dt + 0.5 * dt >= t_end:
+                k -= 1
+            self._physics(n, k)
+            self._n = n = n + k
+            self.t = n * dt
+            if n % self._baro_every == 0:
+                self.height_m = self.barometer.sample(self._baro_every * dt, self.state, self.rng)
+            if n % self._camera_every == 0:
+                self._camera(sink)
+            if n % self._telemetry_every == 0:
+                self._telemetry(sink)
 
-    def _step(self, sink: Sink) -> None:
-        n = self._n
-        if n % self._control_every == 0:
-            self._control(sink)
+    def _physics(self, n: int, k: int) -> None:
+        """Physics steps ``n + 1 … n + k`` (:func:`~drone_link.sim.physics_loop.run_steps`)."""
         if self.motors is MotorMode.CONTROL and self.setpoint is not None:
-            est = self.estimator
-            self.rotor_cmd = self.attitude.update(
-                self.setpoint, est.roll, est.pitch, np.asarray(est.omega_raw_Q)
-            )
+            motors = MOTORS_CONTROL
         elif self.motors is MotorMode.IDLE:
-            self.rotor_cmd = self.attitude.idle()
+            motors = MOTORS_IDLE
         else:
-            self.rotor_cmd = self.attitude.off()
-        self.state = step(self.state, self.rotor_cmd, self.dt, self.params)
-        self._n = n = n + 1
-        self.t = n * self.dt
-        imu = self.imu.sample(self.t, self.dt, self.state, self.rng, self.params.gravity)
-        self._last_imu = imu
-        self.estimator.on_imu(imu)
-        if n % self._baro_every == 0:
-            self.height_m = self.barometer.sample(self._baro_every * self.dt, self.state, self.rng)
-        self._check_contact()
-        if n % self._camera_every == 0:
-            self._camera(sink)
-        if n % self._telemetry_every == 0:
-            self._telemetry(sink, imu)
+            motors = MOTORS_OFF
+        min_clear, touched, touching = run_steps(
+            n,
+            k,
+            self.dt,
+            self._x,
+            self._a_W,
+            self._work,
+            motors,
+            self._setpoint,
+            self.params.rotor_speed_idle,
+            self.rotor_cmd,
+            self.attitude.constants,
+            self.params.kernel_constants,
+            self.imu.bias,
+            self.imu.constants,
+            self.rng.standard_normal((k, 12)),
+            self._imu,
+            *self._arena_arrays,
+            self.params.body_radius_m,
+            *self.estimator.imu_arrays,
+        )
+        self.state = VehicleState(self._x.copy(), self._a_W.copy())
+        self.min_clearance_m = min(self.min_clearance_m, min_clear)
+        self._in_contact = touching
+        self._contact_latched |= touched
 
     def _control(self, sink: Sink) -> None:
         dt = self._control_every * self.dt
@@ -239,7 +255,8 @@ class SimulatedDrone:
         v_des = np.asarray(out.v_des_H)
         if self.config.avoidance_enabled and out.mode is FlightMode.FLYING:
             v_des = v_des + np.asarray(self.v_obs_H)
-        self.setpoint = self.tracker.update(v_des, v_H, out.yaw_rate, dt)
+        self.setpoint = sp = self.tracker.update(v_des, v_H, out.yaw_rate, dt)
+        self._setpoint[:] = (sp.thrust_N, sp.roll, sp.pitch, sp.yaw_rate)
 
     def _camera(self, sink: Sink) -> None:
         frame = self.camera.capture(self.t, self.state.R_QW, self.state.p_W, self.rng)
@@ -251,7 +268,7 @@ class SimulatedDrone:
             self.estimator.on_rgbd(frame.depth, frame.color)
             self.estimator_time_s += self._perf_clock() - t0
         est = self.estimator.estimate(self.t)
-        gyro_z = self._last_imu.gyro[2] if self._last_imu is not None else 0.0
+        gyro_z = float(self._imu[2])
         floor_depth = self.modes.height_m + self.params.rest_height_m
         obstacle: Obstacle = self.avoidance.update(
             self.t, frame.depth.depth_mm, est.roll, est.pitch, est.v, gyro_z, floor_depth
@@ -261,16 +278,10 @@ class SimulatedDrone:
         sink(frame.color)
         sink(obstacle)
 
-    def _check_contact(self) -> None:
-        clearance = lateral_clearance(self.arena, self.state.p_W) - self.params.body_radius_m
-        self.min_clearance_m = min(self.min_clearance_m, clearance)
-        self._in_contact = clearance <= 0.0
-        self._contact_latched |= self._in_contact
-        if clearance < 0.0:
-            self.state = push_out(self.arena, self.state, self.params.body_radius_m)
-
-    def _telemetry(self, sink: Sink, imu: Imu) -> None:
+    def _telemetry(self, sink: Sink) -> None:
         t = self.t
+        g = self._imu.tolist()
+        imu = Imu(t=t, gyro=(g[0], g[1], g[2]), accel=(g[3], g[4], g[5]))
         est: Estimate = self.estimator.estimate(t)
         sink(est)
         sink(self.state.ground_truth(t))

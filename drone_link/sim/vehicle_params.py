@@ -97,13 +97,32 @@ class VehicleParams:
         return _read_only(np.linalg.inv(self.allocation))
 
     @cached_property
-    def hot_loop_constants(self) -> tuple:
-        """Plain-float copies for :func:`drone_link.sim.dynamics.derivative`: rows 1–3 of
-        :attr:`allocation`, :attr:`inertia_Q` and :attr:`inertia_inv_Q` as tuples."""
-        return (
-            tuple(tuple(r) for r in self.allocation.tolist()[1:]),
-            tuple(tuple(r) for r in self.inertia_Q.tolist()),
-            tuple(tuple(r) for r in self.inertia_inv_Q.tolist()),
+    def kernel_constants(self) -> np.ndarray:
+        """Flat float array of the constants the compiled 1 kHz kernels read
+        (:func:`drone_link.sim.dynamics.derivative_into`, the attitude controller): rows 1–3 of
+        :attr:`allocation` (12, row-major), :attr:`inertia_Q` (9), :attr:`inertia_inv_Q` (9),
+        ``k_thrust``, ``drag_linear_Q`` (3), ``drag_quadratic_Q`` (3), 1/m, 1/τ_m, g, rotor
+        speed min and max, ``rest_height_m``, weight [N]; indices in ``KC_*``."""
+        return _read_only(
+            np.concatenate(
+                [
+                    self.allocation[1:].ravel(),
+                    self.inertia_Q.ravel(),
+                    self.inertia_inv_Q.ravel(),
+                    [self.k_thrust],
+                    np.asarray(self.drag_linear_Q, dtype=float),
+                    np.asarray(self.drag_quadratic_Q, dtype=float),
+                    [
+                        1.0 / self.mass_kg,
+                        1.0 / self.motor_time_constant_s,
+                        self.gravity,
+                        self.rotor_speed_min,
+                        self.rotor_speed_max,
+                        self.rest_height_m,
+                        self.weight_N,
+                    ],
+                ]
+            ).astype(float)
         )
 
     @property
@@ -120,6 +139,11 @@ class VehicleParams:
     def hover_rotor_speed(self) -> float:
         """Rotor speed [rad/s] at which the four rotors carry the weight."""
         return math.sqrt(self.weight_N / (4.0 * self.k_thrust))
+
+
+KC_A, KC_J, KC_JI, KC_K, KC_CL, KC_CQ = 0, 12, 21, 30, 31, 34
+KC_INV_M, KC_INV_TAU, KC_G, KC_RMIN, KC_RMAX, KC_REST, KC_WEIGHT = 37, 38, 39, 40, 41, 42, 43
+"""Indices into :attr:`VehicleParams.kernel_constants`."""
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 import pytest
 
 from drone_link.control.flight_modes import FlightEvent
+from drone_link.estimation.onboard import imu_update
 from drone_link.messages import (
     ColorImage,
     Command,
@@ -14,7 +17,6 @@ from drone_link.messages import (
     Estimate,
     FlightMode,
     GroundTruth,
-    Imu,
     Obstacle,
 )
 from drone_link.sim.flight_runner import run_scenario
@@ -78,21 +80,28 @@ def test_hover_holds_on_the_estimate_and_is_deterministic() -> None:
 
 
 def test_the_estimator_only_ever_receives_sensor_messages() -> None:
-    """Everything handed to the onboard estimator is an IMU sample or an RGB-D frame."""
+    """Everything handed to the onboard estimator is an RGB-D frame or, in the compiled 1 kHz
+    loop, an IMU sample: its kernel takes the estimator's own arrays, the time and the six IMU
+    readings, and none of those arrays is shared with the simulator's state."""
     drone = SimulatedDrone(SimConfig(), np.random.default_rng(0), (-1.5, 1.0))
     seen: list[type] = []
     estimator = drone.estimator
-    for name in ("on_imu", "on_rgbd"):
-        original = getattr(estimator, name)
+    original = estimator.on_rgbd
 
-        def spy(*args, _original=original):
-            seen.extend(type(a) for a in args)
-            return _original(*args)
+    def spy(*args):
+        seen.extend(type(a) for a in args)
+        return original(*args)
 
-        setattr(estimator, name, spy)
+    estimator.on_rgbd = spy
     drone.request(FlightEvent.ARM)
     drone.advance_to(0.2, lambda _: None)
-    assert set(seen) == {Imu, DepthImage, ColorImage}
+    assert set(seen) == {DepthImage, ColorImage}
+    inputs = list(inspect.signature(imu_update).parameters)
+    assert inputs[len(estimator.imu_arrays) :] == ["t", "gx", "gy", "gz", "fx", "fy", "fz"]
+    sim_arrays = (drone.state.x, drone.state.a_W, drone._x, drone._a_W, drone.imu.bias)
+    for own in estimator.imu_arrays:
+        assert not any(np.shares_memory(own, sim) for sim in sim_arrays)
+    assert estimator.imu_state[0] == pytest.approx(0.2)  # it saw every sample up to 0.2 s
     assert isinstance(estimator.estimate(0.2), Estimate)
 
 
