@@ -205,13 +205,16 @@ class YawRate(Message):
 
 @dataclass(frozen=True)
 class DroneStatus(Message):
-    """Flight mode, estimator health and the collision count of the drone side."""
+    """Flight mode, estimator health and the collision count of the drone side, and
+    ``realtime_factor``: the drone's clock over the wall clock in the last second (1.0 on a
+    real vehicle and on a simulator that keeps up; below 1 a simulator falling behind)."""
 
     TOPIC: ClassVar[str] = "/drone/status"
     mode: FlightMode = FlightMode.LANDED
     health: Health = Health.OK
     collisions: int = 0
     detail: str = ""
+    realtime_factor: float = 1.0
 
 
 class ModeRequestKind(StrEnum):

@@ -1,5 +1,6 @@
 """Link and vehicle panel: connected / lost, latency, message rates, flight mode, estimator
-health, collisions, and the log of operator-visible messages (errors, refused requests)."""
+health, collisions, a badge when a simulated drone runs slower than real time, and the log of
+operator-visible messages (errors, refused requests)."""
 
 from __future__ import annotations
 
@@ -38,6 +39,15 @@ RATE_NAMES = {
 }
 """Short names of the topics in the rates line."""
 LEVEL_PREFIX = {Level.INFO: "", Level.WARNING: "warning: ", Level.ERROR: "ERROR: "}
+SLOW_REALTIME_FACTOR = 0.95
+"""Below this ``DroneStatus.realtime_factor`` the panel says the simulation is behind."""
+
+
+def clock_text(realtime_factor: float) -> str:
+    """The clock row: empty at real time, an amber badge when the drone's clock is slow."""
+    if realtime_factor >= SLOW_REALTIME_FACTOR:
+        return ""
+    return badge(f"simulation at {realtime_factor:.1f}× real time", "#ef6c00")
 
 
 def badge(text: str, colour: str) -> str:
@@ -63,6 +73,7 @@ class StatusPanel(QWidget):
         self.mode_label = QLabel("–")
         self.health_label = QLabel("–")
         self.collisions_label = QLabel("–")
+        self.clock_label = QLabel("")
         self.detail_label = QLabel("")
         self.detail_label.setWordWrap(True)
         self.log_list = QListWidget()
@@ -75,6 +86,7 @@ class StatusPanel(QWidget):
         form.addRow("Mode", self.mode_label)
         form.addRow("Estimator", self.health_label)
         form.addRow("Collisions", self.collisions_label)
+        form.addRow("Clock", self.clock_label)
         form.addRow("Detail", self.detail_label)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
@@ -117,6 +129,7 @@ class StatusPanel(QWidget):
             health_colour = HEALTH_COLOURS[status.health]
             self._set(self.health_label, badge(status.health.value, health_colour) + stale)
             self._set(self.collisions_label, str(status.collisions))
+            self._set(self.clock_label, clock_text(status.realtime_factor))
             self._set(self.detail_label, status.detail)
         self._refresh_log(model)
 

@@ -4,16 +4,29 @@ The simulator runs in its own thread in steps of ``step_s`` simulated seconds, p
 wall clock (``realtime``) or as fast as it can. The link server's thread hands it commands and
 mode requests and takes the telemetry and frames it produced; the two meet only under one
 lock. Frames keep only the newest ``max_frames`` per poll (the station shows the newest).
+
+In real-time mode the simulator measures how fast its clock runs against the wall clock over
+windows of ``RATE_WINDOW_S`` and reports it in every :class:`~drone_link.messages.DroneStatus`
+(``realtime_factor``): about 1.0 while it keeps up, less when the host is too slow for it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 
 from drone_link.control.flight_modes import FlightEvent
-from drone_link.messages import ColorImage, Command, DepthImage, Message, ModeRequestKind
+from drone_link.messages import (
+    ColorImage,
+    Command,
+    DepthImage,
+    DroneStatus,
+    Message,
+    ModeRequestKind,
+)
 from drone_link.sim.simulated_drone import SimulatedDrone
 
 _EVENTS = {
@@ -22,6 +35,10 @@ _EVENTS = {
     ModeRequestKind.LAND: FlightEvent.LAND,
     ModeRequestKind.EMERGENCY_STOP: FlightEvent.EMERGENCY_STOP,
 }
+
+
+RATE_WINDOW_S = 1.0
+"""Wall-clock window [s] of the measured real-time factor."""
 
 
 class SimBackend:
@@ -35,8 +52,11 @@ class SimBackend:
         step_s: float = 0.01,
         max_frames: int = 4,
         max_telemetry: int = 20_000,
+        clock: Callable[[], float] = time.perf_counter,
     ) -> None:
+        """``clock`` [s] is the wall clock the simulator is paced to and measured against."""
         self.drone = drone
+        self._clock = clock
         self.realtime = realtime
         self.step_s = step_s
         self._lock = threading.Lock()
@@ -48,6 +68,8 @@ class SimBackend:
         self._thread = threading.Thread(target=self._run, name="sim-drone", daemon=True)
         self.error: BaseException | None = None
         """The exception that stopped the simulator thread, if any."""
+        self.realtime_factor = 1.0
+        """Simulated over wall time in the last full window (real-time mode; else 1.0)."""
 
     def start(self) -> None:
         """Start the simulator thread."""
@@ -99,6 +121,8 @@ class SimBackend:
         return out
 
     def _sink(self, msg: object) -> None:
+        if isinstance(msg, DroneStatus):
+            msg = dataclasses.replace(msg, realtime_factor=self.realtime_factor)
         if isinstance(msg, DepthImage | ColorImage):
             self._frames.append(msg)
         elif isinstance(msg, Message):
@@ -106,8 +130,9 @@ class SimBackend:
 
     def _run(self) -> None:
         drone = self.drone
-        wall0 = time.perf_counter()
+        wall0 = self._clock()
         t_sim0 = drone.t
+        window = (wall0, t_sim0)
         pending: list[object] = []
         try:
             while not self._stop.is_set():
@@ -123,7 +148,11 @@ class SimBackend:
                         self._sink(msg)
                 pending.clear()
                 if self.realtime:
-                    lag = (drone.t - t_sim0) - (time.perf_counter() - wall0)
+                    now = self._clock()
+                    if now - window[0] >= RATE_WINDOW_S:
+                        self.realtime_factor = (drone.t - window[1]) / (now - window[0])
+                        window = (now, drone.t)
+                    lag = (drone.t - t_sim0) - (now - wall0)
                     if lag > 0.0:
                         self._stop.wait(lag)
         except BaseException as exc:  # reported by the owner (hapteleop drone), never lost
