@@ -48,4 +48,9 @@ if [ "$with_tests" -eq 1 ]; then
 else
   .venv/bin/python -m pip install -q -e .
 fi
+# Compile the simulator's numba kernels once now (≈ 15 s of CPU), into their on-disk cache,
+# so that the first simulated flight starts at once.
+warm=$(mktemp -d)
+.venv/bin/hapteleop simulate --scenario hover --duration 0.1 --out "$warm" --quiet >/dev/null
+rm -rf "$warm"
 echo "setup.sh: hapteleop installed in $(pwd)/.venv"
