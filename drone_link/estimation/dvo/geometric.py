@@ -16,6 +16,7 @@ lies between them; everything else is masked out.
 from __future__ import annotations
 
 import cv2
+import numba
 import numpy as np
 
 from drone_link.intrinsics import PinholeIntrinsics
@@ -25,17 +26,34 @@ def depth_gradients(depth_m: np.ndarray, max_step: float = 0.05) -> np.ndarray:
     """Image (H, W, 3) float32 of ``(Z, ∂Z/∂u, ∂Z/∂v)`` with invalid pixels set to NaN.
 
     A pixel is invalid without a reading, next to one without, or where its central
-    differences jump by more than ``max_step`` × Z per pixel (depth edge). One 3-channel
-    image, so that a single ``cv2.remap`` samples all three.
+    differences (half the difference of the two neighbours, the border pixel repeated) jump by
+    more than ``max_step`` × Z per pixel (depth edge). One 3-channel image, so that a single
+    ``cv2.remap`` samples all three. Compiled (:func:`_depth_gradients_into`).
     """
-    z = np.where(depth_m > 0.0, depth_m, np.float32(np.nan)).astype(np.float32)
-    zu = cv2.Sobel(z, cv2.CV_32F, 1, 0, ksize=1, scale=0.5, borderType=cv2.BORDER_REPLICATE)
-    zv = cv2.Sobel(z, cv2.CV_32F, 0, 1, ksize=1, scale=0.5, borderType=cv2.BORDER_REPLICATE)
-    limit = np.float32(max_step) * z
-    bad = ~((np.abs(zu) < limit) & (np.abs(zv) < limit))
-    out = cv2.merge([z, zu, zv])
-    out[bad] = np.nan
+    out = np.empty((*depth_m.shape, 3), np.float32)
+    _depth_gradients_into(np.ascontiguousarray(depth_m, np.float32), np.float32(max_step), out)
     return out
+
+
+@numba.njit(cache=True)
+def _depth_gradients_into(depth_m: np.ndarray, max_step: np.float32, out: np.ndarray) -> None:
+    h, w = depth_m.shape
+    nan = np.float32(np.nan)
+    half = np.float32(0.5)
+    for i in range(h):
+        up, down = max(i - 1, 0), min(i + 1, h - 1)
+        for j in range(w):
+            left, right = max(j - 1, 0), min(j + 1, w - 1)
+            z = depth_m[i, j]
+            zl, zr, zu_, zd = depth_m[i, left], depth_m[i, right], depth_m[up, j], depth_m[down, j]
+            if z > 0.0 and zl > 0.0 and zr > 0.0 and zu_ > 0.0 and zd > 0.0:
+                gu = (zr - zl) * half
+                gv = (zd - zu_) * half
+                limit = max_step * z
+                if abs(gu) < limit and abs(gv) < limit:
+                    out[i, j, 0], out[i, j, 1], out[i, j, 2] = z, gu, gv
+                    continue
+            out[i, j, 0] = out[i, j, 1] = out[i, j, 2] = nan
 
 
 def depth_residuals(
