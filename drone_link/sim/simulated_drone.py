@@ -26,6 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 
+import cv2
 import numpy as np
 
 from drone_link.control.attitude_controller import AttitudeController, AttitudeSetpoint
@@ -116,7 +117,12 @@ class SimulatedDrone:
         perf_clock: Callable[[], float] | None = None,
     ) -> None:
         """``perf_clock`` (e.g. :func:`time.perf_counter`) times the estimator's frame
-        processing into :attr:`estimator_time_s`; ``None`` leaves it unmeasured."""
+        processing into :attr:`estimator_time_s`; ``None`` leaves it unmeasured.
+
+        Sets OpenCV to one thread for the process: the simulator is one loop, and OpenCV's
+        thread pool on small images cost ≈ 10 % more CPU (half of it system time) without
+        making a flight faster (docs/simulator.md, Speed)."""
+        cv2.setNumThreads(1)
         self.config = config
         self.rng = rng
         self.arena = arena or load_arena(config.arena)
