@@ -223,6 +223,8 @@ class DroneStatus(Message):
     stop, a low battery; "" before the first time) and ``autonomous_changes`` counts those
     changes: both are repeated in every status, so a receiver that sees only some of the
     status messages still sees that a change happened, and the latest reason.
+    ``realtime_factor`` is the drone's clock over the wall clock in the last second (1.0 on a
+    real vehicle and on a simulator that keeps up; below 1 a simulator falling behind).
     """
 
     TOPIC: ClassVar[str] = "/drone/status"
@@ -232,6 +234,7 @@ class DroneStatus(Message):
     detail: str = ""
     reason: str = ""
     autonomous_changes: int = 0
+    realtime_factor: float = 1.0
 
 
 class ModeRequestKind(StrEnum):

@@ -1,6 +1,7 @@
 """Link and vehicle panel: connected / lost, latency, message rates, flight mode, estimator
-health, collisions, whether the flight is being recorded, and the log of operator-visible
-messages (errors, refused requests)."""
+health, collisions, whether the flight is being recorded, a badge when a simulated drone
+runs slower than real time, and the log of operator-visible messages (errors, refused
+requests)."""
 
 from __future__ import annotations
 
@@ -41,6 +42,15 @@ RATE_NAMES = {
 }
 """Short names of the topics in the rates line."""
 LEVEL_PREFIX = {Level.INFO: "", Level.WARNING: "warning: ", Level.ERROR: "ERROR: "}
+SLOW_REALTIME_FACTOR = 0.95
+"""Below this ``DroneStatus.realtime_factor`` the panel says the simulation is behind."""
+
+
+def clock_text(realtime_factor: float) -> str:
+    """The clock row: empty at real time, an amber badge when the drone's clock is slow."""
+    if realtime_factor >= SLOW_REALTIME_FACTOR:
+        return ""
+    return badge(f"simulation at {realtime_factor:.1f}× real time", "#ef6c00")
 
 
 def badge(text: str, colour: str) -> str:
@@ -67,6 +77,7 @@ class StatusPanel(QWidget):
         self.health_label = QLabel("–")
         self.collisions_label = QLabel("–")
         self.recording_label = QLabel("off")
+        self.clock_label = QLabel("")
         self.detail_label = QLabel("")
         self.detail_label.setWordWrap(True)
         self.reason_label = QLabel("–")
@@ -82,6 +93,7 @@ class StatusPanel(QWidget):
         form.addRow("Estimator", self.health_label)
         form.addRow("Collisions", self.collisions_label)
         form.addRow("Recording", self.recording_label)
+        form.addRow("Clock", self.clock_label)
         form.addRow("Detail", self.detail_label)
         form.addRow("Last autonomous", self.reason_label)
         layout = QVBoxLayout(self)
@@ -127,6 +139,7 @@ class StatusPanel(QWidget):
             health_colour = HEALTH_COLOURS[status.health]
             self._set(self.health_label, badge(status.health.value, health_colour) + stale)
             self._set(self.collisions_label, str(status.collisions))
+            self._set(self.clock_label, clock_text(status.realtime_factor))
             self._set(self.detail_label, status.detail)
             self._set(self.reason_label, status.reason or "–")
         self._refresh_log(model)
