@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from drone_link.link.errors import EndpointError
 
 DEFAULT_HOST = "127.0.0.1"
-DEFAULT_PORT = 5560
+DEFAULT_PORT = 5555
 
 
 @dataclass(frozen=True)

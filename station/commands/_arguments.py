@@ -113,7 +113,7 @@ def finite_floats(count: int, form: str) -> Callable[[str], tuple[float, ...]]:
 def endpoint(text: str) -> Endpoints:
     """``type=`` of ``tcp://HOST:PORT`` (or ``HOST:PORT``): the drone's two ports, PORT and
     PORT+1 (:class:`~drone_link.link.endpoints.Endpoints` checks host and port). The port is
-    required: the link's default (5560) is not the commands' (5555)."""
+    required, so an endpoint is never completed by a guess."""
     rest = text.removeprefix("tcp://")
     if "://" in rest:
         raise argparse.ArgumentTypeError(f"only tcp:// endpoints are supported, got {text!r}")

@@ -10,6 +10,7 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from drone_link.link.endpoints import DEFAULT_PORT
 from station.commands._arguments import endpoint, finite_floats, input_dir, input_file
 from station.commands._simulator_options import add_simulator_options
 
@@ -29,8 +30,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--bind",
         type=endpoint,
-        default="tcp://127.0.0.1:5555",
-        help="tcp://HOST:PORT: commands on PORT, telemetry on PORT+1 (default loopback:5555)",
+        default=f"tcp://127.0.0.1:{DEFAULT_PORT}",
+        help=f"tcp://HOST:PORT: commands on PORT, telemetry on PORT+1 "
+        f"(default loopback:{DEFAULT_PORT})",
     )
     add_simulator_options(parser)
     pace = parser.add_mutually_exclusive_group()

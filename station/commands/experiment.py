@@ -18,11 +18,6 @@ ORDER = 35
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hapteleop experiment``."""
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
-    parser.add_argument(
-        "--headless",
-        action="store_true",
-        help="no window (the experiment never opens one: figures are written with Agg)",
-    )
     add_simulator_options(parser, camera=False)
     parser.add_argument("--force", action="store_true", help="overwrite an earlier run in DIR")
     parser.add_argument("--quiet", action="store_true", help="no progress output")

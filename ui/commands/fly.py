@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from drone_link.link.endpoints import DEFAULT_PORT
 from station.commands._arguments import endpoint, input_file, output_dir
 
 NAME = "fly"
@@ -24,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--drone",
         type=endpoint,
-        default="tcp://127.0.0.1:5555",
+        default=f"tcp://127.0.0.1:{DEFAULT_PORT}",
         help="tcp://HOST:PORT of the drone (commands PORT, telemetry PORT+1)",
     )
     parser.add_argument("--secret-key", type=Path, help="station CURVE secret key")
