@@ -151,7 +151,7 @@ class HapticLoop:
         state = self.device.read(t)
         deadman = bool((state.buttons >> cfg.deadman_button) & 1)
         if cfg.alpha_rad is None:  # the drone has not described its camera yet
-            return self._undescribed(t, state)
+            return self._undescribed(t, state, deadman)
         v_cmd: Vec3
         if deadman:
             v_cmd, r_cmd = command_of_handle(
@@ -186,9 +186,9 @@ class HapticLoop:
         )
         return CycleOutput(out_state, command, sent, deadman, cue)
 
-    def _undescribed(self, t: float, state: HapticState) -> CycleOutput:
+    def _undescribed(self, t: float, state: HapticState, deadman: bool) -> CycleOutput:
         """A cycle before the camera's heading is known: zero command, zero force (still
-        written every cycle, for the device's gravity compensation)."""
+        written every cycle, for the device's gravity compensation), whatever the dead-man."""
         command = Command(t=t)
         sent = t >= self._next_send
         if sent:
@@ -203,7 +203,7 @@ class HapticLoop:
             force=f_sent,
             buttons=state.buttons,
         )
-        return CycleOutput(out_state, command, sent, False, _NO_CUE)
+        return CycleOutput(out_state, command, sent, deadman, _NO_CUE)
 
 
 class Pacer:

@@ -52,7 +52,7 @@ def test_before_the_camera_is_described_the_loop_commands_nothing_and_renders_no
     out = _run(loop, 0.0, 1.0)
     assert dev.position_D[0] > 0.03  # the hand pushed the handle away ...
     assert sent and all(c.v_des == (0.0, 0.0, 0.0) and c.yaw_rate == 0.0 for c in sent)
-    assert out.state.force == (0.0, 0.0, 0.0) and not out.deadman  # ... and nothing followed
+    assert out.state.force == (0.0, 0.0, 0.0) and out.deadman  # ... held, and nothing followed
     loop.set_config(HapticLoopConfig(alpha_rad=ALPHA))  # the drone's camera_info arrived
     out = _run(loop, 1.0, 0.1)
     assert out.command.v_des[0] > 0.1 and out.state.force[0] < 0.0

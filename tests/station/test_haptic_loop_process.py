@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import time
 from pathlib import Path
@@ -15,6 +16,7 @@ from haptics.device import DeviceKind
 from haptics.force_shaping import ForceLimits
 from haptics.mock import MockParams
 from station.force_cue import ForceCueParams
+from station.haptic_loop import HapticLoopConfig
 from station.haptic_process import (
     HapticClient,
     HapticProcess,
@@ -47,6 +49,7 @@ def haptic(tmp_path: Path):
         control_url=f"ipc://{tmp_path}/c",
         state_url=f"ipc://{tmp_path}/s",
         mock=MockParams(limits=ForceLimits(ramp_time_s=0.0)),
+        loop=HapticLoopConfig(alpha_rad=math.radians(45.0)),  # no drone here to describe it
     )
     proc = HapticProcess(config).start()
     client = HapticClient(config.control_url, config.state_url)

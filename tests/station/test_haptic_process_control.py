@@ -90,6 +90,7 @@ def haptic(tmp_path: Path):
         control_url=f"ipc://{tmp_path}/c",
         state_url=f"ipc://{tmp_path}/s",
         mock=MockParams(limits=ForceLimits(ramp_time_s=0.0)),
+        loop=HapticLoopConfig(alpha_rad=0.0),  # no drone here to describe its camera
     )
     proc = HapticProcess(config).start()
     client = HapticClient(config.control_url, config.state_url)

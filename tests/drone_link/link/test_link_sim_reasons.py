@@ -13,7 +13,6 @@ from link_test_helpers import running_server, wait_until
 from drone_link.link.server import ServerConfig
 from drone_link.link.watchdog import WatchdogConfig
 from drone_link.messages import Command, FlightMode, ModeRequest
-from drone_link.sim.camera import CameraConfig
 from drone_link.sim.sim_backend import SimBackend
 from drone_link.sim.simulated_drone import SimConfig, SimulatedDrone, VelocitySource
 
@@ -21,9 +20,7 @@ pytestmark = pytest.mark.integration
 
 
 def test_simulated_drone_lands_on_silence_and_says_why(raw_sender_factory) -> None:
-    config = SimConfig(
-        camera=CameraConfig(width=80, height=60), velocity_source=VelocitySource.ORACLE
-    )
+    config = SimConfig(camera_size=(80, 60), velocity_source=VelocitySource.ORACLE)
     drone = SimulatedDrone(config, np.random.default_rng(0), (-1.5, 1.0), 0.0)
     backend = SimBackend(drone, realtime=False)
     watchdog = WatchdogConfig(command_timeout_s=0.2, link_timeout_s=1.0)
