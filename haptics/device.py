@@ -69,11 +69,11 @@ class DeviceCapabilities:
 
 OMEGA6_CAPABILITIES = DeviceCapabilities(
     max_force_N=12.0,  # Force Dimension omega.6 datasheet, continuous
-    workspace_radius_m=0.075,  # ∅ ≈ 160 × 110 mm translational workspace
+    workspace_radius_m=0.075,  # ∅ ≈ 160 × 110 mm, recalled (docs/references.md [R-OMEGA6])
     max_stiffness_N_per_m=5000.0,
     max_damping_Ns_per_m=30.0,
 )
-"""Datasheet figures of the omega.6 (docs/haptics.md)."""
+"""Datasheet figures of the omega.6 (docs/haptics.md; sources: docs/references.md [R-OMEGA6])."""
 
 
 class HapticDevice(ABC):

@@ -4,7 +4,7 @@ Frames
 ------
 SDK  the frame of ``dhdGetPosition`` / ``dhdSetForce``: +x toward the operator, +y to the
      operator's right, +z up, origin at the centre of the workspace (as used by CHAI3D; to be
-     confirmed on hardware, see docs/haptics.md).
+     confirmed on hardware, see docs/haptics.md and docs/references.md [R-FD-FRAME]).
 D    the paper's device frame: x away from the operator, y to the operator's left, z up,
      origin at the handle's rest position ``p_rest_SDK`` (by default the SDK origin).
 

@@ -16,7 +16,7 @@ thread, Qt's own workers included), the GUI thread's CPU (``time.thread_time`` o
 repaints, event handling) in % and per tick, the bridge ticks per second with the median /
 p95 / max wall duration of one tick (model + view updates), and the repaints per second of
 the camera and plot views with the median / p95 interval between repaints. Then the producer
-thread's own CPU, the GUI process's CPU without it (the figure of the issue: < 50 %), and the
+thread's own CPU, the GUI process's CPU without it (the target: < 50 %), and the
 load / baseline ratios. CPU time, not wall time, is the figure to read on a shared machine:
 other processes stretch the wall-clock figures (the load average is printed).
 """

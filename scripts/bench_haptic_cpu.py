@@ -1,4 +1,4 @@
-"""CPU cost of the haptic process (issue 15 §1): per cent of one core over a window.
+"""CPU cost of the haptic process: per cent of one core over a window.
 
     .venv/bin/python scripts/bench_haptic_cpu.py [--seconds 20] [--runs 1] [--spin S]
         [--profile OUT.txt]

@@ -1,4 +1,4 @@
-"""Period jitter of the 1 kHz haptic servo loop (issue 6 §6).
+"""Period jitter of the 1 kHz haptic servo loop (docs/haptics.md, Loop timing).
 
     .venv/bin/python scripts/bench_haptic_loop.py [--seconds 60] [--with-load]
         [--baseline-seconds 10] [--sweep 1000,2000,4000] [--sweep-seconds 10] [--host-floor]

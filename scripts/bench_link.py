@@ -1,4 +1,4 @@
-"""Benchmark of the drone link on loopback (issue §5): command → drone and telemetry →
+"""Benchmark of the drone link on loopback: command → drone and telemetry →
 station latency (p50/p99), depth-stream throughput, and the CPU each side spends.
 
 Every figure is printed next to a bare-pyzmq baseline measured in the same run (same

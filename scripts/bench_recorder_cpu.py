@@ -7,7 +7,7 @@ depth + colour frames at 30 Hz (the training camera); on the haptic process's st
 every 10 ms a batch of 10 haptic states (1 kHz) and a command. The figure is the recorder's
 user + system CPU time [s] (Linux /proc) over the wall time of ``--seconds`` of recording,
 also as a ratio to a reference loop of 10⁷ Python additions timed in the same run (machines
-of this kind differ up to ~4× in speed; issue 15).
+of this kind differ up to ~4× in speed).
 
     .venv/bin/python scripts/bench_recorder_cpu.py [--seconds 20] [--repeat 3] [--only haptic|drone]
 

@@ -1,4 +1,4 @@
-"""Benchmark of ``hapteleop replay`` (docs/replay.md quotes its figures; issue 8 §2 targets:
+"""Benchmark of ``hapteleop replay`` (docs/replay.md quotes its figures; targets:
 a 10-minute flight with depth at 30 Hz opens in < 2 s and seeks in < 100 ms).
 
 Writes a synthetic log of ``--minutes`` (default 10) with every topic at its rate (IMU and

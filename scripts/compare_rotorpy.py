@@ -1,4 +1,4 @@
-"""Reproduce the dynamics check against RotorPy 3.0.0 (docs/simulator.md, issue 3 §5).
+"""Reproduce the dynamics check against RotorPy 3.0.0 (docs/simulator.md).
 
     .venv/bin/python scripts/compare_rotorpy.py [--duration 5] [--hold-dt 0.01] [--substeps 5]
 

@@ -1,4 +1,4 @@
-"""The paper's §4 experiment through the real processes (issue 8 §3): ``hapteleop experiment``.
+"""The paper's §4 experiment through the real processes: ``hapteleop experiment``.
 
 :func:`run_experiment` starts a :class:`~station.session.StationSession` (the simulated drone
 ``hapteleop drone --sim`` with the given seed, the recorder writing ``DIR/flight.mcap``, the

@@ -1,4 +1,4 @@
-"""Analysis of an experiment's flight log (issue 8 §3): ``summary.json`` and figures 6–8.
+"""Analysis of an experiment's flight log: ``summary.json`` and figures 6–8.
 
 Everything is read back from the recorded ``flight.mcap`` (drone clock):
 

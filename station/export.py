@@ -1,4 +1,4 @@
-"""CSV export of the plotted series of the station window (``hapteleop replay``, issue 8 §2).
+"""CSV export of the plotted series of the station window (``hapteleop replay``).
 
 One row per sample, all series in one file, in the order of :data:`PLOTTED_SERIES`::
 

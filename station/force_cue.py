@@ -14,9 +14,10 @@ w      the telemetry weight in [0, 1] (:func:`telemetry_weight`): 1 for fresh te
        0 while the estimate is FAILED or the dead-man is released.
 
 K_p ≤ 0 is a centring spring, K_d ≤ 0 local damping, K_e ≥ 0 the push back: the lab's
-formation-control cue f = K_p p + K_d ṗ + K_e (v̂ − λ p)/λ (facts.md §3) with λ p replaced by
-the command map, since (v̂ − λ p)/λ = −M⁺(c − ĉ) for the linear map c = λ p. The drone flies
-v*_des + v_obs (§3.1), so the mismatch also renders the obstacle push.
+formation-control cue f = K_p p + K_d ṗ + K_e (v̂ − λ p)/λ (docs/references.md
+[R-HAPTIC-CUE-LAB]) with λ p replaced by the command map, since (v̂ − λ p)/λ = −M⁺(c − ĉ) for
+the linear map c = λ p. The drone flies v*_des + v_obs (§3.1), so the mismatch also renders
+the obstacle push.
 
 Signs, in D (x away from the operator): the operator pushes the handle away (p_x > 0), the
 command is forward along the camera heading α; while the drone is slower than commanded, or
@@ -44,7 +45,8 @@ class ForceCueError(StationError, ValueError):
 
 @dataclass(frozen=True)
 class ForceCueParams:
-    """Gains of the cue (lab defaults, facts.md §3) and the telemetry fade.
+    """Gains of the cue and the telemetry fade (lab gains: docs/references.md
+    [R-HAPTIC-CUE-LAB]).
 
     Attributes
     ----------

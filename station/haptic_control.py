@@ -1,4 +1,4 @@
-"""Control messages GUI → haptic process, checked at the boundary (issue 15 §3).
+"""Control messages GUI → haptic process, checked at the boundary.
 
 Every control message the haptic process receives goes through :func:`parse_control` before
 anything acts on it: a message of the wrong shape, type or value (a hand target of length 1

@@ -1,4 +1,4 @@
-"""The haptic servo loop (issue 6 §4): one owner of every device call, Qt-free.
+"""The haptic servo loop: one owner of every device call, Qt-free.
 
 Each cycle (1 kHz by default), :meth:`HapticLoop.step` at time ``t`` [s]:
 

@@ -107,8 +107,8 @@ class HapticProcessConfig:
         (Linux: root or an ``rtprio`` limit); None: normal scheduling. Falls back silently to
         normal scheduling; :attr:`LoopStatus.realtime` tells which one runs.
     loop_cpu       : CPU the loop thread is pinned to: :data:`LAST_CPU` (default) the
-        highest-numbered CPU this process may use when it may use more than one (on this
-        2-CPU VM, 2 periods > 5 ms in 3 × 60 s pinned against 45 unpinned: docs/haptics.md),
+        highest-numbered CPU this process may use when it may use more than one (fewer
+        periods > 5 ms than unpinned: docs/haptics.md, Loop timing),
         a number for that CPU, None for no pinning. Other threads (the
         link's, ZeroMQ's) are not pinned.
     """
@@ -325,7 +325,7 @@ class _Child:
         commands: list[dict[str, Any]] = []
         last_estimate = last_camera = None
         # No automatic collections in the loop (a full one costs milliseconds): the young
-        # generations are collected at the status rate below (≈ 0.03 ms each).
+        # generations are collected at the status rate below (cost: docs/haptics.md, Servo loop).
         gc.freeze()
         gc.disable()
 

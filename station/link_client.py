@@ -1,4 +1,4 @@
-"""Station side of the drone link (issue §4, docs/protocol.md).
+"""Station side of the drone link (docs/protocol.md).
 
 One background thread owns both sockets: it streams the newest operator
 :class:`~drone_link.messages.Command` at a fixed rate (100 Hz) with a heartbeat (10 Hz) and

@@ -1,4 +1,4 @@
-"""The station's recorder as a process of its own (issue 8 §1): every topic into one MCAP log.
+"""The station's recorder as a process of its own: every topic into one MCAP log.
 
 Writing the log from a thread of the GUI process slows the GUI thread (docs/recording.md), so
 :class:`RecorderProcess` spawns a process that

@@ -1,5 +1,5 @@
 """Keeps the recorder process running: a recorder that dies is noticed at once and restarted on
-a new segment file (issue 15 §3).
+a new segment file.
 
 :class:`RecorderSupervisor` owns one thread that starts the
 :class:`~station.recorder_process.RecorderProcess` and then waits on its process sentinel,

@@ -1,4 +1,4 @@
-"""Replay of a flight log into the station's telemetry model (``hapteleop replay``, issue 8 §2).
+"""Replay of a flight log into the station's telemetry model (``hapteleop replay``).
 
 :class:`ReplayModel` plays an indexed flight log (docs/recording.md) on a
 :class:`PlaybackClock` (play/pause, speeds ±0.1×…±10×, seek) and keeps a

@@ -46,7 +46,7 @@ class Settings:
     k_psi               : yaw-rate gain of eq. 10 [rad/(s·m)].
     force_k_p_N_per_m   : K_p of the force cue f = K_p p + K_d ṗ − w K_e M⁺(c − ĉ)
                           (:mod:`station.force_cue`; ≤ 0, centring spring; lab default −20,
-                          facts.md §3).
+                          docs/references.md [R-HAPTIC-CUE-LAB]).
     force_k_d_Ns_per_m  : K_d, local damping (≤ 0; lab default −5).
     force_k_e_N_per_m   : K_e, push back when the UAV does not follow (≥ 0; lab default 100).
     device              : haptic device behind the station (omega.6 or the mock).

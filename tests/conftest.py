@@ -37,8 +37,8 @@ def _write_overlapping_log(
     lag_s: float,
     chunk_bytes: int,
 ) -> list:
-    """Write ``items`` (time-ordered messages and frames) as a recorder starved of CPU wrote
-    logs before issue 15 §2: those of ``late_topics`` reached it ``lag_s`` late, it wrote them
+    """Write ``items`` (time-ordered messages and frames) as a recorder starved of CPU once
+    wrote logs: those of ``late_topics`` reached it ``lag_s`` late, it wrote them
     in arrival order and closed chunks by size only, so chunks overlap in log time and hold
     interleaved times. Written with ``mcap``'s own writer (whatever the flight-log writer's
     chunking becomes); returns the items in log-time order (ties in file order)."""

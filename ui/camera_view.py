@@ -4,7 +4,7 @@ bar, the obstacle minima projected onto the image, the frame's age and a STALE b
 Depth (uint16 mm) becomes 32-bit pixels with one ``np.take`` through a 65 536-entry table into
 a preallocated buffer (:mod:`station.depth_colormap`), wrapped without a copy in a
 ``QImage.Format_RGB32``, which Qt's raster engine draws without a conversion (an indexed
-8-bit or RGB888 image would be converted on every repaint, ≈ 1 ms of CPU each). The minima
+8-bit or RGB888 image would be converted on every repaint). The minima
 arrive as points in H (:class:`Obstacle`); they are projected with
 :func:`station.camera_projection.project_points_H` and the roll/pitch of the newest estimate.
 """

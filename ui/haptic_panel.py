@@ -24,7 +24,7 @@ Vec3 = tuple[float, float, float]
 
 LOOP_WIDEST = "loop 0000 Hz · p99.9 00.00 ms · 0000 > 5 ms · NOT real-time, CPU 00"
 LOOP_P999_LIMIT_S = 1.5e-3
-"""p99.9 period above which the loop line turns amber (issue 6's target at 1 kHz)."""
+"""p99.9 period above which the loop line turns amber (the loop's target at 1 kHz)."""
 
 
 def led_style(on: bool, colour: str = "#2e7d32") -> str:

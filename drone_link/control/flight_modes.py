@@ -71,7 +71,7 @@ class FlightModeConfig:
     climb_speed: float = 0.5
     """Largest upward speed while taking off [m/s]."""
     descent_speed: float = 0.4
-    """Landing descent speed [m/s] (issue: 0.3–0.5)."""
+    """Landing descent speed [m/s]."""
     height_gain: float = 1.5
     """``k_h`` [1/s] of the take-off height loop."""
     takeoff_tolerance_m: float = 0.05

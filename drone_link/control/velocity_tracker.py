@@ -15,7 +15,7 @@ These follow from ``m a = R_QH (0, 0, -f) + m g e_z`` with ``R_QH = Ry(θ) Rx(φ
 scaled down to the tilt limit ``|a_xy| ≤ (g - a_z) tan(max_tilt)``, and the thrust is clipped
 to ``[f_min, f_max]``. Anti-windup: the integral is clamped to ``±integral_limit`` and is not
 advanced on an axis whose output is saturated in the direction of the error (conditional
-integration). Defaults are the lab's gains (facts.md §3).
+integration). Defaults are the lab's gains (docs/references.md [R-TRACKER-LAB]).
 """
 
 from __future__ import annotations
@@ -36,15 +36,15 @@ class TrackerGains:
     """Gains and limits of :class:`VelocityTracker` (axes x, y, z of H)."""
 
     k_p: Vec3 = (7.5, 7.5, 7.5)
-    """Proportional gain [1/s] (facts §3: K_v ≈ 7.5 s⁻¹)."""
+    """Proportional gain [1/s] (the lab's K_v ≈ 7.5 s⁻¹, docs/references.md [R-TRACKER-LAB])."""
     k_i: Vec3 = (0.8, 0.8, 0.8)
-    """Integral gain [1/s²] on ∫e dt (facts §3: ≈ 0.8)."""
+    """Integral gain [1/s²] on ∫e dt (the lab's ≈ 0.8, docs/references.md [R-TRACKER-LAB])."""
     k_d: Vec3 = (0.0, 0.0, 0.0)
     """Derivative gain [-] on ė (the lab's code uses none)."""
     integral_limit: Vec3 = (2.0, 2.0, 3.0)
     """Clamp of ∫e dt [m], i.e. an integral acceleration of at most k_i · limit."""
     max_tilt_rad: float = math.radians(30.0)
-    """Tilt limit (facts §3: ±30°)."""
+    """Tilt limit (the lab's ±30°, docs/references.md [R-TRACKER-LAB])."""
     max_climb_accel: float = 4.0
     """Largest upward acceleration asked [m/s²]."""
     max_yaw_rate: float = math.radians(90.0)

@@ -13,14 +13,15 @@ here and is not used), and a gyro-bias estimate ``b`` [rad/s]. Per IMU sample:
     q      ← q ⊗ exp(½ (ω − b + k_P ω_mes) Δt)    exact step for a rate held over Δt
 
 Roll φ and pitch θ are those of ``R_Q^N = R_z(ψ) R_y(θ) R_x(φ)`` (the paper's Euler angles,
-``R_Q^W = R_x(π) R_Q^N``), independent of the yaw ψ. The lab used k_P = 1.0 s⁻¹.
+``R_Q^W = R_x(π) R_Q^N``), independent of the yaw ψ. The lab used k_P = 1.0 s⁻¹
+(docs/references.md [R-COMPLEMENTARY-LAB]).
 
-Conventions of the ``ahrs`` package (0.4.0, ``ahrs.filters.Mahony``) for comparisons: pass
-the *negated* specific force (it expects +g on z when level) and the same gyro; its
-quaternion is then this ``q``. It integrates with an Euler step and skips a sample whose gyro
-reads exactly zero; this filter does neither. On an accelerometer reading of exactly zero the
-correction is skipped. With a constant gyro bias ``b`` about a horizontal axis and k_I = 0 the
-tilt settles at an error of asin(|b|/k_P); the tests check it.
+Conventions of the ``ahrs`` package (0.4.0, ``ahrs.filters.Mahony``; docs/references.md
+[R-PKG-AHRS]) for comparisons: pass the *negated* specific force (it expects +g on z when level)
+and the same gyro; its quaternion is then this ``q``. It integrates with an Euler step and skips
+a sample whose gyro reads exactly zero; this filter does neither. On an accelerometer reading of
+exactly zero the correction is skipped. With a constant gyro bias ``b`` about a horizontal axis
+and k_I = 0 the tilt settles at an error of asin(|b|/k_P); the tests check it.
 
 Plain Python floats (no array allocation): one :meth:`ComplementaryFilter.update` per IMU
 sample at ≈ 1 kHz.

@@ -1,8 +1,8 @@
 """First-order low-pass of the gyro rates: :math:`{}^Q\\bar ω_Q → {}^Q\\hat ω_Q` (paper §3.2).
 
 The estimate feeds the lever-arm term of eq. 4. The lab code runs, per IMU sample,
-``ω̂ ← 0.8 ω̂ + 0.2 ω`` at ≈ 1080 Hz. This module writes the same filter with a cutoff so it
-also holds for a variable time step Δt:
+``ω̂ ← 0.8 ω̂ + 0.2 ω`` at ≈ 1080 Hz (docs/references.md [R-GYRO-LOWPASS-LAB]). This module
+writes the same filter with a cutoff so it also holds for a variable time step Δt:
 
     ω̂ ← ω̂ + a (ω − ω̂),    a = 1 − exp(−2π f_c Δt)
 

@@ -56,7 +56,8 @@ from drone_link.messages import ColorImage, DepthImage, Estimate, Health, Imu, V
 
 @dataclass(frozen=True)
 class EstimatorConfig:
-    """Parameters of the onboard estimator (defaults: the lab's filters, facts.md §3).
+    """Parameters of the onboard estimator (defaults: the lab's filters, docs/references.md
+    [R-ONE-EURO-LAB], [R-COMPLEMENTARY-LAB], [R-GYRO-LOWPASS-LAB]).
 
     ``depth_scale_m``: metres per depth unit of ``DepthImage.depth_mm`` (1 mm);
     ``coast_decay_s`` [s]: decay of the velocity after an odometry failure;

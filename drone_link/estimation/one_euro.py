@@ -77,7 +77,8 @@ LAB_ONE_EURO = OneEuroParams(
     d_cutoff_hz=1.0,
     derivative=DerivativeSource.RAW,
 )
-"""The lab's setting for VO positions and quaternion components (facts.md §3)."""
+"""The lab's setting for VO positions and quaternion components (docs/references.md
+[R-ONE-EURO-LAB])."""
 
 
 def smoothing_factor(rate_hz: float, cutoff_hz: float | np.ndarray) -> float | np.ndarray:

@@ -1,4 +1,4 @@
-"""The flight log (issue 2 §5): MCAP files of JSON messages and Foxglove images.
+"""The flight log: MCAP files of JSON messages and Foxglove images.
 
 Layout, topics, sizes and recovery are documented in docs/recording.md.
 """

@@ -1,4 +1,4 @@
-"""JSON encoding and JSON-Schema schemas of the small flight-log messages (issue 2 §5).
+"""JSON encoding and JSON-Schema schemas of the small flight-log messages.
 
 Every message class of :data:`drone_link.messages.SMALL_MESSAGES` is one MCAP channel with
 message encoding ``json`` and a ``jsonschema`` schema named ``hapteleop.<ClassName>``,

@@ -1,4 +1,4 @@
-"""Endpoint convention of the link (issue §1): the drone binds ``PORT`` for station → drone
+"""Endpoint convention of the link: the drone binds ``PORT`` for station → drone
 traffic and ``PORT+1`` for drone → station traffic, on loopback unless told otherwise. IPv4."""
 
 from __future__ import annotations

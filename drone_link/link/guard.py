@@ -1,4 +1,4 @@
-"""Which decoded station → drone messages the drone may act on (issue §3), pure logic.
+"""Which decoded station → drone messages the drone may act on, pure logic.
 
 A message is acted on only when it comes from the *current session* (the ``sender`` id of one
 station process), has a sequence number above the last accepted one, and — for a

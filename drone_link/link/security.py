@@ -1,4 +1,4 @@
-"""Optional ZeroMQ CURVE authentication and encryption of the link (issue §3).
+"""Optional ZeroMQ CURVE authentication and encryption of the link.
 
 Key files are ZeroMQ's own certificate format (``zmq.auth``): ``NAME.key`` holds the public key
 (safe to copy), ``NAME.key_secret`` the key pair (mode 0600). The drone needs its own secret

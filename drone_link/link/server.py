@@ -1,4 +1,4 @@
-"""Drone-side transport (issue §1–§3): binds ``PORT`` (PULL, station → drone) and ``PORT+1``
+"""Drone-side transport: binds ``PORT`` (PULL, station → drone) and ``PORT+1``
 (PUB, drone → station) and connects them to any :class:`VehicleBackend`.
 
 Socket choice (docs/protocol.md §Sockets): commands use PUSH → PULL, a point-to-point pipe

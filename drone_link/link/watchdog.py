@@ -1,4 +1,4 @@
-"""Drone-side link watchdog (issue §3), pure logic on explicit times [s, the link server's
+"""Drone-side link watchdog, pure logic on explicit times [s, the link server's
 monotonic clock: wall time, never the simulated time of the vehicle].
 
 * no valid :class:`~drone_link.messages.Command` for ``command_timeout_s`` (200 ms) → HOLD:
@@ -10,7 +10,7 @@ Silence is the station's, measured while the drone could listen: a message count
 time the server reads it, and the server checks every tick (4 ms). A longer interval between
 two checks (more than ``max_check_gap_s``) means the drone's own link thread stalled — a
 starved host, SIGSTOP — and messages sent meanwhile are still queued unread, so the excess is
-not counted as silence (issue 15 §2: no landing while valid commands arrive).
+not counted as silence: no landing while valid commands arrive.
 
 The server reports each *transition* to the vehicle once (``hold_hover()``, ``land()``);
 commands received later are forwarded again, and the vehicle's own mode machine decides

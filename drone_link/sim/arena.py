@@ -1,4 +1,5 @@
-"""The arena of the simulator: an axis-aligned room with axis-aligned boxes in it (paper §4).
+"""The arena of the simulator: an axis-aligned room with axis-aligned boxes in it (paper §4,
+docs/references.md [R-ARENA]).
 
 An arena is a JSON file in ``assets/arenas/`` (format in docs/simulator.md, "Arena and
 camera"): a room ``[min_m, max_m]`` in world W (NWU, metres) seen from inside, with textures for

@@ -13,7 +13,8 @@ f ≈ 577 px). Each frame:
 3. colour from the arena's texture atlas at the hit points (``cv2.remap``, bilinear), so colour
    is registered to depth pixel for pixel;
 4. depth noise (:func:`measure_depth_mm`): axial σ_z(z) = a + b (z − z0)² (Nguyen, Izadi, Lovell
-   2012), Kinect-like disparity quantisation (or 1 mm), dropouts, 0 outside 0.8–3.5 m.
+   2012; docs/references.md [R-DEPTH-NOISE]), Kinect-like disparity quantisation (or 1 mm),
+   dropouts, 0 outside 0.8–3.5 m.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from drone_link.vehicle.description import default_vehicle
 from drone_link.vehicle.info import CameraGeometry
 
 XTION_FOV_X_RAD = math.radians(58.0)
-"""Horizontal field of view of the Asus Xtion depth camera [rad] (facts.md §1)."""
+"""Horizontal field of view of the Asus Xtion depth camera [rad] (docs/references.md [R-XTION])."""
 XTION_FOV_Y_RAD = math.radians(45.0)
 """Vertical field of view [rad]."""
 

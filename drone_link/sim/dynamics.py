@@ -16,7 +16,8 @@ with ``g_W = (0, 0, -g)`` and ``v_Q = R_QWᵀ v_W``. Ground contact (floor ``z_W
 constraint applied after each step: O_Q never goes below ``rest_height_m``; when the vehicle
 touches the floor and its thrust does not lift it, it stands (level, same yaw, at rest).
 
-The hot path works on plain floats (≈ 10× faster than 3-vector numpy at this size).
+The hot path works on plain floats, faster than 3-vector numpy at this size (figures and the
+command that gives them: docs/simulator.md, Speed).
 """
 
 from __future__ import annotations

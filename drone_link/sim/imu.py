@@ -4,8 +4,8 @@ on the 10-bit ADC of the Atmega1284p, sampled at ≈ 1 kHz, mounted at O_Q with 
 Each axis reads ``quantise(x + b + n)``: the true value x (gyro ``omega_Q``; accelerometer the
 specific force ``f_Q = R_QWᵀ (a_W - g_W)``, ≈ (0, 0, -g) when level at rest), a bias b that
 does a random walk ``b ← b + σ_b √dt · N(0, 1)``, and white noise n with
-``σ = noise_density / √dt`` (the convention σ = ND √fs of facts.md §1, with no anti-alias
-band limit), quantised to the ADC step and clipped to its range (1024 levels).
+``σ = noise_density / √dt`` (the convention σ = ND √fs of docs/references.md [R-IMU-MK], with
+no anti-alias band limit), quantised to the ADC step and clipped to its range (1024 levels).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ class InertialSensorSpec:
 
 
 ADXRS610 = InertialSensorSpec(
-    noise_density=0.05 * _DEG,  # facts §1: ≈ 0.05 °/s/√Hz [recalled]
+    noise_density=0.05 * _DEG,  # ≈ 0.05 °/s/√Hz, recalled (docs/references.md [R-GYRO-ADXRS610])
     bias_random_walk=2e-4,  # assumed: ≈ 0.7 °/s drift per hour of flight
     initial_bias_std=0.3 * _DEG,  # assumed: after the MK's gyro calibration at start
     resolution=0.586 * _DEG,  # paper §2: 0.586 °/s
@@ -51,7 +51,7 @@ ADXRS610 = InertialSensorSpec(
 """Gyro of the MK board (paper §2 iv)."""
 
 LIS344ALH = InertialSensorSpec(
-    noise_density=50e-6 * _G0,  # facts §1: 50 µg/√Hz, ST datasheet
+    noise_density=50e-6 * _G0,  # 50 µg/√Hz, datasheet (docs/references.md [R-ACCEL-LIS344ALH])
     bias_random_walk=5e-4,  # assumed
     initial_bias_std=0.02 * _G0,  # assumed: of the ±20 mg zero-g offset after calibration
     resolution=0.0039 * _G0,  # paper §2: 0.0039 g
@@ -65,9 +65,9 @@ class ImuParams:
     """Sample rate and the two sensors of the IMU."""
 
     rate_hz: float = 1000.0
-    """When the caller samples: ≈ 1 kHz on the MK board (facts §1; the lab's code assumes
-    1/1080 s), one sample per 1 ms physics step. The ``dt`` given to ``sample`` sets the noise
-    and the bias walk."""
+    """When the caller samples: ≈ 1 kHz on the MK board (docs/references.md [R-IMU-MK]; the
+    lab's code assumes 1/1080 s), one sample per 1 ms physics step. The ``dt`` given to
+    ``sample`` sets the noise and the bias walk."""
     gyro: InertialSensorSpec = field(default=ADXRS610)
     accel: InertialSensorSpec = field(default=LIS344ALH)
 

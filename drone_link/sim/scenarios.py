@@ -70,7 +70,8 @@ _TURN_S = 3.0
 
 def _paper(alpha: float) -> Scenario:
     """Paper §4: take-off at 15 s, turn the camera toward the box, drive toward it at constant
-    speed (20–28 s), push against it (28–32 s, then ≈ 41 s and ≈ 46 s), land at 51 s."""
+    speed (20–28 s), push against it (28–32 s, then ≈ 41 s and ≈ 46 s), land at 51 s
+    (docs/references.md [R-TIMELINE])."""
     forward = _along(alpha, 0.12)
     push = _along(alpha, 0.35)
     turn = _BOX_BEARING_NED - alpha

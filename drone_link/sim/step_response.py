@@ -1,5 +1,5 @@
 """Closed-loop velocity step of the simulated vehicle with the true state fed back (oracle
-velocity and attitude): the check of issue 3 §5 and the figures of docs/simulator.md.
+velocity and attitude): the check and the figures of docs/simulator.md.
 
 The vehicle hovers at 1 m with heading ``yaw``; at ``t_step`` the desired velocity along
 ``x_H`` jumps from 0 to ``step_m_s``. :func:`fly_velocity_step` returns the sampled response.

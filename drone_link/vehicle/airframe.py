@@ -128,7 +128,8 @@ def _read_only(a: np.ndarray) -> np.ndarray:
 
 
 _FLU_TO_NED = R_X_PI
-"""diag(1, −1, −1): RotorPy's FLU body axes to the NED axes of Q (facts §4)."""
+"""diag(1, −1, −1): RotorPy's FLU body axes to the NED axes of Q (docs/references.md
+[R-PKG-ROTORPY])."""
 
 
 def params_from_rotorpy(quad_params: dict[str, Any], name: str = "rotorpy preset") -> VehicleParams:

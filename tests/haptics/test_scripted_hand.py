@@ -63,8 +63,9 @@ def test_invalid_scripts_are_rejected(wps: list[HandWaypoint]) -> None:
 
 
 def test_scenario_hand_pushes_then_releases_and_the_cue_recentres_the_handle() -> None:
-    """The trainee pushes 3 cm forward against a centring spring (K_p = −20 N/m, facts §3),
-    holds, then lets go: the rendered spring brings the handle back to rest."""
+    """The trainee pushes 3 cm forward against a centring spring (K_p = −20 N/m,
+    docs/references.md [R-HAPTIC-CUE-LAB]), holds, then lets go: the rendered spring brings
+    the handle back to rest."""
     k_h, K_p = 200.0, -20.0
     hand = ScriptedHand(
         [

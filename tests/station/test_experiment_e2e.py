@@ -1,4 +1,4 @@
-"""Issue 8 §4: the paper's §4 experiment through the real processes (simulated drone child,
+"""The paper's §4 experiment through the real processes (simulated drone child,
 haptic process with the scripted mock hand, recorder), ≈ 60 s of wall time, and its summary."""
 
 from __future__ import annotations

@@ -87,7 +87,7 @@ def test_cli_export_equals_the_replayed_window(tmp_path: Path, monkeypatch, caps
 def test_cli_export_of_an_overlapping_log_holds_every_sample_of_the_window(
     tmp_path: Path, monkeypatch, capsys, write_overlapping_log
 ) -> None:
-    """Issue 15 §2: a log whose chunks overlap in log time (the drone's messages reached a
+    """Regression: a log whose chunks overlap in log time (the drone's messages reached a
     starved recorder 0.3 s late) exports every sample of the window, once, in order."""
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
     rates = LogRates(imu_hz=100.0, haptic_hz=100.0, camera_hz=0.0)

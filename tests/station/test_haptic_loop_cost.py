@@ -1,4 +1,4 @@
-"""CPU cost of the 1 kHz servo loop (issue 15 §1), as ratios measured in the same run (opt-in
+"""CPU cost of the 1 kHz servo loop, as ratios measured in the same run (opt-in
 benchmarks, ``-m benchmark -s``, figures in docs/haptics.md; the float mapping's agreement with
 the numpy one runs by default): the
 pacer's CPU time against the wall time it paces, a cycle's CPU time against a reference loop

@@ -1,4 +1,4 @@
-"""Malformed control messages over the real ipc socket to a real haptic process (issue 15 §3):
+"""Malformed control messages over the real ipc socket to a real haptic process:
 each is rejected with a reason and counted; the process stays alive, keeps looping and never
 acts on a non-finite value."""
 

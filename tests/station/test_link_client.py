@@ -268,7 +268,7 @@ def test_two_clients_fly_and_record_the_real_server_at_once() -> None:
 def test_a_telemetry_backlog_does_not_delay_the_command_stream(drone, monkeypatch) -> None:
     """Decoding a backlog (here 5 ms per message, as LZ4 depth frames on a starved station)
     must not hold up the commands and heartbeats: a station that stops sending for 200 ms
-    makes the drone hover, for 2 s land (issue 15 §2). Before: up to 1000 messages were
+    makes the drone hover, for 2 s land. Before: up to 1000 messages were
     decoded per wake-up, ≥ 1 s without a command."""
     real_decode = link_client.decode
 

@@ -152,7 +152,7 @@ def test_an_existing_file_is_refused(sources, tmp_path: Path) -> None:
 
 
 def test_a_drone_slower_than_the_wall_clock_gives_ordered_one_second_chunks(tmp_path: Path) -> None:
-    """The issue's case: the simulator at half the wall clock's rate. Per topic the log time
+    """The case: the simulator at half the wall clock's rate. Per topic the log time
     never decreases, station messages sit at the drone time of their instant, and the chunks
     (read from the summary with the mcap reader) follow each other without overlapping."""
     fake = FakeSources(tmp_path, drone_rate=0.5)

@@ -34,7 +34,7 @@ LATE = frozenset(
     {"/drone/imu", "/drone/estimate", "/drone/ground_truth", "/drone/obstacle",
      "/drone/yaw_rate", "/drone/status", "/camera/depth", "/camera/rgb"}
 )  # fmt: skip
-"""What reached a recorder starved of CPU 0.3 s late (issue 15 §2): everything from the drone."""
+"""What reached a recorder starved of CPU 0.3 s late: everything from the drone."""
 
 
 @pytest.fixture(scope="module", params=["in order", "overlapping"])

@@ -1,4 +1,4 @@
-"""Issue 6 "done when": the mock device drives the simulated drone through the link with force
+"""The mock device drives the simulated drone through the link with force
 feedback, and the recorder logs it. Processes: ``hapteleop drone --sim`` (oracle velocity
 source), the haptic process (mock device + scripted hand), the recorder; this test is the GUI."""
 

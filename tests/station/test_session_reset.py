@@ -78,7 +78,7 @@ def test_resets_from_short_lived_threads_keep_the_new_children(tmp_path: Path, r
     # The GUI resets from a thread that ends once the new drone is up. Linux ties
     # PR_SET_PDEATHSIG to the thread that forked the child, so children forked there got
     # SIGTERM as soon as that thread ended (seen as "the drone exits after ~7 s"). Ten in a
-    # row (issue 15 §4) take about two minutes here: opt-in with -m slow.
+    # row take minutes: opt-in with -m slow.
     logs = [tmp_path / f"flight-{i}.mcap" for i in range(resets + 1)]
     handed_over_s: list[float] = []
     session = StationSession(SessionConfig(record=logs[0]))

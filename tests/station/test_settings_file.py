@@ -48,7 +48,8 @@ def test_round_trip_keeps_every_field(tmp_path: Path) -> None:
 
 
 def test_default_gains_are_the_labs_force_cue() -> None:
-    # facts.md §3: K_p = −20 N/m, K_d = −5 N·s/m, K_e = 100 N/m (λ is M⁺'s job, no setting).
+    # docs/references.md [R-HAPTIC-CUE-LAB]: K_p = −20 N/m, K_d = −5 N·s/m, K_e = 100 N/m
+    # (λ is M⁺'s job, no setting).
     s = Settings()
     assert (s.force_k_p_N_per_m, s.force_k_d_Ns_per_m) == (-20.0, -5.0)
     assert s.force_k_e_N_per_m == 100.0

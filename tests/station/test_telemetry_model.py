@@ -171,7 +171,7 @@ def test_logged_mode_requests_are_reported_once_at_their_time() -> None:
 
 
 def test_each_autonomous_change_of_the_drone_is_logged_with_its_reason() -> None:
-    """Issue 15 §2: the drone landed mid-flight with no reason shown."""
+    """Regression: the drone landed mid-flight with no reason shown."""
     model = TelemetryModel()
     model.ingest(DroneStatus(t=1.0, mode=FlightMode.FLYING), now_s=10.0)
     hold = "watchdog hold: no valid command for 0.20 s (hovers after 0.2 s)"

@@ -1,4 +1,4 @@
-"""Soak of ``hapteleop train --demo`` (issue 15 §5): a long unattended flight under Xvfb, with
+"""Soak of ``hapteleop train --demo``: a long unattended flight under Xvfb, with
 the GUI, the haptic loop, the recorder and the simulated drone on this machine's cores.
 
 Opt-in (``-m slow``); ``HAPTELEOP_SOAK_S`` sets the length (default 1800 s = 30 min). Asserts:

@@ -1,4 +1,4 @@
-"""Issue 15 §4, a safe station window: the emergency stop from every window and dialog, Ctrl+Q,
+"""A safe station window: the emergency stop from every window and dialog, Ctrl+Q,
 waiting for a drone that does not answer, the reset's outcome in the log, labels that are not
 cut, the first-run hint."""
 
@@ -22,7 +22,7 @@ pytestmark = pytest.mark.gui
 STOP_KEYS = [Qt.Key.Key_Space, Qt.Key.Key_Escape]
 URL = "tcp://127.0.0.1:5999"
 NO_ANSWER_AFTER_S = 10.0
-"""The issue's example: a reason after 10 s without an answer."""
+"""The example: a reason after 10 s without an answer."""
 
 
 @dataclass

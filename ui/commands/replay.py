@@ -1,4 +1,4 @@
-"""``hapteleop replay FILE.mcap``: the station's panels driven from a flight log (issue 8 §2).
+"""``hapteleop replay FILE.mcap``: the station's panels driven from a flight log.
 
 Opens a window (camera view, plots, haptic panel, link and vehicle panel, timeline). With
 ``--export-csv`` and/or ``--screenshot`` it writes the plotted series / a picture at ``--at``

@@ -69,7 +69,7 @@ def test_transition_table(mode, event):
 
 
 def test_autonomous_events_latch_their_reason_in_the_status():
-    """Issue 15 §2: a watchdog hold or landing carries its reason to the station and log."""
+    """Regression: a watchdog hold or landing carries its reason to the station and log."""
     fm = machine_in(M.FLYING)
     assert (fm.status(0.0).reason, fm.status(0.0).autonomous_changes) == ("", 0)
     assert fm.handle(E.HOLD, "watchdog hold: no valid command for 0.20 s")

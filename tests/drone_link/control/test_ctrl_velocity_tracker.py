@@ -1,5 +1,5 @@
 """Velocity tracker (paper §3.1): the lab's formulas, limits, anti-windup, closed-loop hover and
-the 0 → 0.5 m/s step (issue 3 §5: settles in ≤ 2 s, ≤ 20 % overshoot, oracle velocity)."""
+the 0 → 0.5 m/s step (targets: settles in ≤ 2 s, ≤ 20 % overshoot, oracle velocity)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,8 @@ P_ONLY = TrackerGains(k_i=(0.0, 0.0, 0.0))
 
 
 def test_output_realises_the_desired_acceleration():
-    """m a = R_QH (0, 0, −f) + m g e_z in H (NED), and the facts.md §3 forms hold."""
+    """m a = R_QH (0, 0, −f) + m g e_z in H (NED), and the lab's forms hold
+    (docs/references.md [R-TRACKER-LAB])."""
     rng = np.random.default_rng(1)
     tracker = VelocityTracker(P, P_ONLY)
     for _ in range(50):

@@ -114,7 +114,7 @@ def _fly(arena, speeds, size=QVGA, **kwargs):
 
 
 def test_driven_straight_at_the_box_the_vehicle_stops_short(arena) -> None:
-    """Issue check: 0.5 m/s straight at the box from 2 m; stops ≥ 0.3 m from its surface."""
+    """Target: 0.5 m/s straight at the box from 2 m; stops ≥ 0.3 m from its surface."""
     flight = _fly(arena, [0.5] * 240)
     assert flight.min_clearance_m >= 0.3
     assert np.linalg.norm(flight.v_H[-1]) < 0.05  # it stopped, it did not bounce away

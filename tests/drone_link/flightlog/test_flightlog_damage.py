@@ -1,4 +1,4 @@
-"""A flipped byte inside a chunk (issue 15 §3): the reader, ``log-info`` and ``recover``."""
+"""A flipped byte inside a chunk: the reader, ``log-info`` and ``recover``."""
 
 from __future__ import annotations
 

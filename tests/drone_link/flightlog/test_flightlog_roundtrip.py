@@ -271,7 +271,7 @@ def test_decoder_reads_png_images_and_rejects_unknown_ones(small_frames) -> None
 def test_one_minute_default_flight_stays_under_200_mb(
     tmp_path, rng, make_flight, write_log, sun3d_all_frames
 ) -> None:
-    """Issue 2 §5 size target: one minute with its 30 Hz camera streams, default settings."""
+    """Size target: one minute with its 30 Hz camera streams, default settings."""
     frames = sun3d_all_frames
     path = write_log(tmp_path / "minute.mcap", make_flight(rng, 60.0, frames=frames))
     assert path.stat().st_size < 200e6

@@ -39,7 +39,7 @@ ISSUE_FIELDS = {
     "/drone/yaw_rate": {"t", "commanded", "measured"},
     "/haptic/state": {"t", "position", "velocity", "force", "buttons"},
 }
-"""Topics and fields that issue 2 §5 fixes."""
+"""Topics and fields every flight log carries (docs/recording.md)."""
 
 
 def _conforms(value: object, schema: dict) -> bool:

@@ -1,4 +1,4 @@
-"""Window queries over a log whose chunks overlap in log time (issue 15 §2): a recorder starved
+"""Window queries over a log whose chunks overlap in log time: a recorder starved
 of CPU wrote the drone's messages late, so chunks overlap and hold interleaved times."""
 
 from __future__ import annotations

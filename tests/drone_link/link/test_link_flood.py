@@ -1,4 +1,4 @@
-"""A hostile flood on the command port (issue 15 §3): 200 messages/s of 16 KB payloads that
+"""A hostile flood on the command port: 200 messages/s of 16 KB payloads that
 are costly to decode (``v_des`` = 16,000 empty lists) from a second peer, while the station
 flies, stops, and falls silent. The stub vehicle records when it acted, on the drone's clock.
 

@@ -1,4 +1,4 @@
-"""Command acceptance: session, sequence, finiteness and range rules (issue §3)."""
+"""Command acceptance: session, sequence, finiteness and range rules."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Multi-process: a live backend (stub vehicle, its own process) keeps flying and publishing
-while another process throws garbage at its command port (issue §3)."""
+while another process throws garbage at its command port."""
 
 from __future__ import annotations
 

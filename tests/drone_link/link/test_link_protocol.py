@@ -190,7 +190,7 @@ def test_station_table_accepts_no_telemetry_and_no_images() -> None:
 
 
 def test_costly_command_shapes_are_dropped_before_or_while_unpacking(monkeypatch) -> None:
-    """Issue 15 §3: ``v_des`` = 16,000 empty lists took ≈ 10 ms to unpack and reject."""
+    """Regression: ``v_des`` = 16,000 empty lists were slow to unpack and reject."""
     unpacked = []
     real_unpackb = msgpack.unpackb
     monkeypatch.setattr(
@@ -225,7 +225,7 @@ def test_costly_command_shapes_are_dropped_before_or_while_unpacking(monkeypatch
     ids=repr,
 )
 def test_commands_with_non_numeric_fields_are_malformed(fields) -> None:
-    """Issue 15 §3: ``["0.5","0","0"]`` flew at 0.63 m/s, ``[true,false,false]`` into a wall."""
+    """Regression: ``["0.5","0","0"]`` flew at 0.63 m/s, ``[true,false,false]`` into a wall."""
     frames = [Command.TOPIC.encode(), _payload(**{"v_des": [0.5, 0.0, 0.0], **fields})]
     assert _reason(frames, STATION_TO_DRONE) is DropReason.MALFORMED
 

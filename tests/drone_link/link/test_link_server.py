@@ -55,7 +55,7 @@ def test_only_valid_commands_reach_the_vehicle(raw_sender_factory) -> None:
 
 @pytest.mark.parametrize("v_des", [["0.5", "0", "0"], [True, False, False]], ids=repr)
 def test_non_numeric_velocities_never_reach_the_vehicle(raw_sender_factory, v_des) -> None:
-    """Issue 15 §3: strings flew at 0.63 m/s and booleans into a collision."""
+    """Regression: strings flew at 0.63 m/s and booleans into a collision."""
     vehicle = flying_vehicle()
     with running_server(vehicle) as server:
         tx = raw_sender_factory(server.endpoints)
@@ -144,8 +144,8 @@ def test_watchdog_holds_then_lands_and_mode_requests_pass(raw_sender_factory) ->
 
 
 def test_a_stall_of_the_server_is_not_silence_of_the_station(raw_sender_factory) -> None:
-    """The server's clock jumps 2.5 s between two checks, as when its thread got no CPU
-    (issue 15 §2); the station commands throughout: no hold, no landing."""
+    """The server's clock jumps 2.5 s between two checks, as when its thread got no CPU;
+    the station commands throughout: no hold, no landing."""
     stalled_s = [0.0]
     vehicle = flying_vehicle()
     with running_server(vehicle, clock=lambda: time.monotonic() + stalled_s[0]) as server:

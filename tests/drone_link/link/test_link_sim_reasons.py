@@ -1,6 +1,6 @@
 """The simulated drone behind the real server: when the station falls silent mid-flight the
 watchdog's hold and landing reach the flight-mode machine with their reasons, and every
-status the station receives says why (issue 15 §2)."""
+status the station receives says why."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""A CPU-starved drone (issue 15 §2): the simulated drone (``hapteleop drone --sim``, its own
+"""A CPU-starved drone: the simulated drone (``hapteleop drone --sim``, its own
 process) gets no CPU at all for 2.5 s at a time (SIGSTOP … SIGCONT, longer than the 2 s link
 timeout), three times, while the station keeps commanding at 100 Hz. The station was never
 silent, so the drone must not land: its watchdog counts only the time its link thread could

@@ -50,7 +50,7 @@ def test_heartbeats_alone_never_make_it_fly() -> None:
 
 def test_a_stall_of_the_checks_is_not_silence_of_the_station() -> None:
     """Commands at 100 Hz; the drone stops checking (and reading) for 2.5 s, then reads the
-    queued commands: neither hold nor land (issue 15 §2)."""
+    queued commands: neither hold nor land."""
     dog = Watchdog(CONFIG, t0=0.0)
     for t in np.arange(0.0, 1.0, 0.01):
         dog.on_command(float(t))

@@ -1,5 +1,6 @@
 """The simulated RGB-D camera: intrinsics, mount, exact depth, registered and consistent colour,
-and the depth noise model of facts.md (Nguyen et al. 2012 axial σ, quantisation, dropouts)."""
+and the depth noise model of docs/references.md [R-DEPTH-NOISE] (Nguyen et al. 2012 axial σ,
+quantisation, dropouts)."""
 
 from __future__ import annotations
 
@@ -46,7 +47,8 @@ def test_intrinsics_from_the_xtion_field_of_view() -> None:
     vga = CameraConfig().intrinsics
     assert (vga.width, vga.height) == (640, 480)
     assert vga.fx == pytest.approx(320.0 / math.tan(math.radians(29.0)))  # 577.3 px
-    assert 570.0 < vga.fx < 578.0 and 570.0 < vga.fy < 580.0  # facts.md: f ≈ 570–577 px
+    # f ≈ 570–577 px: docs/references.md [R-XTION]
+    assert 570.0 < vga.fx < 578.0 and 570.0 < vga.fy < 580.0
     assert (vga.cx, vga.cy) == (319.5, 239.5)
     qvga = intrinsics_from_fov(320, 240, math.radians(58.0), math.radians(45.0))
     assert qvga.fx == pytest.approx(vga.fx / 2) and qvga.cx == 159.5
@@ -141,7 +143,7 @@ def test_depth_noise_follows_the_axial_model(arena) -> None:
     camera = _wall_camera(arena, noise)
     frame = camera.capture(0.5, LEVEL_NORTH, np.array([1.0, 0.0, 1.5]), np.random.default_rng(3))
     error_m = frame.depth.depth_mm.astype(float) / 1000.0 - frame.depth_true_m
-    sigma_2m = 0.0012 + 0.0019 * (2.0 - 0.4) ** 2  # 6.06 mm (facts.md)
+    sigma_2m = 0.0012 + 0.0019 * (2.0 - 0.4) ** 2  # 6.06 mm (docs/references.md [R-DEPTH-NOISE])
     assert np.all(frame.depth.depth_mm > 0)
     assert np.std(error_m) == pytest.approx(math.hypot(sigma_2m, 0.001 / math.sqrt(12)), rel=0.03)
     assert abs(np.mean(error_m)) < 2e-4

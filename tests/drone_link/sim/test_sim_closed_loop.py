@@ -1,4 +1,4 @@
-"""Closed-loop flights of the simulated drone on its own onboard estimate (issue 3 §5, 4 §5)."""
+"""Closed-loop flights of the simulated drone on its own onboard estimate."""
 
 from __future__ import annotations
 

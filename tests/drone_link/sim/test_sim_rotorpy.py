@@ -1,4 +1,4 @@
-"""Our dynamics against RotorPy 3.0.0 flying the same rotor-speed sequence (issue 3 §5)."""
+"""Our dynamics against RotorPy 3.0.0 flying the same rotor-speed sequence (docs/simulator.md)."""
 
 from __future__ import annotations
 
