@@ -18,8 +18,8 @@ touches the floor and its thrust does not lift it, it stands (level, same yaw, a
 
 The hot path is compiled (numba, no allocation): :func:`derivative_into`, :func:`rk4_step_into`
 and :func:`ground_contact` work on flat arrays with the constants of
-:attr:`~drone_link.vehicle.airframe.VehicleParams.kernel_constants`; :func:`derivative`,
-:func:`derivative` and :func:`step` are their Python entry points.
+:attr:`~drone_link.vehicle.airframe.VehicleParams.kernel_constants`; :func:`derivative`
+and :func:`step` are their Python entry points (speed: docs/simulator.md, Speed).
 """
 
 from __future__ import annotations
