@@ -21,7 +21,7 @@ def test_documented_client_takes_off_and_flies() -> None:
     text = DOC.read_text()
     code = re.search(r"### Minimal third-party client.*?```python\n(.*?)```", text, re.S).group(1)
     port = free_port_pair()
-    code = code.replace("5560", str(port)).replace("5561", str(port + 1))
+    code = code.replace("5555", str(port)).replace("5556", str(port + 1))
     backend = subprocess.Popen(
         [sys.executable, str(HERE / "link_vehicle_stub.py"), "--port", str(port)],
         stdout=subprocess.PIPE,

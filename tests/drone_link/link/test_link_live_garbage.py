@@ -22,7 +22,7 @@ from drone_link.messages import (
     GroundTruth,
     ModeRequestKind,
 )
-from station.link_client import LinkClient
+from station.link_client import ClientConfig, LinkClient
 
 pytestmark = pytest.mark.integration
 
@@ -101,7 +101,10 @@ def test_backend_keeps_flying_and_publishing_under_garbage(
     try:
         if kind == "stub":
             assert backend.stdout.readline().strip() == "serving"
-        with LinkClient(Endpoints(port=port)) as pilot:
+        # A loaded host alone can hold telemetry back for half a second (the client's default
+        # loss threshold); what the garbage must not do is take the link down for a second or
+        # land the vehicle. The flood test (test_link_flood.py) bounds the stalls themselves.
+        with LinkClient(Endpoints(port=port), config=ClientConfig(lost_after_s=1.0)) as pilot:
             deadline = time.monotonic() + 30.0
             while pilot.link_lost and time.monotonic() < deadline:
                 time.sleep(0.01)
@@ -135,6 +138,7 @@ def test_backend_keeps_flying_and_publishing_under_garbage(
                     if reached and n_estimates > 150:
                         break
             received += pilot.drain()
+            assert _flying(pilot)
             stats = pilot.stats()
             garbage.join(5.0)
         assert backend.poll() is None, backend.stderr.read()
