@@ -16,7 +16,7 @@ import math
 import reprlib
 from dataclasses import dataclass, field
 from enum import Enum, StrEnum
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Self
 
 import numpy as np
 
@@ -121,7 +121,7 @@ class Message:
         return out
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Message:
+    def from_dict(cls, data: dict[str, Any]) -> Self:
         """Build from a mapping (extra keys ignored, missing keys without default rejected)."""
         if not isinstance(data, dict):
             raise MessageError(f"{cls.__name__}: expected a mapping, got {type(data).__name__}")

@@ -80,7 +80,12 @@ class ExperimentConfig:
             raise ExperimentError(f"hand_rate_hz and telemetry_timeout_s must be > 0: {self}")
 
 
-OUTPUT_NAMES = ("flight.mcap", "summary.json", "fig6_velocity.png", "fig7_obstacle.png")
+OUTPUT_NAMES: tuple[str, ...] = (
+    "flight.mcap",
+    "summary.json",
+    "fig6_velocity.png",
+    "fig7_obstacle.png",
+)
 OUTPUT_NAMES += ("fig8_yaw_rate.png",)
 
 
@@ -192,7 +197,12 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     mock = MockParams()
     hand = paper_hand(loop, mock, scenario, vehicle.mount.heading_rad)
     x0, y0 = scenario.start_xy_W
-    drone_args = ("--arena", config.arena, "--velocity-source", config.velocity_source)
+    drone_args: tuple[str, ...] = (
+        "--arena",
+        config.arena,
+        "--velocity-source",
+        config.velocity_source,
+    )
     drone_args += ("--vehicle", vehicle.source)
     drone_args += (
         "--seed",
@@ -216,6 +226,7 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     )
     progress("experiment: starting the simulated drone, the recorder and the haptic loop ...")
     with StationSession(session_config) as session:
+        assert session.drone is not None  # set by start() outside training
         monitor = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
         client = session.haptic_client()
         try:
@@ -259,7 +270,8 @@ def _play(
                 client.request_mode(request)
             client.set_hand_target(hand.target(last_t))
             if last_t >= next_report:
-                mode = got.message.mode.value if got is not None else "?"
+                status = got.message if got is not None else None
+                mode = status.mode.value if isinstance(status, DroneStatus) else "?"
                 progress(f"experiment: t = {last_t:5.1f} / {scenario.duration_s:g} s ({mode})")
                 next_report += 5.0
             if last_t >= scenario.duration_s:

@@ -133,7 +133,7 @@ def analyse_log(
     with FlightLogReader(log) as reader:
         for entry in reader.iter_messages([m.TOPIC for m in _SMALL]):
             m = entry.message
-            if t_end_s is not None and m.t > t_end_s:
+            if m is None or (t_end_s is not None and m.t > t_end_s):
                 continue
             score.observe(m)
             if isinstance(m, Estimate):

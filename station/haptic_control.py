@@ -163,7 +163,7 @@ def parse_control(body: Any) -> Control:
     if not isinstance(body, dict):
         raise ControlError(f"expected a map, got {type(body).__name__}")
     try:
-        kind = ControlKind(body.get("kind"))
+        kind = ControlKind(body.get("kind", ""))
     except (TypeError, ValueError):
         raise ControlError(f"unknown control kind {body.get('kind')!r:.40}") from None
     if kind is ControlKind.HAND:

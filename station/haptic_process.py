@@ -46,7 +46,7 @@ import threading
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import msgpack
 import zmq
@@ -73,6 +73,9 @@ from station.errors import StationError
 from station.force_cue import CueTerms
 from station.haptic_control import Control, ControlError, ControlKind, parse_control
 from station.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
+
+if TYPE_CHECKING:
+    from station.link_client import LinkClient
 
 IPC_VERSION = 1
 """Version of the control/state IPC layout (independent of the package version)."""
@@ -273,7 +276,7 @@ class _Child:
         self.state.sndhwm = 100_000
         self.state.bind(config.state_url)
         self.device = _open_device(config)
-        self.link = None
+        self.link: LinkClient | None = None
         self.loop: HapticLoop | None = None
         self.script_t0: float | None = None
         self.realtime = False
@@ -341,18 +344,25 @@ class _Child:
                 self._handle_control(t)
                 if self.watch.gone(t):
                     break
-            if self.script_t0 is not None and isinstance(self.device, MockDevice):
-                cfg.scripted_hand.apply(self.device, t - self.script_t0)
+            hand = cfg.scripted_hand
+            if (
+                self.script_t0 is not None
+                and hand is not None
+                and isinstance(self.device, MockDevice)
+            ):
+                hand.apply(self.device, t - self.script_t0)
             if self.link is not None:
                 got = self.link.latest(Estimate.TOPIC)
                 if got is not None and got is not last_estimate:
                     last_estimate = got
-                    loop.update_estimate(got.message, t)
+                    if isinstance(got.message, Estimate):
+                        loop.update_estimate(got.message, t)
                 if cycle % 10 == 0:
                     camera = self.link.latest(CameraInfo.TOPIC)
                     if camera is not None and camera is not last_camera:
                         last_camera = camera
-                        self._describe_camera(camera.message)
+                        if isinstance(camera.message, CameraInfo):
+                            self._describe_camera(camera.message)
             out = loop.step(t)
             states.append(state_to_dict(out.state))
             if out.sent:
@@ -369,6 +379,8 @@ class _Child:
                 gc.collect(1)
 
     def _status(self, t: float, stats: PeriodStats, pacer: Pacer, deadman: bool) -> dict:
+        loop = self.loop
+        assert loop is not None
         s = stats.summary()
         status = LoopStatus(
             t=t,
@@ -383,11 +395,11 @@ class _Child:
             deadman=deadman,
             forces_on=self.device.force_enabled,
             link_lost=self.link.link_lost if self.link is not None else True,
-            estimate_age_s=self.loop.estimate_age(t),
+            estimate_age_s=loop.estimate_age(t),
             realtime=self.realtime,
             cpu=self.cpu,
             rejected=self.rejected,
-            alpha_rad=self.loop.config.alpha_rad,
+            alpha_rad=loop.config.alpha_rad,
         )
         return {**dataclasses.asdict(status), "modes": list(self.mode_requests)}
 
@@ -410,7 +422,7 @@ class _Child:
     def _handle_control(self, t: float) -> None:
         control = self.control
         for _ in range(CONTROL_PER_CHECK):
-            if not control.getsockopt(zmq.EVENTS) & zmq.POLLIN:
+            if not cast(int, control.getsockopt(zmq.EVENTS)) & zmq.POLLIN:
                 return
             frames = control.recv_multipart(zmq.NOBLOCK)
             try:
@@ -474,8 +486,10 @@ class _Child:
             self.stop.set()
 
     def _update_mock_buttons(self, mock: MockDevice) -> None:
+        loop = self.loop
+        assert loop is not None
         held = self.hand_held if self.deadman_override is None else self.deadman_override
-        mock.set_buttons((1 << self.loop.config.deadman_button) if held else 0)
+        mock.set_buttons((1 << loop.config.deadman_button) if held else 0)
 
 
 def _child_main(config: HapticProcessConfig, ready, parent_pid: int) -> None:

@@ -264,7 +264,7 @@ class LinkClient:
             rates_hz=rates,
             latency_p50_s=p50,
             latency_p99_s=p99,
-            drone=beat.message if beat is not None else None,
+            drone=beat.message if beat and isinstance(beat.message, DroneHeartbeat) else None,
         )
 
     # --- I/O thread ------------------------------------------------------------------------

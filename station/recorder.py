@@ -34,10 +34,11 @@ from __future__ import annotations
 import bisect
 import collections
 import dataclasses
+import functools
 import heapq
 import itertools
 import math
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 from drone_link.flightlog import FlightLogWriter, RecordingError
@@ -102,7 +103,7 @@ class _Waiting:
 
     stamps: list[float]
     message: Message | None = None
-    states: list[Mapping[str, Any]] | None = None
+    states: Sequence[Mapping[str, Any]] | None = None
 
 
 class Recorder:
@@ -152,12 +153,12 @@ class Recorder:
         for item in items:
             message = item.message
             if isinstance(message, DepthImage | ColorImage):
-                self._push(message.t, message.TOPIC, lambda _, m=message: self._frame(m))
+                self._push(message.t, message.TOPIC, functools.partial(self._frame, message))
             elif _loggable(message):
                 topic = type(message).TOPIC
                 t = self._monotonic(topic, message.t)
                 self.reordered += t != message.t
-                self._push(t, topic, lambda t_log, m=message: self._write(m, t_log))
+                self._push(t, topic, functools.partial(self._write, message))
             else:
                 self.skipped[type(message).TOPIC] += 1
                 continue
@@ -172,7 +173,7 @@ class Recorder:
         for message in messages:
             self._wait(_Waiting([message.t], message=message))
 
-    def add_haptic(self, states: list[Mapping[str, Any]]) -> None:
+    def add_haptic(self, states: Sequence[Mapping[str, Any]]) -> None:
         """Consecutive haptic states as the haptic process sends them (``HapticState.to_dict``
         layout, stamped with the station's wall clock): written as one batch message."""
         try:
@@ -222,15 +223,12 @@ class Recorder:
             message = item.message
             topic = HapticState.TOPIC if message is None else type(message).TOPIC
             times = [self._monotonic(topic, to_log(w)) for w in item.stamps]
-            if message is None:
-                states = item.states
+            if message is not None:
+                self._push(times[0], topic, functools.partial(self._write, message))
+            elif item.states is not None:
                 self._push(
-                    times[0],
-                    topic,
-                    lambda t_log, s=states, ts=times: self._write_batch(s, ts, t_log),
+                    times[0], topic, functools.partial(self._write_batch, item.states, times)
                 )
-            else:
-                self._push(times[0], topic, lambda t_log, m=message: self._write(m, t_log))
 
     def _monotonic(self, topic: str, t: float) -> float:
         t = max(t, self._last_t.get(topic, -math.inf))
@@ -264,7 +262,9 @@ class Recorder:
             return
         self.written[topic] += 1
 
-    def _write_batch(self, states: list[Mapping[str, Any]], times: list[float], t: float) -> None:
+    def _write_batch(
+        self, states: Sequence[Mapping[str, Any]], times: list[float], t: float
+    ) -> None:
         topic = HapticState.TOPIC
         if t > times[0]:
             times = [max(x, t) for x in times]
@@ -281,7 +281,8 @@ class Recorder:
             return
         self.written[topic] += len(states)
 
-    def _frame(self, frame: DepthImage | ColorImage) -> None:
+    def _frame(self, frame: DepthImage | ColorImage, _t_log: float) -> None:
+        # a frame keeps its own stamp, whatever time the heap writes it at
         if isinstance(frame, DepthImage):
             kept = self.writer.write_depth(frame)
         else:

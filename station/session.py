@@ -37,8 +37,11 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import FrameType
+from typing import Any
 
 from drone_link.flightlog import WriterOptions
 from drone_link.link.endpoints import Endpoints, free_port_pair
@@ -51,6 +54,9 @@ from station.recorder_supervisor import RecorderSupervisor, RecordingStatus
 
 class SessionError(StationError):
     """A station process could not be started."""
+
+
+_SignalHandler = Callable[[int, FrameType | None], Any] | int | None  # signal.getsignal's
 
 
 @dataclass(frozen=True)
@@ -98,7 +104,7 @@ class StationSession:
         self.recorder: RecorderSupervisor | None = None
         self._recordings: list[RecordingStatus] = []
         self.haptic: HapticProcess | None = None
-        self._previous_handlers: dict[int, object] = {}
+        self._previous_handlers: dict[int, _SignalHandler] = {}
         self._stopped = False
 
     # --- lifecycle -------------------------------------------------------------------------
@@ -261,7 +267,7 @@ class StationSession:
 
     def _start_recorder(self) -> None:
         if self.config.record is not None:
-            self.recorder = RecorderSupervisor(self._recorder_config()).start()
+            self.recorder = RecorderSupervisor(self._recorder_config(self.config.record)).start()
 
     def _stop_recorder(self) -> None:
         if self.recorder is not None:
@@ -269,7 +275,7 @@ class StationSession:
             self._recordings.append(self.recorder.status())
             self.recorder = None
 
-    def _recorder_config(self) -> RecorderConfig:
+    def _recorder_config(self, path: Path) -> RecorderConfig:
         loop = self.config.haptic.loop
         metadata = {
             "training": json.dumps(self.config.training),
@@ -280,7 +286,7 @@ class StationSession:
             **self.config.metadata,
         }
         return RecorderConfig(
-            path=self.config.record,
+            path=path,
             link=self.drone,
             security=self.config.haptic.security,
             haptic_state_url=self.haptic_state_url,

@@ -31,7 +31,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Protocol
+from typing import Any, Protocol
 
 from drone_link.messages import (
     CameraInfo,
@@ -68,12 +68,18 @@ class LoopHealth(Protocol):
     LoopStatus`): rate [Hz], p99.9 and maximum period [s] over the last 10 s, periods > 5 ms
     since start, SCHED_FIFO or not, the CPU the loop is pinned to (None: not pinned)."""
 
-    rate_hz: float
-    p999_s: float
-    max_s: float
-    gaps: int
-    realtime: bool
-    cpu: int | None
+    @property
+    def rate_hz(self) -> float: ...
+    @property
+    def p999_s(self) -> float: ...
+    @property
+    def max_s(self) -> float: ...
+    @property
+    def gaps(self) -> int: ...
+    @property
+    def realtime(self) -> bool: ...
+    @property
+    def cpu(self) -> int | None: ...
 
 
 class LinkState(StrEnum):
@@ -139,7 +145,7 @@ class TelemetryModel:
         self.depth_times = RingSeries(256, 1)
         """Drone timestamps of the depth frames received (for their rate)."""
         self.log: collections.deque[LogEntry] = collections.deque(maxlen=cfg.log_size)
-        self._handlers: dict[type, Callable[[Message], None]] = {
+        self._handlers: dict[type[Message], Callable[[Any], None]] = {
             Estimate: self._on_estimate,
             GroundTruth: self._on_ground_truth,
             Command: self._on_command,

@@ -77,3 +77,12 @@ def test_ruff_lint_and_format_are_clean() -> None:
             [str(ruff), *args], cwd=REPO_ROOT, capture_output=True, text=True, timeout=120
         )
         assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_mypy_is_clean() -> None:
+    """The packages in ``[tool.mypy] files`` type-check (pyproject.toml holds the settings);
+    the cache is mypy's default ``.mypy_cache`` in the checkout, so a rerun takes about 1 s."""
+    result = subprocess.run(
+        [sys.executable, "-m", "mypy"], cwd=REPO_ROOT, capture_output=True, text=True, timeout=600
+    )
+    assert result.returncode == 0, result.stdout + result.stderr

@@ -69,7 +69,11 @@ class AttitudeController:
         self._mixer = tuple(tuple(r) for r in params.allocation_inv.tolist())
 
     def torque(
-        self, setpoint: AttitudeSetpoint, roll: float, pitch: float, omega_Q: Sequence[float]
+        self,
+        setpoint: AttitudeSetpoint,
+        roll: float,
+        pitch: float,
+        omega_Q: Sequence[float] | np.ndarray,
     ) -> tuple[float, float, float]:
         """Desired torque about O_Q in Q [N·m] for the measured ``roll``, ``pitch`` [rad] and
         body rates ``omega_Q`` [rad/s] (3,)."""
@@ -111,7 +115,11 @@ class AttitudeController:
         )
 
     def update(
-        self, setpoint: AttitudeSetpoint, roll: float, pitch: float, omega_Q: Sequence[float]
+        self,
+        setpoint: AttitudeSetpoint,
+        roll: float,
+        pitch: float,
+        omega_Q: Sequence[float] | np.ndarray,
     ) -> np.ndarray:
         """Rotor-speed command [rad/s] (4,) for ``setpoint`` given the measured attitude."""
         return self.mix(setpoint.thrust_N, self.torque(setpoint, roll, pitch, omega_Q))

@@ -211,9 +211,10 @@ class ObstacleAvoidance:
             self._bin_time[bins] = t
         active = self._bin_time >= t - self.params.memory_s
         kept = self._bin_points[active]
+        vx, vy, vz = khatib_velocity(kept, self.params)
         return Obstacle(
             t=t,
-            v_obs=tuple(float(c) for c in khatib_velocity(kept, self.params)),
+            v_obs=(float(vx), float(vy), float(vz)),
             points=tuple((float(x), float(y), float(z)) for x, y, z in kept),
         )
 

@@ -100,7 +100,9 @@ class EstimatorConfig:
         return 0.5 * frame_period_s + lag
 
 
-FUSION_ONE_EURO = OneEuroParams(freq_hz=30.0, min_cutoff_hz=4.0, beta=1.0, d_cutoff_hz=1.0)
+FUSION_ONE_EURO: OneEuroParams = OneEuroParams(
+    freq_hz=30.0, min_cutoff_hz=4.0, beta=1.0, d_cutoff_hz=1.0
+)
 """1€ setting on the odometry poses when they feed the fusion: light (τ ≈ 40 ms at rest)."""
 
 
@@ -235,10 +237,10 @@ class OnboardEstimator:
         if health is Health.FAILED:
             return (0.0, 0.0, 0.0)
         if self.fusion is not None:
-            v = self.fusion.v
-            return (v[0], v[1], v[2])
+            vx, vy, vz = self.fusion.v
+            return (vx, vy, vz)
         gain = 1.0
-        if health is Health.DEGRADED:
+        if health is Health.DEGRADED and self._t_good is not None:
             gain = math.exp(-(t - self._t_good) / self.config.coast_decay_s)
         v = self._v_H
         return (float(v[0] * gain), float(v[1] * gain), float(v[2] * gain))

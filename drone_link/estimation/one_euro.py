@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import Enum
+from typing import overload
 
 import numpy as np
 
@@ -114,6 +115,10 @@ class OneEuroFilter:
         """Low-passed derivative d̂x [unit/s] of the last update (0 before the second)."""
         return _copy(self._dx_hat)
 
+    @overload
+    def update(self, t: float, x: float) -> float: ...
+    @overload
+    def update(self, t: float, x: np.ndarray) -> np.ndarray: ...
     def update(self, t: float, x: float | np.ndarray) -> Value:
         """Filter the sample ``x`` taken at time ``t`` [s]; returns the filtered value
         (a ``float`` for a scalar ``x``, else a new array of the shape of ``x``)."""
@@ -129,10 +134,11 @@ class OneEuroFilter:
         p = self.params
         rate = self._rate_hz
         x_ref = x_hat if p.derivative is DerivativeSource.FILTERED else self._x_raw
-        dx_hat = self._dx_hat + smoothing_factor(rate, p.d_cutoff_hz) * (
+        dx_hat: Value = self._dx_hat + smoothing_factor(rate, p.d_cutoff_hz) * (
             (x_val - x_ref) * rate - self._dx_hat
         )
-        cutoff = p.min_cutoff_hz + p.beta * abs(dx_hat)
+        speed = np.abs(dx_hat) if isinstance(dx_hat, np.ndarray) else abs(dx_hat)
+        cutoff = p.min_cutoff_hz + p.beta * speed
         self._x_hat = x_hat + smoothing_factor(rate, cutoff) * (x_val - x_hat)
         self._dx_hat = dx_hat
         self._x_raw = x_val

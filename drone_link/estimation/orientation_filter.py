@@ -63,7 +63,7 @@ class OrientationOneEuroFilter:
         self._t_last = t
         q = np.asarray(q, dtype=float)
         q = q / np.linalg.norm(q)
-        if self._q_hat is None:
+        if self._q_hat is None or self._q_raw is None:
             self._q_hat = q.copy()
             self._q_raw = q
             self._omega_hat[:] = 0.0

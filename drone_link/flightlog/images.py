@@ -89,7 +89,7 @@ def encode_depth(img: DepthImage) -> bytes:
     depth = np.ascontiguousarray(img.depth_mm, dtype="<u2")
     h, w = depth.shape
     header = _header(img.t, width=w, height=h, encoding="16UC1", step=2 * w)
-    return _with_data(header, memoryview(depth).cast("B"))
+    return _with_data(header, depth.data.cast("B"))
 
 
 def encode_color(img: ColorImage, fmt: ColorFormat, jpeg_quality: int) -> bytes:
@@ -98,7 +98,7 @@ def encode_color(img: ColorImage, fmt: ColorFormat, jpeg_quality: int) -> bytes:
     h, w = rgb.shape[:2]
     if fmt is ColorFormat.RAW:
         header = _header(img.t, width=w, height=h, encoding="rgb8", step=3 * w)
-        return _with_data(header, memoryview(rgb).cast("B"))
+        return _with_data(header, rgb.data.cast("B"))
     bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
     ok, jpeg = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality])
     if not ok:
@@ -160,10 +160,10 @@ def decode_image(topic: str, schema: str, raw: dict[str, Any]) -> DepthImage | C
         if schema == COMPRESSED_IMAGE:
             buf = np.frombuffer(data, dtype=np.uint8)
             if topic == DepthImage.TOPIC:
-                depth = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
-                if depth is None or depth.dtype != np.uint16:
+                decoded = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+                if decoded is None or decoded.dtype != np.uint16:
                     raise RecordingError(f"{topic}: compressed depth is not a 16-bit image")
-                return DepthImage(t=t, depth_mm=depth)
+                return DepthImage(t=t, depth_mm=decoded)
             bgr = cv2.imdecode(buf, cv2.IMREAD_COLOR)
             if bgr is None:
                 raise RecordingError(f"{topic}: could not decode {raw.get('format')!r} image")

@@ -83,6 +83,7 @@ def log_info(
         if has_index(f):
             reader = make_reader(f)
             summary = reader.get_summary()
+            assert summary is not None  # has_index() read it
             stats = summary.statistics
             codecs = sorted({c.compression or "none" for c in summary.chunk_indexes})
             return LogInfo(

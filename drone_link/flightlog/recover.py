@@ -146,10 +146,13 @@ def recover(
     with open(src, "rb") as f_in:
         summary = make_reader(f_in).get_summary() if has_index(f_in) else None
         f_in.seek(0)
-        known = [] if summary is None else [*summary.schemas.values(), *summary.channels.values()]
+        known: list[Schema | Channel] = (
+            [] if summary is None else [*summary.schemas.values(), *summary.channels.values()]
+        )
         scanner = RecordScanner(f_in)
         records = scanner.records()
         header = next(records)
+        assert isinstance(header, Header)  # records() yields the header first or raises
         with open(dst, "wb" if overwrite else "xb") as f_out:
             try:
                 copier = _copy_all(scanner, records, header, known, f_out, total, progress)

@@ -162,7 +162,8 @@ class RecordScanner:
         and a header record.
         """
         # chunks are CRC-checked one by one; the data-section CRC would fail for any of them
-        reader = StreamReader(self._stream, emit_chunks=True, validate_crcs=False)
+        # mcap's annotation asks for a whole IO[bytes]; its ReadDataStream only calls read(n)
+        reader = StreamReader(self._stream, emit_chunks=True, validate_crcs=False)  # type: ignore[arg-type]
         it = reader.records
         try:
             first = next(it)

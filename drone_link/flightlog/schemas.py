@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from drone_link.flightlog.errors import RecordingError
@@ -44,7 +44,7 @@ _FIELD_SCHEMAS: dict[str, dict[str, Any]] = {
     "FlightMode": {"type": "string", "enum": [m.value for m in FlightMode]},
     "Health": {"type": "string", "enum": [h.value for h in Health]},
 }
-_COMPACT = {"separators": (",", ":"), "allow_nan": False}
+_COMPACT: dict[str, Any] = {"separators": (",", ":"), "allow_nan": False}
 
 
 def schema_name(cls: type[Message]) -> str:
@@ -154,7 +154,7 @@ def haptic_batch_schema() -> dict[str, Any]:
     }
 
 
-def encode_haptic_batch(states: list[Mapping[str, Any]], t_s: list[float]) -> bytes:
+def encode_haptic_batch(states: Sequence[Mapping[str, Any]], t_s: list[float]) -> bytes:
     """Compact JSON of :data:`HAPTIC_BATCH`: ``states`` in the :meth:`HapticState.to_dict`
     layout, stamped on the station's clock, at log times ``t_s`` [s] (one per state);
     non-finite numbers as null. The fields are not checked beyond being JSON numbers, lists

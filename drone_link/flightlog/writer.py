@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from importlib.metadata import PackageNotFoundError, version
@@ -244,7 +244,7 @@ class FlightLogWriter:
             channel_id = self._channel(cls.TOPIC, name, data)
         self._add(channel_id, msg.t, schemas.encode_message(msg), publish_t)
 
-    def write_haptic_batch(self, states: list[Mapping[str, Any]], t_s: list[float]) -> None:
+    def write_haptic_batch(self, states: Sequence[Mapping[str, Any]], t_s: list[float]) -> None:
         """Record consecutive haptic states (:meth:`HapticState.to_dict` layout) as one
         ``hapteleop.HapticStateBatch`` message on ``/haptic/state``: log times ``t_s`` [s]
         (non-decreasing, one per state), the states' own ``t`` (the station's clock) kept as

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 
 from drone_link.link.protocol import Envelope
-from drone_link.messages import Command
+from drone_link.messages import Command, Message
 
 
 class Verdict(StrEnum):
@@ -82,7 +82,8 @@ class CommandGuard:
         message = envelope.message
         if isinstance(message, Command) and not self.config.limits.allows(message):
             return Verdict.INVALID
-        if not message.is_finite():
+        # images travel drone → station only: one here is invalid too
+        if not isinstance(message, Message) or not message.is_finite():
             return Verdict.INVALID
         self.session = header.sender
         self._last_seq = header.seq

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TypeGuard
 
 import lz4.block
 import msgpack
@@ -186,7 +187,7 @@ def encode_image(
         encoding="lz4" if compress else "raw",
     )
     data: bytes | memoryview = (
-        lz4.block.compress(array, store_size=False) if compress else memoryview(array).cast("B")
+        lz4.block.compress(array, store_size=False) if compress else array.data.cast("B")
     )
     return [image.TOPIC.encode(), msgpack.packb(payload, use_bin_type=True), data]
 
@@ -195,11 +196,11 @@ def _fail(reason: DropReason, detail: str) -> ProtocolError:
     return ProtocolError(reason, detail)
 
 
-def _int_in(value: object, low: int, high: int) -> bool:
+def _int_in(value: object, low: int, high: int) -> TypeGuard[int]:
     return isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
 
 
-def _finite_float(value: object) -> bool:
+def _finite_float(value: object) -> TypeGuard[float]:
     return (
         isinstance(value, int | float)
         and not isinstance(value, bool)

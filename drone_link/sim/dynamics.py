@@ -175,7 +175,7 @@ def derivative(x: Sequence[float], rotor_cmd: Sequence[float], params: VehiclePa
 
 
 def step(
-    state: VehicleState, rotor_cmd: Sequence[float], dt: float, params: VehicleParams
+    state: VehicleState, rotor_cmd: Sequence[float] | np.ndarray, dt: float, params: VehicleParams
 ) -> VehicleState:
     """Advance ``state`` by ``dt`` [s] (≤ 2 ms recommended) under the rotor-speed command
     ``rotor_cmd`` [rad/s] (4,), held constant over the step: one RK4 step of

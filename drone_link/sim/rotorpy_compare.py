@@ -139,4 +139,7 @@ def compare_with_rotorpy(
             ]
         )
         errors = np.maximum(errors, e)
-    return ComparisonResult(duration_s, *(float(e) for e in errors), travel_m=travel)
+    position, velocity, attitude, rate, rotor_speed = (float(e) for e in errors)
+    return ComparisonResult(
+        duration_s, position, velocity, attitude, rate, rotor_speed, travel_m=travel
+    )

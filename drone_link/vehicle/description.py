@@ -75,7 +75,8 @@ class _Section:
     def __init__(self, data: Any, where: str, file: str) -> None:
         if not isinstance(data, dict):
             raise VehicleFileError(f"{file}: {where or 'the file'} must be a JSON object")
-        self.data, self.where, self.file, self.read = data, where, file, set()
+        self.data, self.where, self.file = data, where, file
+        self.read: set[str] = set()
 
     def _key(self, key: str) -> str:
         return f"{self.where}.{key}" if self.where else key

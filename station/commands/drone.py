@@ -111,7 +111,12 @@ def run(args: argparse.Namespace) -> int:
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     for sig in previous:
         signal.signal(sig, lambda *_: stop.set())
-    threading.Thread(target=lambda: (backend.join(), stop.set()), daemon=True).start()
+
+    def stop_when_backend_ends() -> None:
+        backend.join()
+        stop.set()
+
+    threading.Thread(target=stop_when_backend_ends, daemon=True).start()
     try:
         counters = serve(
             backend, endpoints, stop, security=security, allow_insecure=args.allow_insecure

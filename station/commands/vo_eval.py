@@ -8,7 +8,7 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from station.commands._arguments import comma_floats, float_in, int_in, output_file
 from station.commands._progress import progress_bar
@@ -157,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
             progress_bar(k + 1, n, start)
     t = seq.t[:n]
     write_trajectory(args.out, t, poses)
-    report: dict[str, object] = {
+    report: dict[str, Any] = {
         "sequence": str(args.seq_dir),
         "frames": n,
         "tracking_failures": failures,
@@ -198,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_report(report: dict[str, object]) -> None:
+def _print_report(report: dict[str, Any]) -> None:
     print(
         f"frames: {report['frames']}  tracking failures: {report['tracking_failures']}  "
         f"keyframes: {report['keyframes']} ({report['tracking']})"
