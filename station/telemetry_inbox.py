@@ -22,7 +22,7 @@ from __future__ import annotations
 import collections
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -149,13 +149,14 @@ class TelemetryInbox:
 
 
 class _Received(Protocol):
-    message: object
+    @property
+    def message(self) -> object: ...
 
 
 class TelemetrySource(Protocol):
     """The reading side of :class:`station.link_client.LinkClient`."""
 
-    def drain(self) -> list[_Received]: ...
+    def drain(self) -> Sequence[_Received]: ...
 
     def latest(self, topic: str) -> _Received | None: ...
 

@@ -56,11 +56,16 @@ from station.ring_series import RingSeries
 class LinkHealth(Protocol):
     """What the model reads of a link snapshot (:class:`station.link_client.LinkStats`)."""
 
-    link_lost: bool
-    age_s: float
-    latency_p50_s: float
-    latency_p99_s: float
-    rates_hz: Mapping[str, float]
+    @property
+    def link_lost(self) -> bool: ...
+    @property
+    def age_s(self) -> float: ...
+    @property
+    def latency_p50_s(self) -> float: ...
+    @property
+    def latency_p99_s(self) -> float: ...
+    @property
+    def rates_hz(self) -> Mapping[str, float]: ...
 
 
 class LoopHealth(Protocol):

@@ -26,7 +26,7 @@ def make_application(argv: Sequence[str] | None = None) -> QApplication:
     """The process's QApplication (created once), with pyqtgraph configured: no antialiasing
     of curves (several times cheaper to draw), black on white."""
     app = QApplication.instance()
-    if app is None:
+    if not isinstance(app, QApplication):
         app = QApplication(list(argv) if argv is not None else sys.argv[:1])
         app.setApplicationName("hapteleop")
     pg.setConfigOptions(antialias=False, background="w", foreground="k")

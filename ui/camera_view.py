@@ -90,7 +90,7 @@ class CameraView(QWidget):
         parent: QWidget | None = None,
     ) -> None:
         super().__init__(parent)
-        self.geometry = geometry
+        self.camera_geometry = geometry
         self._palette = depth_palette()
         self._depth_buf = np.zeros((0, 0), np.uint32)
         self._shown_revision = -1
@@ -186,7 +186,7 @@ class CameraView(QWidget):
 
     def _show_minima(self, model: TelemetryModel) -> None:
         obstacle, estimate = model.obstacle, model.estimate
-        geometry = model.geometry if model.geometry is not None else self.geometry
+        geometry = model.geometry if model.geometry is not None else self.camera_geometry
         if obstacle is None or not obstacle.points:
             self.minima.setData([], [])
             self.minima_label.setText("")

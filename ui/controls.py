@@ -37,17 +37,17 @@ LABELS = {
 
 
 class FlightControls(QWidget):
-    """Buttons bound to :attr:`actions` (name → QAction); connect ``triggered`` of each."""
+    """Buttons bound to :attr:`flight_actions` (name → QAction); connect ``triggered`` of each."""
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
-        self.actions: dict[str, QAction] = {}
+        self.flight_actions: dict[str, QAction] = {}
         self.buttons: dict[str, QPushButton] = {}
         for name, keys in SHORTCUTS.items():
             action = QAction(LABELS[name], self)
             action.setShortcuts([QKeySequence(k) for k in keys])
             action.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
-            self.actions[name] = action
+            self.flight_actions[name] = action
             button = QPushButton(f"{LABELS[name]}\n({' / '.join(KEYS_SHOWN[name])})")
             button.setFocusPolicy(Qt.FocusPolicy.NoFocus)
             button.clicked.connect(action.trigger)

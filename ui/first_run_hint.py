@@ -63,7 +63,7 @@ class FirstRunHint(QFrame):
 
     def seen(self) -> bool:
         """True once the hint was dismissed (on this machine, for this settings file)."""
-        return self.state.value(SEEN_KEY, False, type=bool)
+        return bool(self.state.value(SEEN_KEY, False, type=bool))
 
     def dismiss(self) -> None:
         """Hide the hint and remember it."""

@@ -123,8 +123,10 @@ class StationWindow(QMainWindow):
             else None
         )
 
-        self.stop_keys = StopKeyFilter(self, self.controls.actions["emergency_stop"].trigger)
-        QApplication.instance().installEventFilter(self.stop_keys)
+        self.stop_keys = StopKeyFilter(self, self.controls.flight_actions["emergency_stop"].trigger)
+        app = QApplication.instance()
+        assert app is not None  # a window exists only inside the application
+        app.installEventFilter(self.stop_keys)
         self._connect_actions()
         self.bridge.refreshed.connect(self.refresh)
         self.resize(1600, 1000)
@@ -133,14 +135,14 @@ class StationWindow(QMainWindow):
     # --- wiring ----------------------------------------------------------------------------
     def _connect_actions(self) -> None:
         a = self.actions_sink
-        handlers: dict[str, Callable[[], None]] = {
+        handlers: dict[str, Callable[[], object]] = {
             "arm": lambda: self.invoke("arm", a.arm),
             "take_off": lambda: self.invoke("take off", a.take_off),
             "land": lambda: self.invoke("land", a.land),
             "emergency_stop": lambda: self.invoke("EMERGENCY STOP", a.emergency_stop),
             "settings": self.open_settings,
         }
-        for name, action in self.controls.actions.items():
+        for name, action in self.controls.flight_actions.items():
             action.triggered.connect(handlers[name])
             self.addAction(action)
         quit_action = QAction("Quit", self)

@@ -152,6 +152,6 @@ class LivePlots(pg.GraphicsLayoutWidget):
                     hi = max(hi, float(np.fmax.reduce(values)))
             if math.isfinite(lo) and math.isfinite(hi):
                 self._y_ranges[i] = y_range(self._y_ranges[i], lo, hi)
-            y = self._y_ranges[i] if self._y_ranges[i] is not None else (-1.0, 1.0)
-            plot.vb.setRange(xRange=(t_from, t_end), yRange=y, padding=0.0)
+            y_shown = self._y_ranges[i] if self._y_ranges[i] is not None else (-1.0, 1.0)
+            plot.vb.setRange(xRange=(t_from, t_end), yRange=y_shown, padding=0.0)
             plot.vb.updateMatrix()  # now, not in paint, where it would schedule a 2nd repaint

@@ -25,6 +25,7 @@ from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QFileDialog,
     QMainWindow,
+    QWidget,
 )
 
 from station.camera_projection import CameraGeometry
@@ -96,7 +97,7 @@ class ReplayWindow(QMainWindow):
         t.seek_requested.connect(self.seek)
         t.export_csv_requested.connect(self._ask_csv)
         t.save_png_requested.connect(self._ask_png)
-        keys: dict[str, Callable[[], None]] = {
+        keys: dict[str, Callable[[], object]] = {
             "Space": self.toggle_play,
             "Left": lambda: self.seek(self.replay.position_s - STEP_S),
             "Right": lambda: self.seek(self.replay.position_s + STEP_S),
@@ -168,7 +169,7 @@ class ReplayWindow(QMainWindow):
 
     def save_png(self, path: str | Path, panel: str = "window") -> bool:
         """Save a picture of the ``window``, the ``plots`` or the ``camera`` view as PNG."""
-        widgets = {"window": self, "plots": self.plots, "camera": self.camera}
+        widgets: dict[str, QWidget] = {"window": self, "plots": self.plots, "camera": self.camera}
         if panel not in widgets:
             raise ReplayError(f"unknown panel {panel!r} (use {', '.join(widgets)})")
         ok = widgets[panel].grab().save(str(path), "PNG")

@@ -8,6 +8,7 @@ reason shown in red; the caller saves the accepted settings
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 from PySide6.QtWidgets import (
     QComboBox,
@@ -78,7 +79,7 @@ class SettingsDialog(QDialog):
 
     def edited(self) -> Settings:
         """The settings as edited; raises :class:`SettingsError` when they are invalid."""
-        values = {name: spin.value() for name, spin in self.spins.items()}
+        values: dict[str, Any] = {name: spin.value() for name, spin in self.spins.items()}
         return dataclasses.replace(
             self._initial,
             device=DeviceKind(self.device_box.currentText()),

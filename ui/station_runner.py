@@ -143,6 +143,7 @@ def run_station(
     session = StationSession(session_config).start()
     link = haptic = None
     try:
+        assert session.drone is not None  # start() set it
         link = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
         haptic = session.haptic_client()
         bridge = StationBridge()
@@ -170,7 +171,7 @@ def run_station(
         if not options.training and window.drone_url is not None:
             print(f"station: waiting for the drone at {window.drone_url}", file=sys.stderr)
         if options.gamepad is not None and window.training is not None:
-            gamepad = add_gamepad(window.training, options.gamepad, window.controls.actions)
+            gamepad = add_gamepad(window.training, options.gamepad, window.controls.flight_actions)
             print(f"station: {gamepad.status}", file=sys.stderr)
             app.aboutToQuit.connect(gamepad.stop)
         if options.demo:

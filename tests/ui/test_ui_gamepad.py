@@ -77,7 +77,9 @@ def fifo_pad(tmp_path: Path):
 def _gamepad(window, directory: Path):
     # Re-scan every 50 ms: the test does not wait 2 s.
     choice = GamepadChoice(directory=directory)
-    return add_gamepad(window.training, choice, window.controls.actions, rescan_interval_ms=50)
+    return add_gamepad(
+        window.training, choice, window.controls.flight_actions, rescan_interval_ms=50
+    )
 
 
 def _training_with_pad(make_window, directory: Path, fifo_pad):

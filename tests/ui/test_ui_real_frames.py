@@ -50,7 +50,7 @@ def test_sun3d_frames_and_their_minima(make_window, feed, shared_data: Path) -> 
     roll, pitch = 0.03, -0.05
 
     window = make_window()
-    window.camera.geometry = geometry
+    window.camera.camera_geometry = geometry
     for t, depth, rgb in frames:
         obstacle = avoid.update(t, depth, roll, pitch)
         items = [Estimate(t=t, roll=roll, pitch=pitch), obstacle]

@@ -54,7 +54,7 @@ def test_panels_follow_the_stream(make_window, feed, synthetic_items, clock) -> 
     # Obstacle minima drawn where the projection puts them (pixel centres at +0.5).
     obstacle, estimate = model.obstacle, model.estimate
     uv, visible = project_points_H(
-        np.asarray(obstacle.points), estimate.roll, estimate.pitch, window.camera.geometry
+        np.asarray(obstacle.points), estimate.roll, estimate.pitch, window.camera.camera_geometry
     )
     x, y = window.camera.minima.getData()
     np.testing.assert_allclose(np.column_stack([x, y]), uv[visible] + 0.5)
@@ -118,7 +118,7 @@ def test_degraded_estimator_and_refused_request_are_visible(make_window, feed) -
 
 def test_minima_without_geometry_are_counted_not_drawn(make_window, feed) -> None:
     window = make_window()
-    window.camera.geometry = None
+    window.camera.camera_geometry = None
     items = [
         Estimate(t=1.0),
         Obstacle(t=1.0, points=((1.0, 0.5, 0.2), (0.9, 0.4, 0.1))),
@@ -208,7 +208,7 @@ def test_the_haptic_loop_health_is_shown_and_turns_amber_when_it_is_not_real_tim
 
 def test_the_camera_geometry_comes_from_the_drones_camera_info(make_window, feed) -> None:
     window = make_window()
-    window.camera.geometry = None  # nothing assumed about the vehicle
+    window.camera.camera_geometry = None  # nothing assumed about the vehicle
     feed(window, [Estimate(t=1.0)])
     assert "waiting for the drone's camera description" in window.status.link_label.text()
     mount = CameraMount(math.radians(-30.0), math.radians(10.0), 0.0, (0.1, 0.0, 0.0))
