@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from drone_link.link.control import StationHeartbeat
 from drone_link.link.guard import CommandGuard, CommandLimits, GuardConfig, Verdict
 from drone_link.link.protocol import Envelope, Header
-from drone_link.messages import Command, ModeRequest
+from drone_link.messages import Command, DepthImage, ModeRequest
 
 LIMITS = CommandLimits(max_speed_xy_m_s=2.0, max_speed_z_m_s=1.0, max_yaw_rate_rad_s=1.5)
 
@@ -65,6 +66,13 @@ def test_invalid_message_does_not_advance_the_sequence(guard) -> None:
 
 def test_mode_request_with_nan_time_is_invalid(guard) -> None:
     assert guard.check(env(ModeRequest(t=math.nan, request="land"), 0), 0.0) is Verdict.INVALID
+
+
+def test_an_image_is_invalid_and_does_not_advance_the_sequence(guard) -> None:
+    """Images travel drone → station only: one in a command envelope is refused, not a crash."""
+    frame = DepthImage(t=0.0, depth_mm=np.zeros((2, 2), np.uint16))
+    assert guard.check(env(frame, 0), 0.0) is Verdict.INVALID
+    assert guard.check(env(cmd(0.1), 0), 0.01) is Verdict.ACCEPT
 
 
 def test_second_station_is_foreign_until_the_first_falls_silent(guard) -> None:
