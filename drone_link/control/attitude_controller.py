@@ -164,7 +164,11 @@ class AttitudeController:
         """The controller's constants (``AC_SIZE``,) for :func:`rotor_command`."""
 
     def torque(
-        self, setpoint: AttitudeSetpoint, roll: float, pitch: float, omega_Q: Sequence[float]
+        self,
+        setpoint: AttitudeSetpoint,
+        roll: float,
+        pitch: float,
+        omega_Q: Sequence[float] | np.ndarray,
     ) -> tuple[float, float, float]:
         """Desired torque about O_Q in Q [N·m] for the measured ``roll``, ``pitch`` [rad] and
         body rates ``omega_Q`` [rad/s] (3,)."""
@@ -191,7 +195,11 @@ class AttitudeController:
         return out
 
     def update(
-        self, setpoint: AttitudeSetpoint, roll: float, pitch: float, omega_Q: Sequence[float]
+        self,
+        setpoint: AttitudeSetpoint,
+        roll: float,
+        pitch: float,
+        omega_Q: Sequence[float] | np.ndarray,
     ) -> np.ndarray:
         """Rotor-speed command [rad/s] (4,) for ``setpoint`` given the measured attitude."""
         return self.mix(setpoint.thrust_N, self.torque(setpoint, roll, pitch, omega_Q))
