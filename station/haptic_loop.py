@@ -146,14 +146,16 @@ class HapticLoop:
         return t - self._estimate_t
 
     def step(self, t: float) -> CycleOutput:
-        """One cycle at time ``t`` [s]: read, map, send (when due), cue, saturate, write."""
+        """One cycle at time ``t`` [s]: read, map, send (when due), cue, saturate, write.
+
+        Before the drone has described its camera (``alpha_rad`` None) the command is zero
+        and so is the force (still written every cycle, for the device's gravity
+        compensation), whatever the dead-man."""
         cfg = self.config
         state = self.device.read(t)
         deadman = bool((state.buttons >> cfg.deadman_button) & 1)
-        if cfg.alpha_rad is None:  # the drone has not described its camera yet
-            return self._undescribed(t, state, deadman)
         v_cmd: Vec3
-        if deadman:
+        if deadman and cfg.alpha_rad is not None:
             v_cmd, r_cmd = command_of_handle(
                 state.position, self._cos_alpha, self._sin_alpha, cfg.mapping
             )
@@ -165,17 +167,20 @@ class HapticLoop:
             self._next_send = max(self._next_send + 1.0 / cfg.command_rate_hz, t)
             if self._send is not None:
                 self._send(command)
-        cue = force_cue(
-            state.position,
-            state.velocity,
-            (v_cmd, r_cmd),
-            self._estimate,
-            t - self._estimate_t,
-            deadman,
-            cfg.alpha_rad,
-            cfg.mapping,
-            cfg.cue,
-        )
+        if cfg.alpha_rad is None:  # the drone has not described its camera yet
+            cue = _NO_CUE
+        else:
+            cue = force_cue(
+                state.position,
+                state.velocity,
+                (v_cmd, r_cmd),
+                self._estimate,
+                t - self._estimate_t,
+                deadman,
+                cfg.alpha_rad,
+                cfg.mapping,
+                cfg.cue,
+            )
         f_sent = self.device.set_force(saturate(cue.total, self._max_force), t)
         out_state = HapticState(
             t=t,
@@ -185,25 +190,6 @@ class HapticLoop:
             buttons=state.buttons,
         )
         return CycleOutput(out_state, command, sent, deadman, cue)
-
-    def _undescribed(self, t: float, state: HapticState, deadman: bool) -> CycleOutput:
-        """A cycle before the camera's heading is known: zero command, zero force (still
-        written every cycle, for the device's gravity compensation), whatever the dead-man."""
-        command = Command(t=t)
-        sent = t >= self._next_send
-        if sent:
-            self._next_send = max(self._next_send + 1.0 / self.config.command_rate_hz, t)
-            if self._send is not None:
-                self._send(command)
-        f_sent = self.device.set_force(ZERO, t)
-        out_state = HapticState(
-            t=t,
-            position=state.position,
-            velocity=state.velocity,
-            force=f_sent,
-            buttons=state.buttons,
-        )
-        return CycleOutput(out_state, command, sent, deadman, _NO_CUE)
 
 
 class Pacer:

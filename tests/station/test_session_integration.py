@@ -64,6 +64,30 @@ def _push_for_drone_time(
     return truth
 
 
+def _push_away() -> ScriptedHand:
+    """Push the handle 40 mm away over 1 s and hold it: 0.35 m/s along the camera heading."""
+    return ScriptedHand(
+        [
+            HandWaypoint(0.0, (0.0, 0.0, 0.0), buttons=1),
+            HandWaypoint(1.0, (0.04, 0.0, 0.0), buttons=1),
+            HandWaypoint(PUSH_S, (0.04, 0.0, 0.0), buttons=1),
+        ]
+    )
+
+
+def _take_off(client: HapticClient, monitor: LinkClient) -> None:
+    """Arm and take off through the haptic loop's link session; wait until flying."""
+
+    def mode() -> FlightMode | None:
+        r = monitor.latest(DroneStatus.TOPIC)
+        return None if r is None else r.message.mode
+
+    client.request_mode(ModeRequestKind.ARM)
+    _wait_for(lambda: mode() is FlightMode.ARMED, 10.0, "ARMED")
+    client.request_mode(ModeRequestKind.TAKE_OFF)
+    _wait_for(lambda: mode() is FlightMode.FLYING, 15.0, "FLYING")
+
+
 def _alive(pid: int) -> bool:
     try:
         with open(f"/proc/{pid}/stat") as f:
@@ -73,14 +97,7 @@ def _alive(pid: int) -> bool:
 
 
 def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path: Path) -> None:
-    # Push the handle 40 mm away over 1 s and hold it: 0.35 m/s along the camera heading.
-    hand = ScriptedHand(
-        [
-            HandWaypoint(0.0, (0.0, 0.0, 0.0), buttons=1),
-            HandWaypoint(1.0, (0.04, 0.0, 0.0), buttons=1),
-            HandWaypoint(PUSH_S, (0.04, 0.0, 0.0), buttons=1),
-        ]
-    )
+    hand = _push_away()
     loop = HapticLoopConfig()
     log = tmp_path / "flight.mcap"
     config = SessionConfig(
@@ -96,15 +113,7 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
         monitor = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
         client = session.haptic_client()
         try:
-
-            def mode() -> FlightMode | None:
-                r = monitor.latest(DroneStatus.TOPIC)
-                return None if r is None else r.message.mode
-
-            client.request_mode(ModeRequestKind.ARM)
-            _wait_for(lambda: mode() is FlightMode.ARMED, 10.0, "ARMED")
-            client.request_mode(ModeRequestKind.TAKE_OFF)
-            _wait_for(lambda: mode() is FlightMode.FLYING, 15.0, "FLYING")
+            _take_off(client, monitor)
             start = monitor.latest(GroundTruth.TOPIC).message
             client.poll()
             client.start_script()
@@ -159,7 +168,10 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
     first_flying = min(
         e.message.t for e in entries if e.topic == DroneStatus.TOPIC and e.message.mode == "flying"
     )
-    assert requests[0].t < requests[1].t < first_flying
+    # In log order, each before the mode it asked for; the recorder places station messages at
+    # the drone time it had heard when they were stamped, so two requests within one telemetry
+    # interval share a time.
+    assert requests[0].t <= requests[1].t < first_flying
 
 
 def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path: Path) -> None:
@@ -170,13 +182,7 @@ def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path:
     vehicle = tmp_path / "left_camera.json"
     vehicle.write_text(json.dumps(data))
     start_yaw = math.radians(30.0)  # nose 30° right of north: the camera looks north
-    hand = ScriptedHand(
-        [
-            HandWaypoint(0.0, (0.0, 0.0, 0.0), buttons=1),
-            HandWaypoint(1.0, (0.04, 0.0, 0.0), buttons=1),
-            HandWaypoint(PUSH_S, (0.04, 0.0, 0.0), buttons=1),
-        ]
-    )
+    hand = _push_away()
     log = tmp_path / "flight.mcap"
     config = SessionConfig(
         training=True,
@@ -196,10 +202,6 @@ def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path:
         client = session.haptic_client()
         try:
 
-            def mode() -> FlightMode | None:
-                r = monitor.latest(DroneStatus.TOPIC)
-                return None if r is None else r.message.mode
-
             def alpha() -> float | None:
                 u = client.poll()
                 got.status = u.status or got.status
@@ -207,10 +209,7 @@ def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path:
 
             _wait_for(lambda: alpha() is not None, 15.0, "the loop to adopt the camera_info")
             assert math.degrees(alpha()) == pytest.approx(-30.0, abs=1e-6)
-            client.request_mode(ModeRequestKind.ARM)
-            _wait_for(lambda: mode() is FlightMode.ARMED, 10.0, "ARMED")
-            client.request_mode(ModeRequestKind.TAKE_OFF)
-            _wait_for(lambda: mode() is FlightMode.FLYING, 15.0, "FLYING")
+            _take_off(client, monitor)
             start = monitor.latest(GroundTruth.TOPIC).message
             client.poll()  # the cues from the script on
             client.start_script()
