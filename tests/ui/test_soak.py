@@ -60,11 +60,18 @@ def _sample(pid: int) -> tuple[str, int, float] | None:
     return cmd, rss, (int(stat[11]) + int(stat[12])) / _TICK
 
 
-def _role(cmd: str) -> str:
-    for role in ("drone", "recorder", "haptic", "train"):
+def _role(pid: int, cmd: str) -> str:
+    """The station process ``pid`` is: the drone and the window by their command lines; the
+    haptic loop and the recorder are both multiprocessing children, told apart by the
+    recorder's compression library in their memory maps."""
+    for role in ("drone", "train"):
         if role in cmd:
-            return role
-    return cmd[:40]
+            return "GUI (train)" if role == "train" else role
+    try:
+        maps = Path(f"/proc/{pid}/maps").read_bytes()
+    except OSError:
+        return f"pid {pid}"
+    return "recorder" if b"zstandard" in maps else "haptic"
 
 
 @pytest.fixture
@@ -100,8 +107,8 @@ def test_train_demo_soak(tmp_path: Path, display: str) -> None:
     try:
         while proc.poll() is None:
             elapsed = time.monotonic() - wall0
-            samples = [s for s in map(_sample, _marked(marker)) if s is not None]
-            now = {_role(c): (rss, cpu) for c, rss, cpu in samples}
+            samples = [(pid, _sample(pid)) for pid in _marked(marker)]
+            now = {_role(pid, s[0]): (s[1], s[2]) for pid, s in samples if s is not None}
             if not warm and elapsed >= warm_s:
                 warm = dict(now)
             if elapsed > warm_s:
