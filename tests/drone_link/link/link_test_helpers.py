@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -14,6 +15,14 @@ from drone_link.link.endpoints import Endpoints, free_port_pair
 from drone_link.link.protocol import Sequencer, encode_message
 from drone_link.link.server import LinkServer, ServerConfig
 from drone_link.messages import Message
+
+
+def sim_drone_command(port: int) -> list[str]:
+    """``hapteleop drone --sim`` on loopback ``port`` flying on the true velocity (oracle)."""
+    return [
+        sys.executable, "-m", "station.cli", "drone", "--sim",
+        "--bind", f"tcp://127.0.0.1:{port}", "--velocity-source", "oracle",
+    ]  # fmt: skip
 
 
 def wait_until(predicate: Callable[[], bool], timeout_s: float = 3.0) -> bool:

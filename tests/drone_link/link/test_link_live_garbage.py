@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from link_test_helpers import sim_drone_command
 
 from drone_link.link.control import DroneHeartbeat
 from drone_link.link.endpoints import Endpoints, free_port_pair
@@ -71,17 +72,7 @@ def _flying(client: LinkClient) -> bool:
 def _backend_command(kind: str, port: int) -> list[str]:
     if kind == "stub":
         return [sys.executable, str(STUB), "--port", str(port)]
-    return [
-        sys.executable,
-        "-m",
-        "station.cli",
-        "drone",
-        "--sim",
-        "--bind",
-        f"tcp://127.0.0.1:{port}",
-        "--velocity-source",
-        "oracle",
-    ]
+    return sim_drone_command(port)
 
 
 @pytest.mark.parametrize(("kind", "speed_tolerance"), [("stub", 0.01), ("simulator", 0.1)])

@@ -9,11 +9,11 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
+from link_test_helpers import sim_drone_command
 
 from drone_link.link.control import DroneHeartbeat
 from drone_link.link.endpoints import Endpoints, free_port_pair
@@ -42,17 +42,7 @@ def _mode(pilot: LinkClient) -> FlightMode | None:
 def test_a_starved_drone_does_not_land_while_commands_arrive() -> None:
     port = free_port_pair()
     drone = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "station.cli",
-            "drone",
-            "--sim",
-            "--bind",
-            f"tcp://127.0.0.1:{port}",
-            "--velocity-source",
-            "oracle",
-        ],
+        sim_drone_command(port),
         cwd=Path(__file__).resolve().parents[3],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
