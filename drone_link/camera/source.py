@@ -1,0 +1,42 @@
+"""The one interface every RGB-D camera source of the drone side implements.
+
+A source delivers registered depth and colour frames with their capture time and describes
+its camera (the intrinsics that ``/drone/camera_info`` publishes). Sources are opened from a
+``--camera`` spec by the drone backend; the simulator's rendered camera, a recorded TUM
+sequence and real drivers all look the same to the onboard estimator.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from drone_link.errors import DroneLinkError
+from drone_link.messages import ColorImage, DepthImage
+from drone_link.vehicle.camera_model import CameraModel
+
+
+class CameraSourceError(DroneLinkError):
+    """A camera source cannot be opened or has stopped delivering; the message is one line."""
+
+
+class CameraSource(Protocol):
+    """Registered RGB-D frames from one camera.
+
+    ``read`` blocks for at most ``timeout_s`` and returns ``None`` when no frame arrived in
+    that time (the caller decides when silence means the camera is gone); it raises
+    :class:`CameraSourceError` when the source has ended or failed for good. Frame stamps
+    ``t`` [s] are capture times on the backend's clock, increasing.
+    """
+
+    @property
+    def camera(self) -> CameraModel:
+        """The camera's model: image size, intrinsics, depth unit and range, frame rate."""
+        ...
+
+    def read(self, timeout_s: float) -> tuple[DepthImage, ColorImage] | None:
+        """The next frame pair (same ``t``), or ``None`` after ``timeout_s`` without one."""
+        ...
+
+    def close(self) -> None:
+        """Release the device or socket; idempotent."""
+        ...
