@@ -8,6 +8,7 @@ sequence and real drivers all look the same to the onboard estimator.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Protocol
 
 from drone_link.errors import DroneLinkError
@@ -40,3 +41,21 @@ class CameraSource(Protocol):
     def close(self) -> None:
         """Release the device or socket; idempotent."""
         ...
+
+
+def requested_mode(
+    nominal: CameraModel | None, default: tuple[int, int, int]
+) -> tuple[int, int, int]:
+    """Width, height [px] and rate [Hz] to ask of a real camera: the vehicle camera's
+    (``nominal``), else ``default``."""
+    if nominal is None:
+        return default
+    return nominal.width, nominal.height, round(nominal.rate_hz)
+
+
+def with_depth_range(camera: CameraModel, nominal: CameraModel | None) -> CameraModel:
+    """``camera`` with the depth range of ``nominal`` (the vehicle's description of the
+    sensor; drivers do not report one), unchanged without it."""
+    if nominal is None:
+        return camera
+    return replace(camera, depth_min_m=nominal.depth_min_m, depth_max_m=nominal.depth_max_m)

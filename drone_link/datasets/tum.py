@@ -134,6 +134,13 @@ class TumSequence:
             raise DatasetError(f"{self.rgb_paths[k]}: cannot read colour image")
         return img.astype(np.float32) * np.float32(1.0 / 255.0)
 
+    def read_rgb(self, k: int) -> np.ndarray:
+        """Colour frame ``k`` as RGB uint8, (H, W, 3)."""
+        img = cv2.imread(str(self.rgb_paths[k]), cv2.IMREAD_COLOR)
+        if img is None:
+            raise DatasetError(f"{self.rgb_paths[k]}: cannot read colour image")
+        return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
     def read_depth(self, k: int) -> np.ndarray:
         """Depth frame ``k`` in metres as float32 (H, W); 0 where there is no reading."""
         raw = cv2.imread(str(self.depth_paths[k]), cv2.IMREAD_UNCHANGED)
