@@ -6,7 +6,7 @@ first :meth:`SequenceSource.read` starts the replay, frame ``k`` is due ``t[k] â
 seconds later and carries that due time as its stamp. Like a camera with a one-frame queue,
 a reader that falls behind gets the latest due frame and the older ones are dropped
 (counted in :attr:`SequenceSource.frames_dropped`). With ``loop`` the sequence starts again
-one frame period after its last frame; without, the source ends (``CameraSourceError``).
+one frame period after its last frame; without, the source ends (``CameraSourceEndedError``).
 
 Depth PNG units (``depth_scale`` per metre, TUM 5000) become the millimetres of
 :class:`~drone_link.messages.DepthImage`, rounded; 0 and 65535 mean "no reading".
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drone_link.camera.source import CameraSourceError, with_depth_range
+from drone_link.camera.source import CameraSourceEndedError, CameraSourceError, with_depth_range
 from drone_link.datasets.tum import TUM_DEPTH_SCALE, TumSequence, load_sequence
 from drone_link.errors import DroneLinkError
 from drone_link.intrinsics import PinholeIntrinsics
@@ -130,7 +130,7 @@ class SequenceSource:
 
     def read(self, timeout_s: float) -> tuple[DepthImage, ColorImage] | None:
         if not self._loop and self._next >= len(self._sequence):
-            raise CameraSourceError(
+            raise CameraSourceEndedError(
                 f"sequence {self._sequence.root} ended after {len(self._sequence)} frames"
             )
         now = self._clock()

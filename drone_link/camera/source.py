@@ -9,15 +9,21 @@ sequence and real drivers all look the same to the onboard estimator.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from drone_link.errors import DroneLinkError
-from drone_link.messages import ColorImage, DepthImage
-from drone_link.vehicle.camera_model import CameraModel
+
+if TYPE_CHECKING:  # importing this module stays light: the CLI parses --camera with it
+    from drone_link.messages import ColorImage, DepthImage
+    from drone_link.vehicle.camera_model import CameraModel
 
 
 class CameraSourceError(DroneLinkError):
     """A camera source cannot be opened or has stopped delivering; the message is one line."""
+
+
+class CameraSourceEndedError(CameraSourceError):
+    """A recorded source has delivered its last frame."""
 
 
 class CameraSource(Protocol):

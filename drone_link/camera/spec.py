@@ -22,11 +22,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from drone_link.camera.source import CameraSource, CameraSourceError
-from drone_link.datasets.tum import TUM_DEPTH_SCALE, parse_intrinsics
 from drone_link.errors import DroneLinkError
-from drone_link.vehicle.camera_model import CameraModel
+
+if TYPE_CHECKING:  # parsing a spec imports neither numpy nor OpenCV (the CLI's --camera)
+    from drone_link.vehicle.camera_model import CameraModel
 
 SIM_SOCKET_MODULE = "drone_link.camera.sim_socket"
 """The module of the simulator's camera socket; it provides ``SimSocketSource(endpoint)``."""
@@ -77,10 +79,11 @@ class CameraSpec:
 @dataclass(frozen=True)
 class SequenceOptions:
     """How a ``sequence:DIR`` is read: ``intrinsics`` (``FX,FY,CX,CY`` [px] or a TUM preset;
-    None: the vehicle camera's), depth PNG units per metre, replay in a loop."""
+    None: the vehicle camera's), depth PNG units per metre (None: TUM's 5000), replay in a
+    loop."""
 
     intrinsics: str | None = None
-    depth_scale: float = TUM_DEPTH_SCALE
+    depth_scale: float | None = None
     loop: bool = False
 
 
@@ -101,6 +104,7 @@ def open_camera_source(
         )
     if parsed.kind is CameraKind.SEQUENCE:
         from drone_link.camera.sequence import open_sequence
+        from drone_link.datasets.tum import TUM_DEPTH_SCALE, parse_intrinsics
 
         options = sequence or SequenceOptions()
         try:
@@ -114,7 +118,7 @@ def open_camera_source(
             Path(parsed.argument),
             intrinsics=intrinsics,
             nominal=nominal,
-            depth_scale=options.depth_scale,
+            depth_scale=TUM_DEPTH_SCALE if options.depth_scale is None else options.depth_scale,
             loop=options.loop,
             clock=clock,
         )

@@ -8,7 +8,7 @@ import pytest
 from camera_test_helpers import FakeClock
 
 from drone_link.camera.sequence import open_sequence
-from drone_link.camera.source import CameraSourceError
+from drone_link.camera.source import CameraSourceEndedError, CameraSourceError
 from drone_link.datasets.tum import (
     TUM_INTRINSICS,
     TumSequenceWriter,
@@ -45,7 +45,7 @@ def test_frames_are_the_files_at_their_own_timestamps(shared_data):
     while True:
         try:
             frame = source.read(1.0)
-        except CameraSourceError as exc:
+        except CameraSourceEndedError as exc:
             assert "ended after 9 frames" in str(exc)
             break
         assert frame is not None
