@@ -1,9 +1,10 @@
 """``--camera openni2[:URI]``: an OpenNI2 camera, the paper's Asus Xtion PRO Live.
 
-Through the ``openni`` package (optional extra ``openni``) over the OpenNI2 runtime
-(``libOpenNI2.so`` with its PS1080 driver: Debian's ``libopenni2-0``, or the directory in
-``OPENNI2_REDIST``). Depth (1 mm units) and colour (RGB888) stream in the vehicle camera's
-mode (320 × 240 at 30 Hz for the paper's QVGA), the device registers depth to colour
+Through the ``openni`` package (optional extra ``openni``) over the OpenNI2 runtime: the
+unversioned ``libOpenNI2.so`` that package loads, with its PS1080 driver (Debian's
+``libopenni2-dev``), or the directory in ``OPENNI2_REDIST`` (docs/references.md
+[R-OPENNI2]). Depth (1 mm units) and colour (RGB888) stream in the vehicle camera's mode
+(320 × 240 at 30 Hz for the paper's QVGA), the device registers depth to colour
 (``IMAGE_REGISTRATION_DEPTH_TO_COLOR``) and synchronises the two. OpenNI2 gives no
 calibration, only the colour stream's fields of view, so the published intrinsics are the
 pinhole of those: ``fx = (w/2) / tan(hfov/2)``, centre at the image centre. Frames are
@@ -51,7 +52,7 @@ def load_openni2(runtime_dirs: tuple[str, ...] | None = None) -> ModuleType:
     except utils.InitializationError:
         raise CameraSourceError(
             "openni2: the OpenNI2 runtime (libOpenNI2.so) is not installed: apt install "
-            "libopenni2-0, or set OPENNI2_REDIST to its directory; looked in "
+            "libopenni2-dev, or set OPENNI2_REDIST to its directory; looked in "
             + ", ".join(runtime_dirs)
         ) from None
     return openni2

@@ -4,8 +4,9 @@ The pipeline streams depth (Z16) and colour (RGB8) in the vehicle camera's mode 
 rate; 640 × 480 at 30 Hz without one) and ``rs.align`` maps depth onto the colour image, so
 the frames are registered and the published intrinsics are the colour stream's, read from
 the running stream profile (the unit's factory calibration). Depth units (1 mm on the
-D415/D435, 0.1 mm on the D405) become millimetres. ``realsense:FILE.db3`` (or ``.bag``)
-plays a RealSense recording through the same pipeline, at its recorded rate.
+D415/D435, 0.1 mm on the D405: docs/references.md [R-REALSENSE-D400]) become millimetres.
+``realsense:FILE.db3`` (or ``.bag``) plays a RealSense recording through the same pipeline,
+at its recorded rate ([R-PYREALSENSE2]).
 
 Frame stamps: a frame in the ``global_time`` or ``system_time`` domain (host time of
 capture) is stamped capture time on the backend's clock; a ``hardware_clock`` frame (and a

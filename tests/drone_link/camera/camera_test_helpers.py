@@ -117,7 +117,9 @@ def write_realsense_recording(
             frame.profile = profile.as_video_stream_profile()
             frame.depth_units = cam.depth_units_m
             sensor.on_video_frame(frame)
-        time.sleep(1.0 / cam.fps)  # at the camera's rate: the recorder drops a burst
+        time.sleep(
+            1.0 / cam.fps
+        )  # the recorder drops a burst (docs/references.md [R-PYREALSENSE2])
     for sensor in sensors:
         sensor.stop()
     for sensor in sensors:

@@ -49,14 +49,14 @@ def test_without_the_runtime_the_error_is_one_line_with_the_fix(tmp_path):
     lines = out.stdout.splitlines()
     assert len(lines) == 1
     assert "the OpenNI2 runtime (libOpenNI2.so) is not installed" in lines[0]
-    assert "apt install libopenni2-0" in lines[0] and str(tmp_path) in lines[0]
+    assert "apt install libopenni2-dev" in lines[0] and str(tmp_path) in lines[0]
 
 
 def test_with_the_runtime_and_no_camera_the_error_is_one_line():
     pytest.importorskip("openni", reason="the openni package (extra 'openni') is not installed")
     runtime = _runtime_dir()
     if runtime is None:
-        pytest.skip("no OpenNI2 runtime here (apt install libopenni2-0)")
+        pytest.skip("no OpenNI2 runtime here (apt install libopenni2-dev)")
     from openni import openni2
 
     openni2.initialize([runtime])
