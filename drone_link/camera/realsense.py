@@ -8,10 +8,10 @@ D415/D435, 0.1 mm on the D405: docs/references.md [R-REALSENSE-D400]) become mil
 ``realsense:FILE.db3`` (or ``.bag``) plays a RealSense recording through the same pipeline,
 at its recorded rate ([R-PYREALSENSE2]).
 
-Frame stamps: a frame in the ``global_time`` or ``system_time`` domain (host time of
-capture) is stamped capture time on the backend's clock; a ``hardware_clock`` frame (and a
-recording) is stamped by its device-time offset from the first frame, so the intervals are
-the camera's. ``pyrealsense2`` is optional (extra ``realsense``) and imported when opened.
+Frame stamps: a live frame in the ``global_time`` or ``system_time`` domain (host time of
+capture) is stamped capture time on the backend's clock; a ``hardware_clock`` frame and every
+frame of a recording are stamped by their offset from the first frame read, so the intervals
+are the camera's. ``pyrealsense2`` is optional (extra ``realsense``) and imported when opened.
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ DEFAULT_MODE = (640, 480, 30)
 """Width, height [px] and rate [Hz] asked without a vehicle camera."""
 
 MM_PER_M = 1000.0
+MS_PER_S = 1000.0
 
 
 def load_pyrealsense2() -> ModuleType:
@@ -81,6 +82,9 @@ class RealSenseSource:
         self._color_bgr = color.format() == rs.format.bgr8
         self._mm_per_unit = _mm_per_unit(device.first_depth_sensor().get_depth_scale())
         self._camera = _camera_model(rs, device, color, nominal)
+        self._host_stamps = not device.is_playback()
+        """Live frames in a host-time domain carry their capture time; a recording's do not
+        (they are hours old), so those keep only their intervals."""
         self._offset_s: float | None = None
         self._last_t = -np.inf
         self._running = True
@@ -91,13 +95,13 @@ class RealSenseSource:
 
     def _stamp(self, frame: Any) -> float:
         """Capture time of ``frame`` on the backend's clock [s] (module docstring)."""
-        t_device_s = frame.get_timestamp() / MM_PER_M
-        domain = frame.get_frame_timestamp_domain()
-        if domain in (self._rs.timestamp_domain.global_time, self._rs.timestamp_domain.system_time):
-            return self._clock() - max(time.time() - t_device_s, 0.0)
+        t_frame_s = frame.get_timestamp() / MS_PER_S
+        host_time = (self._rs.timestamp_domain.global_time, self._rs.timestamp_domain.system_time)
+        if self._host_stamps and frame.get_frame_timestamp_domain() in host_time:
+            return self._clock() - max(time.time() - t_frame_s, 0.0)
         if self._offset_s is None:
-            self._offset_s = self._clock() - t_device_s
-        return self._offset_s + t_device_s
+            self._offset_s = self._clock() - t_frame_s
+        return self._offset_s + t_frame_s
 
     def read(self, timeout_s: float) -> tuple[DepthImage, ColorImage] | None:
         deadline = self._clock() + timeout_s

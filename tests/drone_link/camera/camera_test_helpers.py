@@ -53,6 +53,10 @@ class SyntheticRealSense:
     baseline_m: float = 0.05
     depth_units_m: float = 0.001
     fps: int = 30
+    domain: str = "hardware_clock"
+    """The frames' ``pyrealsense2.timestamp_domain``."""
+    t0_ms: float = 1000.0
+    """The first frame's stamp [ms] in that domain."""
     name: str = "Synthetic D4xx"
     serial: str = "000111222333"
 
@@ -62,7 +66,7 @@ def write_realsense_recording(
 ) -> None:
     """Record ``frames`` pairs of ``depth_raw`` (uint16 in ``cam.depth_units_m``) and ``rgb``
     from a ``pyrealsense2`` software device to ``path`` (``.db3``, the SDK's recorder),
-    device-clock stamps ``1000 + k · 1000/fps`` ms, pushed at that rate (takes
+    stamps ``cam.t0_ms + k · 1000/fps`` in ``cam.domain``, pushed at that rate (takes
     ``frames / fps`` seconds)."""
     rs = pyrealsense2_or_skip()
 
@@ -111,8 +115,8 @@ def write_realsense_recording(
         ):
             frame = rs.software_video_frame()
             frame.pixels, frame.bpp, frame.stride = pixels, bpp, cam.width * bpp
-            frame.timestamp = 1000.0 + k * 1000.0 / cam.fps
-            frame.domain = rs.timestamp_domain.hardware_clock
+            frame.timestamp = cam.t0_ms + k * 1000.0 / cam.fps
+            frame.domain = getattr(rs.timestamp_domain, cam.domain)
             frame.frame_number = k
             frame.profile = profile.as_video_stream_profile()
             frame.depth_units = cam.depth_units_m

@@ -7,6 +7,8 @@ plays it through the same ``rs.pipeline``, ``rs.align`` and profile code as a ca
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 from camera_test_helpers import (
@@ -109,6 +111,25 @@ def test_stamps_keep_the_camera_intervals(recording):
     periods = np.diff(stamps) * cam.fps
     assert np.all(periods > 0.5)
     np.testing.assert_allclose(periods, np.rint(periods), atol=1e-6)
+
+
+def test_a_recording_in_host_time_is_stamped_on_the_backend_clock_not_when_recorded(tmp_path):
+    """A real D435 records ``global_time`` (host epoch time): played back hours later, its
+    frames must not be stamped hours in the past."""
+    cam = SyntheticRealSense(domain="global_time", t0_ms=1.0e12)  # September 2001
+    raw, rgb = _step_scene(cam)
+    path = tmp_path / "global_time.db3"
+    write_realsense_recording(path, cam, raw, rgb, frames=RECORDED_FRAMES)
+    clock = time.monotonic
+    source = open_realsense(str(path), clock=clock)
+    try:
+        before = clock()
+        stamps = np.array([d.t for d, _ in _read_frames(source, 3)])
+        after = clock()
+    finally:
+        source.close()
+    assert before <= stamps[0] <= after
+    assert np.all(np.diff(stamps) > 0.0) and stamps[-1] <= after + 1.0
 
 
 def test_tenth_of_a_millimetre_units_become_millimetres(tmp_path):
