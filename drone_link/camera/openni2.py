@@ -7,9 +7,10 @@ unversioned ``libOpenNI2.so`` that package loads, with its PS1080 driver (Debian
 (320 × 240 at 30 Hz for the paper's QVGA), the device registers depth to colour
 (``IMAGE_REGISTRATION_DEPTH_TO_COLOR``) and synchronises the two. OpenNI2 gives no
 calibration, only the colour stream's fields of view, so the published intrinsics are the
-pinhole of those: ``fx = (w/2) / tan(hfov/2)``, centre at the image centre. Frames are
-stamped with their arrival on the backend's clock. ``URI`` is a device URI or an ``.oni``
-recording.
+pinhole of those: ``fx = (w/2) / tan(hfov/2)``, centre at the image centre. A pair is
+stamped by its colour frame's device time, offset to the backend's clock at the first pair.
+``URI`` is a device URI or an ``.oni`` recording (``Dummy`` is the runtime's own virtual
+device, which cannot register).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import math
 import os
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from types import ModuleType
 from typing import Any
 
@@ -30,6 +32,11 @@ from drone_link.vehicle.camera_model import CameraModel
 RUNTIME_DIRS = ("/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu", "/usr/lib")
 """Where the OpenNI2 runtime is looked for after ``OPENNI2_REDIST`` (Debian's multiarch
 directories first: the ``openni`` package's own list misses them)."""
+
+US_PER_S = 1e6
+
+STOP_GRACE_FRAMES = 2
+"""Frame periods waited between stopping the streams and destroying them (:meth:`close`)."""
 
 DEFAULT_MODE = (320, 240, 30)
 """Width, height [px] and rate [Hz] asked without a vehicle camera (the paper's QVGA)."""
@@ -59,7 +66,8 @@ def load_openni2(runtime_dirs: tuple[str, ...] | None = None) -> ModuleType:
 
 
 class OpenNI2Source:
-    """Started depth and colour streams of one device (module docstring)."""
+    """Started depth and colour streams of one device (module docstring). A device that
+    cannot register depth to colour is refused unless ``require_registration`` is False."""
 
     def __init__(
         self,
@@ -67,34 +75,54 @@ class OpenNI2Source:
         device: Any,
         nominal: CameraModel | None,
         clock: Callable[[], float] = time.monotonic,
+        *,
+        require_registration: bool = True,
     ) -> None:
         self._openni2 = openni2
         self._device = device
         self._clock = clock
-        width, height, fps = requested_mode(nominal, DEFAULT_MODE)
+        mode = requested_mode(nominal, DEFAULT_MODE)
+        info = device.get_device_info()
+        name = " ".join(_text(part) for part in (info.vendor, info.name) if _text(part))
+        registration = openni2.IMAGE_REGISTRATION_DEPTH_TO_COLOR
+        can_register = device.is_image_registration_mode_supported(registration)
+        if require_registration and not can_register:
+            raise CameraSourceError(f"openni2: {name} cannot register depth to colour")
         self._depth = device.create_depth_stream()
         self._color = device.create_color_stream()
-        for stream, fmt in (
-            (self._depth, openni2.PIXEL_FORMAT_DEPTH_1_MM),
-            (self._color, openni2.PIXEL_FORMAT_RGB888),
-        ):
-            stream.configure_mode(width, height, fps, fmt)
-        device.set_image_registration_mode(openni2.IMAGE_REGISTRATION_DEPTH_TO_COLOR)
-        device.set_depth_color_sync_enabled(True)
-        self._depth.start()
-        self._color.start()
-        self._camera = with_depth_range(
-            _camera_model(
-                device.get_device_info(),
-                self._color.get_horizontal_fov(),
-                self._color.get_vertical_fov(),
-                (width, height, fps),
-            ),
-            nominal,
-        )
-        self._pending: dict[str, np.ndarray] = {}
+        try:
+            _set_mode(self._depth, mode, openni2.PIXEL_FORMAT_DEPTH_1_MM)
+            _set_mode(self._color, mode, openni2.PIXEL_FORMAT_RGB888)
+            if can_register:
+                device.set_image_registration_mode(registration)
+            device.set_depth_color_sync_enabled(True)
+            self._camera = with_depth_range(self._describe(name, mode, nominal), nominal)
+            self._depth.start()
+            self._color.start()
+        except BaseException:
+            self._depth.close()  # streams go before their device (the runtime crashes otherwise)
+            self._color.close()
+            raise
+        self._pending: dict[str, tuple[int, np.ndarray]] = {}
+        self._offset_s: float | None = None
         self._last_t = -math.inf
         self._running = True
+
+    def _describe(
+        self, name: str, mode: tuple[int, int, int], nominal: CameraModel | None
+    ) -> CameraModel:
+        """The pinhole of the colour stream's fields of view, or, from a driver that reports
+        none, the vehicle camera's intrinsics."""
+        try:
+            fov_rad = (self._color.get_horizontal_fov(), self._color.get_vertical_fov())
+        except self._openni2.OpenNIError:
+            if nominal is None:
+                raise CameraSourceError(
+                    f"openni2: {name} reports no fields of view; give the vehicle whose "
+                    "camera it is (its intrinsics are used)"
+                ) from None
+            return replace(nominal.resized(mode[0], mode[1]), model=name, rate_hz=float(mode[2]))
+        return _camera_model(name, *fov_rad, mode)
 
     @property
     def camera(self) -> CameraModel:
@@ -102,7 +130,6 @@ class OpenNI2Source:
 
     def read(self, timeout_s: float) -> tuple[DepthImage, ColorImage] | None:
         deadline = self._clock() + timeout_s
-        h, w = self._camera.height, self._camera.width
         while len(self._pending) < 2:
             remaining = deadline - self._clock()
             if remaining <= 0.0:
@@ -114,34 +141,67 @@ class OpenNI2Source:
                 frame = ready.read_frame()
             except self._openni2.OpenNIError as exc:
                 raise CameraSourceError(f"openni2 {self._camera.model}: {exc}") from None
-            if ready is self._depth:
-                data = np.frombuffer(frame.get_buffer_as_uint16(), np.uint16)
-                self._pending["depth"] = data.reshape(h, w).copy()
-            else:
-                data = np.frombuffer(frame.get_buffer_as_uint8(), np.uint8)
-                self._pending["rgb"] = data.reshape(h, w, 3).copy()
-        t = max(self._clock(), self._last_t + 1e-6)
+            try:
+                self._keep(ready is self._depth, frame)
+            finally:
+                frame.close()  # back to the runtime now, not at garbage collection
+        (_, depth_mm), (t_us, rgb) = self._pending.pop("depth"), self._pending.pop("rgb")
+        t_frame_s = t_us / US_PER_S
+        if self._offset_s is None:
+            self._offset_s = self._clock() - t_frame_s
+        t = self._offset_s + t_frame_s
+        if not t > self._last_t:
+            return None  # a repeated frame
         self._last_t = t
-        depth_mm, rgb = self._pending.pop("depth"), self._pending.pop("rgb")
         return DepthImage(t=t, depth_mm=depth_mm), ColorImage(t=t, rgb=rgb)
+
+    def _keep(self, is_depth: bool, frame: Any) -> None:
+        """Copy ``frame`` out of the runtime's buffer as the pending depth or colour image."""
+        if (frame.width, frame.height) != (self._camera.width, self._camera.height):
+            raise CameraSourceError(
+                f"openni2 {self._camera.model}: a {frame.width}x{frame.height} frame in a "
+                f"{self._camera.width}x{self._camera.height} stream"
+            )
+        if is_depth:
+            data = np.frombuffer(frame.get_buffer_as_uint16(), np.uint16)
+            self._pending["depth"] = (frame.timestamp, data.reshape(frame.height, -1).copy())
+        else:
+            data = np.frombuffer(frame.get_buffer_as_uint8(), np.uint8)
+            self._pending["rgb"] = (frame.timestamp, data.reshape(frame.height, -1, 3).copy())
 
     def close(self) -> None:
         if self._running:
             self._running = False
             self._depth.stop()
             self._color.stop()
+            # A driver's frame thread may deliver one more frame after stop (the runtime's
+            # Dummy device does, and destroying its stream then crashes the process:
+            # docs/references.md [R-OPENNI2]).
+            time.sleep(STOP_GRACE_FRAMES / self._camera.rate_hz)
+            self._depth.close()
+            self._color.close()
             self._device.close()
 
 
+def _text(value: Any) -> str:
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def _set_mode(stream: Any, mode: tuple[int, int, int], pixel_format: Any) -> None:
+    """Put ``stream`` in ``mode`` (width, height, rate) with ``pixel_format``, unless it is in
+    it already (some drivers cannot set a mode at all)."""
+    width, height, fps = mode
+    now = stream.get_video_mode()
+    if (now.resolutionX, now.resolutionY, now.fps, now.pixelFormat) != (*mode, pixel_format):
+        stream.configure_mode(width, height, fps, pixel_format)
+
+
 def _camera_model(
-    info: Any, hfov_rad: float, vfov_rad: float, mode: tuple[int, int, int]
+    name: str, hfov_rad: float, vfov_rad: float, mode: tuple[int, int, int]
 ) -> CameraModel:
     """The pinhole of the colour stream's fields of view [rad] in ``mode`` (width, height
     [px], rate [Hz])."""
     width, height, fps = mode
-    name = " ".join(
-        part.decode() if isinstance(part, bytes) else str(part) for part in (info.vendor, info.name)
-    )
     return CameraModel(
         model=name,
         width=width,
@@ -161,8 +221,10 @@ def open_openni2(
     nominal: CameraModel | None = None,
     clock: Callable[[], float] = time.monotonic,
     runtime_dirs: tuple[str, ...] | None = None,
+    require_registration: bool = True,
 ) -> OpenNI2Source:
-    """Open the device (or ``.oni`` recording) ``argument``, None: the first device."""
+    """Open the device (or ``.oni`` recording) ``argument``, None: the first device
+    (``runtime_dirs``: :func:`load_openni2`; ``require_registration``: OpenNI2Source)."""
     openni2 = load_openni2(runtime_dirs)
     try:
         device = (
@@ -177,7 +239,13 @@ def open_openni2(
         )
         raise CameraSourceError(f"openni2: {what} ({detail})") from None
     try:
-        return OpenNI2Source(openni2, device, nominal, clock)
+        return OpenNI2Source(
+            openni2, device, nominal, clock, require_registration=require_registration
+        )
+    except CameraSourceError:
+        device.close()
+        raise
     except openni2.OpenNIError as exc:
         device.close()
-        raise CameraSourceError(f"openni2: the camera will not stream: {exc}") from None
+        detail = exc.args[1].decode().strip() if len(exc.args) > 1 and exc.args[1] else exc
+        raise CameraSourceError(f"openni2: the camera will not stream: {detail}") from None
