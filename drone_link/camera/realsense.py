@@ -178,13 +178,13 @@ def open_realsense(
     """Start the camera with serial ``argument`` (None: the only or first one), or play the
     recording ``argument`` (a ``.db3`` or ``.bag`` file) at its recorded rate (frames the
     reader is too slow for are dropped, as a camera drops them)."""
+    recording = argument is not None and argument.lower().endswith(RECORDING_SUFFIXES)
+    if recording and not Path(str(argument)).is_file():
+        raise CameraSourceError(f"realsense: no such recording: {argument}")
     rs = load_pyrealsense2()
     config = rs.config()
-    recording = argument is not None and argument.lower().endswith(RECORDING_SUFFIXES)
     if recording:
         assert argument is not None
-        if not Path(argument).is_file():
-            raise CameraSourceError(f"realsense: no such recording: {argument}")
         config.enable_device_from_file(argument, repeat_playback=False)
         config.enable_stream(rs.stream.depth)
         config.enable_stream(rs.stream.color)

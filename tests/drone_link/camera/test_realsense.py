@@ -167,7 +167,6 @@ def test_no_camera_plugged_in_is_one_line():
         assert "\n" not in str(info.value)
 
 
-def test_a_missing_recording_is_one_line(tmp_path):
-    pyrealsense2_or_skip()
+def test_a_missing_recording_is_one_line_with_or_without_the_driver(tmp_path):
     with pytest.raises(CameraSourceError, match="no such recording"):
         open_realsense(str(tmp_path / "nothing.db3"))
