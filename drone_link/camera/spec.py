@@ -31,7 +31,9 @@ if TYPE_CHECKING:  # parsing a spec imports neither numpy nor OpenCV (the CLI's 
     from drone_link.vehicle.camera_model import CameraModel
 
 SIM_SOCKET_MODULE = "drone_link.camera.sim_socket"
-"""The module of the simulator's camera socket; it provides ``SimSocketSource(endpoint)``."""
+"""The module of the simulator's camera socket (it comes with ``fc-sim``); it provides
+``SimCameraSource(endpoint, camera)``, ``camera`` the vehicle's model its frames are checked
+against."""
 
 SPEC_FORMS = "sim:ENDPOINT, sequence:DIR, realsense[:SERIAL], openni2[:URI]"
 """The spec forms, as error messages and ``--help`` name them."""
@@ -130,11 +132,13 @@ def open_camera_source(
         from drone_link.camera.openni2 import open_openni2
 
         return open_openni2(parsed.argument, nominal=nominal, clock=clock)
-    return _open_sim(parsed)
+    return _open_sim(parsed, nominal)
 
 
-def _open_sim(spec: CameraSpec) -> CameraSource:
+def _open_sim(spec: CameraSpec, nominal: CameraModel | None) -> CameraSource:
     """The simulator's camera socket, imported only now (it comes with fc-sim)."""
+    if nominal is None:
+        raise CameraSourceError(f"camera {spec}: the simulator's camera needs the vehicle's")
     try:
         module = importlib.import_module(SIM_SOCKET_MODULE)
     except ModuleNotFoundError as exc:
@@ -143,5 +147,5 @@ def _open_sim(spec: CameraSpec) -> CameraSource:
         raise CameraSourceError(
             f"camera {spec}: this build has no simulator camera socket ({SIM_SOCKET_MODULE})"
         ) from None
-    source: CameraSource = module.SimSocketSource(spec.argument)
+    source: CameraSource = module.SimCameraSource(spec.argument, nominal)
     return source

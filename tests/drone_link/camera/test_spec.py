@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from types import ModuleType
 
 import pytest
 
@@ -10,6 +11,7 @@ from drone_link.camera import spec as spec_module
 from drone_link.camera.sequence import SequenceSource
 from drone_link.camera.source import CameraSourceError
 from drone_link.camera.spec import CameraKind, CameraSpec, SequenceOptions, open_camera_source
+from drone_link.vehicle.description import load_vehicle
 
 
 @pytest.mark.parametrize(
@@ -49,11 +51,25 @@ def test_bad_specs_are_one_line(text, message):
 def test_sim_without_its_socket_module_says_so(monkeypatch):
     monkeypatch.setattr(spec_module, "SIM_SOCKET_MODULE", "drone_link.camera.no_such_socket")
     with pytest.raises(CameraSourceError) as info:
-        open_camera_source("sim:tcp://127.0.0.1:5600")
+        open_camera_source("sim:tcp://127.0.0.1:5600", nominal=load_vehicle().camera)
     assert str(info.value) == (
         "camera sim:tcp://127.0.0.1:5600: this build has no simulator camera socket "
         "(drone_link.camera.no_such_socket)"
     )
+
+
+def test_sim_hands_the_endpoint_and_the_vehicle_camera_to_the_socket_module(monkeypatch):
+    """The call fc-sim's module (not on this branch) is written against."""
+    opened = []
+    stub = ModuleType("sim_socket_stub")
+    stub.SimCameraSource = lambda endpoint, camera: opened.append((endpoint, camera)) or "src"
+    monkeypatch.setitem(sys.modules, "sim_socket_stub", stub)
+    monkeypatch.setattr(spec_module, "SIM_SOCKET_MODULE", "sim_socket_stub")
+    camera = load_vehicle("quad250_d435").camera
+    assert open_camera_source("sim:ipc:///tmp/cam", nominal=camera) == "src"
+    assert opened == [("ipc:///tmp/cam", camera)]
+    with pytest.raises(CameraSourceError, match="needs the vehicle's"):
+        open_camera_source("sim:ipc:///tmp/cam")
 
 
 def test_a_missing_driver_is_one_line_naming_the_extra(monkeypatch):
