@@ -6,7 +6,8 @@ the frames are registered and the published intrinsics are the colour stream's, 
 the running stream profile (the unit's factory calibration). Depth units (1 mm on the
 D415/D435, 0.1 mm on the D405: docs/references.md [R-REALSENSE-D400]) become millimetres.
 ``realsense:FILE.db3`` (or ``.bag``) plays a RealSense recording through the same pipeline,
-at its recorded rate ([R-PYREALSENSE2]).
+at its recorded rate ([R-PYREALSENSE2]), and ends (``CameraSourceEndedError``) after its last
+frame.
 
 Frame stamps: a live frame in the ``global_time`` or ``system_time`` domain (host time of
 capture) is stamped capture time on the backend's clock; a ``hardware_clock`` frame and every
@@ -24,7 +25,12 @@ from typing import Any
 
 import numpy as np
 
-from drone_link.camera.source import CameraSourceError, requested_mode, with_depth_range
+from drone_link.camera.source import (
+    CameraSourceEndedError,
+    CameraSourceError,
+    requested_mode,
+    with_depth_range,
+)
 from drone_link.messages import ColorImage, DepthImage
 from drone_link.vehicle.camera_model import CameraModel
 
@@ -82,7 +88,8 @@ class RealSenseSource:
         self._color_bgr = color.format() == rs.format.bgr8
         self._mm_per_unit = _mm_per_unit(device.first_depth_sensor().get_depth_scale())
         self._camera = _camera_model(rs, device, color, nominal)
-        self._host_stamps = not device.is_playback()
+        self._playback = device.as_playback() if device.is_playback() else None
+        self._host_stamps = self._playback is None
         """Live frames in a host-time domain carry their capture time; a recording's do not
         (they are hours old), so those keep only their intervals."""
         self._offset_s: float | None = None
@@ -112,6 +119,8 @@ class RealSenseSource:
             except RuntimeError as exc:
                 raise CameraSourceError(f"realsense {self._camera.model}: {exc}") from None
             if not ok:
+                if self._playback is not None and self._ended():
+                    raise CameraSourceEndedError(f"the recording of {self._camera.model} ended")
                 return None
             aligned = self._align.process(frames)
             depth, color = aligned.get_depth_frame(), aligned.get_color_frame()
@@ -122,6 +131,11 @@ class RealSenseSource:
                     return self._images(t, depth, color)
             if self._clock() >= deadline:
                 return None
+
+    def _ended(self) -> bool:
+        """True when the recording played has reached its end."""
+        assert self._playback is not None
+        return bool(self._playback.current_status() == self._rs.playback_status.stopped)
 
     def _images(self, t: float, depth: Any, color: Any) -> tuple[DepthImage, ColorImage]:
         raw = np.asanyarray(depth.get_data())

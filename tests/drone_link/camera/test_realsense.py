@@ -18,7 +18,7 @@ from camera_test_helpers import (
 )
 
 from drone_link.camera.realsense import open_realsense
-from drone_link.camera.source import CameraSourceError
+from drone_link.camera.source import CameraSourceEndedError, CameraSourceError
 from drone_link.camera.watchdog import WatchedSource
 from drone_link.vehicle.description import load_vehicle
 
@@ -147,14 +147,14 @@ def test_tenth_of_a_millimetre_units_become_millimetres(tmp_path):
     assert np.count_nonzero(depth.depth_mm == FAR_MM) > 0
 
 
-def test_the_end_of_a_recording_is_silence_that_the_watchdog_reports(recording):
+def test_a_recording_ends_with_one_line(recording):
     path, _, _ = recording
-    source = WatchedSource(open_realsense(str(path)), silence_s=0.5)
-    with pytest.raises(CameraSourceError, match="stopped delivering") as info:
+    source = WatchedSource(open_realsense(str(path)), silence_s=5.0)
+    with pytest.raises(CameraSourceEndedError) as info:
         for _ in range(1000):
             source.read(0.2)
     source.close()
-    assert "\n" not in str(info.value) and "Synthetic D4xx" in str(info.value)
+    assert str(info.value) == "the recording of Synthetic D4xx 000111222333 ended"
 
 
 def test_no_camera_plugged_in_is_one_line():
