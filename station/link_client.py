@@ -35,6 +35,7 @@ import zmq
 from drone_link.link.control import DroneHeartbeat, StationHeartbeat
 from drone_link.link.endpoints import Endpoints
 from drone_link.link.errors import ProtocolError
+from drone_link.link.link_delay import LinkDelay, LinkDelayEstimator
 from drone_link.link.protocol import DRONE_TO_STATION, Image, Sequencer, decode, encode_message
 from drone_link.link.security import ClientSecurity, apply_client
 from drone_link.messages import Command, Message, ModeRequest, ModeRequestKind
@@ -126,6 +127,24 @@ class LinkStats:
     """Percentiles of :attr:`Received.latency_s` in the window; NaN without messages."""
     drone: DroneHeartbeat | None
     """The newest drone heartbeat (its drop counters and command latency)."""
+    delay: LinkDelay
+    """Round trip, clock offset, one-way delays and jitter from the heartbeat exchanges
+    (:mod:`drone_link.link.link_delay`); valid in any station process on the host whose
+    heartbeats the drone echoes (the commanding one)."""
+
+    @property
+    def downlink_loss(self) -> float:
+        """Share of the drone's messages that never arrived (0–1)."""
+        total = self.received + self.lost
+        return self.lost / total if total else 0.0
+
+    @property
+    def uplink_loss(self) -> float:
+        """Share of the station's messages the drone never received (0–1), from its heartbeat."""
+        if self.drone is None:
+            return 0.0
+        total = self.drone.accepted + self.drone.uplink_lost
+        return self.drone.uplink_lost / total if total else 0.0
 
 
 def _random_sender() -> int:
@@ -166,6 +185,7 @@ class LinkClient:
         self._latency: collections.deque[tuple[float, float]] = collections.deque(maxlen=20000)
         self._last_rx = -math.inf
         self._last_seq: dict[int, int] = {}
+        self._delay = LinkDelayEstimator()
         self._n = dict.fromkeys(("received", "lost", "dropped", "overflowed", "sent", "unsent"), 0)
 
     # --- lifecycle -------------------------------------------------------------------------
@@ -249,6 +269,7 @@ class LinkClient:
             recent = [lat for t_recv, lat in self._latency if wall - t_recv <= window]
             counts = dict(self._n)
             beat = self._latest.get(DroneHeartbeat.TOPIC)
+            delay = self._delay.snapshot()
         p50 = p99 = math.nan
         if recent:
             p50, p99 = (float(v) for v in np.percentile(recent, [50, 99]))
@@ -265,6 +286,7 @@ class LinkClient:
             latency_p50_s=p50,
             latency_p99_s=p99,
             drone=beat.message if beat and isinstance(beat.message, DroneHeartbeat) else None,
+            delay=delay,
         )
 
     # --- I/O thread ------------------------------------------------------------------------
@@ -381,6 +403,10 @@ class LinkClient:
         self._latest[item.topic] = item
         self._times.setdefault(item.topic, collections.deque(maxlen=4096)).append(now)
         self._latency.append((item.t_recv, item.latency_s))
+        self._delay.on_message(item.stamp, item.t_recv)
+        if isinstance(item.message, DroneHeartbeat):
+            beat = item.message
+            self._delay.on_heartbeat(beat.echo_t, beat.echo_rx, item.stamp, item.t_recv)
         ring = self._frame_ring if item.topic in DRONE_TO_STATION.images else self._ring
         if ring.maxlen == 0:
             return

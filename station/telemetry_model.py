@@ -49,6 +49,7 @@ from drone_link.messages import (
     VehicleInfo,
     YawRate,
 )
+from drone_link.link.link_delay import LinkDelay
 from drone_link.vehicle.info import CameraGeometry
 from station.ring_series import RingSeries
 
@@ -66,6 +67,12 @@ class LinkHealth(Protocol):
     def latency_p99_s(self) -> float: ...
     @property
     def rates_hz(self) -> Mapping[str, float]: ...
+    @property
+    def delay(self) -> LinkDelay: ...
+    @property
+    def uplink_loss(self) -> float: ...
+    @property
+    def downlink_loss(self) -> float: ...
 
 
 class LoopHealth(Protocol):

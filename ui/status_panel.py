@@ -21,7 +21,7 @@ from drone_link.messages import (
     YawRate,
 )
 from station.recorder_supervisor import RecordingState, RecordingStatus
-from station.telemetry_model import Level, LinkState, TelemetryModel
+from station.telemetry_model import Level, LinkHealth, LinkState, TelemetryModel
 from ui.link_state import shown_link_state
 from ui.live_label import live_label
 
@@ -63,13 +63,28 @@ def format_ms(seconds: float) -> str:
     return f"{seconds * 1e3:.1f} ms" if math.isfinite(seconds) else "–"
 
 
+def link_timing_text(link: LinkHealth) -> tuple[str, str]:
+    """The round trip (p50 / p99) with the jitter, and the one-way delays with the loss
+    (up / down); the messages' wall-clock latency while no heartbeat exchange is known."""
+    delay = link.delay
+    loss = f"loss {link.uplink_loss * 100:.1f} / {link.downlink_loss * 100:.1f} %"
+    if delay.samples == 0:
+        return f"p50 {format_ms(link.latency_p50_s)}, p99 {format_ms(link.latency_p99_s)}", loss
+    return (
+        f"RTT {format_ms(delay.rtt_p50_s)} / {format_ms(delay.rtt_p99_s)}, "
+        f"jitter {format_ms(delay.jitter_s)}",
+        f"up {format_ms(delay.uplink_p50_s)} down {format_ms(delay.downlink_p50_s)}, {loss}",
+    )
+
+
 class StatusPanel(QWidget):
     """See the module docstring; :meth:`refresh` at the bridge's rate."""
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.link_label = live_label("<b>CONNECTED</b> (9999.9 s silent)")
-        self.latency_label = live_label("p50 9999.9 ms, p99 9999.9 ms", "–")
+        self.latency_label = live_label("RTT 9999.9 / 9999.9 ms, jitter 999.9 ms", "–")
+        self.one_way_label = live_label("up 9999.9 down 9999.9 ms, loss 99.9 / 99.9 %", "–")
         self.rates_label = live_label(
             "depth 100  est 1000  truth 1000  obs 100  yaw 1000  cmd 1000 Hz"
         )
@@ -88,6 +103,7 @@ class StatusPanel(QWidget):
         form = QFormLayout()
         form.addRow("Link", self.link_label)
         form.addRow("Latency", self.latency_label)
+        form.addRow("One-way", self.one_way_label)
         form.addRow("Rates", self.rates_label)
         form.addRow("Mode", self.mode_label)
         form.addRow("Estimator", self.health_label)
@@ -123,10 +139,9 @@ class StatusPanel(QWidget):
         self._set(self.link_label, badge(state.value.upper(), LINK_COLOURS[state]) + age)
         link = model.link
         if link is not None:
-            self._set(
-                self.latency_label,
-                f"p50 {format_ms(link.latency_p50_s)}, p99 {format_ms(link.latency_p99_s)}",
-            )
+            round_trip, one_way = link_timing_text(link)
+            self._set(self.latency_label, round_trip)
+            self._set(self.one_way_label, one_way)
         rates = model.rates_hz()
         text = "  ".join(f"{RATE_NAMES[topic]} {hz:.0f}" for topic, hz in rates.items())
         # On the drone's clock the rates freeze when data stops: do not show them then.

@@ -27,7 +27,12 @@ class DroneHeartbeat(Message):
     ``watchdog`` is a :class:`drone_link.link.watchdog.WatchdogAction` value. The latency
     figures are the one-way command latency (drone receive time − station send stamp, both
     wall clocks) over the last accepted commands [s]; 0 when ``latency_samples`` is 0.
-    The counters are cumulative since the server started.
+    The counters are cumulative since the server started. ``echo_t`` is the ``t`` of the
+    newest station heartbeat the drone accepted and ``echo_rx`` the drone's wall time when it
+    read it (0 before the first): with this heartbeat's send stamp and its receive time they
+    give the station the round trip and the clock offset
+    (:mod:`drone_link.link.link_delay`). ``uplink_lost`` counts the gaps in the accepted
+    station sequence (messages lost on the way up).
     """
 
     TOPIC: ClassVar[str] = "/drone/heartbeat"
@@ -43,6 +48,9 @@ class DroneHeartbeat(Message):
     command_latency_p50: float = 0.0
     command_latency_p99: float = 0.0
     latency_samples: int = 0
+    echo_t: float = 0.0
+    echo_rx: float = 0.0
+    uplink_lost: int = 0
 
 
 STATION_MESSAGES: tuple[type[Message], ...] = (StationHeartbeat, ModeRequest)

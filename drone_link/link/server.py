@@ -30,7 +30,7 @@ from typing import Protocol
 import numpy as np
 import zmq
 
-from drone_link.link.control import DroneHeartbeat
+from drone_link.link.control import DroneHeartbeat, StationHeartbeat
 from drone_link.link.endpoints import Endpoints
 from drone_link.link.errors import DropReason, ProtocolError
 from drone_link.link.guard import CommandGuard, GuardConfig, Verdict
@@ -116,6 +116,7 @@ class LinkCounters:
     rejected_stale: int = 0
     rejected_foreign: int = 0
     rejected_invalid: int = 0
+    uplink_lost: int = 0
     published: int = 0
     frames_published: int = 0
 
@@ -173,6 +174,8 @@ class LinkServer:
             maxlen=self.config.latency_window
         )
         self._sequencer = Sequencer(_random_sender())
+        self._echo = (0.0, 0.0)
+        self._accepted_seq: tuple[int, int] | None = None
         self._context = zmq.Context()
         self._auth = _start_authenticator(self._context, security) if security else None
         try:
@@ -241,6 +244,8 @@ class LinkServer:
             command_latency_p50=p50,
             command_latency_p99=p99,
             latency_samples=len(self._latencies),
+            echo_t=self._echo[0],
+            echo_rx=self._echo[1],
             **counts,
         )
 
@@ -275,11 +280,17 @@ class LinkServer:
 
     def _accept(self, envelope: Envelope, now: float) -> Command | None:
         message = envelope.message
+        header = envelope.header
+        if self._accepted_seq is not None and self._accepted_seq[0] == header.sender:
+            self.counters.uplink_lost += max(0, header.seq - self._accepted_seq[1] - 1)
+        self._accepted_seq = (header.sender, header.seq)
         if isinstance(message, Command):
             self._watchdog.on_command(now)
             self._latencies.append(self._wall() - envelope.header.stamp)
             return message
         self._watchdog.on_link(now)
+        if isinstance(message, StationHeartbeat):
+            self._echo = (message.t, self._wall())
         if isinstance(message, ModeRequest):
             self.backend.request_mode(message.kind)
         return None

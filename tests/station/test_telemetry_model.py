@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from drone_link.link.link_delay import LinkDelay, LinkDelayEstimator
 from drone_link.messages import (
     ColorImage,
     Command,
@@ -35,6 +36,9 @@ class FakeLinkStats:
     latency_p50_s: float = 0.002
     latency_p99_s: float = 0.004
     rates_hz: dict[str, float] = field(default_factory=dict)
+    delay: LinkDelay = field(default_factory=lambda: LinkDelayEstimator().snapshot())
+    uplink_loss: float = 0.0
+    downlink_loss: float = 0.0
 
 
 @settings(max_examples=60, deadline=None)
