@@ -328,6 +328,25 @@ class VehicleInfo(Message):
 
 
 @dataclass(frozen=True)
+class LinkTiming(Message):
+    """The link's timing as a station measured it (1 Hz, recorded; ``t`` the station's wall
+    clock [s]; :mod:`drone_link.link.link_delay`): round trip p50 / p99, drone clock − station
+    clock, one-way delays up and down (assuming equal ways, as NTP), the downlink's RFC 3550
+    jitter [s], and the loss each way (0–1) over the heartbeat exchanges of the last window."""
+
+    TOPIC: ClassVar[str] = "/station/link_timing"
+    samples: int = 0
+    rtt_p50_s: float = 0.0
+    rtt_p99_s: float = 0.0
+    offset_s: float = 0.0
+    uplink_p50_s: float = 0.0
+    downlink_p50_s: float = 0.0
+    jitter_s: float = 0.0
+    uplink_loss: float = 0.0
+    downlink_loss: float = 0.0
+
+
+@dataclass(frozen=True)
 class DepthImage:
     """Depth frame of camera C: ``depth_mm`` uint16 (H×W) in millimetres, 0 = no reading."""
 
@@ -357,5 +376,6 @@ SMALL_MESSAGES: tuple[type[Message], ...] = (
     ModeRequest,
     CameraInfo,
     VehicleInfo,
+    LinkTiming,
 )
 MESSAGE_BY_TOPIC: dict[str, type[Message]] = {m.TOPIC: m for m in SMALL_MESSAGES}

@@ -38,7 +38,7 @@ from drone_link.link.errors import ProtocolError
 from drone_link.link.link_delay import LinkDelay, LinkDelayEstimator
 from drone_link.link.protocol import DRONE_TO_STATION, Image, Sequencer, decode, encode_message
 from drone_link.link.security import ClientSecurity, apply_client
-from drone_link.messages import Command, Message, ModeRequest, ModeRequestKind
+from drone_link.messages import Command, LinkTiming, Message, ModeRequest, ModeRequestKind
 from station.errors import StationError
 
 
@@ -131,6 +131,24 @@ class LinkStats:
     """Round trip, clock offset, one-way delays and jitter from the heartbeat exchanges
     (:mod:`drone_link.link.link_delay`); valid in any station process on the host whose
     heartbeats the drone echoes (the commanding one)."""
+
+    def timing(self, t: float) -> LinkTiming | None:
+        """The figures as a recordable message stamped ``t`` (None before any exchange)."""
+        d = self.delay
+        if d.samples == 0:
+            return None
+        return LinkTiming(
+            t=t,
+            samples=d.samples,
+            rtt_p50_s=d.rtt_p50_s,
+            rtt_p99_s=d.rtt_p99_s,
+            offset_s=d.offset_s,
+            uplink_p50_s=d.uplink_p50_s,
+            downlink_p50_s=d.downlink_p50_s,
+            jitter_s=d.jitter_s,
+            uplink_loss=self.uplink_loss,
+            downlink_loss=self.downlink_loss,
+        )
 
     @property
     def downlink_loss(self) -> float:

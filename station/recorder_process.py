@@ -85,11 +85,17 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
                 "", config.haptic_state_url, send_control=False, typed_states=False
             )
         ready.send(("ok", os.getpid()))
+        next_timing = time.monotonic() + 1.0
         while True:
             done = stop.wait(config.poll_s) or watch.gone(time.monotonic())
             if link is not None:
                 recorder.add_received(link.drain())
                 recorder.add_received(link.drain_frames())
+                if time.monotonic() >= next_timing:
+                    next_timing += 1.0
+                    timing = link.stats().timing(time.time())
+                    if timing is not None:
+                        recorder.add_station([timing])
             if haptic is not None:
                 update = haptic.poll()
                 recorder.add_haptic(update.raw_states)

@@ -41,15 +41,20 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import FrameType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from drone_link.flightlog import WriterOptions
 from drone_link.link.endpoints import Endpoints, free_port_pair
+from drone_link.link.impairment import RelayConfig
 from station.child_process import launch
 from station.errors import StationError
 from station.haptic_process import HapticClient, HapticProcess, HapticProcessConfig
 from station.recorder_process import RecorderConfig
 from station.recorder_supervisor import RecorderSupervisor, RecordingStatus
+
+if TYPE_CHECKING:
+    from drone_link.link.relay import ImpairedRelay
+    from drone_link.link.security import ClientSecurity
 
 
 class SessionError(StationError):
@@ -72,6 +77,9 @@ class SessionConfig:
     metadata     : extra ``session`` metadata of the log (strings).
     log_options  : chunking / compression / images of the log.
     drone_timeout_s : how long to wait for the simulated drone's first telemetry.
+    link_delay   : delay, jitter and loss to put on the link (None: as it is). Training: the
+                   simulated drone serves through its relay (``drone --link-delay``); flying:
+                   a relay in this process between the station's processes and the drone.
     """
 
     training: bool = True
@@ -82,6 +90,7 @@ class SessionConfig:
     metadata: dict[str, str] = field(default_factory=dict)
     log_options: WriterOptions = field(default_factory=WriterOptions)
     drone_timeout_s: float = 30.0
+    link_delay: RelayConfig | None = None
 
 
 def _linux_parent_death_signal() -> None:
@@ -101,6 +110,7 @@ class StationSession:
         self._run_dir: Path | None = None
         self._drone_proc: subprocess.Popen[str] | None = None
         self._drone_log: Path | None = None
+        self._relay: ImpairedRelay | None = None
         self.recorder: RecorderSupervisor | None = None
         self._recordings: list[RecordingStatus] = []
         self.haptic: HapticProcess | None = None
@@ -119,12 +129,15 @@ class StationSession:
                 self._start_drone(self._run_dir)
             elif self.drone is None:
                 raise SessionError("flying needs the drone's endpoints (SessionConfig.drone)")
+            else:
+                self._start_relay(self.drone)
             self._start_recorder()
             haptic = dataclasses.replace(
                 self.config.haptic,
                 control_url=self.haptic_control_url,
                 state_url=self.haptic_state_url,
                 link=self.drone,
+                security=self._station_security,
             )
             self.haptic = HapticProcess(haptic).start()
         except BaseException:
@@ -141,6 +154,8 @@ class StationSession:
             self.haptic.stop()
         self._stop_recorder()
         self._stop_drone()
+        if self._relay is not None:
+            self._relay.stop()
         if self._run_dir is not None:
             shutil.rmtree(self._run_dir, ignore_errors=True)
         self._restore_signal_handlers()
@@ -229,11 +244,35 @@ class StationSession:
                 self._drone_proc.kill()
                 self._drone_proc.wait(5.0)
 
+    @property
+    def _station_security(self) -> ClientSecurity | None:
+        """What the station's processes connect with: none to a local relay (it holds the
+        keys for the drone), else the configured keys."""
+        return None if self._relay is not None else self.config.haptic.security
+
+    def _start_relay(self, drone: Endpoints) -> None:
+        """Flying with ``link_delay``: the station's processes connect to a relay."""
+        delay = self.config.link_delay
+        if delay is None or (delay.uplink.is_none and delay.downlink.is_none):
+            return
+        from drone_link.link.relay import ImpairedRelay
+
+        front = Endpoints("127.0.0.1", free_port_pair())
+        self._relay = ImpairedRelay(
+            front, drone, delay, back_security=self.config.haptic.security
+        ).start()
+        self.drone = front
+
     def _start_drone(self, run_dir: Path, port: int | None = None) -> None:
         port = free_port_pair() if port is None else port
         self.drone = Endpoints("127.0.0.1", port)
         args = [sys.executable, "-m", "station.cli", "drone", "--sim"]
         args += ["--bind", f"tcp://127.0.0.1:{port}", *self.config.drone_args]
+        delay = self.config.link_delay
+        if delay is not None:
+            if delay.uplink != delay.downlink:
+                raise SessionError("the simulated drone impairs both directions alike")
+            args += ["--link-delay", delay.uplink.to_arg()]
         self._drone_log = run_dir / "drone.log"
         with open(self._drone_log, "w") as log:
             self._drone_proc = launch(
@@ -282,13 +321,16 @@ class StationSession:
             "device": self.config.haptic.device.value,
             "drone": json.dumps(dataclasses.asdict(self.drone) if self.drone else None),
             "haptic_loop": json.dumps(dataclasses.asdict(loop)),
+            "link_delay": json.dumps(
+                dataclasses.asdict(self.config.link_delay) if self.config.link_delay else None
+            ),
             "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             **self.config.metadata,
         }
         return RecorderConfig(
             path=path,
             link=self.drone,
-            security=self.config.haptic.security,
+            security=self._station_security,
             haptic_state_url=self.haptic_state_url,
             metadata=metadata,
             options=self.config.log_options,

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any, Protocol
 
+from drone_link.link.link_delay import LinkDelay
 from drone_link.messages import (
     CameraInfo,
     ColorImage,
@@ -49,7 +50,6 @@ from drone_link.messages import (
     VehicleInfo,
     YawRate,
 )
-from drone_link.link.link_delay import LinkDelay
 from drone_link.vehicle.info import CameraGeometry
 from station.ring_series import RingSeries
 

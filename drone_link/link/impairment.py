@@ -11,10 +11,9 @@ from __future__ import annotations
 
 import collections
 import math
-from dataclasses import dataclass
+import random
+from dataclasses import dataclass, field
 from typing import Generic, TypeVar
-
-import numpy as np
 
 from drone_link.link.errors import LinkError
 
@@ -63,8 +62,23 @@ class LinkImpairment:
         delay_ms, jitter_ms, loss_pct = [*values, 0.0, 0.0][:3]
         return cls(delay_ms * 1e-3, jitter_ms * 1e-3, loss_pct * 1e-2)
 
+    def to_arg(self) -> str:
+        """The ``MS,JITTER_MS,LOSS_PCT`` text that :meth:`parse` reads back."""
+        return f"{self.delay_s * 1e3:g},{self.jitter_s * 1e3:g},{self.loss * 100:g}"
+
     def __str__(self) -> str:
         return f"{self.delay_s * 1e3:g} ms ± {self.jitter_s * 1e3:g} ms, {self.loss * 100:g} % loss"
+
+
+@dataclass(frozen=True)
+class RelayConfig:
+    """The impairment of each direction and the seed of their random draws."""
+
+    uplink: LinkImpairment = field(default_factory=LinkImpairment)
+    """Station → drone."""
+    downlink: LinkImpairment = field(default_factory=LinkImpairment)
+    """Drone → station."""
+    seed: int | None = None
 
 
 class ImpairedQueue(Generic[T]):
@@ -72,7 +86,7 @@ class ImpairedQueue(Generic[T]):
 
     def __init__(self, impairment: LinkImpairment, seed: int | None = None) -> None:
         self.impairment = impairment
-        self._rng = np.random.default_rng(seed)
+        self._rng = random.Random(seed)
         self._queue: collections.deque[tuple[float, T]] = collections.deque()
         self._last_due = -math.inf
         self.lost = 0
@@ -84,7 +98,7 @@ class ImpairedQueue(Generic[T]):
         if imp.loss and self._rng.random() < imp.loss:
             self.lost += 1
             return
-        delay = imp.delay_s + (imp.jitter_s * self._rng.standard_normal() if imp.jitter_s else 0.0)
+        delay = imp.delay_s + (imp.jitter_s * self._rng.gauss() if imp.jitter_s else 0.0)
         due = max(now + max(delay, 0.0), self._last_due)
         self._last_due = due
         self._queue.append((due, item))

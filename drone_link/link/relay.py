@@ -14,12 +14,14 @@ from __future__ import annotations
 import math
 import threading
 import time
-from dataclasses import dataclass, field
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
 
 import zmq
 
-from drone_link.link.endpoints import Endpoints
-from drone_link.link.impairment import ImpairedQueue, LinkImpairment
+from drone_link.link.endpoints import Endpoints, free_port_pair
+from drone_link.link.impairment import ImpairedQueue, RelayConfig
 from drone_link.link.security import (
     ClientSecurity,
     ServerSecurity,
@@ -30,17 +32,6 @@ from drone_link.link.security import (
 
 _MAX_READ = 200
 """Most messages read from one socket per wake-up (the other direction is served between)."""
-
-
-@dataclass(frozen=True)
-class RelayConfig:
-    """The impairment of each direction and the seed of their random draws."""
-
-    uplink: LinkImpairment = field(default_factory=LinkImpairment)
-    """Station → drone."""
-    downlink: LinkImpairment = field(default_factory=LinkImpairment)
-    """Drone → station."""
-    seed: int | None = None
 
 
 @dataclass
@@ -153,3 +144,21 @@ class ImpairedRelay:
                 queue.push(sock.recv_multipart(zmq.NOBLOCK, copy=False), now)
             except zmq.Again:
                 return
+
+
+@contextmanager
+def impaired_front(
+    public: Endpoints, config: RelayConfig | None, security: ServerSecurity | None
+) -> Iterator[tuple[Endpoints, ServerSecurity | None]]:
+    """The endpoints and security a drone's server should bind so that stations reach it on
+    ``public`` through a relay with ``config``: ``public`` itself without an impairment, else
+    free loopback ports behind a relay that binds ``public`` (with ``security``)."""
+    if config is None or (config.uplink.is_none and config.downlink.is_none):
+        yield public, security
+        return
+    internal = Endpoints(port=free_port_pair())
+    relay = ImpairedRelay(public, internal, config, front_security=security).start()
+    try:
+        yield internal, None
+    finally:
+        relay.stop()

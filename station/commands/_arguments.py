@@ -17,6 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from drone_link.link.endpoints import Endpoints
+from drone_link.link.impairment import ImpairmentError, LinkImpairment, RelayConfig
 from station.errors import StationError
 
 SEED_MAX = 2**32 - 1
@@ -123,6 +124,21 @@ def endpoint(text: str) -> Endpoints:
         return Endpoints.parse(rest)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f"bad endpoint {text!r}: {exc}") from None
+
+
+def link_delay(text: str) -> RelayConfig:
+    """A ``type=`` for ``--link-delay MS[,JITTER_MS[,LOSS_PCT]]``, the same for each direction."""
+    try:
+        impairment = LinkImpairment.parse(text)
+    except ImpairmentError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return RelayConfig(uplink=impairment, downlink=impairment)
+
+
+LINK_DELAY_HELP = (
+    "put MS of one-way delay (each direction), JITTER_MS of jitter (standard deviation) "
+    "and LOSS_PCT %% loss on the link, through an in-order relay (docs/protocol.md)"
+)
 
 
 def input_file(path: Path) -> Path:

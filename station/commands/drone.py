@@ -11,7 +11,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from drone_link.link.endpoints import DEFAULT_PORT
-from station.commands._arguments import endpoint, finite_floats, input_dir, input_file
+from station.commands._arguments import (
+    LINK_DELAY_HELP,
+    endpoint,
+    finite_floats,
+    input_dir,
+    input_file,
+    link_delay,
+)
 from station.commands._simulator_options import add_simulator_options
 
 if TYPE_CHECKING:
@@ -51,6 +58,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--authorized-keys", type=Path, help="folder of station public keys (*.key) allowed in"
     )
     parser.add_argument(
+        "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
+    )
+    parser.add_argument(
         "--allow-insecure",
         action="store_true",
         help="bind a non-loopback address without CURVE (anyone on the network could fly)",
@@ -78,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from drone_link.link.relay import impaired_front
     from drone_link.link.security import check_bind_policy, load_server_security
     from drone_link.link.server import serve
     from drone_link.sim.arena import load_arena
@@ -105,7 +116,8 @@ def run(args: argparse.Namespace) -> int:
     backend.start()
     print(
         f"drone: simulated, commands on {endpoints.command_url}, telemetry on "
-        f"{endpoints.telemetry_url} ({'CURVE' if security else 'no encryption'})",
+        f"{endpoints.telemetry_url} ({'CURVE' if security else 'no encryption'})"
+        + (f", link impaired {args.link_delay.uplink} each way" if args.link_delay else ""),
         file=sys.stderr,
         flush=True,
     )
@@ -120,9 +132,14 @@ def run(args: argparse.Namespace) -> int:
 
     threading.Thread(target=stop_when_backend_ends, daemon=True).start()
     try:
-        counters = serve(
-            backend, endpoints, stop, security=security, allow_insecure=args.allow_insecure
-        )
+        with impaired_front(endpoints, args.link_delay, security) as (served, served_security):
+            counters = serve(
+                backend,
+                served,
+                stop,
+                security=served_security,
+                allow_insecure=args.allow_insecure,
+            )
     finally:
         backend.stop()
         for sig, handler in previous.items():

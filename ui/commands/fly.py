@@ -7,7 +7,13 @@ import argparse
 from pathlib import Path
 
 from drone_link.link.endpoints import DEFAULT_PORT
-from station.commands._arguments import endpoint, input_file, output_dir
+from station.commands._arguments import (
+    LINK_DELAY_HELP,
+    endpoint,
+    input_file,
+    link_delay,
+    output_dir,
+)
 
 NAME = "fly"
 HELP = "operator station against a running drone (hapteleop drone) with the omega.6 or the mock"
@@ -32,6 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--drone-key", type=Path, help="the drone's CURVE public key")
     parser.add_argument("--log-dir", type=Path, default=None, help="flight-log folder")
     parser.add_argument("--no-record", action="store_true", help="do not write a flight log")
+    parser.add_argument(
+        "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -65,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     config = SessionConfig(
         training=False,
         drone=drone,
+        link_delay=args.link_delay,
         haptic=dataclasses.replace(haptic, link=drone),
         record=record,
         metadata={"mode": "fly", "device": device.value, "drone": drone.command_url},

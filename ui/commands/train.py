@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from station.commands._arguments import float_in, output_dir
+from station.commands._arguments import LINK_DELAY_HELP, float_in, link_delay, output_dir
 from station.commands._simulator_options import add_simulator_options
 
 NAME = "train"
@@ -26,6 +26,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--log-dir", type=Path, default=None, help="flight-log folder (default: per-user data)"
     )
     parser.add_argument("--no-record", action="store_true", help="do not write a flight log")
+    parser.add_argument(
+        "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
+    )
     parser.add_argument(
         "--demo",
         action="store_true",
@@ -108,6 +111,7 @@ def run(args: argparse.Namespace) -> int:
     config = SessionConfig(
         training=True,
         drone_args=drone_args(arena, ""),
+        link_delay=args.link_delay,
         haptic=HapticProcessConfig(
             "", "", device=DeviceKind.MOCK, loop=loop, scripted_hand=hand if args.demo else None
         ),

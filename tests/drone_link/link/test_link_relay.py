@@ -7,8 +7,8 @@ from link_test_helpers import running_server, wait_until
 from link_vehicle_stub import StubVehicle
 
 from drone_link.link.endpoints import Endpoints, free_port_pair
-from drone_link.link.impairment import LinkImpairment
-from drone_link.link.relay import ImpairedRelay, RelayConfig
+from drone_link.link.impairment import LinkImpairment, RelayConfig
+from drone_link.link.relay import ImpairedRelay
 from station.link_client import ClientConfig, LinkClient
 
 pytestmark = pytest.mark.integration

@@ -204,7 +204,8 @@ def test_heartbeat_reports_counters_and_latency(raw_sender_factory) -> None:
             assert wait_until(lambda: server.counters.dropped == 1)
             beat = None
             deadline = time.monotonic() + 2.0
-            while time.monotonic() < deadline and (beat is None or beat.accepted < 30):
+            # A heartbeat sent before the junk was read may still be queued: wait for one after.
+            while time.monotonic() < deadline and (beat is None or beat.dropped_malformed < 1):
                 if sub.poll(200):
                     beat = decode(sub.recv_multipart(), DRONE_TO_STATION).message
         finally:
