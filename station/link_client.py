@@ -204,6 +204,8 @@ class LinkClient:
         self._last_rx = -math.inf
         self._last_seq: dict[int, int] = {}
         self._delay = LinkDelayEstimator()
+        self._beat_echo = (0.0, 0.0)
+        """(t, receive wall time) of the newest drone heartbeat, echoed in ours."""
         self._n = dict.fromkeys(("received", "lost", "dropped", "overflowed", "sent", "unsent"), 0)
 
     # --- lifecycle -------------------------------------------------------------------------
@@ -383,7 +385,8 @@ class LinkClient:
                 self._count_send(False)
             self._unsent_modes.pop(0)
         if beat:
-            self._send(push, StationHeartbeat(t=self._wall()))
+            echo_t, echo_rx = self._beat_echo
+            self._send(push, StationHeartbeat(t=self._wall(), echo_t=echo_t, echo_rx=echo_rx))
         current = self._command
         if current is not None and now - current[1] <= self.config.command_timeout_s:
             self._count_send(self._send(push, current[0]))
@@ -425,6 +428,7 @@ class LinkClient:
         if isinstance(item.message, DroneHeartbeat):
             beat = item.message
             self._delay.on_heartbeat(beat.echo_t, beat.echo_rx, item.stamp, item.t_recv)
+            self._beat_echo = (beat.t, item.t_recv)
         ring = self._frame_ring if item.topic in DRONE_TO_STATION.images else self._ring
         if ring.maxlen == 0:
             return

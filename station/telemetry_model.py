@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any, Protocol
 
+from drone_link.link.control import DroneHeartbeat
 from drone_link.link.link_delay import LinkDelay
 from drone_link.messages import (
     CameraInfo,
@@ -73,6 +74,8 @@ class LinkHealth(Protocol):
     def uplink_loss(self) -> float: ...
     @property
     def downlink_loss(self) -> float: ...
+    @property
+    def drone(self) -> DroneHeartbeat | None: ...
 
 
 class LoopHealth(Protocol):

@@ -65,9 +65,13 @@ def format_ms(seconds: float) -> str:
 
 def link_timing_text(link: LinkHealth) -> tuple[str, str]:
     """The round trip (p50 / p99) with the jitter, and the one-way delays with the loss
-    (up / down); the messages' wall-clock latency while no heartbeat exchange is known."""
+    (up / down) and the commands the drone found too old to act on; the messages'
+    wall-clock latency while no heartbeat exchange is known."""
     delay = link.delay
     loss = f"loss {link.uplink_loss * 100:.1f} / {link.downlink_loss * 100:.1f} %"
+    expired = link.drone.rejected_expired if link.drone is not None else 0
+    if expired:
+        loss += ", " + badge(f"{expired} commands arrived stale", "#b22222")
     if delay.samples == 0:
         return f"p50 {format_ms(link.latency_p50_s)}, p99 {format_ms(link.latency_p99_s)}", loss
     return (

@@ -15,9 +15,16 @@ from drone_link.messages import Message, ModeRequest
 
 @dataclass(frozen=True)
 class StationHeartbeat(Message):
-    """Station → drone liveness (10 Hz); ``t`` is the station's wall clock [s]."""
+    """Station → drone liveness (10 Hz); ``t`` is the station's wall clock [s].
+
+    ``echo_t`` is the ``t`` of the newest drone heartbeat the station received and
+    ``echo_rx`` the station's wall time then (0 before the first): the drone's half of the
+    exchange, from which it knows the clock offset and so each command's age.
+    """
 
     TOPIC: ClassVar[str] = "/station/heartbeat"
+    echo_t: float = 0.0
+    echo_rx: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -32,7 +39,9 @@ class DroneHeartbeat(Message):
     read it (0 before the first): with this heartbeat's send stamp and its receive time they
     give the station the round trip and the clock offset
     (:mod:`drone_link.link.link_delay`). ``uplink_lost`` counts the gaps in the accepted
-    station sequence (messages lost on the way up).
+    station sequence (messages lost on the way up), ``rejected_expired`` the commands that
+    arrived older than their validity (not acted on); ``clock_offset`` is the drone's
+    estimate of station clock − drone clock [s], from ``clock_samples`` exchanges (0: unknown).
     """
 
     TOPIC: ClassVar[str] = "/drone/heartbeat"
@@ -51,6 +60,9 @@ class DroneHeartbeat(Message):
     echo_t: float = 0.0
     echo_rx: float = 0.0
     uplink_lost: int = 0
+    rejected_expired: int = 0
+    clock_offset: float = 0.0
+    clock_samples: int = 0
 
 
 STATION_MESSAGES: tuple[type[Message], ...] = (StationHeartbeat, ModeRequest)

@@ -34,6 +34,7 @@ from drone_link.link.control import DroneHeartbeat, StationHeartbeat
 from drone_link.link.endpoints import Endpoints
 from drone_link.link.errors import DropReason, ProtocolError
 from drone_link.link.guard import CommandGuard, GuardConfig, Verdict
+from drone_link.link.link_delay import LinkDelayEstimator
 from drone_link.link.protocol import (
     STATION_TO_DRONE,
     Envelope,
@@ -102,6 +103,16 @@ class ServerConfig:
     after the watchdog check and the telemetry of the tick that is due."""
     latency_window: int = 1000
     """Accepted commands over which the heartbeat's latency percentiles are computed."""
+    command_validity_s: float = 1.0
+    """A command older than this when read [s] (its station stamp, on the drone's clock by
+    the heartbeat exchange) is not acted on and counted ``rejected_expired``; while the
+    clocks are not yet synced the age is unknown and commands are acted on."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.command_validity_s <= 10.0:
+            raise ValueError(
+                f"command_validity_s must be in (0, 10], got {self.command_validity_s}"
+            )
 
 
 @dataclass
@@ -117,6 +128,7 @@ class LinkCounters:
     rejected_foreign: int = 0
     rejected_invalid: int = 0
     uplink_lost: int = 0
+    rejected_expired: int = 0
     published: int = 0
     frames_published: int = 0
 
@@ -175,6 +187,10 @@ class LinkServer:
         )
         self._sequencer = Sequencer(_random_sender())
         self._echo = (0.0, 0.0)
+        self._clock_sync = LinkDelayEstimator()
+        self._offset: float | None = None
+        """Station clock − drone clock [s]; None until a heartbeat exchange gave it."""
+        self._clock_samples = 0
         self._accepted_seq: tuple[int, int] | None = None
         self._context = zmq.Context()
         self._auth = _start_authenticator(self._context, security) if security else None
@@ -246,6 +262,8 @@ class LinkServer:
             latency_samples=len(self._latencies),
             echo_t=self._echo[0],
             echo_rx=self._echo[1],
+            clock_offset=self._offset or 0.0,
+            clock_samples=self._clock_samples,
             **counts,
         )
 
@@ -285,15 +303,32 @@ class LinkServer:
             self.counters.uplink_lost += max(0, header.seq - self._accepted_seq[1] - 1)
         self._accepted_seq = (header.sender, header.seq)
         if isinstance(message, Command):
+            wall = self._wall()
+            self._latencies.append(wall - header.stamp)
+            if self._age(header.stamp, wall) > self.config.command_validity_s:
+                self.counters.rejected_expired += 1
+                self._watchdog.on_link(now)  # the station is there; its commands are late
+                return None
             self._watchdog.on_command(now)
-            self._latencies.append(self._wall() - envelope.header.stamp)
             return message
         self._watchdog.on_link(now)
         if isinstance(message, StationHeartbeat):
-            self._echo = (message.t, self._wall())
+            wall = self._wall()
+            self._echo = (message.t, wall)
+            self._clock_sync.on_heartbeat(message.echo_t, message.echo_rx, header.stamp, wall)
+            sync = self._clock_sync.snapshot()
+            self._offset = sync.offset_s if sync.samples else None
+            self._clock_samples = sync.samples
         if isinstance(message, ModeRequest):
             self.backend.request_mode(message.kind)
         return None
+
+    def _age(self, station_stamp: float, wall: float) -> float:
+        """How old a message stamped ``station_stamp`` is at drone wall time ``wall`` [s]
+        (0 while the clocks are not synced: the age is unknown)."""
+        if self._offset is None:
+            return 0.0
+        return wall - (station_stamp - self._offset)
 
     def _update_watchdog(self) -> None:
         now = self._clock()

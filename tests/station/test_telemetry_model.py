@@ -39,6 +39,7 @@ class FakeLinkStats:
     delay: LinkDelay = field(default_factory=lambda: LinkDelayEstimator().snapshot())
     uplink_loss: float = 0.0
     downlink_loss: float = 0.0
+    drone: None = None
 
 
 @settings(max_examples=60, deadline=None)

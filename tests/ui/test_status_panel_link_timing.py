@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import pytest
 
+from drone_link.link.control import DroneHeartbeat
 from drone_link.link.link_delay import LinkDelay
 
 pytestmark = pytest.mark.gui
@@ -22,6 +23,7 @@ class Stats:
     link_lost: bool = False
     age_s: float = 0.01
     rates_hz: dict[str, float] = field(default_factory=dict)
+    drone: DroneHeartbeat | None = None
 
 
 def test_measured_timing_is_shown_with_both_ways() -> None:
@@ -39,3 +41,11 @@ def test_before_any_exchange_the_message_latency_is_shown() -> None:
     nan = math.nan
     round_trip, _ = link_timing_text(Stats(LinkDelay(0, nan, nan, nan, nan, nan, 0.0)))
     assert round_trip == "p50 4.0 ms, p99 9.0 ms"
+
+
+def test_commands_that_arrived_stale_are_shown_in_red() -> None:
+    from ui.status_panel import link_timing_text
+
+    delay = LinkDelay(40, 1.2, 1.4, 0.0, 0.6, 0.6, 0.01)
+    _, one_way = link_timing_text(Stats(delay, drone=DroneHeartbeat(t=0.0, rejected_expired=7)))
+    assert "7 commands arrived stale" in one_way and "#b22222" in one_way

@@ -30,8 +30,9 @@ pytestmark = pytest.mark.integration
 STUB = Path(__file__).resolve().with_name("link_vehicle_stub.py")
 
 
-def throw_garbage(command_url: str, seconds: float, seed: int) -> None:
-    """Child process: random frames, oversized and unknown-topic messages, plausible forgeries."""
+def throw_garbage(command_url: str, seconds: float, seed: int, started) -> None:
+    """Child process: random frames, oversized and unknown-topic messages, plausible forgeries,
+    for ``seconds`` from its first message (``started`` is set then)."""
     import msgpack
     import zmq
 
@@ -42,9 +43,9 @@ def throw_garbage(command_url: str, seconds: float, seed: int) -> None:
     sock.sndhwm = 100
     sock.connect(command_url)
     forged = {"proto": 1, "seq": 0, "stamp": 0.0, "sender": 99, "t": 0.0}
-    deadline = time.monotonic() + seconds
+    deadline = None
     try:
-        while time.monotonic() < deadline:
+        while deadline is None or time.monotonic() < deadline:
             choice = rng.integers(5)
             if choice == 0:
                 frames = [rng.bytes(int(rng.integers(0, 64))) for _ in range(rng.integers(1, 5))]
@@ -60,6 +61,9 @@ def throw_garbage(command_url: str, seconds: float, seed: int) -> None:
                 sock.send_multipart(frames, zmq.NOBLOCK)
             except zmq.Again:
                 time.sleep(0.001)
+            if deadline is None:
+                deadline = time.monotonic() + seconds
+                started.set()
     finally:
         context.destroy(linger=0)
 
@@ -105,16 +109,24 @@ def test_backend_keeps_flying_and_publishing_under_garbage(
             while not _flying(pilot) and time.monotonic() < deadline:
                 time.sleep(0.01)
             assert _flying(pilot)
-            garbage = multiprocessing.get_context("spawn").Process(
-                target=throw_garbage, args=(Endpoints(port=port).command_url, 2.0, 11)
+            spawn = multiprocessing.get_context("spawn")
+            started = spawn.Event()
+            garbage = spawn.Process(
+                target=throw_garbage, args=(Endpoints(port=port).command_url, 2.0, 11, started)
             )
             garbage.start()
+            # A loaded host can take seconds to start the thrower: command meanwhile.
+            deadline = time.monotonic() + 60.0
+            while not started.is_set() and time.monotonic() < deadline:
+                pilot.set_command(Command(t=time.time(), v_des=(0.0, 0.4, 0.0)))
+                started.wait(0.01)
+            assert started.is_set(), "the garbage thrower never started"
             pilot.drain()
             # Command through the 2 s of garbage, then (a loaded machine can slow the
-            # simulator's clock) up to 3 s more until the vehicle has reached the command
+            # simulator's clock) up to 10 s more until the vehicle has reached the command
             # and 1.5 s of its 100 Hz estimates have arrived.
             t_garbage_end = time.monotonic() + 2.0
-            t_end = t_garbage_end + 3.0
+            t_end = t_garbage_end + 10.0
             lost_seen = False
             received = []
             while time.monotonic() < t_end:
