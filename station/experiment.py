@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from drone_link.link.impairment import RelayConfig
 from drone_link.messages import DroneStatus, ModeRequestKind
 from drone_link.sim.scenarios import Scenario, get_scenario
 from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
@@ -36,6 +37,7 @@ from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.errors import StationError
 from station.haptic_loop import HapticLoopConfig
 from station.mapping import device_from_command
+from station.passivity import PassivityMode, PassivityParams
 
 if TYPE_CHECKING:
     from station.haptic_process import HapticClient
@@ -60,6 +62,8 @@ class ExperimentConfig:
     arena            : arena name or file (the paper's 4 m × 6 m room with the box).
     vehicle          : vehicle name or description file (``hapteleop drone --vehicle``).
     overwrite        : replace the outputs of an earlier run in ``out_dir``.
+    link_delay       : delay, jitter and loss put on the link (``--link-delay``; None: none).
+    passivity        : the force cue's passivity layer (``--passivity``).
     hand_rate_hz     : rate of the hand targets sent to the haptic process [Hz].
     telemetry_timeout_s : abort when the drone's time stops advancing for this long [s].
     """
@@ -70,6 +74,8 @@ class ExperimentConfig:
     arena: str = "paper"
     vehicle: str = DEFAULT_VEHICLE
     overwrite: bool = False
+    link_delay: RelayConfig | None = None
+    passivity: PassivityMode = PassivityMode.AUTO
     hand_rate_hz: float = 50.0
     telemetry_timeout_s: float = 10.0
 
@@ -193,7 +199,8 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
 
     vehicle = load_vehicle(config.vehicle)
     scenario = get_scenario("paper", vehicle.mount.heading_rad)
-    loop = HapticLoopConfig()  # α comes from the drone's camera_info
+    # α comes from the drone's camera_info
+    loop = HapticLoopConfig(passivity=PassivityParams(mode=config.passivity))
     mock = MockParams()
     hand = paper_hand(loop, mock, scenario, vehicle.mount.heading_rad)
     x0, y0 = scenario.start_xy_W
@@ -214,6 +221,7 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
         drone_args=drone_args,
         haptic=HapticProcessConfig("", "", device=DeviceKind.MOCK, loop=loop, mock=mock),
         record=log,
+        link_delay=config.link_delay,
         metadata={
             "mode": "experiment",
             "scenario": scenario.name,
@@ -283,6 +291,7 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
     """Fly the experiment, analyse its log, write ``summary.json`` and the figures; returns
     the summary."""
     from station.experiment_analysis import analyse_log, write_figures
+    from station.teleop_metrics import teleop_figures
 
     log = _prepare_out_dir(config)
     timing = fly(config, log, progress)
@@ -296,6 +305,9 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
             "velocity_source": config.velocity_source,
             "realtime_factor": timing.realtime_factor,
             "wall_time_s": timing.wall_s,
+            "link_delay": str(config.link_delay.uplink) if config.link_delay else None,
+            "passivity": config.passivity.value,
+            **teleop_figures(log, t_end),
         }
     )
     write_figures(series, config.out_dir)

@@ -38,6 +38,7 @@ from station.errors import StationError
 from station.force_cue import ForceCueParams, Vec3
 from station.haptic_loop import HapticLoopConfig
 from station.mapping import MappingParams
+from station.passivity import PassivityMode, PassivityParams
 
 HAND_TARGET_LIMIT_M = 1.0
 """Largest hand target coordinate [m] (the workspace radius is 0.075 m; a target of 1e308
@@ -147,9 +148,17 @@ def loop_config_from_dict(data: Any) -> HapticLoopConfig:
         raise ControlError(f"config: expected a map, got {type(data).__name__}")
     mapping_args = _params(MappingParams, data.get("mapping"), "mapping", {})
     cue_args = _params(ForceCueParams, data.get("cue"), "cue", {})
+    passivity_data = data.get("passivity")
+    mode = passivity_data.get("mode") if isinstance(passivity_data, dict) else None
+    if mode not in tuple(PassivityMode):
+        raise ControlError(f"config: passivity.mode must be one of {list(map(str, PassivityMode))}")
+    passivity_args = _params(
+        PassivityParams, passivity_data, "passivity", {"mode": PassivityMode(mode)}
+    )
     try:
         mapping, cue = MappingParams(**mapping_args), ForceCueParams(**cue_args)
-        nested = {"mapping": mapping, "cue": cue}
+        passivity = PassivityParams(**passivity_args)
+        nested = {"mapping": mapping, "cue": cue, "passivity": passivity}
         return HapticLoopConfig(**_params(HapticLoopConfig, data, "loop", nested))
     except ControlError:
         raise

@@ -33,6 +33,7 @@ from haptics.force_shaping import saturate
 from station.errors import StationError
 from station.force_cue import ZERO, CueTerms, ForceCueParams, Vec3, force_cue
 from station.mapping import MappingParams, command_of_handle
+from station.passivity import PassiveCue, PassivityParams, PassivityState
 
 if TYPE_CHECKING:
     from station.settings import Settings
@@ -54,6 +55,8 @@ class HapticLoopConfig:
     alpha_rad       : camera heading α of eq. 9 [rad], from the drone's ``/drone/camera_info``
                       (its R_CQ); None until the drone has described its camera: the loop
                       then commands zero (hover) and renders no cue.
+    passivity       : the energy budget that keeps the cue's mismatch term passive under
+                      delay (:mod:`station.passivity`; ``auto`` by default).
     deadman_button  : bit of the device's button mask that is the dead-man switch.
     spin_s          : the pacer busy-waits this last part of every period [s]; each µs of
         it costs up to 0.1 % of a core at 1 kHz, and it does not shorten the period's tail
@@ -65,6 +68,7 @@ class HapticLoopConfig:
     alpha_rad: float | None = None
     mapping: MappingParams = field(default_factory=MappingParams)
     cue: ForceCueParams = field(default_factory=ForceCueParams)
+    passivity: PassivityParams = field(default_factory=PassivityParams)
     deadman_button: int = 0
     spin_s: float = 0.0
 
@@ -123,15 +127,21 @@ class HapticLoop:
         send_command: Callable[[Command], None] | None = None,
     ) -> None:
         self.device = device
+        self.config = config
+        self._passive = PassiveCue(config.passivity)
         self.set_config(config)
         self._send = send_command
         self._max_force = device.capabilities.max_force_N
         self._estimate: Estimate | None = None
         self._estimate_t = -math.inf
         self._next_send = -math.inf
+        self._last_t: float | None = None
 
     def set_config(self, config: HapticLoopConfig) -> None:
-        """Use new gains, α or rates from the next cycle on."""
+        """Use new gains, α or rates from the next cycle on (new passivity parameters restart
+        the energy budget)."""
+        if config.passivity != self.config.passivity:
+            self._passive = PassiveCue(config.passivity)
         self.config = config
         alpha = 0.0 if config.alpha_rad is None else config.alpha_rad  # None: not used
         self._cos_alpha, self._sin_alpha = math.cos(alpha), math.sin(alpha)
@@ -140,6 +150,14 @@ class HapticLoop:
         """A new onboard estimate ĉ that arrived at ``t_arrival`` [s, loop clock]."""
         self._estimate = estimate
         self._estimate_t = t_arrival
+
+    def on_round_trip(self, rtt_s: float) -> None:
+        """The link's measured round trip [s] (passivity ``auto`` follows it)."""
+        self._passive.on_round_trip(rtt_s)
+
+    def passivity_state(self) -> PassivityState:
+        """The passivity layer's energy budget now."""
+        return self._passive.state()
 
     def estimate_age(self, t: float) -> float:
         """Age [s] of the newest estimate at ``t`` (inf before the first)."""
@@ -181,6 +199,8 @@ class HapticLoop:
                 cfg.mapping,
                 cfg.cue,
             )
+            cue = self._passive_cue(cue, state.velocity, t)
+        self._last_t = t
         f_sent = self.device.set_force(saturate(cue.total, self._max_force), t)
         out_state = HapticState(
             t=t,
@@ -190,6 +210,19 @@ class HapticLoop:
             buttons=state.buttons,
         )
         return CycleOutput(out_state, command, sent, deadman, cue)
+
+    def _passive_cue(self, cue: CueTerms, v_D: Vec3, t: float) -> CueTerms:
+        """The cue with its mismatch term through the passivity layer (the centring spring
+        and the damper are local and passive; the damper's dissipation fills the tank)."""
+        dt = 1.0 / self.config.rate_hz if self._last_t is None else t - self._last_t
+        dt = min(max(dt, 1e-6), 0.05)
+        damper_W = -self.config.cue.k_d_Ns_per_m * (v_D[0] ** 2 + v_D[1] ** 2 + v_D[2] ** 2)
+        m = self._passive.step(cue.mismatch, v_D, dt, damper_W)
+        if m == cue.mismatch:
+            return cue
+        c, d = cue.centring, cue.damping
+        total = (c[0] + d[0] + m[0], c[1] + d[1] + m[1], c[2] + d[2] + m[2])
+        return dataclasses.replace(cue, mismatch=m, total=total)
 
 
 class Pacer:

@@ -158,6 +158,13 @@ class LoopStatus:
     cpu: int | None = None
     rejected: int = 0
     alpha_rad: float | None = None
+    passivity: str = "off"
+    """The passivity layer in use (:class:`station.passivity.PassivityMode`)."""
+    energy_J: float = 0.0
+    """Its energy left [J]; ``dissipated_J`` what it took out, ``delivered_J`` the net energy
+    the cue's mismatch term gave the hand since the start [J]."""
+    dissipated_J: float = 0.0
+    delivered_J: float = 0.0
 
 
 class StationClock:
@@ -375,6 +382,8 @@ class _Child:
                 states, commands = [], []
             if t >= next_status:
                 next_status = max(next_status + status_dt, t)
+                if self.link is not None:
+                    loop.on_round_trip(self.link.stats().delay.rtt_p50_s)
                 self._send(pack(TOPIC_STATUS, self._status(t, stats, pacer, out.deadman)))
                 gc.collect(1)
 
@@ -382,6 +391,7 @@ class _Child:
         loop = self.loop
         assert loop is not None
         s = stats.summary()
+        passive = loop.passivity_state()
         status = LoopStatus(
             t=t,
             cycles=s.count,
@@ -400,6 +410,10 @@ class _Child:
             cpu=self.cpu,
             rejected=self.rejected,
             alpha_rad=loop.config.alpha_rad,
+            passivity=passive.active.value,
+            energy_J=passive.energy_J,
+            dissipated_J=passive.dissipated_J,
+            delivered_J=passive.delivered_J,
         )
         return {**dataclasses.asdict(status), "modes": list(self.mode_requests)}
 

@@ -53,7 +53,7 @@ from station.recorder_process import RecorderConfig
 from station.recorder_supervisor import RecorderSupervisor, RecordingStatus
 
 if TYPE_CHECKING:
-    from drone_link.link.relay import ImpairedRelay
+    from drone_link.link.relay import RelayProcess
     from drone_link.link.security import ClientSecurity
 
 
@@ -110,7 +110,7 @@ class StationSession:
         self._run_dir: Path | None = None
         self._drone_proc: subprocess.Popen[str] | None = None
         self._drone_log: Path | None = None
-        self._relay: ImpairedRelay | None = None
+        self._relay: RelayProcess | None = None
         self.recorder: RecorderSupervisor | None = None
         self._recordings: list[RecordingStatus] = []
         self.haptic: HapticProcess | None = None
@@ -255,12 +255,14 @@ class StationSession:
         delay = self.config.link_delay
         if delay is None or (delay.uplink.is_none and delay.downlink.is_none):
             return
-        from drone_link.link.relay import ImpairedRelay
+        from drone_link.link.relay import RelayProcess
 
         front = Endpoints("127.0.0.1", free_port_pair())
-        self._relay = ImpairedRelay(
-            front, drone, delay, back_security=self.config.haptic.security
-        ).start()
+        relay = RelayProcess(front, drone, delay, back_security=self.config.haptic.security)
+        try:
+            self._relay = launch(relay.start)
+        except OSError as exc:
+            raise SessionError(str(exc)) from None
         self.drone = front
 
     def _start_drone(self, run_dir: Path, port: int | None = None) -> None:

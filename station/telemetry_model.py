@@ -81,7 +81,8 @@ class LinkHealth(Protocol):
 class LoopHealth(Protocol):
     """What the model reads of the haptic loop's status (:class:`station.haptic_process.
     LoopStatus`): rate [Hz], p99.9 and maximum period [s] over the last 10 s, periods > 5 ms
-    since start, SCHED_FIFO or not, the CPU the loop is pinned to (None: not pinned)."""
+    since start, SCHED_FIFO or not, the CPU the loop is pinned to (None: not pinned); the
+    passivity layer in use, its energy left and the energy it took out [J]."""
 
     @property
     def rate_hz(self) -> float: ...
@@ -95,6 +96,12 @@ class LoopHealth(Protocol):
     def realtime(self) -> bool: ...
     @property
     def cpu(self) -> int | None: ...
+    @property
+    def passivity(self) -> str: ...
+    @property
+    def energy_J(self) -> float: ...
+    @property
+    def dissipated_J(self) -> float: ...
 
 
 class LinkState(StrEnum):

@@ -25,6 +25,17 @@ Vec3 = tuple[float, float, float]
 LOOP_WIDEST = "loop 0000 Hz · p99.9 00.00 ms · 0000 > 5 ms · NOT real-time, CPU 00"
 LOOP_P999_LIMIT_S = 1.5e-3
 """p99.9 period above which the loop line turns amber (the loop's target at 1 kHz)."""
+PASSIVITY_WIDEST = "passivity observer · 0000.000 J left · 0000.000 J taken out"
+
+
+def passivity_text(loop: LoopHealth) -> str:
+    """The passivity layer and its energy budget, one line."""
+    if loop.passivity == "off":
+        return "passivity off"
+    return (
+        f"passivity {loop.passivity} · {loop.energy_J:.3f} J left · "
+        f"{loop.dissipated_J:.3f} J taken out"
+    )
 
 
 def led_style(on: bool, colour: str = "#2e7d32") -> str:
@@ -150,6 +161,11 @@ class HapticPanel(QWidget):
             "haptic servo loop: achieved rate, p99.9 period over the last 10 s, periods > 5 ms "
             "since start, real-time scheduling and the CPU it is pinned to"
         )
+        self.passivity_label = live_label(PASSIVITY_WIDEST, "passivity: –")
+        self.passivity_label.setToolTip(
+            "passivity layer of the force cue under delay (docs/haptics.md): off, observer or "
+            "tank; the energy it has left and what it took out of the cue"
+        )
         self.deadman_label = QLabel("DEAD-MAN")
         self.force_enable_label = QLabel("FORCES")
         grid = QGridLayout()
@@ -158,6 +174,7 @@ class HapticPanel(QWidget):
         grid.addWidget(self.position_label, 1, 0, 1, 2)
         grid.addWidget(self.force_label, 2, 0, 1, 2)
         grid.addWidget(self.loop_label, 3, 0, 1, 2)
+        grid.addWidget(self.passivity_label, 4, 0, 1, 2)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addWidget(QLabel("<b>Haptic device</b>"))
@@ -192,6 +209,7 @@ class HapticPanel(QWidget):
         if loop is None:
             self.loop_label.setText("loop: –")
             self.loop_label.setStyleSheet("")
+            self.passivity_label.setText("passivity: –")
             return
         where = "real-time" if loop.realtime else "NOT real-time"
         if loop.cpu is not None:
@@ -202,6 +220,7 @@ class HapticPanel(QWidget):
         )
         ok = loop.realtime and loop.p999_s <= LOOP_P999_LIMIT_S
         self.loop_label.setStyleSheet("" if ok else "background:#ffb300")
+        self.passivity_label.setText(passivity_text(loop))
 
     def refresh(self, model: TelemetryModel) -> None:
         """Show the newest haptic state, the force-enable flag and the loop's health."""

@@ -12,11 +12,16 @@ network would deliver. ``hapteleop drone --link-delay`` runs one in front of its
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
+import signal
+import sys
 import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from multiprocessing.connection import Connection
 
 import zmq
 
@@ -109,15 +114,16 @@ class ImpairedRelay:
             self._auth = None
         self._context.destroy(linger=0)
 
-    def run(self) -> None:
-        """Forward until :meth:`stop` (blocking)."""
+    def run(self, stop: threading.Event | None = None) -> None:
+        """Forward until :meth:`stop`, or until ``stop`` is set (blocking)."""
+        stop = self._stop if stop is None else stop
         up: ImpairedQueue[list[zmq.Frame]] = ImpairedQueue(self.config.uplink, self.config.seed)
         down_seed = None if self.config.seed is None else self.config.seed + 1
         down: ImpairedQueue[list[zmq.Frame]] = ImpairedQueue(self.config.downlink, down_seed)
         poller = zmq.Poller()
         poller.register(self._front_pull, zmq.POLLIN)
         poller.register(self._back_sub, zmq.POLLIN)
-        while not self._stop.is_set():
+        while not stop.is_set():
             now = time.monotonic()
             wait_s = min(0.01, max(0.0, min(up.next_due(), down.next_due()) - now))
             events = dict(poller.poll(math.ceil(wait_s * 1e3)))
@@ -146,18 +152,95 @@ class ImpairedRelay:
                 return
 
 
+def _relay_child(
+    args: tuple[Endpoints, Endpoints, RelayConfig, ServerSecurity | None, ClientSecurity | None],
+    ready: Connection,
+) -> None:
+    """Entry point of :class:`RelayProcess`: SIGTERM stops it, SIGINT is left to the parent,
+    and on Linux the parent's death sends SIGTERM (``PR_SET_PDEATHSIG``)."""
+    if sys.platform == "linux":
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    front, back, config, front_security, back_security = args
+    try:
+        relay = ImpairedRelay(
+            front, back, config, front_security=front_security, back_security=back_security
+        )
+    except OSError as exc:
+        ready.send(("error", str(exc)))
+        return
+    ready.send(("ok", os.getpid()))
+    try:
+        relay.run(stop)
+    finally:
+        relay.close()
+
+
+class RelayProcess:
+    """An :class:`ImpairedRelay` in a process of its own (spawned), so that forwarding and
+    its timing never compete for one interpreter with a simulator or a GUI."""
+
+    def __init__(
+        self,
+        front: Endpoints,
+        back: Endpoints,
+        config: RelayConfig,
+        *,
+        front_security: ServerSecurity | None = None,
+        back_security: ClientSecurity | None = None,
+    ) -> None:
+        self.front, self.back, self.config = front, back, config
+        self._args = (front, back, config, front_security, back_security)
+        self._process: multiprocessing.process.BaseProcess | None = None
+
+    def start(self, timeout_s: float = 60.0) -> RelayProcess:
+        """Start it; returns once its sockets are bound. OSError (one line) otherwise."""
+        context = multiprocessing.get_context("spawn")
+        parent, child = context.Pipe(duplex=False)
+        self._process = context.Process(
+            target=_relay_child, args=(self._args, child), name="hapteleop-relay", daemon=True
+        )
+        self._process.start()
+        child.close()
+        if not parent.poll(timeout_s):
+            self.stop()
+            raise OSError(f"the link relay did not start within {timeout_s:g} s")
+        status, detail = parent.recv()
+        if status != "ok":
+            self.stop()
+            raise OSError(f"link relay: {detail}")
+        return self
+
+    def stop(self) -> None:
+        """SIGTERM, then SIGKILL after 5 s (idempotent)."""
+        process, self._process = self._process, None
+        if process is None:
+            return
+        if process.is_alive():
+            process.terminate()
+            process.join(5.0)
+        if process.is_alive():
+            process.kill()
+            process.join(5.0)
+
+
 @contextmanager
 def impaired_front(
     public: Endpoints, config: RelayConfig | None, security: ServerSecurity | None
 ) -> Iterator[tuple[Endpoints, ServerSecurity | None]]:
     """The endpoints and security a drone's server should bind so that stations reach it on
-    ``public`` through a relay with ``config``: ``public`` itself without an impairment, else
-    free loopback ports behind a relay that binds ``public`` (with ``security``)."""
+    ``public`` through a relay process with ``config``: ``public`` itself without an
+    impairment, else free loopback ports behind a relay that binds ``public`` (with
+    ``security``)."""
     if config is None or (config.uplink.is_none and config.downlink.is_none):
         yield public, security
         return
     internal = Endpoints(port=free_port_pair())
-    relay = ImpairedRelay(public, internal, config, front_security=security).start()
+    relay = RelayProcess(public, internal, config, front_security=security).start()
     try:
         yield internal, None
     finally:

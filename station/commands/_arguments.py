@@ -141,6 +141,21 @@ LINK_DELAY_HELP = (
 )
 
 
+def add_passivity_option(parser: argparse.ArgumentParser) -> None:
+    """``--passivity off|observer|tank|auto`` (the force cue's passivity layer under delay)."""
+    from station.passivity import PassivityMode
+
+    parser.add_argument(
+        "--passivity",
+        type=PassivityMode,
+        choices=list(PassivityMode),
+        default=PassivityMode.AUTO,
+        help="keep the force cue passive under delay: a passivity observer/controller, an "
+        "energy tank, or the tank once the measured round trip exceeds 50 ms (auto, "
+        "default); docs/haptics.md",
+    )
+
+
 def input_file(path: Path) -> Path:
     """``path``, an existing file (StationError when it is missing or a folder)."""
     if path.is_dir():

@@ -117,7 +117,11 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"drone: simulated, commands on {endpoints.command_url}, telemetry on "
         f"{endpoints.telemetry_url} ({'CURVE' if security else 'no encryption'})"
-        + (f", link impaired {args.link_delay.uplink} each way" if args.link_delay else ""),
+        + (
+            f", link impaired {args.link_delay.uplink} each way"
+            if args.link_delay and not args.link_delay.uplink.is_none
+            else ""
+        ),
         file=sys.stderr,
         flush=True,
     )

@@ -8,6 +8,7 @@ import json
 import sys
 from pathlib import Path
 
+from station.commands._arguments import LINK_DELAY_HELP, add_passivity_option, link_delay
 from station.commands._simulator_options import add_simulator_options
 
 NAME = "experiment"
@@ -19,6 +20,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hapteleop experiment``."""
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
     add_simulator_options(parser, camera=False)
+    parser.add_argument(
+        "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
+    )
+    add_passivity_option(parser)
     parser.add_argument("--force", action="store_true", help="overwrite an earlier run in DIR")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
@@ -36,6 +41,8 @@ def run(args: argparse.Namespace) -> int:
         arena=args.arena,
         vehicle=args.vehicle,
         overwrite=args.force,
+        link_delay=args.link_delay,
+        passivity=args.passivity,
     )
 
     def progress(line: str) -> None:

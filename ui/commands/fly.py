@@ -9,6 +9,7 @@ from pathlib import Path
 from drone_link.link.endpoints import DEFAULT_PORT
 from station.commands._arguments import (
     LINK_DELAY_HELP,
+    add_passivity_option,
     endpoint,
     input_file,
     link_delay,
@@ -41,6 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
     )
+    add_passivity_option(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -53,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
     from station.errors import StationError
     from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
     from station.haptic_process import HapticProcessConfig
+    from station.passivity import PassivityParams
     from station.session import SessionConfig
     from station.settings import load_settings
     from ui.station_runner import RunOptions, default_log_dir, new_log_path, run_station
@@ -68,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
             raise StationError("CURVE needs both --secret-key and --drone-key")
         security = load_client_security(input_file(args.secret_key), input_file(args.drone_key))
     log_dir = output_dir(args.log_dir or default_log_dir())
-    loop = loop_config_from_settings(settings, HapticLoopConfig())
+    passivity = PassivityParams(mode=args.passivity)
+    loop = loop_config_from_settings(settings, HapticLoopConfig(passivity=passivity))
     haptic = HapticProcessConfig("", "", device=device, loop=loop, security=security)
     record = None if args.no_record else new_log_path(log_dir)
     config = SessionConfig(

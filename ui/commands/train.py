@@ -6,7 +6,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from station.commands._arguments import LINK_DELAY_HELP, float_in, link_delay, output_dir
+from station.commands._arguments import (
+    LINK_DELAY_HELP,
+    add_passivity_option,
+    float_in,
+    link_delay,
+    output_dir,
+)
 from station.commands._simulator_options import add_simulator_options
 
 NAME = "train"
@@ -29,6 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
     )
+    add_passivity_option(parser)
     parser.add_argument(
         "--demo",
         action="store_true",
@@ -75,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
     from haptics.gamepad import gamepad_choice
     from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
     from station.haptic_process import HapticProcessConfig
+    from station.passivity import PassivityParams
     from station.session import SessionConfig
     from station.settings import load_settings
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
@@ -86,7 +94,9 @@ def run(args: argparse.Namespace) -> int:
     load_arena(arena)
     vehicle = load_vehicle(args.vehicle)
     alpha = vehicle.mount.heading_rad
-    loop = loop_config_from_settings(settings, HapticLoopConfig())  # α: the drone's camera_info
+    passivity = PassivityParams(mode=args.passivity)
+    # α: the drone's camera_info
+    loop = loop_config_from_settings(settings, HapticLoopConfig(passivity=passivity))
     hand = demo_hand(loop, alpha)
     record = None if args.no_record else new_log_path(log_dir)
 
