@@ -88,6 +88,8 @@ class PassiveCue:
         self._energy = 0.0
         self.dissipated_J = 0.0
         self.delivered_J = 0.0
+        self.filled_J = 0.0
+        """Energy the cue's damper put into the tank [J] (before the cap)."""
         self.set_mode(PassivityMode.OFF if params.mode is PassivityMode.AUTO else params.mode)
 
     @property
@@ -127,6 +129,7 @@ class PassiveCue:
             self.delivered_J += fv * dt
             return f_D
         if mode is PassivityMode.TANK:
+            self.filled_J += damper_power_W * dt
             self._energy = min(self._energy + damper_power_W * dt, self.params.cap_J)
         energy = self._energy - fv * dt
         out = f_D

@@ -20,6 +20,7 @@ from station.haptic_loop import (
     loop_config_from_settings,
 )
 from station.mapping import MappingParams
+from station.passivity import PassivityMode, PassivityParams
 from station.settings import Settings
 
 DT = 1e-3
@@ -231,3 +232,39 @@ def test_period_stats_match_numpy_and_count_gaps() -> None:
     assert s.p999_s == pytest.approx(np.percentile(window, 99.9))
     np.testing.assert_allclose(stats.periods(), window)
     assert "gaps > 5 ms" in s.line()
+
+
+@pytest.mark.parametrize("mode", [PassivityMode.OBSERVER, PassivityMode.TANK])
+def test_the_passivity_layer_stops_a_cue_that_would_drive_the_handle(mode) -> None:
+    """An estimate says the drone flies 0.6 m/s forward while the handle is centred (a late
+    estimate after a release): the plain cue pulls the handle on by itself, giving the hand
+    energy; the passive one gives at most its budget (a static pull is still felt: the layer
+    limits energy, not force)."""
+
+    def run(mode: PassivityMode) -> tuple[float, HapticLoop]:
+        dev = _device()
+        dev.set_hand_target((0.0, 0.0, 0.0))
+        dev.set_buttons(1)
+        config = HapticLoopConfig(alpha_rad=ALPHA, passivity=PassivityParams(mode=mode))
+        loop = HapticLoop(dev, config)
+        fast = (0.6 * math.cos(ALPHA), 0.6 * math.sin(ALPHA), 0.0)
+        _run(loop, 0.0, 1.0, each=lambda t: loop.update_estimate(Estimate(t=t, v=fast), t))
+        return dev.position_D[0], loop
+
+    plain_x, plain = run(PassivityMode.OFF)
+    passive_x, passive = run(mode)
+    assert plain_x > 0.015  # pulled ≈ 20 mm forward against the hand
+    assert plain.passivity_state().delivered_J > 0.02
+    assert passive_x <= plain_x + 1e-3
+    state = passive.passivity_state()
+    assert state.active is mode and state.dissipated_J > 0.0
+    budget = 0.05 + passive._passive.filled_J if mode is PassivityMode.TANK else 0.0
+    assert state.delivered_J <= budget + 1e-9
+    assert state.delivered_J < plain.passivity_state().delivered_J
+
+
+def test_auto_passivity_follows_the_measured_round_trip() -> None:
+    loop = HapticLoop(_device(), HapticLoopConfig(alpha_rad=ALPHA))
+    assert loop.passivity_state().active is PassivityMode.OFF
+    loop.on_round_trip(0.3)
+    assert loop.passivity_state().active is PassivityMode.TANK
