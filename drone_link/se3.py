@@ -81,3 +81,18 @@ def rotation_angle(R: np.ndarray) -> float:
     """Angle [rad] of the rotation matrix ``R``, in [0, π] (numerically safe)."""
     c = 0.5 * (float(np.trace(R)) - 1.0)
     return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def poses_at(t_gt: np.ndarray, T_gt: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Poses (N, 4, 4) at the times ``t`` (N,) [s], interpolated between the samples
+    ``(t_gt, T_gt)`` (sorted by time) that bracket each: rotation by slerp, position linearly;
+    clamped at the ends."""
+    t = np.clip(np.asarray(t, float), t_gt[0], t_gt[-1])
+    k = np.clip(np.searchsorted(t_gt, t, side="right") - 1, 0, t_gt.size - 2)
+    s = (t - t_gt[k]) / (t_gt[k + 1] - t_gt[k])
+    out = np.tile(np.eye(4), (t.size, 1, 1))
+    for n, (i, si) in enumerate(zip(k, s, strict=True)):
+        R_i, R_j = T_gt[i, :3, :3], T_gt[i + 1, :3, :3]
+        out[n, :3, :3] = R_i @ so3_exp(si * so3_log(R_i.T @ R_j))
+        out[n, :3, 3] = (1.0 - si) * T_gt[i, :3, 3] + si * T_gt[i + 1, :3, 3]
+    return out

@@ -86,7 +86,7 @@ def main() -> None:
     except ImportError:
         print("rotorpy not installed: no RotorPy baseline")
         return
-    from drone_link.sim.rotorpy_compare import rotorpy_state
+    from drone_link.evaluation.rotorpy_compare import rotorpy_state
 
     vehicle = Multirotor(quad_params, control_abstraction="cmd_motor_speeds")
     s_ref = [rotorpy_state(VehicleState.from_vector(x))]

@@ -19,7 +19,7 @@ at 640×480 and at 320×240 (``ARENA_PIECES``: exact ground truth, every frame r
 the scene, so no tracker is favoured as keyframe trackers are on re-rendered orbits).
 freiburg1 frames are undistorted first (its k1 = 0.26 that every pinhole
 tracker here ignores) and every real ground truth is interpolated at the image timestamps
-(:mod:`drone_link.estimation.dvo.evaluation`): the same input for every method. ``ours``
+(:mod:`drone_link.evaluation.undistortion`): the same input for every method. ``ours``
 runs the default parameters (at 640×480 the finest level tracked is 320×240, Kerl's
 real-time setting; at 320×240 input, full resolution); ``ours_full`` tracks down to 640×480.
 
@@ -63,20 +63,20 @@ from drone_link.datasets.arena_sequence import StartPose, anchored_trajectory, r
 from drone_link.datasets.rerender import orbit_poses, rerender
 from drone_link.datasets.tum import TUM_INTRINSICS, load_sequence, read_trajectory
 from drone_link.estimation.dvo import DenseRgbdOdometry, DvoParams
-from drone_link.estimation.dvo.evaluation import FR1_DISTORTION, poses_at, undistort_rgbd
-from drone_link.estimation.dvo.opencv_baseline import (
+from drone_link.estimation.dvo.pyramid import downsample_depth
+from drone_link.estimation.dvo.reference import SelectionParams
+from drone_link.evaluation.opencv_baseline import (
     OpenCvMode,
     OpenCvOdometry,
     OpenCvSettings,
 )
-from drone_link.estimation.dvo.pyramid import downsample_depth
-from drone_link.estimation.dvo.reference import SelectionParams
-from drone_link.estimation.trajectory_metrics import (
+from drone_link.evaluation.trajectory_metrics import (
     absolute_trajectory_error,
     relative_pose_error,
 )
+from drone_link.evaluation.undistortion import FR1_DISTORTION, undistort_rgbd
 from drone_link.intrinsics import PinholeIntrinsics
-from drone_link.se3 import invert_T, rotation_angle, se3_exp, se3_log
+from drone_link.se3 import invert_T, poses_at, rotation_angle, se3_exp, se3_log
 from drone_link.sim.arena import load_arena
 from drone_link.sim.camera import CameraConfig, RgbdCamera
 
@@ -103,7 +103,7 @@ def real_sequence(
     distortion: tuple[float, ...] | None = None,
 ) -> Sequence:
     """Frames of a real sequence, undistorted when ``distortion`` is given, with the ground
-    truth interpolated at the image timestamps (:mod:`drone_link.estimation.dvo.evaluation`)
+    truth interpolated at the image timestamps (:mod:`drone_link.evaluation.undistortion`)
     and the depth timestamps (``TumSequence.t_depth``)."""
     seq = load_sequence(root, depth_scale=scale)
     frames = [(seq.read_gray(k), seq.read_depth(k)) for k in range(len(seq))]

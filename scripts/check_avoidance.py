@@ -17,8 +17,8 @@ import dataclasses
 import numpy as np
 
 from drone_link.control.obstacle_avoidance import AvoidanceParams
+from drone_link.evaluation.avoidance_check import fly_point_vehicle, push_profile
 from drone_link.sim.arena import load_arena
-from drone_link.sim.avoidance_check import fly_point_vehicle, push_profile
 from drone_link.sim.camera import CameraConfig
 
 START_W = (-2.3, 0.0, 1.0)

@@ -60,9 +60,9 @@ from scipy.optimize import least_squares
 
 from drone_link.datasets.tum import TUM_INTRINSICS
 from drone_link.estimation.dvo import DvoParams
-from drone_link.estimation.dvo.evaluation import FR1_DISTORTION
 from drone_link.estimation.dvo.pyramid import build_pyramid
 from drone_link.estimation.dvo.reference import edge_radius_px, select_pixels
+from drone_link.evaluation.undistortion import FR1_DISTORTION
 from drone_link.frames import so3_exp
 from drone_link.se3 import invert_T
 

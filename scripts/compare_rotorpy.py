@@ -3,7 +3,7 @@
     .venv/bin/python scripts/compare_rotorpy.py [--duration 5] [--hold-dt 0.01] [--substeps 5]
 
 Both models fly RotorPy's ``px4_sihsim_quadx`` preset from hover under one rotor-speed
-sequence (see :mod:`drone_link.sim.rotorpy_compare`); prints the largest state differences
+sequence (see :mod:`drone_link.evaluation.rotorpy_compare`); prints the largest state differences
 and, for scale, the same figures when our side is given mirrored yaw torques.
 """
 
@@ -28,7 +28,7 @@ def main() -> int:
     except ImportError:
         print("rotorpy is not installed: pip install rotorpy==3.0.0", file=sys.stderr)
         return 1
-    from drone_link.sim.rotorpy_compare import compare_with_rotorpy
+    from drone_link.evaluation.rotorpy_compare import compare_with_rotorpy
     from drone_link.vehicle.airframe import params_from_rotorpy
 
     print(

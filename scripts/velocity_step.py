@@ -14,7 +14,7 @@ from dataclasses import replace
 import numpy as np
 
 from drone_link.control.attitude_controller import AttitudeGains
-from drone_link.sim.step_response import fly_velocity_step
+from drone_link.evaluation.step_response import fly_velocity_step
 from drone_link.vehicle.description import default_vehicle
 
 

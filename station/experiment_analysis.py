@@ -2,7 +2,7 @@
 
 Everything is read back from the recorded ``flight.mcap`` (drone clock):
 
-* velocity and yaw-rate RMSE in ``FLYING`` mode with :class:`~drone_link.sim.flight_runner.
+* velocity and yaw-rate RMSE in ``FLYING`` mode with :class:`~drone_link.evaluation.flight_score.
   FlightScore` (estimate vs ground truth in H, per axis; commanded vs measured yaw rate);
 * ``min_obstacle_distance_m``: body-surface clearance of the recorded ground-truth positions,
   :func:`~drone_link.sim.simulated_drone.lateral_clearance` − body radius (evaluation only);
@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drone_link.evaluation.flight_score import FlightScore
 from drone_link.flightlog import FlightLogReader
 from drone_link.messages import (
     ColorImage,
@@ -38,7 +39,6 @@ from drone_link.messages import (
     YawRate,
 )
 from drone_link.sim.arena import load_arena
-from drone_link.sim.flight_runner import FlightScore
 from drone_link.sim.scenarios import get_scenario
 from drone_link.sim.simulated_drone import lateral_clearance
 from drone_link.vehicle.description import VehicleDescription, default_vehicle

@@ -19,9 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from drone_link.errors import DroneLinkError
-from drone_link.estimation.dvo.evaluation import poses_at
 from drone_link.frames import rot_z
-from drone_link.se3 import invert_T, make_T
+from drone_link.se3 import invert_T, make_T, poses_at
 from drone_link.sim.arena import Arena
 from drone_link.sim.camera import RgbdCamera, measure_depth_mm
 
@@ -62,7 +61,7 @@ def anchored_trajectory(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(t, T_CW)`` the source camera trajectory ``(t_src, T_src)`` (any world) sampled at
     ``rate_hz`` from ``offset_s`` after its start for ``duration_s`` (0 = to its end),
-    interpolated (:func:`~drone_link.estimation.dvo.evaluation.poses_at`), and moved rigidly
+    interpolated (:func:`~drone_link.se3.poses_at`), and moved rigidly
     so that its first sample is ``start`` (4×4, C to W). ``t`` starts at 0."""
     if rate_hz <= 0.0:
         raise ArenaSequenceError(f"rate must be positive, got {rate_hz} Hz")

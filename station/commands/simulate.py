@@ -41,10 +41,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the flight; print the summary as JSON on stdout."""
+    from drone_link.evaluation.flight_score import run_scenario
     from drone_link.flightlog.writer import FlightLogWriter, WriterOptions
     from drone_link.messages import ColorImage, DepthImage, Message
     from drone_link.sim.arena import load_arena
-    from drone_link.sim.flight_runner import run_scenario
     from drone_link.sim.scenarios import get_scenario
     from station.commands._simulator_options import sim_config_from_args
     from station.errors import StationError

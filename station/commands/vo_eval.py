@@ -75,7 +75,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def parse_distortion(text: str, intrinsics_name: str) -> tuple[float, ...] | None:
     """The distortion coefficients of ``--distortion`` (None: no undistortion)."""
-    from drone_link.estimation.dvo.evaluation import FR1_DISTORTION
+    from drone_link.evaluation.undistortion import FR1_DISTORTION
 
     value = text.strip().lower()
     if value == "none":
@@ -111,11 +111,11 @@ def run(args: argparse.Namespace) -> int:
         write_trajectory,
     )
     from drone_link.estimation.dvo import DenseRgbdOdometry
-    from drone_link.estimation.dvo.evaluation import RgbdUndistorter
-    from drone_link.estimation.trajectory_metrics import (
+    from drone_link.evaluation.trajectory_metrics import (
         absolute_trajectory_error,
         relative_pose_error,
     )
+    from drone_link.evaluation.undistortion import RgbdUndistorter
 
     output_file(args.out)
     intrinsics = parse_intrinsics(args.intrinsics)

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from drone_link.control.velocity_tracker import TrackerGains, VelocityTracker
+from drone_link.evaluation.step_response import StepResponse, fly_velocity_step
 from drone_link.frames import GRAVITY, R_QH_from_roll_pitch
-from drone_link.sim.step_response import StepResponse, fly_velocity_step
 from drone_link.vehicle.description import default_vehicle
 
 P = default_vehicle().airframe

@@ -14,9 +14,9 @@ from drone_link.control.obstacle_avoidance import (
     ObstacleAvoidance,
     khatib_velocity,
 )
+from drone_link.evaluation.avoidance_check import fly_point_vehicle, push_profile
 from drone_link.frames import camera_R_CQ
 from drone_link.sim.arena import load_arena
-from drone_link.sim.avoidance_check import fly_point_vehicle, push_profile
 from drone_link.sim.camera import CameraConfig, intrinsics_from_fov
 
 START_W = (-2.3, 0.0, 1.0)

@@ -7,13 +7,14 @@ import pytest
 
 from drone_link.datasets.tum import TUM_INTRINSICS, load_sequence
 from drone_link.estimation.dvo import DenseRgbdOdometry
-from drone_link.estimation.dvo.evaluation import FR1_DISTORTION, poses_at, undistort_rgbd
-from drone_link.estimation.dvo.opencv_baseline import OpenCvMode, OpenCvOdometry, OpenCvSettings
-from drone_link.estimation.trajectory_metrics import (
+from drone_link.evaluation.opencv_baseline import OpenCvMode, OpenCvOdometry, OpenCvSettings
+from drone_link.evaluation.trajectory_metrics import (
     absolute_trajectory_error,
     relative_pose_error,
 )
+from drone_link.evaluation.undistortion import FR1_DISTORTION, undistort_rgbd
 from drone_link.intrinsics import PinholeIntrinsics
+from drone_link.se3 import poses_at
 
 pytestmark = pytest.mark.dataset
 

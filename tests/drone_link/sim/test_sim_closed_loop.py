@@ -9,6 +9,7 @@ import pytest
 
 from drone_link.control.flight_modes import FlightEvent
 from drone_link.estimation.onboard import imu_update
+from drone_link.evaluation.flight_score import run_scenario
 from drone_link.messages import (
     ColorImage,
     Command,
@@ -19,7 +20,6 @@ from drone_link.messages import (
     GroundTruth,
     Obstacle,
 )
-from drone_link.sim.flight_runner import run_scenario
 from drone_link.sim.scenarios import get_scenario
 from drone_link.sim.simulated_drone import SimConfig, SimulatedDrone, VelocitySource
 

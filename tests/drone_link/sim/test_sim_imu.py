@@ -46,7 +46,7 @@ def test_free_fall_reads_zero_specific_force():
 def test_specific_force_matches_rotorpy_imu():
     """RotorPy's noiseless IMU mounted with the axes of Q (R_BS = diag(1, −1, −1) in FLU)."""
     imu_mod = pytest.importorskip("rotorpy.sensors.imu", reason="rotorpy is not installed")
-    from drone_link.sim.rotorpy_compare import rotorpy_state
+    from drone_link.evaluation.rotorpy_compare import rotorpy_state
 
     reference = imu_mod.Imu(R_BS=R_X_PI.copy(), gravity_vector=np.array([0.0, 0.0, -9.81]))
     rng = np.random.default_rng(3)

@@ -8,7 +8,7 @@ import pytest
 
 pytest.importorskip("rotorpy", reason="rotorpy (test extra, PyPI rotorpy==3.0.0) is not installed")
 
-from drone_link.sim.rotorpy_compare import compare_with_rotorpy
+from drone_link.evaluation.rotorpy_compare import compare_with_rotorpy
 from drone_link.vehicle.airframe import params_from_rotorpy
 
 TOLERANCE = {"position_m": 1e-4, "velocity_m_s": 1e-4, "attitude_rad": 1e-5, "rate_rad_s": 1e-4}

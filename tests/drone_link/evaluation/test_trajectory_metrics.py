@@ -7,7 +7,7 @@ import pytest
 from evo.core import metrics, sync
 from evo.core.trajectory import PoseTrajectory3D
 
-from drone_link.estimation.trajectory_metrics import (
+from drone_link.evaluation.trajectory_metrics import (
     absolute_trajectory_error,
     align_rigid,
     relative_pose_error,
