@@ -1,4 +1,5 @@
-"""Entry point of the ``hapteleop`` command: dispatches to :mod:`station.commands`.
+"""Entry point of the ``hapteleop`` command: dispatches to :mod:`station.commands`
+and :mod:`drone_link.commands`.
 
 Exit codes: 0 success; 1 a user error at run time (one line on stderr); 2 a bad command line
 (one line on stderr, from :class:`OneLineParser`); 130 interrupted; 141 (128 + SIGPIPE, what a
@@ -39,7 +40,8 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with one sub-parser per module in :mod:`station.commands`."""
+    """The top-level parser with one sub-parser per command module
+    (:func:`station.commands.command_modules`)."""
     parser = OneLineParser(
         prog="hapteleop",
         description=(

@@ -3,7 +3,7 @@
 :func:`run_experiment` starts a :class:`~station.session.StationSession` (the simulated drone
 ``hapteleop drone --sim`` with the given seed, the recorder writing ``DIR/flight.mcap``, the
 haptic process with the mock device) and plays the operator of the paper's timeline
-(:func:`~drone_link.sim.scenarios.get_scenario` ``"paper"``): mode requests (arm 12 s, take-off
+(:func:`~station.training_sim.get_scenario` ``"paper"``): mode requests (arm 12 s, take-off
 15 s, land 51 s) and a hand on the mock handle (:func:`paper_hand`: turn toward the box
 17–20 s, 0.12 m/s forward 20–28 s, 0.35 m/s pushes 28–32, 41–42.5 and 46–47.5 s), all keyed
 to the **drone's telemetry time**, not to the wall clock, so a run does not depend on how fast
@@ -29,13 +29,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from drone_link.messages import DroneStatus, ModeRequestKind
-from drone_link.sim.scenarios import Scenario, get_scenario
 from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
 from haptics.mock import MockParams
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.errors import StationError
 from station.haptic_loop import HapticLoopConfig
 from station.mapping import device_from_command
+from station.training_sim import Scenario, get_scenario, start_option
 
 if TYPE_CHECKING:
     from station.haptic_process import HapticClient
@@ -196,7 +196,6 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     loop = HapticLoopConfig()  # α comes from the drone's camera_info
     mock = MockParams()
     hand = paper_hand(loop, mock, scenario, vehicle.mount.heading_rad)
-    x0, y0 = scenario.start_xy_W
     drone_args: tuple[str, ...] = (
         "--arena",
         config.arena,
@@ -207,7 +206,7 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     drone_args += (
         "--seed",
         str(config.seed),
-        f"--start={x0},{y0},{math.degrees(scenario.start_yaw)}",
+        start_option(scenario),
     )
     session_config = SessionConfig(
         training=True,
@@ -289,7 +288,7 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
     progress(f"experiment: analysing {log} ...")
     vehicle = load_vehicle(config.vehicle)
     t_end = get_scenario("paper", vehicle.mount.heading_rad).duration_s
-    summary, series = analyse_log(log, config.arena, t_end, vehicle)
+    summary, series = analyse_log(log, t_end)
     summary.update(
         {
             "seed": config.seed,

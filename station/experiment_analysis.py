@@ -1,20 +1,24 @@
 """Analysis of an experiment's flight log: ``summary.json`` and figures 6–8.
 
-Everything is read back from the recorded ``flight.mcap`` (drone clock):
+Everything is read back from the recorded ``flight.mcap`` (drone clock), the flight's own
+description included (:func:`logged_flight`): the scenario and the arena of its ``session``
+metadata, the body radius of its ``/drone/vehicle_info``, the camera of its
+``/drone/camera_info`` (α of eq. 9 for the scenario's segments, the estimator's camera):
 
 * velocity and yaw-rate RMSE in ``FLYING`` mode with :class:`~drone_link.evaluation.flight_score.
   FlightScore` (estimate vs ground truth in H, per axis; commanded vs measured yaw rate);
-* ``min_obstacle_distance_m``: body-surface clearance of the recorded ground-truth positions,
-  :func:`~drone_link.sim.simulated_drone.lateral_clearance` − body radius (evaluation only);
+* ``min_obstacle_distance_m``: body-surface clearance of the recorded ground-truth positions
+  in the log's arena (:func:`~drone_link.evaluation.recorded_flight.body_clearance_m`);
 * ``collisions``: the last :class:`~drone_link.messages.DroneStatus` count;
 * ``telemetry_gaps``: holes in the recorded 100 Hz estimates (lost by the link or the recorder
   when the machine is overloaded; such a run is disturbed);
-* the pushes: peak ‖v_obs‖ of the obstacle avoidance in every push of the paper scenario
+* the pushes: peak ‖v_obs‖ of the obstacle avoidance in every push of the log's scenario
   (command ≥ 0.3 m/s) and in the forward drive before them;
 * ``estimator_fps``: not in the telemetry, so measured after the flight by running the same
   onboard estimator (:class:`~drone_link.estimation.onboard.OnboardEstimator`, visual odometry
-  and eq. 2–5) on the recorded depth + colour frames of the flight (15 Hz, JPEG colour decoded
-  before timing): frames / time spent in ``on_rgbd`` on this machine.
+  and eq. 2–5) on the recorded depth + colour frames of the flight (at the rate they were
+  recorded, JPEG colour decoded before timing): frames / time spent in ``on_rgbd`` on this
+  machine.
 """
 
 from __future__ import annotations
@@ -26,8 +30,10 @@ from pathlib import Path
 import numpy as np
 
 from drone_link.evaluation.flight_score import FlightScore
+from drone_link.evaluation.recorded_flight import body_clearance_m, scenario_segments
 from drone_link.flightlog import FlightLogReader
 from drone_link.messages import (
+    CameraInfo,
     ColorImage,
     Command,
     DepthImage,
@@ -35,13 +41,14 @@ from drone_link.messages import (
     Estimate,
     FlightMode,
     GroundTruth,
+    MessageError,
     Obstacle,
+    VehicleInfo,
     YawRate,
 )
-from drone_link.sim.arena import load_arena
-from drone_link.sim.scenarios import get_scenario
-from drone_link.sim.simulated_drone import lateral_clearance
-from drone_link.vehicle.description import VehicleDescription, default_vehicle
+from drone_link.vehicle.camera_model import CameraModel, CameraModelError
+from drone_link.vehicle.info import CameraGeometry
+from station.errors import StationError
 
 PUSH_SPEED_MPS = 0.3
 """Command segments at least this fast are the pushes against the box."""
@@ -51,6 +58,64 @@ GAP_S = 0.1
 """Holes in the recorded estimates (drone time) longer than this [s] count as telemetry gaps:
 the recorder or the link lost messages, typically when the machine was overloaded."""
 _SMALL = (Estimate, GroundTruth, DroneStatus, YawRate, Obstacle, Command)
+
+
+class AnalysisError(StationError):
+    """The flight log does not say enough about its flight to be analysed."""
+
+
+@dataclass(frozen=True, eq=False)
+class LoggedFlight:
+    """A flight log's description of its own flight.
+
+    scenario      : name of the scripted scenario flown (``session`` metadata ``scenario``).
+    arena         : arena name or file (``session`` metadata ``arena``).
+    body_radius_m : the vehicle's body radius [m] (the first ``/drone/vehicle_info``).
+    camera        : the first ``/drone/camera_info``.
+    geometry      : the camera it describes (intrinsics, R_CQ, p_QC_Q, α of eq. 9).
+    """
+
+    scenario: str
+    arena: str
+    body_radius_m: float
+    camera: CameraInfo
+    geometry: CameraGeometry
+
+
+def logged_flight(log: Path) -> LoggedFlight:
+    """The description a flight log holds of its flight; :class:`AnalysisError` (one line,
+    naming what is missing) when it lacks one of them."""
+    with FlightLogReader(log) as reader:
+        session = reader.metadata().get("session", {})
+        found: dict[str, object] = {}
+        for entry in reader.iter_messages([VehicleInfo.TOPIC, CameraInfo.TOPIC]):
+            if entry.message is not None:
+                found.setdefault(entry.topic, entry.message)
+            if len(found) == 2:
+                break
+    missing = [f"session metadata {k!r}" for k in ("scenario", "arena") if k not in session]
+    missing += [topic for topic in (VehicleInfo.TOPIC, CameraInfo.TOPIC) if topic not in found]
+    if missing:
+        raise AnalysisError(f"{log}: cannot analyse a log without {', '.join(missing)}")
+    vehicle, camera = found[VehicleInfo.TOPIC], found[CameraInfo.TOPIC]
+    assert isinstance(vehicle, VehicleInfo) and isinstance(camera, CameraInfo)
+    try:
+        geometry = CameraGeometry.from_camera_info(camera)
+    except MessageError as exc:
+        raise AnalysisError(f"{log}: {exc}") from None
+    return LoggedFlight(
+        session["scenario"], session["arena"], vehicle.body_radius_m, camera, geometry
+    )
+
+
+@dataclass(frozen=True)
+class EstimatorSpeed:
+    """The onboard estimator re-run on recorded frames: ``fps`` frames per second of
+    ``on_rgbd`` over ``frames`` frames recorded at ``recorded_rate_hz``."""
+
+    fps: float
+    frames: int
+    recorded_rate_hz: float
 
 
 @dataclass(frozen=True)
@@ -76,11 +141,11 @@ def _stack(rows: list, width: int) -> np.ndarray:
 
 
 def estimator_fps(
-    log: Path, t_start: float, t_end: float, vehicle: VehicleDescription, max_frames: int = 150
-) -> float | None:
-    """Frames per second of :meth:`OnboardEstimator.on_rgbd` on the recorded RGB-D frames
-    with ``t_start ≤ t < t_end`` (at most ``max_frames``; None without two frames), with the
-    camera of ``vehicle`` at the recorded image size."""
+    log: Path, t_start: float, t_end: float, flight: LoggedFlight, max_frames: int = 150
+) -> EstimatorSpeed | None:
+    """The speed of :meth:`OnboardEstimator.on_rgbd` on the recorded RGB-D frames with
+    ``t_start ≤ t < t_end`` (at most ``max_frames``; None without two frames), with the
+    flight's logged camera (its intrinsics scaled to the recorded image size)."""
     from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator
 
     depth: dict[float, DepthImage] = {}
@@ -98,33 +163,49 @@ def estimator_fps(
     if len(pairs) < 2:
         return None
     h, w = pairs[0][0].depth_mm.shape
-    camera = vehicle.camera.resized(w, h)
+    info = flight.camera
+    try:
+        model = CameraModel(
+            model=info.model,
+            width=info.width,
+            height=info.height,
+            fx=info.K[0],
+            fy=info.K[4],
+            cx=info.K[2],
+            cy=info.K[5],
+            distortion_model=info.distortion_model,
+            distortion=info.D,
+            depth_scale_m=info.depth_scale_m,
+            depth_min_m=info.depth_min_m,
+            depth_max_m=info.depth_max_m,
+            rate_hz=info.rate_hz,
+        )
+    except CameraModelError as exc:
+        raise AnalysisError(f"{log}: the logged camera_info: {exc}") from None
+    camera = model.resized(w, h)
     estimator = OnboardEstimator(
         EstimatorConfig(depth_scale_m=camera.depth_scale_m),
         camera.intrinsics,
-        vehicle.mount.R_CQ,
-        np.asarray(vehicle.mount.p_QC_Q),
+        flight.geometry.R_CQ,
+        flight.geometry.p_QC_Q,
     )
     estimator.on_rgbd(*pairs[0])  # the first frame only initialises the odometry
     t0 = time.perf_counter()
     for d, c in pairs[1:]:
         estimator.on_rgbd(d, c)
-    return (len(pairs) - 1) / (time.perf_counter() - t0)
+    busy = time.perf_counter() - t0
+    span = pairs[-1][0].t - pairs[0][0].t
+    rate = (len(pairs) - 1) / span if span > 0.0 else 0.0
+    return EstimatorSpeed((len(pairs) - 1) / busy, len(pairs), rate)
 
 
-def analyse_log(
-    log: Path,
-    arena_name: str,
-    t_end_s: float | None = None,
-    vehicle: VehicleDescription | None = None,
-) -> tuple[dict[str, object], FlightSeries]:
-    """Summary figures and time series of the experiment's flight log ``log`` flown by
-    ``vehicle`` (its body radius for the clearance, its camera for the estimator's speed; None:
-    the default vehicle), up to the drone time ``t_end_s`` [s] (the end of the experiment's
-    timeline; None: the whole log). The drone
+def analyse_log(log: Path, t_end_s: float | None = None) -> tuple[dict[str, object], FlightSeries]:
+    """Summary figures and time series of the experiment's flight log ``log``, in the log's
+    own scenario, arena, vehicle and camera (:func:`logged_flight`), up to the drone time
+    ``t_end_s`` [s] (the end of the experiment's timeline; None: the whole log). The drone
     keeps flying while the station's processes stop after the timeline, for as long as that
     takes on the host: those messages are not part of the experiment."""
-    vehicle = default_vehicle() if vehicle is None else vehicle
+    flight = logged_flight(log)
     score = FlightScore()
     est, gt, pos, cmd, obs, yaw = [], [], [], [], [], []
     flying: list[float] = []
@@ -153,13 +234,10 @@ def analyse_log(
                     flying.append(m.t)
             if not isinstance(m, Command):
                 t_last = max(t_last, m.t)
-    arena = load_arena(arena_name)
-    clearance = [lateral_clearance(arena, np.asarray(p)) for p in pos]
-    scenario = get_scenario("paper", vehicle.mount.heading_rad)
+    clearance_m = body_clearance_m(flight.arena, np.asarray(pos), flight.body_radius_m)
+    segments = scenario_segments(flight.scenario, flight.geometry.heading_rad)
     pushes = tuple(
-        (s.t_start, s.t_end)
-        for s in scenario.segments
-        if np.linalg.norm(s.v_des_H) >= PUSH_SPEED_MPS
+        (s.t_start, s.t_end) for s in segments if np.linalg.norm(s.v_des_H) >= PUSH_SPEED_MPS
     )
     e, g, c, o, y = _stack(est, 4), _stack(gt, 4), _stack(cmd, 4), _stack(obs, 4), _stack(yaw, 3)
     series = FlightSeries(
@@ -167,8 +245,6 @@ def analyse_log(
         y[:, 0], y[:, 1], y[:, 2], pushes,
     )  # fmt: skip
     speed_obs = np.linalg.norm(series.v_obs_H, axis=1)
-
-    clearance_m = np.asarray(clearance) - vehicle.airframe.body_radius_m
 
     def peak(t0: float, t1: float) -> float:
         inside = (series.t_obs >= t0) & (series.t_obs < t1)
@@ -178,12 +254,12 @@ def analyse_log(
         inside = (series.t_gt >= t0) & (series.t_gt < t1)
         return float(clearance_m[inside].min()) if inside.any() else None
 
-    forward = next(s for s in scenario.segments if 0.0 < np.linalg.norm(s.v_des_H) < PUSH_SPEED_MPS)
-    fps = estimator_fps(log, flying[0], flying[-1], vehicle) if flying else None
+    forward = next((s for s in segments if 0.0 < np.linalg.norm(s.v_des_H) < PUSH_SPEED_MPS), None)
+    speed = estimator_fps(log, flying[0], flying[-1], flight) if flying else None
     gaps = np.diff(series.t_est)
     lost = gaps[gaps > GAP_S]
     summary: dict[str, object] = {
-        "scenario": scenario.name,
+        "scenario": flight.scenario,
         "duration_s": round(t_last, 3),
         "velocity_rmse_mps": score.velocity_rmse(),
         "yaw_rate_rmse_dps": score.yaw_rate_rmse_dps(),
@@ -199,17 +275,20 @@ def analyse_log(
             }
             for a, b in pushes
         ],
-        "forward_v_obs_peak_mps": peak(forward.t_start, forward.t_end),
+        "forward_v_obs_peak_mps": None if forward is None else peak(forward.t_start, forward.t_end),
         "flying_s": [flying[0], flying[-1]] if flying else None,
         "telemetry_gaps": {
             "count": int(lost.size),
             "max_s": float(gaps.max()) if gaps.size else None,
             "lost_s": float(lost.sum()),
         },
-        "estimator_fps": fps,
+        "estimator_fps": None if speed is None else speed.fps,
         "estimator_fps_source": (
-            "after the flight: OnboardEstimator.on_rgbd on the recorded 15 Hz depth+colour "
-            "frames of the FLYING part (at most 150), on this machine"
+            "no recorded depth+colour frames in the FLYING part"
+            if speed is None
+            else f"after the flight: OnboardEstimator.on_rgbd on {speed.frames} recorded "
+            f"depth+colour frames ({speed.recorded_rate_hz:.1f} Hz) of the FLYING part, "
+            "on this machine"
         ),
         "samples": {"velocity": score.n_v, "yaw_rate": score.n_yaw_rate, "obstacle": len(obs)},
     }

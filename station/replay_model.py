@@ -46,7 +46,7 @@ from drone_link.messages import (
     YawRate,
 )
 from drone_link.messages import Message as SmallMessage
-from drone_link.sim.camera import CameraConfig
+from drone_link.vehicle.description import VehicleFileError, load_vehicle
 from station.camera_projection import CameraGeometry
 from station.playback_clock import PlaybackClock, ReplayError
 from station.replay_chunks import (
@@ -84,17 +84,19 @@ MAX_SERIES_RATE_HZ = 400.0
 
 
 def camera_geometry(metadata: dict[str, dict[str, str]]) -> CameraGeometry | None:
-    """The camera geometry recorded in a log's ``session`` metadata (image size ``camera``
-    ``WxH`` with the simulator's field of view, ``extrinsics_R_CQ``, ``extrinsics_p_QC_Q``);
-    None when the log does not say (the camera view then only counts the minima)."""
+    """The camera geometry recorded in a log's ``session`` metadata: image size ``camera``
+    ``WxH``, ``extrinsics_R_CQ``, ``extrinsics_p_QC_Q``, and the intrinsics of the camera of
+    the ``vehicle`` that flew, at that size; None when the log does not say or names a vehicle
+    not shipped here (the camera view then waits for the log's ``/drone/camera_info`` and
+    until then only counts the minima)."""
     session = metadata.get("session", {})
     try:
         width, height = (int(v) for v in session["camera"].split("x"))
         R_CQ = np.asarray(json.loads(session["extrinsics_R_CQ"]), dtype=float).reshape(3, 3)
         p_QC_Q = np.asarray(json.loads(session["extrinsics_p_QC_Q"]), dtype=float).reshape(3)
-    except (KeyError, ValueError, TypeError):
+        intrinsics = load_vehicle(session["vehicle"]).camera.resized(width, height).intrinsics
+    except (KeyError, ValueError, TypeError, VehicleFileError):
         return None
-    intrinsics = CameraConfig(width=width, height=height).intrinsics
     return CameraGeometry(intrinsics=intrinsics, R_CQ=R_CQ, p_QC_Q=p_QC_Q)
 
 

@@ -18,7 +18,7 @@ import pyqtgraph as pg
 from PySide6.QtWidgets import QApplication
 
 from drone_link.assets import AssetError, assets_dir
-from drone_link.sim.scenarios import SCENARIOS
+from station.training_sim import SCENARIO_NAMES
 from ui.main_window import StationWindow
 
 
@@ -43,8 +43,8 @@ def available_arenas() -> list[str]:
 
 
 def available_scenarios() -> list[str]:
-    """Names of the simulator's scenarios (:data:`drone_link.sim.scenarios.SCENARIOS`)."""
-    return sorted(SCENARIOS)
+    """Names of the simulator's scenarios (:data:`station.training_sim.SCENARIO_NAMES`)."""
+    return list(SCENARIO_NAMES)
 
 
 def run(window: StationWindow) -> int:

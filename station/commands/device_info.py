@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from station.commands._arguments import float_in, int_in
+from drone_link.cli.arguments import float_in, int_in
 
 NAME = "device-info"
 HELP = "check the haptic device: SDK, type, buttons, live position and the loop rate achieved"

@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from station.commands._simulator_options import add_simulator_options
+from drone_link.cli.simulator_options import add_simulator_options
 
 NAME = "experiment"
 HELP = "the paper's §4 experiment through the station's processes: flight.mcap, summary, figures"
@@ -25,10 +25,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Fly, analyse, print the summary as JSON on stdout."""
-    from drone_link.sim.arena import load_arena
     from station.experiment import ExperimentConfig, run_experiment
+    from station.training_sim import check_arena
 
-    load_arena(args.arena)
+    check_arena(args.arena)
     config = ExperimentConfig(
         out_dir=args.out,
         seed=args.seed,

@@ -179,7 +179,7 @@ def test_a_broken_pipe_that_is_not_stdout_stays_an_error(monkeypatch, capsys) ->
     def run(args) -> int:
         raise BrokenPipeError(32, "Broken pipe")
 
-    monkeypatch.setattr("station.commands.keys.run", run)
+    monkeypatch.setattr("drone_link.commands.keys.run", run)
     assert main(["keys", "--out", "x"]) == 1
     _assert_one_line(capsys.readouterr().err, "keys", "Broken pipe")
 

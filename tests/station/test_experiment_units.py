@@ -18,10 +18,12 @@ from drone_link.messages import (
     GroundTruth,
     ModeRequestKind,
     Obstacle,
+    VehicleInfo,
     YawRate,
 )
 from drone_link.sim.scenarios import get_scenario
 from drone_link.vehicle.description import default_vehicle
+from drone_link.vehicle.info import camera_info
 from haptics.mock import MockDevice, MockParams
 from station.cli import main
 from station.experiment import (
@@ -33,7 +35,12 @@ from station.experiment import (
     hand_reach,
     paper_hand,
 )
-from station.experiment_analysis import analyse_log, compare_summaries, write_figures
+from station.experiment_analysis import (
+    AnalysisError,
+    analyse_log,
+    compare_summaries,
+    write_figures,
+)
 from station.haptic_loop import HapticLoopConfig
 
 LOOP = HapticLoopConfig()
@@ -124,13 +131,27 @@ CLOSEST_M = 0.1
 BODY_RADIUS_M = 0.377  # default_vehicle().airframe.body_radius_m, written out
 
 
-def _synthetic_log(path: Path) -> int:
-    """A 56 s flight at 50 Hz: FLYING 17–51 s with estimate errors x = +0.03, y = ±0.02,
-    z = 0 m/s and a yaw-rate error of 0.01 rad/s (large errors outside FLYING, which must be
-    ignored); 0.1 m from the box at 29.5–30.5 s; v_obs of 0.3 and 0.2 m/s in the first two
-    pushes; 0.5 s of telemetry lost at 35 s. Returns the number of FLYING samples."""
+def _synthetic_log(
+    path: Path,
+    *,
+    scenario: str = "paper",
+    body_radius_m: float = BODY_RADIUS_M,
+    describe: tuple[str, ...] = ("vehicle_info", "camera_info"),
+) -> int:
+    """A 56 s flight at 50 Hz of the default vehicle (its camera_info, a vehicle_info with
+    ``body_radius_m``) in the paper arena, flying ``scenario``: FLYING 17–51 s with estimate
+    errors x = +0.03, y = ±0.02, z = 0 m/s and a yaw-rate error of 0.01 rad/s (large errors
+    outside FLYING, which must be ignored); the body surface 0.1 m from the box at 29.5–30.5 s
+    (for a body of BODY_RADIUS_M); v_obs of 0.3 and 0.2 m/s in the first two pushes; 0.5 s of
+    telemetry lost at 35 s. Returns the number of FLYING samples."""
     flying = 0
-    with FlightLogWriter(path) as writer:
+    vehicle = default_vehicle()
+    metadata = {"mode": "experiment", "scenario": scenario, "arena": "paper"}
+    with FlightLogWriter(path, metadata=metadata) as writer:
+        if "vehicle_info" in describe:
+            writer.write(VehicleInfo(t=0.0, name=vehicle.name, body_radius_m=body_radius_m))
+        if "camera_info" in describe:
+            writer.write(camera_info(0.0, vehicle.camera, vehicle.mount))
         for k in range(2800):
             t = round(k * 0.02, 6)
             in_air = 17.0 <= t < 51.0
@@ -156,7 +177,7 @@ def _synthetic_log(path: Path) -> int:
 def test_the_analysis_recovers_the_known_figures_of_a_synthetic_log(tmp_path: Path) -> None:
     log = tmp_path / "flight.mcap"
     n_flying = _synthetic_log(log)
-    summary, series = analyse_log(log, "paper")
+    summary, series = analyse_log(log)
     rmse = summary["velocity_rmse_mps"]
     assert rmse["x"] == pytest.approx(0.03, abs=1e-9)
     assert rmse["y"] == pytest.approx(0.02, abs=1e-9)
@@ -190,10 +211,36 @@ def test_the_analysis_ends_at_the_timeline_end_not_at_the_last_message(tmp_path:
     # those messages are after the experiment and must not move its figures.
     log = tmp_path / "flight.mcap"
     _synthetic_log(log)
-    summary, series = analyse_log(log, "paper", t_end_s=40.0)
+    summary, series = analyse_log(log, t_end_s=40.0)
     assert summary["duration_s"] == pytest.approx(40.0)
     assert summary["collisions"] == 0  # the count rises to 2 only after 45 s
     assert series.t_est.max() <= 40.0 and series.t_cmd.max() <= 40.0
+
+
+def test_the_body_radius_and_the_scenario_are_the_logs_own(tmp_path: Path) -> None:
+    log = tmp_path / "flight.mcap"
+    _synthetic_log(log, scenario="box_approach", body_radius_m=0.2)
+    summary, series = analyse_log(log)
+    # the same centre positions, a body 0.177 m smaller: 0.177 m more clearance
+    assert summary["min_obstacle_distance_m"] == pytest.approx(CLOSEST_M + 0.177, abs=1e-9)
+    assert summary["scenario"] == "box_approach"
+    # box_approach: one 0.5 m/s drive 6-16 s, no slow forward drive before it
+    assert [(p["t_start"], p["t_end"]) for p in summary["pushes"]] == [(6.0, 16.0)]
+    assert series.pushes == ((6.0, 16.0),)
+    assert summary["forward_v_obs_peak_mps"] is None
+
+
+@pytest.mark.parametrize(
+    ("describe", "missing"),
+    [(("camera_info",), "/drone/vehicle_info"), (("vehicle_info",), "/drone/camera_info")],
+)
+def test_a_log_that_does_not_describe_its_flight_is_refused_in_one_line(
+    tmp_path: Path, describe: tuple[str, ...], missing: str
+) -> None:
+    log = tmp_path / "flight.mcap"
+    _synthetic_log(log, describe=describe)
+    with pytest.raises(AnalysisError, match=f"cannot analyse a log without {missing}$"):
+        analyse_log(log)
 
 
 def test_compare_summaries_differences_every_shared_number() -> None:

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from drone_link.messages import ColorImage, DepthImage
+from drone_link.sim.synthetic_stream import SyntheticConfig, SyntheticStream
 from station.settings import Settings
-from station.synthetic_stream import SyntheticConfig, SyntheticStream
 
 SMALL = SyntheticConfig(width=160, height=120, n_poses=3)
 """A small camera keeps the tests fast; the projection uses the same intrinsics."""

@@ -6,8 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from drone_link.cli.arguments import endpoint, input_file, output_dir
 from drone_link.link.endpoints import DEFAULT_PORT
-from station.commands._arguments import endpoint, input_file, output_dir
 
 NAME = "fly"
 HELP = "operator station against a running drone (hapteleop drone) with the omega.6 or the mock"

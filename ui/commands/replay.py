@@ -14,7 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from station.commands._arguments import float_in, output_file
+from drone_link.cli.arguments import float_in, output_file
 
 if TYPE_CHECKING:
     from station.replay_model import ReplayModel

@@ -6,8 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from station.commands._arguments import float_in, output_dir
-from station.commands._simulator_options import add_simulator_options
+from drone_link.cli.arguments import float_in, output_dir
+from drone_link.cli.simulator_options import add_simulator_options
 
 NAME = "train"
 HELP = "training station: simulated drone, mock haptic device, recording, the station window"
@@ -63,10 +63,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Start everything and show the window until it is closed."""
-    import math
-
-    from drone_link.sim.arena import load_arena
-    from drone_link.sim.scenarios import get_scenario
     from drone_link.vehicle.description import load_vehicle
     from haptics.device import DeviceKind
     from haptics.gamepad import gamepad_choice
@@ -74,13 +70,14 @@ def run(args: argparse.Namespace) -> int:
     from station.haptic_process import HapticProcessConfig
     from station.session import SessionConfig
     from station.settings import load_settings
+    from station.training_sim import check_arena, get_scenario, start_option
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 
     gamepad = gamepad_choice(args.gamepad, args.gamepad_layout, args.gamepad_buttons)
     log_dir = output_dir(args.log_dir or default_log_dir())
     settings = load_settings()
     arena = args.arena or settings.arena
-    load_arena(arena)
+    check_arena(arena)
     vehicle = load_vehicle(args.vehicle)
     alpha = vehicle.mount.heading_rad
     loop = loop_config_from_settings(settings, HapticLoopConfig())  # α: the drone's camera_info
@@ -88,20 +85,17 @@ def run(args: argparse.Namespace) -> int:
     record = None if args.no_record else new_log_path(log_dir)
 
     def drone_args(arena_name: str, scenario: str) -> tuple[str, ...]:
-        start = "-2.3,0,0"
-        if scenario:
-            sc = get_scenario(scenario, alpha)
-            start = f"{sc.start_xy_W[0]},{sc.start_xy_W[1]},{math.degrees(sc.start_yaw)}"
+        start = start_option(get_scenario(scenario, alpha)) if scenario else "--start=-2.3,0,0"
         return (
             "--vehicle", vehicle.source,
             "--arena", arena_name,
             "--velocity-source", args.velocity_source,
             "--seed", str(args.seed),
-            f"--start={start}",
+            start,
         )  # fmt: skip
 
     def reset_plan(arena_name: str, scenario: str) -> tuple[tuple[str, ...], Path | None]:
-        load_arena(arena_name)
+        check_arena(arena_name)
         log = None if args.no_record else new_log_path(log_dir)
         return drone_args(arena_name, scenario), log
 

@@ -7,8 +7,8 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING, Any
 
+from drone_link.cli.arguments import SEED_MAX, seed
 from drone_link.vehicle import DEFAULT_VEHICLE
-from station.commands._arguments import SEED_MAX, seed
 
 if TYPE_CHECKING:
     from drone_link.sim.simulated_drone import SimConfig

@@ -8,8 +8,8 @@ import json
 import sys
 from pathlib import Path
 
-from station.commands._arguments import float_in, output_dir
-from station.commands._simulator_options import add_simulator_options
+from drone_link.cli.arguments import CommandError, float_in, output_dir
+from drone_link.cli.simulator_options import add_simulator_options
 
 NAME = "simulate"
 HELP = "fly a scripted scenario on the simulated drone; write flight.mcap and summary.json"
@@ -41,13 +41,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the flight; print the summary as JSON on stdout."""
+    from drone_link.cli.simulator_options import sim_config_from_args
     from drone_link.evaluation.flight_score import run_scenario
     from drone_link.flightlog.writer import FlightLogWriter, WriterOptions
     from drone_link.messages import ColorImage, DepthImage, Message
     from drone_link.sim.arena import load_arena
     from drone_link.sim.scenarios import get_scenario
-    from station.commands._simulator_options import sim_config_from_args
-    from station.errors import StationError
 
     out: Path = output_dir(args.out)
     load_arena(args.arena)
@@ -56,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "flight.mcap"
     if log_path.exists() and not args.force:
-        raise StationError(f"{log_path} exists (use --force to overwrite)")
+        raise CommandError(f"{log_path} exists (use --force to overwrite)")
     metadata = {
         "scenario": scenario.name,
         "seed": str(args.seed),

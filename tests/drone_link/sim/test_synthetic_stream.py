@@ -16,7 +16,7 @@ from drone_link.messages import (
     GroundTruth,
     Obstacle,
 )
-from station.synthetic_stream import SyntheticConfig, SyntheticStream
+from drone_link.sim.synthetic_stream import SyntheticConfig, SyntheticStream
 
 
 @pytest.fixture(scope="module")

@@ -10,9 +10,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from station.commands._arguments import comma_floats, float_in, int_in, output_file
-from station.commands._progress import progress_bar
-from station.errors import StationError
+from drone_link.cli.arguments import CommandError, comma_floats, float_in, int_in, output_file
+from drone_link.cli.progress import progress_bar
 
 if TYPE_CHECKING:
     from drone_link.estimation.dvo import DvoParams
@@ -22,7 +21,7 @@ HELP = "run the dense RGB-D odometry on a TUM RGB-D sequence; score it against g
 ORDER = 60
 
 
-class VoEvalError(StationError):
+class VoEvalError(CommandError):
     """Bad input to ``vo-eval``."""
 
 
@@ -102,95 +101,45 @@ def tracker_params(args: argparse.Namespace, width: int) -> DvoParams:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from drone_link.datasets.tum import (
-        TUM_INTRINSICS,
-        load_sequence,
-        parse_intrinsics,
-        write_trajectory,
-    )
+    """Track the sequence, write the trajectory, print the report."""
+    from drone_link.datasets.tum import load_sequence, parse_intrinsics, write_trajectory
     from drone_link.estimation.dvo import DenseRgbdOdometry
-    from drone_link.evaluation.trajectory_metrics import (
-        absolute_trajectory_error,
-        relative_pose_error,
-    )
     from drone_link.evaluation.undistortion import RgbdUndistorter
+    from drone_link.evaluation.vo_sequence import (
+        sequence_intrinsics,
+        track_sequence,
+        trajectory_scores,
+    )
 
     output_file(args.out)
-    intrinsics = parse_intrinsics(args.intrinsics)
+    parse_intrinsics(args.intrinsics)  # a bad --intrinsics before the sequence is read
     distortion = parse_distortion(args.distortion, args.intrinsics)
     seq = load_sequence(args.seq_dir, depth_scale=args.depth_scale)
     n = len(seq) if args.max_frames == 0 else min(args.max_frames, len(seq))
-    first_depth = seq.read_depth(0)
-    h, w = first_depth.shape
-    if args.intrinsics.strip().lower() in TUM_INTRINSICS:
-        if (w, h) != (intrinsics.width, intrinsics.height):
-            raise VoEvalError(
-                f"images are {w}x{h} but the {args.intrinsics} preset is for "
-                f"{intrinsics.width}x{intrinsics.height}; pass FX,FY,CX,CY"
-            )
-    else:
-        intrinsics = replace(intrinsics, width=w, height=h)
+    h, w = seq.read_depth(0).shape
+    intrinsics = sequence_intrinsics(args.intrinsics, w, h)
     odometry = DenseRgbdOdometry(intrinsics, tracker_params(args, w))
     undistort = None if distortion is None else RgbdUndistorter(intrinsics, distortion)
-    poses = np.empty((n, 4, 4))
-    failures = keyframes = 0
-    busy = 0.0
     start = time.perf_counter()
     show = sys.stderr.isatty() or n >= 100
-    for k in range(n):
-        gray = seq.read_gray(k)
-        depth = first_depth if k == 0 else seq.read_depth(k)
-        if gray.shape != depth.shape:
-            raise VoEvalError(f"frame {k}: colour {gray.shape} and depth {depth.shape} differ")
-        if undistort is not None:
-            gray, depth = undistort(gray, depth)
-        t0 = time.perf_counter()
-        t_depth = None if seq.t_depth is None else float(seq.t_depth[k])
-        result = odometry.track(float(seq.t[k]), gray, depth, t_depth)
-        busy += time.perf_counter() - t0
-        poses[k] = result.T_CkC0
-        failures += int(k > 0 and not result.ok)
-        keyframes += int(result.keyframe)
-        if show and (k + 1 == n or k % 10 == 0):
-            progress_bar(k + 1, n, start)
-    t = seq.t[:n]
-    write_trajectory(args.out, t, poses)
+
+    def progress(done: int, total: int) -> None:
+        if show and (done == total or done % 10 == 1):
+            progress_bar(done, total, start)
+
+    tracked = track_sequence(seq, odometry, n, undistort, progress)
+    write_trajectory(args.out, tracked.t, tracked.T_CkC0)
     report: dict[str, Any] = {
         "sequence": str(args.seq_dir),
         "frames": n,
-        "tracking_failures": failures,
-        "keyframes": keyframes,
+        "tracking_failures": tracked.failures,
+        "keyframes": tracked.keyframes,
         "tracking": args.tracking,
-        "odometry_fps": n / busy if busy > 0.0 else None,
+        "odometry_fps": tracked.fps,
         "trajectory": str(args.out),
     }
     if seq.groundtruth is not None:
-        t_gt, T_gt = seq.groundtruth
-        rpe = relative_pose_error(t, poses, t_gt, T_gt, delta=1.0)
-        frame_dt = float(np.mean(np.diff(t))) if n > 1 else 0.0
-        rpe_frame = relative_pose_error(t, poses, t_gt, T_gt, delta=1, delta_in_frames=True)
-        ate = absolute_trajectory_error(t, poses, t_gt, T_gt)
-        report["rpe_1s"] = (
-            None
-            if rpe is None
-            else {
-                "trans_rmse_m_per_s": rpe.trans_rmse,
-                "rot_rmse_deg_per_s": rpe.rot_rmse_deg,
-                "windows": rpe.count,
-            }
-        )
-        report["rpe_frame"] = (
-            None
-            if rpe_frame is None or frame_dt <= 0.0
-            else {
-                "trans_rmse_m_per_s": rpe_frame.trans_rmse / frame_dt,
-                "rot_rmse_deg_per_s": rpe_frame.rot_rmse_deg / frame_dt,
-                "pairs": rpe_frame.count,
-            }
-        )
-        report["ate_rmse_m"] = None if ate is None else ate[0]
+        report |= trajectory_scores(tracked.t, tracked.T_CkC0, *seq.groundtruth)
     if args.json:
         print(json.dumps(report, indent=2))
     else:

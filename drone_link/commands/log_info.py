@@ -11,7 +11,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from station.commands._arguments import input_file
+from drone_link.cli.arguments import input_file
 
 NAME = "log-info"
 HELP = "show the topics, message counts, time span and session metadata of a flight log"

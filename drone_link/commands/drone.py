@@ -10,9 +10,9 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from drone_link.cli.arguments import CommandError, endpoint, finite_floats, input_dir, input_file
+from drone_link.cli.simulator_options import add_simulator_options
 from drone_link.link.endpoints import DEFAULT_PORT
-from station.commands._arguments import endpoint, finite_floats, input_dir, input_file
-from station.commands._simulator_options import add_simulator_options
 
 if TYPE_CHECKING:
     from drone_link.sim.arena import Arena
@@ -58,15 +58,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _check_start(arena: Arena, x_m: float, y_m: float, rest_height_m: float) -> None:
-    """StationError unless the drone can stand at ``(x_m, y_m)`` in W: inside the room, not in
+    """CommandError unless the drone can stand at ``(x_m, y_m)`` in W: inside the room, not in
     a box."""
     import numpy as np
 
-    from station.errors import StationError
-
     if not arena.clearance(np.array([x_m, y_m, rest_height_m])) > 0.0:
         (x_lo, y_lo, _), (x_hi, y_hi, _) = arena.room.min_m, arena.room.max_m
-        raise StationError(
+        raise CommandError(
             f"--start {x_m:g},{y_m:g} is not free floor in arena {arena.name!r} (outside its "
             f"room x {x_lo:g}..{x_hi:g} m, y {y_lo:g}..{y_hi:g} m, or inside a box)"
         )
@@ -78,19 +76,18 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from drone_link.cli.simulator_options import sim_config_from_args
     from drone_link.link.security import check_bind_policy, load_server_security
     from drone_link.link.server import serve
     from drone_link.sim.arena import load_arena
     from drone_link.sim.sim_backend import SimBackend
     from drone_link.sim.simulated_drone import SimulatedDrone
-    from station.commands._simulator_options import sim_config_from_args
-    from station.errors import StationError
 
     endpoints = args.bind
     security = None
     if args.secret_key or args.authorized_keys:
         if not (args.secret_key and args.authorized_keys):
-            raise StationError("CURVE needs both --secret-key and --authorized-keys")
+            raise CommandError("CURVE needs both --secret-key and --authorized-keys")
         security = load_server_security(
             input_file(args.secret_key), input_dir(args.authorized_keys)
         )
@@ -128,6 +125,6 @@ def run(args: argparse.Namespace) -> int:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     if backend.error is not None:
-        raise StationError(f"simulator stopped: {backend.error!r}")
+        raise CommandError(f"simulator stopped: {backend.error!r}")
     print(f"drone: stopped ({counters})", file=sys.stderr)
     return 0

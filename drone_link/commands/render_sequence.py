@@ -9,16 +9,16 @@ import sys
 import time
 from pathlib import Path
 
-from station.commands._arguments import (
+from drone_link.cli.arguments import (
     SEED_MAX,
+    CommandError,
     finite_floats,
     float_in,
     input_file,
     output_dir,
     seed,
 )
-from station.commands._progress import progress_bar
-from station.errors import StationError
+from drone_link.cli.progress import progress_bar
 
 NAME = "render-sequence"
 HELP = "render a TUM RGB-D sequence in an arena along a camera trajectory (exact ground truth)"
@@ -106,10 +106,10 @@ def run(args: argparse.Namespace) -> int:
 
     out = output_dir(args.out)
     if (out / "rgb.txt").exists() and not args.force:
-        raise StationError(f"{out} already holds a sequence (use --force to overwrite)")
+        raise CommandError(f"{out} already holds a sequence (use --force to overwrite)")
     t_src, T_src = read_trajectory(input_file(args.trajectory))
     if t_src.size < 2:
-        raise StationError(f"{args.trajectory}: needs at least two poses")
+        raise CommandError(f"{args.trajectory}: needs at least two poses")
     start = StartPose(
         position_m=args.start,
         yaw_rad=float(np.deg2rad(args.yaw)),

@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from station.commands._arguments import input_file, output_file
+from drone_link.cli.arguments import input_file, output_file
 
 NAME = "recover"
 HELP = "rebuild the index of a truncated flight log (keeps every complete chunk)"

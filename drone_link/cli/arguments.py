@@ -5,8 +5,8 @@ an endpoint, so many comma-separated numbers) while argparse reads it, so a bad 
 (``hapteleop COMMAND: error: argument --seed: ...``) and exit 2, before any heavy import or
 process start. What the file system holds (a missing input, an output that is a folder) is not a
 usage error: :func:`input_file`, :func:`input_dir`, :func:`output_file` and :func:`output_dir`
-check it at the start of a command's ``run`` and raise :class:`~station.errors.StationError`
-(one line, exit 1).
+check it at the start of a command's ``run`` and raise :class:`CommandError` (one line,
+exit 1).
 """
 
 from __future__ import annotations
@@ -16,8 +16,14 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
+from drone_link.errors import DroneLinkError
 from drone_link.link.endpoints import Endpoints
-from station.errors import StationError
+
+
+class CommandError(DroneLinkError):
+    """A command's input is wrong (a missing file, an output that exists, ...): shown as one
+    line, exit 1."""
+
 
 SEED_MAX = 2**32 - 1
 """Largest ``--seed``: every numpy seeding interface (``default_rng``, ``SeedSequence``, the
@@ -126,31 +132,31 @@ def endpoint(text: str) -> Endpoints:
 
 
 def input_file(path: Path) -> Path:
-    """``path``, an existing file (StationError when it is missing or a folder)."""
+    """``path``, an existing file (CommandError when it is missing or a folder)."""
     if path.is_dir():
-        raise StationError(f"{path} is a folder, not a file")
+        raise CommandError(f"{path} is a folder, not a file")
     if not path.is_file():
-        raise StationError(f"no such file: {path}")
+        raise CommandError(f"no such file: {path}")
     return path
 
 
 def input_dir(path: Path) -> Path:
-    """``path``, an existing folder (StationError when it is missing or a file)."""
+    """``path``, an existing folder (CommandError when it is missing or a file)."""
     if not path.is_dir():
         what = "not a folder" if path.exists() else "no such folder"
-        raise StationError(f"{path}: {what}")
+        raise CommandError(f"{path}: {what}")
     return path
 
 
 def output_file(path: Path) -> Path:
-    """``path``, a file to write (StationError when it is a folder)."""
+    """``path``, a file to write (CommandError when it is a folder)."""
     if path.is_dir():
-        raise StationError(f"{path} is a folder: give the name of the file to write")
+        raise CommandError(f"{path} is a folder: give the name of the file to write")
     return path
 
 
 def output_dir(path: Path) -> Path:
-    """``path``, a folder to write into, new or existing (StationError when it is a file)."""
+    """``path``, a folder to write into, new or existing (CommandError when it is a file)."""
     if path.exists() and not path.is_dir():
-        raise StationError(f"{path} exists and is not a folder")
+        raise CommandError(f"{path} exists and is not a folder")
     return path

@@ -120,8 +120,8 @@ def test_vo_eval_rejects_a_preset_of_the_wrong_size(tmp_path, capsys):
 
 
 def test_distortion_option_defaults_to_the_fr1_coefficients_only_for_fr1() -> None:
+    from drone_link.commands.vo_eval import VoEvalError, parse_distortion
     from drone_link.evaluation.undistortion import FR1_DISTORTION
-    from station.commands.vo_eval import VoEvalError, parse_distortion
 
     assert parse_distortion("auto", "fr1") == FR1_DISTORTION
     assert parse_distortion("auto", "fr2") is None

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from station.commands._arguments import output_dir
+from drone_link.cli.arguments import output_dir
 
 NAME = "keys"
 HELP = "make a CURVE key pair (NAME.key public, NAME.key_secret private) for the drone link"

@@ -1,0 +1,3 @@
+"""The drone side's subcommands of the ``hapteleop`` CLI (``drone``, ``simulate``,
+``render-sequence``, ``vo-eval``, ``recover``, ``log-info``, ``keys``), one module each, with
+the layout of :mod:`station.commands`, which lists them beside its own."""

@@ -1,0 +1,39 @@
+"""The replay's camera geometry comes from the log's own session metadata: the recorded image
+size and extrinsics, the intrinsics of the vehicle that flew (not the simulator's camera)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from station.replay_model import camera_geometry
+
+R_CQ = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+
+
+def _metadata(**session: str) -> dict[str, dict[str, str]]:
+    base = {
+        "camera": "320x240",
+        "extrinsics_R_CQ": json.dumps(R_CQ),
+        "extrinsics_p_QC_Q": json.dumps([0.1, 0.0, 0.05]),
+    }
+    return {"session": base | session}
+
+
+def test_the_intrinsics_are_those_of_the_logged_vehicle_at_the_logged_size() -> None:
+    geometry = camera_geometry(_metadata(vehicle="quad250_d435"))
+    assert geometry is not None
+    # assets/vehicles/quad250_d435.json: 640x480, fx = fy = 383, cx = 319.5, cy = 239.5;
+    # half the size: the focal lengths halve, pixel centres stay at integers
+    k = geometry.intrinsics
+    assert (k.width, k.height) == (320, 240)
+    assert (k.fx, k.fy, k.cx, k.cy) == pytest.approx((191.5, 191.5, 159.5, 119.5))
+    np.testing.assert_array_equal(geometry.R_CQ, R_CQ)
+    np.testing.assert_array_equal(geometry.p_QC_Q, [0.1, 0.0, 0.05])
+
+
+def test_no_geometry_when_the_log_does_not_name_a_known_vehicle() -> None:
+    assert camera_geometry(_metadata()) is None
+    assert camera_geometry(_metadata(vehicle="no_such_vehicle")) is None
