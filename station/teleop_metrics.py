@@ -5,7 +5,9 @@
 * ``haptic_energy_in_J``: the net energy the cue put into the operator's hand,
   ∫ f·ṗ dt over the handle's states (``/haptic/state``: the force sent and the handle
   velocity, D, on the haptic loop's own clock ``t_station``): positive when the handle pushed
-  the hand more than the hand pushed it.
+  the hand more than the hand pushed it. Intervals longer than ``MAX_STEP_S`` are states the
+  recorder lost: skipped, and ``haptic_energy_coverage`` says what share of the flight the
+  sum covers.
 * ``handle_oscillation_mm``: after each release of a push (|p| falls below
   ``RELEASED_M`` after having been above ``PUSHED_M``), the peak-to-peak of the handle's
   x over the next ``AFTER_RELEASE_S``; the largest over the releases, with the dominant
@@ -25,6 +27,9 @@ from drone_link.messages import HapticState, LinkTiming
 PUSHED_M = 0.015
 RELEASED_M = 0.005
 AFTER_RELEASE_S = 2.0
+MAX_STEP_S = 0.01
+"""Longest interval between two logged handle states integrated over [s] (the loop runs at
+1 kHz; a longer one is states the recorder lost, skipped and reported as coverage < 1)."""
 
 
 def handle_oscillation(t: np.ndarray, p_D: np.ndarray) -> tuple[float, float]:
@@ -84,11 +89,14 @@ def teleop_figures(log: Path, t_end_s: float | None = None) -> dict[str, object]
     v = np.array([s.velocity for s in states])
     f = np.array([s.force for s in states])
     dt = np.diff(t, append=t[-1])
-    energy = float(np.nansum(np.einsum("ij,ij->i", f, v) * dt))
+    recorded = dt <= MAX_STEP_S  # a longer step is states the log lacks, not one state held
+    energy = float(np.nansum(np.einsum("ij,ij->i", f, v)[recorded] * dt[recorded]))
     swing, hz = handle_oscillation(t, p)
+    span = float(t[-1] - t[0])
     return {
         "link_rtt_ms": rtt,
         "haptic_energy_in_J": energy,
+        "haptic_energy_coverage": float(dt[recorded].sum() / span) if span > 0 else 0.0,
         "handle_oscillation_mm": swing * 1e3,
         "handle_oscillation_hz": hz,
     }

@@ -48,3 +48,19 @@ def test_energy_and_round_trip_from_a_log(tmp_path: Path) -> None:
     figures = teleop_figures(log)
     assert figures["haptic_energy_in_J"] == pytest.approx(0.2, rel=0.01)
     assert figures["link_rtt_ms"]["p50"] == pytest.approx(300.0)
+
+
+def test_states_missing_from_the_log_are_skipped_not_held(tmp_path: Path) -> None:
+    """Two 0.5 s runs of states 1 s apart: the gap between them counts for nothing."""
+    log = tmp_path / "gap.mcap"
+    with FlightLogWriter(log) as writer:
+        for t0 in (0.0, 1.5):
+            batch = [
+                HapticState(t=t0 + 0.001 * k, position=(0.0, 0.0, 0.0),
+                            velocity=(0.1, 0.0, 0.0), force=(2.0, 0.0, 0.0), buttons=1)
+                for k in range(501)
+            ]  # fmt: skip
+            writer.write_haptic_batch([s.to_dict() for s in batch], [s.t for s in batch])
+    figures = teleop_figures(log)
+    assert figures["haptic_energy_in_J"] == pytest.approx(0.2, rel=0.01)
+    assert figures["haptic_energy_coverage"] == pytest.approx(1.0 / 2.0, rel=0.01)
