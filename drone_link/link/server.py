@@ -7,6 +7,9 @@ fan-out; the station sets ``ZMQ_IMMEDIATE`` and a small send high-water mark so 
 queues while disconnected, and the drone drains the pipe each time it wakes and acts only on
 the newest valid command. Telemetry uses PUB → SUB so the GUI, the recorder and PlotJuggler
 can subscribe at once, and a slow subscriber only loses its own messages (PUB never blocks).
+The telemetry socket is an XPUB: it sees every subscription, and re-sends the newest message
+of each latched topic (``ServerConfig.latched_topics``: the camera and vehicle descriptions)
+that a new subscription covers, so a subscriber that connects late has them at once.
 
 The server never acts on a message the codec (:mod:`.protocol`) or the guard
 (:mod:`.guard`) rejects; every rejection is counted and reported in the
@@ -46,7 +49,15 @@ from drone_link.link.protocol import (
 from drone_link.link.security import ServerSecurity, apply_server, check_bind_policy
 from drone_link.link.security import start_authenticator as _start_authenticator
 from drone_link.link.watchdog import Watchdog, WatchdogAction, WatchdogConfig
-from drone_link.messages import Command, DepthImage, Message, ModeRequest, ModeRequestKind
+from drone_link.messages import (
+    CameraInfo,
+    Command,
+    DepthImage,
+    Message,
+    ModeRequest,
+    ModeRequestKind,
+    VehicleInfo,
+)
 
 
 class VehicleBackend(Protocol):
@@ -102,6 +113,9 @@ class ServerConfig:
     after the watchdog check and the telemetry of the tick that is due."""
     latency_window: int = 1000
     """Accepted commands over which the heartbeat's latency percentiles are computed."""
+    latched_topics: tuple[str, ...] = (CameraInfo.TOPIC, VehicleInfo.TOPIC)
+    """Topics whose newest message is re-sent, unchanged (same ``t``, a new ``seq``), when a
+    subscription that covers it arrives (docs/protocol.md, *Latched topics*)."""
 
 
 @dataclass
@@ -173,11 +187,13 @@ class LinkServer:
             maxlen=self.config.latency_window
         )
         self._sequencer = Sequencer(_random_sender())
+        self._latched: dict[str, Message] = {}
         self._context = zmq.Context()
         self._auth = _start_authenticator(self._context, security) if security else None
         try:
             self._commands = self._context.socket(zmq.PULL)
-            self._telemetry = self._context.socket(zmq.PUB)
+            self._telemetry = self._context.socket(zmq.XPUB)
+            self._telemetry.setsockopt(zmq.XPUB_VERBOSE, 1)  # every subscriber's, not the first
             for sock in (self._commands, self._telemetry):
                 sock.linger = 0
                 if security:
@@ -210,9 +226,13 @@ class LinkServer:
         next_heartbeat = next_tick
         poller = zmq.Poller()
         poller.register(self._commands, zmq.POLLIN)
+        poller.register(self._telemetry, zmq.POLLIN)
         while not stop.is_set():
             wait_ms = max(0.0, next_tick - self._clock()) * 1e3
-            if poller.poll(math.ceil(wait_ms)):
+            ready = dict(poller.poll(math.ceil(wait_ms)))
+            if self._telemetry in ready:
+                self._answer_subscriptions()
+            if self._commands in ready:
                 self._drain_commands()
             now = self._clock()
             if now < next_tick:
@@ -303,7 +323,24 @@ class LinkServer:
             )
             self.counters.frames_published += 1
 
+    def _answer_subscriptions(self) -> None:
+        """Read the subscriptions that arrived; re-send the latched messages each new one
+        covers (a ZeroMQ prefix: ``/drone/``, the exact topic, or everything)."""
+        for _ in range(self.config.max_drain):
+            try:
+                event = self._telemetry.recv(zmq.NOBLOCK)
+            except zmq.Again:
+                return
+            if event[:1] != b"\x01":  # an unsubscription
+                continue
+            prefix = event[1:]
+            for topic, message in self._latched.items():
+                if topic.encode().startswith(prefix):
+                    self._send(message)
+
     def _send(self, message: Message) -> None:
+        if message.TOPIC in self.config.latched_topics:
+            self._latched[message.TOPIC] = message
         header = self._sequencer.next(self._wall())
         self._telemetry.send_multipart(encode_message(message, header))
         self.counters.published += 1
