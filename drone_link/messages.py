@@ -277,6 +277,12 @@ class HapticState(Message):
     buttons: int = 0
 
 
+CAMERA_FRAME_ID = "C"
+"""``frame_id`` of the camera's optical frame C in every message that carries one (the camera
+description and both image streams: depth is registered to colour), so that Foxglove pairs the
+images with their calibration."""
+
+
 @dataclass(frozen=True)
 class CameraInfo(Message):
     """The onboard camera as the drone describes it (latched: sent on connect and at 1 Hz).
@@ -290,7 +296,7 @@ class CameraInfo(Message):
     (:meth:`drone_link.vehicle.info.CameraGeometry.from_camera_info`)."""
 
     TOPIC: ClassVar[str] = "/drone/camera_info"
-    frame_id: str = "camera_optical"
+    frame_id: str = CAMERA_FRAME_ID
     width: int = 0
     height: int = 0
     distortion_model: str = "plumb_bob"

@@ -21,12 +21,15 @@ import cv2
 import numpy as np
 
 from drone_link.flightlog.errors import RecordingError
-from drone_link.messages import ColorImage, DepthImage
+from drone_link.messages import CAMERA_FRAME_ID, CameraInfo, ColorImage, DepthImage
 
 RAW_IMAGE = "foxglove.RawImage"
 COMPRESSED_IMAGE = "foxglove.CompressedImage"
-FRAME_ID = "C"
-"""``frame_id`` of both camera streams: the optical frame C (depth is registered to colour)."""
+CAMERA_CALIBRATION = "foxglove.CameraCalibration"
+CALIBRATION_TOPIC = "/camera/calibration"
+"""The camera description in Foxglove's layout, written beside each ``/drone/camera_info``."""
+FRAME_ID = CAMERA_FRAME_ID
+"""``frame_id`` of both camera streams and the calibration: the optical frame C."""
 
 _TIME = {
     "type": "object",
@@ -64,6 +67,24 @@ COMPRESSED_IMAGE_SCHEMA: dict[str, Any] = {
     },
 }
 IMAGE_SCHEMAS = {RAW_IMAGE: RAW_IMAGE_SCHEMA, COMPRESSED_IMAGE: COMPRESSED_IMAGE_SCHEMA}
+_NUMBERS = {"type": "array", "items": {"type": "number"}}
+CAMERA_CALIBRATION_SCHEMA: dict[str, Any] = {
+    "title": CAMERA_CALIBRATION,
+    "description": "Camera calibration parameters",
+    "type": "object",
+    "properties": {
+        "timestamp": _TIME,
+        "frame_id": {"type": "string"},
+        "width": {"type": "integer", "minimum": 0},
+        "height": {"type": "integer", "minimum": 0},
+        "distortion_model": {"type": "string"},
+        "D": _NUMBERS,
+        "K": {**_NUMBERS, "minItems": 9, "maxItems": 9},
+        "R": {**_NUMBERS, "minItems": 9, "maxItems": 9},
+        "P": {**_NUMBERS, "minItems": 12, "maxItems": 12},
+        "t": _T,
+    },
+}
 
 
 class ColorFormat(StrEnum):
@@ -78,6 +99,20 @@ def _header(t: float, **fields: Any) -> str:
     sec, nsec = divmod(ns, 1_000_000_000)
     head = {"t": t, "timestamp": {"sec": sec, "nsec": nsec}, "frame_id": FRAME_ID, **fields}
     return json.dumps(head, separators=(",", ":"))
+
+
+def encode_calibration(info: CameraInfo) -> bytes:
+    """``foxglove.CameraCalibration`` JSON of a camera description (its first fields)."""
+    body = {
+        "width": info.width,
+        "height": info.height,
+        "distortion_model": info.distortion_model,
+        "D": list(info.D),
+        "K": list(info.K),
+        "R": list(info.R),
+        "P": list(info.P),
+    }
+    return _header(info.t, frame_id=info.frame_id, **body).encode()
 
 
 def _with_data(header: str, payload: bytes | memoryview) -> bytes:

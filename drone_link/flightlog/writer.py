@@ -34,7 +34,14 @@ from mcap.writer import Writer as McapWriter
 from drone_link.flightlog import images, schemas
 from drone_link.flightlog.errors import RecordingError
 from drone_link.flightlog.images import ColorFormat
-from drone_link.messages import MESSAGE_BY_TOPIC, ColorImage, DepthImage, HapticState, Message
+from drone_link.messages import (
+    MESSAGE_BY_TOPIC,
+    CameraInfo,
+    ColorImage,
+    DepthImage,
+    HapticState,
+    Message,
+)
 
 FORMAT_VERSION = "2"
 """Version of the layout in docs/recording.md, stored as metadata ``hapteleop/format_version``."""
@@ -243,6 +250,17 @@ class FlightLogWriter:
             name, data = schemas.schema_name(cls), schemas.schema_bytes(cls)
             channel_id = self._channel(cls.TOPIC, name, data)
         self._add(channel_id, msg.t, schemas.encode_message(msg), publish_t)
+        if isinstance(msg, CameraInfo):
+            self._write_calibration(msg, publish_t)
+
+    def _write_calibration(self, info: CameraInfo, publish_t: float | None) -> None:
+        """The camera description again in Foxglove's layout, on ``/camera/calibration``,
+        which Foxglove's image panel pairs with the images by ``frame_id``."""
+        channel_id = self._channels.get(images.CALIBRATION_TOPIC)
+        if channel_id is None:
+            schema = json.dumps(images.CAMERA_CALIBRATION_SCHEMA).encode()
+            channel_id = self._channel(images.CALIBRATION_TOPIC, images.CAMERA_CALIBRATION, schema)
+        self._add(channel_id, info.t, images.encode_calibration(info), publish_t)
 
     def write_haptic_batch(self, states: Sequence[Mapping[str, Any]], t_s: list[float]) -> None:
         """Record consecutive haptic states (:meth:`HapticState.to_dict` layout) as one
