@@ -23,6 +23,7 @@ loaded older data the model is reset and the window re-ingested (docs/replay.md,
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import time
@@ -35,6 +36,7 @@ from mcap.writer import MCAP0_MAGIC
 
 from drone_link.flightlog import DamagedChunk, DamagedChunkError, FlightLogReader, RecordingError
 from drone_link.messages import (
+    CameraInfo,
     ColorImage,
     Command,
     DepthImage,
@@ -46,8 +48,8 @@ from drone_link.messages import (
     YawRate,
 )
 from drone_link.messages import Message as SmallMessage
-from drone_link.sim.camera import CameraConfig
-from station.camera_projection import CameraGeometry
+from drone_link.vehicle.description import default_vehicle
+from drone_link.vehicle.info import camera_info
 from station.playback_clock import PlaybackClock, ReplayError
 from station.replay_chunks import (
     ChunkData,
@@ -83,19 +85,23 @@ MAX_SERIES_RATE_HZ = 400.0
 """Highest rate of a plotted series the ring buffers are sized for (the window at this rate)."""
 
 
-def camera_geometry(metadata: dict[str, dict[str, str]]) -> CameraGeometry | None:
-    """The camera geometry recorded in a log's ``session`` metadata (image size ``camera``
-    ``WxH`` with the simulator's field of view, ``extrinsics_R_CQ``, ``extrinsics_p_QC_Q``);
-    None when the log does not say (the camera view then only counts the minima)."""
+def fallback_camera_info(metadata: dict[str, dict[str, str]], t: float) -> CameraInfo | None:
+    """A camera description at log time ``t`` [s] for a log recorded before the drone described
+    its camera: the MK-Quadro's camera (the only vehicle then) at the image size of the
+    ``session`` metadata (``camera`` ``WxH``) with its extrinsics (``extrinsics_R_CQ``,
+    ``extrinsics_p_QC_Q``); None when the log does not say (the minima are then only
+    counted)."""
     session = metadata.get("session", {})
     try:
         width, height = (int(v) for v in session["camera"].split("x"))
         R_CQ = np.asarray(json.loads(session["extrinsics_R_CQ"]), dtype=float).reshape(3, 3)
         p_QC_Q = np.asarray(json.loads(session["extrinsics_p_QC_Q"]), dtype=float).reshape(3)
+        vehicle = default_vehicle()
+        info = camera_info(t, vehicle.camera.resized(width, height), vehicle.mount)
     except (KeyError, ValueError, TypeError):
         return None
-    intrinsics = CameraConfig(width=width, height=height).intrinsics
-    return CameraGeometry(intrinsics=intrinsics, R_CQ=R_CQ, p_QC_Q=p_QC_Q)
+    x, y, z = (float(v) for v in p_QC_Q)
+    return dataclasses.replace(info, R_CQ=tuple(float(v) for v in R_CQ.ravel()), p_QC_Q=(x, y, z))
 
 
 @dataclass(frozen=True)
@@ -198,7 +204,24 @@ class ReplayModel:
             + (f"; not in the log: {', '.join(missing)}" if missing else ""),
             start,
         )
+        self.fallback_camera: CameraInfo | None = None
+        """The camera the minima are drawn with when the log has no ``/drone/camera_info``."""
+        if CameraInfo.TOPIC not in self.topics:
+            self._fall_back_on_metadata(start)
         self._update(forward=False)
+
+    def _fall_back_on_metadata(self, start: float) -> None:
+        self.fallback_camera = fallback_camera_info(self.metadata, start)
+        if self.fallback_camera is None:
+            text = "no /drone/camera_info and no camera in the session metadata: minima not drawn"
+        else:
+            text = (
+                "no /drone/camera_info (recorded before the drone described its camera): "
+                "minima drawn with the MK-Quadro's camera at the recorded size"
+            )
+        self.telemetry.report(Level.WARNING, f"{self.path.name}: {text}", start)
+        if self._warn is not None:
+            self._warn(text)
 
     # --- time span and state ---------------------------------------------------------------
     @property
@@ -378,6 +401,8 @@ class ReplayModel:
         after = fed if incremental and fed is not None else t - w - 1
         if not incremental:
             model.reset()
+            if self.fallback_camera is not None:
+                model.ingest(self.fallback_camera, self.fallback_camera.t)
         for message in self._between(after, t):
             model.ingest(message, message.t)
         self._feed_haptic(t, hi, lo_target)

@@ -12,6 +12,10 @@ Safety of the user's file:
   the target (atomic on POSIX), so a crash leaves the old or the new file, never half of one.
   Keys it does not know (from a newer version) are carried over. A corrupt existing file is
   first renamed to ``settings.json.corrupt-<UTC time>`` and that path is returned.
+
+Settings hold no vehicle number: what belongs to the vehicle (the camera's depth range, …)
+comes from the drone over the link (``/drone/camera_info``). Keys of earlier versions that
+held one (:data:`RETIRED_KEYS`) are ignored with a note when read and dropped when saved.
 """
 
 from __future__ import annotations
@@ -20,9 +24,10 @@ import dataclasses
 import json
 import math
 import os
+import sys
 import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +37,13 @@ from station.errors import StationError
 
 SETTINGS_VERSION = 1
 """Layout version written as ``"version"`` (independent of the package version)."""
+
+
+RETIRED_KEYS: dict[str, str] = {
+    "depth_min_m": "the depth colour scale follows the drone's camera range (camera_info)",
+    "depth_max_m": "the depth colour scale follows the drone's camera range (camera_info)",
+}
+"""Keys earlier versions wrote, and why they are ignored now."""
 
 
 class SettingsError(StationError):
@@ -53,7 +65,6 @@ class Settings:
     arena               : arena name for training (``assets/arenas/<name>.json``).
     deadman_button      : bit of ``HapticState.buttons`` that is the dead-man switch (0–15).
     plot_window_s       : width of the scrolling plots [s].
-    depth_min_m, depth_max_m : range of the depth colour scale [m] (Xtion: 0.8–3.5).
     """
 
     k_v: float = 10.0
@@ -65,8 +76,6 @@ class Settings:
     arena: str = "paper"
     deadman_button: int = 0
     plot_window_s: float = 20.0
-    depth_min_m: float = 0.8
-    depth_max_m: float = 3.5
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -81,8 +90,6 @@ class Settings:
             ("force_k_e_N_per_m", self.force_k_e_N_per_m >= 0.0, ">= 0"),
             ("deadman_button", 0 <= self.deadman_button <= 15, "in 0..15"),
             ("plot_window_s", 1.0 <= self.plot_window_s <= 600.0, "in [1, 600]"),
-            ("depth_min_m", 0.0 <= self.depth_min_m < self.depth_max_m, "in [0, depth_max_m)"),
-            ("depth_max_m", self.depth_max_m <= 65.0, "<= 65 (uint16 mm)"),
             ("arena", bool(self.arena.strip()), "a non-empty name"),
         )
         for name, ok, what in checks:
@@ -98,8 +105,14 @@ class Settings:
         return out
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], source: str = "settings") -> Settings:
-        """Build from a mapping; missing keys take defaults, unknown keys are ignored.
+    def from_dict(
+        cls,
+        data: Mapping[str, Any],
+        source: str = "settings",
+        note: Callable[[str], None] | None = None,
+    ) -> Settings:
+        """Build from a mapping; missing keys take defaults, unknown keys are ignored, and
+        each key of :data:`RETIRED_KEYS` present is passed to ``note`` as one line.
 
         Raises :class:`SettingsError` naming ``source`` and the key on a wrong type or value.
         """
@@ -111,6 +124,9 @@ class Settings:
                 f"{source}: version {version!r} is not supported (this hapteleop writes "
                 f"{SETTINGS_VERSION})"
             )
+        for key in sorted(RETIRED_KEYS.keys() & data.keys()):
+            if note is not None:
+                note(f"{source}: {key} is ignored: {RETIRED_KEYS[key]}")
         kwargs: dict[str, Any] = {}
         for f in dataclasses.fields(cls):
             if f.name in data:
@@ -164,8 +180,15 @@ def _read_json(path: Path) -> Any:
         ) from exc
 
 
-def load_settings(path: Path | None = None) -> Settings:
+def _note_on_stderr(text: str) -> None:
+    print(f"station: {text}", file=sys.stderr)
+
+
+def load_settings(
+    path: Path | None = None, note: Callable[[str], None] = _note_on_stderr
+) -> Settings:
     """The settings in ``path`` (default :func:`settings_path`); defaults if it does not exist.
+    Retired keys in the file are ignored, each with one line to ``note`` (stderr).
 
     Raises :class:`SettingsError` on a corrupt file (never modifies it), ``OSError`` when it
     cannot be read.
@@ -173,11 +196,12 @@ def load_settings(path: Path | None = None) -> Settings:
     path = settings_path() if path is None else path
     if not path.exists():
         return Settings()
-    return Settings.from_dict(_read_json(path), str(path))
+    return Settings.from_dict(_read_json(path), str(path), note)
 
 
 def save_settings(settings: Settings, path: Path | None = None) -> Path | None:
-    """Write ``settings`` to ``path`` atomically, keeping keys this version does not know.
+    """Write ``settings`` to ``path`` atomically, keeping keys this version does not know
+    (except the retired ones).
 
     Returns the path the previous file was moved to when it was corrupt (else None).
     """
@@ -191,7 +215,7 @@ def save_settings(settings: Settings, path: Path | None = None) -> Path | None:
         except SettingsError:
             old = None
         if isinstance(old, dict):
-            data.update(old)
+            data.update((k, v) for k, v in old.items() if k not in RETIRED_KEYS)
         else:
             stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
             moved = path.with_name(f"{path.name}.corrupt-{stamp}")

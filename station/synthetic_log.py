@@ -2,7 +2,8 @@
 
 :func:`synthetic_flight` yields, in time order, what a flight records: IMU and haptic state at
 1 kHz, command, ground truth and yaw rate at 100 Hz, estimate and obstacle at 30 Hz, status at
-10 Hz and depth + colour frames at 30 Hz (rates of :class:`LogRates`). Values are smooth
+10 Hz, depth + colour frames at 30 Hz and the drone's camera description (the MK-Quadro's
+camera at the frames' size) at 1 Hz (rates of :class:`LogRates`). Values are smooth
 functions of time plus seeded noise; camera frames are cycled from the ``frames`` given (real
 ones compress like real ones). :func:`write_synthetic_log` writes them with a
 :class:`~drone_link.flightlog.FlightLogWriter`.
@@ -33,6 +34,8 @@ from drone_link.messages import (
     Obstacle,
     YawRate,
 )
+from drone_link.vehicle.description import default_vehicle
+from drone_link.vehicle.info import camera_info
 
 Item = Message | DepthImage | ColorImage
 BASE_HZ = 1000
@@ -52,6 +55,7 @@ class LogRates:
     obstacle_hz: float = 30.0
     status_hz: float = 10.0
     camera_hz: float = 30.0
+    camera_info_hz: float = 1.0
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
@@ -96,13 +100,20 @@ def synthetic_flight(
     """Every message of a ``seconds`` long flight in time order; ``frames`` are (depth uint16
     mm, colour uint8 RGB) pairs cycled at ``camera_hz`` (none: no camera topics)."""
     rates = rates or LogRates()
-    kinds = [(k, v) for k, v in vars(rates).items() if v > 0 and k != "camera_hz"]
-    counts = dict.fromkeys([k for k, _ in kinds] + ["camera_hz"], 0)
+    camera_kinds = ("camera_hz", "camera_info_hz")
+    kinds = [(k, v) for k, v in vars(rates).items() if v > 0 and k not in camera_kinds]
+    counts = dict.fromkeys([k for k, _ in kinds] + list(camera_kinds), 0)
     camera_hz = rates.camera_hz if frames else 0.0
+    vehicle = default_vehicle()
+    camera = vehicle.camera
+    if frames:
+        height, width = frames[0][0].shape
+        camera = camera.resized(width, height)
     for i in range(round(seconds * BASE_HZ) + 1):
         t_tick = i / BASE_HZ
         due: list[tuple[float, str]] = []
-        for kind, hz in (*kinds, ("camera_hz", camera_hz)):
+        camera_rates = (("camera_hz", camera_hz), ("camera_info_hz", rates.camera_info_hz))
+        for kind, hz in (*kinds, *camera_rates):
             while hz > 0 and counts[kind] / hz <= t_tick + 1e-12:
                 due.append((counts[kind] / hz, kind))
                 counts[kind] += 1
@@ -111,6 +122,8 @@ def synthetic_flight(
                 depth, rgb = frames[counts[kind] % len(frames)]
                 yield DepthImage(t=t, depth_mm=depth)
                 yield ColorImage(t=t, rgb=rgb)
+            elif kind == "camera_info_hz":
+                yield camera_info(t, camera, vehicle.mount)
             else:
                 yield _small(kind, t, rng)
 

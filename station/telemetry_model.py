@@ -44,6 +44,7 @@ from drone_link.messages import (
     HapticState,
     Imu,
     Message,
+    MessageError,
     ModeRequest,
     Obstacle,
     VehicleInfo,
@@ -137,6 +138,11 @@ def _not_shown(message: Message) -> None:
     """Accepted (it proves the link alive) but not displayed: Imu, whose gyro z YawRate carries."""
 
 
+def _same_camera(a: CameraInfo | None, b: CameraInfo) -> bool:
+    """True when ``a`` describes the camera ``b`` does (whatever their times)."""
+    return a is not None and dataclasses.replace(a, t=b.t) == b
+
+
 class TelemetryModel:
     """Ring buffers and newest values of the station (see the module docstring)."""
 
@@ -164,6 +170,8 @@ class TelemetryModel:
             Imu: _not_shown,
         }
         self._newest_request_t = -math.inf
+        self._shown_camera_info: CameraInfo | None = None
+        """The camera description last reported in the log (kept by :meth:`reset`)."""
         self.reset()
 
     def reset(self) -> None:
@@ -182,8 +190,10 @@ class TelemetryModel:
         self.status: DroneStatus | None = None
         self._autonomous_seen = 0
         self.camera_info: CameraInfo | None = None
+        """The drone's newest valid camera description (None before the first)."""
         self.geometry: CameraGeometry | None = None
         """The camera as the drone described it (None before its first camera_info)."""
+        self._refused_camera_info: CameraInfo | None = None
         self.vehicle_info: VehicleInfo | None = None
         self.haptic: HapticState | None = None
         self.depth: DepthImage | None = None
@@ -323,14 +333,23 @@ class TelemetryModel:
         self.status = m
 
     def _on_camera_info(self, m: CameraInfo) -> None:
-        previous = self.camera_info
-        self.camera_info = m
-        if previous is not None and dataclasses.replace(previous, t=m.t) == m:
+        if _same_camera(self.camera_info, m):
+            self.camera_info = m  # the 1 Hz repetition
             return
-        self.geometry = CameraGeometry.from_camera_info(m)
-        alpha = math.degrees(self.geometry.heading_rad)
-        what = "camera described" if previous is None else "camera description CHANGED"
-        level = Level.INFO if previous is None else Level.WARNING
+        try:
+            geometry = CameraGeometry.from_camera_info(m)
+        except MessageError as exc:
+            if not _same_camera(self._refused_camera_info, m):
+                self.report(Level.ERROR, f"camera description refused: {exc}", m.t)
+            self._refused_camera_info = m
+            return
+        self.camera_info, self.geometry = m, geometry
+        shown, self._shown_camera_info = self._shown_camera_info, m
+        if _same_camera(shown, m):
+            return  # the same camera after a reset (replay re-feeds its window after a seek)
+        alpha = math.degrees(geometry.heading_rad)
+        what = "camera described" if shown is None else "camera description CHANGED"
+        level = Level.INFO if shown is None else Level.WARNING
         text = f"{what}: {m.model} {m.width}×{m.height}, heading α = {alpha:+.1f}°"
         self.report(level, text, m.t)
 

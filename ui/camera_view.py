@@ -1,5 +1,6 @@
 """Onboard camera view: the newest depth frame colour-mapped (or the colour frame), a scale
-bar, the obstacle minima projected onto the image, the frame's age and a STALE badge.
+bar, the obstacle minima projected onto the image, the frame's age and a STALE badge. The
+palette spans the camera's depth range as the drone describes it (``/drone/camera_info``).
 
 Depth (uint16 mm) becomes 32-bit pixels with one ``np.take`` through a 65 536-entry table into
 a preallocated buffer (:mod:`station.depth_colormap`), wrapped without a copy in a
@@ -26,6 +27,8 @@ from ui.live_label import live_label
 
 COLORMAP = "turbo"
 """pyqtgraph colour map of the depth palette and scale bar."""
+UNDESCRIBED_DEPTH_RANGE_M = (0.5, 5.0)
+"""Depths [m] of the palette's ends until the drone's camera_info gives the camera's range."""
 
 
 def depth_palette(name: str = COLORMAP) -> np.ndarray:
@@ -86,7 +89,7 @@ class CameraView(QWidget):
     def __init__(
         self,
         geometry: CameraGeometry | None = None,
-        depth_range_m: tuple[float, float] = (0.8, 3.5),
+        depth_range_m: tuple[float, float] = UNDESCRIBED_DEPTH_RANGE_M,
         parent: QWidget | None = None,
     ) -> None:
         super().__init__(parent)
@@ -139,8 +142,9 @@ class CameraView(QWidget):
         self.set_depth_range(depth_range_m)
 
     def set_depth_range(self, depth_range_m: tuple[float, float]) -> None:
-        """Depths [m] mapped to the two ends of the palette."""
-        lo, hi = depth_range_m
+        """Depths [m] mapped to the two ends of the palette (the drone's camera_info sets them
+        on :meth:`refresh`)."""
+        self.depth_range_m = lo, hi = depth_range_m
         self._table = self._palette[depth_index_table(lo * 1000.0, hi * 1000.0)]
         self.colorbar.setLevels(values=(lo, hi))
         self._force_redraw()
@@ -155,6 +159,9 @@ class CameraView(QWidget):
 
     def refresh(self, model: TelemetryModel, now_s: float) -> None:
         """Show the newest frame, the minima, the frame's age and staleness."""
+        info = model.camera_info
+        if info is not None and (info.depth_min_m, info.depth_max_m) != self.depth_range_m:
+            self.set_depth_range((info.depth_min_m, info.depth_max_m))
         stale = model.frame_stale(now_s)
         self.stale_badge.setVisible(stale)
         age = model.frame_age_s()

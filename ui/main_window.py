@@ -97,7 +97,7 @@ class StationWindow(QMainWindow):
         self.banner = QLabel("")
         self.banner.setAlignment(Qt.AlignmentFlag.AlignCenter)
         self.banner.setVisible(False)
-        self.camera = CameraView(geometry, (settings.depth_min_m, settings.depth_max_m))
+        self.camera = CameraView(geometry)
         self.plots = LivePlots(settings.plot_window_s)
         self.haptic = HapticPanel(settings.deadman_button)
         self.status = StatusPanel()
@@ -232,7 +232,6 @@ class StationWindow(QMainWindow):
                 )
         if self.invoke("apply settings", lambda: self.actions_sink.apply_settings(settings)):
             self.settings = settings
-            self.camera.set_depth_range((settings.depth_min_m, settings.depth_max_m))
             self.plots.set_window(settings.plot_window_s)
             self.haptic.deadman_button = settings.deadman_button
 

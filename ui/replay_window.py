@@ -28,7 +28,6 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from station.camera_projection import CameraGeometry
 from station.export import write_series_csv
 from station.playback_clock import ReplayError
 from station.replay_model import ReplayModel
@@ -50,8 +49,6 @@ class ReplayWindow(QMainWindow):
     Parameters
     ----------
     replay : the log on its playback clock (the window closes it when it closes).
-    geometry : camera intrinsics/extrinsics for the obstacle minima (None: not drawn).
-    depth_range_m : depths at the two ends of the colour map [m].
     refresh_hz : redraw rate.
     clock : wall clock [s] playback advances on.
     start_timer : start the refresh timer when shown (tests call :meth:`step` themselves).
@@ -61,8 +58,6 @@ class ReplayWindow(QMainWindow):
         self,
         replay: ReplayModel,
         *,
-        geometry: CameraGeometry | None = None,
-        depth_range_m: tuple[float, float] = (0.8, 3.5),
         refresh_hz: float = 30.0,
         clock: Callable[[], float] = time.monotonic,
         start_timer: bool = True,
@@ -72,7 +67,7 @@ class ReplayWindow(QMainWindow):
         self.clock = clock
         self.start_timer = start_timer
         self.setWindowTitle(f"hapteleop — replay of {replay.path.name}")
-        self.camera = CameraView(geometry, depth_range_m)
+        self.camera = CameraView()  # the log's camera_info (ReplayModel) sets the geometry
         self.plots = LivePlots(replay.config.window_s)
         self.haptic = HapticPanel()
         self.status = StatusPanel()

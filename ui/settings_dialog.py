@@ -32,8 +32,6 @@ SPIN_FIELDS: dict[str, tuple[str, float, float, float, int]] = {
     "force_k_d_Ns_per_m": ("K_d, damping [N·s/m] (≤ 0)", -50.0, 0.0, 0.5, 2),
     "force_k_e_N_per_m": ("K_e, tracking-error cue [N/m] (≥ 0)", 0.0, 1000.0, 5.0, 1),
     "plot_window_s": ("plot window [s]", 1.0, 600.0, 5.0, 0),
-    "depth_min_m": ("depth scale from [m]", 0.0, 10.0, 0.1, 2),
-    "depth_max_m": ("depth scale to [m]", 0.1, 65.0, 0.1, 2),
 }
 """Field → (label, minimum, maximum, step, decimals)."""
 

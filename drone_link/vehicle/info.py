@@ -83,7 +83,8 @@ class CameraGeometry:
     def from_camera_info(cls, info: CameraInfo) -> CameraGeometry:
         """The geometry a received :class:`~drone_link.messages.CameraInfo` describes; raises
         :class:`~drone_link.messages.MessageError` when it does not describe a camera (sizes
-        of K and R_CQ, a positive image size and focal lengths, R_CQ a rotation)."""
+        of K and R_CQ, a positive image size and focal lengths, R_CQ a rotation, a depth
+        range ``0 ≤ depth_min_m < depth_max_m``)."""
         if len(info.K) != 9 or len(info.R_CQ) != 9:
             raise MessageError("CameraInfo: K and R_CQ must have 9 numbers each")
         K = info.K
@@ -93,6 +94,10 @@ class CameraGeometry:
             raise MessageError("CameraInfo: R_CQ is not a rotation")
         if not (info.width > 0 and info.height > 0 and K[0] > 0.0 and K[4] > 0.0):
             raise MessageError(f"CameraInfo: image {info.width}x{info.height}, fx {K[0]}")
+        if not 0.0 <= info.depth_min_m < info.depth_max_m:
+            raise MessageError(
+                f"CameraInfo: depth range {info.depth_min_m}–{info.depth_max_m} m is empty"
+            )
         return cls(
             intrinsics=PinholeIntrinsics(K[0], K[4], K[2], K[5], info.width, info.height),
             R_CQ=R_CQ,

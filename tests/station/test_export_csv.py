@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drone_link.messages import Command, Estimate, GroundTruth, Obstacle, YawRate
+from drone_link.messages import CameraInfo, Command, Estimate, GroundTruth, Obstacle, YawRate
 from station.cli import main
 from station.export import COLUMNS, PLOTTED_SERIES, read_series_csv, write_series_csv
 from station.replay_model import ReplayConfig, ReplayModel
@@ -92,7 +92,7 @@ def test_cli_export_of_an_overlapping_log_holds_every_sample_of_the_window(
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
     rates = LogRates(imu_hz=100.0, haptic_hz=100.0, camera_hz=0.0)
     late = frozenset({"/drone/imu", "/drone/estimate", "/drone/ground_truth", "/drone/obstacle",
-                      "/drone/yaw_rate", "/drone/status"})  # fmt: skip
+                      "/drone/yaw_rate", "/drone/status", "/drone/camera_info"})  # fmt: skip
     log = tmp_path / "flight.mcap"
     items = write_overlapping_log(
         log,
@@ -106,7 +106,7 @@ def test_cli_export_of_an_overlapping_log_holds_every_sample_of_the_window(
                  str(out), "--quiet"]) == 0  # fmt: skip
     capsys.readouterr()
     live = TelemetryModel()  # what the live station held: every message up to 4.5 s, in order
-    plotted = Estimate | GroundTruth | Command | Obstacle | YawRate
+    plotted = Estimate | GroundTruth | Command | Obstacle | YawRate | CameraInfo
     for item in items:
         if isinstance(item, plotted) and round(item.t * 1e9) <= round(4.5e9):
             live.ingest(item, item.t)

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drone_link.flightlog import FlightLogReader
+from drone_link.flightlog import FlightLogReader, LogEntry
 from drone_link.flightlog.schemas import decode_haptic_batch
 from drone_link.messages import (
     CameraInfo,
@@ -22,6 +22,7 @@ from drone_link.messages import (
     HapticState,
     ModeRequest,
     ModeRequestKind,
+    VehicleInfo,
 )
 from drone_link.vehicle.description import default_vehicle, vehicle_path
 from drone_link.vehicle.info import CameraGeometry
@@ -29,6 +30,7 @@ from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.haptic_loop import HapticLoopConfig
 from station.haptic_process import HapticClient, HapticProcessConfig, HapticUpdate
 from station.link_client import ClientConfig, LinkClient
+from station.replay_model import ReplayModel
 from station.session import SessionConfig, StationSession
 
 pytestmark = pytest.mark.integration
@@ -224,6 +226,20 @@ def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path:
     t0 = got.cues[0]["t"]
     accelerating = [c for c in got.cues if 0.5 <= c["t"] - t0 <= 1.5]
     assert min(c["mismatch"][0] for c in accelerating) < -0.5  # the cue pushes back along it
+    first: dict[str, LogEntry] = {}
     with FlightLogReader(log) as reader:
-        (info, *_) = [e.message for e in reader.iter_messages(CameraInfo.TOPIC)]
+        for entry in reader.iter_messages():
+            first.setdefault(entry.topic, entry)
+    info = first[CameraInfo.TOPIC].message
+    assert isinstance(info, CameraInfo)
     assert math.degrees(CameraGeometry.from_camera_info(info).heading_rad) == pytest.approx(-30.0)
+    # Latched: the recorder, which connects after the drone started, has both descriptions
+    # with the first drone messages it writes, not up to a second later.
+    drone_start_ns = min(e.log_time_ns for e in first.values() if e.topic.startswith("/drone/"))
+    for topic in (CameraInfo.TOPIC, VehicleInfo.TOPIC, "/camera/calibration"):
+        assert first[topic].log_time_ns - drone_start_ns <= 50_000_000, topic
+    with ReplayModel(log) as replay:  # replay draws with the log's own camera
+        replay.seek(replay.start_s + 1.0)
+        geometry = replay.telemetry.geometry
+        assert replay.fallback_camera is None and geometry is not None
+        assert math.degrees(geometry.heading_rad) == pytest.approx(-30.0)

@@ -65,7 +65,6 @@ def test_default_gains_are_the_labs_force_cue() -> None:
         ("force_k_e_N_per_m", -1.0),
         ("deadman_button", 16),
         ("plot_window_s", 0.5),
-        ("depth_min_m", 4.0),
         ("k_v", float("nan")),
         ("arena", " "),
     ],
@@ -140,3 +139,19 @@ def test_a_failed_write_keeps_the_old_file_and_no_temporary(
         save_settings(Settings(k_v=9.0), path)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["settings.json"]
+
+
+def test_an_old_file_with_the_depth_range_loads_with_a_note_and_saves_without_it(
+    tmp_path: Path, capsys
+) -> None:
+    # Earlier versions held the camera's depth range; it comes from the drone's camera_info now.
+    path = tmp_path / "settings.json"
+    path.write_text(json.dumps({"version": 1, "k_v": 6.0, "depth_min_m": 0.5, "depth_max_m": 4.0}))
+    notes: list[str] = []
+    assert load_settings(path, notes.append) == Settings(k_v=6.0)
+    assert len(notes) == 2 and all(str(path) in n and "ignored" in n for n in notes)
+    assert {n.split(": ")[1].split()[0] for n in notes} == {"depth_min_m", "depth_max_m"}
+    load_settings(path)  # the default note goes to stderr, one line per key
+    assert capsys.readouterr().err.count("is ignored") == 2
+    save_settings(Settings(k_v=6.0), path)
+    assert not {"depth_min_m", "depth_max_m"} & json.loads(path.read_text()).keys()

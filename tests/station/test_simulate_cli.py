@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -10,6 +11,8 @@ from pathlib import Path
 import pytest
 
 from drone_link.flightlog.reader import FlightLogReader
+from drone_link.messages import CameraInfo, VehicleInfo
+from station.replay_model import ReplayModel
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
@@ -41,9 +44,21 @@ def test_simulate_writes_a_flight_log_and_summary(tmp_path: Path) -> None:
         assert key in summary
     assert summary["duration_s"] == pytest.approx(6.0)
     assert set(summary["velocity_rmse_mps"]) == {"x", "y", "z"}
+    first_ns: dict[str, int] = {}
     with FlightLogReader(out / "flight.mcap") as log:
-        topics = {entry.topic for entry in log.iter_messages()}
+        for entry in log.iter_messages():
+            first_ns.setdefault(entry.topic, entry.log_time_ns)
         assert log.metadata()["session"]["scenario"] == "hover"
+    topics = set(first_ns)
+    # The drone's descriptions (and Foxglove's calibration) with its first telemetry.
+    drone_start_ns = min(ns for topic, ns in first_ns.items() if topic.startswith("/drone/"))
+    for topic in (CameraInfo.TOPIC, VehicleInfo.TOPIC, "/camera/calibration"):
+        assert first_ns[topic] == drone_start_ns, topic
+    with ReplayModel(out / "flight.mcap") as replay:  # replay draws with the log's camera
+        replay.seek(replay.start_s + 1.0)
+        geometry = replay.telemetry.geometry
+        assert replay.fallback_camera is None and geometry is not None
+        assert math.degrees(geometry.heading_rad) == pytest.approx(45.0)
     assert {
         "/drone/ground_truth",
         "/drone/estimate",

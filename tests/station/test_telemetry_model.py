@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -24,6 +25,8 @@ from drone_link.messages import (
     Obstacle,
     YawRate,
 )
+from drone_link.vehicle.description import default_vehicle
+from drone_link.vehicle.info import camera_info
 from station.ring_series import RingSeries
 from station.telemetry_model import Level, LinkState, ModelConfig, TelemetryModel
 
@@ -187,3 +190,39 @@ def test_each_autonomous_change_of_the_drone_is_logged_with_its_reason() -> None
     warnings = [(e.t_s, e.text) for e in model.log if e.level is Level.WARNING]
     assert warnings == [(11.1, f"drone (flying): {hold}"), (13.1, f"drone (landing): {land}")]
     assert model.status.reason == land
+
+
+def _camera_lines(model: TelemetryModel) -> list[tuple[Level, str]]:
+    return [(e.level, e.text) for e in model.log if "camera" in e.text]
+
+
+def test_a_changed_camera_description_is_shown_once_and_rederives_the_heading() -> None:
+    vehicle = default_vehicle()
+    first = camera_info(1.0, vehicle.camera, vehicle.mount)
+    turned = dataclasses.replace(vehicle.mount, yaw_right_rad=math.radians(-30.0))
+    model = TelemetryModel()
+    for t in (1.0, 2.0, 3.0):  # the 1 Hz repetition
+        model.ingest(dataclasses.replace(first, t=t), now_s=t)
+    model.ingest(camera_info(4.0, vehicle.camera, turned), now_s=4.0)
+    model.ingest(camera_info(5.0, vehicle.camera, turned), now_s=5.0)
+    assert model.geometry is not None
+    assert math.degrees(model.geometry.heading_rad) == pytest.approx(-30.0)
+    lines = _camera_lines(model)
+    assert [level for level, _ in lines] == [Level.INFO, Level.WARNING]
+    assert "camera described" in lines[0][1] and "+45.0°" in lines[0][1]
+    assert "camera description CHANGED" in lines[1][1] and "-30.0°" in lines[1][1]
+    model.reset()  # replay re-feeds its window after a seek: nothing new to say
+    model.ingest(camera_info(4.0, vehicle.camera, turned), now_s=4.0)
+    assert _camera_lines(model) == lines and model.geometry is not None
+
+
+def test_a_camera_description_that_describes_no_camera_is_refused_once() -> None:
+    vehicle = default_vehicle()
+    good = camera_info(1.0, vehicle.camera, vehicle.mount)
+    model = TelemetryModel()
+    model.ingest(good, now_s=1.0)
+    for t in (2.0, 3.0):
+        model.ingest(dataclasses.replace(good, t=t, depth_max_m=0.0), now_s=t)
+    assert model.camera_info == good  # the valid one is kept
+    refused = [text for level, text in _camera_lines(model) if level is Level.ERROR]
+    assert len(refused) == 1 and "depth range" in refused[0]

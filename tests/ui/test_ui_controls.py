@@ -84,11 +84,11 @@ def test_settings_dialog_saves_and_applies(make_window, actions, tmp_path) -> No
 def test_invalid_settings_keep_the_dialog_open(make_window, actions, tmp_path) -> None:
     window = make_window()
     dialog = window.open_settings()
-    dialog.spins["depth_min_m"].setValue(5.0)
-    dialog.spins["depth_max_m"].setValue(2.0)
+    dialog.spins["k_v"].setMinimum(0.0)  # a value the spin's own range would refuse
+    dialog.spins["k_v"].setValue(0.0)
     dialog.accept()
     assert dialog.isVisible()
-    assert "depth_min_m must be in [0, depth_max_m)" in dialog.error_label.text()
+    assert "k_v must be > 0" in dialog.error_label.text()
     assert actions.calls == []
     assert not (tmp_path / "settings.json").exists()
     dialog.reject()

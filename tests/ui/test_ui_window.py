@@ -15,7 +15,7 @@ from station.camera_projection import project_points_H
 from station.depth_colormap import depth_index_table
 from station.haptic_process import HapticUpdate, LoopStatus
 from station.session_actions import HapticPoller
-from ui.camera_view import depth_palette
+from ui.camera_view import UNDESCRIBED_DEPTH_RANGE_M, depth_palette
 
 pytestmark = pytest.mark.gui
 
@@ -43,10 +43,12 @@ def test_panels_follow_the_stream(make_window, feed, synthetic_items, clock) -> 
     assert window.haptic.deadman_label.text() == "DEAD-MAN held"
     assert window.haptic.position_label.text().startswith("p_D [mm]:")
 
-    # Camera: the newest depth frame through the 65536-entry table of the palette.
+    # Camera: the newest depth frame through the 65536-entry table of the palette (the stream
+    # does not describe its camera: the placeholder range).
     depth = model.depth
     assert depth is not None and depth.t == 3.0
-    table = depth_palette()[depth_index_table(800.0, 3500.0)]
+    lo_m, hi_m = UNDESCRIBED_DEPTH_RANGE_M
+    table = depth_palette()[depth_index_table(lo_m * 1e3, hi_m * 1e3)]
     np.testing.assert_array_equal(window.camera.image.buffer, table[depth.depth_mm])
     assert window.camera.age_label.text() == "age 0 ms"
     assert not window.camera.stale_badge.isVisible()
@@ -212,7 +214,9 @@ def test_the_camera_geometry_comes_from_the_drones_camera_info(make_window, feed
     feed(window, [Estimate(t=1.0)])
     assert "waiting for the drone's camera description" in window.status.link_label.text()
     mount = CameraMount(math.radians(-30.0), math.radians(10.0), 0.0, (0.1, 0.0, 0.0))
-    model = CameraModel("test camera", 160, 120, 150.0, 150.0, 79.5, 59.5)
+    model = CameraModel(
+        "test camera", 160, 120, 150.0, 150.0, 79.5, 59.5, depth_min_m=0.3, depth_max_m=6.0
+    )
     points = ((1.0, -0.4, 0.2), (1.2, -0.5, 0.1))
     items = [
         camera_info(1.0, model, mount),
@@ -229,3 +233,7 @@ def test_the_camera_geometry_comes_from_the_drones_camera_info(make_window, feed
     x, y = window.camera.minima.getData()
     np.testing.assert_allclose(np.column_stack([x, y]), uv[visible] + 0.5)
     assert any("heading α = -30.0°" in e.text for e in window.bridge.model.log)
+    # The depth colours span the camera's range, not a setting's.
+    assert window.camera.colorbar.levels() == pytest.approx((0.3, 6.0))
+    table = depth_palette()[depth_index_table(300.0, 6000.0)]
+    np.testing.assert_array_equal(window.camera.image.buffer, table[items[-1].depth_mm])

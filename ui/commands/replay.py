@@ -18,7 +18,6 @@ from station.commands._arguments import float_in, output_file
 
 if TYPE_CHECKING:
     from station.replay_model import ReplayModel
-    from station.settings import Settings
 
 NAME = "replay"
 HELP = "replay a flight log in the station's panels (timeline, speeds ±0.1–10×, CSV/PNG export)"
@@ -137,21 +136,18 @@ def run(args: argparse.Namespace) -> int:
     except BaseException:
         replay.close()
         raise
-    return _show(args, replay, settings)
+    return _show(args, replay)
 
 
-def _show(args: argparse.Namespace, replay: ReplayModel, settings: Settings) -> int:
+def _show(args: argparse.Namespace, replay: ReplayModel) -> int:
     if args.screenshot is not None:
         os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-    from station.replay_model import camera_geometry
     from ui.app import make_application
     from ui.replay_window import ReplayWindow
 
     app = make_application()
     window = ReplayWindow(
         replay,
-        geometry=camera_geometry(replay.metadata),
-        depth_range_m=(settings.depth_min_m, settings.depth_max_m),
         start_timer=args.screenshot is None,
     )
     if args.screenshot is not None:
