@@ -44,7 +44,8 @@ def _report(label: str, us: tuple[float, float], note: str = "") -> None:
 
 
 def main() -> None:
-    P = default_vehicle().airframe
+    vehicle = default_vehicle()
+    P = vehicle.airframe
     x = np.zeros(STATE_SIZE)
     x[2] = 1.0
     x[6:10] = quat_from_matrix(R_X_PI)
@@ -53,7 +54,8 @@ def main() -> None:
     cmd = np.array([440.0, 430.0, 436.0, 431.0])
     rng = np.random.default_rng(0)
     imu = ImuModel(rng)
-    tracker, attitude = VelocityTracker(P), AttitudeController(P)
+    tracker = VelocityTracker(P, vehicle.tracker)
+    attitude = AttitudeController(P, vehicle.attitude)
     v_des = np.array([0.3, 0.0, 0.0])
 
     def physics() -> None:

@@ -18,8 +18,8 @@ from drone_link.sim.step_response import fly_velocity_step
 from drone_link.vehicle.description import default_vehicle
 
 
-def _row(label: str, params, gains: AttitudeGains | None = None) -> None:
-    r = fly_velocity_step(params, attitude_gains=gains)
+def _row(label: str, params, gains: AttitudeGains) -> None:
+    r = fly_velocity_step(params, default_vehicle().tracker, gains)
     s5, s2 = r.settling_time(0.05), r.settling_time(0.02)
     print(
         f"{label:34s} overshoot {100 * r.overshoot():5.1f} %   settle 5 % {s5:4.2f} s"
@@ -32,7 +32,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scan", action="store_true", help="also scan gains and motor lag")
     args = parser.parse_args()
-    _row("defaults", default_vehicle().airframe)
+    _row("defaults", default_vehicle().airframe, default_vehicle().attitude)
     if not args.scan:
         return
     for tau in (0.03, 0.04, 0.05):

@@ -47,16 +47,14 @@ class AttitudeSetpoint:
 
 @dataclass(frozen=True)
 class AttitudeGains:
-    """Gains of :class:`AttitudeController` (per body axis x, y, z of Q).
-
-    Defaults: tilt loop of 20 rad/s natural frequency and damping 0.875 without motor lag;
-    with the 30 ms motor lag of the paper's platform (``assets/vehicles/mk_quadro.json``) they
-    give the velocity-step response in docs/simulator.md (chosen from a scan there).
+    """Gains of :class:`AttitudeController` (per body axis x, y, z of Q). No defaults: they
+    belong to the vehicle (``gains.attitude`` of its description; the MK-Quadro's give the
+    velocity-step response in docs/simulator.md, chosen from a scan there).
     """
 
-    k_angle: Vec3 = (400.0, 400.0, 0.0)
+    k_angle: Vec3
     """``k_R`` [1/s²]; the z entry is unused (yaw is rate-controlled)."""
-    k_rate: Vec3 = (35.0, 35.0, 12.0)
+    k_rate: Vec3
     """``k_ω`` [1/s]."""
 
 
@@ -146,9 +144,9 @@ class AttitudeController:
     """MK-like attitude and yaw-rate controller with a thrust mixer (stateless; compiled on
     this 1 kHz path)."""
 
-    def __init__(self, params: VehicleParams, gains: AttitudeGains | None = None) -> None:
+    def __init__(self, params: VehicleParams, gains: AttitudeGains) -> None:
         self.params = params
-        self.gains = gains or AttitudeGains()
+        self.gains = gains
         g = self.gains
         self.constants = np.concatenate(
             [

@@ -33,23 +33,25 @@ Vec3 = tuple[float, float, float]
 
 @dataclass(frozen=True)
 class TrackerGains:
-    """Gains and limits of :class:`VelocityTracker` (axes x, y, z of H)."""
+    """Gains and limits of :class:`VelocityTracker` (axes x, y, z of H). No defaults: they
+    belong to the vehicle (``gains.tracker`` of its description, docs/vehicles.md; the
+    MK-Quadro's are the lab's, docs/references.md [R-TRACKER-LAB])."""
 
-    k_p: Vec3 = (7.5, 7.5, 7.5)
-    """Proportional gain [1/s] (the lab's K_v ≈ 7.5 s⁻¹, docs/references.md [R-TRACKER-LAB])."""
-    k_i: Vec3 = (0.8, 0.8, 0.8)
-    """Integral gain [1/s²] on ∫e dt (the lab's ≈ 0.8, docs/references.md [R-TRACKER-LAB])."""
-    k_d: Vec3 = (0.0, 0.0, 0.0)
-    """Derivative gain [-] on ė (the lab's code uses none)."""
-    integral_limit: Vec3 = (2.0, 2.0, 3.0)
+    k_p: Vec3
+    """Proportional gain [1/s] (the paper's K_v)."""
+    k_i: Vec3
+    """Integral gain [1/s²] on ∫e dt."""
+    k_d: Vec3
+    """Derivative gain [-] on ė."""
+    integral_limit: Vec3
     """Clamp of ∫e dt [m], i.e. an integral acceleration of at most k_i · limit."""
-    max_tilt_rad: float = math.radians(30.0)
-    """Tilt limit (the lab's ±30°, docs/references.md [R-TRACKER-LAB])."""
-    max_climb_accel: float = 4.0
+    max_tilt_rad: float
+    """Tilt limit [rad]."""
+    max_climb_accel: float
     """Largest upward acceleration asked [m/s²]."""
-    max_yaw_rate: float = math.radians(90.0)
+    max_yaw_rate: float
     """Yaw-rate set-point clamp [rad/s]."""
-    thrust_min_fraction: float = 0.1
+    thrust_min_fraction: float
     """Lowest thrust set-point in flight, as a fraction of the weight (keeps control authority)."""
 
 
@@ -57,8 +59,8 @@ class VelocityTracker:
     """PID velocity tracker with gravity compensation (paper §3.1). Holds the integral and the
     previous error; call :meth:`reset` when velocity control (re)starts."""
 
-    def __init__(self, params: VehicleParams, gains: TrackerGains | None = None) -> None:
-        self.gains = gains or TrackerGains()
+    def __init__(self, params: VehicleParams, gains: TrackerGains) -> None:
+        self.gains = gains
         self.mass_kg = params.mass_kg
         self.gravity = params.gravity
         self.thrust_min_N = self.gains.thrust_min_fraction * params.weight_N

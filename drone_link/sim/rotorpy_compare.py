@@ -21,6 +21,7 @@ from drone_link.control.velocity_tracker import VelocityTracker
 from drone_link.frames import R_X_PI, quat_from_matrix, quat_to_matrix, so3_log
 from drone_link.sim.dynamics import STATE_SIZE, VehicleState, step
 from drone_link.vehicle.airframe import VehicleParams, params_from_rotorpy
+from drone_link.vehicle.description import default_vehicle
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,7 @@ def manoeuvre_commands(
     back) flying: hover, 1 m/s north from 0.5 s, climb 0.5 m/s and yaw 0.8 rad/s from 2 s,
     stop from 3.5 s. Softer attitude gains than the MK defaults suit the preset's 50 ms
     motors and 100 Hz command rate."""
-    tracker = VelocityTracker(params)
+    tracker = VelocityTracker(params, default_vehicle().tracker)  # the MK's tracker gains
     attitude = AttitudeController(
         params, AttitudeGains(k_angle=(150.0, 150.0, 0.0), k_rate=(22.0, 22.0, 8.0))
     )

@@ -41,13 +41,13 @@ class StepResponse:
 
 def fly_velocity_step(
     params: VehicleParams,
+    tracker_gains: TrackerGains,
+    attitude_gains: AttitudeGains,
     step_m_s: float = 0.5,
     duration_s: float = 4.0,
     t_step: float = 0.5,
     dt: float = 0.002,
     yaw: float = 0.4,
-    tracker_gains: TrackerGains | None = None,
-    attitude_gains: AttitudeGains | None = None,
 ) -> StepResponse:
     """Fly the step (module docstring) with the tracker and attitude controller at ``dt``."""
     x = np.zeros(STATE_SIZE)

@@ -12,7 +12,8 @@ from drone_link.frames import R_QH_from_roll_pitch, R_QW_from_euler, quat_from_m
 from drone_link.sim.dynamics import STATE_SIZE, VehicleState, step
 from drone_link.vehicle.description import default_vehicle
 
-P = default_vehicle().airframe
+V = default_vehicle()
+P = V.airframe
 DT = 0.001
 
 
@@ -25,7 +26,7 @@ def hovering(yaw=0.0):
 
 
 def fly(setpoint, seconds, state=None):
-    ctrl = AttitudeController(P)
+    ctrl = AttitudeController(P, V.attitude)
     s = state or hovering()
     log = []
     for _ in range(round(seconds / DT)):
@@ -38,7 +39,7 @@ def fly(setpoint, seconds, state=None):
 def test_torque_is_the_so3_law_on_the_tilt():
     """τ = J(−k_R e_R − k_ω (ω − r_d e_z)) + ω × Jω, e_R = ½ vee(R_dᵀR − RᵀR_d) without z,
     written here with frames.R_QH_from_roll_pitch and numpy."""
-    ctrl = AttitudeController(P)
+    ctrl = AttitudeController(P, V.attitude)
     k_R = np.array([400.0, 400.0, 0.0])
     k_w = np.array([35.0, 35.0, 12.0])
     J = P.inertia_Q
@@ -56,26 +57,26 @@ def test_torque_is_the_so3_law_on_the_tilt():
 
 
 def test_mixer_inverts_the_allocation():
-    ctrl = AttitudeController(P)
+    ctrl = AttitudeController(P, V.attitude)
     wrench = np.array([P.weight_N * 1.1, 0.05, -0.08, 0.01])
     rotor = ctrl.mix(wrench[0], wrench[1:])
     assert P.allocation @ (P.k_thrust * rotor**2) == pytest.approx(wrench, abs=1e-12)
 
 
 def test_mixer_clips_to_the_motor_range():
-    rotor = AttitudeController(P).mix(10 * P.thrust_max_N, np.zeros(3))
+    rotor = AttitudeController(P, V.attitude).mix(10 * P.thrust_max_N, np.zeros(3))
     assert rotor == pytest.approx(np.full(4, P.rotor_speed_max))
-    assert np.all(AttitudeController(P).mix(0.0, np.array([0.0, 0.0, 5.0])) >= 0.0)
+    assert np.all(AttitudeController(P, V.attitude).mix(0.0, np.array([0.0, 0.0, 5.0])) >= 0.0)
 
 
 def test_level_hover_setpoint_gives_hover_speeds():
-    ctrl = AttitudeController(P)
+    ctrl = AttitudeController(P, V.attitude)
     rotor = ctrl.update(AttitudeSetpoint(P.weight_N, 0.0, 0.0, 0.0), 0.0, 0.0, np.zeros(3))
     assert rotor == pytest.approx(np.full(4, P.hover_rotor_speed), rel=1e-12)
 
 
 def test_roll_right_speeds_up_the_left_rotor():
-    ctrl = AttitudeController(P)
+    ctrl = AttitudeController(P, V.attitude)
     rotor = ctrl.update(AttitudeSetpoint(P.weight_N, 0.1, 0.0, 0.0), 0.0, 0.0, np.zeros(3))
     left = int(np.argmin([p[1] for p in P.rotor_positions_Q]))
     right = int(np.argmax([p[1] for p in P.rotor_positions_Q]))

@@ -14,7 +14,8 @@ from drone_link.sim.barometer import Barometer
 from drone_link.sim.dynamics import VehicleState, step
 from drone_link.vehicle.description import default_vehicle
 
-P = default_vehicle().airframe
+V = default_vehicle()
+P = V.airframe
 DT = 0.002
 
 
@@ -23,7 +24,8 @@ def test_whole_flight_on_the_simulated_vehicle():
     rng = np.random.default_rng(0)
     s = VehicleState.standing(P, yaw=0.5)
     baro = Barometer.at_start(s)
-    fm, tracker, attitude = FlightModeMachine(), VelocityTracker(P), AttitudeController(P)
+    fm = FlightModeMachine()
+    tracker, attitude = VelocityTracker(P, V.tracker), AttitudeController(P, V.attitude)
     h, z_min, z_max, t_flying, modes = 0.0, np.inf, -np.inf, None, []
     for k in range(round(14.0 / DT)):
         t = k * DT
