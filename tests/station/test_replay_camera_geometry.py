@@ -1,5 +1,6 @@
-"""The replay's camera geometry comes from the log's own session metadata: the recorded image
-size and extrinsics, the intrinsics of the vehicle that flew (not the simulator's camera)."""
+"""A log without ``/drone/camera_info``: replay's fallback description comes from the log's own
+session metadata, the recorded image size and extrinsics and the intrinsics of the vehicle
+that flew (not the simulator's camera)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ import json
 import numpy as np
 import pytest
 
-from station.replay_model import camera_geometry
+from drone_link.vehicle.info import CameraGeometry
+from station.replay_model import fallback_camera_info
 
 R_CQ = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
 
@@ -23,8 +25,9 @@ def _metadata(**session: str) -> dict[str, dict[str, str]]:
 
 
 def test_the_intrinsics_are_those_of_the_logged_vehicle_at_the_logged_size() -> None:
-    geometry = camera_geometry(_metadata(vehicle="quad250_d435"))
-    assert geometry is not None
+    info = fallback_camera_info(_metadata(vehicle="quad250_d435"), 1.0)
+    assert info is not None
+    geometry = CameraGeometry.from_camera_info(info)
     # assets/vehicles/quad250_d435.json: 640x480, fx = fy = 383, cx = 319.5, cy = 239.5;
     # half the size: the focal lengths halve, pixel centres stay at integers
     k = geometry.intrinsics
@@ -34,6 +37,6 @@ def test_the_intrinsics_are_those_of_the_logged_vehicle_at_the_logged_size() -> 
     np.testing.assert_array_equal(geometry.p_QC_Q, [0.1, 0.0, 0.05])
 
 
-def test_no_geometry_when_the_log_does_not_name_a_known_vehicle() -> None:
-    assert camera_geometry(_metadata()) is None
-    assert camera_geometry(_metadata(vehicle="no_such_vehicle")) is None
+def test_no_description_when_the_log_names_an_unknown_vehicle_or_no_camera() -> None:
+    assert fallback_camera_info(_metadata(vehicle="no_such_vehicle"), 1.0) is None
+    assert fallback_camera_info({"session": {"vehicle": "mk_quadro"}}, 1.0) is None
