@@ -28,7 +28,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from drone_link.estimation.onboard import EstimatorKind
 from drone_link.messages import DroneStatus, ModeRequestKind
+from drone_link.sim.latency import LatencyPreset, OdometryTiming
 from drone_link.sim.scenarios import Scenario, get_scenario
 from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
 from haptics.mock import MockParams
@@ -57,6 +59,9 @@ class ExperimentConfig:
     out_dir          : folder of ``flight.mcap``, ``summary.json`` and the figures.
     seed             : simulator seed (``hapteleop drone --sim --seed``).
     velocity_source  : what the simulated drone flies on: ``estimate`` (the paper) or ``oracle``.
+    estimator        : the drone's velocity pipeline, ``paper`` or ``fused``.
+    latency          : the simulator's delays, ``default`` or ``none``.
+    odometry_time    : the odometry's compute time in the latency, ``budget`` or ``measured``.
     arena            : arena name or file (the paper's 4 m × 6 m room with the box).
     vehicle          : vehicle name or description file (``hapteleop drone --vehicle``).
     overwrite        : replace the outputs of an earlier run in ``out_dir``.
@@ -67,6 +72,9 @@ class ExperimentConfig:
     out_dir: Path
     seed: int = 0
     velocity_source: str = "estimate"
+    estimator: str = "fused"
+    latency: str = "default"
+    odometry_time: str = "budget"
     arena: str = "paper"
     vehicle: str = DEFAULT_VEHICLE
     overwrite: bool = False
@@ -76,6 +84,15 @@ class ExperimentConfig:
     def __post_init__(self) -> None:
         if self.velocity_source not in ("estimate", "oracle"):
             raise ExperimentError(f"velocity_source must be estimate or oracle, got {self}")
+        choices = (
+            ("estimator", self.estimator, EstimatorKind),
+            ("latency", self.latency, LatencyPreset),
+            ("odometry_time", self.odometry_time, OdometryTiming),
+        )
+        for name, value, kind in choices:
+            if value not in tuple(kind):
+                allowed = ", ".join(tuple(kind))
+                raise ExperimentError(f"{name} must be one of {allowed}, got {value!r}")
         if not (self.hand_rate_hz > 0.0 and self.telemetry_timeout_s > 0.0):
             raise ExperimentError(f"hand_rate_hz and telemetry_timeout_s must be > 0: {self}")
 
@@ -205,6 +222,14 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     )
     drone_args += ("--vehicle", vehicle.source)
     drone_args += (
+        "--estimator",
+        config.estimator,
+        "--latency",
+        config.latency,
+        "--odometry-time",
+        config.odometry_time,
+    )
+    drone_args += (
         "--seed",
         str(config.seed),
         f"--start={x0},{y0},{math.degrees(scenario.start_yaw)}",
@@ -222,6 +247,9 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
             "vehicle": vehicle.name,
             "vehicle_sha256": vehicle.sha256,
             "velocity_source": config.velocity_source,
+            "estimator": config.estimator,
+            "latency": config.latency,
+            "odometry_time": config.odometry_time,
         },
     )
     progress("experiment: starting the simulated drone, the recorder and the haptic loop ...")
@@ -294,6 +322,9 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
         {
             "seed": config.seed,
             "velocity_source": config.velocity_source,
+            "estimator": config.estimator,
+            "latency": config.latency,
+            "odometry_time": config.odometry_time,
             "realtime_factor": timing.realtime_factor,
             "wall_time_s": timing.wall_s,
         }

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numba
 import numpy as np
@@ -63,6 +64,14 @@ from drone_link.estimation.vo_velocity import (
 from drone_link.frames import GRAVITY
 from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.messages import ColorImage, DepthImage, Estimate, Health, Imu, Vec3
+
+
+class EstimatorKind(StrEnum):
+    """Which velocity pipeline flies: the paper's (eq. 1–5 with the lab's 1€ settings, §3.2) or
+    the IMU-aided fusion (:mod:`drone_link.estimation.velocity_fusion`, the default)."""
+
+    PAPER = "paper"
+    FUSED = "fused"
 
 
 @dataclass(frozen=True)
@@ -104,6 +113,16 @@ class EstimatorConfig:
         """The paper's pipeline: lab 1€ settings on the odometry poses (eq. 2), no fusion."""
         return cls(vo_velocity=VoVelocityParams(), fusion=None)
 
+    @classmethod
+    def of_kind(cls, kind: EstimatorKind) -> EstimatorConfig:
+        """The configuration of a pipeline: :meth:`paper` or the defaults (fused)."""
+        return cls.paper() if kind is EstimatorKind.PAPER else cls()
+
+    @property
+    def kind(self) -> EstimatorKind:
+        """``FUSED`` with the IMU-aided fusion, else ``PAPER``."""
+        return EstimatorKind.PAPER if self.fusion is None else EstimatorKind.FUSED
+
     def measurement_delay_s(self, frame_period_s: float) -> float:
         """Age [s] of a visual velocity at its frame's time: half a frame interval (it is a
         difference of two poses) plus the time constant of the position 1€ filter at rest."""
@@ -116,6 +135,21 @@ FUSION_ONE_EURO: OneEuroParams = OneEuroParams(
     freq_hz=30.0, min_cutoff_hz=4.0, beta=1.0, d_cutoff_hz=1.0
 )
 """1€ setting on the odometry poses when they feed the fusion: light (τ ≈ 40 ms at rest)."""
+
+
+@dataclass(frozen=True)
+class VisualVelocity:
+    """One frame's visual velocity, computed but not yet applied to the estimate
+    (:meth:`OnboardEstimator.measure_rgbd`, :meth:`OnboardEstimator.apply_visual`).
+
+    ``t_frame`` [s]: the frame's (colour image's) time; ``v_H`` [m/s]: eq. 2–5 in H;
+    ``frame_dt_s`` [s]: time since the previous good frame (0 for the first);
+    ``confidence`` (0–1) from the odometry's residual."""
+
+    t_frame: float
+    v_H: Vec3
+    frame_dt_s: float
+    confidence: float
 
 
 IMU_STATE_SIZE = 15
@@ -277,21 +311,31 @@ class OnboardEstimator:
         )
 
     def on_rgbd(self, depth: DepthImage, color: ColorImage) -> None:
-        """One registered RGB-D frame: odometry, then eq. 2–5. The frame's time is the colour
-        image's; depth taken at another time (an unsynchronised camera) is moved to it."""
+        """One registered RGB-D frame, applied at once: :meth:`measure_rgbd` then
+        :meth:`apply_visual` at the frame's time."""
+        update = self.measure_rgbd(depth, color)
+        if update is not None:
+            self.apply_visual(update, update.t_frame)
+
+    def measure_rgbd(self, depth: DepthImage, color: ColorImage) -> VisualVelocity | None:
+        """One registered RGB-D frame through the odometry and eq. 2–5; the estimate does not
+        change until :meth:`apply_visual` (a real computer has it when its computation ends).
+        The frame's time is the colour image's; depth taken at another time (an
+        unsynchronised camera) is moved to it. None on the first frame, an odometry failure
+        (counted; the differencing restarts) or a non-finite velocity."""
         depth_m = depth.depth_mm.astype(np.float32)
         depth_m *= np.float32(self.config.depth_scale_m)
         t_frame = color.t
         result = self.odometry.track(t_frame, color.rgb, depth_m, depth.t)
         if result.reason is TrackingFailure.FIRST_FRAME:
-            return
+            return None
         if not result.ok:
             # The odometry re-references on this frame; the pose jump over the failed frame is
             # unknown, so the velocity differencing restarts from the next good pose.
             self.failures += 1
             self.last_failure = result.reason.value
             self.vo.reset()
-            return
+            return None
         v_H = self.vo.update(
             t_frame,
             result.p_C0Ck_C0,
@@ -301,17 +345,28 @@ class OnboardEstimator:
             self.pitch,
         )
         if v_H is None or not np.all(np.isfinite(v_H)):
-            return
+            return None
         frame_dt = t_frame - self._t_frame if self._t_frame is not None else 0.0
         self._t_frame = t_frame
-        if self.fusion is not None:
-            t_meas = t_frame - self.config.measurement_delay_s(frame_dt)
-            if not self.fusion.correct(t_meas, (v_H[0], v_H[1], v_H[2]), frame_dt):
-                return
-        self._v_H = v_H
-        self._t_good = t_frame
         max_residual = self.odometry.params.max_residual
-        self._confidence = float(np.clip(1.0 - result.residual / max_residual, 0.0, 1.0))
+        return VisualVelocity(
+            t_frame=t_frame,
+            v_H=(float(v_H[0]), float(v_H[1]), float(v_H[2])),
+            frame_dt_s=frame_dt,
+            confidence=float(np.clip(1.0 - result.residual / max_residual, 0.0, 1.0)),
+        )
+
+    def apply_visual(self, update: VisualVelocity, t: float) -> None:
+        """Apply a frame's visual velocity at time ``t`` [s] (≥ its frame's time: when its
+        computation finished). The fusion corrects its history at the measurement's own
+        time; health and the coast decay count from ``t``, when the estimate changed."""
+        if self.fusion is not None:
+            t_meas = update.t_frame - self.config.measurement_delay_s(update.frame_dt_s)
+            if not self.fusion.correct(t_meas, update.v_H, update.frame_dt_s):
+                return
+        self._v_H = np.asarray(update.v_H)
+        self._t_good = t
+        self._confidence = update.confidence
 
     def at_rest(self, t: float) -> None:
         """The vehicle stands on the floor (motors off or idle, flight-mode machine): its

@@ -133,6 +133,9 @@ def run_scenario(
         "scenario": scenario.name,
         "seed": seed,
         "velocity_source": config.velocity_source.value,
+        "estimator": config.estimator.kind.value,
+        "latency": config.latency.preset,
+        "odometry_time": config.latency.odometry_timing.value,
         "duration_s": round(steps * dt, 6),
         "velocity_rmse_mps": score.velocity_rmse(),
         "yaw_rate_rmse_dps": score.yaw_rate_rmse_dps(),
@@ -145,5 +148,6 @@ def run_scenario(
         if drone.estimator_time_s > 0
         else None,
         "odometry_failures": drone.estimator.failures,
+        "frames_dropped": drone.frames_dropped,
         "camera": f"{config.camera.width}x{config.camera.height}",
     }

@@ -17,6 +17,11 @@ Outputs go to a sink callback, one call per message, in time order: small messag
 (:mod:`drone_link.messages`) and the camera frames (``DepthImage``, ``ColorImage``). The
 vehicle's description (``CameraInfo``, ``VehicleInfo``, :mod:`drone_link.vehicle.info`) goes
 out with the first telemetry and then once per second.
+The delays of the real loop (:mod:`drone_link.sim.latency`, ``SimConfig.latency``; on by
+default): a frame's visual velocity reaches the estimate, and its ``v_obs`` the tracker, when
+they would have reached the computer and been computed; set-points reach the attitude
+controller after the serial link; operator commands arrive after the station link. Each is
+applied at a physics step, in simulated time.
 Contacts with walls, ceiling or boxes (the body sphere of ``VehicleParams.body_radius_m``)
 are checked every physics step and counted by the flight-mode machine as collisions.
 """
@@ -41,9 +46,11 @@ from drone_link.control.flight_modes import (
 )
 from drone_link.control.obstacle_avoidance import AvoidanceParams, ObstacleAvoidance
 from drone_link.control.velocity_tracker import VelocityTracker
-from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator
+from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator, VisualVelocity
 from drone_link.messages import (
+    ColorImage,
     Command,
+    DepthImage,
     DroneStatus,
     Estimate,
     FlightMode,
@@ -57,6 +64,7 @@ from drone_link.sim.barometer import Barometer
 from drone_link.sim.camera import CameraConfig, DepthNoise, RgbdCamera
 from drone_link.sim.dynamics import STATE_SIZE, VehicleState
 from drone_link.sim.imu import ImuModel
+from drone_link.sim.latency import DelayLine, LatencyParams, OdometryTiming, steps_of
 from drone_link.sim.physics_loop import (
     MOTORS_CONTROL,
     MOTORS_IDLE,
@@ -89,7 +97,8 @@ class SimConfig:
     ``camera_size``: the simulated camera's image size [px] when it should differ from the
     vehicle's (the same optics, intrinsics scaled); ``depth_noise``: the simulated sensor's
     noise model (its range is the vehicle camera's); ``avoidance``: None takes the defaults
-    with the vehicle's body radius."""
+    with the vehicle's body radius; ``latency``: the delays of the real loop
+    (:meth:`LatencyParams.none` for none)."""
 
     arena: str = "paper"
     vehicle: VehicleDescription = field(default_factory=default_vehicle)
@@ -103,6 +112,7 @@ class SimConfig:
     avoidance: AvoidanceParams | None = None
     modes: FlightModeConfig = field(default_factory=FlightModeConfig)
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    latency: LatencyParams = field(default_factory=LatencyParams.default)
 
     @property
     def camera_model(self) -> CameraModel:
@@ -144,11 +154,15 @@ class SimulatedDrone:
         perf_clock: Callable[[], float] | None = None,
     ) -> None:
         """``perf_clock`` (e.g. :func:`time.perf_counter`) times the estimator's frame
-        processing into :attr:`estimator_time_s`; ``None`` leaves it unmeasured.
+        processing into :attr:`estimator_time_s`; ``None`` leaves it unmeasured (then the
+        latency's odometry timing must be ``BUDGET``: ValueError otherwise).
 
         Sets OpenCV to one thread for the process: the simulator is one loop, and OpenCV's
         thread pool on small images cost ≈ 10 % more CPU (half of it system time) without
         making a flight faster (docs/simulator.md, Speed)."""
+        latency = config.latency
+        if latency.odometry_timing is OdometryTiming.MEASURED and perf_clock is None:
+            raise ValueError("measured odometry timing needs a perf_clock")
         cv2.setNumThreads(1)
         self.config = config
         self.rng = rng
@@ -162,6 +176,27 @@ class SimulatedDrone:
         self._telemetry_every = max(1, round(config.physics_rate_hz / config.telemetry_rate_hz))
         self._camera_every = max(1, round(config.physics_rate_hz / config.camera.rate_hz))
         self._baro_every = max(1, round(config.physics_rate_hz / 50.0))
+        self._camera_steps = steps_of(latency.camera_s, self.dt)
+        self._setpoint_steps = steps_of(latency.setpoint_s, self.dt)
+        self._station_steps = steps_of(latency.station_s, self.dt)
+        self._setpoint_every = max(
+            1, round(latency.setpoint_period_s / (self._control_every * self.dt))
+        )
+        self._control_ticks = 0
+        self._visual: DelayLine[VisualVelocity] = DelayLine()
+        self._v_obs: DelayLine[Vec3] = DelayLine()
+        self._setpoints: DelayLine[AttitudeSetpoint] = DelayLine()
+        self._commands: DelayLine[Command] = DelayLine()
+        self._lines: tuple[DelayLine, ...] = (
+            self._commands,
+            self._setpoints,
+            self._visual,
+            self._v_obs,
+        )
+        self._odometry_free_n = 0
+        """Physics step at which the odometry has finished its last frame."""
+        self.frames_dropped = 0
+        """Frames the odometry skipped: still busy when the next frame arrived."""
         self._n = 0
         self.imu = ImuModel(rng)
         self.barometer = Barometer.at_start(self.state)
@@ -195,9 +230,8 @@ class SimulatedDrone:
         """Camera frames rendered."""
         self._yaw_rate_cmd = 0.0
         self._next_describe_t = 0.0
-        estimator_kind = "fused" if config.estimator.fusion is not None else "paper"
         self._vehicle_info = vehicle_info(
-            0.0, config.vehicle, backend="sim", estimator=estimator_kind
+            0.0, config.vehicle, backend="sim", estimator=config.estimator.kind.value
         )
         self._camera_info = camera_info(0.0, config.camera_model, config.vehicle.mount)
         self._x = np.array(self.state.x)
@@ -214,8 +248,12 @@ class SimulatedDrone:
         )
 
     def set_command(self, command: Command) -> None:
-        """The operator's latest command (v*_des in H [m/s], yaw rate [rad/s])."""
-        self.command = command
+        """The operator's latest command (v*_des in H [m/s], yaw rate [rad/s]); it takes
+        effect after the station link's delay."""
+        if self._station_steps == 0:
+            self.command = command
+        else:
+            self._commands.push(self._n + self._station_steps, command)
 
     def request(self, event: FlightEvent, reason: str | None = None) -> bool:
         """A flight-mode request (autonomous with a ``reason``, see
@@ -230,11 +268,16 @@ class SimulatedDrone:
             if n % self._control_every == 0:
                 self._control(sink)
             k = min(every - n % every for every in self._event_every)
+            for line in self._lines:
+                due = line.next_due()
+                if due is not None and due > n:
+                    k = min(k, due - n)
             while k > 1 and (n + k - 1) * dt + 0.5 * dt >= t_end:
                 k -= 1
             self._physics(n, k)
             self._n = n = n + k
             self.t = n * dt
+            self._release(n)
             if n % self._baro_every == 0:
                 self.height_m = self.barometer.sample(self._baro_every * dt, self.state, self.rng)
             if n % self._camera_every == 0:
@@ -242,11 +285,26 @@ class SimulatedDrone:
             if n % self._telemetry_every == 0:
                 self._telemetry(sink)
 
+    def _release(self, n: int) -> None:
+        """Apply what has arrived by physics step ``n`` (the delay lines)."""
+        for command in self._commands.pop_due(n):
+            self.command = command
+        for sp in self._setpoints.pop_due(n):
+            self._apply_setpoint(sp)
+        for update in self._visual.pop_due(n):
+            self.estimator.apply_visual(update, self.t)
+        for v_obs in self._v_obs.pop_due(n):
+            self.v_obs_H = v_obs
+
+    def _apply_setpoint(self, sp: AttitudeSetpoint) -> None:
+        self.setpoint = sp
+        self._setpoint[:] = (sp.thrust_N, sp.roll, sp.pitch, sp.yaw_rate)
+
     def _physics(self, n: int, k: int) -> None:
         """Physics steps ``n + 1 … n + k`` (:func:`~drone_link.sim.physics_loop.run_steps`)."""
         if self.motors is MotorMode.CONTROL and self.setpoint is not None:
             motors = MOTORS_CONTROL
-        elif self.motors is MotorMode.IDLE:
+        elif self.motors is not MotorMode.OFF:  # idle, or the first set-point on its way
             motors = MOTORS_IDLE
         else:
             motors = MOTORS_OFF
@@ -290,6 +348,7 @@ class SimulatedDrone:
             self.tracker.reset()
         if out.motors is not MotorMode.CONTROL:
             self.setpoint = None
+            self._setpoints.clear()
             return
         if self.config.velocity_source is VelocitySource.ORACLE:
             v_H = self.state.v_H
@@ -298,28 +357,63 @@ class SimulatedDrone:
         v_des = np.asarray(out.v_des_H)
         if self.config.avoidance_enabled and out.mode is FlightMode.FLYING:
             v_des = v_des + np.asarray(self.v_obs_H)
-        self.setpoint = sp = self.tracker.update(v_des, v_H, out.yaw_rate, dt)
-        self._setpoint[:] = (sp.thrust_N, sp.roll, sp.pitch, sp.yaw_rate)
+        sp = self.tracker.update(v_des, v_H, out.yaw_rate, dt)
+        self._control_ticks += 1
+        if self._control_ticks % self._setpoint_every != 0:
+            return
+        if self._setpoint_steps == 0:
+            self._apply_setpoint(sp)
+        else:
+            self._setpoints.push(self._n + self._setpoint_steps, sp)
 
     def _camera(self, sink: Sink) -> None:
         frame = self.camera.capture(self.t, self.state.R_QW, self.state.p_W, self.rng)
         self.frames += 1
-        if self._perf_clock is None:
-            self.estimator.on_rgbd(frame.depth, frame.color)
-        else:
-            t0 = self._perf_clock()
-            self.estimator.on_rgbd(frame.depth, frame.color)
-            self.estimator_time_s += self._perf_clock() - t0
+        n = self._n
+        self._odometry(n, frame.depth, frame.color)
         est = self.estimator.estimate(self.t)
         gyro_z = float(self._imu[2])
         floor_depth = self.modes.height_m + self.params.rest_height_m
         obstacle: Obstacle = self.avoidance.update(
             self.t, frame.depth.depth_mm, est.roll, est.pitch, est.v, gyro_z, floor_depth
         )
-        self.v_obs_H = obstacle.v_obs
+        if self._camera_steps == 0:
+            self.v_obs_H = obstacle.v_obs
+        else:
+            self._v_obs.push(n + self._camera_steps, obstacle.v_obs)
         sink(frame.depth)
         sink(frame.color)
         sink(obstacle)
+
+    def _odometry(self, n: int, depth: DepthImage, color: ColorImage) -> None:
+        """The frame captured at step ``n`` through the odometry, its result due when the
+        computer would have it (module docstring of :mod:`drone_link.sim.latency`)."""
+        arrival = n + self._camera_steps
+        if self._odometry_free_n > arrival + self._camera_every:
+            self.frames_dropped += 1  # a newer frame arrives before this one's turn
+            return
+        if self._perf_clock is None:
+            update = self.estimator.measure_rgbd(depth, color)
+            took_s = 0.0
+        else:
+            t0 = self._perf_clock()
+            update = self.estimator.measure_rgbd(depth, color)
+            took_s = self._perf_clock() - t0
+            self.estimator_time_s += took_s
+        latency = self.config.latency
+        compute_s = (
+            took_s
+            if latency.odometry_timing is OdometryTiming.MEASURED
+            else (latency.odometry_budget_s)
+        )
+        done = max(arrival, self._odometry_free_n) + steps_of(compute_s, self.dt)
+        self._odometry_free_n = done
+        if update is None:
+            return
+        if done <= n:
+            self.estimator.apply_visual(update, self.t)
+        else:
+            self._visual.push(done, update)
 
     def _telemetry(self, sink: Sink) -> None:
         t = self.t

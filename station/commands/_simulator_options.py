@@ -14,13 +14,20 @@ if TYPE_CHECKING:
     from drone_link.sim.simulated_drone import SimConfig
 
 CAMERA_SIZES = ("320x240", "640x480")
+ESTIMATORS = ("paper", "fused")
+"""``--estimator`` choices: the values of :class:`~drone_link.estimation.onboard.EstimatorKind`
+(spelled out so that ``--help`` does not load the estimator's compiled code)."""
+LATENCIES = ("default", "none")
+"""``--latency`` choices: :class:`~drone_link.sim.latency.LatencyPreset`."""
+ODOMETRY_TIMINGS = ("budget", "measured")
+"""``--odometry-time`` choices: :class:`~drone_link.sim.latency.OdometryTiming`."""
 
 
 def add_simulator_options(
     parser: argparse.ArgumentParser, *, arena_default: str | None = "paper", camera: bool = True
 ) -> None:
-    """``--vehicle``, ``--arena``, ``--velocity-source``, ``--seed`` and (optionally)
-    ``--camera``."""
+    """``--vehicle``, ``--arena``, ``--velocity-source``, ``--estimator``, ``--latency``,
+    ``--odometry-time``, ``--seed`` and (optionally) ``--camera``."""
     where = "default: settings" if arena_default is None else f"default {arena_default}"
     parser.add_argument(
         "--vehicle",
@@ -39,6 +46,28 @@ def add_simulator_options(
         help="what the drone's tracker flies on: its onboard estimate (default) or the truth",
     )
     parser.add_argument(
+        "--estimator",
+        choices=ESTIMATORS,
+        default="fused",
+        help="velocity estimator: paper (eq. 1-5 with the lab's 1€ settings, as the paper flew) "
+        "or fused (the visual velocity aided by the accelerometer) (default fused)",
+    )
+    parser.add_argument(
+        "--latency",
+        choices=LATENCIES,
+        default="default",
+        help="delays of the real loop: default (camera over USB, odometry time, serial link to "
+        "the low-level board, station link; docs/simulator.md) or none (default: default)",
+    )
+    parser.add_argument(
+        "--odometry-time",
+        choices=ODOMETRY_TIMINGS,
+        default="budget",
+        help="compute time of a frame's odometry with --latency default: budget (the onboard "
+        "computer's fixed budget: repeatable) or measured (what each frame took here) "
+        "(default budget)",
+    )
+    parser.add_argument(
         "--seed", type=seed, default=0, help=f"simulator seed, 0 to {SEED_MAX} (default 0)"
     )
     if camera:
@@ -53,6 +82,8 @@ def add_simulator_options(
 
 def sim_config_from_args(args: argparse.Namespace, **overrides: Any) -> SimConfig:
     """The simulator configuration of the shared options (vehicle loaded and validated)."""
+    from drone_link.estimation.onboard import EstimatorConfig, EstimatorKind
+    from drone_link.sim.latency import LatencyParams, LatencyPreset, OdometryTiming
     from drone_link.sim.simulated_drone import SimConfig, VelocitySource
     from drone_link.vehicle.description import load_vehicle
 
@@ -63,5 +94,9 @@ def sim_config_from_args(args: argparse.Namespace, **overrides: Any) -> SimConfi
         vehicle=load_vehicle(args.vehicle),
         camera_size=size,  # type: ignore[arg-type]
         velocity_source=VelocitySource(args.velocity_source),
+        estimator=EstimatorConfig.of_kind(EstimatorKind(args.estimator)),
+        latency=LatencyParams.of_preset(
+            LatencyPreset(args.latency), OdometryTiming(args.odometry_time)
+        ),
         **overrides,
     )

@@ -75,6 +75,7 @@ def _check_start(arena: Arena, x_m: float, y_m: float, rest_height_m: float) -> 
 def run(args: argparse.Namespace) -> int:
     """Build the simulator, serve it, shut down cleanly on a signal."""
     import math
+    import time
 
     import numpy as np
 
@@ -100,7 +101,9 @@ def run(args: argparse.Namespace) -> int:
     config = sim_config_from_args(args)
     _check_start(arena, x, y, config.vehicle.airframe.rest_height_m)
     rng = np.random.default_rng(args.seed)
-    drone = SimulatedDrone(config, rng, (x, y), math.radians(yaw_deg), arena=arena)
+    drone = SimulatedDrone(
+        config, rng, (x, y), math.radians(yaw_deg), arena=arena, perf_clock=time.perf_counter
+    )
     backend = SimBackend(drone, realtime=not args.fast)
     backend.start()
     print(

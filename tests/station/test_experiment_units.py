@@ -200,3 +200,12 @@ def test_compare_summaries_differences_every_shared_number() -> None:
     a = {"v": {"x": 0.01, "y": None}, "pushes": [{"peak": 0.4}], "n": 3, "ok": True, "s": "x"}
     b = {"v": {"x": 0.015, "y": 0.2}, "pushes": [{"peak": 0.3}], "n": 5, "ok": False}
     assert compare_summaries(a, b) == pytest.approx({"v.x": 0.005, "pushes.0.peak": 0.1, "n": 2})
+
+
+@pytest.mark.parametrize(
+    ("field", "value"), [("estimator", "magic"), ("latency", "some"), ("odometry_time", "x")]
+)
+def test_the_experiment_refuses_an_unknown_pipeline_choice(field: str, value: str) -> None:
+    with pytest.raises(ExperimentError, match=field):
+        ExperimentConfig(out_dir=Path("x"), **{field: value})
+    assert ExperimentConfig(out_dir=Path("x"), estimator="paper", latency="none").estimator

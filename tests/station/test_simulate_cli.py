@@ -69,3 +69,32 @@ def test_simulate_rejects_bad_input_in_one_line(args: list[str], message: str, t
     result = _run(*[a if a != "x" else str(tmp_path / "x") for a in args])
     assert result.returncode == 1
     assert message in result.stderr and "Traceback" not in result.stderr
+
+
+@pytest.mark.integration
+def test_the_estimator_and_latency_are_chosen_and_recorded(tmp_path: Path) -> None:
+    """``--estimator paper --latency none``: in the log's metadata, in ``/drone/vehicle_info``
+    and in the summary."""
+    out = tmp_path / "run"
+    result = _run(
+        "--scenario", "hover", "--duration", "1.5", "--out", str(out),
+        "--estimator", "paper", "--latency", "none",
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["estimator"], summary["latency"]) == ("paper", "none")
+    with FlightLogReader(out / "flight.mcap") as log:
+        session = log.metadata()["session"]
+        infos = [e.message for e in log.iter_messages(topics="/drone/vehicle_info")]
+    assert (session["estimator"], session["latency"], session["odometry_time"]) == (
+        "paper",
+        "none",
+        "budget",
+    )
+    assert infos and all(info.estimator == "paper" for info in infos)
+    default = _run("--scenario", "hover", "--duration", "0.5", "--out", str(tmp_path / "d"))
+    assert default.returncode == 0, default.stderr
+    assert json.loads(default.stdout)["estimator"] == "fused"
+    assert json.loads(default.stdout)["latency"] == "default"
+    bad = _run("--estimator", "magic", "--out", str(tmp_path / "x"))
+    assert bad.returncode == 2 and "invalid choice" in bad.stderr

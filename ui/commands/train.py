@@ -98,6 +98,9 @@ def run(args: argparse.Namespace) -> int:
             "--velocity-source", args.velocity_source,
             "--seed", str(args.seed),
             f"--start={start}",
+            "--estimator", args.estimator,
+            "--latency", args.latency,
+            "--odometry-time", args.odometry_time,
         )  # fmt: skip
 
     def reset_plan(arena_name: str, scenario: str) -> tuple[tuple[str, ...], Path | None]:
@@ -118,6 +121,9 @@ def run(args: argparse.Namespace) -> int:
             "vehicle": vehicle.name,
             "vehicle_sha256": vehicle.sha256,
             "velocity_source": args.velocity_source,
+            "estimator": args.estimator,
+            "latency": args.latency,
+            "odometry_time": args.odometry_time,
         },
     )
     options = RunOptions(

@@ -86,13 +86,13 @@ def test_the_estimator_only_ever_receives_sensor_messages() -> None:
     drone = SimulatedDrone(SimConfig(), np.random.default_rng(0), (-1.5, 1.0))
     seen: list[type] = []
     estimator = drone.estimator
-    original = estimator.on_rgbd
+    original = estimator.measure_rgbd
 
     def spy(*args):
         seen.extend(type(a) for a in args)
         return original(*args)
 
-    estimator.on_rgbd = spy
+    estimator.measure_rgbd = spy
     drone.request(FlightEvent.ARM)
     drone.advance_to(0.2, lambda _: None)
     assert set(seen) == {DepthImage, ColorImage}

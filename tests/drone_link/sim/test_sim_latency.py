@@ -1,0 +1,159 @@
+"""The delays of the real loop in the simulator: each result is applied at the physics step its
+delay puts it, in simulated time, and with no latency everything is used in the step that made
+it (the loop as it was before the delays existed)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drone_link.control.flight_modes import FlightEvent
+from drone_link.estimation.onboard import EstimatorConfig, EstimatorKind
+from drone_link.messages import Command
+from drone_link.sim.latency import (
+    DelayLine,
+    LatencyParams,
+    LatencyPreset,
+    OdometryTiming,
+    steps_of,
+)
+from drone_link.sim.simulated_drone import SimConfig, SimulatedDrone, VelocitySource
+
+START = (-1.5, 1.0)
+
+
+def _drone(latency: LatencyParams, estimator: EstimatorConfig | None = None) -> SimulatedDrone:
+    config = SimConfig(
+        latency=latency,
+        estimator=estimator or EstimatorConfig.paper(),
+        velocity_source=VelocitySource.ORACLE,
+    )
+    return SimulatedDrone(config, np.random.default_rng(0), START)
+
+
+def _spy_applications(drone: SimulatedDrone) -> list[tuple[float, float]]:
+    """(time applied, frame time) of every visual velocity the estimator takes."""
+    calls: list[tuple[float, float]] = []
+    original = drone.estimator.apply_visual
+
+    def spy(update, t):
+        calls.append((t, update.t_frame))
+        original(update, t)
+
+    drone.estimator.apply_visual = spy  # type: ignore[method-assign]
+    return calls
+
+
+def _fly_up(drone: SimulatedDrone, t_end: float, step_s: float = 0.01) -> None:
+    drone.request(FlightEvent.ARM)
+    drone.request(FlightEvent.TAKE_OFF)
+    t = drone.t
+    while t < t_end - 1e-9:
+        t += step_s
+        drone.advance_to(t, lambda _: None)
+
+
+def test_delay_line_releases_in_due_order_and_steps_round_up() -> None:
+    line: DelayLine[str] = DelayLine()
+    line.push(7, "b")
+    line.push(3, "a")
+    line.push(7, "c")
+    assert line.next_due() == 3 and len(line) == 3
+    assert line.pop_due(2) == []
+    assert line.pop_due(7) == ["a", "b", "c"]
+    assert line.next_due() is None
+    assert steps_of(0.050, 0.001) == 50  # not 51 by rounding error
+    assert steps_of(0.0301, 0.001) == 31  # never early
+    assert steps_of(0.0, 0.001) == 0
+
+
+def test_presets_and_validation() -> None:
+    assert LatencyParams.of_preset(LatencyPreset.NONE, OdometryTiming.MEASURED).preset == "none"
+    measured = LatencyParams.of_preset(LatencyPreset.DEFAULT, OdometryTiming.MEASURED)
+    assert measured.preset == "default" and measured.odometry_timing is OdometryTiming.MEASURED
+    assert LatencyParams(camera_s=0.02).preset == "custom"
+    with pytest.raises(ValueError, match="latencies"):
+        LatencyParams(camera_s=-0.01)
+    with pytest.raises(ValueError, match="perf_clock"):
+        _drone(measured)
+
+
+def test_an_estimate_is_applied_exactly_at_capture_plus_latency() -> None:
+    """Camera 50 ms + odometry budget 30 ms: every visual velocity reaches the estimate 80 ms
+    after its frame's exposure, and the estimate the tracker reads changes at that physics step
+    and no other."""
+    latency = LatencyParams(camera_s=0.050, odometry_budget_s=0.030)
+    drone = _drone(latency)
+    calls = _spy_applications(drone)
+    _fly_up(drone, 2.0)  # on the oracle, so the flight does not depend on the estimate
+    start = len(calls)
+    changes: list[float] = []
+    last = drone.estimator.velocity_for_control(drone.t)
+    while drone.t < 3.0 - 1e-9:
+        drone.advance_to(drone.t + drone.dt, lambda _: None)
+        v = drone.estimator.velocity_for_control(drone.t)
+        if v != last:
+            changes.append(drone.t)
+        last = v
+    applied = calls[start:]
+    assert len(applied) >= 25  # ≈ 30 frames a second
+    for t_applied, t_frame in applied:
+        assert t_applied - t_frame == pytest.approx(0.080, abs=1e-9)
+    assert changes == pytest.approx([t for t, _ in applied], abs=1e-9)
+    assert drone.frames_dropped == 0
+
+
+def test_without_latency_everything_is_used_in_the_step_that_made_it() -> None:
+    """``LatencyParams.none()``: visual velocities at their frame's time, set-points in their
+    control step, commands at once: the loop as it was before the delays."""
+    drone = _drone(LatencyParams.none())
+    calls = _spy_applications(drone)
+    _fly_up(drone, 2.0)
+    assert len(calls) > 20
+    assert all(t_applied == t_frame for t_applied, t_frame in calls)
+    drone.set_command(Command(t=drone.t, v_des=(0.1, 0.0, 0.0)))
+    assert drone.command.v_des == (0.1, 0.0, 0.0)
+    drone.advance_to(drone.t + 0.01, lambda _: None)
+    sp = drone.setpoint
+    assert sp is not None and np.allclose(drone._setpoint, (sp.thrust_N, sp.roll, sp.pitch, 0.0))
+
+
+def test_set_points_and_commands_arrive_after_their_links() -> None:
+    latency = LatencyParams(setpoint_s=0.006, station_s=0.005)
+    drone = _drone(latency)
+    _fly_up(drone, 2.0)
+    before = drone.setpoint
+    drone.advance_to(drone.t + 0.005, lambda _: None)  # the control step at 2.00 s ran
+    assert drone.setpoint is before  # its set-point is still on the serial line
+    drone.advance_to(drone.t + 0.001, lambda _: None)
+    assert drone.setpoint is not before
+    drone.advance_to(round(drone.t, 2) + 0.01, lambda _: None)
+    t = drone.t
+    drone.set_command(Command(t=t, v_des=(0.2, 0.0, 0.0)))
+    drone.advance_to(t + 0.004, lambda _: None)
+    assert drone.command.v_des == (0.0, 0.0, 0.0)
+    drone.advance_to(t + 0.005, lambda _: None)
+    assert drone.command.v_des == (0.2, 0.0, 0.0)
+
+
+def test_a_slow_odometry_delays_and_drops_estimates_but_not_the_clock() -> None:
+    """A 50 ms budget at 30 Hz: the odometry is busy all the time and gets through 20 frames a
+    second (a third are dropped), each result 50 ms after the frame arrived or the previous one
+    finished; simulated time runs on."""
+    drone = _drone(LatencyParams(odometry_budget_s=0.050))
+    calls = _spy_applications(drone)
+    _fly_up(drone, 3.0)
+    assert drone.t == pytest.approx(3.0)
+    processed = drone.frames - drone.frames_dropped
+    assert drone.frames_dropped > 0.3 * drone.frames
+    assert processed <= 3.0 / 0.050 + 1
+    delays = [t_applied - t_frame for t_applied, t_frame in calls]
+    assert min(delays) >= 0.050 - 1e-9 and len(calls) > 0.5 * processed
+    assert max(delays) <= 0.050 + 1.0 / 30.0 + 1e-9
+
+
+def test_estimator_kinds() -> None:
+    assert EstimatorConfig.of_kind(EstimatorKind.PAPER) == EstimatorConfig.paper()
+    assert EstimatorConfig.of_kind(EstimatorKind.FUSED) == EstimatorConfig()
+    assert EstimatorConfig.paper().kind is EstimatorKind.PAPER
+    assert EstimatorConfig().kind is EstimatorKind.FUSED
