@@ -44,7 +44,7 @@ class LatencyPreset(StrEnum):
 @dataclass(frozen=True)
 class LatencyParams:
     """Delays [s] of the loop (values and sources: docs/simulator.md, docs/references.md
-    [R-LATENCY]).
+    [R-LATENCY-CAMERA], [R-LATENCY-ODOMETRY], [R-LATENCY-SERIAL], [R-LATENCY-STATION]).
 
     ``camera_s``: exposure of a frame to its arrival on the computer that runs the odometry;
     ``odometry_budget_s``: that computer's time for one frame's odometry and eq. 2–5 (with
