@@ -5,6 +5,7 @@ that turns them into a :class:`~drone_link.sim.simulated_drone.SimConfig`."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from drone_link.vehicle import DEFAULT_VEHICLE
@@ -24,10 +25,15 @@ ODOMETRY_TIMINGS = ("budget", "measured")
 
 
 def add_simulator_options(
-    parser: argparse.ArgumentParser, *, arena_default: str | None = "paper", camera: bool = True
+    parser: argparse.ArgumentParser,
+    *,
+    arena_default: str | None = "paper",
+    camera: bool = True,
+    estimator_both: bool = False,
 ) -> None:
-    """``--vehicle``, ``--arena``, ``--velocity-source``, ``--estimator``, ``--latency``,
-    ``--odometry-time``, ``--seed`` and (optionally) ``--camera``."""
+    """``--vehicle``, ``--arena``, ``--velocity-source``, ``--estimator`` (with
+    ``estimator_both`` also ``both``: the command flies each pipeline, :func:`estimator_runs`),
+    ``--latency``, ``--odometry-time``, ``--seed`` and (optionally) ``--camera``."""
     where = "default: settings" if arena_default is None else f"default {arena_default}"
     parser.add_argument(
         "--vehicle",
@@ -45,12 +51,13 @@ def add_simulator_options(
         default="estimate",
         help="what the drone's tracker flies on: its onboard estimate (default) or the truth",
     )
+    both = " or both (each in its own subfolder OUT/paper, OUT/fused)" if estimator_both else ""
     parser.add_argument(
         "--estimator",
-        choices=ESTIMATORS,
+        choices=ESTIMATORS + (("both",) if estimator_both else ()),
         default="fused",
-        help="velocity estimator: paper (eq. 1-5 with the lab's 1€ settings, as the paper flew) "
-        "or fused (the visual velocity aided by the accelerometer) (default fused)",
+        help="velocity estimator: paper (eq. 1-5 with the lab's 1€ settings, as the paper flew), "
+        f"fused (the visual velocity aided by the accelerometer){both} (default fused)",
     )
     parser.add_argument(
         "--latency",
@@ -80,8 +87,19 @@ def add_simulator_options(
         )
 
 
-def sim_config_from_args(args: argparse.Namespace, **overrides: Any) -> SimConfig:
-    """The simulator configuration of the shared options (vehicle loaded and validated)."""
+def estimator_runs(args: argparse.Namespace, out: Path) -> list[tuple[str, Path]]:
+    """(estimator, output folder) of each flight: ``out`` for one estimator, ``out/paper`` and
+    ``out/fused`` for ``--estimator both``."""
+    if args.estimator == "both":
+        return [(name, out / name) for name in ESTIMATORS]
+    return [(args.estimator, out)]
+
+
+def sim_config_from_args(
+    args: argparse.Namespace, *, estimator: str | None = None, **overrides: Any
+) -> SimConfig:
+    """The simulator configuration of the shared options (vehicle loaded and validated);
+    ``estimator`` (``paper`` or ``fused``) in place of ``--estimator``."""
     from drone_link.estimation.onboard import EstimatorConfig, EstimatorKind
     from drone_link.sim.latency import LatencyParams, LatencyPreset, OdometryTiming
     from drone_link.sim.simulated_drone import SimConfig, VelocitySource
@@ -94,7 +112,7 @@ def sim_config_from_args(args: argparse.Namespace, **overrides: Any) -> SimConfi
         vehicle=load_vehicle(args.vehicle),
         camera_size=size,  # type: ignore[arg-type]
         velocity_source=VelocitySource(args.velocity_source),
-        estimator=EstimatorConfig.of_kind(EstimatorKind(args.estimator)),
+        estimator=EstimatorConfig.of_kind(EstimatorKind(estimator or args.estimator)),
         latency=LatencyParams.of_preset(
             LatencyPreset(args.latency), OdometryTiming(args.odometry_time)
         ),

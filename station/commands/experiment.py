@@ -18,33 +18,38 @@ ORDER = 35
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hapteleop experiment``."""
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
-    add_simulator_options(parser, camera=False)
+    add_simulator_options(parser, camera=False, estimator_both=True)
     parser.add_argument("--force", action="store_true", help="overwrite an earlier run in DIR")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
 def run(args: argparse.Namespace) -> int:
-    """Fly, analyse, print the summary as JSON on stdout."""
+    """Fly, analyse, print the summary as JSON on stdout (with ``--estimator both``, each
+    pipeline into its own subfolder, and both summaries keyed by estimator)."""
     from drone_link.sim.arena import load_arena
+    from station.commands._simulator_options import estimator_runs
     from station.experiment import ExperimentConfig, run_experiment
 
     load_arena(args.arena)
-    config = ExperimentConfig(
-        out_dir=args.out,
-        seed=args.seed,
-        velocity_source=args.velocity_source,
-        estimator=args.estimator,
-        latency=args.latency,
-        odometry_time=args.odometry_time,
-        arena=args.arena,
-        vehicle=args.vehicle,
-        overwrite=args.force,
-    )
 
     def progress(line: str) -> None:
         if not args.quiet:
             print(line, file=sys.stderr, flush=True)
 
-    summary = run_experiment(config, progress)
-    print(json.dumps(summary, indent=2))
+    runs = estimator_runs(args, args.out)
+    summaries = {}
+    for estimator, out in runs:
+        config = ExperimentConfig(
+            out_dir=out,
+            seed=args.seed,
+            velocity_source=args.velocity_source,
+            estimator=estimator,
+            latency=args.latency,
+            odometry_time=args.odometry_time,
+            arena=args.arena,
+            vehicle=args.vehicle,
+            overwrite=args.force,
+        )
+        summaries[estimator] = run_experiment(config, progress)
+    print(json.dumps(summaries if len(runs) > 1 else summaries[runs[0][0]], indent=2))
     return 0

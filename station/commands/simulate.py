@@ -30,7 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"seconds, at most {MAX_DURATION_S:g} (default: the scenario's)",
     )
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
-    add_simulator_options(parser)
+    add_simulator_options(parser, estimator_both=True)
     parser.add_argument("--no-avoidance", action="store_true", help="disable obstacle avoidance")
     parser.add_argument(
         "--lossless", action="store_true", help="record every camera frame losslessly"
@@ -40,18 +40,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the flight; print the summary as JSON on stdout."""
+    """Run the flight (both pipelines' with ``--estimator both``, into ``OUT/paper`` and
+    ``OUT/fused``); print the summary as JSON on stdout (both, keyed by estimator)."""
+    from drone_link.sim.arena import load_arena
+    from station.commands._simulator_options import estimator_runs
+
+    out: Path = output_dir(args.out)
+    load_arena(args.arena)
+    runs = estimator_runs(args, out)
+    summaries = {estimator: _fly(args, run_out, estimator) for estimator, run_out in runs}
+    both = len(runs) > 1
+    print(json.dumps(summaries if both else summaries[runs[0][0]], indent=2))
+    return 0
+
+
+def _fly(args: argparse.Namespace, out: Path, estimator: str) -> dict[str, object]:
+    """One flight into ``out`` on ``estimator``; returns its summary (also in summary.json)."""
     from drone_link.flightlog.writer import FlightLogWriter, WriterOptions
     from drone_link.messages import ColorImage, DepthImage, Message
-    from drone_link.sim.arena import load_arena
     from drone_link.sim.flight_runner import run_scenario
     from drone_link.sim.scenarios import get_scenario
     from station.commands._simulator_options import sim_config_from_args
     from station.errors import StationError
 
-    out: Path = output_dir(args.out)
-    load_arena(args.arena)
-    config = sim_config_from_args(args, avoidance_enabled=not args.no_avoidance)
+    config = sim_config_from_args(
+        args, estimator=estimator, avoidance_enabled=not args.no_avoidance
+    )
     scenario = get_scenario(args.scenario, config.vehicle.mount.heading_rad)
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "flight.mcap"
@@ -83,7 +97,8 @@ def run(args: argparse.Namespace) -> int:
 
     def progress(t: float, duration: float) -> None:
         if not args.quiet:
-            print(f"\rsimulate: {t:5.1f} / {duration:.1f} s", end="", file=sys.stderr, flush=True)
+            line = f"\rsimulate ({estimator}): {t:5.1f} / {duration:.1f} s"
+            print(line, end="", file=sys.stderr, flush=True)
 
     with FlightLogWriter(log_path, options=options, metadata=metadata, overwrite=True) as log:
 
@@ -101,5 +116,4 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(file=sys.stderr)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    print(json.dumps(summary, indent=2))
-    return 0
+    return summary

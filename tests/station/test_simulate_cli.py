@@ -98,3 +98,18 @@ def test_the_estimator_and_latency_are_chosen_and_recorded(tmp_path: Path) -> No
     assert json.loads(default.stdout)["latency"] == "default"
     bad = _run("--estimator", "magic", "--out", str(tmp_path / "x"))
     assert bad.returncode == 2 and "invalid choice" in bad.stderr
+
+
+@pytest.mark.integration
+def test_both_estimators_fly_into_their_own_folders(tmp_path: Path) -> None:
+    out = tmp_path / "both"
+    result = _run(
+        "--scenario", "hover", "--duration", "0.5", "--out", str(out), "--estimator", "both",
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    summaries = json.loads(result.stdout)
+    assert set(summaries) == {"paper", "fused"}
+    for name in ("paper", "fused"):
+        on_disk = json.loads((out / name / "summary.json").read_text())
+        assert on_disk == summaries[name] and on_disk["estimator"] == name
+        assert (out / name / "flight.mcap").exists()
