@@ -8,9 +8,10 @@ process per flight (minutes each), and prints a Markdown table.
 Flights whose ``summary.json`` already exists in ``OUT/ESTIMATOR_LATENCY_sSEED`` are not flown
 again (delete the folder to re-fly), so an interrupted run resumes. Per flight: the velocity
 RMSE estimate vs truth per axis in flight (``summary.json``), the drive phase (20–28 s: the
-per-second RMSE of the true velocity against the command, worst second and axis; and the same
-from 21 s, after the command's step at 20 s), collisions, and the v_obs peaks of the three
-pushes (28–32, 41–43.5, 46–48.5 s).
+per-second RMSE of the true velocity against the command, worst second and axis; the same from
+21 s, after the command's step at 20 s; and from 21 s against what the tracker was asked,
+command + v_obs, since the box's influence reaches the vehicle before 28 s), collisions, and
+the v_obs peaks of the three pushes (28–32, 41–43.5, 46–48.5 s).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,41 +46,46 @@ def fly(out: Path, estimator: str, latency: str, seed: int) -> Path:
     return out
 
 
-def drive_and_pushes(log: Path) -> dict[str, object]:
+def drive_and_pushes(log: Path) -> dict[str, Any]:
     """Drive-phase tracking [m/s] and v_obs peaks [m/s] of one flight log."""
     gt: list[tuple[float, ...]] = []
     cmd: list[tuple[float, ...]] = []
-    obs: list[tuple[float, float]] = []
+    obs: list[tuple[float, ...]] = []
     topics = (GroundTruth.TOPIC, Command.TOPIC, Obstacle.TOPIC)
     with FlightLogReader(log) as reader:
         for entry in reader.iter_messages(topics=topics):
-            m = entry.message
-            if isinstance(m, GroundTruth):
-                gt.append((m.t, *m.v))
-            elif isinstance(m, Command):
-                cmd.append((m.t, *m.v_des))
-            elif isinstance(m, Obstacle):
-                obs.append((m.t, float(np.linalg.norm(m.v_obs))))
+            msg = entry.message
+            if isinstance(msg, GroundTruth):
+                gt.append((msg.t, *msg.v))
+            elif isinstance(msg, Command):
+                cmd.append((msg.t, *msg.v_des))
+            elif isinstance(msg, Obstacle):
+                obs.append((msg.t, *msg.v_obs))
     g, c, o = np.array(gt), np.array(cmd), np.array(obs)
     t = g[:, 0]
     v_cmd = np.stack([np.interp(t, c[:, 0], c[:, i], left=0.0) for i in (1, 2, 3)], axis=1)
-    per_second = []
+    held = np.clip(np.searchsorted(o[:, 0], t, side="right") - 1, 0, len(o) - 1)
+    v_des = v_cmd + o[held, 1:4]  # what the tracker was asked: v*_des + v_obs (held)
+    per_second, per_second_v_des = [], []
     for s in np.arange(*DRIVE_S):
         m = (t >= s) & (t < s + 1.0)
         per_second.append(np.sqrt(np.mean((g[m, 1:4] - v_cmd[m]) ** 2, axis=0)).tolist())
-    ps = np.array(per_second)
-    peaks = [float(o[(o[:, 0] >= a) & (o[:, 0] < b), 1].max(initial=0.0)) for a, b in PUSHES_S]
+        per_second_v_des.append(np.sqrt(np.mean((g[m, 1:4] - v_des[m]) ** 2, axis=0)).tolist())
+    ps, pd = np.array(per_second), np.array(per_second_v_des)
+    speed = np.linalg.norm(o[:, 1:4], axis=1)
+    peaks = [float(speed[(o[:, 0] >= a) & (o[:, 0] < b)].max(initial=0.0)) for a, b in PUSHES_S]
     return {
         "drive_per_second_rmse_mps": per_second,
         "drive_worst_mps": float(ps.max()),
         "drive_settled_worst_mps": float(ps[1:].max()),
+        "drive_v_des_settled_worst_mps": float(pd[1:].max()),
         "v_obs_peaks_mps": peaks,
     }
 
 
-def result(out: Path) -> dict[str, object]:
+def result(out: Path) -> dict[str, Any]:
     """``summary.json`` of a flight with its drive-phase and push figures."""
-    summary = json.loads((out / "summary.json").read_text())
+    summary: dict[str, Any] = json.loads((out / "summary.json").read_text())
     summary.update(drive_and_pushes(out / "flight.mcap"))
     return summary
 
@@ -87,8 +94,8 @@ def table(results: list[dict]) -> str:
     """The Markdown table: one row per estimator and latency, figures over the seeds."""
     lines = [
         "| estimator | latency | seeds | velocity RMSE x / y / z, worst seed [m/s] | drive: worst "
-        "second, all / from 21 s, worst seed [m/s] | collisions (flights) | v_obs peaks of the "
-        "pushes, median over seeds [m/s] |",
+        "second vs command, all / from 21 s; vs command + v_obs from 21 s; worst seed [m/s] | "
+        "collisions (flights) | v_obs peaks of the pushes, median over seeds [m/s] |",
         "|---|---|---|---|---|---|---|",
     ]
     keys = sorted({(r["estimator"], r["latency"]) for r in results}, reverse=True)
@@ -97,12 +104,13 @@ def table(results: list[dict]) -> str:
         rmse = [max(r["velocity_rmse_mps"][a] for r in rs) for a in "xyz"]
         drive = max(r["drive_worst_mps"] for r in rs)
         settled = max(r["drive_settled_worst_mps"] for r in rs)
+        asked = max(r["drive_v_des_settled_worst_mps"] for r in rs)
         hits = sum(1 for r in rs if r["collisions"] > 0)
         peaks = np.median(np.array([r["v_obs_peaks_mps"] for r in rs]), axis=0)
         seeds = ",".join(str(r["seed"]) for r in sorted(rs, key=lambda r: r["seed"]))
         lines.append(
             f"| {est} | {lat} | {seeds} | {rmse[0]:.3f} / {rmse[1]:.3f} / {rmse[2]:.3f} | "
-            f"{drive:.3f} / {settled:.3f} | {hits} | "
+            f"{drive:.3f} / {settled:.3f}; {asked:.3f} | {hits} | "
             + " / ".join(f"{p:.2f}" for p in peaks)
             + " |"
         )
@@ -132,7 +140,8 @@ def main() -> None:
         print(
             f"{r['estimator']:5s} {r['latency']:7s} seed {r['seed']}: RMSE "
             f"{rm['x']:.3f}/{rm['y']:.3f}/{rm['z']:.3f}, drive {r['drive_worst_mps']:.3f} / "
-            f"{r['drive_settled_worst_mps']:.3f}, collisions {r['collisions']}, v_obs peaks "
+            f"{r['drive_settled_worst_mps']:.3f}; {r['drive_v_des_settled_worst_mps']:.3f}, "
+            f"collisions {r['collisions']}, v_obs peaks "
             + "/".join(f"{p:.2f}" for p in r["v_obs_peaks_mps"]),
             file=sys.stderr,
         )

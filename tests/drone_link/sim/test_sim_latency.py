@@ -78,6 +78,7 @@ def test_presets_and_validation() -> None:
         _drone(measured)
 
 
+@pytest.mark.integration
 def test_an_estimate_is_applied_exactly_at_capture_plus_latency() -> None:
     """Camera 50 ms + odometry budget 30 ms: every visual velocity reaches the estimate 80 ms
     after its frame's exposure, and the estimate the tracker reads changes at that physics step
@@ -103,6 +104,7 @@ def test_an_estimate_is_applied_exactly_at_capture_plus_latency() -> None:
     assert drone.frames_dropped == 0
 
 
+@pytest.mark.integration
 def test_without_latency_everything_is_used_in_the_step_that_made_it() -> None:
     """``LatencyParams.none()``: visual velocities at their frame's time, set-points in their
     control step, commands at once: the loop as it was before the delays."""
@@ -118,6 +120,7 @@ def test_without_latency_everything_is_used_in_the_step_that_made_it() -> None:
     assert sp is not None and np.allclose(drone._setpoint, (sp.thrust_N, sp.roll, sp.pitch, 0.0))
 
 
+@pytest.mark.integration
 def test_set_points_and_commands_arrive_after_their_links() -> None:
     latency = LatencyParams(setpoint_s=0.006, station_s=0.005)
     drone = _drone(latency)
@@ -136,6 +139,7 @@ def test_set_points_and_commands_arrive_after_their_links() -> None:
     assert drone.command.v_des == (0.2, 0.0, 0.0)
 
 
+@pytest.mark.integration
 def test_a_slow_odometry_delays_and_drops_estimates_but_not_the_clock() -> None:
     """A 50 ms budget at 30 Hz: the odometry is busy all the time and gets through 20 frames a
     second (a third are dropped), each result 50 ms after the frame arrived or the previous one
@@ -157,3 +161,29 @@ def test_estimator_kinds() -> None:
     assert EstimatorConfig.of_kind(EstimatorKind.FUSED) == EstimatorConfig()
     assert EstimatorConfig.paper().kind is EstimatorKind.PAPER
     assert EstimatorConfig().kind is EstimatorKind.FUSED
+
+
+@pytest.mark.integration
+def test_measured_timing_delays_each_estimate_by_the_time_its_frame_took() -> None:
+    """``OdometryTiming.MEASURED``: the compute time is what the clock saw around the frame's
+    odometry (here a clock that advances 12 ms per reading: 12 ms a frame), not the budget."""
+    readings = iter(range(10**6))
+
+    def clock() -> float:
+        return 0.012 * next(readings)
+
+    latency = LatencyParams(
+        camera_s=0.020, odometry_budget_s=0.5, odometry_timing=OdometryTiming.MEASURED
+    )
+    config = SimConfig(
+        latency=latency,
+        estimator=EstimatorConfig.paper(),
+        velocity_source=VelocitySource.ORACLE,
+    )
+    drone = SimulatedDrone(config, np.random.default_rng(0), START, perf_clock=clock)
+    calls = _spy_applications(drone)
+    _fly_up(drone, 2.0)
+    assert len(calls) > 20
+    for t_applied, t_frame in calls:
+        assert t_applied - t_frame == pytest.approx(0.032, abs=1e-9)
+    assert drone.estimator_time_s == pytest.approx(0.012 * drone.frames)
