@@ -401,11 +401,8 @@ class SimulatedDrone:
             took_s = self._perf_clock() - t0
             self.estimator_time_s += took_s
         latency = self.config.latency
-        compute_s = (
-            took_s
-            if latency.odometry_timing is OdometryTiming.MEASURED
-            else (latency.odometry_budget_s)
-        )
+        measured = latency.odometry_timing is OdometryTiming.MEASURED
+        compute_s = took_s if measured else latency.odometry_budget_s
         done = max(arrival, self._odometry_free_n) + steps_of(compute_s, self.dt)
         self._odometry_free_n = done
         if update is None:
