@@ -1,6 +1,7 @@
 """The one module of the operator side that imports the simulator (a pyproject.toml contract):
 what ``train`` and ``experiment`` need to launch the simulated drone (``hapteleop drone
---sim``) for training: the arena check, the scripted scenarios and their start poses.
+--sim``) for training: the arena check, the scripted scenarios and their start poses, the
+names of the simulator's latency presets.
 
 Everything else the station knows about the drone comes over the link or from the flight log
 (``/drone/camera_info``, ``/drone/vehicle_info``, the session metadata).
@@ -11,9 +12,18 @@ from __future__ import annotations
 import math
 
 from drone_link.sim.arena import load_arena
+from drone_link.sim.latency import LatencyPreset, OdometryTiming
 from drone_link.sim.scenarios import SCENARIOS, Scenario, get_scenario
 
-__all__ = ["SCENARIO_NAMES", "Scenario", "check_arena", "get_scenario", "start_option"]
+__all__ = [
+    "SCENARIO_NAMES",
+    "LatencyPreset",
+    "OdometryTiming",
+    "Scenario",
+    "check_arena",
+    "get_scenario",
+    "start_option",
+]
 
 SCENARIO_NAMES: tuple[str, ...] = tuple(sorted(SCENARIOS))
 """Names of the simulator's scripted scenarios."""

@@ -34,6 +34,8 @@ class FlightRun:
     frames            : camera frames the onboard estimator processed.
     estimator_time_s  : wall-clock time the estimator spent on them [s].
     odometry_failures : frames the visual odometry failed to track.
+    frames_dropped    : frames the odometry could not take (still busy with the one before,
+                        in simulated time: the latency model's compute budget).
     """
 
     duration_s: float
@@ -42,6 +44,7 @@ class FlightRun:
     frames: int
     estimator_time_s: float
     odometry_failures: int
+    frames_dropped: int
 
 
 def fly_scenario(
@@ -93,4 +96,5 @@ def fly_scenario(
         frames=drone.frames,
         estimator_time_s=drone.estimator_time_s,
         odometry_failures=drone.estimator.failures,
+        frames_dropped=drone.frames_dropped,
     )
