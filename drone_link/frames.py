@@ -8,7 +8,7 @@ H  horizontal, NED: ``O_H = O_Q``, ``Z_H ∥ -Z_W``, same yaw as Q (roll and pit
 C  camera, optical convention: x right, y down, z along the optical axis.
 L  camera "link" frame, x along the optical axis, y left, z up (the ROS ``camera_link``
    convention, in which the paper's eq. 9 is written).
-D  haptic device, origin at the handle's rest position; see ``station.mapping``.
+D  haptic device, origin at the handle's rest position; see ``station.teleop.mapping``.
 
 Naming
 ------

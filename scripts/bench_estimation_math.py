@@ -25,7 +25,7 @@ from drone_link.estimation.one_euro import LAB_ONE_EURO, OneEuroFilter
 from drone_link.estimation.orientation_filter import OrientationOneEuroFilter
 from drone_link.estimation.vo_velocity import CameraExtrinsics, VoVelocityEstimator
 from drone_link.frames import camera_R_CQ, quat_from_rotvec, so3_exp
-from station.mapping import MappingParams, command_from_device
+from station.teleop.mapping import MappingParams, command_from_device
 
 CYCLES = 5_000
 REPEATS = 7

@@ -5,7 +5,8 @@
 
 Runs the real window offscreen (``QT_QPA_PLATFORM=offscreen``; widgets still paint into
 their backing store). A producer thread posts the synthetic stream
-(:mod:`station.synthetic_stream`, frames rendered once beforehand) into the bridge's inbox in
+(:mod:`station.testdata.synthetic_stream`, frames rendered once beforehand) into the bridge's inbox
+in
 real time, as the link thread would. Two phases in the same run:
 
 1. baseline: the window idle (refresh timer running, no data) for ``--idle-seconds``;
@@ -64,7 +65,7 @@ def main() -> int:
 
     from drone_link.messages import ColorImage, DepthImage
     from station.settings import Settings
-    from station.synthetic_stream import SyntheticConfig, SyntheticStream
+    from station.testdata.synthetic_stream import SyntheticConfig, SyntheticStream
     from ui.app import make_application
     from ui.bridge import StationBridge
     from ui.main_window import StationWindow

@@ -3,7 +3,8 @@
     .venv/bin/python scripts/bench_haptic_cpu.py [--seconds 20] [--runs 1] [--spin S]
         [--profile OUT.txt]
 
-Starts :class:`station.haptic_process.HapticProcess` as ``hapteleop train --demo`` configures
+Starts :class:`station.processes.haptic_server.HapticProcess` as ``hapteleop train --demo``
+configures
 it (mock device, the demo's scripted hand, 1 kHz, SCHED_FIFO where permitted, loop pinned to
 the last CPU; no drone link), with one subscriber polling its state at 20 Hz as the GUI and
 the recorder do. After 2 s of warm-up it reads the process's user + system time from
@@ -11,7 +12,7 @@ the recorder do. After 2 s of warm-up it reads the process's user + system time 
 time apart, and the loop thread's own share from ``/proc/PID/task/PID/stat``), with the
 loop's period p50 / p99.9 from its status. ``--runs`` repeats the measurement (fresh
 process) and prints the median. ``--spin``: the pacer's ``spin_s`` [s] instead of the
-default of :class:`~station.haptic_loop.HapticLoopConfig`. ``--profile``: record the first
+default of :class:`~station.teleop.haptic_loop.HapticLoopConfig`. ``--profile``: record the first
 run's window with ``py-spy record --nonblocking`` (needs py-spy and ptrace permission) into
 collapsed stacks (py-spy's ``raw`` format: one line per stack with its sample count).
 """
@@ -31,8 +32,8 @@ from pathlib import Path
 
 from drone_link.vehicle.description import default_vehicle
 from station.experiment import demo_hand
-from station.haptic_loop import HapticLoopConfig
-from station.haptic_process import HapticClient, HapticProcess, HapticProcessConfig
+from station.processes.haptic_server import HapticClient, HapticProcess, HapticProcessConfig
+from station.teleop.haptic_loop import HapticLoopConfig
 
 WARMUP_S = 2.0
 

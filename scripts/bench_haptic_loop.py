@@ -7,15 +7,15 @@ Phases, all in one run, each printing the loop period p50 / p99 / p99.9 / max [m
 number of gaps > 5 ms (target: p99.9 ≤ 1.5 ms, no gap > 5 ms at 1 kHz):
 
 1. baselines (``--baseline-seconds``): ``time.sleep(period)`` in a bare loop (the naive pacer),
-   and the deadline pacer (:class:`station.haptic_loop.Pacer`, perf_counter sleep + the
+   and the deadline pacer (:class:`station.teleop.haptic_loop.Pacer`, perf_counter sleep + the
    loop's default ``spin_s``) with no work;
 2. the full loop (mock device, mapping, cue, saturation; no link) in this process alone;
 3. the same loop as a *thread* of a process whose other thread runs pure-Python work, as a GUI
    thread would: what sharing the GIL does (``--baseline-seconds``);
-4. the haptic process (:class:`station.haptic_process.HapticProcess`, mock device) for
+4. the haptic process (:class:`station.processes.haptic_server.HapticProcess`, mock device) for
    ``--seconds``, measured from the timestamps of every published HapticState, under normal
    scheduling and with its loop thread at SCHED_FIFO ``--priority`` (the default of
-   :class:`~station.haptic_process.HapticProcessConfig`; needs root or an rtprio limit),
+   :class:`~station.processes.haptic_server.HapticProcessConfig`; needs root or an rtprio limit),
    its loop pinned to the last CPU (the default ``loop_cpu``), then SCHED_FIFO not pinned;
 5. with ``--with-load``: phase 4 again while ``scripts/bench_gui.py`` renders the station
    window (30 Hz depth + 100 Hz telemetry) in another process;
@@ -54,8 +54,13 @@ from pathlib import Path
 import numpy as np
 
 from haptics.mock import MockDevice
-from station.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
-from station.haptic_process import LAST_CPU, HapticClient, HapticProcess, HapticProcessConfig
+from station.processes.haptic_server import (
+    LAST_CPU,
+    HapticClient,
+    HapticProcess,
+    HapticProcessConfig,
+)
+from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -1,7 +1,7 @@
 """CPU of the recorder process per second of recording, on a fixed stream (docs/recording.md).
 
 A publisher thread in this process plays a training flight's traffic to a
-:class:`~station.recorder_process.RecorderProcess`: on the drone's link, every 10 ms an
+:class:`~station.processes.recorder_process.RecorderProcess`: on the drone's link, every 10 ms an
 estimate, ground truth, IMU sample, status and yaw rate, an obstacle at 30 Hz and 320×240
 depth + colour frames at 30 Hz (the training camera); on the haptic process's state stream,
 every 10 ms a batch of 10 haptic states (1 kHz) and a command. The figure is the recorder's
@@ -45,8 +45,8 @@ from drone_link.messages import (
     Obstacle,
     YawRate,
 )
-from station.haptic_process import TOPIC_BATCH, pack
-from station.recorder_process import RecorderConfig, RecorderProcess
+from station.processes.haptic_server import TOPIC_BATCH, pack
+from station.processes.recorder_process import RecorderConfig, RecorderProcess
 
 TICKS = os.sysconf("SC_CLK_TCK")
 

@@ -30,9 +30,9 @@ from mcap.reader import make_reader
 from drone_link.messages import ModeRequestKind
 from drone_link.vehicle.description import default_vehicle
 from station.experiment import demo_hand
-from station.haptic_loop import HapticLoopConfig
-from station.haptic_process import HapticProcessConfig
-from station.session import SessionConfig, StationSession
+from station.processes.haptic_server import HapticProcessConfig
+from station.processes.session import SessionConfig, StationSession
+from station.teleop.haptic_loop import HapticLoopConfig
 
 TICKS = os.sysconf("SC_CLK_TCK")
 

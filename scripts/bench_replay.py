@@ -36,8 +36,8 @@ from mcap.reader import McapReader, make_reader
 
 from drone_link.flightlog import ImagePolicy, WriterOptions
 from drone_link.messages import DepthImage
-from station.replay_model import ReplayModel
-from station.synthetic_log import synthetic_flight, write_synthetic_log
+from station.replay.replay_model import ReplayModel
+from station.testdata.synthetic_log import synthetic_flight, write_synthetic_log
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "sun3d_fragment1"
 

@@ -4,7 +4,8 @@ simulated time, and save a screenshot.
     .venv/bin/python scripts/screenshot_station.py [--out docs/screenshots/station_synthetic.png]
         [--seconds 6] [--training] [--lost]
 
-The stream (:mod:`station.synthetic_stream`) is fed in real time through the bridge's inbox,
+The stream (:mod:`station.testdata.synthetic_stream`) is fed in real time through the bridge's
+inbox,
 as the link thread would; ``--lost`` stops it one second before the picture so the LINK LOST
 banner and the STALE badge show.
 """
@@ -45,7 +46,7 @@ def main() -> int:
 
     from drone_link.messages import ColorImage, DepthImage
     from station.settings import Settings
-    from station.synthetic_stream import SyntheticConfig, SyntheticStream
+    from station.testdata.synthetic_stream import SyntheticConfig, SyntheticStream
     from ui.app import available_arenas, available_scenarios, make_application
     from ui.bridge import StationBridge
     from ui.main_window import StationWindow

@@ -1,7 +1,7 @@
 """The paper's §4 experiment through the real processes: ``hapteleop experiment``.
 
-:func:`run_experiment` starts a :class:`~station.session.StationSession` (the simulated drone
-``hapteleop drone --sim`` with the given seed, the recorder writing ``DIR/flight.mcap``, the
+:func:`run_experiment` starts a :class:`~station.processes.session.StationSession` (the simulated
+drone ``hapteleop drone --sim`` with the given seed, the recorder writing ``DIR/flight.mcap``, the
 haptic process with the mock device) and plays the operator of the paper's timeline
 (:func:`~drone_link.sim.scenarios.get_scenario` ``"paper"``): mode requests (arm 12 s, take-off
 15 s, land 51 s) and a hand on the mock handle (:func:`paper_hand`: turn toward the box
@@ -10,7 +10,8 @@ to the **drone's telemetry time**, not to the wall clock, so a run does not depe
 the processes start. The flight log is then analysed (:mod:`station.experiment_analysis`):
 ``summary.json`` and the figures 6–8.
 
-The hand drives the handle through :meth:`~station.haptic_process.HapticClient.set_hand_target`
+The hand drives the handle through
+:meth:`~station.processes.haptic_server.HapticClient.set_hand_target`
 at ``hand_rate_hz``; the handle settles where the hand's grip spring balances the centring
 spring of the cue, so the hand aims past the handle position whose command is wanted
 (:func:`hand_reach`).
@@ -34,13 +35,13 @@ from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
 from haptics.mock import MockParams
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.errors import StationError
-from station.haptic_loop import HapticLoopConfig
-from station.mapping import device_from_command
+from station.teleop.haptic_loop import HapticLoopConfig
+from station.teleop.mapping import device_from_command
 
 if TYPE_CHECKING:
-    from station.haptic_process import HapticClient
     from station.link_client import LinkClient
-    from station.session import StationSession
+    from station.processes.haptic_server import HapticClient
+    from station.processes.session import StationSession
 
 Progress = Callable[[str], None]
 """Receives one line of progress text."""
@@ -111,7 +112,7 @@ def paper_hand(
     """A hand that flies ``scenario``'s command segments (times in drone time [s]) holding the
     dead-man, for a camera looking ``alpha_rad`` right of the nose (the operator knows where
     the camera looks): for each segment, a minimum-jerk move over ``ramp_s`` to the handle
-    position whose command (eq. 6–10, :func:`~station.mapping.device_from_command`) is the
+    position whose command (eq. 6–10, :func:`~station.teleop.mapping.device_from_command`) is the
     segment's, held to the segment's end, then back to the centre unless the next segment
     follows."""
     held = 1 << loop.deadman_button
@@ -187,9 +188,9 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     """Run the session and play the paper's operator on the drone's clock; returns the timing
     once the scenario's duration has passed in drone time (the processes are stopped then)."""
     from haptics.device import DeviceKind
-    from station.haptic_process import HapticProcessConfig
     from station.link_client import ClientConfig, LinkClient
-    from station.session import SessionConfig, StationSession
+    from station.processes.haptic_server import HapticProcessConfig
+    from station.processes.session import SessionConfig, StationSession
 
     vehicle = load_vehicle(config.vehicle)
     scenario = get_scenario("paper", vehicle.mount.heading_rad)

@@ -45,7 +45,7 @@ class Settings:
     k_v                 : velocity gain of eq. 6–8 [1/s].
     k_psi               : yaw-rate gain of eq. 10 [rad/(s·m)].
     force_k_p_N_per_m   : K_p of the force cue f = K_p p + K_d ṗ − w K_e M⁺(c − ĉ)
-                          (:mod:`station.force_cue`; ≤ 0, centring spring; lab default −20,
+                          (:mod:`station.teleop.force_cue`; ≤ 0, centring spring; lab default −20,
                           docs/references.md [R-HAPTIC-CUE-LAB]).
     force_k_d_Ns_per_m  : K_d, local damping (≤ 0; lab default −5).
     force_k_e_N_per_m   : K_e, push back when the UAV does not follow (≥ 0; lab default 100).

@@ -1,8 +1,8 @@
 """The bridge between the station's threads and the Qt views: a 30 Hz poll of one inbox.
 
-Design choice: background threads post into :class:`station.telemetry_inbox.TelemetryInbox`
+Design choice: background threads post into :class:`station.window.telemetry_inbox.TelemetryInbox`
 (Qt-free, one short lock) and a ``QTimer`` on the GUI thread takes everything at
-``refresh_hz``, applies it to the :class:`station.telemetry_model.TelemetryModel` and emits
+``refresh_hz``, applies it to the :class:`station.window.telemetry_model.TelemetryModel` and emits
 :attr:`StationBridge.refreshed` once; the views redraw from the model in that slot. Compared
 with one queued signal per message this costs the GUI thread a fixed 30 wake-ups per second
 whatever the message rates (100 Hz telemetry, 1 kHz haptic state, 30 Hz frames), coalesces
@@ -20,8 +20,8 @@ from collections.abc import Callable
 
 from PySide6.QtCore import QObject, QTimer, Signal
 
-from station.telemetry_inbox import TelemetryInbox
-from station.telemetry_model import TelemetryModel
+from station.window.telemetry_inbox import TelemetryInbox
+from station.window.telemetry_model import TelemetryModel
 
 Poller = Callable[[TelemetryInbox], None]
 """Called on the GUI thread each tick with the inbox to post into."""

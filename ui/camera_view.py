@@ -2,11 +2,11 @@
 bar, the obstacle minima projected onto the image, the frame's age and a STALE badge.
 
 Depth (uint16 mm) becomes 32-bit pixels with one ``np.take`` through a 65 536-entry table into
-a preallocated buffer (:mod:`station.depth_colormap`), wrapped without a copy in a
+a preallocated buffer (:mod:`station.window.depth_colormap`), wrapped without a copy in a
 ``QImage.Format_RGB32``, which Qt's raster engine draws without a conversion (an indexed
 8-bit or RGB888 image would be converted on every repaint). The minima
 arrive as points in H (:class:`Obstacle`); they are projected with
-:func:`station.camera_projection.project_points_H` and the roll/pitch of the newest estimate.
+:func:`station.window.camera_projection.project_points_H` and the roll/pitch of the newest estimate.
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from PySide6.QtCore import QRectF, Qt
 from PySide6.QtGui import QImage, QPainter
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
-from station.camera_projection import CameraGeometry, project_points_H
-from station.depth_colormap import apply_table, depth_index_table
-from station.telemetry_model import TelemetryModel
+from station.window.camera_projection import CameraGeometry, project_points_H
+from station.window.depth_colormap import apply_table, depth_index_table
+from station.window.telemetry_model import TelemetryModel
 from ui.live_label import live_label
 
 COLORMAP = "turbo"

@@ -16,7 +16,7 @@ from PySide6.QtWidgets import QGridLayout, QLabel, QVBoxLayout, QWidget
 
 from drone_link.messages import HapticState
 from haptics.device import OMEGA6_CAPABILITIES
-from station.telemetry_model import LoopHealth, TelemetryModel
+from station.window.telemetry_model import LoopHealth, TelemetryModel
 from ui.live_label import live_label
 
 Vec3 = tuple[float, float, float]

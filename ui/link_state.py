@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from station.telemetry_model import LinkState, TelemetryModel
+from station.window.telemetry_model import LinkState, TelemetryModel
 
 NO_ANSWER_AFTER_S = 10.0
 """Waiting this long [s] for the first message turns the banner into a reason."""

@@ -9,7 +9,7 @@ link state, flight mode, frame age and latency.
 
 Data comes in through one :class:`ui.bridge.StationBridge` (the views redraw on its
 ``refreshed`` signal, 30 Hz); operator actions go out through a
-:class:`station.operator_actions.StationActions`. An exception raised by an action becomes a
+:class:`station.window.operator_actions.StationActions`. An exception raised by an action becomes a
 line in the log, never a traceback or a frozen window. The emergency stop keys (Space, Esc)
 work from the window and every dialog it owns (:mod:`ui.stop_keys`); Ctrl+Q quits from any of
 them. In training a first-run hint over the camera view explains the first minute
@@ -27,10 +27,10 @@ from PySide6.QtGui import QAction, QCloseEvent, QKeyEvent, QKeySequence
 from PySide6.QtWidgets import QApplication, QLabel, QMainWindow
 
 from drone_link.messages import FlightMode
-from station.camera_projection import CameraGeometry
-from station.operator_actions import StationActions
 from station.settings import Settings, save_settings, settings_path
-from station.telemetry_model import Level, LinkState
+from station.window.camera_projection import CameraGeometry
+from station.window.operator_actions import StationActions
+from station.window.telemetry_model import Level, LinkState
 from ui.bridge import StationBridge
 from ui.camera_view import CameraView, age_text
 from ui.controls import FlightControls

@@ -26,7 +26,7 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QGraphicsItem, QWidget
 
-from station.telemetry_model import TelemetryModel
+from station.window.telemetry_model import TelemetryModel
 
 # One-pixel pens: wider pens cost several times more to rasterise in Qt.
 ESTIMATE_PEN = pg.mkPen("#1f77b4")

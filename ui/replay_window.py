@@ -2,15 +2,16 @@
 
 The camera view, the plots, the haptic panel and the link and vehicle panel are the live
 window's own classes (:mod:`ui.camera_view`, :mod:`ui.plots`, :mod:`ui.haptic_panel`,
-:mod:`ui.status_panel`), observing the :class:`~station.telemetry_model.TelemetryModel` that
-a :class:`~station.replay_model.ReplayModel` keeps at the current log time; "now" for them is
+:mod:`ui.status_panel`), observing the :class:`~station.window.telemetry_model.TelemetryModel` that
+a :class:`~station.replay.replay_model.ReplayModel` keeps at the current log time; "now" for them is
 the log time. A ``QTimer`` at ``refresh_hz`` advances the replay by the wall time elapsed
 (times the speed) and redraws; the :class:`~ui.timeline.Timeline` below plays, pauses,
 changes speed, scrubs and takes typed times. Keys: Space play/pause, ←/→ ∓/± 1 s, Home/End,
 Ctrl+Q quits.
 
 Export: :meth:`ReplayWindow.export_csv` writes the plotted series of the window shown
-(:mod:`station.export`), :meth:`ReplayWindow.save_png` a picture of the window or of one panel.
+(:mod:`station.replay.export`), :meth:`ReplayWindow.save_png` a picture of the window or of one
+panel.
 Errors (unreadable chunks, files that cannot be written) go to the log of the status panel.
 """
 
@@ -28,11 +29,11 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from station.camera_projection import CameraGeometry
-from station.export import write_series_csv
-from station.playback_clock import ReplayError
-from station.replay_model import ReplayModel
-from station.telemetry_model import Level
+from station.replay.export import write_series_csv
+from station.replay.playback_clock import ReplayError
+from station.replay.replay_model import ReplayModel
+from station.window.camera_projection import CameraGeometry
+from station.window.telemetry_model import Level
 from ui.camera_view import CameraView
 from ui.haptic_panel import HapticPanel
 from ui.plots import LivePlots

@@ -1,4 +1,5 @@
-"""Runs the operator station: the processes of a :class:`~station.session.StationSession`, the
+"""Runs the operator station: the processes of a
+:class:`~station.processes.session.StationSession`, the
 listen-only link to the drone, and the window fed by both through one bridge.
 
 Used by ``hapteleop train`` (simulated drone child, mock device) and ``hapteleop fly`` (a
@@ -22,13 +23,13 @@ from PySide6.QtCore import QObject, QTimer, Signal
 from haptics.gamepad import GamepadChoice
 from station.errors import StationError
 from station.experiment import demo_hand as demo_hand
-from station.haptic_loop import HapticLoopConfig
 from station.link_client import ClientConfig, LinkClient
-from station.session import SessionConfig, StationSession
-from station.session_actions import HapticPoller, SessionActions
+from station.processes.session import SessionConfig, StationSession
 from station.settings import Settings, settings_path
-from station.telemetry_inbox import LinkPoller
-from station.telemetry_model import Level
+from station.teleop.haptic_loop import HapticLoopConfig
+from station.window.session_actions import HapticPoller, SessionActions
+from station.window.telemetry_inbox import LinkPoller
+from station.window.telemetry_model import Level
 from ui.app import available_arenas, available_scenarios, make_application, run
 from ui.bridge import StationBridge
 from ui.gamepad_input import add_gamepad
@@ -78,7 +79,7 @@ class TrainingReset(QObject):
     (queued to the window's log: an error, or the new flight as information)."""
 
     finished = Signal(str, str)
-    """A :class:`~station.telemetry_model.Level` value and the text for the log."""
+    """A :class:`~station.window.telemetry_model.Level` value and the text for the log."""
 
     def __init__(self, session: StationSession, plan: ResetPlan) -> None:
         super().__init__()

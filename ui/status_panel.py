@@ -20,8 +20,8 @@ from drone_link.messages import (
     Obstacle,
     YawRate,
 )
-from station.recorder_supervisor import RecordingState, RecordingStatus
-from station.telemetry_model import Level, LinkState, TelemetryModel
+from station.processes.recorder_supervisor import RecordingState, RecordingStatus
+from station.window.telemetry_model import Level, LinkState, TelemetryModel
 from ui.link_state import shown_link_state
 from ui.live_label import live_label
 

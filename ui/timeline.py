@@ -1,7 +1,7 @@
 """The replay timeline: play/pause, speed (±0.1×…±10×), a scrub slider, a typed time, export.
 
 A passive view with signals: the window connects them to the
-:class:`station.replay_model.ReplayModel` and calls :meth:`Timeline.show_position` at its
+:class:`station.replay.replay_model.ReplayModel` and calls :meth:`Timeline.show_position` at its
 refresh rate. The slider counts milliseconds of log time from the start of the log.
 
 The typed-time field takes the keyboard only while it is edited: Enter (with an accepted or a
@@ -22,7 +22,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from station.playback_clock import SPEEDS, ReplayError, format_time, parse_time
+from station.replay.playback_clock import SPEEDS, ReplayError, format_time, parse_time
 from ui.live_label import live_label
 
 

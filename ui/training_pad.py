@@ -21,7 +21,7 @@ from PySide6.QtCore import QPointF, Qt, Signal
 from PySide6.QtGui import QKeyEvent, QMouseEvent, QWheelEvent
 from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 
-from station.telemetry_model import TelemetryModel
+from station.window.telemetry_model import TelemetryModel
 from ui.haptic_panel import Vec3, WorkspaceView
 
 KEY_AXES: dict[Qt.Key, tuple[int, float]] = {

@@ -24,7 +24,7 @@ import pytest
 from drone_link.flightlog import WriterOptions
 from station import cli
 from station.cli import build_parser, main
-from station.synthetic_log import LogRates, synthetic_flight, write_synthetic_log
+from station.testdata.synthetic_log import LogRates, synthetic_flight, write_synthetic_log
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 

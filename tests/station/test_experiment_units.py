@@ -34,7 +34,7 @@ from station.experiment import (
     paper_hand,
 )
 from station.experiment_analysis import analyse_log, compare_summaries, write_figures
-from station.haptic_loop import HapticLoopConfig
+from station.teleop.haptic_loop import HapticLoopConfig
 
 LOOP = HapticLoopConfig()
 MOCK = MockParams()
@@ -42,7 +42,7 @@ ALPHA = default_vehicle().mount.heading_rad
 
 
 def _command_eq_6_to_10(p_D: np.ndarray) -> tuple[np.ndarray, float]:
-    """Paper eq. 6–10 with the deadband, written out (independent of station.mapping)."""
+    """Paper eq. 6–10 with the deadband, written out (independent of station.teleop.mapping)."""
     m, a = LOOP.mapping, ALPHA
     p = np.sign(p_D) * np.maximum(np.abs(p_D) - m.deadband_m, 0.0)
     v = np.array([m.k_v * p[0] * math.cos(a), m.k_v * p[0] * math.sin(a), -m.k_v * p[2]])

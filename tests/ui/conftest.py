@@ -10,7 +10,7 @@ import pytest
 
 from drone_link.messages import ColorImage, DepthImage
 from station.settings import Settings
-from station.synthetic_stream import SyntheticConfig, SyntheticStream
+from station.testdata.synthetic_stream import SyntheticConfig, SyntheticStream
 
 SMALL = SyntheticConfig(width=160, height=120, n_poses=3)
 """A small camera keeps the tests fast; the projection uses the same intrinsics."""

@@ -11,10 +11,10 @@ from PySide6.QtCore import Qt
 
 from drone_link.flightlog import ImagePolicy, WriterOptions
 from station.cli import main
-from station.depth_colormap import depth_index_table
-from station.export import PLOTTED_SERIES, read_series_csv
-from station.replay_model import ReplayConfig, ReplayModel
-from station.synthetic_log import synthetic_flight, write_synthetic_log
+from station.replay.export import PLOTTED_SERIES, read_series_csv
+from station.replay.replay_model import ReplayConfig, ReplayModel
+from station.testdata.synthetic_log import synthetic_flight, write_synthetic_log
+from station.window.depth_colormap import depth_index_table
 from ui.camera_view import depth_palette
 from ui.plots import SERIES
 

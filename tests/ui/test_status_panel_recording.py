@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from station.recorder_supervisor import RecordingState, RecordingStatus
+from station.processes.recorder_supervisor import RecordingState, RecordingStatus
 from ui.status_panel import StatusPanel
 
 pytestmark = pytest.mark.gui

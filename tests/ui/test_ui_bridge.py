@@ -7,7 +7,7 @@ import threading
 import pytest
 
 from drone_link.messages import Estimate
-from station.telemetry_model import Level
+from station.window.telemetry_model import Level
 from ui.bridge import StationBridge
 from ui.plots import HEADROOM, MIN_HALF_SPAN, y_range
 

@@ -15,8 +15,8 @@ from drone_link.frames import R_QH_from_roll_pitch
 from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.messages import ColorImage, DepthImage, Estimate
 from drone_link.vehicle.description import default_vehicle
-from station.camera_projection import CameraGeometry
-from station.depth_colormap import depth_index_table
+from station.window.camera_projection import CameraGeometry
+from station.window.depth_colormap import depth_index_table
 from ui.camera_view import depth_palette
 
 pytestmark = [pytest.mark.gui, pytest.mark.dataset]

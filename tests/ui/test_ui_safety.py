@@ -15,7 +15,7 @@ from PySide6.QtWidgets import QApplication, QLineEdit, QWidget
 
 from drone_link.messages import DroneStatus, Estimate, FlightMode
 from station.errors import StationError
-from station.telemetry_model import Level
+from station.window.telemetry_model import Level
 
 pytestmark = pytest.mark.gui
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from drone_link.messages import DroneStatus
-from station.telemetry_model import TelemetryModel
+from station.window.telemetry_model import TelemetryModel
 from ui.status_panel import StatusPanel
 
 pytestmark = pytest.mark.gui

@@ -42,10 +42,10 @@ def run(args: argparse.Namespace) -> int:
     from haptics.device import DeviceKind
     from haptics.dhd import find_library
     from station.errors import StationError
-    from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
-    from station.haptic_process import HapticProcessConfig
-    from station.session import SessionConfig
+    from station.processes.haptic_server import HapticProcessConfig
+    from station.processes.session import SessionConfig
     from station.settings import load_settings
+    from station.teleop.haptic_loop import HapticLoopConfig, loop_config_from_settings
     from ui.station_runner import RunOptions, default_log_dir, new_log_path, run_station
 
     settings = load_settings()

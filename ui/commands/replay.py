@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 from station.commands._arguments import float_in, output_file
 
 if TYPE_CHECKING:
-    from station.replay_model import ReplayModel
+    from station.replay.replay_model import ReplayModel
     from station.settings import Settings
 
 NAME = "replay"
@@ -96,9 +96,9 @@ def _warn(text: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from station.export import write_series_csv
-    from station.playback_clock import ReplayError, parse_time
-    from station.replay_model import ReplayConfig, ReplayModel
+    from station.replay.export import write_series_csv
+    from station.replay.playback_clock import ReplayError, parse_time
+    from station.replay.replay_model import ReplayConfig, ReplayModel
     from station.settings import load_settings
 
     for out in (args.export_csv, args.screenshot):
@@ -143,7 +143,7 @@ def run(args: argparse.Namespace) -> int:
 def _show(args: argparse.Namespace, replay: ReplayModel, settings: Settings) -> int:
     if args.screenshot is not None:
         os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-    from station.replay_model import camera_geometry
+    from station.replay.replay_model import camera_geometry
     from ui.app import make_application
     from ui.replay_window import ReplayWindow
 

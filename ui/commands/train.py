@@ -70,10 +70,10 @@ def run(args: argparse.Namespace) -> int:
     from drone_link.vehicle.description import load_vehicle
     from haptics.device import DeviceKind
     from haptics.gamepad import gamepad_choice
-    from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
-    from station.haptic_process import HapticProcessConfig
-    from station.session import SessionConfig
+    from station.processes.haptic_server import HapticProcessConfig
+    from station.processes.session import SessionConfig
     from station.settings import load_settings
+    from station.teleop.haptic_loop import HapticLoopConfig, loop_config_from_settings
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 
     gamepad = gamepad_choice(args.gamepad, args.gamepad_layout, args.gamepad_buttons)

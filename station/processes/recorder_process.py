@@ -1,0 +1,129 @@
+"""The station's recorder as a process of its own: every topic into one MCAP log.
+
+Writing the log from a thread of the GUI process slows the GUI thread (docs/recording.md), so
+:class:`RecorderProcess` spawns a process that
+
+* listens to the drone with a listen-only :class:`~station.link_client.LinkClient`
+  (``ClientConfig(send_commands=False, frame_history=90)``: 3 s of frames at 30 Hz buffered);
+* listens to the haptic process's state stream
+  (:class:`~station.processes.haptic_server.HapticClient`
+  with ``send_control=False, typed_states=False``): every haptic state (1 kHz, as the
+  dictionaries the IPC carries), every command sent and the operator's mode requests;
+* every ``poll_s`` (20 ms) hands what arrived to :class:`station.processes.recorder.Recorder`, which
+  puts it on the drone's time axis and writes it in log-time order (the haptic states of
+  each poll as one batch message) into a :class:`~drone_link.flightlog.FlightLogWriter` with
+  the session metadata.
+
+The writer closes a chunk at least every second and the recorder holds messages for
+``reorder_s`` (0.1 s) of drone time, so a crash loses at most about a second
+(``hapteleop recover`` re-indexes such a file). SIGTERM (or the parent's death) closes the
+log cleanly: a last drain, the ``recorder`` metadata record, the index.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import threading
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from drone_link.flightlog import FlightLogWriter, WriterOptions
+from drone_link.link.endpoints import Endpoints
+from drone_link.link.security import ClientSecurity
+from station.errors import StationError
+from station.processes.child_process import ChildProcess, ParentWatch, install_child_signals
+
+
+class RecorderError(StationError):
+    """The recorder process could not start (file exists, directory missing, ...)."""
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """What to record where (picklable: it crosses the spawn).
+
+    path            : the MCAP file to create (refused if it exists unless ``overwrite``).
+    link, security  : the drone's telemetry (None: station messages only).
+    haptic_state_url: the haptic process's state stream (None: drone only).
+    metadata        : the ``session`` record (strings; JSON-encode structured values).
+    options         : chunking, compression, image policy of the flight log.
+    poll_s          : write period [s].
+    """
+
+    path: Path
+    link: Endpoints | None = None
+    security: ClientSecurity | None = None
+    haptic_state_url: str | None = None
+    metadata: Mapping[str, str] = field(default_factory=dict)
+    options: WriterOptions = field(default_factory=WriterOptions)
+    overwrite: bool = False
+    poll_s: float = 0.02
+
+
+def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentWatch) -> None:
+    from station.link_client import ClientConfig, LinkClient
+    from station.processes.haptic_server import HapticClient
+    from station.processes.recorder import Recorder
+
+    writer = FlightLogWriter(
+        config.path,
+        options=config.options,
+        metadata=dict(config.metadata),
+        overwrite=config.overwrite,
+    )
+    recorder = Recorder(writer, drone=config.link is not None)
+    link = haptic = None
+    try:
+        if config.link is not None:
+            client_config = ClientConfig(send_commands=False, frame_history=90)
+            link = LinkClient(config.link, config=client_config, security=config.security)
+            link.start()
+        if config.haptic_state_url is not None:
+            haptic = HapticClient(
+                "", config.haptic_state_url, send_control=False, typed_states=False
+            )
+        ready.send(("ok", os.getpid()))
+        while True:
+            done = stop.wait(config.poll_s) or watch.gone(time.monotonic())
+            if link is not None:
+                recorder.add_received(link.drain())
+                recorder.add_received(link.drain_frames())
+            if haptic is not None:
+                update = haptic.poll()
+                recorder.add_haptic(update.raw_states)
+                recorder.add_station(update.commands)
+                recorder.add_station(update.modes)
+            recorder.write_ready(time.time())
+            if done:
+                break
+    finally:
+        if link is not None:
+            link.stop()
+        if haptic is not None:
+            haptic.close()
+        recorder.close()
+
+
+def _child_main(config: RecorderConfig, ready, parent_pid: int) -> None:
+    stop = threading.Event()
+    install_child_signals(stop)
+    try:
+        _record(config, ready, stop, ParentWatch(parent_pid))
+    except Exception as exc:  # reported to the parent, which raises it as a user error
+        with contextlib.suppress(OSError):
+            ready.send(("error", f"{type(exc).__name__}: {exc}"))
+        raise
+
+
+class RecorderProcess(ChildProcess):
+    """The recorder process: ``start`` returns once the log is open and the sockets connected;
+    ``stop`` (SIGTERM) writes the last data and the index, then the process exits 0."""
+
+    error = RecorderError
+    what = "recorder process"
+
+    def __init__(self, config: RecorderConfig) -> None:
+        super().__init__(_child_main, config, "hapteleop-recorder")

@@ -1,0 +1,316 @@
+"""Qt-free orchestration of the station's processes for ``train`` / ``fly``.
+
+:class:`StationSession` starts, in this order,
+
+1. for training, the simulated drone ``hapteleop drone --sim`` as a child process on a free
+   loopback port pair (its own session, so a Ctrl-C in the terminal reaches this process
+   only and the children are stopped in order);
+2. the recorder process (:class:`~station.processes.recorder_process.RecorderProcess`) when a log
+   path
+   is given, so it hears the first commands, under a
+   :class:`~station.processes.recorder_supervisor.RecorderSupervisor` that notices its death at once
+   and restarts it on a new segment file (:meth:`recording_status`);
+3. the haptic process (:class:`~station.processes.haptic_server.HapticProcess`), the one station
+   session that commands the drone;
+
+and stops them in reverse order (haptic: forces to zero, commands stop and the drone holds
+hover; recorder: last data and index; drone). No orphans: :meth:`stop` is registered with
+``atexit``, SIGTERM/SIGHUP to this process stop the children before exiting (when started on
+the main thread), and on Linux every child also gets SIGTERM if this process dies
+(``PR_SET_PDEATHSIG``). That signal fires when the *thread* that forked the child ends, so
+every child is forked on the one launcher thread of :func:`station.processes.child_process.launch`,
+which lives as long as the process: :meth:`start` and :meth:`restart_training` may be called
+from any thread (a training reset runs on a short-lived one). The GUI connects to
+:attr:`haptic_control_url` / :attr:`haptic_state_url` (:meth:`haptic_client`) and,
+listen-only, to :attr:`drone`.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import dataclasses
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from drone_link.flightlog import WriterOptions
+from drone_link.link.endpoints import Endpoints, free_port_pair
+from station.errors import StationError
+from station.processes.child_process import launch
+from station.processes.haptic_server import HapticClient, HapticProcess, HapticProcessConfig
+from station.processes.recorder_process import RecorderConfig
+from station.processes.recorder_supervisor import RecorderSupervisor, RecordingStatus
+
+
+class SessionError(StationError):
+    """A station process could not be started."""
+
+
+_SignalHandler = Callable[[int, FrameType | None], Any] | int | None  # signal.getsignal's
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    """What to run.
+
+    training     : start the simulated drone (``hapteleop drone --sim``) as a child.
+    drone        : the drone to fly when not training (ignored when training).
+    drone_args   : extra arguments of ``hapteleop drone --sim`` (e.g. ``("--velocity-source",
+                   "oracle", "--arena", "paper")``).
+    haptic       : the haptic process; its URLs, link and security are filled in here.
+    record       : flight-log path (None: no recorder).
+    metadata     : extra ``session`` metadata of the log (strings).
+    log_options  : chunking / compression / images of the log.
+    drone_timeout_s : how long to wait for the simulated drone's first telemetry.
+    """
+
+    training: bool = True
+    drone: Endpoints | None = None
+    drone_args: tuple[str, ...] = ()
+    haptic: HapticProcessConfig = field(default_factory=lambda: HapticProcessConfig("", ""))
+    record: Path | None = None
+    metadata: dict[str, str] = field(default_factory=dict)
+    log_options: WriterOptions = field(default_factory=WriterOptions)
+    drone_timeout_s: float = 30.0
+
+
+def _linux_parent_death_signal() -> None:
+    import ctypes
+
+    ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+
+
+class StationSession:
+    """Start with :meth:`start` (or ``with``), stop with :meth:`stop` (idempotent)."""
+
+    def __init__(self, config: SessionConfig) -> None:
+        self.config = config
+        self.drone: Endpoints | None = None if config.training else config.drone
+        self.haptic_control_url = ""
+        self.haptic_state_url = ""
+        self._run_dir: Path | None = None
+        self._drone_proc: subprocess.Popen[str] | None = None
+        self._drone_log: Path | None = None
+        self.recorder: RecorderSupervisor | None = None
+        self._recordings: list[RecordingStatus] = []
+        self.haptic: HapticProcess | None = None
+        self._previous_handlers: dict[int, _SignalHandler] = {}
+        self._stopped = False
+
+    # --- lifecycle -------------------------------------------------------------------------
+    def start(self) -> StationSession:
+        """Start every process; on any failure stop what was started and raise."""
+        atexit.register(self.stop)
+        self._install_signal_handlers()
+        try:
+            self._run_dir = Path(tempfile.mkdtemp(prefix="hapteleop-"))
+            self._choose_ipc_urls(self._run_dir)
+            if self.config.training:
+                self._start_drone(self._run_dir)
+            elif self.drone is None:
+                raise SessionError("flying needs the drone's endpoints (SessionConfig.drone)")
+            self._start_recorder()
+            haptic = dataclasses.replace(
+                self.config.haptic,
+                control_url=self.haptic_control_url,
+                state_url=self.haptic_state_url,
+                link=self.drone,
+            )
+            self.haptic = HapticProcess(haptic).start()
+        except BaseException:
+            self.stop()
+            raise
+        return self
+
+    def stop(self) -> None:
+        """Stop haptic, recorder, drone, in that order; remove the run directory."""
+        if self._stopped:
+            return
+        self._stopped = True
+        if self.haptic is not None:
+            self.haptic.stop()
+        self._stop_recorder()
+        self._stop_drone()
+        if self._run_dir is not None:
+            shutil.rmtree(self._run_dir, ignore_errors=True)
+        self._restore_signal_handlers()
+        atexit.unregister(self.stop)
+
+    def restart_training(self, drone_args: tuple[str, ...], record: Path | None) -> None:
+        """Training reset: a new simulated flight (the drone child restarted with
+        ``drone_args`` on the same endpoints) and, when ``record`` is given, a new flight log.
+        The haptic process and the GUI's link client stay; ZeroMQ reconnects them. Blocks for
+        the drone's start-up (seconds): call it off the GUI thread."""
+        if not self.config.training or self.drone is None or self._run_dir is None:
+            raise SessionError("only a running training session can be reset")
+        self._stop_recorder()
+        self._stop_drone()
+        self.config = dataclasses.replace(self.config, drone_args=drone_args, record=record)
+        self._start_drone(self._run_dir, port=self.drone.port)
+        self._start_recorder()
+
+    def __enter__(self) -> StationSession:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # --- for the GUI -----------------------------------------------------------------------
+    def haptic_client(self) -> HapticClient:
+        """A new client of the haptic process (hand target, gains, mode requests, state)."""
+        return HapticClient(self.haptic_control_url, self.haptic_state_url)
+
+    @property
+    def log_path(self) -> Path | None:
+        """The flight log being written (None without a recorder)."""
+        return self.config.record
+
+    def recording_status(self) -> RecordingStatus | None:
+        """The current flight log's recording status (None without a recorder)."""
+        return None if self.recorder is None else self.recorder.status()
+
+    @property
+    def recordings(self) -> tuple[RecordingStatus, ...]:
+        """The final status of every flight log of this session that has ended (training
+        resets start a new one)."""
+        return tuple(self._recordings)
+
+    def recording_loss(self) -> str | None:
+        """One line naming the segments of every flight log of this session whose recorder
+        died at some time (None when recording was never lost)."""
+        current = self.recording_status()
+        ended = [*self._recordings, *([current] if current is not None else [])]
+        lost = [status.summary() for status in ended if status.lost]
+        return "; ".join(lost) if lost else None
+
+    @property
+    def pids(self) -> dict[str, int]:
+        """Process ids of the children still running: ``haptic``, ``recorder``, ``drone``."""
+        out: dict[str, int] = {}
+        if self.haptic is not None and self.haptic.is_alive() and self.haptic.pid is not None:
+            out["haptic"] = self.haptic.pid
+        if self.recorder is not None and self.recorder.pid is not None:
+            out["recorder"] = self.recorder.pid
+        if self._drone_proc is not None and self._drone_proc.poll() is None:
+            out["drone"] = self._drone_proc.pid
+        return out
+
+    @property
+    def drone_returncode(self) -> int | None:
+        """Exit code of the simulated drone (None while it runs or when not training)."""
+        return None if self._drone_proc is None else self._drone_proc.poll()
+
+    # --- internals -------------------------------------------------------------------------
+    def _choose_ipc_urls(self, run_dir: Path) -> None:
+        if sys.platform == "win32":
+            port = free_port_pair()
+            self.haptic_control_url = f"tcp://127.0.0.1:{port}"
+            self.haptic_state_url = f"tcp://127.0.0.1:{port + 1}"
+        else:
+            self.haptic_control_url = f"ipc://{run_dir / 'haptic-control'}"
+            self.haptic_state_url = f"ipc://{run_dir / 'haptic-state'}"
+
+    def _stop_drone(self) -> None:
+        if self._drone_proc is not None and self._drone_proc.poll() is None:
+            self._drone_proc.terminate()
+            try:
+                self._drone_proc.wait(10.0)
+            except subprocess.TimeoutExpired:
+                self._drone_proc.kill()
+                self._drone_proc.wait(5.0)
+
+    def _start_drone(self, run_dir: Path, port: int | None = None) -> None:
+        port = free_port_pair() if port is None else port
+        self.drone = Endpoints("127.0.0.1", port)
+        args = [sys.executable, "-m", "station.cli", "drone", "--sim"]
+        args += ["--bind", f"tcp://127.0.0.1:{port}", *self.config.drone_args]
+        self._drone_log = run_dir / "drone.log"
+        with open(self._drone_log, "w") as log:
+            self._drone_proc = launch(
+                lambda: subprocess.Popen(
+                    args,
+                    stdout=subprocess.DEVNULL,
+                    stderr=log,
+                    text=True,
+                    start_new_session=True,
+                    preexec_fn=_linux_parent_death_signal if sys.platform == "linux" else None,
+                )
+            )
+        self._wait_for_drone()
+
+    def _wait_for_drone(self) -> None:
+        from station.link_client import ClientConfig, LinkClient
+
+        assert self.drone is not None and self._drone_proc is not None
+        deadline = time.monotonic() + self.config.drone_timeout_s
+        with LinkClient(self.drone, config=ClientConfig(send_commands=False)) as probe:
+            while probe.link_lost:
+                if self._drone_proc.poll() is not None:
+                    tail = self._drone_log.read_text()[-400:] if self._drone_log else ""
+                    raise SessionError(f"the simulated drone exited: {tail.strip()}")
+                if time.monotonic() > deadline:
+                    raise SessionError(
+                        f"no telemetry from the simulated drone within "
+                        f"{self.config.drone_timeout_s} s"
+                    )
+                time.sleep(0.05)
+
+    def _start_recorder(self) -> None:
+        if self.config.record is not None:
+            self.recorder = RecorderSupervisor(self._recorder_config(self.config.record)).start()
+
+    def _stop_recorder(self) -> None:
+        if self.recorder is not None:
+            self.recorder.stop(timeout_s=15.0)
+            self._recordings.append(self.recorder.status())
+            self.recorder = None
+
+    def _recorder_config(self, path: Path) -> RecorderConfig:
+        loop = self.config.haptic.loop
+        metadata = {
+            "training": json.dumps(self.config.training),
+            "device": self.config.haptic.device.value,
+            "drone": json.dumps(dataclasses.asdict(self.drone) if self.drone else None),
+            "haptic_loop": json.dumps(dataclasses.asdict(loop)),
+            "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            **self.config.metadata,
+        }
+        return RecorderConfig(
+            path=path,
+            link=self.drone,
+            security=self.config.haptic.security,
+            haptic_state_url=self.haptic_state_url,
+            metadata=metadata,
+            options=self.config.log_options,
+        )
+
+    def _install_signal_handlers(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None)):
+            if sig is not None and signal.getsignal(sig) in (signal.SIG_DFL, None):
+                self._previous_handlers[sig] = signal.getsignal(sig)
+                signal.signal(sig, self._on_signal)
+
+    def _restore_signal_handlers(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig, handler in self._previous_handlers.items():
+            with contextlib.suppress(ValueError, TypeError):
+                signal.signal(sig, handler)
+        self._previous_handlers.clear()
+
+    def _on_signal(self, signum: int, frame: object) -> None:
+        self.stop()
+        raise SystemExit(128 + signum)

@@ -1,0 +1,176 @@
+"""Force cue of the haptic handle (paper §3.3, after Franchi et al. 2012b), pure and explicit.
+
+The operator feels the difference between the command and its execution as estimated onboard:
+
+    f_D = K_p p + K_d ṗ − w · K_e M⁺(c − ĉ)
+
+p, ṗ   handle position [m] and velocity [m/s] in D (:mod:`station.teleop.mapping`);
+c      the command of eq. 6–10, c = M p: v*_des in H [m/s] and yaw rate ψ̇* [rad/s];
+ĉ      its execution as estimated onboard: v̂_H (``Estimate.v``, eq. 5) and the measured yaw
+       rate (``Estimate.omega`` z);
+M⁺     the pseudo-inverse of the linear part of eq. 6–10 (:func:`mismatch_D`);
+w      the telemetry weight in [0, 1] (:func:`telemetry_weight`): 1 for fresh telemetry,
+       fading linearly to 0 between ``fade_start_s`` and ``stale_after_s`` (200 ms) of age, and
+       0 while the estimate is FAILED or the dead-man is released.
+
+K_p ≤ 0 is a centring spring, K_d ≤ 0 local damping, K_e ≥ 0 the push back: the lab's
+formation-control cue f = K_p p + K_d ṗ + K_e (v̂ − λ p)/λ (docs/references.md
+[R-HAPTIC-CUE-LAB]) with λ p replaced by the command map, since (v̂ − λ p)/λ = −M⁺(c − ĉ) for
+the linear map c = λ p. The drone flies v*_des + v_obs (§3.1), so the mismatch also renders
+the obstacle push.
+
+Signs, in D (x away from the operator): the operator pushes the handle away (p_x > 0), the
+command is forward along the camera heading α; while the drone is slower than commanded, or
+pushed back by an obstacle, c − ĉ points forward, M⁺(c − ĉ) has x > 0 and the cue pulls the
+handle back toward the operator (f_x < 0). A drone faster than commanded pulls the handle on.
+Horizontal velocity across α cannot be commanded (eq. 6–7) and is not rendered.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from drone_link.messages import Estimate, Health
+from station.errors import StationError
+from station.teleop.mapping import MappingParams
+
+Vec3 = tuple[float, float, float]
+ZERO: Vec3 = (0.0, 0.0, 0.0)
+
+
+class ForceCueError(StationError, ValueError):
+    """Force-cue parameters out of range."""
+
+
+@dataclass(frozen=True)
+class ForceCueParams:
+    """Gains of the cue and the telemetry fade (lab gains: docs/references.md
+    [R-HAPTIC-CUE-LAB]).
+
+    Attributes
+    ----------
+    k_p_N_per_m : K_p, centring spring [N/m] (≤ 0).
+    k_d_Ns_per_m : K_d, damping [N·s/m] (≤ 0).
+    k_e_N_per_m : K_e, mismatch gain [N/m] on M⁺(c − ĉ) [m] (≥ 0).
+    fade_start_s : telemetry age [s] at which the mismatch term starts to fade (≥ 0).
+    stale_after_s : telemetry age [s] from which the mismatch term is zero (> fade_start_s).
+    """
+
+    k_p_N_per_m: float = -20.0
+    k_d_Ns_per_m: float = -5.0
+    k_e_N_per_m: float = 100.0
+    fade_start_s: float = 0.1
+    stale_after_s: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("k_p_N_per_m", "k_d_Ns_per_m", "k_e_N_per_m", "fade_start_s"):
+            if not math.isfinite(getattr(self, name)):
+                raise ForceCueError(f"ForceCueParams.{name} must be finite")
+        if self.k_p_N_per_m > 0.0 or self.k_d_Ns_per_m > 0.0:
+            raise ForceCueError("K_p and K_d must be <= 0 (centring spring, damping)")
+        if self.k_e_N_per_m < 0.0:
+            raise ForceCueError(f"K_e must be >= 0, got {self.k_e_N_per_m}")
+        if not 0.0 <= self.fade_start_s < self.stale_after_s < math.inf:
+            raise ForceCueError(
+                "need 0 <= fade_start_s < stale_after_s, got "
+                f"{self.fade_start_s} and {self.stale_after_s}"
+            )
+
+
+@dataclass(frozen=True)
+class CueTerms:
+    """One evaluation of the cue, every force [N] in D.
+
+    centring = K_p p, damping = K_d ṗ, mismatch = −w K_e M⁺(c − ĉ), total = their sum (not
+    saturated: the loop saturates); ``error_D`` = M⁺(c − ĉ) [m]; ``weight`` = w.
+    """
+
+    centring: Vec3
+    damping: Vec3
+    mismatch: Vec3
+    total: Vec3
+    error_D: Vec3
+    weight: float
+
+
+def mismatch_D(
+    v_cmd_H: Vec3,
+    yaw_rate_cmd: float,
+    v_exec_H: Vec3,
+    yaw_rate_exec: float,
+    alpha: float,
+    mapping: MappingParams,
+) -> Vec3:
+    """M⁺(c − ĉ) [m, D]: the command error mapped back to a handle displacement.
+
+    The pseudo-inverse of eq. 6–10's linear part (no deadband, no saturation, unlike
+    :func:`station.teleop.mapping.device_from_command`, so a small error gives a small force):
+    x = (e_x cos α + e_y sin α)/k_v, y = −e_ψ̇/k_ψ, z = −e_z/k_v for e = c − ĉ (velocities
+    in H [m/s], yaw rates [rad/s]). The error across the heading α is dropped (least squares).
+    """
+    ex = v_cmd_H[0] - v_exec_H[0]
+    ey = v_cmd_H[1] - v_exec_H[1]
+    ez = v_cmd_H[2] - v_exec_H[2]
+    forward = ex * math.cos(alpha) + ey * math.sin(alpha)
+    return (
+        forward / mapping.k_v,
+        -(yaw_rate_cmd - yaw_rate_exec) / mapping.k_psi,
+        -ez / mapping.k_v,
+    )
+
+
+def telemetry_weight(age_s: float, params: ForceCueParams) -> float:
+    """w(age): 1 up to ``fade_start_s``, linear to 0 at ``stale_after_s``, 0 beyond [s]."""
+    if not age_s <= params.stale_after_s:  # also NaN
+        return 0.0
+    if age_s <= params.fade_start_s:
+        return 1.0
+    return (params.stale_after_s - age_s) / (params.stale_after_s - params.fade_start_s)
+
+
+def executed_command(estimate: Estimate) -> tuple[Vec3, float]:
+    """ĉ from the onboard estimate: v̂ in H [m/s] and the yaw rate [rad/s] (ω̂ z of Q)."""
+    return estimate.v, estimate.omega[2]
+
+
+def force_cue(
+    p_D: Vec3,
+    v_D: Vec3,
+    command: tuple[Vec3, float],
+    estimate: Estimate | None,
+    age_s: float,
+    deadman: bool,
+    alpha: float,
+    mapping: MappingParams,
+    params: ForceCueParams,
+) -> CueTerms:
+    """The cue at one servo cycle.
+
+    Parameters
+    ----------
+    p_D, v_D : handle position [m] and velocity [m/s] in D.
+    command : c = (v*_des in H [m/s], ψ̇* [rad/s]) sent for this handle position (zero while
+        the dead-man is released).
+    estimate : newest onboard estimate (None before the first).
+    age_s : age of ``estimate`` on the station's clock [s].
+    deadman : True while the dead-man button is held; released → centring and damping only.
+    alpha : camera heading α [rad] (eq. 9).
+    """
+    kp, kd = params.k_p_N_per_m, params.k_d_Ns_per_m
+    centring = (kp * p_D[0], kp * p_D[1], kp * p_D[2])
+    damping = (kd * v_D[0], kd * v_D[1], kd * v_D[2])
+    weight = 0.0
+    error = ZERO
+    if deadman and estimate is not None and estimate.health is not Health.FAILED:
+        weight = telemetry_weight(age_s, params)
+        v_exec, r_exec = executed_command(estimate)
+        error = mismatch_D(command[0], command[1], v_exec, r_exec, alpha, mapping)
+    g = -weight * params.k_e_N_per_m
+    mismatch = (g * error[0], g * error[1], g * error[2])
+    total = (
+        centring[0] + damping[0] + mismatch[0],
+        centring[1] + damping[1] + mismatch[1],
+        centring[2] + damping[2] + mismatch[2],
+    )
+    return CueTerms(centring, damping, mismatch, total, error, weight)

@@ -1,0 +1,302 @@
+"""The haptic servo loop: one owner of every device call, Qt-free.
+
+Each cycle (1 kHz by default), :meth:`HapticLoop.step` at time ``t`` [s]:
+
+1. reads the device (handle p, ṗ in D and the buttons);
+2. maps the handle to the command c of eq. 6–10 (:func:`station.teleop.mapping.command_of_handle`),
+   zero while the dead-man button is released;
+3. every ``1/command_rate_hz`` (100 Hz) hands the command to ``send_command`` (the link);
+4. computes the force cue (:func:`station.teleop.force_cue.force_cue`), saturates it at the device's
+   force limit (:func:`haptics.force_shaping.saturate`) and writes it, every cycle, even zero.
+
+The estimate ĉ reaches the loop through :meth:`HapticLoop.update_estimate` with its arrival time
+on the loop's clock, so its age is judged on one clock. Pacing (:class:`Pacer`) sleeps to the
+next deadline of ``time.perf_counter`` (spinning the last ``spin_s``, if any);
+:class:`PeriodStats` keeps the measured periods for p50/p99/p99.9/max and counts gaps above
+5 ms.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from drone_link.messages import Command, Estimate, HapticState
+from haptics.device import HapticDevice
+from haptics.force_shaping import saturate
+from station.errors import StationError
+from station.teleop.force_cue import ZERO, CueTerms, ForceCueParams, Vec3, force_cue
+from station.teleop.mapping import MappingParams, command_of_handle
+
+if TYPE_CHECKING:
+    from station.settings import Settings
+
+
+class HapticLoopError(StationError, ValueError):
+    """Loop configuration out of range."""
+
+
+_NO_CUE = CueTerms(ZERO, ZERO, ZERO, ZERO, ZERO, 0.0)
+
+
+@dataclass(frozen=True)
+class HapticLoopConfig:
+    """Rates, mapping, cue and the dead-man bit of the servo loop.
+
+    rate_hz         : servo rate [Hz] (omega.6 up to 4 kHz).
+    command_rate_hz : rate of the commands handed to the link [Hz].
+    alpha_rad       : camera heading α of eq. 9 [rad], from the drone's ``/drone/camera_info``
+                      (its R_CQ); None until the drone has described its camera: the loop
+                      then commands zero (hover) and renders no cue.
+    deadman_button  : bit of the device's button mask that is the dead-man switch.
+    spin_s          : the pacer busy-waits this last part of every period [s]; each µs of
+        it costs up to 0.1 % of a core at 1 kHz, and it does not shorten the period's tail
+        (docs/haptics.md), so none by default.
+    """
+
+    rate_hz: float = 1000.0
+    command_rate_hz: float = 100.0
+    alpha_rad: float | None = None
+    mapping: MappingParams = field(default_factory=MappingParams)
+    cue: ForceCueParams = field(default_factory=ForceCueParams)
+    deadman_button: int = 0
+    spin_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.rate_hz) and 10.0 <= self.rate_hz <= 10000.0):
+            raise HapticLoopError(f"rate_hz must be in [10, 10000], got {self.rate_hz}")
+        if not 0.0 < self.command_rate_hz <= self.rate_hz:
+            raise HapticLoopError(f"command_rate_hz must be in (0, rate_hz], got {self}")
+        if self.alpha_rad is not None and not math.isfinite(self.alpha_rad):
+            raise HapticLoopError("alpha_rad must be finite")
+        if not 0 <= self.deadman_button <= 31:
+            raise HapticLoopError(f"deadman_button must be in 0..31, got {self.deadman_button}")
+        if not 0.0 <= self.spin_s < 1.0 / self.rate_hz:
+            raise HapticLoopError(f"spin_s must be in [0, period), got {self.spin_s}")
+
+
+def loop_config_from_settings(settings: Settings, base: HapticLoopConfig) -> HapticLoopConfig:
+    """``base`` with the operator's gains (k_v, k_ψ of eq. 6–10; K_p, K_d, K_e of the cue) and
+    dead-man bit from the settings dialog. The lab's λ has no setting: the mapping's M⁺ plays
+    the role of its 1/λ (see :mod:`station.teleop.force_cue`)."""
+    mapping = dataclasses.replace(base.mapping, k_v=settings.k_v, k_psi=settings.k_psi)
+    cue = dataclasses.replace(
+        base.cue,
+        k_p_N_per_m=settings.force_k_p_N_per_m,
+        k_d_Ns_per_m=settings.force_k_d_Ns_per_m,
+        k_e_N_per_m=settings.force_k_e_N_per_m,
+    )
+    return dataclasses.replace(
+        base, mapping=mapping, cue=cue, deadman_button=settings.deadman_button
+    )
+
+
+@dataclass(frozen=True)
+class CycleOutput:
+    """What one cycle did: the state read (its ``force`` is the force sent, after the
+    device's ramp), the command computed, whether it was sent, the cue terms."""
+
+    state: HapticState
+    command: Command
+    sent: bool
+    deadman: bool
+    cue: CueTerms
+
+
+class HapticLoop:
+    """The servo loop's logic; the caller passes the time of each cycle.
+
+    ``send_command`` receives a :class:`Command` at ``command_rate_hz`` (e.g.
+    ``LinkClient.set_command``); None: commands are computed but not sent.
+    """
+
+    def __init__(
+        self,
+        device: HapticDevice,
+        config: HapticLoopConfig,
+        send_command: Callable[[Command], None] | None = None,
+    ) -> None:
+        self.device = device
+        self.set_config(config)
+        self._send = send_command
+        self._max_force = device.capabilities.max_force_N
+        self._estimate: Estimate | None = None
+        self._estimate_t = -math.inf
+        self._next_send = -math.inf
+
+    def set_config(self, config: HapticLoopConfig) -> None:
+        """Use new gains, α or rates from the next cycle on."""
+        self.config = config
+        alpha = 0.0 if config.alpha_rad is None else config.alpha_rad  # None: not used
+        self._cos_alpha, self._sin_alpha = math.cos(alpha), math.sin(alpha)
+
+    def update_estimate(self, estimate: Estimate, t_arrival: float) -> None:
+        """A new onboard estimate ĉ that arrived at ``t_arrival`` [s, loop clock]."""
+        self._estimate = estimate
+        self._estimate_t = t_arrival
+
+    def estimate_age(self, t: float) -> float:
+        """Age [s] of the newest estimate at ``t`` (inf before the first)."""
+        return t - self._estimate_t
+
+    def step(self, t: float) -> CycleOutput:
+        """One cycle at time ``t`` [s]: read, map, send (when due), cue, saturate, write.
+
+        Before the drone has described its camera (``alpha_rad`` None) the command is zero
+        and so is the force (still written every cycle, for the device's gravity
+        compensation), whatever the dead-man."""
+        cfg = self.config
+        state = self.device.read(t)
+        deadman = bool((state.buttons >> cfg.deadman_button) & 1)
+        v_cmd: Vec3
+        if deadman and cfg.alpha_rad is not None:
+            v_cmd, r_cmd = command_of_handle(
+                state.position, self._cos_alpha, self._sin_alpha, cfg.mapping
+            )
+        else:
+            v_cmd, r_cmd = ZERO, 0.0
+        command = Command(t=t, v_des=v_cmd, yaw_rate=r_cmd)
+        sent = t >= self._next_send
+        if sent:
+            self._next_send = max(self._next_send + 1.0 / cfg.command_rate_hz, t)
+            if self._send is not None:
+                self._send(command)
+        if cfg.alpha_rad is None:  # the drone has not described its camera yet
+            cue = _NO_CUE
+        else:
+            cue = force_cue(
+                state.position,
+                state.velocity,
+                (v_cmd, r_cmd),
+                self._estimate,
+                t - self._estimate_t,
+                deadman,
+                cfg.alpha_rad,
+                cfg.mapping,
+                cfg.cue,
+            )
+        f_sent = self.device.set_force(saturate(cue.total, self._max_force), t)
+        out_state = HapticState(
+            t=t,
+            position=state.position,
+            velocity=state.velocity,
+            force=f_sent,
+            buttons=state.buttons,
+        )
+        return CycleOutput(out_state, command, sent, deadman, cue)
+
+
+class Pacer:
+    """Deadline pacing at ``period_s``: sleep until ``spin_s`` before the deadline, then spin.
+
+    Deadlines are ``t0 + k·period``; a cycle that finds itself more than one period late
+    starts a new grid from now (counted in :attr:`overruns`) instead of bursting to catch up.
+    """
+
+    def __init__(
+        self,
+        period_s: float,
+        spin_s: float,
+        clock: Callable[[], float] = time.perf_counter,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self.period_s = period_s
+        self.spin_s = spin_s
+        self._clock, self._sleep = clock, sleep
+        self._next: float | None = None
+        self.overruns = 0
+
+    def wait(self) -> float:
+        """Block until the next deadline; returns the clock at wake-up [s]."""
+        clock = self._clock
+        if self._next is None:
+            self._next = clock()
+            return self._next
+        self._next += self.period_s
+        now = clock()
+        if now - self._next > self.period_s:
+            self.overruns += 1
+            self._next = now
+            return now
+        coarse = self._next - now - self.spin_s
+        if coarse > 0.0:
+            self._sleep(coarse)
+        while True:
+            now = clock()
+            if now >= self._next:
+                return now
+
+
+@dataclass(frozen=True)
+class PeriodSummary:
+    """Loop period statistics over the retained window [s] and cumulative counters."""
+
+    count: int
+    p50_s: float
+    p99_s: float
+    p999_s: float
+    max_s: float
+    gaps: int
+    """Periods above ``gap_s`` since the start (not only in the window)."""
+    gap_s: float
+
+    def line(self) -> str:
+        """One human line: p50/p99/p99.9/max in ms and the gap count."""
+        return (
+            f"p50 {1e3 * self.p50_s:.3f} ms, p99 {1e3 * self.p99_s:.3f} ms, "
+            f"p99.9 {1e3 * self.p999_s:.3f} ms, max {1e3 * self.max_s:.3f} ms, "
+            f"{self.gaps} gaps > {1e3 * self.gap_s:.0f} ms over {self.count} periods"
+        )
+
+
+class PeriodStats:
+    """Preallocated ring of measured periods [s] (``capacity`` newest) and a gap counter."""
+
+    def __init__(self, capacity: int = 1 << 16, gap_s: float = 5e-3) -> None:
+        self._ring = np.zeros(capacity)
+        self._n = 0
+        self._last: float | None = None
+        self.gap_s = gap_s
+        self.gaps = 0
+        self.max_s = 0.0
+
+    def tick(self, t: float) -> None:
+        """Record a cycle that started at ``t`` [s] (the period is from the previous one)."""
+        last, self._last = self._last, t
+        if last is None:
+            return
+        dt = t - last
+        self._ring[self._n % self._ring.size] = dt
+        self._n += 1
+        if dt > self.gap_s:
+            self.gaps += 1
+        if dt > self.max_s:
+            self.max_s = dt
+
+    @property
+    def count(self) -> int:
+        """Periods recorded since the start."""
+        return self._n
+
+    def periods(self) -> np.ndarray:
+        """The retained periods [s], oldest first (a copy)."""
+        n, size = self._n, self._ring.size
+        if n <= size:
+            return self._ring[:n].copy()
+        i = n % size
+        return np.concatenate((self._ring[i:], self._ring[:i]))
+
+    def summary(self) -> PeriodSummary:
+        """Percentiles of the retained window, the all-time max and gap count."""
+        p = self.periods()
+        if p.size == 0:
+            nan = math.nan
+            return PeriodSummary(0, nan, nan, nan, nan, self.gaps, self.gap_s)
+        p50, p99, p999 = (float(v) for v in np.percentile(p, [50.0, 99.0, 99.9]))
+        return PeriodSummary(self._n, p50, p99, p999, self.max_s, self.gaps, self.gap_s)

@@ -1,0 +1,172 @@
+"""The haptic loop in its own process, driven over its IPC like the GUI drives it."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+from drone_link.link.endpoints import Endpoints
+from drone_link.messages import ModeRequestKind
+from haptics.device import DeviceKind
+from haptics.force_shaping import ForceLimits
+from haptics.mock import MockParams
+from station.processes.haptic_server import (
+    HapticClient,
+    HapticProcess,
+    HapticProcessConfig,
+    HapticProcessError,
+    HapticUpdate,
+)
+from station.teleop.force_cue import ForceCueParams
+from station.teleop.haptic_loop import HapticLoopConfig
+
+pytestmark = pytest.mark.integration
+FAKE_SDK = Path(__file__).resolve().parents[2] / "fixtures" / "build" / "libdhd.so.3"
+
+
+def _collect(client: HapticClient, seconds: float) -> HapticUpdate:
+    total = HapticUpdate()
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        time.sleep(0.05)
+        u = client.poll()
+        total.states += u.states
+        total.commands += u.commands
+        total.errors += u.errors
+        total.status = u.status or total.status
+        total.cues += u.cues
+    return total
+
+
+@pytest.fixture
+def haptic(tmp_path: Path):
+    config = HapticProcessConfig(
+        control_url=f"ipc://{tmp_path}/c",
+        state_url=f"ipc://{tmp_path}/s",
+        mock=MockParams(limits=ForceLimits(ramp_time_s=0.0)),
+        loop=HapticLoopConfig(alpha_rad=math.radians(45.0)),  # no drone here to describe it
+    )
+    proc = HapticProcess(config).start()
+    client = HapticClient(config.control_url, config.state_url)
+    yield proc, client
+    client.close()
+    proc.stop()
+
+
+def test_the_gui_moves_the_handle_and_sees_state_commands_and_status(haptic) -> None:
+    proc, client = haptic
+    time.sleep(0.3)  # the subscription reaches the process
+    client.set_hand_target((0.03, 0.0, 0.0))  # holding the pad also holds the dead-man
+    got = _collect(client, 1.5)
+    assert got.errors == []
+    last = got.states[-1]
+    assert last.buttons == 1
+    p = 6.0 / 220.0  # hand spring 200 N/m against the 20 N/m centring spring
+    assert last.position[0] == pytest.approx(p, rel=2e-3)
+    assert last.force[0] == pytest.approx(-20.0 * p, rel=5e-3)
+    assert got.commands[-1].v_des[0] == pytest.approx(10.0 * (p - 0.005) * 2**-0.5, rel=5e-3)
+    # every cycle is published (increasing times); commands on a 100 Hz grid of loop time
+    gaps = [b.t - a.t for a, b in zip(got.states, got.states[1:], strict=False)]
+    assert min(gaps) > 0.0
+    span = got.commands[-1].t - got.commands[0].t
+    assert len(got.commands) - 1 == pytest.approx(100.0 * span, abs=3)
+    assert got.status is not None and got.status.forces_on and got.status.deadman
+    assert got.status.cycles > 500
+    assert got.cues and all(c["weight"] == 0.0 for c in got.cues)  # no link: no mismatch
+
+    client.set_deadman(False)
+    got = _collect(client, 0.5)
+    assert got.states[-1].buttons == 0
+    assert got.commands[-1].v_des == (0.0, 0.0, 0.0)
+
+    stiffer = dataclasses.replace(proc.config.loop, cue=ForceCueParams(k_p_N_per_m=-40.0))
+    client.set_loop_config(stiffer)
+    got = _collect(client, 1.5)
+    assert got.states[-1].position[0] == pytest.approx(6.0 / 240.0, rel=2e-3)
+
+    client.request_mode(ModeRequestKind.ARM)  # no link configured
+    got = _collect(client, 0.3)
+    assert any("no drone link" in e for e in got.errors)
+    assert proc.is_alive()
+    assert proc.stop() == 0
+
+
+def test_forces_can_be_switched_off(haptic) -> None:
+    _, client = haptic
+    time.sleep(0.3)
+    client.set_hand_target((0.03, 0.0, 0.0))
+    client.enable_forces(False)
+    got = _collect(client, 1.0)
+    assert got.states[-1].force == (0.0, 0.0, 0.0)
+    assert got.states[-1].position[0] == pytest.approx(0.03, rel=1e-3)
+    assert got.status is not None and not got.status.forces_on
+
+
+def test_a_bad_endpoint_fails_start_with_a_clear_error(tmp_path: Path) -> None:
+    config = HapticProcessConfig(control_url="nonsense://x", state_url=f"ipc://{tmp_path}/s")
+    with pytest.raises(HapticProcessError, match="failed to start"):
+        HapticProcess(config).start()
+
+
+@pytest.mark.skipif(
+    not FAKE_SDK.is_file(), reason="simulated SDK not built (tests/fixtures/build.sh)"
+)
+def test_the_omega_driver_runs_in_the_process_on_the_simulated_sdk(tmp_path: Path) -> None:
+    os.environ["HAPTELEOP_DHD_LIBRARY"] = str(FAKE_SDK)
+    try:
+        config = HapticProcessConfig(
+            control_url=f"ipc://{tmp_path}/c",
+            state_url=f"ipc://{tmp_path}/s",
+            device=DeviceKind.OMEGA,
+        )
+        proc = HapticProcess(config).start()
+    finally:
+        del os.environ["HAPTELEOP_DHD_LIBRARY"]
+    with HapticClient(config.control_url, config.state_url) as client:
+        got = _collect(client, 1.0)
+        client.set_hand_target((0.01, 0.0, 0.0))
+        errors = _collect(client, 0.3).errors
+    assert proc.stop() == 0
+    assert len(got.states) > 300
+    assert got.status is not None and got.status.forces_on
+    assert any("mock only" in e for e in errors)
+
+
+def test_mode_requests_reach_every_subscriber_once_even_one_that_joined_late(
+    tmp_path: Path,
+) -> None:
+    # A drone endpoint nobody serves: the requests are queued on the link all the same.
+    config = HapticProcessConfig(
+        control_url=f"ipc://{tmp_path}/c",
+        state_url=f"ipc://{tmp_path}/s",
+        link=Endpoints("127.0.0.1", 47311),
+    )
+    proc = HapticProcess(config).start()
+    early = HapticClient(config.control_url, config.state_url)
+    try:
+        time.sleep(0.3)
+        early.request_mode(ModeRequestKind.ARM)  # back to back: likely the same loop cycle
+        early.request_mode(ModeRequestKind.TAKE_OFF)
+        time.sleep(0.5)
+        late = HapticClient(config.control_url, config.state_url, send_control=False)
+        got_early, got_late = [], []
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline and len(got_late) < 2:  # several status messages
+            time.sleep(0.1)
+            got_early += early.poll().modes
+            got_late += late.poll().modes
+        time.sleep(0.3)
+        got_early += early.poll().modes
+        got_late += late.poll().modes
+        late.close()
+    finally:
+        early.close()
+        proc.stop()
+    for got in (got_early, got_late):
+        assert [m.request for m in got] == ["arm", "take_off"]
+        assert got[0].t <= got[1].t

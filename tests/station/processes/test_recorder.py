@@ -1,0 +1,116 @@
+"""The recorder's clock mapping and topic handling, written to and read back from MCAP files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from drone_link.flightlog import FlightLogReader, FlightLogWriter, schemas
+from drone_link.link.control import DroneHeartbeat
+from drone_link.messages import Command, DepthImage, Estimate, HapticState
+from station.link_client import Received
+from station.processes.recorder import DroneClock, Recorder
+
+WALL0 = 1.8e9  # station wall clock [s]
+
+
+def _rx(message, t_recv: float, topic: str | None = None) -> Received:
+    topic = topic or type(message).TOPIC
+    return Received(topic, message, seq=0, stamp=t_recv, t_recv=t_recv)
+
+
+def test_the_drone_clock_interpolates_the_drone_time_heard() -> None:
+    clock = DroneClock(window_s=2.0)
+    assert clock.heard_until is None and clock.latest is None
+    # a drone at half the wall clock's rate, then a stall, heard 2 ms after each stamp
+    for w, t in ((WALL0, 5.0), (WALL0 + 0.02, 5.01), (WALL0 + 0.04, 5.01), (WALL0 + 0.06, 5.02)):
+        clock.observe(t, w + 0.002)
+    assert clock.to_drone(WALL0 + 0.012) == pytest.approx(5.005)
+    assert clock.to_drone(WALL0 + 0.032) == pytest.approx(5.01)  # the stall: no time passes
+    assert clock.to_drone(WALL0 + 0.062) == pytest.approx(5.02)
+    assert clock.to_drone(WALL0 + 0.162) == 5.02  # after: the newest drone time heard
+    assert clock.to_drone(WALL0 - 0.998) == pytest.approx(4.0)  # before: the same
+    clock.observe(4.0, WALL0 + 0.07)  # an older drone time: the clock never goes back
+    assert clock.latest == 5.02
+
+
+def test_station_messages_are_put_on_the_drone_clock(tmp_path: Path) -> None:
+    path = tmp_path / "log.mcap"
+    recorder = Recorder(FlightLogWriter(path, metadata={"run": "1"}), reorder_s=0.0)
+    # a haptic state arrives before any drone message: it waits for the time base
+    recorder.add_haptic(
+        [HapticState(t=WALL0 + 0.011, position=(0.01, 0.0, 0.0), buttons=1).to_dict()]
+    )
+    recorder.write_ready(WALL0 + 0.011)
+    recorder.add_received([_rx(Estimate(t=5.0, v=(0.1, 0.0, 0.0)), WALL0 + 0.010)])
+    recorder.add_received(
+        [
+            _rx(DroneHeartbeat(t=WALL0), WALL0 + 0.013),  # no flight-log schema: skipped
+            _rx(DepthImage(t=5.01, depth_mm=np.full((4, 6), 1500, np.uint16)), WALL0 + 0.019),
+            _rx(Estimate(t=5.02), WALL0 + 0.020),
+        ]
+    )
+    recorder.add_station([Command(t=WALL0 + 0.015, v_des=(0.2, 0.2, 0.0))])
+    recorder.write_ready(WALL0 + 0.021)
+    record = recorder.close()
+    assert record["time_base"] == "drone"
+    assert "/drone/heartbeat=1" in record["skipped"]
+    with FlightLogReader(path) as log:
+        entries = {e.topic: e for e in log.iter_messages()}  # the last of each topic
+        meta = log.metadata()
+    # the drone clock's samples, the newest of each write: (wall + 10 ms, 5.0), (wall + 20 ms, 5.02)
+    haptic = schemas.decode_haptic_batch(entries["/haptic/state"].raw)
+    assert haptic[0].t == pytest.approx(5.0 + 0.02 * 0.1, abs=1e-6)  # D(wall + 0.011)
+    assert haptic[0].position == (0.01, 0.0, 0.0)
+    assert entries["/station/command"].message.t == pytest.approx(5.0 + 0.02 * 0.5, abs=1e-6)
+    assert entries["/drone/estimate"].message.t == 5.02  # drone messages keep their time
+    assert entries["/camera/depth"].message.depth_mm[0, 0] == 1500
+    assert meta["session"] == {"run": "1"}
+    assert meta["recorder"]["written"].count("=") == 4
+    # the station's own stamps are the MCAP publish times
+    with open(path, "rb") as f:
+        publish = {ch.topic: m.publish_time for _, ch, m in make_reader(f).iter_messages()}
+    assert publish["/station/command"] == round((WALL0 + 0.015) * 1e9)
+    assert publish["/haptic/state"] == round((WALL0 + 0.011) * 1e9)
+
+
+@pytest.mark.parametrize("drone", [True, False])
+def test_without_drone_messages_the_log_uses_the_station_clock(tmp_path: Path, drone) -> None:
+    path = tmp_path / "log.mcap"
+    recorder = Recorder(FlightLogWriter(path), drone=drone)
+    recorder.add_haptic([HapticState(t=WALL0 + k * 1e-3).to_dict() for k in range(5)])
+    recorder.write_ready(WALL0 + 0.01)
+    assert recorder.close()["time_base"].startswith("station wall clock")
+    with FlightLogReader(path) as log:
+        [entry] = list(log.iter_messages())
+    times = [s.t for s in schemas.decode_haptic_batch(entry.raw)]
+    assert times == [WALL0 + k * 1e-3 for k in range(5)]
+
+
+def test_the_waiting_buffer_is_bounded(tmp_path: Path) -> None:
+    recorder = Recorder(FlightLogWriter(tmp_path / "log.mcap"), pending_limit=10)
+    for k in range(25):
+        recorder.add_station([Command(t=WALL0 + k * 1e-3)])
+    assert recorder.dropped == 15
+    recorder.close()
+
+
+def test_during_drone_silence_station_messages_sit_at_the_drone_time_heard(tmp_path: Path) -> None:
+    path = tmp_path / "log.mcap"
+    recorder = Recorder(FlightLogWriter(path))
+    recorder.add_received([_rx(Estimate(t=5.0), WALL0)])
+    recorder.write_ready(WALL0)
+    for k in range(1, 10):  # the drone is silent for 0.9 s while commands go on
+        recorder.add_station([Command(t=WALL0 + 0.1 * k)])
+        recorder.write_ready(WALL0 + 0.1 * k + 0.001)
+    recorder.add_received([_rx(Estimate(t=5.3), WALL0 + 1.0)])  # it speaks again
+    recorder.write_ready(WALL0 + 1.0)
+    record = recorder.close()
+    assert record["late"] == "" and record["reordered"] == "0"
+    with FlightLogReader(path) as log:
+        entries = list(log.iter_messages())
+    assert [e.message.t for e in entries if e.topic == "/station/command"] == [5.0] * 9
+    assert [e.message.t for e in entries if e.topic == "/drone/estimate"] == [5.0, 5.3]

@@ -1,0 +1,229 @@
+"""The mock device drives the simulated drone through the link with force
+feedback, and the recorder logs it. Processes: ``hapteleop drone --sim`` (oracle velocity
+source), the haptic process (mock device + scripted hand), the recorder; this test is the GUI."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drone_link.flightlog import FlightLogReader
+from drone_link.flightlog.schemas import decode_haptic_batch
+from drone_link.messages import (
+    CameraInfo,
+    DroneStatus,
+    FlightMode,
+    GroundTruth,
+    HapticState,
+    ModeRequest,
+    ModeRequestKind,
+)
+from drone_link.vehicle.description import default_vehicle, vehicle_path
+from drone_link.vehicle.info import CameraGeometry
+from haptics.scripted_hand import HandWaypoint, ScriptedHand
+from station.link_client import ClientConfig, LinkClient
+from station.processes.haptic_server import HapticClient, HapticProcessConfig, HapticUpdate
+from station.processes.session import SessionConfig, StationSession
+from station.teleop.haptic_loop import HapticLoopConfig
+
+pytestmark = pytest.mark.integration
+START_YAW = math.radians(-45.0)  # nose 45° left of north: the camera (45° right) looks north
+PUSH_S = 4.0
+"""How long the hand pushes, in drone time [s]."""
+
+
+def _wait_for(predicate, timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.05)
+
+
+def _collect(client: HapticClient, into: HapticUpdate) -> None:
+    u = client.poll()
+    into.states += u.states
+    into.commands += u.commands
+    into.cues += u.cues
+
+
+def _push_for_drone_time(
+    monitor: LinkClient, client: HapticClient, into: HapticUpdate, t_end: float
+) -> GroundTruth:
+    """Collect the haptic updates until the drone's clock reaches ``t_end`` [s] (however slow
+    a loaded machine makes the simulator); the ground truth then."""
+    deadline = time.monotonic() + 120.0
+    while (truth := monitor.latest(GroundTruth.TOPIC).message).t < t_end:
+        assert time.monotonic() < deadline, f"the drone's clock stopped at {truth.t:.2f} s"
+        time.sleep(0.05)
+        _collect(client, into)
+    return truth
+
+
+def _push_away() -> ScriptedHand:
+    """Push the handle 40 mm away over 1 s and hold it: 0.35 m/s along the camera heading."""
+    return ScriptedHand(
+        [
+            HandWaypoint(0.0, (0.0, 0.0, 0.0), buttons=1),
+            HandWaypoint(1.0, (0.04, 0.0, 0.0), buttons=1),
+            HandWaypoint(PUSH_S, (0.04, 0.0, 0.0), buttons=1),
+        ]
+    )
+
+
+def _take_off(client: HapticClient, monitor: LinkClient) -> None:
+    """Arm and take off through the haptic loop's link session; wait until flying."""
+
+    def mode() -> FlightMode | None:
+        r = monitor.latest(DroneStatus.TOPIC)
+        return None if r is None else r.message.mode
+
+    client.request_mode(ModeRequestKind.ARM)
+    _wait_for(lambda: mode() is FlightMode.ARMED, 10.0, "ARMED")
+    client.request_mode(ModeRequestKind.TAKE_OFF)
+    _wait_for(lambda: mode() is FlightMode.FLYING, 15.0, "FLYING")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[1][0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path: Path) -> None:
+    hand = _push_away()
+    loop = HapticLoopConfig()
+    log = tmp_path / "flight.mcap"
+    config = SessionConfig(
+        training=True,
+        drone_args=("--velocity-source", "oracle", f"--start=-2.0,1.0,{math.degrees(START_YAW)}"),
+        haptic=HapticProcessConfig("", "", loop=loop, scripted_hand=hand),
+        record=log,
+    )
+    got = HapticUpdate()
+    with StationSession(config) as session:
+        pids = list(session.pids.values())
+        assert len(pids) == 3
+        monitor = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
+        client = session.haptic_client()
+        try:
+            _take_off(client, monitor)
+            start = monitor.latest(GroundTruth.TOPIC).message
+            client.poll()
+            client.start_script()
+            end = _push_for_drone_time(monitor, client, got, start.t + PUSH_S)
+        finally:
+            client.close()
+            monitor.stop()
+    assert not any(_alive(pid) for pid in pids), "a child process outlived the session"
+
+    # The drone moved along the camera heading: north in W (NWU), heading ψ + α = 0 in NED.
+    alpha = default_vehicle().mount.heading_rad  # what the simulated drone describes
+    heading_W = START_YAW + alpha
+    d = np.subtract(end.position[:2], start.position[:2])
+    assert np.linalg.norm(d) > 0.5, d
+    expected = np.array([math.cos(heading_W), -math.sin(heading_W)])  # NED yaw → NWU xy
+    assert math.degrees(math.acos(np.dot(d, expected) / np.linalg.norm(d))) < 15.0, d
+    v_dir = math.atan2(end.v[1], end.v[0])  # in H: α to the right of the nose
+    assert math.degrees(abs(v_dir - alpha)) < 20.0, end.v
+
+    # Force feedback: while the drone accelerates it is slower than commanded and the cue
+    # pushes the handle back toward the operator (x < 0), beyond the centring spring.
+    t0 = got.cues[0]["t"]
+    accelerating = [c for c in got.cues if 0.5 <= c["t"] - t0 <= 1.5]
+    assert max(c["error_D"][0] for c in accelerating) > 0.005  # ≥ 0.05 m/s slower than c
+    assert min(c["mismatch"][0] for c in accelerating) < -0.5  # ≥ 0.5 N push back
+    slower = [c for c in got.cues if c["error_D"][0] > 0.005 and c["weight"] > 0.0]
+    assert slower and all(c["mismatch"][0] < 0.0 for c in slower)
+    pushed = [s for s in got.states if s.t - t0 > 0.5]
+    assert np.mean([s.force[0] for s in pushed]) < np.mean([-20.0 * s.position[0] for s in pushed])
+    assert max(c.v_des[0] for c in got.commands) > 0.15
+
+    # The recorder's log: station and drone topics on one (the drone's) clock.
+    with FlightLogReader(log) as reader:
+        entries = list(reader.iter_messages())
+        meta = reader.metadata()
+    by_topic: dict[str, list[float]] = {}
+    for e in entries:
+        if e.topic == HapticState.TOPIC:  # batches of states
+            by_topic.setdefault(e.topic, []).extend(s.t for s in decode_haptic_batch(e.raw))
+        else:
+            by_topic.setdefault(e.topic, []).append(e.message.t)
+    for topic in ("/haptic/state", "/station/command", "/drone/estimate", "/drone/ground_truth"):
+        assert len(by_topic.get(topic, ())) > 50, topic
+    drone_span = (min(by_topic["/drone/estimate"]), max(by_topic["/drone/estimate"]))
+    commands = by_topic["/station/command"]
+    assert drone_span[0] - 1.0 < min(commands) and max(commands) < drone_span[1] + 1.0
+    assert meta["recorder"]["time_base"] == "drone"
+    assert "haptic_loop" in meta["session"]
+    # The operator's requests, in order, each before the mode it asked for was reported.
+    requests = [e.message for e in entries if e.topic == ModeRequest.TOPIC]
+    assert [r.request for r in requests] == ["arm", "take_off"]
+    first_flying = min(
+        e.message.t for e in entries if e.topic == DroneStatus.TOPIC and e.message.mode == "flying"
+    )
+    # In log order, each before the mode it asked for; the recorder places station messages at
+    # the drone time it had heard when they were stamped, so two requests within one telemetry
+    # interval share a time.
+    assert requests[0].t <= requests[1].t < first_flying
+
+
+def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path: Path) -> None:
+    # A vehicle whose camera looks 30° left (the simulator's default is 45° right): the station
+    # must take α from the drone's /drone/camera_info, so a push "away" flies where it looks.
+    data = json.loads(vehicle_path("mk_quadro").read_text())
+    data["mount"]["yaw_deg"] = -30.0
+    vehicle = tmp_path / "left_camera.json"
+    vehicle.write_text(json.dumps(data))
+    start_yaw = math.radians(30.0)  # nose 30° right of north: the camera looks north
+    hand = _push_away()
+    log = tmp_path / "flight.mcap"
+    config = SessionConfig(
+        training=True,
+        drone_args=(
+            "--vehicle",
+            str(vehicle),
+            "--velocity-source",
+            "oracle",
+            f"--start=-2.0,1.0,{math.degrees(start_yaw)}",
+        ),
+        haptic=HapticProcessConfig("", "", loop=HapticLoopConfig(), scripted_hand=hand),
+        record=log,
+    )
+    got = HapticUpdate()
+    with StationSession(config) as session:
+        monitor = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
+        client = session.haptic_client()
+        try:
+
+            def alpha() -> float | None:
+                u = client.poll()
+                got.status = u.status or got.status
+                return None if got.status is None else got.status.alpha_rad
+
+            _wait_for(lambda: alpha() is not None, 15.0, "the loop to adopt the camera_info")
+            assert math.degrees(alpha()) == pytest.approx(-30.0, abs=1e-6)
+            _take_off(client, monitor)
+            start = monitor.latest(GroundTruth.TOPIC).message
+            client.poll()  # the cues from the script on
+            client.start_script()
+            end = _push_for_drone_time(monitor, client, got, start.t + PUSH_S)
+        finally:
+            client.close()
+            monitor.stop()
+    d = np.subtract(end.position[:2], start.position[:2])
+    assert np.linalg.norm(d) > 0.5, d
+    off_north = math.degrees(math.atan2(d[1], d[0]))  # NWU: north is +x
+    assert abs(off_north) < 5.0, d
+    t0 = got.cues[0]["t"]
+    accelerating = [c for c in got.cues if 0.5 <= c["t"] - t0 <= 1.5]
+    assert min(c["mismatch"][0] for c in accelerating) < -0.5  # the cue pushes back along it
+    with FlightLogReader(log) as reader:
+        (info, *_) = [e.message for e in reader.iter_messages(CameraInfo.TOPIC)]
+    assert math.degrees(CameraGeometry.from_camera_info(info).heading_rad) == pytest.approx(-30.0)

@@ -1,0 +1,233 @@
+"""The servo loop's logic on the mock device (explicit time), its pacer and period statistics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from drone_link.messages import Command, Estimate
+from haptics.force_shaping import ForceLimits
+from haptics.mock import MockDevice, MockParams
+from station.settings import Settings
+from station.teleop.force_cue import ForceCueParams
+from station.teleop.haptic_loop import (
+    HapticLoop,
+    HapticLoopConfig,
+    HapticLoopError,
+    Pacer,
+    PeriodStats,
+    loop_config_from_settings,
+)
+from station.teleop.mapping import MappingParams
+
+DT = 1e-3
+ALPHA = math.radians(45.0)
+
+
+def _device(**kwargs) -> MockDevice:
+    dev = MockDevice(MockParams(limits=ForceLimits(ramp_time_s=0.0), **kwargs))
+    dev.open()
+    dev.enable_force(True, 0.0)
+    return dev
+
+
+def _run(loop: HapticLoop, t0: float, seconds: float, each=None):
+    out = None
+    for k in range(round(seconds / DT)):
+        t = t0 + k * DT
+        if each is not None:
+            each(t)
+        out = loop.step(t)
+    return out
+
+
+def test_before_the_camera_is_described_the_loop_commands_nothing_and_renders_no_cue() -> None:
+    dev = _device()
+    dev.set_hand_target((0.04, 0.0, 0.0))
+    dev.set_buttons(1)
+    sent: list[Command] = []
+    loop = HapticLoop(dev, HapticLoopConfig(), sent.append)
+    out = _run(loop, 0.0, 1.0)
+    assert dev.position_D[0] > 0.03  # the hand pushed the handle away ...
+    assert sent and all(c.v_des == (0.0, 0.0, 0.0) and c.yaw_rate == 0.0 for c in sent)
+    assert out.state.force == (0.0, 0.0, 0.0) and out.deadman  # ... held, and nothing followed
+    loop.set_config(HapticLoopConfig(alpha_rad=ALPHA))  # the drone's camera_info arrived
+    out = _run(loop, 1.0, 0.1)
+    assert out.command.v_des[0] > 0.1 and out.state.force[0] < 0.0
+
+
+def test_held_handle_settles_where_hand_and_centring_spring_balance() -> None:
+    dev = _device()
+    dev.set_hand_target((0.03, 0.0, 0.0))
+    dev.set_buttons(1)
+    sent: list[Command] = []
+    loop = HapticLoop(dev, HapticLoopConfig(alpha_rad=ALPHA), sent.append)
+    out = _run(loop, 0.0, 3.0)
+    # 200 N/m · (0.03 − p) = 20 N/m · p  →  p = 6 / 220 m (no estimate: no mismatch term)
+    p = 6.0 / 220.0
+    assert out.state.position[0] == pytest.approx(p, rel=1e-4)
+    assert out.state.force[0] == pytest.approx(-20.0 * p, rel=1e-3)
+    forward = 10.0 * (p - 0.005)
+    assert sent[-1].v_des == pytest.approx(
+        (forward * math.cos(ALPHA), forward * math.sin(ALPHA), 0.0), rel=1e-3
+    )
+    # commands go to the link at 100 Hz, not at the servo rate
+    assert len(sent) == pytest.approx(300, abs=1)
+
+
+def test_released_deadman_sends_zero_commands_and_keeps_centring() -> None:
+    dev = _device()
+    dev.set_hand_target((0.03, 0.0, 0.0))
+    dev.set_buttons(0)
+    sent: list[Command] = []
+    loop = HapticLoop(dev, HapticLoopConfig(alpha_rad=ALPHA), sent.append)
+    loop.update_estimate(Estimate(t=0.0, v=(-1.0, 0.0, 0.0)), 0.0)
+    out = _run(loop, 0.0, 1.0, each=lambda t: loop.update_estimate(Estimate(t=t), t))
+    assert not out.deadman
+    assert all(c.v_des == (0.0, 0.0, 0.0) and c.yaw_rate == 0.0 for c in sent)
+    assert out.cue.mismatch == (0.0, 0.0, 0.0)
+    assert out.state.force[0] == pytest.approx(-20.0 * out.state.position[0], abs=1e-3)
+
+
+def test_mismatch_fades_when_the_estimate_stops_arriving() -> None:
+    dev = _device()
+    dev.set_hand_target((0.035, 0.0, 0.0))
+    dev.set_buttons(1)
+    loop = HapticLoop(dev, HapticLoopConfig(alpha_rad=ALPHA))
+    _run(loop, 0.0, 2.0)
+    loop.update_estimate(Estimate(t=2.0), 2.0)  # the drone is at rest: full mismatch
+    weights = {}
+    for k in range(300):
+        t = 2.0 + k * DT
+        weights[k] = loop.step(t).cue.weight
+    assert weights[50] == 1.0 and weights[99] == 1.0
+    assert weights[150] == pytest.approx(0.5, abs=0.02)
+    assert weights[200] == 0.0 and weights[299] == 0.0
+
+
+def test_force_is_saturated_at_the_device_limit_keeping_its_direction() -> None:
+    dev = _device()
+    dev.set_hand_target((0.06, 0.0, 0.06))
+    dev.set_buttons(1)
+    cfg = HapticLoopConfig(alpha_rad=ALPHA, cue=ForceCueParams(k_e_N_per_m=2000.0))
+    loop = HapticLoop(dev, cfg)
+    dev.reset((0.06, 0.0, 0.06))
+    loop.update_estimate(Estimate(t=0.0), 0.0)
+    out = loop.step(0.0)
+    f = np.asarray(out.state.force)
+    assert np.linalg.norm(out.cue.total) > 12.0
+    assert np.linalg.norm(f) == pytest.approx(12.0)
+    np.testing.assert_allclose(f / 12.0, np.asarray(out.cue.total) / np.linalg.norm(out.cue.total))
+
+
+def test_closed_loop_push_back_while_the_drone_accelerates() -> None:
+    # A first-order vehicle v̇ = (c − v)/τ: the cue pushes back while v lags c and
+    # vanishes (to the centring spring) once the vehicle has caught up.
+    dev = _device()
+    dev.set_hand_target((0.04, 0.0, 0.0))
+    dev.set_buttons(1)
+    sent: list[Command] = []
+    loop = HapticLoop(dev, HapticLoopConfig(alpha_rad=ALPHA), sent.append)
+    v = np.zeros(3)
+    tau = 0.3
+    mismatch_x, lag = [], []
+    for k in range(4000):
+        t = k * DT
+        out = loop.step(t)
+        c = np.asarray(out.command.v_des)
+        v += DT * (c - v) / tau
+        if k % 33 == 0:  # 30 Hz estimate
+            loop.update_estimate(Estimate(t=t, v=tuple(v)), t)
+        mismatch_x.append(out.cue.mismatch[0])
+        lag.append(float(np.dot(c - v, (math.cos(ALPHA), math.sin(ALPHA), 0.0))))
+    mismatch_x, lag = np.asarray(mismatch_x), np.asarray(lag)
+    accelerating = slice(100, 600)
+    assert np.all(mismatch_x[accelerating] < -0.3)  # pushed back toward the operator
+    assert np.all(lag[accelerating] > 0.0)  # the vehicle is slower than commanded
+    assert abs(mismatch_x[-1]) < 0.05
+    # the vehicle ends up flying along the camera heading α
+    assert math.atan2(v[1], v[0]) == pytest.approx(ALPHA, abs=1e-6)
+    assert np.linalg.norm(v) > 0.15
+
+
+def test_settings_dialog_gains_reach_the_loop_config() -> None:
+    settings = Settings(
+        k_v=7.5, k_psi=3.0, force_k_p_N_per_m=-30.0, force_k_e_N_per_m=50.0, deadman_button=2
+    )
+    cfg = loop_config_from_settings(settings, HapticLoopConfig(alpha_rad=0.3))
+    assert (cfg.mapping.k_v, cfg.mapping.k_psi, cfg.deadman_button) == (7.5, 3.0, 2)
+    assert (cfg.cue.k_p_N_per_m, cfg.cue.k_d_Ns_per_m, cfg.cue.k_e_N_per_m) == (-30.0, -5.0, 50.0)
+    assert cfg.alpha_rad == 0.3 and cfg.mapping.deadband_m == MappingParams().deadband_m
+
+
+def test_config_is_validated() -> None:
+    for kwargs in (
+        {"rate_hz": 5.0},
+        {"command_rate_hz": 2000.0},
+        {"spin_s": 2e-3},
+        {"deadman_button": 40},
+        {"alpha_rad": math.nan},
+    ):
+        with pytest.raises(HapticLoopError):
+            HapticLoopConfig(**kwargs)
+
+
+class FakeClock:
+    """A clock that only sleep() and each reading (cost 10 µs) advance."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+        self.sleeps: list[float] = []
+
+    def __call__(self) -> float:
+        self.now += 1e-5
+        return self.now
+
+    def sleep(self, s: float) -> None:
+        self.sleeps.append(s)
+        self.now += s
+
+
+def test_pacer_wakes_at_the_deadlines_after_a_short_spin() -> None:
+    clock = FakeClock()
+    pacer = Pacer(1e-3, 2e-4, clock=clock, sleep=clock.sleep)
+    t0 = pacer.wait()
+    wakes = [pacer.wait() for _ in range(50)]
+    for k, w in enumerate(wakes, start=1):
+        assert t0 + k * 1e-3 <= w < t0 + k * 1e-3 + 2e-5
+    assert all(0.0 < s <= 1e-3 - 2e-4 for s in clock.sleeps)
+    assert pacer.overruns == 0
+
+
+def test_pacer_restarts_its_grid_after_a_stall_instead_of_bursting() -> None:
+    clock = FakeClock()
+    pacer = Pacer(1e-3, 2e-4, clock=clock, sleep=clock.sleep)
+    pacer.wait()
+    pacer.wait()
+    clock.now += 0.01  # a 10 ms stall
+    stalled = pacer.wait()
+    nxt = pacer.wait()
+    assert pacer.overruns == 1
+    assert nxt - stalled == pytest.approx(1e-3, abs=3e-5)
+
+
+def test_period_stats_match_numpy_and_count_gaps() -> None:
+    rng = np.random.default_rng(7)
+    periods = rng.normal(1e-3, 5e-5, 5000)
+    periods[[100, 2000]] = [6e-3, 0.02]
+    stats = PeriodStats(capacity=4096)
+    t = 0.0
+    stats.tick(t)
+    for p in periods:
+        t += p
+        stats.tick(t)
+    s = stats.summary()
+    window = periods[-4096:]
+    assert s.count == 5000
+    assert s.gaps == 2 and s.max_s == pytest.approx(0.02)
+    assert s.p50_s == pytest.approx(np.percentile(window, 50))
+    assert s.p999_s == pytest.approx(np.percentile(window, 99.9))
+    np.testing.assert_allclose(stats.periods(), window)
+    assert "gaps > 5 ms" in s.line()
