@@ -3,7 +3,7 @@
     .venv/bin/python scripts/bench_haptic_cpu.py [--seconds 20] [--runs 1] [--spin S]
         [--profile OUT.txt]
 
-Starts :class:`station.processes.haptic_server.HapticProcess` as ``hapteleop train --demo``
+Starts :class:`station.processes.haptic_client.HapticProcess` as ``hapteleop train --demo``
 configures
 it (mock device, the demo's scripted hand, 1 kHz, SCHED_FIFO where permitted, loop pinned to
 the last CPU; no drone link), with one subscriber polling its state at 20 Hz as the GUI and
@@ -32,7 +32,8 @@ from pathlib import Path
 
 from drone_link.vehicle.description import default_vehicle
 from station.experiment import demo_hand
-from station.processes.haptic_server import HapticClient, HapticProcess, HapticProcessConfig
+from station.processes.haptic_client import HapticClient, HapticProcess
+from station.processes.haptic_server import HapticProcessConfig
 from station.teleop.haptic_loop import HapticLoopConfig
 
 WARMUP_S = 2.0

@@ -12,7 +12,7 @@ number of gaps > 5 ms (target: p99.9 ≤ 1.5 ms, no gap > 5 ms at 1 kHz):
 2. the full loop (mock device, mapping, cue, saturation; no link) in this process alone;
 3. the same loop as a *thread* of a process whose other thread runs pure-Python work, as a GUI
    thread would: what sharing the GIL does (``--baseline-seconds``);
-4. the haptic process (:class:`station.processes.haptic_server.HapticProcess`, mock device) for
+4. the haptic process (:class:`station.processes.haptic_client.HapticProcess`, mock device) for
    ``--seconds``, measured from the timestamps of every published HapticState, under normal
    scheduling and with its loop thread at SCHED_FIFO ``--priority`` (the default of
    :class:`~station.processes.haptic_server.HapticProcessConfig`; needs root or an rtprio limit),
@@ -54,12 +54,9 @@ from pathlib import Path
 import numpy as np
 
 from haptics.mock import MockDevice
-from station.processes.haptic_server import (
-    LAST_CPU,
-    HapticClient,
-    HapticProcess,
-    HapticProcessConfig,
-)
+from station.processes.haptic_client import HapticClient, HapticProcess
+from station.processes.haptic_server import HapticProcessConfig
+from station.processes.realtime import LAST_CPU
 from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
 
 REPO = Path(__file__).resolve().parents[1]

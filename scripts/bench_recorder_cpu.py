@@ -45,7 +45,7 @@ from drone_link.messages import (
     Obstacle,
     YawRate,
 )
-from station.processes.haptic_server import TOPIC_BATCH, pack
+from station.processes.haptic_ipc import TOPIC_BATCH, pack
 from station.processes.recorder_process import RecorderConfig, RecorderProcess
 
 TICKS = os.sysconf("SC_CLK_TCK")

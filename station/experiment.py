@@ -11,7 +11,7 @@ the processes start. The flight log is then analysed (:mod:`station.experiment_a
 ``summary.json`` and the figures 6–8.
 
 The hand drives the handle through
-:meth:`~station.processes.haptic_server.HapticClient.set_hand_target`
+:meth:`~station.processes.haptic_client.HapticClient.set_hand_target`
 at ``hand_rate_hz``; the handle settles where the hand's grip spring balances the centring
 spring of the cue, so the hand aims past the handle position whose command is wanted
 (:func:`hand_reach`).
@@ -40,7 +40,7 @@ from station.teleop.mapping import device_from_command
 
 if TYPE_CHECKING:
     from station.link_client import LinkClient
-    from station.processes.haptic_server import HapticClient
+    from station.processes.haptic_client import HapticClient
     from station.processes.session import StationSession
 
 Progress = Callable[[str], None]

@@ -1,32 +1,15 @@
-"""The haptic servo loop in a process of its own, and its small IPC to the GUI and recorder.
+"""The haptic servo loop in a process of its own: the server side of its IPC.
 
 The GUI's Python threads share one GIL; a 1 kHz loop in the GUI process stalls whenever Qt
-paints. So :class:`HapticProcess` spawns (``multiprocessing`` *spawn*) a process that owns the
-device, a :class:`~station.link_client.LinkClient` (the station's one command session with the
-drone: commands at 100 Hz and the operator's mode requests) and the loop
+paints. So :class:`~station.processes.haptic_client.HapticProcess` spawns
+(``multiprocessing`` *spawn*) a process that runs :func:`serve`: it owns the device, a
+:class:`~station.link_client.LinkClient` (the station's one command session with the drone:
+commands at 100 Hz and the operator's mode requests) and the loop
 (:class:`~station.teleop.haptic_loop.HapticLoop`), paced by
-:class:`~station.teleop.haptic_loop.Pacer`.
-
-IPC (ZeroMQ, ``ipc://`` or loopback ``tcp://``; every payload one MessagePack map with
-``"v"`` = :data:`IPC_VERSION`):
-
-* control, GUI → loop, PUSH → PULL at ``control_url``: ``[b"control", {kind, ...}]`` with
-  ``kind`` a :class:`~station.teleop.haptic_control.ControlKind` — the trainee's hand target on the
-  mock device (the mock's dead-man bit is held while the hand holds the pad unless set
-  explicitly), dead-man, force enable, loop configuration (gains, α), mode requests, start of
-  a scripted hand, stop. Each is checked (:func:`~station.teleop.haptic_control.parse_control`)
-  before it acts; a rejected one is reported on ``error``, logged (at most once a second)
-  and counted in :attr:`LoopStatus.rejected`; at most :data:`CONTROL_PER_CHECK` are taken
-  per check (100 Hz) and larger than :data:`CONTROL_MAX_BYTES` are dropped by ZeroMQ, so a
-  flood cannot stall the loop;
-* state, loop → GUI and recorder, PUB at ``state_url``, at ``publish_hz`` (100 Hz):
-  ``[b"batch", {states, commands, cue}]`` with every :class:`HapticState` of the period
-  (1 kHz, :func:`state_to_dict`), the commands sent to the link and the cue terms of the
-  last cycle (with its ``t``); at ``status_hz`` (10 Hz) ``[b"status", {LoopStatus fields,
-  modes}]`` with the last :data:`MODE_HISTORY` mode requests handed to the link
-  (:class:`ModeRequest` fields and a sequence number ``seq`` from 1), repeated so that a
-  subscriber that joined late (the recorder) still gets the first ones; ``[b"error",
-  {text}]`` for rejected control messages.
+:class:`~station.teleop.haptic_loop.Pacer` on a thread under real-time scheduling where the OS
+allows it (:mod:`station.processes.realtime`). It binds the control and state sockets of the
+IPC (:mod:`station.processes.haptic_ipc`), takes at most :data:`CONTROL_PER_CHECK` control
+messages per check (100 Hz), and publishes the states, commands, cue and status.
 
 Times ``t`` of the messages are the station's wall clock [s, Unix], read as
 ``time.perf_counter`` plus an offset fixed at start (:class:`StationClock`), so pacing is
@@ -42,58 +25,47 @@ import gc
 import logging
 import math
 import os
-import sys
 import threading
 import time
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, cast
 
-import msgpack
 import zmq
 
 from drone_link.link.endpoints import Endpoints
 from drone_link.link.security import ClientSecurity
-from drone_link.messages import (
-    CameraInfo,
-    Command,
-    Estimate,
-    HapticState,
-    MessageError,
-    ModeRequest,
-    ModeRequestKind,
-)
+from drone_link.messages import CameraInfo, Estimate, ModeRequest
 from drone_link.vehicle.info import CameraGeometry
 from haptics.device import DeviceKind, HapticDevice
 from haptics.errors import HapticsError
 from haptics.mock import MockDevice, MockParams
 from haptics.omega import OmegaConfig
 from haptics.scripted_hand import ScriptedHand
-from station.errors import StationError
-from station.processes.child_process import ChildProcess, ParentWatch, install_child_signals
-from station.teleop.force_cue import CueTerms
+from station.processes.child_process import ParentWatch, install_child_signals
+from station.processes.haptic_ipc import (
+    CONTROL_MAX_BYTES,
+    MODE_HISTORY,
+    TOPIC_BATCH,
+    TOPIC_CONTROL,
+    TOPIC_ERROR,
+    TOPIC_STATUS,
+    HapticProcessError,
+    LoopStatus,
+    cue_to_dict,
+    pack,
+    state_to_dict,
+    unpack,
+)
+from station.processes.realtime import LAST_CPU, pin_to_cpu, reduce_timer_slack, try_realtime
 from station.teleop.haptic_control import Control, ControlError, ControlKind, parse_control
 from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
 
 if TYPE_CHECKING:
     from station.link_client import LinkClient
 
-IPC_VERSION = 1
-"""Version of the control/state IPC layout (independent of the package version)."""
-LAST_CPU = -1
-"""``HapticProcessConfig.loop_cpu``: the highest-numbered CPU allowed (no pinning on one)."""
-MODE_HISTORY = 64
-"""Mode requests repeated in every status message (a flight has a handful)."""
-TOPIC_CONTROL, TOPIC_BATCH, TOPIC_STATUS, TOPIC_ERROR = b"control", b"batch", b"status", b"error"
 CONTROL_PER_CHECK = 50
 """Control messages taken per check (every 10 cycles); the rest wait for the next check."""
-CONTROL_MAX_BYTES = 1 << 16
-"""Largest control message [bytes] (a loop configuration is ≈ 0.5 KB)."""
 _log = logging.getLogger(__name__)
-
-
-class HapticProcessError(StationError):
-    """The haptic process could not start, or a control request is invalid."""
 
 
 @dataclass(frozen=True)
@@ -133,34 +105,6 @@ class HapticProcessConfig:
     loop_cpu: int | None = LAST_CPU
 
 
-@dataclass(frozen=True)
-class LoopStatus:
-    """Health of the running loop (10 Hz): period statistics [s] over the last 10 s, gaps
-    above 5 ms and overruns since start, dead-man / force / link state, estimate age [s],
-    whether the loop thread runs with real-time (SCHED_FIFO) priority, the CPU it is
-    pinned to (None: not pinned), the control messages rejected since start, and the camera
-    heading α [rad] of eq. 9 the loop maps with (None until the drone's ``/drone/camera_info``
-    has arrived: no motion, no cue)."""
-
-    t: float
-    cycles: int
-    rate_hz: float
-    p50_s: float
-    p99_s: float
-    p999_s: float
-    max_s: float
-    gaps: int
-    overruns: int
-    deadman: bool
-    forces_on: bool
-    link_lost: bool
-    estimate_age_s: float
-    realtime: bool
-    cpu: int | None = None
-    rejected: int = 0
-    alpha_rad: float | None = None
-
-
 class StationClock:
     """``time.perf_counter`` shifted to the wall clock at construction [s, Unix time]."""
 
@@ -171,86 +115,6 @@ class StationClock:
         return time.perf_counter() + self._offset
 
 
-def pack(topic: bytes, body: Mapping[str, Any]) -> list[bytes]:
-    """``[topic, msgpack({"v": IPC_VERSION, **body})]``."""
-    return [topic, msgpack.packb({"v": IPC_VERSION, **body}, use_bin_type=True)]
-
-
-def unpack(frames: list[bytes]) -> tuple[bytes, dict[str, Any]]:
-    """Inverse of :func:`pack`; raises :class:`HapticProcessError` on a foreign message."""
-    if len(frames) != 2:
-        raise HapticProcessError(f"expected 2 frames, got {len(frames)}")
-    try:
-        body = msgpack.unpackb(frames[1], raw=False)
-    except (ValueError, msgpack.UnpackException) as exc:
-        raise HapticProcessError(f"undecodable IPC payload: {exc}") from exc
-    if not isinstance(body, dict) or body.get("v") != IPC_VERSION:
-        raise HapticProcessError(f"IPC payload of another version: {body!r:.80}")
-    return frames[0], body
-
-
-_CUE_FIELDS = tuple(f.name for f in dataclasses.fields(CueTerms))
-
-
-def cue_to_dict(cue: CueTerms) -> dict[str, Any]:
-    """JSON/msgpack-ready :class:`CueTerms` (tuples as lists)."""
-    return {
-        k: list(v) if isinstance(v, tuple) else v
-        for k, v in ((k, getattr(cue, k)) for k in _CUE_FIELDS)
-    }
-
-
-def state_to_dict(s: HapticState) -> dict[str, Any]:
-    """``s.to_dict()`` as MessagePack encodes it (vectors as tuples), built without
-    ``dataclasses.fields`` for every state of the 1 kHz loop."""
-    return {
-        "t": s.t,
-        "position": s.position,
-        "velocity": s.velocity,
-        "force": s.force,
-        "buttons": s.buttons,
-    }
-
-
-def pin_to_cpu(cpu: int | None) -> int | None:
-    """Pin the calling thread to ``cpu`` (:data:`LAST_CPU`: the highest allowed, only when
-    more than one is allowed); the CPU pinned to, or None (not pinned, or not permitted)."""
-    if cpu is None or not hasattr(os, "sched_setaffinity"):
-        return None
-    allowed = os.sched_getaffinity(0)
-    if cpu == LAST_CPU:
-        if len(allowed) < 2:
-            return None
-        cpu = max(allowed)
-    try:
-        os.sched_setaffinity(0, {cpu})
-    except (OSError, ValueError):
-        return None
-    return cpu
-
-
-def reduce_timer_slack() -> None:
-    """Let the calling thread's sleeps end within 1 µs of their deadline instead of Linux's
-    default 50 µs timer slack (SCHED_FIFO has none); nothing elsewhere."""
-    if sys.platform.startswith("linux"):
-        import ctypes
-
-        with contextlib.suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(29, 1000, 0, 0, 0)  # PR_SET_TIMERSLACK, ns
-
-
-def try_realtime(priority: int | None) -> bool:
-    """Put the calling thread under SCHED_FIFO at ``priority``; False where not permitted."""
-    if priority is None or not hasattr(os, "sched_setscheduler"):
-        return False
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    except (OSError, ValueError):
-        return False
-    return True
-
-
-# --- the child --------------------------------------------------------------------------
 def _open_device(config: HapticProcessConfig) -> HapticDevice:
     if config.device is DeviceKind.MOCK:
         return MockDevice(config.mock)
@@ -259,7 +123,7 @@ def _open_device(config: HapticProcessConfig) -> HapticDevice:
     return OmegaDevice(config.omega)
 
 
-class _Child:
+class HapticServer:
     """State of the running haptic process (one thread owns everything)."""
 
     def __init__(self, config: HapticProcessConfig, parent_pid: int, stop: threading.Event) -> None:
@@ -493,152 +357,12 @@ class _Child:
         mock.set_buttons((1 << loop.config.deadman_button) if held else 0)
 
 
-def _child_main(config: HapticProcessConfig, ready, parent_pid: int) -> None:
+def serve(config: HapticProcessConfig, ready, parent_pid: int) -> None:
     stop = threading.Event()
     install_child_signals(stop)
     try:
-        _Child(config, parent_pid, stop).run(ready)
+        HapticServer(config, parent_pid, stop).run(ready)
     except Exception as exc:  # reported to the parent, which raises it as a user error
         with contextlib.suppress(OSError, BrokenPipeError):
             ready.send(("error", f"{type(exc).__name__}: {exc}"))
         raise
-
-
-# --- the parent's handle ----------------------------------------------------------------
-class HapticProcess(ChildProcess):
-    """The haptic process: ``start`` returns once the device is open, the sockets are bound
-    and the loop runs (else :class:`HapticProcessError`); ``stop`` zeroes the force and
-    closes the device (SIGTERM)."""
-
-    error = HapticProcessError
-    what = "haptic process"
-
-    def __init__(self, config: HapticProcessConfig) -> None:
-        super().__init__(_child_main, config, "hapteleop-haptic")
-
-
-@dataclass
-class HapticUpdate:
-    """Everything received by one :meth:`HapticClient.poll`, oldest first."""
-
-    states: list[HapticState] = field(default_factory=list)
-    raw_states: list[dict[str, Any]] = field(default_factory=list)
-    """Instead of ``states`` for a client with ``typed_states=False``: the states as the IPC
-    carries them (:meth:`HapticState.to_dict` layout, not checked)."""
-    commands: list[Command] = field(default_factory=list)
-    modes: list[ModeRequest] = field(default_factory=list)
-    """The operator's mode requests handed to the link since the previous poll (each once),
-    stamped when the loop took them."""
-    cues: list[dict[str, Any]] = field(default_factory=list)
-    """The cue terms (:func:`cue_to_dict`) of the last cycle of each batch, with ``t``."""
-    status: LoopStatus | None = None
-    errors: list[str] = field(default_factory=list)
-
-
-class HapticClient:
-    """GUI / recorder side of the IPC; never blocks. ``send_control=False``: listen only;
-    ``typed_states=False``: the 1 kHz states as dictionaries (:attr:`HapticUpdate.raw_states`,
-    for the recorder, which writes them as they are). Use it from one thread (ZeroMQ sockets
-    are not thread-safe)."""
-
-    def __init__(
-        self,
-        control_url: str,
-        state_url: str,
-        *,
-        send_control: bool = True,
-        typed_states: bool = True,
-    ) -> None:
-        self._typed_states = typed_states
-        self._context = zmq.Context()
-        self._sub = self._context.socket(zmq.SUB)
-        self._sub.linger = 0
-        self._sub.rcvhwm = 100_000
-        self._sub.setsockopt(zmq.SUBSCRIBE, b"")
-        self._sub.connect(state_url)
-        self._newest_mode_seq = 0
-        self._push = None
-        if send_control:
-            self._push = self._context.socket(zmq.PUSH)
-            self._push.linger = 500
-            self._push.sndhwm = 1000
-            self._push.connect(control_url)
-
-    def close(self) -> None:
-        """Close the sockets."""
-        self._context.destroy(linger=0)
-
-    def __enter__(self) -> HapticClient:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def _control(self, kind: ControlKind, **body: Any) -> None:
-        if self._push is None:
-            raise HapticProcessError("this haptic client listens only")
-        try:
-            self._push.send_multipart(
-                pack(TOPIC_CONTROL, {"kind": kind.value, **body}), zmq.NOBLOCK
-            )
-        except zmq.Again as exc:
-            raise HapticProcessError("the haptic process is not answering") from exc
-
-    def set_hand_target(self, p_D: tuple[float, float, float] | None) -> None:
-        """Mock: where the trainee's hand pulls the handle [m, D]; None lets go."""
-        self._control(ControlKind.HAND, p_D=None if p_D is None else [float(c) for c in p_D])
-
-    def set_deadman(self, pressed: bool | None) -> None:
-        """Mock: hold (True) or release (False) the dead-man; None: held while the hand is."""
-        self._control(ControlKind.DEADMAN, pressed=pressed)
-
-    def enable_forces(self, on: bool) -> None:
-        """Enable (ramped in) or disable the force cue on the device."""
-        self._control(ControlKind.FORCES, on=bool(on))
-
-    def set_loop_config(self, config: HapticLoopConfig) -> None:
-        """New gains / α / rates (validated in the loop; errors come back in :meth:`poll`)."""
-        self._control(ControlKind.CONFIG, config=dataclasses.asdict(config))
-
-    def request_mode(self, request: ModeRequestKind) -> None:
-        """Arm / take off / land / emergency stop, through the loop's link session."""
-        self._control(ControlKind.MODE, request=ModeRequestKind(request).value)
-
-    def start_script(self) -> None:
-        """Start the configured scripted hand now."""
-        self._control(ControlKind.SCRIPT_START)
-
-    def request_stop(self) -> None:
-        """Ask the loop to stop (the process exits; prefer :meth:`HapticProcess.stop`)."""
-        self._control(ControlKind.STOP)
-
-    def poll(self, max_messages: int = 10_000) -> HapticUpdate:
-        """Everything received since the previous call (undecodable messages are skipped)."""
-        update = HapticUpdate()
-        for _ in range(max_messages):
-            try:
-                frames = self._sub.recv_multipart(zmq.NOBLOCK)
-            except zmq.Again:
-                break
-            try:
-                topic, body = unpack(frames)
-                if topic == TOPIC_BATCH:
-                    if self._typed_states:
-                        update.states.extend(HapticState.from_dict(s) for s in body["states"])
-                    else:
-                        update.raw_states.extend(body["states"])
-                    update.commands.extend(Command.from_dict(c) for c in body["commands"])
-                    if body["cue"] is not None:
-                        update.cues.append(body["cue"])
-                elif topic == TOPIC_STATUS:
-                    fields = {f.name for f in dataclasses.fields(LoopStatus)}
-                    update.status = LoopStatus(**{k: body[k] for k in fields})
-                    for entry in body["modes"]:
-                        if entry["seq"] > self._newest_mode_seq:
-                            self._newest_mode_seq = entry["seq"]
-                            update.modes.append(ModeRequest.from_dict(entry))
-                elif topic == TOPIC_ERROR:
-                    update.errors.append(str(body["text"]))
-            except (HapticProcessError, MessageError, KeyError, TypeError) as exc:
-                update.errors.append(f"bad message from the haptic process: {exc}")
-        return update

@@ -6,7 +6,7 @@ Writing the log from a thread of the GUI process slows the GUI thread (docs/reco
 * listens to the drone with a listen-only :class:`~station.link_client.LinkClient`
   (``ClientConfig(send_commands=False, frame_history=90)``: 3 s of frames at 30 Hz buffered);
 * listens to the haptic process's state stream
-  (:class:`~station.processes.haptic_server.HapticClient`
+  (:class:`~station.processes.haptic_client.HapticClient`
   with ``send_control=False, typed_states=False``): every haptic state (1 kHz, as the
   dictionaries the IPC carries), every command sent and the operator's mode requests;
 * every ``poll_s`` (20 ms) hands what arrived to :class:`station.processes.recorder.Recorder`, which
@@ -65,7 +65,7 @@ class RecorderConfig:
 
 def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentWatch) -> None:
     from station.link_client import ClientConfig, LinkClient
-    from station.processes.haptic_server import HapticClient
+    from station.processes.haptic_client import HapticClient
     from station.processes.recorder import Recorder
 
     writer = FlightLogWriter(

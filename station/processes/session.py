@@ -10,7 +10,7 @@
    is given, so it hears the first commands, under a
    :class:`~station.processes.recorder_supervisor.RecorderSupervisor` that notices its death at once
    and restarts it on a new segment file (:meth:`recording_status`);
-3. the haptic process (:class:`~station.processes.haptic_server.HapticProcess`), the one station
+3. the haptic process (:class:`~station.processes.haptic_client.HapticProcess`), the one station
    session that commands the drone;
 
 and stops them in reverse order (haptic: forces to zero, commands stop and the drone holds
@@ -48,7 +48,8 @@ from drone_link.flightlog import WriterOptions
 from drone_link.link.endpoints import Endpoints, free_port_pair
 from station.errors import StationError
 from station.processes.child_process import launch
-from station.processes.haptic_server import HapticClient, HapticProcess, HapticProcessConfig
+from station.processes.haptic_client import HapticClient, HapticProcess
+from station.processes.haptic_server import HapticProcessConfig
 from station.processes.recorder_process import RecorderConfig
 from station.processes.recorder_supervisor import RecorderSupervisor, RecordingStatus
 

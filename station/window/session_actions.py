@@ -13,7 +13,7 @@ from collections.abc import Callable
 from drone_link.messages import ModeRequestKind
 from haptics.force_shaping import Vec3
 from station.errors import StationError
-from station.processes.haptic_server import HapticClient
+from station.processes.haptic_client import HapticClient
 from station.settings import Settings
 from station.teleop.haptic_loop import HapticLoopConfig, loop_config_from_settings
 from station.window.telemetry_inbox import TelemetryInbox

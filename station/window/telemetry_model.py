@@ -69,7 +69,7 @@ class LinkHealth(Protocol):
 
 
 class LoopHealth(Protocol):
-    """What the model reads of the haptic loop's status (:class:`station.processes.haptic_server.
+    """What the model reads of the haptic loop's status (:class:`station.processes.haptic_ipc.
     LoopStatus`): rate [Hz], p99.9 and maximum period [s] over the last 10 s, periods > 5 ms
     since start, SCHED_FIFO or not, the CPU the loop is pinned to (None: not pinned)."""
 

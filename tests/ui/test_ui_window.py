@@ -11,7 +11,8 @@ import pytest
 from drone_link.messages import DepthImage, DroneStatus, Estimate, FlightMode, Health, Obstacle
 from drone_link.vehicle.camera_model import CameraModel, CameraMount
 from drone_link.vehicle.info import camera_info
-from station.processes.haptic_server import HapticUpdate, LoopStatus
+from station.processes.haptic_client import HapticUpdate
+from station.processes.haptic_ipc import LoopStatus
 from station.window.camera_projection import project_points_H
 from station.window.depth_colormap import depth_index_table
 from station.window.session_actions import HapticPoller

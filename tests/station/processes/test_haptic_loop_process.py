@@ -3,66 +3,30 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import time
 from pathlib import Path
 
 import pytest
+from haptic_test_helpers import collect
 
 from drone_link.link.endpoints import Endpoints
 from drone_link.messages import ModeRequestKind
 from haptics.device import DeviceKind
-from haptics.force_shaping import ForceLimits
-from haptics.mock import MockParams
-from station.processes.haptic_server import (
-    HapticClient,
-    HapticProcess,
-    HapticProcessConfig,
-    HapticProcessError,
-    HapticUpdate,
-)
+from station.processes.haptic_client import HapticClient, HapticProcess
+from station.processes.haptic_ipc import HapticProcessError
+from station.processes.haptic_server import HapticProcessConfig
 from station.teleop.force_cue import ForceCueParams
-from station.teleop.haptic_loop import HapticLoopConfig
 
 pytestmark = pytest.mark.integration
 FAKE_SDK = Path(__file__).resolve().parents[2] / "fixtures" / "build" / "libdhd.so.3"
-
-
-def _collect(client: HapticClient, seconds: float) -> HapticUpdate:
-    total = HapticUpdate()
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        time.sleep(0.05)
-        u = client.poll()
-        total.states += u.states
-        total.commands += u.commands
-        total.errors += u.errors
-        total.status = u.status or total.status
-        total.cues += u.cues
-    return total
-
-
-@pytest.fixture
-def haptic(tmp_path: Path):
-    config = HapticProcessConfig(
-        control_url=f"ipc://{tmp_path}/c",
-        state_url=f"ipc://{tmp_path}/s",
-        mock=MockParams(limits=ForceLimits(ramp_time_s=0.0)),
-        loop=HapticLoopConfig(alpha_rad=math.radians(45.0)),  # no drone here to describe it
-    )
-    proc = HapticProcess(config).start()
-    client = HapticClient(config.control_url, config.state_url)
-    yield proc, client
-    client.close()
-    proc.stop()
 
 
 def test_the_gui_moves_the_handle_and_sees_state_commands_and_status(haptic) -> None:
     proc, client = haptic
     time.sleep(0.3)  # the subscription reaches the process
     client.set_hand_target((0.03, 0.0, 0.0))  # holding the pad also holds the dead-man
-    got = _collect(client, 1.5)
+    got = collect(client, 1.5)
     assert got.errors == []
     last = got.states[-1]
     assert last.buttons == 1
@@ -80,17 +44,17 @@ def test_the_gui_moves_the_handle_and_sees_state_commands_and_status(haptic) -> 
     assert got.cues and all(c["weight"] == 0.0 for c in got.cues)  # no link: no mismatch
 
     client.set_deadman(False)
-    got = _collect(client, 0.5)
+    got = collect(client, 0.5)
     assert got.states[-1].buttons == 0
     assert got.commands[-1].v_des == (0.0, 0.0, 0.0)
 
     stiffer = dataclasses.replace(proc.config.loop, cue=ForceCueParams(k_p_N_per_m=-40.0))
     client.set_loop_config(stiffer)
-    got = _collect(client, 1.5)
+    got = collect(client, 1.5)
     assert got.states[-1].position[0] == pytest.approx(6.0 / 240.0, rel=2e-3)
 
     client.request_mode(ModeRequestKind.ARM)  # no link configured
-    got = _collect(client, 0.3)
+    got = collect(client, 0.3)
     assert any("no drone link" in e for e in got.errors)
     assert proc.is_alive()
     assert proc.stop() == 0
@@ -101,7 +65,7 @@ def test_forces_can_be_switched_off(haptic) -> None:
     time.sleep(0.3)
     client.set_hand_target((0.03, 0.0, 0.0))
     client.enable_forces(False)
-    got = _collect(client, 1.0)
+    got = collect(client, 1.0)
     assert got.states[-1].force == (0.0, 0.0, 0.0)
     assert got.states[-1].position[0] == pytest.approx(0.03, rel=1e-3)
     assert got.status is not None and not got.status.forces_on
@@ -128,9 +92,9 @@ def test_the_omega_driver_runs_in_the_process_on_the_simulated_sdk(tmp_path: Pat
     finally:
         del os.environ["HAPTELEOP_DHD_LIBRARY"]
     with HapticClient(config.control_url, config.state_url) as client:
-        got = _collect(client, 1.0)
+        got = collect(client, 1.0)
         client.set_hand_target((0.01, 0.0, 0.0))
-        errors = _collect(client, 0.3).errors
+        errors = collect(client, 0.3).errors
     assert proc.stop() == 0
     assert len(got.states) > 300
     assert got.status is not None and got.status.forces_on

@@ -6,24 +6,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
-from pathlib import Path
+from collections.abc import Iterator
 
 import msgpack
 import pytest
 import zmq
+from haptic_test_helpers import collect, wait_status
 
-from haptics.force_shaping import ForceLimits
-from haptics.mock import MockParams
-from station.processes.haptic_server import (
-    IPC_VERSION,
-    TOPIC_CONTROL,
-    HapticClient,
-    HapticProcess,
-    HapticProcessConfig,
-    HapticUpdate,
-    pack,
-)
+from station.processes.haptic_ipc import IPC_VERSION, TOPIC_CONTROL, pack
 from station.teleop.haptic_loop import HapticLoopConfig
 
 pytestmark = pytest.mark.integration
@@ -57,65 +47,30 @@ BAD_FRAMES = [
 ]
 
 
-def _collect(client: HapticClient, seconds: float) -> HapticUpdate:
-    total = HapticUpdate()
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        time.sleep(0.05)
-        u = client.poll()
-        total.states += u.states
-        total.errors += u.errors
-        total.status = u.status or total.status
-    return total
-
-
-def _wait_status(client: HapticClient, done, timeout_s: float = 10.0) -> HapticUpdate:
-    """Poll until ``done(update)`` holds for the updates collected so far (or time out)."""
-    total = HapticUpdate()
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        time.sleep(0.05)
-        u = client.poll()
-        total.states += u.states
-        total.errors += u.errors
-        total.status = u.status or total.status
-        if total.status is not None and done(total):
-            break
-    return total
-
-
 @pytest.fixture
-def haptic(tmp_path: Path):
-    config = HapticProcessConfig(
-        control_url=f"ipc://{tmp_path}/c",
-        state_url=f"ipc://{tmp_path}/s",
-        mock=MockParams(limits=ForceLimits(ramp_time_s=0.0)),
-        loop=HapticLoopConfig(alpha_rad=0.0),  # no drone here to describe its camera
-    )
-    proc = HapticProcess(config).start()
-    client = HapticClient(config.control_url, config.state_url)
+def raw(haptic) -> Iterator[zmq.Socket]:
+    """A PUSH socket of our own on the process's control endpoint, for malformed messages."""
+    proc, _ = haptic
     context = zmq.Context()
-    raw = context.socket(zmq.PUSH)
-    raw.linger = 500
-    raw.connect(config.control_url)
-    yield proc, client, raw
+    socket = context.socket(zmq.PUSH)
+    socket.linger = 500
+    socket.connect(proc.config.control_url)
+    yield socket
     context.destroy(linger=0)
-    client.close()
-    proc.stop()
 
 
-def test_malformed_control_messages_are_rejected_counted_and_the_loop_goes_on(haptic) -> None:
-    proc, client, raw = haptic
-    _wait_status(client, lambda u: True)  # subscribed, and the loop reports
+def test_malformed_control_messages_are_rejected_counted_and_the_loop_goes_on(haptic, raw) -> None:
+    proc, client = haptic
+    wait_status(client, lambda u: True)  # subscribed, and the loop reports
     client.set_hand_target((0.03, 0.0, 0.0))
-    held = _wait_status(client, lambda u: u.states and u.states[-1].position[0] > 0.02)
+    held = wait_status(client, lambda u: u.states and u.states[-1].position[0] > 0.02)
     assert held.states[-1].position[0] > 0.02
     for body in BAD_BODIES:
         raw.send_multipart(pack(TOPIC_CONTROL, body))
     for frames in BAD_FRAMES:
         raw.send_multipart(frames)
     n_bad = len(BAD_BODIES) + len(BAD_FRAMES)
-    got = _wait_status(client, lambda u: u.status.rejected >= n_bad)
+    got = wait_status(client, lambda u: u.status.rejected >= n_bad)
     assert proc.is_alive()
     assert got.status.rejected == n_bad
     rejections = [e for e in got.errors if "control message rejected" in e]
@@ -124,7 +79,7 @@ def test_malformed_control_messages_are_rejected_counted_and_the_loop_goes_on(ha
         assert any(reason in e for e in rejections), reason
 
     cycles = got.status.cycles
-    after = _collect(client, 1.0)
+    after = collect(client, 1.0)
     assert proc.is_alive()
     assert after.status.cycles > cycles + 300  # still looping at about 1 kHz
     assert after.status.deadman  # the NaN and bad targets did not replace the held one
@@ -133,19 +88,19 @@ def test_malformed_control_messages_are_rejected_counted_and_the_loop_goes_on(ha
     assert after.states[-1].position[0] == pytest.approx(6.0 / 220.0, rel=2e-3)
 
     client.set_hand_target((0.0, 0.0, 0.0))  # good messages still act
-    moved = _wait_status(client, lambda u: u.states and abs(u.states[-1].position[0]) < 1e-3)
+    moved = wait_status(client, lambda u: u.states and abs(u.states[-1].position[0]) < 1e-3)
     assert abs(moved.states[-1].position[0]) < 1e-3
     assert moved.status.rejected == n_bad
     assert proc.stop() == 0
 
 
-def test_a_flood_of_bad_messages_is_counted_and_the_loop_goes_on(haptic) -> None:
-    proc, client, raw = haptic
-    _wait_status(client, lambda u: True)
+def test_a_flood_of_bad_messages_is_counted_and_the_loop_goes_on(haptic, raw) -> None:
+    proc, client = haptic
+    wait_status(client, lambda u: True)
     bad = pack(TOPIC_CONTROL, {"kind": "hand", "p_D": [math.nan]})
     for _ in range(2000):
         raw.send_multipart(bad)
-    got = _wait_status(client, lambda u: u.status.rejected >= 2000, timeout_s=20.0)
+    got = wait_status(client, lambda u: u.status.rejected >= 2000, timeout_s=20.0)
     assert proc.is_alive()
     assert got.status.rejected == 2000
-    assert _collect(client, 0.5).status.cycles > got.status.cycles
+    assert collect(client, 0.5).status.cycles > got.status.cycles

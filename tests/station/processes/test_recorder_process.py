@@ -24,7 +24,7 @@ from drone_link.flightlog import (
 from drone_link.link.endpoints import Endpoints, free_port_pair
 from drone_link.link.protocol import Sequencer, encode_message
 from drone_link.messages import Command, Estimate, HapticState, Imu
-from station.processes.haptic_server import TOPIC_BATCH, pack
+from station.processes.haptic_ipc import TOPIC_BATCH, pack
 from station.processes.recorder_process import RecorderConfig, RecorderError, RecorderProcess
 from station.processes.recorder_supervisor import RecorderSupervisor, RecordingState
 

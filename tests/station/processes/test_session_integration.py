@@ -27,7 +27,8 @@ from drone_link.vehicle.description import default_vehicle, vehicle_path
 from drone_link.vehicle.info import CameraGeometry
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.link_client import ClientConfig, LinkClient
-from station.processes.haptic_server import HapticClient, HapticProcessConfig, HapticUpdate
+from station.processes.haptic_client import HapticClient, HapticUpdate
+from station.processes.haptic_server import HapticProcessConfig
 from station.processes.session import SessionConfig, StationSession
 from station.teleop.haptic_loop import HapticLoopConfig
 

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from drone_link.messages import ModeRequestKind
-from station.processes.haptic_server import HapticProcessError, unpack
+from station.processes.haptic_ipc import HapticProcessError, unpack
 from station.teleop.force_cue import ForceCueParams
 from station.teleop.haptic_control import Control, ControlError, ControlKind, parse_control
 from station.teleop.haptic_loop import HapticLoopConfig

@@ -1,0 +1,119 @@
+"""The IPC of the haptic process: its message layout, codec and status message.
+
+ZeroMQ, ``ipc://`` or loopback ``tcp://``; every payload one MessagePack map with ``"v"`` =
+:data:`IPC_VERSION` (:func:`pack`, :func:`unpack`):
+
+* control, GUI → loop, PUSH → PULL at ``control_url``: ``[b"control", {kind, ...}]`` with
+  ``kind`` a :class:`~station.teleop.haptic_control.ControlKind` — the trainee's hand target on
+  the mock device (the mock's dead-man bit is held while the hand holds the pad unless set
+  explicitly), dead-man, force enable, loop configuration (gains, α), mode requests, start of
+  a scripted hand, stop. Each is checked (:func:`~station.teleop.haptic_control.parse_control`)
+  before it acts; a rejected one is reported on ``error``, logged (at most once a second)
+  and counted in :attr:`LoopStatus.rejected`; larger than :data:`CONTROL_MAX_BYTES` are
+  dropped by ZeroMQ, so a flood cannot stall the loop;
+* state, loop → GUI and recorder, PUB at ``state_url``, at ``publish_hz`` (100 Hz):
+  ``[b"batch", {states, commands, cue}]`` with every :class:`HapticState` of the period
+  (1 kHz, :func:`state_to_dict`), the commands sent to the link and the cue terms of the
+  last cycle (:func:`cue_to_dict`, with its ``t``); at ``status_hz`` (10 Hz) ``[b"status",
+  {LoopStatus fields, modes}]`` with the last :data:`MODE_HISTORY` mode requests handed to
+  the link (:class:`ModeRequest` fields and a sequence number ``seq`` from 1), repeated so
+  that a subscriber that joined late (the recorder) still gets the first ones;
+  ``[b"error", {text}]`` for rejected control messages.
+
+Times ``t`` of the messages are the station's wall clock [s, Unix]
+(:class:`~station.processes.haptic_server.StationClock`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import msgpack
+
+from drone_link.messages import HapticState
+from station.errors import StationError
+from station.teleop.force_cue import CueTerms
+
+IPC_VERSION = 1
+"""Version of the control/state IPC layout (independent of the package version)."""
+MODE_HISTORY = 64
+"""Mode requests repeated in every status message (a flight has a handful)."""
+TOPIC_CONTROL, TOPIC_BATCH, TOPIC_STATUS, TOPIC_ERROR = b"control", b"batch", b"status", b"error"
+CONTROL_MAX_BYTES = 1 << 16
+"""Largest control message [bytes] (a loop configuration is ≈ 0.5 KB)."""
+
+
+class HapticProcessError(StationError):
+    """The haptic process could not start, or a control request is invalid."""
+
+
+@dataclass(frozen=True)
+class LoopStatus:
+    """Health of the running loop (10 Hz): period statistics [s] over the last 10 s, gaps
+    above 5 ms and overruns since start, dead-man / force / link state, estimate age [s],
+    whether the loop thread runs with real-time (SCHED_FIFO) priority, the CPU it is
+    pinned to (None: not pinned), the control messages rejected since start, and the camera
+    heading α [rad] of eq. 9 the loop maps with (None until the drone's ``/drone/camera_info``
+    has arrived: no motion, no cue)."""
+
+    t: float
+    cycles: int
+    rate_hz: float
+    p50_s: float
+    p99_s: float
+    p999_s: float
+    max_s: float
+    gaps: int
+    overruns: int
+    deadman: bool
+    forces_on: bool
+    link_lost: bool
+    estimate_age_s: float
+    realtime: bool
+    cpu: int | None = None
+    rejected: int = 0
+    alpha_rad: float | None = None
+
+
+def pack(topic: bytes, body: Mapping[str, Any]) -> list[bytes]:
+    """``[topic, msgpack({"v": IPC_VERSION, **body})]``."""
+    return [topic, msgpack.packb({"v": IPC_VERSION, **body}, use_bin_type=True)]
+
+
+def unpack(frames: list[bytes]) -> tuple[bytes, dict[str, Any]]:
+    """Inverse of :func:`pack`; raises :class:`HapticProcessError` on a foreign message."""
+    if len(frames) != 2:
+        raise HapticProcessError(f"expected 2 frames, got {len(frames)}")
+    try:
+        body = msgpack.unpackb(frames[1], raw=False)
+    except (ValueError, msgpack.UnpackException) as exc:
+        raise HapticProcessError(f"undecodable IPC payload: {exc}") from exc
+    if not isinstance(body, dict) or body.get("v") != IPC_VERSION:
+        raise HapticProcessError(f"IPC payload of another version: {body!r:.80}")
+    return frames[0], body
+
+
+_CUE_FIELDS = tuple(f.name for f in dataclasses.fields(CueTerms))
+
+
+def cue_to_dict(cue: CueTerms) -> dict[str, Any]:
+    """JSON/msgpack-ready :class:`CueTerms` (tuples as lists)."""
+    return {
+        k: list(v) if isinstance(v, tuple) else v
+        for k, v in ((k, getattr(cue, k)) for k in _CUE_FIELDS)
+    }
+
+
+def state_to_dict(s: HapticState) -> dict[str, Any]:
+    """``s.to_dict()`` as MessagePack encodes it (vectors as tuples), built without
+    ``dataclasses.fields`` for every state of the 1 kHz loop."""
+    return {
+        "t": s.t,
+        "position": s.position,
+        "velocity": s.velocity,
+        "force": s.force,
+        "buttons": s.buttons,
+    }

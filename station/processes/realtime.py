@@ -1,0 +1,49 @@
+"""Real-time scheduling of the calling thread, where the OS allows it (Linux; nothing elsewhere):
+SCHED_FIFO priority, CPU pinning and timer slack, for the haptic servo loop's thread."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+
+LAST_CPU = -1
+"""``loop_cpu`` of :func:`pin_to_cpu`: the highest-numbered CPU allowed (no pinning on one)."""
+
+
+def pin_to_cpu(cpu: int | None) -> int | None:
+    """Pin the calling thread to ``cpu`` (:data:`LAST_CPU`: the highest allowed, only when
+    more than one is allowed); the CPU pinned to, or None (not pinned, or not permitted)."""
+    if cpu is None or not hasattr(os, "sched_setaffinity"):
+        return None
+    allowed = os.sched_getaffinity(0)
+    if cpu == LAST_CPU:
+        if len(allowed) < 2:
+            return None
+        cpu = max(allowed)
+    try:
+        os.sched_setaffinity(0, {cpu})
+    except (OSError, ValueError):
+        return None
+    return cpu
+
+
+def reduce_timer_slack() -> None:
+    """Let the calling thread's sleeps end within 1 µs of their deadline instead of Linux's
+    default 50 µs timer slack (SCHED_FIFO has none); nothing elsewhere."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(29, 1000, 0, 0, 0)  # PR_SET_TIMERSLACK, ns
+
+
+def try_realtime(priority: int | None) -> bool:
+    """Put the calling thread under SCHED_FIFO at ``priority``; False where not permitted."""
+    if priority is None or not hasattr(os, "sched_setscheduler"):
+        return False
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, ValueError):
+        return False
+    return True
