@@ -33,7 +33,7 @@ from pathlib import Path
 from drone_link.vehicle.description import default_vehicle
 from station.experiment import demo_hand
 from station.processes.haptic_client import HapticClient, HapticProcess
-from station.processes.haptic_server import HapticProcessConfig
+from station.processes.haptic_server import HapticOptions, HapticProcessConfig
 from station.teleop.haptic_loop import HapticLoopConfig
 
 WARMUP_S = 2.0
@@ -79,8 +79,7 @@ def measure(seconds: float, spin_s: float | None, profile: Path | None):
         config = HapticProcessConfig(
             control_url=f"ipc://{tmp}/c",
             state_url=f"ipc://{tmp}/s",
-            loop=loop,
-            scripted_hand=demo_hand(loop, alpha),
+            options=HapticOptions(loop=loop, scripted_hand=demo_hand(loop, alpha)),
         )
         proc = HapticProcess(config).start()
         status = None

@@ -15,7 +15,7 @@ number of gaps > 5 ms (target: p99.9 ≤ 1.5 ms, no gap > 5 ms at 1 kHz):
 4. the haptic process (:class:`station.processes.haptic_client.HapticProcess`, mock device) for
    ``--seconds``, measured from the timestamps of every published HapticState, under normal
    scheduling and with its loop thread at SCHED_FIFO ``--priority`` (the default of
-   :class:`~station.processes.haptic_server.HapticProcessConfig`; needs root or an rtprio limit),
+   :class:`~station.processes.haptic_server.HapticOptions`; needs root or an rtprio limit),
    its loop pinned to the last CPU (the default ``loop_cpu``), then SCHED_FIFO not pinned;
 5. with ``--with-load``: phase 4 again while ``scripts/bench_gui.py`` renders the station
    window (30 Hz depth + 100 Hz telemetry) in another process;
@@ -55,7 +55,7 @@ import numpy as np
 
 from haptics.mock import MockDevice
 from station.processes.haptic_client import HapticClient, HapticProcess
-from station.processes.haptic_server import HapticProcessConfig
+from station.processes.haptic_server import HapticOptions, HapticProcessConfig
 from station.processes.realtime import LAST_CPU
 from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
 
@@ -133,9 +133,9 @@ def _process_times(
         config = HapticProcessConfig(
             control_url=f"ipc://{tmp}/c",
             state_url=f"ipc://{tmp}/s",
-            loop=HapticLoopConfig(rate_hz=rate_hz),
-            realtime_priority=priority,
-            loop_cpu=cpu,
+            options=HapticOptions(
+                loop=HapticLoopConfig(rate_hz=rate_hz), realtime_priority=priority, loop_cpu=cpu
+            ),
         )
         proc = HapticProcess(config).start()
         times: list[float] = []

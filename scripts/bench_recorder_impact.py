@@ -30,7 +30,7 @@ from mcap.reader import make_reader
 from drone_link.messages import ModeRequestKind
 from drone_link.vehicle.description import default_vehicle
 from station.experiment import demo_hand
-from station.processes.haptic_server import HapticProcessConfig
+from station.processes.haptic_server import HapticOptions
 from station.processes.session import SessionConfig, StationSession
 from station.teleop.haptic_loop import HapticLoopConfig
 
@@ -74,8 +74,8 @@ def run(seconds: float, record: Path | None, with_gui: bool) -> dict[str, float]
     loop = HapticLoopConfig()
     config = SessionConfig(
         drone_args=("--velocity-source", "oracle", "--start=-2.3,0,0"),
-        haptic=HapticProcessConfig(
-            "", "", loop=loop, scripted_hand=demo_hand(loop, default_vehicle().mount.heading_rad)
+        haptic=HapticOptions(
+            loop=loop, scripted_hand=demo_hand(loop, default_vehicle().mount.heading_rad)
         ),
         record=record,
     )

@@ -189,7 +189,7 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     once the scenario's duration has passed in drone time (the processes are stopped then)."""
     from haptics.device import DeviceKind
     from station.link_client import ClientConfig, LinkClient
-    from station.processes.haptic_server import HapticProcessConfig
+    from station.processes.haptic_server import HapticOptions
     from station.processes.session import SessionConfig, StationSession
 
     vehicle = load_vehicle(config.vehicle)
@@ -213,7 +213,7 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     session_config = SessionConfig(
         training=True,
         drone_args=drone_args,
-        haptic=HapticProcessConfig("", "", device=DeviceKind.MOCK, loop=loop, mock=mock),
+        haptic=HapticOptions(device=DeviceKind.MOCK, loop=loop, mock=mock),
         record=log,
         metadata={
             "mode": "experiment",

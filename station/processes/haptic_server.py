@@ -69,15 +69,16 @@ _log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
-class HapticProcessConfig:
-    """Everything the haptic process needs (picklable: it crosses the spawn).
+class HapticOptions:
+    """What the user (or a script) chooses for the haptic process; the endpoints are not among
+    them: whoever starts the process allocates those (:class:`HapticProcessConfig`).
 
     device         : which device to open (mock for training).
     loop           : rates, mapping gains, force cue, α, dead-man bit.
-    control_url, state_url : IPC endpoints the process binds.
-    link, security : the drone to command (None: no link, commands go nowhere).
     forces_on      : enable forces at start (ramped in over the device's ramp time).
-    scripted_hand  : mock only: a hand script, started by :meth:`HapticClient.start_script`.
+    scripted_hand  : mock only: a hand script, started by
+        :meth:`~station.processes.haptic_client.HapticClient.start_script`.
+    mock, omega    : parameters of the mock device and of the omega.6 driver.
     publish_hz, status_hz : rates of the state batches and of :class:`LoopStatus` [Hz].
     realtime_priority : SCHED_FIFO priority (1–99) of the loop thread where the OS allows it
         (Linux: root or an ``rtprio`` limit); None: normal scheduling. Falls back silently to
@@ -89,12 +90,8 @@ class HapticProcessConfig:
         link's, ZeroMQ's) are not pinned.
     """
 
-    control_url: str
-    state_url: str
     device: DeviceKind = DeviceKind.MOCK
     loop: HapticLoopConfig = field(default_factory=HapticLoopConfig)
-    link: Endpoints | None = None
-    security: ClientSecurity | None = None
     forces_on: bool = True
     scripted_hand: ScriptedHand | None = None
     mock: MockParams = field(default_factory=MockParams)
@@ -103,6 +100,24 @@ class HapticProcessConfig:
     status_hz: float = 10.0
     realtime_priority: int | None = 10
     loop_cpu: int | None = LAST_CPU
+
+
+@dataclass(frozen=True)
+class HapticProcessConfig:
+    """Everything the haptic process is started with (picklable: it crosses the spawn).
+
+    control_url, state_url : IPC endpoints the process binds (allocated by the starter:
+        :class:`~station.processes.session.StationSession` puts them in its run directory).
+    options        : what the user chose (:class:`HapticOptions`).
+    link, security : the drone to command and the link's keys (None: no link, commands go
+        nowhere; no CURVE).
+    """
+
+    control_url: str
+    state_url: str
+    options: HapticOptions = field(default_factory=HapticOptions)
+    link: Endpoints | None = None
+    security: ClientSecurity | None = None
 
 
 class StationClock:
@@ -115,12 +130,12 @@ class StationClock:
         return time.perf_counter() + self._offset
 
 
-def _open_device(config: HapticProcessConfig) -> HapticDevice:
-    if config.device is DeviceKind.MOCK:
-        return MockDevice(config.mock)
+def _open_device(options: HapticOptions) -> HapticDevice:
+    if options.device is DeviceKind.MOCK:
+        return MockDevice(options.mock)
     from haptics.omega import OmegaDevice
 
-    return OmegaDevice(config.omega)
+    return OmegaDevice(options.omega)
 
 
 class HapticServer:
@@ -140,7 +155,7 @@ class HapticServer:
         self.state.linger = 0
         self.state.sndhwm = 100_000
         self.state.bind(config.state_url)
-        self.device = _open_device(config)
+        self.device = _open_device(config.options)
         self.link: LinkClient | None = None
         self.loop: HapticLoop | None = None
         self.script_t0: float | None = None
@@ -167,8 +182,8 @@ class HapticServer:
                     cfg.link, config=ClientConfig(topics=topics, history=1), security=cfg.security
                 ).start()
             send = self.link.set_command if self.link is not None else None
-            self.loop = HapticLoop(self.device, cfg.loop, send)
-            if cfg.forces_on:
+            self.loop = HapticLoop(self.device, cfg.options.loop, send)
+            if cfg.options.forces_on:
                 self.device.enable_force(True, self.clock())
             ready.send(("ok", os.getpid()))
             try:
@@ -183,7 +198,7 @@ class HapticServer:
             self.context.destroy(linger=100)
 
     def _serve(self) -> None:
-        cfg, loop, clock = self.config, self.loop, self.clock
+        cfg, loop, clock = self.config.options, self.loop, self.clock
         assert loop is not None
         pacer = Pacer(1.0 / cfg.loop.rate_hz, cfg.loop.spin_s, clock=clock)
         stats = PeriodStats(capacity=max(1000, round(10.0 * cfg.loop.rate_hz)))  # 10 s
@@ -344,7 +359,7 @@ class HapticServer:
             self.mode_requests.append(entry)
         elif kind is ControlKind.SCRIPT_START:
             self._mock()
-            if self.config.scripted_hand is None:
+            if self.config.options.scripted_hand is None:
                 raise HapticProcessError("no scripted hand configured")
             self.script_t0 = t
         elif kind is ControlKind.STOP:

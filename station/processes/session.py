@@ -46,10 +46,11 @@ from typing import Any
 
 from drone_link.flightlog import WriterOptions
 from drone_link.link.endpoints import Endpoints, free_port_pair
+from drone_link.link.security import ClientSecurity
 from station.errors import StationError
 from station.processes.child_process import launch
 from station.processes.haptic_client import HapticClient, HapticProcess
-from station.processes.haptic_server import HapticProcessConfig
+from station.processes.haptic_server import HapticOptions, HapticProcessConfig
 from station.processes.recorder_process import RecorderConfig
 from station.processes.recorder_supervisor import RecorderSupervisor, RecordingStatus
 
@@ -67,9 +68,12 @@ class SessionConfig:
 
     training     : start the simulated drone (``hapteleop drone --sim``) as a child.
     drone        : the drone to fly when not training (ignored when training).
+    security     : CURVE keys of the link to the drone (None: plain), for the haptic process
+                   and the recorder.
     drone_args   : extra arguments of ``hapteleop drone --sim`` (e.g. ``("--velocity-source",
                    "oracle", "--arena", "paper")``).
-    haptic       : the haptic process; its URLs, link and security are filled in here.
+    haptic       : what the user chose for the haptic process; its IPC endpoints and link are
+                   allocated here.
     record       : flight-log path (None: no recorder).
     metadata     : extra ``session`` metadata of the log (strings).
     log_options  : chunking / compression / images of the log.
@@ -78,8 +82,9 @@ class SessionConfig:
 
     training: bool = True
     drone: Endpoints | None = None
+    security: ClientSecurity | None = None
     drone_args: tuple[str, ...] = ()
-    haptic: HapticProcessConfig = field(default_factory=lambda: HapticProcessConfig("", ""))
+    haptic: HapticOptions = field(default_factory=HapticOptions)
     record: Path | None = None
     metadata: dict[str, str] = field(default_factory=dict)
     log_options: WriterOptions = field(default_factory=WriterOptions)
@@ -122,11 +127,12 @@ class StationSession:
             elif self.drone is None:
                 raise SessionError("flying needs the drone's endpoints (SessionConfig.drone)")
             self._start_recorder()
-            haptic = dataclasses.replace(
+            haptic = HapticProcessConfig(
+                self.haptic_control_url,
+                self.haptic_state_url,
                 self.config.haptic,
-                control_url=self.haptic_control_url,
-                state_url=self.haptic_state_url,
                 link=self.drone,
+                security=self.config.security,
             )
             self.haptic = HapticProcess(haptic).start()
         except BaseException:
@@ -290,7 +296,7 @@ class StationSession:
         return RecorderConfig(
             path=path,
             link=self.drone,
-            security=self.config.haptic.security,
+            security=self.config.security,
             haptic_state_url=self.haptic_state_url,
             metadata=metadata,
             options=self.config.log_options,

@@ -36,13 +36,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Connect, start the haptic loop and the recorder, show the window."""
-    import dataclasses
-
     from drone_link.link.security import load_client_security
     from haptics.device import DeviceKind
     from haptics.dhd import find_library
     from station.errors import StationError
-    from station.processes.haptic_server import HapticProcessConfig
+    from station.processes.haptic_server import HapticOptions
     from station.processes.session import SessionConfig
     from station.settings import load_settings
     from station.teleop.haptic_loop import HapticLoopConfig, loop_config_from_settings
@@ -60,12 +58,12 @@ def run(args: argparse.Namespace) -> int:
         security = load_client_security(input_file(args.secret_key), input_file(args.drone_key))
     log_dir = output_dir(args.log_dir or default_log_dir())
     loop = loop_config_from_settings(settings, HapticLoopConfig())
-    haptic = HapticProcessConfig("", "", device=device, loop=loop, security=security)
     record = None if args.no_record else new_log_path(log_dir)
     config = SessionConfig(
         training=False,
         drone=drone,
-        haptic=dataclasses.replace(haptic, link=drone),
+        security=security,
+        haptic=HapticOptions(device=device, loop=loop),
         record=record,
         metadata={"mode": "fly", "device": device.value, "drone": drone.command_url},
     )

@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     from drone_link.vehicle.description import load_vehicle
     from haptics.device import DeviceKind
     from haptics.gamepad import gamepad_choice
-    from station.processes.haptic_server import HapticProcessConfig
+    from station.processes.haptic_server import HapticOptions
     from station.processes.session import SessionConfig
     from station.settings import load_settings
     from station.teleop.haptic_loop import HapticLoopConfig, loop_config_from_settings
@@ -108,8 +108,8 @@ def run(args: argparse.Namespace) -> int:
     config = SessionConfig(
         training=True,
         drone_args=drone_args(arena, ""),
-        haptic=HapticProcessConfig(
-            "", "", device=DeviceKind.MOCK, loop=loop, scripted_hand=hand if args.demo else None
+        haptic=HapticOptions(
+            device=DeviceKind.MOCK, loop=loop, scripted_hand=hand if args.demo else None
         ),
         record=record,
         metadata={

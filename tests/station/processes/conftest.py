@@ -12,7 +12,7 @@ import pytest
 from haptics.force_shaping import ForceLimits
 from haptics.mock import MockParams
 from station.processes.haptic_client import HapticClient, HapticProcess
-from station.processes.haptic_server import HapticProcessConfig
+from station.processes.haptic_server import HapticOptions, HapticProcessConfig
 from station.teleop.haptic_loop import HapticLoopConfig
 
 
@@ -22,8 +22,10 @@ def haptic(tmp_path: Path) -> Iterator[tuple[HapticProcess, HapticClient]]:
     config = HapticProcessConfig(
         control_url=f"ipc://{tmp_path}/c",
         state_url=f"ipc://{tmp_path}/s",
-        mock=MockParams(limits=ForceLimits(ramp_time_s=0.0)),
-        loop=HapticLoopConfig(alpha_rad=math.radians(45.0)),
+        options=HapticOptions(
+            mock=MockParams(limits=ForceLimits(ramp_time_s=0.0)),
+            loop=HapticLoopConfig(alpha_rad=math.radians(45.0)),
+        ),
     )
     proc = HapticProcess(config).start()
     client = HapticClient(config.control_url, config.state_url)

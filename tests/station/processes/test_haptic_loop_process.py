@@ -15,7 +15,7 @@ from drone_link.messages import ModeRequestKind
 from haptics.device import DeviceKind
 from station.processes.haptic_client import HapticClient, HapticProcess
 from station.processes.haptic_ipc import HapticProcessError
-from station.processes.haptic_server import HapticProcessConfig
+from station.processes.haptic_server import HapticOptions, HapticProcessConfig
 from station.teleop.force_cue import ForceCueParams
 
 pytestmark = pytest.mark.integration
@@ -48,7 +48,7 @@ def test_the_gui_moves_the_handle_and_sees_state_commands_and_status(haptic) -> 
     assert got.states[-1].buttons == 0
     assert got.commands[-1].v_des == (0.0, 0.0, 0.0)
 
-    stiffer = dataclasses.replace(proc.config.loop, cue=ForceCueParams(k_p_N_per_m=-40.0))
+    stiffer = dataclasses.replace(proc.config.options.loop, cue=ForceCueParams(k_p_N_per_m=-40.0))
     client.set_loop_config(stiffer)
     got = collect(client, 1.5)
     assert got.states[-1].position[0] == pytest.approx(6.0 / 240.0, rel=2e-3)
@@ -86,7 +86,7 @@ def test_the_omega_driver_runs_in_the_process_on_the_simulated_sdk(tmp_path: Pat
         config = HapticProcessConfig(
             control_url=f"ipc://{tmp_path}/c",
             state_url=f"ipc://{tmp_path}/s",
-            device=DeviceKind.OMEGA,
+            options=HapticOptions(device=DeviceKind.OMEGA),
         )
         proc = HapticProcess(config).start()
     finally:

@@ -28,7 +28,7 @@ from drone_link.vehicle.info import CameraGeometry
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.link_client import ClientConfig, LinkClient
 from station.processes.haptic_client import HapticClient, HapticUpdate
-from station.processes.haptic_server import HapticProcessConfig
+from station.processes.haptic_server import HapticOptions
 from station.processes.session import SessionConfig, StationSession
 from station.teleop.haptic_loop import HapticLoopConfig
 
@@ -104,7 +104,7 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
     config = SessionConfig(
         training=True,
         drone_args=("--velocity-source", "oracle", f"--start=-2.0,1.0,{math.degrees(START_YAW)}"),
-        haptic=HapticProcessConfig("", "", loop=loop, scripted_hand=hand),
+        haptic=HapticOptions(loop=loop, scripted_hand=hand),
         record=log,
     )
     got = HapticUpdate()
@@ -194,7 +194,7 @@ def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path:
             "oracle",
             f"--start=-2.0,1.0,{math.degrees(start_yaw)}",
         ),
-        haptic=HapticProcessConfig("", "", loop=HapticLoopConfig(), scripted_hand=hand),
+        haptic=HapticOptions(loop=HapticLoopConfig(), scripted_hand=hand),
         record=log,
     )
     got = HapticUpdate()
