@@ -5,7 +5,7 @@ Usage, in a servo loop of period ≈ 1 ms (times ``t`` [s] from the caller's clo
     with device:                       # open(); close() on exit, error or Ctrl-C
         device.enable_force(True, t)   # forces ramp in over ForceLimits.ramp_time_s
         while running:
-            state = device.read(t)     # HapticState: position [m], velocity [m/s] in D
+            state = device.read(t)     # HandleState: position [m], velocity [m/s] in D
             device.set_force(f_D, t)   # every cycle, even zero (gravity compensation)
 
 Forces pass through :class:`haptics.force_shaping.ForceShaper` (software norm limit and
@@ -19,9 +19,22 @@ from dataclasses import dataclass
 from enum import StrEnum
 from types import TracebackType
 
-from drone_link.messages import HapticState
 from haptics.errors import DeviceStateError
 from haptics.force_shaping import ZERO, ForceLimits, ForceShaper, Vec3
+
+
+@dataclass(frozen=True)
+class HandleState:
+    """What :meth:`HapticDevice.read` reports at time ``t`` [s] (the caller's clock), in D:
+    handle ``position`` [m], ``velocity`` [m/s], the last ``force`` sent [N] and the ``buttons``
+    bit mask (bit i = button i pressed). The device package's own type: the station turns it
+    into the link's ``HapticState`` message (same field names)."""
+
+    t: float
+    position: Vec3
+    velocity: Vec3
+    force: Vec3
+    buttons: int
 
 
 class DeviceKind(StrEnum):
@@ -149,11 +162,11 @@ class HapticDevice(ABC):
         self._force_D = ZERO
         self._close()
 
-    def read(self, t: float) -> HapticState:
+    def read(self, t: float) -> HandleState:
         """Handle state at time ``t`` [s]: position, velocity in D, last force sent, buttons."""
         self._require_open()
         p_D, v_D, buttons = self._read(t)
-        return HapticState(t=t, position=p_D, velocity=v_D, force=self._force_D, buttons=buttons)
+        return HandleState(t=t, position=p_D, velocity=v_D, force=self._force_D, buttons=buttons)
 
     def enable_force(self, on: bool, t: float) -> None:
         """Enable (ramping in from time ``t`` [s]) or disable the forces."""

@@ -50,6 +50,12 @@ def test_station_haptics_drone_link_import_without_qt() -> None:
     assert int(result.stdout.split()[0]) >= 3
 
 
+def test_haptics_imports_without_the_link_or_the_station() -> None:
+    """The device package has its own types (``HandleState``): no drone_link, no station."""
+    result = _import_all(["haptics"], ["PySide6", "pyqtgraph", "ui", "drone_link", "station"])
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
 def test_core_imports_without_zmq_or_qt() -> None:
     core = ["drone_link.frames", "drone_link.messages"]
     result = _import_all(core, ["PySide6", "pyqtgraph", "zmq", "ui"])

@@ -99,8 +99,9 @@ def loop_config_from_settings(settings: Settings, base: HapticLoopConfig) -> Hap
 
 @dataclass(frozen=True)
 class CycleOutput:
-    """What one cycle did: the state read (its ``force`` is the force sent, after the
-    device's ramp), the command computed, whether it was sent, the cue terms."""
+    """What one cycle did: the state read, as the link's message (the device's
+    :class:`~haptics.device.HandleState` with the force sent, after the device's ramp), the
+    command computed, whether it was sent, the cue terms."""
 
     state: HapticState
     command: Command

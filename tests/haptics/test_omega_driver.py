@@ -8,8 +8,8 @@ from typing import Any
 
 import pytest
 
-from drone_link.messages import HapticState
 from haptics import omega
+from haptics.device import HandleState
 from haptics.dhd import DHD_ERROR_DEVICE_IN_USE, UDEV_RULE, DhdLibrary, load_library
 from haptics.errors import (
     DeviceDisconnectedError,
@@ -62,7 +62,7 @@ def test_positions_velocities_and_forces_convert_between_sdk_and_D(sdk, hooks: A
     hooks.setPosition(0.01, 0.02, 0.03)  # toward the operator, to the right, up
     with OmegaDevice(OmegaConfig(limits=ForceLimits(ramp_time_s=0.0)), library=sdk) as dev:
         state = dev.read(0.0)
-        assert isinstance(state, HapticState)
+        assert isinstance(state, HandleState)
         assert state.position == pytest.approx((-0.01, -0.02, 0.03))
         dev.enable_force(True, 0.0)
         sent = dev.set_force((1.0, 2.0, 3.0), 0.0)  # away, left, up in D
