@@ -19,7 +19,8 @@ Pieces: :func:`decode_events` and :func:`apply_events` (pure), :class:`GamepadSt
 :class:`GamepadReader` (non-blocking reader on a path; a disconnect is a state change),
 :func:`find_gamepads`, :func:`check_joystick` (validation at the CLI edge) and the pure
 :class:`GamepadMapping` from stick deflections to a hand target in the device frame D
-(x away from the operator, y to the operator's left, z up; docs/mapping.md).
+(x away from the operator, y to the operator's left, z up; docs/mapping.md). What the
+buttons do is the station's business (``station.window.gamepad_buttons``).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import os
 import re
 import struct
 from collections.abc import Collection, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
@@ -342,57 +343,11 @@ class AxisBinding:
             raise ValueError(f"AxisBinding needs number >= 0 and sign ±1, got {self}")
 
 
-STATION_ACTIONS = ("arm", "take_off", "land", "emergency_stop")
-"""The station actions a gamepad button can trigger (names of the window's flight actions)."""
-
-
-@dataclass(frozen=True)
-class ButtonBinding:
-    """A joystick button (``number``) and the station ``action`` (one of
-    :data:`STATION_ACTIONS`) its press triggers."""
-
-    number: int
-    action: str
-
-    def __post_init__(self) -> None:
-        if self.number < 0 or self.action not in STATION_ACTIONS:
-            raise ValueError(
-                f"ButtonBinding needs number >= 0 and an action of {STATION_ACTIONS}, got {self}"
-            )
-
-
-XPAD_BUTTONS = (
-    ButtonBinding(7, "arm"),
-    ButtonBinding(0, "take_off"),
-    ButtonBinding(2, "land"),
-    ButtonBinding(1, "emergency_stop"),
-)
-"""Start → arm, A → take off, X → land, B → emergency stop (xpad numbering: 0 A, 1 B, 2 X,
-3 Y, 4 LB, 5 RB, 6 Back, 7 Start)."""
-
-
-def button_bindings(text: str) -> tuple[ButtonBinding, ...]:
-    """``"ARM,TAKE_OFF,LAND,STOP"``: four button numbers, in the order of
-    :data:`STATION_ACTIONS` (``--gamepad-buttons``); raises :class:`GamepadError`."""
-    try:
-        numbers = [int(v) for v in text.split(",")]
-    except ValueError:
-        numbers = []
-    if len(numbers) != len(STATION_ACTIONS) or min(numbers, default=-1) < 0:
-        raise GamepadError(
-            f"gamepad buttons want four numbers >= 0 for arm,take-off,land,emergency-stop, "
-            f"got {text!r}"
-        )
-    if len(set(numbers)) != len(numbers):
-        raise GamepadError(f"gamepad buttons {text!r}: one button per action")
-    return tuple(ButtonBinding(n, a) for n, a in zip(numbers, STATION_ACTIONS, strict=True))
-
-
 @dataclass(frozen=True)
 class GamepadMapping:
-    """Stick deflections → hand target in D [m], button presses → station actions. Defaults:
-    an Xbox-style pad under xpad (axes 0 LX right +, 1 LY down +, 2 LT, 3 RX, 4 RY down +,
-    5 RT; buttons :data:`XPAD_BUTTONS`).
+    """Stick deflections → hand target in D [m]. Defaults: an Xbox-style pad under xpad (axes
+    0 LX right +, 1 LY down +, 2 LT, 3 RX, 4 RY down +, 5 RT). What the buttons do is the
+    station's (``station.window.gamepad_buttons``).
 
     x              : push the left stick away (LY < 0) → +x_D, away from the operator.
     y              : left stick to the left (LX < 0) → +y_D, to the operator's left.
@@ -401,7 +356,6 @@ class GamepadMapping:
     dead_zone      : per axis, fraction of full deflection ignored around centre (rescaled).
     deflection     : full deflection, as a fraction of the workspace radius.
     deadman_button : button that must be held for a target (None: no such button).
-    buttons        : which button triggers which station action (one button per action).
     """
 
     x: AxisBinding = AxisBinding(1, -1.0)
@@ -410,7 +364,6 @@ class GamepadMapping:
     dead_zone: float = 0.15
     deflection: float = 0.8
     deadman_button: int | None = None
-    buttons: tuple[ButtonBinding, ...] = XPAD_BUTTONS
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.dead_zone < 1.0:
@@ -421,22 +374,6 @@ class GamepadMapping:
             raise ValueError(
                 f"GamepadMapping.deadman_button must be >= 0 or None, got {self.deadman_button}"
             )
-        numbers = [b.number for b in self.buttons]
-        if len(set(numbers)) != len(numbers) or self.deadman_button in numbers:
-            raise ValueError(f"GamepadMapping.buttons: one action per button, got {self.buttons}")
-
-    def pressed_actions(self, before: GamepadState, after: GamepadState) -> tuple[str, ...]:
-        """The actions of the bound buttons that went from released in ``before`` to pressed
-        in ``after`` (in binding order); none when ``after`` is disconnected. A button held
-        when the pad opened is in ``before`` already: it triggers nothing until released
-        and pressed again."""
-        if not after.connected:
-            return ()
-        return tuple(
-            b.action
-            for b in self.buttons
-            if after.button(b.number) and not (before.connected and before.button(b.number))
-        )
 
     def centred_axes(self, state: GamepadState) -> frozenset[int]:
         """The mapped axes now inside the dead zone."""
@@ -473,37 +410,4 @@ GAMEPAD_LAYOUTS: dict[str, GamepadMapping] = {
 }
 """Axis layouts by name: ``xpad`` (Xbox-style pads, axes 0 LX, 1 LY, 2 LT, 3 RX, 4 RY, 5 RT)
 and ``generic`` (many ``hid-generic`` pads: the right stick on ``ABS_Z``/``ABS_RZ``, i.e. axes
-2 RX and 3 RY). Both bind the buttons as :data:`XPAD_BUTTONS`; pads that number their buttons
-otherwise set them with ``--gamepad-buttons`` (:func:`button_bindings`)."""
-
-
-@dataclass(frozen=True)
-class GamepadChoice:
-    """Which gamepad to use: ``device`` (a fixed path), or None for the first ``js<N>`` found
-    in ``directory`` (auto; re-scanned while none is open); ``mapping``: its sticks → target."""
-
-    device: Path | None = None
-    directory: Path = JOYSTICK_DIR
-    mapping: GamepadMapping = field(default_factory=GamepadMapping)
-
-
-def gamepad_choice(
-    option: str, layout: str = "xpad", buttons: str | None = None
-) -> GamepadChoice | None:
-    """``--gamepad auto|none|PATH`` with ``--gamepad-layout`` (a key of
-    :data:`GAMEPAD_LAYOUTS`) and ``--gamepad-buttons`` (:func:`button_bindings`; None: the
-    layout's): auto → the first pad found, none → None, a path → that device once
-    :func:`check_joystick` accepts it (else :class:`GamepadError`)."""
-    if layout not in GAMEPAD_LAYOUTS:
-        raise GamepadError(
-            f"unknown gamepad layout {layout!r} (one of {', '.join(GAMEPAD_LAYOUTS)})"
-        )
-    mapping = GAMEPAD_LAYOUTS[layout]
-    if buttons is not None:
-        mapping = dataclasses.replace(mapping, buttons=button_bindings(buttons))
-    if option == "auto":
-        return GamepadChoice(mapping=mapping)
-    if option == "none":
-        return None
-    check_joystick(option)
-    return GamepadChoice(device=Path(option), mapping=mapping)
+2 RX and 3 RY)."""

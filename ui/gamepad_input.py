@@ -22,13 +22,8 @@ from PySide6.QtGui import QAction
 
 from haptics.device import OMEGA6_CAPABILITIES
 from haptics.force_shaping import Vec3
-from haptics.gamepad import (
-    GamepadChoice,
-    GamepadError,
-    GamepadReader,
-    GamepadState,
-    find_gamepads,
-)
+from haptics.gamepad import GamepadError, GamepadReader, GamepadState, find_gamepads
+from station.window.gamepad_buttons import GamepadChoice
 from ui.training_pad import TrainingPanel
 
 NO_GAMEPAD = "no gamepad"
@@ -36,12 +31,12 @@ NO_GAMEPAD = "no gamepad"
 
 class GamepadInput(QObject):
     """Emits :attr:`target_changed` (hand target [m, D] or None), :attr:`action_pressed`
-    (a name of :data:`haptics.gamepad.STATION_ACTIONS`) and :attr:`status_changed`.
+    (a name of :data:`station.window.gamepad_buttons.STATION_ACTIONS`) and :attr:`status_changed`.
 
     Parameters
     ----------
-    choice : which pad (a fixed device, or the first ``js<N>`` of a directory) and its
-        mapping of sticks → target.
+    choice : which pad (a fixed device, or the first ``js<N>`` of a directory), its
+        mapping of sticks → target and of buttons → actions.
     radius_m : workspace radius the deflections are fractions of (omega.6: 0.075 m).
     poll_interval_ms, rescan_interval_ms : reader poll period and re-scan period.
     """
@@ -62,6 +57,7 @@ class GamepadInput(QObject):
         super().__init__(parent)
         self.choice = choice
         self.mapping = choice.mapping
+        self.buttons = choice.buttons
         self.radius_m = radius_m
         self._reader: GamepadReader | None = None
         self._target: Vec3 | None = None
@@ -135,7 +131,7 @@ class GamepadInput(QObject):
     def _update(self, state: GamepadState) -> None:
         before, self._state = self._state, state
         if before is not None:
-            for action in self.mapping.pressed_actions(before, state):
+            for action in self.buttons.pressed_actions(before, state):
                 self.action_pressed.emit(action)
         self._armed |= self.mapping.centred_axes(state)
         target = self.mapping.target_D(state, self.radius_m, self._armed)
@@ -158,8 +154,8 @@ def add_gamepad(
 ) -> GamepadInput:
     """A started :class:`GamepadInput` (child of ``panel``) that moves the panel's pad through
     :meth:`TrainingPad.set_external_target`, triggers ``actions[name]`` (the window's flight
-    actions, by :data:`haptics.gamepad.STATION_ACTIONS` name) on a button press, and shows its
-    status in the panel's title."""
+    actions, by :data:`station.window.gamepad_buttons.STATION_ACTIONS` name) on a button press,
+    and shows its status in the panel's title."""
     gamepad = GamepadInput(
         choice, panel.pad.radius_m, rescan_interval_ms=rescan_interval_ms, parent=panel
     )

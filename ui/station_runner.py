@@ -20,13 +20,13 @@ from pathlib import Path
 
 from PySide6.QtCore import QObject, QTimer, Signal
 
-from haptics.gamepad import GamepadChoice
 from station.errors import StationError
 from station.experiment import demo_hand as demo_hand
 from station.link_client import ClientConfig, LinkClient
 from station.processes.session import SessionConfig, StationSession
 from station.settings import Settings, settings_path
 from station.teleop.haptic_loop import HapticLoopConfig
+from station.window.gamepad_buttons import GamepadChoice
 from station.window.session_actions import HapticPoller, SessionActions
 from station.window.telemetry_inbox import LinkPoller
 from station.window.telemetry_model import Level

@@ -18,14 +18,13 @@ from hypothesis import strategies as st
 
 from haptics.gamepad import (
     EVENT_SIZE,
+    GAMEPAD_LAYOUTS,
     JS_EVENT_AXIS,
     JS_EVENT_BUTTON,
     JS_EVENT_INIT,
     JSIOCGAXES,
     JSIOCGBUTTONS,
     AxisBinding,
-    ButtonBinding,
-    GamepadChoice,
     GamepadError,
     GamepadMapping,
     GamepadReader,
@@ -33,11 +32,9 @@ from haptics.gamepad import (
     JsEvent,
     NotAJoystickError,
     apply_events,
-    button_bindings,
     check_joystick,
     decode_events,
     find_gamepads,
-    gamepad_choice,
     jsiocgname,
     shape_axis,
 )
@@ -179,14 +176,6 @@ def test_find_gamepads_sorts_by_number_and_ignores_other_nodes(tmp_path: Path) -
     assert find_gamepads(tmp_path / "absent") == []
 
 
-def test_gamepad_option() -> None:
-    assert gamepad_choice("auto") == GamepadChoice()
-    assert GamepadChoice().directory == Path("/dev/input")
-    assert gamepad_choice("none") is None
-    with pytest.raises(NotAJoystickError, match="/dev/null"):
-        gamepad_choice("/dev/null")
-
-
 # --- mapping ---------------------------------------------------------------------------------
 def pad(**axes: float) -> GamepadState:
     """An xpad layout state: LX LY LT RX RY RT (triggers at rest = −1)."""
@@ -264,48 +253,8 @@ def test_only_armed_axes_drive_the_target() -> None:
 
 def test_layouts_put_the_right_stick_where_the_drivers_do() -> None:
     full = GamepadMapping().deflection * R
-    xpad = gamepad_choice("auto", "xpad").mapping
-    generic = gamepad_choice("auto", "generic").mapping
+    xpad, generic = GAMEPAD_LAYOUTS["xpad"], GAMEPAD_LAYOUTS["generic"]
     up_on_4, up_on_3 = pad(ry=-1.0), GamepadState("pad", (0.0, 0.0, 0.0, -1.0))
     assert xpad.target_D(up_on_4, R) == pytest.approx((0.0, 0.0, full))
     assert xpad.target_D(up_on_3, R) is None  # axis 3 is RX under xpad
     assert generic.target_D(up_on_3, R) == pytest.approx((0.0, 0.0, full))
-    with pytest.raises(GamepadError, match="unknown gamepad layout"):
-        gamepad_choice("auto", "dualshock")
-
-
-def buttons(*pressed: int, connected: bool = True) -> GamepadState:
-    return GamepadState(
-        "pad", (0.0,) * 6, buttons=sum(1 << b for b in pressed), connected=connected
-    )
-
-
-def test_button_presses_trigger_their_actions_once() -> None:
-    m = GamepadMapping()  # Start arm, A take off, X land, B emergency stop
-    assert m.pressed_actions(buttons(), buttons(0)) == ("take_off",)
-    assert m.pressed_actions(buttons(0), buttons(0)) == ()  # held: no repeat
-    assert m.pressed_actions(buttons(0), buttons()) == ()  # release: nothing
-    assert m.pressed_actions(buttons(), buttons(7, 1, 3)) == ("arm", "emergency_stop")  # Y unbound
-    assert m.pressed_actions(buttons(), buttons(2, connected=False)) == ()
-    # after a reconnect the new pad's open state is "before": a held button waits for a release
-    assert m.pressed_actions(buttons(connected=False), buttons(2)) == ("land",)
-
-
-def test_button_bindings_from_the_command_line() -> None:
-    bound = button_bindings("9,1,2,3")
-    assert [(b.number, b.action) for b in bound] == [
-        (9, "arm"),
-        (1, "take_off"),
-        (2, "land"),
-        (3, "emergency_stop"),
-    ]
-    mapping = gamepad_choice("auto", "generic", "9,1,2,3").mapping
-    assert mapping.pressed_actions(buttons(), buttons(9)) == ("arm",)
-    assert mapping.z == AxisBinding(3, -1.0)  # the layout's axes stay
-    for bad, match in (("1,2,3", "four numbers"), ("a,b,c,d", "four"), ("1,1,2,3", "one button")):
-        with pytest.raises(GamepadError, match=match):
-            button_bindings(bad)
-    with pytest.raises(ValueError):
-        GamepadMapping(deadman_button=0)  # A is bound to take off
-    with pytest.raises(ValueError):
-        ButtonBinding(0, "flip")

@@ -15,13 +15,8 @@ import pytest
 from PySide6.QtCore import Qt
 
 from haptics.device import OMEGA6_CAPABILITIES
-from haptics.gamepad import (
-    JS_EVENT_AXIS,
-    JS_EVENT_BUTTON,
-    JS_EVENT_INIT,
-    GamepadChoice,
-    GamepadMapping,
-)
+from haptics.gamepad import JS_EVENT_AXIS, JS_EVENT_BUTTON, JS_EVENT_INIT, GamepadMapping
+from station.window.gamepad_buttons import GamepadChoice
 from ui.gamepad_input import NO_GAMEPAD, add_gamepad
 
 pytestmark = pytest.mark.gui

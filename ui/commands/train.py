@@ -69,11 +69,11 @@ def run(args: argparse.Namespace) -> int:
     from drone_link.sim.scenarios import get_scenario
     from drone_link.vehicle.description import load_vehicle
     from haptics.device import DeviceKind
-    from haptics.gamepad import gamepad_choice
     from station.processes.haptic_server import HapticOptions
     from station.processes.session import SessionConfig
     from station.settings import load_settings
     from station.teleop.haptic_loop import HapticLoopConfig, loop_config_from_settings
+    from station.window.gamepad_buttons import gamepad_choice
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 
     gamepad = gamepad_choice(args.gamepad, args.gamepad_layout, args.gamepad_buttons)
