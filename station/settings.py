@@ -29,9 +29,15 @@ from typing import Any
 
 from haptics.device import DeviceKind
 from station.errors import StationError
+from station.teleop.force_cue import ForceCueParams
+from station.teleop.mapping import MappingParams
 
 SETTINGS_VERSION = 1
 """Layout version written as ``"version"`` (independent of the package version)."""
+
+
+_MAPPING, _CUE = MappingParams(), ForceCueParams()
+"""The defaults of the gains are the mapping's and the cue's (one definition each)."""
 
 
 class SettingsError(StationError):
@@ -42,13 +48,15 @@ class SettingsError(StationError):
 class Settings:
     """Everything the operator can change in the settings dialog (SI units).
 
-    k_v                 : velocity gain of eq. 6–8 [1/s].
-    k_psi               : yaw-rate gain of eq. 10 [rad/(s·m)].
+    k_v                 : velocity gain of eq. 6–8 [1/s] (default: :class:`MappingParams`').
+    k_psi               : yaw-rate gain of eq. 10 [rad/(s·m)] (default: :class:`MappingParams`').
     force_k_p_N_per_m   : K_p of the force cue f = K_p p + K_d ṗ − w K_e M⁺(c − ĉ)
-                          (:mod:`station.teleop.force_cue`; ≤ 0, centring spring; lab default −20,
-                          docs/references.md [R-HAPTIC-CUE-LAB]).
-    force_k_d_Ns_per_m  : K_d, local damping (≤ 0; lab default −5).
-    force_k_e_N_per_m   : K_e, push back when the UAV does not follow (≥ 0; lab default 100).
+                          (:mod:`station.teleop.force_cue`; ≤ 0, centring spring; default
+                          :class:`ForceCueParams`', the lab's, docs/references.md
+                          [R-HAPTIC-CUE-LAB]).
+    force_k_d_Ns_per_m  : K_d, local damping (≤ 0; default :class:`ForceCueParams`').
+    force_k_e_N_per_m   : K_e, push back when the UAV does not follow (≥ 0; default
+                          :class:`ForceCueParams`').
     device              : haptic device behind the station (omega.6 or the mock).
     arena               : arena name for training (``assets/arenas/<name>.json``).
     deadman_button      : bit of ``HapticState.buttons`` that is the dead-man switch (0–15).
@@ -56,11 +64,11 @@ class Settings:
     depth_min_m, depth_max_m : range of the depth colour scale [m] (Xtion: 0.8–3.5).
     """
 
-    k_v: float = 10.0
-    k_psi: float = 12.0
-    force_k_p_N_per_m: float = -20.0
-    force_k_d_Ns_per_m: float = -5.0
-    force_k_e_N_per_m: float = 100.0
+    k_v: float = _MAPPING.k_v
+    k_psi: float = _MAPPING.k_psi
+    force_k_p_N_per_m: float = _CUE.k_p_N_per_m
+    force_k_d_Ns_per_m: float = _CUE.k_d_Ns_per_m
+    force_k_e_N_per_m: float = _CUE.k_e_N_per_m
     device: DeviceKind = DeviceKind.MOCK
     arena: str = "paper"
     deadman_button: int = 0

@@ -1,14 +1,16 @@
 """A deterministic synthetic drone stream for the window's screenshot, benchmark and tests.
 
 The vehicle hovers 1 m above the floor of the paper's arena, 1.2–2.2 m south of the box,
-with its yaw (−45°) chosen so the camera (45° right of the nose) looks at the box, and moves
+with its yaw (−α) chosen so the camera (the default vehicle's mount: α = 45° right of the
+nose) looks north at the box, and moves
 back and forth along the camera heading α, the only horizontal direction eq. 6–7 command:
 position ``s(t) = A (1 − cos 2πt/T) / 2`` along α, speed ``ṡ``.
 
 * 100 Hz: ``GroundTruth`` (v_H = ṡ (cos α, sin α, 0)), ``Estimate`` (truth + white noise), the
   operator's ``Command`` (the truth 0.3 s ahead), ``YawRate`` (an independent test signal:
   commanded 0.3 sin(2πt/5) rad/s, measured = commanded 0.1 s late + noise), the handle
-  ``HapticState`` (deflection ṽ/k_v along x_D, a −20 N/m centring force), and at 10 Hz the
+  ``HapticState`` (deflection ṽ/k_v along x_D, the default centring spring K_p), and at 10 Hz
+  the
   ``DroneStatus`` (FLYING).
 * 30 Hz: depth and colour frames and the ``Obstacle`` of that frame. ``n_poses`` frames are
   rendered once by the simulator's camera (:class:`drone_link.sim.camera.RgbdCamera`) at poses
@@ -20,7 +22,7 @@ position ``s(t) = A (1 − cos 2πt/T) / 2`` along α, speed ``ṡ``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -42,13 +44,16 @@ from drone_link.messages import (
 from drone_link.sim.arena import load_arena
 from drone_link.sim.camera import CameraConfig, RgbdCamera
 from drone_link.vehicle.description import default_vehicle
+from station.teleop.force_cue import ForceCueParams
+from station.teleop.mapping import MappingParams
 
 Item = Message | DepthImage | ColorImage
 
 
 @dataclass(frozen=True)
 class SyntheticConfig:
-    """Rates [Hz], image size [px], path amplitude [m] and period [s], poses rendered."""
+    """Rates [Hz], image size [px], path amplitude [m] and period [s], poses rendered, and the
+    gains the handle state is made with (the mapping's k_v, k_ψ and the cue's K_p)."""
 
     telemetry_hz: float = 100.0
     camera_hz: float = 30.0
@@ -57,7 +62,8 @@ class SyntheticConfig:
     amplitude_m: float = 1.0
     period_s: float = 8.0
     n_poses: int = 12
-    k_v: float = 10.0
+    mapping: MappingParams = field(default_factory=MappingParams)
+    cue: ForceCueParams = field(default_factory=ForceCueParams)
     velocity_noise_m_s: float = 0.03
 
     @property
@@ -66,8 +72,6 @@ class SyntheticConfig:
         return CameraConfig(width=self.width, height=self.height, mount=default_vehicle().mount)
 
 
-YAW_RAD = -math.radians(45.0)
-"""Vehicle yaw: the camera, 45° right of the nose, then looks north at the box."""
 START_W = np.array([-2.2, 0.0, 1.0])
 """Start of the path in W (NWU) [m]."""
 
@@ -81,13 +85,15 @@ class SyntheticStream:
         cam_cfg = config.camera
         self.camera = RgbdCamera(cam_cfg, load_arena("paper"))
         self.alpha = float(cam_cfg.mount.yaw_right_rad)
+        self.yaw_rad = -self.alpha
+        """Vehicle yaw [rad, NED]: the camera, α right of the nose, then looks north."""
         self._frames = self._render(rng)
         self._n_tel = 0
         self._n_cam = 0
 
     def _render(self, rng: np.random.Generator) -> list[tuple[np.ndarray, np.ndarray, Obstacle]]:
         c = self.config
-        R_QW = R_QW_from_euler(0.0, 0.0, YAW_RAD)
+        R_QW = R_QW_from_euler(0.0, 0.0, self.yaw_rad)
         heading_W = np.array([1.0, 0.0, 0.0])
         avoid = ObstacleAvoidance(self.camera.intrinsics, self.camera.R_CQ, self.camera.p_QC_Q)
         frames = []
@@ -134,19 +140,22 @@ class SyntheticStream:
         w_yaw = 2.0 * math.pi / 5.0
         yaw_cmd = 0.3 * math.sin(w_yaw * t)
         yaw_meas = 0.3 * math.sin(w_yaw * (t - 0.1)) + 0.02 * float(rng.standard_normal())
-        p_x = v_cmd / c.k_v
+        p_x = v_cmd / c.mapping.k_v
         items: list[Item] = [
             GroundTruth(
                 t=t,
                 v=(v * ca, v * sa, 0.0),
                 position=(-2.2 + self.position(t), 0.0, 1.0),
-                yaw=YAW_RAD,
+                yaw=self.yaw_rad,
             ),
             Estimate(t=t, v=(v * ca + noise[0], v * sa + noise[1], noise[2])),
             Command(t=t, v_des=(v_cmd * ca, v_cmd * sa, 0.0)),
             YawRate(t=t, commanded=yaw_cmd, measured=yaw_meas),
             HapticState(
-                t=t, position=(p_x, -yaw_cmd / 12.0, 0.0), force=(-20.0 * p_x, 0.0, 0.0), buttons=1
+                t=t,
+                position=(p_x, -yaw_cmd / c.mapping.k_psi, 0.0),
+                force=(c.cue.k_p_N_per_m * p_x, 0.0, 0.0),
+                buttons=1,
             ),
         ]
         if n % max(1, round(c.telemetry_hz / 10.0)) == 0:

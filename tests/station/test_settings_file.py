@@ -18,6 +18,7 @@ from station.settings import (
     save_settings,
     settings_path,
 )
+from station.teleop.haptic_loop import HapticLoopConfig, loop_config_from_settings
 
 
 def test_path_honours_xdg_config_home(tmp_path: Path) -> None:
@@ -140,3 +141,9 @@ def test_a_failed_write_keeps_the_old_file_and_no_temporary(
         save_settings(Settings(k_v=9.0), path)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["settings.json"]
+
+
+def test_default_settings_leave_the_default_loop_as_it_is() -> None:
+    """k_v, k_ψ, K_p, K_d and K_e have one default each: the settings' are the loop's."""
+    base = HapticLoopConfig()
+    assert loop_config_from_settings(Settings(), base) == base

@@ -16,6 +16,7 @@ from drone_link.messages import (
     GroundTruth,
     Obstacle,
 )
+from drone_link.vehicle.description import default_vehicle
 from station.testdata.synthetic_stream import SyntheticConfig, SyntheticStream
 
 
@@ -54,3 +55,11 @@ def test_frames_have_the_configured_size(stream_items: list) -> None:
     assert depth.depth_mm.shape == (60, 80) and depth.depth_mm.dtype == np.uint16
     assert color.rgb.shape == (60, 80, 3) and color.rgb.dtype == np.uint8
     assert (depth.depth_mm > 0).mean() > 0.5
+
+
+def test_the_vehicle_yaw_turns_the_mounted_camera_north(stream_items: list) -> None:
+    """The yaw comes from the camera mount (no copy of it): heading ψ + α = 0, north."""
+    alpha = default_vehicle().mount.yaw_right_rad
+    yaws = [m.yaw for m in stream_items if isinstance(m, GroundTruth)]
+    np.testing.assert_allclose(yaws, -alpha, atol=1e-12)
+    assert alpha != 0.0  # the default mount is yawed: the test tells the two apart
