@@ -30,6 +30,7 @@ from typing import Any
 from haptics.device import DeviceKind
 from station.errors import StationError
 from station.teleop.force_cue import ForceCueParams
+from station.teleop.haptic_loop import HapticLoopConfig
 from station.teleop.mapping import MappingParams
 
 SETTINGS_VERSION = 1
@@ -127,6 +128,22 @@ class Settings:
             return cls(**kwargs)
         except SettingsError as exc:
             raise SettingsError(f"{source}: {exc}") from exc
+
+
+def loop_config_from_settings(settings: Settings, base: HapticLoopConfig) -> HapticLoopConfig:
+    """``base`` with the operator's gains (k_v, k_ψ of eq. 6–10; K_p, K_d, K_e of the cue) and
+    dead-man bit from the settings dialog. The lab's λ has no setting: the mapping's M⁺ plays
+    the role of its 1/λ (see :mod:`station.teleop.force_cue`)."""
+    mapping = dataclasses.replace(base.mapping, k_v=settings.k_v, k_psi=settings.k_psi)
+    cue = dataclasses.replace(
+        base.cue,
+        k_p_N_per_m=settings.force_k_p_N_per_m,
+        k_d_Ns_per_m=settings.force_k_d_Ns_per_m,
+        k_e_N_per_m=settings.force_k_e_N_per_m,
+    )
+    return dataclasses.replace(
+        base, mapping=mapping, cue=cue, deadman_button=settings.deadman_button
+    )
 
 
 def _convert(value: Any, annotation: Any, what: str) -> Any:

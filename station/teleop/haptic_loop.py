@@ -18,12 +18,10 @@ next deadline of ``time.perf_counter`` (spinning the last ``spin_s``, if any);
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,9 +31,6 @@ from haptics.force_shaping import saturate
 from station.errors import StationError
 from station.teleop.force_cue import ZERO, CueTerms, ForceCueParams, Vec3, force_cue
 from station.teleop.mapping import MappingParams, command_of_handle
-
-if TYPE_CHECKING:
-    from station.settings import Settings
 
 
 class HapticLoopError(StationError, ValueError):
@@ -79,22 +74,6 @@ class HapticLoopConfig:
             raise HapticLoopError(f"deadman_button must be in 0..31, got {self.deadman_button}")
         if not 0.0 <= self.spin_s < 1.0 / self.rate_hz:
             raise HapticLoopError(f"spin_s must be in [0, period), got {self.spin_s}")
-
-
-def loop_config_from_settings(settings: Settings, base: HapticLoopConfig) -> HapticLoopConfig:
-    """``base`` with the operator's gains (k_v, k_ψ of eq. 6–10; K_p, K_d, K_e of the cue) and
-    dead-man bit from the settings dialog. The lab's λ has no setting: the mapping's M⁺ plays
-    the role of its 1/λ (see :mod:`station.teleop.force_cue`)."""
-    mapping = dataclasses.replace(base.mapping, k_v=settings.k_v, k_psi=settings.k_psi)
-    cue = dataclasses.replace(
-        base.cue,
-        k_p_N_per_m=settings.force_k_p_N_per_m,
-        k_d_Ns_per_m=settings.force_k_d_Ns_per_m,
-        k_e_N_per_m=settings.force_k_e_N_per_m,
-    )
-    return dataclasses.replace(
-        base, mapping=mapping, cue=cue, deadman_button=settings.deadman_button
-    )
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,8 @@ from drone_link.messages import ModeRequestKind
 from haptics.force_shaping import Vec3
 from station.errors import StationError
 from station.processes.haptic_client import HapticClient
-from station.settings import Settings
-from station.teleop.haptic_loop import HapticLoopConfig, loop_config_from_settings
+from station.settings import Settings, loop_config_from_settings
+from station.teleop.haptic_loop import HapticLoopConfig
 from station.window.telemetry_inbox import TelemetryInbox
 
 

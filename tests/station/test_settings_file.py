@@ -15,10 +15,12 @@ from station.settings import (
     Settings,
     SettingsError,
     load_settings,
+    loop_config_from_settings,
     save_settings,
     settings_path,
 )
-from station.teleop.haptic_loop import HapticLoopConfig, loop_config_from_settings
+from station.teleop.haptic_loop import HapticLoopConfig
+from station.teleop.mapping import MappingParams
 
 
 def test_path_honours_xdg_config_home(tmp_path: Path) -> None:
@@ -147,3 +149,13 @@ def test_default_settings_leave_the_default_loop_as_it_is() -> None:
     """k_v, k_ψ, K_p, K_d and K_e have one default each: the settings' are the loop's."""
     base = HapticLoopConfig()
     assert loop_config_from_settings(Settings(), base) == base
+
+
+def test_settings_dialog_gains_reach_the_loop_config() -> None:
+    settings = Settings(
+        k_v=7.5, k_psi=3.0, force_k_p_N_per_m=-30.0, force_k_e_N_per_m=50.0, deadman_button=2
+    )
+    cfg = loop_config_from_settings(settings, HapticLoopConfig(alpha_rad=0.3))
+    assert (cfg.mapping.k_v, cfg.mapping.k_psi, cfg.deadman_button) == (7.5, 3.0, 2)
+    assert (cfg.cue.k_p_N_per_m, cfg.cue.k_d_Ns_per_m, cfg.cue.k_e_N_per_m) == (-30.0, -5.0, 50.0)
+    assert cfg.alpha_rad == 0.3 and cfg.mapping.deadband_m == MappingParams().deadband_m

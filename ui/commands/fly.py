@@ -42,8 +42,8 @@ def run(args: argparse.Namespace) -> int:
     from station.errors import StationError
     from station.processes.haptic_server import HapticOptions
     from station.processes.session import SessionConfig
-    from station.settings import load_settings
-    from station.teleop.haptic_loop import HapticLoopConfig, loop_config_from_settings
+    from station.settings import load_settings, loop_config_from_settings
+    from station.teleop.haptic_loop import HapticLoopConfig
     from ui.station_runner import RunOptions, default_log_dir, new_log_path, run_station
 
     settings = load_settings()

@@ -71,8 +71,8 @@ def run(args: argparse.Namespace) -> int:
     from haptics.device import DeviceKind
     from station.processes.haptic_server import HapticOptions
     from station.processes.session import SessionConfig
-    from station.settings import load_settings
-    from station.teleop.haptic_loop import HapticLoopConfig, loop_config_from_settings
+    from station.settings import load_settings, loop_config_from_settings
+    from station.teleop.haptic_loop import HapticLoopConfig
     from station.window.gamepad_buttons import gamepad_choice
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 

@@ -10,7 +10,6 @@ import pytest
 from drone_link.messages import Command, Estimate
 from haptics.force_shaping import ForceLimits
 from haptics.mock import MockDevice, MockParams
-from station.settings import Settings
 from station.teleop.force_cue import ForceCueParams
 from station.teleop.haptic_loop import (
     HapticLoop,
@@ -18,9 +17,7 @@ from station.teleop.haptic_loop import (
     HapticLoopError,
     Pacer,
     PeriodStats,
-    loop_config_from_settings,
 )
-from station.teleop.mapping import MappingParams
 
 DT = 1e-3
 ALPHA = math.radians(45.0)
@@ -150,16 +147,6 @@ def test_closed_loop_push_back_while_the_drone_accelerates() -> None:
     # the vehicle ends up flying along the camera heading α
     assert math.atan2(v[1], v[0]) == pytest.approx(ALPHA, abs=1e-6)
     assert np.linalg.norm(v) > 0.15
-
-
-def test_settings_dialog_gains_reach_the_loop_config() -> None:
-    settings = Settings(
-        k_v=7.5, k_psi=3.0, force_k_p_N_per_m=-30.0, force_k_e_N_per_m=50.0, deadman_button=2
-    )
-    cfg = loop_config_from_settings(settings, HapticLoopConfig(alpha_rad=0.3))
-    assert (cfg.mapping.k_v, cfg.mapping.k_psi, cfg.deadman_button) == (7.5, 3.0, 2)
-    assert (cfg.cue.k_p_N_per_m, cfg.cue.k_d_Ns_per_m, cfg.cue.k_e_N_per_m) == (-30.0, -5.0, 50.0)
-    assert cfg.alpha_rad == 0.3 and cfg.mapping.deadband_m == MappingParams().deadband_m
 
 
 def test_config_is_validated() -> None:
