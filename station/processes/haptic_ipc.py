@@ -76,6 +76,13 @@ class LoopStatus:
     cpu: int | None = None
     rejected: int = 0
     alpha_rad: float | None = None
+    passivity: str = "off"
+    """The passivity layer in use (:class:`station.teleop.passivity.PassivityMode`)."""
+    energy_J: float = 0.0
+    """Its energy left [J]; ``dissipated_J`` what it took out, ``delivered_J`` the net energy
+    the cue's mismatch term gave the hand since the start [J]."""
+    dissipated_J: float = 0.0
+    delivered_J: float = 0.0
 
 
 def pack(topic: bytes, body: Mapping[str, Any]) -> list[bytes]:

@@ -255,6 +255,8 @@ class HapticServer:
                 states, commands = [], []
             if t >= next_status:
                 next_status = max(next_status + status_dt, t)
+                if self.link is not None:
+                    loop.on_round_trip(self.link.stats().delay.rtt_p50_s)
                 self._send(pack(TOPIC_STATUS, self._status(t, stats, pacer, out.deadman)))
                 gc.collect(1)
 
@@ -262,6 +264,7 @@ class HapticServer:
         loop = self.loop
         assert loop is not None
         s = stats.summary()
+        passive = loop.passivity_state()
         status = LoopStatus(
             t=t,
             cycles=s.count,
@@ -280,6 +283,10 @@ class HapticServer:
             cpu=self.cpu,
             rejected=self.rejected,
             alpha_rad=loop.config.alpha_rad,
+            passivity=passive.active.value,
+            energy_J=passive.energy_J,
+            dissipated_J=passive.dissipated_J,
+            delivered_J=passive.delivered_J,
         )
         return {**dataclasses.asdict(status), "modes": list(self.mode_requests)}
 

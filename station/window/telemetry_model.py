@@ -33,6 +33,8 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any, Protocol
 
+from drone_link.link.control import DroneHeartbeat
+from drone_link.link.link_delay import LinkDelay
 from drone_link.messages import (
     CameraInfo,
     ColorImage,
@@ -66,12 +68,21 @@ class LinkHealth(Protocol):
     def latency_p99_s(self) -> float: ...
     @property
     def rates_hz(self) -> Mapping[str, float]: ...
+    @property
+    def delay(self) -> LinkDelay: ...
+    @property
+    def uplink_loss(self) -> float: ...
+    @property
+    def downlink_loss(self) -> float: ...
+    @property
+    def drone(self) -> DroneHeartbeat | None: ...
 
 
 class LoopHealth(Protocol):
     """What the model reads of the haptic loop's status (:class:`station.processes.haptic_ipc.
     LoopStatus`): rate [Hz], p99.9 and maximum period [s] over the last 10 s, periods > 5 ms
-    since start, SCHED_FIFO or not, the CPU the loop is pinned to (None: not pinned)."""
+    since start, SCHED_FIFO or not, the CPU the loop is pinned to (None: not pinned); the
+    passivity layer in use, its energy left and the energy it took out [J]."""
 
     @property
     def rate_hz(self) -> float: ...
@@ -85,6 +96,12 @@ class LoopHealth(Protocol):
     def realtime(self) -> bool: ...
     @property
     def cpu(self) -> int | None: ...
+    @property
+    def passivity(self) -> str: ...
+    @property
+    def energy_J(self) -> float: ...
+    @property
+    def dissipated_J(self) -> float: ...
 
 
 class LinkState(StrEnum):

@@ -6,7 +6,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from station.commands._arguments import float_in, output_dir
+from station.commands._arguments import (
+    LINK_DELAY_HELP,
+    add_passivity_option,
+    float_in,
+    link_delay,
+    output_dir,
+)
 from station.commands._simulator_options import add_simulator_options
 
 NAME = "train"
@@ -26,6 +32,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--log-dir", type=Path, default=None, help="flight-log folder (default: per-user data)"
     )
     parser.add_argument("--no-record", action="store_true", help="do not write a flight log")
+    parser.add_argument(
+        "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
+    )
+    add_passivity_option(parser)
     parser.add_argument(
         "--demo",
         action="store_true",
@@ -73,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
     from station.processes.session import SessionConfig
     from station.settings import load_settings, loop_config_from_settings
     from station.teleop.haptic_loop import HapticLoopConfig
+    from station.teleop.passivity import PassivityParams
     from station.window.gamepad_buttons import gamepad_choice
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 
@@ -83,7 +94,9 @@ def run(args: argparse.Namespace) -> int:
     load_arena(arena)
     vehicle = load_vehicle(args.vehicle)
     alpha = vehicle.mount.heading_rad
-    loop = loop_config_from_settings(settings, HapticLoopConfig())  # α: the drone's camera_info
+    passivity = PassivityParams(mode=args.passivity)
+    # α: the drone's camera_info
+    loop = loop_config_from_settings(settings, HapticLoopConfig(passivity=passivity))
     hand = demo_hand(loop, alpha)
     record = None if args.no_record else new_log_path(log_dir)
 
@@ -108,6 +121,7 @@ def run(args: argparse.Namespace) -> int:
     config = SessionConfig(
         training=True,
         drone_args=drone_args(arena, ""),
+        link_delay=args.link_delay,
         haptic=HapticOptions(
             device=DeviceKind.MOCK, loop=loop, scripted_hand=hand if args.demo else None
         ),
