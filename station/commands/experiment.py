@@ -8,8 +8,9 @@ import json
 import sys
 from pathlib import Path
 
-from station.commands._arguments import LINK_DELAY_HELP, add_passivity_option, link_delay
-from station.commands._simulator_options import add_simulator_options
+from drone_link.cli.arguments import LINK_DELAY_HELP, link_delay
+from drone_link.cli.simulator_options import add_simulator_options
+from station.commands._options import add_passivity_option
 
 NAME = "experiment"
 HELP = "the paper's §4 experiment through the station's processes: flight.mcap, summary, figures"
@@ -30,10 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Fly, analyse, print the summary as JSON on stdout."""
-    from drone_link.sim.arena import load_arena
     from station.experiment import ExperimentConfig, run_experiment
+    from station.training_sim import check_arena
 
-    load_arena(args.arena)
+    check_arena(args.arena)
     config = ExperimentConfig(
         out_dir=args.out,
         seed=args.seed,

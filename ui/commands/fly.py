@@ -6,15 +6,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from drone_link.cli.arguments import LINK_DELAY_HELP, endpoint, input_file, link_delay, output_dir
 from drone_link.link.endpoints import DEFAULT_PORT
-from station.commands._arguments import (
-    LINK_DELAY_HELP,
-    add_passivity_option,
-    endpoint,
-    input_file,
-    link_delay,
-    output_dir,
-)
+from station.commands._options import add_passivity_option
 
 NAME = "fly"
 HELP = "operator station against a running drone (hapteleop drone) with the omega.6 or the mock"

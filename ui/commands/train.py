@@ -6,14 +6,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from station.commands._arguments import (
-    LINK_DELAY_HELP,
-    add_passivity_option,
-    float_in,
-    link_delay,
-    output_dir,
-)
-from station.commands._simulator_options import add_simulator_options
+from drone_link.cli.arguments import LINK_DELAY_HELP, float_in, link_delay, output_dir
+from drone_link.cli.simulator_options import add_simulator_options
+from station.commands._options import add_passivity_option
 
 NAME = "train"
 HELP = "training station: simulated drone, mock haptic device, recording, the station window"
@@ -73,10 +68,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Start everything and show the window until it is closed."""
-    import math
-
-    from drone_link.sim.arena import load_arena
-    from drone_link.sim.scenarios import get_scenario
     from drone_link.vehicle.description import load_vehicle
     from haptics.device import DeviceKind
     from station.processes.haptic_server import HapticOptions
@@ -84,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
     from station.settings import load_settings, loop_config_from_settings
     from station.teleop.haptic_loop import HapticLoopConfig
     from station.teleop.passivity import PassivityParams
+    from station.training_sim import check_arena, get_scenario, start_option
     from station.window.gamepad_buttons import gamepad_choice
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 
@@ -91,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     log_dir = output_dir(args.log_dir or default_log_dir())
     settings = load_settings()
     arena = args.arena or settings.arena
-    load_arena(arena)
+    check_arena(arena)
     vehicle = load_vehicle(args.vehicle)
     alpha = vehicle.mount.heading_rad
     passivity = PassivityParams(mode=args.passivity)
@@ -101,20 +93,17 @@ def run(args: argparse.Namespace) -> int:
     record = None if args.no_record else new_log_path(log_dir)
 
     def drone_args(arena_name: str, scenario: str) -> tuple[str, ...]:
-        start = "-2.3,0,0"
-        if scenario:
-            sc = get_scenario(scenario, alpha)
-            start = f"{sc.start_xy_W[0]},{sc.start_xy_W[1]},{math.degrees(sc.start_yaw)}"
+        start = start_option(get_scenario(scenario, alpha)) if scenario else "--start=-2.3,0,0"
         return (
             "--vehicle", vehicle.source,
             "--arena", arena_name,
             "--velocity-source", args.velocity_source,
             "--seed", str(args.seed),
-            f"--start={start}",
+            start,
         )  # fmt: skip
 
     def reset_plan(arena_name: str, scenario: str) -> tuple[tuple[str, ...], Path | None]:
-        load_arena(arena_name)
+        check_arena(arena_name)
         log = None if args.no_record else new_log_path(log_dir)
         return drone_args(arena_name, scenario), log
 

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 from drone_link.camera.source import CameraSourceError
 from drone_link.camera.spec import SPEC_FORMS, CameraKind, CameraSpec, SequenceOptions
-from station.commands._arguments import float_in
+from drone_link.cli.arguments import float_in
 
 if TYPE_CHECKING:
     from drone_link.camera.source import CameraSource

@@ -9,8 +9,7 @@ position ``s(t) = A (1 − cos 2πt/T) / 2`` along α, speed ``ṡ``.
 * 100 Hz: ``GroundTruth`` (v_H = ṡ (cos α, sin α, 0)), ``Estimate`` (truth + white noise), the
   operator's ``Command`` (the truth 0.3 s ahead), ``YawRate`` (an independent test signal:
   commanded 0.3 sin(2πt/5) rad/s, measured = commanded 0.1 s late + noise), the handle
-  ``HapticState`` (deflection ṽ/k_v along x_D, the default centring spring K_p), and at 10 Hz
-  the
+  ``HapticState`` (deflection ṽ/k_v along x_D, a −20 N/m centring force), and at 10 Hz the
   ``DroneStatus`` (FLYING).
 * 30 Hz: depth and colour frames and the ``Obstacle`` of that frame. ``n_poses`` frames are
   rendered once by the simulator's camera (:class:`drone_link.sim.camera.RgbdCamera`) at poses
@@ -22,7 +21,7 @@ position ``s(t) = A (1 − cos 2πt/T) / 2`` along α, speed ``ṡ``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -44,16 +43,13 @@ from drone_link.messages import (
 from drone_link.sim.arena import load_arena
 from drone_link.sim.camera import CameraConfig, RgbdCamera
 from drone_link.vehicle.description import default_vehicle
-from station.teleop.force_cue import ForceCueParams
-from station.teleop.mapping import MappingParams
 
 Item = Message | DepthImage | ColorImage
 
 
 @dataclass(frozen=True)
 class SyntheticConfig:
-    """Rates [Hz], image size [px], path amplitude [m] and period [s], poses rendered, and the
-    gains the handle state is made with (the mapping's k_v, k_ψ and the cue's K_p)."""
+    """Rates [Hz], image size [px], path amplitude [m] and period [s], poses rendered."""
 
     telemetry_hz: float = 100.0
     camera_hz: float = 30.0
@@ -62,8 +58,7 @@ class SyntheticConfig:
     amplitude_m: float = 1.0
     period_s: float = 8.0
     n_poses: int = 12
-    mapping: MappingParams = field(default_factory=MappingParams)
-    cue: ForceCueParams = field(default_factory=ForceCueParams)
+    k_v: float = 10.0
     velocity_noise_m_s: float = 0.03
 
     @property
@@ -140,7 +135,7 @@ class SyntheticStream:
         w_yaw = 2.0 * math.pi / 5.0
         yaw_cmd = 0.3 * math.sin(w_yaw * t)
         yaw_meas = 0.3 * math.sin(w_yaw * (t - 0.1)) + 0.02 * float(rng.standard_normal())
-        p_x = v_cmd / c.mapping.k_v
+        p_x = v_cmd / c.k_v
         items: list[Item] = [
             GroundTruth(
                 t=t,
@@ -152,10 +147,7 @@ class SyntheticStream:
             Command(t=t, v_des=(v_cmd * ca, v_cmd * sa, 0.0)),
             YawRate(t=t, commanded=yaw_cmd, measured=yaw_meas),
             HapticState(
-                t=t,
-                position=(p_x, -yaw_cmd / c.mapping.k_psi, 0.0),
-                force=(c.cue.k_p_N_per_m * p_x, 0.0, 0.0),
-                buttons=1,
+                t=t, position=(p_x, -yaw_cmd / 12.0, 0.0), force=(-20.0 * p_x, 0.0, 0.0), buttons=1
             ),
         ]
         if n % max(1, round(c.telemetry_hz / 10.0)) == 0:

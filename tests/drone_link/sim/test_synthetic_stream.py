@@ -16,8 +16,8 @@ from drone_link.messages import (
     GroundTruth,
     Obstacle,
 )
+from drone_link.sim.synthetic_stream import SyntheticConfig, SyntheticStream
 from drone_link.vehicle.description import default_vehicle
-from station.testdata.synthetic_stream import SyntheticConfig, SyntheticStream
 
 
 @pytest.fixture(scope="module")

@@ -12,9 +12,9 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
+from drone_link.cli.arguments import float_in
+from drone_link.cli.camera_options import add_camera_source_options, open_camera_from_args
 from drone_link.vehicle import DEFAULT_VEHICLE
-from station.commands._arguments import float_in
-from station.commands._camera_options import add_camera_source_options, open_camera_from_args
 
 if TYPE_CHECKING:
     from drone_link.messages import CameraInfo

@@ -11,7 +11,7 @@ import pytest
 
 from drone_link.flightlog.reader import FlightLogReader
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
+REPO_ROOT = Path(__file__).resolve().parents[3]
 
 
 def _run(*args: str) -> subprocess.CompletedProcess:
