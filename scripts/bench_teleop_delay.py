@@ -22,7 +22,7 @@ from pathlib import Path
 
 from drone_link.link.impairment import LinkImpairment, RelayConfig
 from station.experiment import ExperimentConfig, run_experiment
-from station.passivity import PassivityMode
+from station.teleop.passivity import PassivityMode
 
 
 def _row(rtt_ms: float, mode: str, s: dict) -> str:

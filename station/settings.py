@@ -34,6 +34,9 @@ from typing import Any
 
 from haptics.device import DeviceKind
 from station.errors import StationError
+from station.teleop.force_cue import ForceCueParams
+from station.teleop.haptic_loop import HapticLoopConfig
+from station.teleop.mapping import MappingParams
 
 SETTINGS_VERSION = 1
 """Layout version written as ``"version"`` (independent of the package version)."""
@@ -45,6 +48,9 @@ RETIRED_KEYS: dict[str, str] = {
 }
 """Keys earlier versions wrote, and why they are ignored now."""
 
+_MAPPING, _CUE = MappingParams(), ForceCueParams()
+"""The defaults of the gains are the mapping's and the cue's (one definition each)."""
+
 
 class SettingsError(StationError):
     """A settings file is unreadable or holds invalid values, or a value is out of range."""
@@ -54,24 +60,26 @@ class SettingsError(StationError):
 class Settings:
     """Everything the operator can change in the settings dialog (SI units).
 
-    k_v                 : velocity gain of eq. 6–8 [1/s].
-    k_psi               : yaw-rate gain of eq. 10 [rad/(s·m)].
+    k_v                 : velocity gain of eq. 6–8 [1/s] (default: :class:`MappingParams`').
+    k_psi               : yaw-rate gain of eq. 10 [rad/(s·m)] (default: :class:`MappingParams`').
     force_k_p_N_per_m   : K_p of the force cue f = K_p p + K_d ṗ − w K_e M⁺(c − ĉ)
-                          (:mod:`station.force_cue`; ≤ 0, centring spring; lab default −20,
-                          docs/references.md [R-HAPTIC-CUE-LAB]).
-    force_k_d_Ns_per_m  : K_d, local damping (≤ 0; lab default −5).
-    force_k_e_N_per_m   : K_e, push back when the UAV does not follow (≥ 0; lab default 100).
+                          (:mod:`station.teleop.force_cue`; ≤ 0, centring spring; default
+                          :class:`ForceCueParams`', the lab's, docs/references.md
+                          [R-HAPTIC-CUE-LAB]).
+    force_k_d_Ns_per_m  : K_d, local damping (≤ 0; default :class:`ForceCueParams`').
+    force_k_e_N_per_m   : K_e, push back when the UAV does not follow (≥ 0; default
+                          :class:`ForceCueParams`').
     device              : haptic device behind the station (omega.6 or the mock).
     arena               : arena name for training (``assets/arenas/<name>.json``).
     deadman_button      : bit of ``HapticState.buttons`` that is the dead-man switch (0–15).
     plot_window_s       : width of the scrolling plots [s].
     """
 
-    k_v: float = 10.0
-    k_psi: float = 12.0
-    force_k_p_N_per_m: float = -20.0
-    force_k_d_Ns_per_m: float = -5.0
-    force_k_e_N_per_m: float = 100.0
+    k_v: float = _MAPPING.k_v
+    k_psi: float = _MAPPING.k_psi
+    force_k_p_N_per_m: float = _CUE.k_p_N_per_m
+    force_k_d_Ns_per_m: float = _CUE.k_d_Ns_per_m
+    force_k_e_N_per_m: float = _CUE.k_e_N_per_m
     device: DeviceKind = DeviceKind.MOCK
     arena: str = "paper"
     deadman_button: int = 0
@@ -135,6 +143,22 @@ class Settings:
             return cls(**kwargs)
         except SettingsError as exc:
             raise SettingsError(f"{source}: {exc}") from exc
+
+
+def loop_config_from_settings(settings: Settings, base: HapticLoopConfig) -> HapticLoopConfig:
+    """``base`` with the operator's gains (k_v, k_ψ of eq. 6–10; K_p, K_d, K_e of the cue) and
+    dead-man bit from the settings dialog. The lab's λ has no setting: the mapping's M⁺ plays
+    the role of its 1/λ (see :mod:`station.teleop.force_cue`)."""
+    mapping = dataclasses.replace(base.mapping, k_v=settings.k_v, k_psi=settings.k_psi)
+    cue = dataclasses.replace(
+        base.cue,
+        k_p_N_per_m=settings.force_k_p_N_per_m,
+        k_d_Ns_per_m=settings.force_k_d_Ns_per_m,
+        k_e_N_per_m=settings.force_k_e_N_per_m,
+    )
+    return dataclasses.replace(
+        base, mapping=mapping, cue=cue, deadman_button=settings.deadman_button
+    )
 
 
 def _convert(value: Any, annotation: Any, what: str) -> Any:

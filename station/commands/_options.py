@@ -7,7 +7,7 @@ import argparse
 
 def add_passivity_option(parser: argparse.ArgumentParser) -> None:
     """``--passivity off|observer|tank|auto`` (the force cue's passivity layer under delay)."""
-    from station.passivity import PassivityMode
+    from station.teleop.passivity import PassivityMode
 
     parser.add_argument(
         "--passivity",

@@ -41,17 +41,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Connect, start the haptic loop and the recorder, show the window."""
-    import dataclasses
-
     from drone_link.link.security import load_client_security
     from haptics.device import DeviceKind
     from haptics.dhd import find_library
     from station.errors import StationError
-    from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
-    from station.haptic_process import HapticProcessConfig
-    from station.passivity import PassivityParams
-    from station.session import SessionConfig
-    from station.settings import load_settings
+    from station.processes.haptic_server import HapticOptions
+    from station.processes.session import SessionConfig
+    from station.settings import load_settings, loop_config_from_settings
+    from station.teleop.haptic_loop import HapticLoopConfig
+    from station.teleop.passivity import PassivityParams
     from ui.station_runner import RunOptions, default_log_dir, new_log_path, run_station
 
     settings = load_settings()
@@ -67,13 +65,13 @@ def run(args: argparse.Namespace) -> int:
     log_dir = output_dir(args.log_dir or default_log_dir())
     passivity = PassivityParams(mode=args.passivity)
     loop = loop_config_from_settings(settings, HapticLoopConfig(passivity=passivity))
-    haptic = HapticProcessConfig("", "", device=device, loop=loop, security=security)
     record = None if args.no_record else new_log_path(log_dir)
     config = SessionConfig(
         training=False,
         drone=drone,
+        security=security,
         link_delay=args.link_delay,
-        haptic=dataclasses.replace(haptic, link=drone),
+        haptic=HapticOptions(device=device, loop=loop),
         record=record,
         metadata={"mode": "fly", "device": device.value, "drone": drone.command_url},
     )

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 from drone_link.cli.arguments import float_in, output_file
 
 if TYPE_CHECKING:
-    from station.replay_model import ReplayModel
+    from station.replay.replay_model import ReplayModel
 
 NAME = "replay"
 HELP = "replay a flight log in the station's panels (timeline, speeds ±0.1–10×, CSV/PNG export)"
@@ -95,9 +95,9 @@ def _warn(text: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from station.export import write_series_csv
-    from station.playback_clock import ReplayError, parse_time
-    from station.replay_model import ReplayConfig, ReplayModel
+    from station.replay.export import write_series_csv
+    from station.replay.playback_clock import ReplayError, parse_time
+    from station.replay.replay_model import ReplayConfig, ReplayModel
     from station.settings import load_settings
 
     for out in (args.export_csv, args.screenshot):

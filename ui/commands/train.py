@@ -70,13 +70,13 @@ def run(args: argparse.Namespace) -> int:
     """Start everything and show the window until it is closed."""
     from drone_link.vehicle.description import load_vehicle
     from haptics.device import DeviceKind
-    from haptics.gamepad import gamepad_choice
-    from station.haptic_loop import HapticLoopConfig, loop_config_from_settings
-    from station.haptic_process import HapticProcessConfig
-    from station.passivity import PassivityParams
-    from station.session import SessionConfig
-    from station.settings import load_settings
+    from station.processes.haptic_server import HapticOptions
+    from station.processes.session import SessionConfig
+    from station.settings import load_settings, loop_config_from_settings
+    from station.teleop.haptic_loop import HapticLoopConfig
+    from station.teleop.passivity import PassivityParams
     from station.training_sim import check_arena, get_scenario, start_option
+    from station.window.gamepad_buttons import gamepad_choice
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 
     gamepad = gamepad_choice(args.gamepad, args.gamepad_layout, args.gamepad_buttons)
@@ -114,8 +114,8 @@ def run(args: argparse.Namespace) -> int:
         training=True,
         drone_args=drone_args(arena, ""),
         link_delay=args.link_delay,
-        haptic=HapticProcessConfig(
-            "", "", device=DeviceKind.MOCK, loop=loop, scripted_hand=hand if args.demo else None
+        haptic=HapticOptions(
+            device=DeviceKind.MOCK, loop=loop, scripted_hand=hand if args.demo else None
         ),
         record=record,
         metadata={

@@ -12,7 +12,7 @@ import pytest
 
 from drone_link.flightlog.reader import FlightLogReader
 from drone_link.messages import CameraInfo, VehicleInfo
-from station.replay_model import ReplayModel
+from station.replay.replay_model import ReplayModel
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
 
