@@ -7,6 +7,7 @@ It keeps ring buffers of the time series of the paper's Fig. 6–8, on the drone
 * ``v_obs`` the obstacle-avoidance velocity in H (Obstacle.v_obs, §3.1);
 * ``yaw_rate`` columns (commanded ψ̇ of eq. 10, gyro-measured) [rad/s] (YawRate);
 
+the arena map's pose, path and avoidance (:class:`station.arena_map.ArenaMap`, ``arena_map``);
 and the newest of everything else: estimate (roll/pitch for the obstacle projection), obstacle
 points, drone status, haptic state, depth and colour frames, link statistics, and a log of
 operator-visible messages (errors never become tracebacks). Every autonomous change of the
@@ -52,6 +53,7 @@ from drone_link.messages import (
     YawRate,
 )
 from drone_link.vehicle.info import CameraGeometry
+from station.arena_map import ArenaMap
 from station.ring_series import RingSeries
 
 
@@ -181,6 +183,8 @@ class TelemetryModel:
             Imu: _not_shown,
         }
         self._newest_request_t = -math.inf
+        self.arena_map = ArenaMap()
+        """The top-down map (pose, path, avoidance); its arena outlives :meth:`reset`."""
         self.reset()
 
     def reset(self) -> None:
@@ -194,6 +198,7 @@ class TelemetryModel:
             self.depth_times,
         ):
             series.clear()
+        self.arena_map.reset()
         self.estimate: Estimate | None = None
         self.obstacle: Obstacle | None = None
         self.status: DroneStatus | None = None
@@ -231,6 +236,7 @@ class TelemetryModel:
                 self.drone_time = message.t
             self.last_rx_s = now_s
         handler(message)
+        self.arena_map.ingest(message)
         self.revision += 1
 
     def ingest_frame(self, frame: DepthImage | ColorImage, now_s: float) -> None:
