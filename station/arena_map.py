@@ -21,6 +21,7 @@ v_obs arrow (also in H), both turned into W at the newest pose.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -28,7 +29,7 @@ import numpy as np
 
 from drone_link.frames import R_HW_from_yaw
 from drone_link.messages import Estimate, GroundTruth, Message, Obstacle
-from drone_link.sim.arena import Arena
+from drone_link.sim.arena import Arena, ArenaError, load_arena
 from drone_link.vehicle.info import CameraGeometry
 
 
@@ -256,3 +257,20 @@ class ArenaMap:
         start_W = np.array([p.x_W, p.y_W])
         end_W = start_W + seconds * h_to_w_xy(p.yaw, np.asarray(self.obstacle.v_obs))
         return arrow(map_xy(start_W), map_xy(end_W))
+
+
+def arena_named(name: str | None) -> Arena | None:
+    """The arena ``name`` (under ``assets/arenas`` or a file); None for no name or an arena
+    that cannot be loaded here (the map then shows no walls)."""
+    if not name:
+        return None
+    try:
+        return load_arena(name)
+    except ArenaError:
+        return None
+
+
+def arena_from_metadata(metadata: Mapping[str, Mapping[str, str]]) -> Arena | None:
+    """The arena a flight log's ``session`` metadata names (``arena``, written by ``train``);
+    None for a log that names none (a real flight), see :func:`arena_named`."""
+    return arena_named(metadata.get("session", {}).get("arena"))

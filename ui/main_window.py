@@ -3,9 +3,9 @@
 Layout: a LINK LOST banner across the top (red, only while the link is lost; amber while
 waiting for the first message, with the drone's address and, after 10 s, why it may not
 answer), the camera view (large, left) beside the live plots (right),
-and along the bottom the haptic panel, the training pad (training only), the link and vehicle
-panel with the log, and the flight controls; the status bar (always visible) repeats the
-link state, flight mode, frame age and latency.
+and along the bottom the haptic panel, the training pad (training only), the arena map
+(:mod:`ui.map_panel`), the link and vehicle panel with the log, and the flight controls; the
+status bar (always visible) repeats the link state, flight mode, frame age and latency.
 
 Data comes in through one :class:`ui.bridge.StationBridge` (the views redraw on its
 ``refreshed`` signal, 30 Hz); operator actions go out through a
@@ -24,9 +24,10 @@ from pathlib import Path
 
 from PySide6.QtCore import Qt, Slot
 from PySide6.QtGui import QAction, QCloseEvent, QKeyEvent, QKeySequence
-from PySide6.QtWidgets import QApplication, QLabel, QMainWindow
+from PySide6.QtWidgets import QApplication, QLabel, QMainWindow, QWidget
 
 from drone_link.messages import FlightMode
+from station.arena_map import arena_named
 from station.camera_projection import CameraGeometry
 from station.operator_actions import StationActions
 from station.settings import Settings, save_settings, settings_path
@@ -38,6 +39,7 @@ from ui.first_run_hint import FirstRunHint, ui_state_path
 from ui.haptic_panel import HapticPanel
 from ui.link_state import NO_ANSWER_AFTER_S, shown_link_state, waiting_text
 from ui.live_label import live_label
+from ui.map_panel import MapPanel
 from ui.plots import LivePlots
 from ui.settings_dialog import SettingsDialog
 from ui.status_panel import LINK_COLOURS, StatusPanel, format_ms
@@ -102,9 +104,15 @@ class StationWindow(QMainWindow):
         self.haptic = HapticPanel(settings.deadman_button)
         self.status = StatusPanel()
         self.controls = FlightControls()
+        self.map = MapPanel(geometry, clock=bridge.now)
         self.training = TrainingPanel(arenas, settings.arena, scenarios) if training else None
 
-        bottom = [(self.haptic, 2), (self.status, 3), (self.controls, 2)]
+        bottom: list[tuple[QWidget, int]] = [
+            (self.haptic, 2),
+            (self.map, 2),
+            (self.status, 3),
+            (self.controls, 2),
+        ]
         if self.training is not None:
             bottom.insert(1, (self.training, 2))
         central = station_layout(self.camera, self.plots, bottom, 290, above=[self.banner])
@@ -183,6 +191,7 @@ class StationWindow(QMainWindow):
         the banner says so until :meth:`reset_finished`."""
         what = f"reset training in {arena!r}" + (f", scenario {scenario!r}" if scenario else "")
         if self.invoke(what, lambda: self.actions_sink.reset_training(arena, scenario)):
+            self.bridge.model.arena_map.set_arena(arena_named(arena))
             self._resetting = True
             self._clear_display()
 
@@ -249,6 +258,7 @@ class StationWindow(QMainWindow):
         self._show_banner(state, now)
         self.camera.refresh(model, now)
         self.plots.refresh(model)
+        self.map.refresh(model)
         self.haptic.refresh(model)
         if self.training is not None:
             self.training.refresh(model)

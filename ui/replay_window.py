@@ -1,8 +1,9 @@
 """The replay window of ``hapteleop replay FILE.mcap``: the live station's panels on a log.
 
-The camera view, the plots, the haptic panel and the link and vehicle panel are the live
-window's own classes (:mod:`ui.camera_view`, :mod:`ui.plots`, :mod:`ui.haptic_panel`,
-:mod:`ui.status_panel`), observing the :class:`~station.telemetry_model.TelemetryModel` that
+The camera view, the plots, the haptic panel, the arena map and the link and vehicle panel
+are the live window's own classes (:mod:`ui.camera_view`, :mod:`ui.plots`,
+:mod:`ui.haptic_panel`, :mod:`ui.map_panel`, :mod:`ui.status_panel`; the link row says
+"replay"), observing the :class:`~station.telemetry_model.TelemetryModel` that
 a :class:`~station.replay_model.ReplayModel` keeps at the current log time; "now" for them is
 the log time. A ``QTimer`` at ``refresh_hz`` advances the replay by the wall time elapsed
 (times the speed) and redraws; the :class:`~ui.timeline.Timeline` below plays, pauses,
@@ -28,6 +29,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from station.arena_map import arena_from_metadata
 from station.camera_projection import CameraGeometry
 from station.export import write_series_csv
 from station.playback_clock import ReplayError
@@ -35,6 +37,7 @@ from station.replay_model import ReplayModel
 from station.telemetry_model import Level
 from ui.camera_view import CameraView
 from ui.haptic_panel import HapticPanel
+from ui.map_panel import MapPanel
 from ui.plots import LivePlots
 from ui.status_panel import StatusPanel
 from ui.timeline import Timeline
@@ -75,10 +78,12 @@ class ReplayWindow(QMainWindow):
         self.camera = CameraView(geometry, depth_range_m)
         self.plots = LivePlots(replay.config.window_s)
         self.haptic = HapticPanel()
-        self.status = StatusPanel()
+        self.map = MapPanel(geometry, clock=clock)
+        replay.telemetry.arena_map.set_arena(arena_from_metadata(replay.metadata))
+        self.status = StatusPanel(replay=True)
         self.timeline = Timeline(replay.start_s, replay.end_s)
 
-        bottom = [(self.haptic, 2), (self.status, 3)]
+        bottom: list[tuple[QWidget, int]] = [(self.haptic, 2), (self.map, 2), (self.status, 3)]
         central = station_layout(self.camera, self.plots, bottom, 260, below=[self.timeline])
         self.setCentralWidget(central)
 
@@ -149,6 +154,7 @@ class ReplayWindow(QMainWindow):
         model, now = self.replay.telemetry, self.replay.position_s
         self.camera.refresh(model, now)
         self.plots.refresh(model)
+        self.map.refresh(model)
         self.haptic.refresh(model)
         self.status.refresh(model, now)
         playback = self.replay.playback
@@ -168,8 +174,14 @@ class ReplayWindow(QMainWindow):
         return n
 
     def save_png(self, path: str | Path, panel: str = "window") -> bool:
-        """Save a picture of the ``window``, the ``plots`` or the ``camera`` view as PNG."""
-        widgets: dict[str, QWidget] = {"window": self, "plots": self.plots, "camera": self.camera}
+        """Save a picture of the ``window``, the ``plots``, the ``camera`` view or the ``map``
+        as PNG."""
+        widgets: dict[str, QWidget] = {
+            "window": self,
+            "plots": self.plots,
+            "camera": self.camera,
+            "map": self.map,
+        }
         if panel not in widgets:
             raise ReplayError(f"unknown panel {panel!r} (use {', '.join(widgets)})")
         ok = widgets[panel].grab().save(str(path), "PNG")

@@ -20,6 +20,7 @@ from pathlib import Path
 from PySide6.QtCore import QObject, QTimer, Signal
 
 from haptics.gamepad import GamepadChoice
+from station.arena_map import arena_named
 from station.errors import StationError
 from station.experiment import demo_hand as demo_hand
 from station.haptic_loop import HapticLoopConfig
@@ -164,6 +165,7 @@ def run_station(
             settings_file=settings_path(),
             drone_url=session.drone.command_url if session.drone is not None else None,
         )
+        bridge.model.arena_map.set_arena(arena_named(session_config.metadata.get("arena")))
         if reset is not None:
             reset.finished.connect(window.reset_finished)  # queued: emitted on the reset's thread
         if session.log_path is not None:

@@ -81,11 +81,17 @@ def link_timing_text(link: LinkHealth) -> tuple[str, str]:
     )
 
 
-class StatusPanel(QWidget):
-    """See the module docstring; :meth:`refresh` at the bridge's rate."""
+REPLAY_COLOUR = "#455a64"
+"""Colour of the link row's "replay" (a log has no live link)."""
 
-    def __init__(self, parent: QWidget | None = None) -> None:
+
+class StatusPanel(QWidget):
+    """See the module docstring; :meth:`refresh` at the bridge's rate. ``replay``: the panel
+    shows a flight log, and the link row says "replay" instead of the link's state."""
+
+    def __init__(self, parent: QWidget | None = None, *, replay: bool = False) -> None:
         super().__init__(parent)
+        self.replay = replay
         self.link_label = live_label("<b>CONNECTED</b> (9999.9 s silent)")
         self.latency_label = live_label("RTT 9999.9 / 9999.9 ms, jitter 999.9 ms", "–")
         self.one_way_label = live_label("up 9999.9 down 9999.9 ms, loss 99.9 / 99.9 %", "–")
@@ -138,9 +144,12 @@ class StatusPanel(QWidget):
             if state is LinkState.LOST and math.isfinite(silence)
             else ""
         )
-        if model.camera_info is None and state is not LinkState.LOST:
-            age += " " + badge("waiting for the drone's camera description", "#b8860b")
-        self._set(self.link_label, badge(state.value.upper(), LINK_COLOURS[state]) + age)
+        if self.replay:
+            self._set(self.link_label, badge("replay", REPLAY_COLOUR) + " (recorded flight)")
+        else:
+            if model.camera_info is None and state is not LinkState.LOST:
+                age += " " + badge("waiting for the drone's camera description", "#b8860b")
+            self._set(self.link_label, badge(state.value.upper(), LINK_COLOURS[state]) + age)
         link = model.link
         if link is not None:
             round_trip, one_way = link_timing_text(link)

@@ -84,7 +84,8 @@ def test_panels_show_the_replayed_state(window) -> None:
     # Haptic panel and status.
     assert window.haptic.position_label.text().startswith("p_D [mm]:")
     assert "flying" in window.status.mode_label.text()
-    assert "CONNECTED" in window.status.link_label.text()
+    assert "replay" in window.status.link_label.text()
+    assert "CONNECTED" not in window.status.link_label.text()
     assert window.timeline.position_label.text().startswith("0:04.000 / 0:06.000")
 
 

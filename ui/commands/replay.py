@@ -24,7 +24,7 @@ NAME = "replay"
 HELP = "replay a flight log in the station's panels (timeline, speeds ±0.1–10×, CSV/PNG export)"
 ORDER = 50
 
-PANELS = ("window", "plots", "camera")
+PANELS = ("window", "plots", "camera", "map")
 MAX_WINDOW_S = 600.0
 """Widest ``--window`` [s], the settings' limit of the plot window."""
 

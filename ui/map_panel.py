@@ -1,0 +1,188 @@
+"""The arena map: a top-down view of the vehicle in its room (paper Fig. 9, the global view).
+
+Drawn from the :class:`station.arena_map.ArenaMap` of the telemetry model, east to the right
+and north up: the room's walls (black) and the boxes (brown), the vehicle as an arrowhead
+along its heading, the camera's horizontal field of view (a wedge to the depth range), the
+recent path (grey), the depth minima the avoidance uses (red dots) and the v_obs arrow
+(orange, where v_obs would carry the vehicle in one second). The title says whether the pose
+is the simulator's truth or dead-reckoned from the estimate (amber: it drifts).
+
+Cost: a fixed set of items made once; :meth:`MapPanel.refresh` runs at most ``max_rate_hz``
+(20 Hz) and only when the map changed, and then calls ``setData`` on five items. The view range
+is fixed to the room (no auto-range); without an arena it follows the vehicle with
+hysteresis, so it rarely moves.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QWidget
+
+from drone_link.sim.arena import Arena
+from drone_link.vehicle.info import CameraGeometry
+from station.arena_map import (
+    PoseSource,
+    arena_outlines,
+    fov_wedge,
+    horizontal_fov_rad,
+    map_xy,
+    vehicle_glyph,
+)
+from station.telemetry_model import TelemetryModel
+
+WALL_PEN = pg.mkPen("k", width=2)
+BOX_PEN = pg.mkPen("#8d6e63", width=2)
+PATH_PEN = pg.mkPen("#9e9e9e")
+VEHICLE_PEN = pg.mkPen("#1565c0", width=2)
+FOV_PEN = pg.mkPen("#1565c0")
+FOV_BRUSH = pg.mkBrush(21, 101, 192, 40)
+V_OBS_PEN = pg.mkPen("#ef6c00", width=2)
+POINT_BRUSH = pg.mkBrush("#c62828")
+
+TITLES = {
+    PoseSource.NONE: "map — no pose yet",
+    PoseSource.TRUTH: "map — true pose (simulation)",
+    PoseSource.DEAD_RECKONED: "<span style='color:#ef6c00'><b>map — DEAD-RECKONED, drifts</b>"
+    "</span>",
+}
+DEFAULT_FOV_RANGE_M = 3.0
+"""Wedge length when the camera does not give its depth range [m]."""
+DEFAULT_RADIUS_M = 0.25
+"""Vehicle glyph size when the vehicle does not give its body radius [m]."""
+FOLLOW_HALF_M = 3.0
+"""Without an arena: half-size of the view around the vehicle [m]."""
+
+
+class MapPanel(pg.PlotWidget):
+    """See the module docstring.
+
+    Parameters
+    ----------
+    geometry : the camera when the drone has not described it (a replay's metadata); the
+        drone's ``camera_info`` wins. None and no ``camera_info``: no wedge.
+    max_rate_hz : most redraws per second.
+    clock : monotonic clock [s] of the rate limit.
+    """
+
+    def __init__(
+        self,
+        geometry: CameraGeometry | None = None,
+        *,
+        max_rate_hz: float = 20.0,
+        clock: Callable[[], float] = time.monotonic,
+        parent: QWidget | None = None,
+    ) -> None:
+        super().__init__(parent, background="w")
+        self.setFocusPolicy(Qt.FocusPolicy.NoFocus)
+        self.geometry_fallback = geometry
+        self.min_interval_s = 1.0 / max_rate_hz
+        self.clock = clock
+        self._drawn_at = -np.inf
+        self._shown_revision = -1
+        self._title = ""
+        self.redraws = 0
+        """Redraws done (tests read it to check the rate limit)."""
+        plot = self.getPlotItem()
+        plot.setMenuEnabled(False)
+        plot.hideButtons()
+        plot.setMouseEnabled(False, False)
+        plot.disableAutoRange()
+        plot.setAspectLocked(True)
+        plot.showGrid(x=True, y=True, alpha=0.15)
+        plot.setLabel("bottom", "east [m]")
+        plot.setLabel("left", "north [m]")
+        self.walls = plot.plot(pen=WALL_PEN, connect="finite")
+        self.boxes = plot.plot(pen=BOX_PEN, connect="finite")
+        self.path = plot.plot(pen=PATH_PEN)
+        self.fov = plot.plot(pen=FOV_PEN, brush=FOV_BRUSH, fillOutline=True)
+        self.vehicle = plot.plot(pen=VEHICLE_PEN)
+        self.v_obs = plot.plot(pen=V_OBS_PEN, connect="finite")
+        self.points = pg.ScatterPlotItem(size=5, pen=None, brush=POINT_BRUSH)
+        plot.addItem(self.points)
+        self._arena: Arena | None = None
+        self._view: tuple[float, float, float, float] | None = None
+        self._set_title(TITLES[PoseSource.NONE])
+
+    def _set_title(self, text: str) -> None:
+        if text != self._title:
+            self._title = text
+            self.getPlotItem().setTitle(text, size="9pt")
+
+    def _show_arena(self, arena: Arena | None) -> None:
+        self._arena = arena
+        if arena is None:
+            self.walls.setData([], [])
+            self.boxes.setData([], [])
+            return
+        walls, boxes = arena_outlines(arena)
+        self.walls.setData(walls[:, 0], walls[:, 1])
+        self.boxes.setData(boxes[:, 0], boxes[:, 1])
+        self._set_view(walls[:, 0].min(), walls[:, 0].max(), walls[:, 1].min(), walls[:, 1].max())
+
+    def _set_view(self, e0: float, e1: float, n0: float, n1: float) -> None:
+        view = (e0, e1, n0, n1)
+        if view != self._view:
+            self._view = view
+            self.getPlotItem().setRange(xRange=(e0, e1), yRange=(n0, n1), padding=0.05)
+
+    def _follow(self, xy: np.ndarray) -> None:
+        """Without an arena: keep the vehicle inside the middle of the view."""
+        e, n = float(xy[0]), float(xy[1])
+        if self._view is not None:
+            e0, e1, n0, n1 = self._view
+            margin = 0.25 * (e1 - e0)
+            if e0 + margin <= e <= e1 - margin and n0 + margin <= n <= n1 - margin:
+                return
+        h = FOLLOW_HALF_M
+        self._set_view(e - h, e + h, n - h, n + h)
+
+    def refresh(self, model: TelemetryModel) -> None:
+        """Redraw from ``model.arena_map`` when it changed, at most ``max_rate_hz``."""
+        m = model.arena_map
+        if m.arena is not self._arena:
+            self._show_arena(m.arena)
+        if m.revision == self._shown_revision:
+            return
+        now = self.clock()
+        if now - self._drawn_at < self.min_interval_s:
+            return
+        self._drawn_at = now
+        self._shown_revision = m.revision
+        self.redraws += 1
+        self._set_title(TITLES[m.source])
+        path = m.path_xy()
+        self.path.setData(path[:, 0], path[:, 1])
+        pose = m.pose
+        if pose is None:
+            for item in (self.vehicle, self.fov, self.v_obs):
+                item.setData([], [])
+            self.points.setData([], [])
+            return
+        info = model.vehicle_info
+        radius = info.body_radius_m if info is not None and info.body_radius_m > 0 else 0.0
+        glyph = vehicle_glyph(pose, max(radius, DEFAULT_RADIUS_M))
+        self.vehicle.setData(glyph[:, 0], glyph[:, 1])
+        geometry = model.geometry or self.geometry_fallback
+        if geometry is None:
+            self.fov.setData([], [])
+        else:
+            cam = model.camera_info
+            depth = cam.depth_max_m if cam is not None and cam.depth_max_m > 0 else 0.0
+            wedge = fov_wedge(
+                pose,
+                geometry.heading_rad,
+                horizontal_fov_rad(geometry),
+                depth or DEFAULT_FOV_RANGE_M,
+            )
+            self.fov.setData(wedge[:, 0], wedge[:, 1])
+        arrow = m.v_obs_arrow_xy()
+        self.v_obs.setData(arrow[:, 0], arrow[:, 1])
+        points = m.obstacle_points_xy()
+        self.points.setData(points[:, 0], points[:, 1])
+        if self._arena is None:
+            self._follow(map_xy(np.array([pose.x_W, pose.y_W])))
