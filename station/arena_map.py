@@ -27,6 +27,7 @@ from enum import StrEnum
 
 import numpy as np
 
+from drone_link.assets import AssetError
 from drone_link.frames import R_HW_from_yaw
 from drone_link.messages import Estimate, GroundTruth, Message, Obstacle
 from drone_link.sim.arena import Arena, ArenaError, load_arena
@@ -266,7 +267,7 @@ def arena_named(name: str | None) -> Arena | None:
         return None
     try:
         return load_arena(name)
-    except ArenaError:
+    except (ArenaError, AssetError):
         return None
 
 

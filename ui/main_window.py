@@ -2,10 +2,10 @@
 
 Layout: a LINK LOST banner across the top (red, only while the link is lost; amber while
 waiting for the first message, with the drone's address and, after 10 s, why it may not
-answer), the camera view (large, left) beside the live plots (right),
-and along the bottom the haptic panel, the training pad (training only), the arena map
-(:mod:`ui.map_panel`), the link and vehicle panel with the log, and the flight controls; the
-status bar (always visible) repeats the link state, flight mode, frame age and latency.
+answer), the camera view (large, left), the arena map (:mod:`ui.map_panel`) and the live
+plots (right), and along the bottom the haptic panel, the training pad (training only), the
+link and vehicle panel with the log, and the flight controls; the status bar (always
+visible) repeats the link state, flight mode, frame age and latency.
 
 Data comes in through one :class:`ui.bridge.StationBridge` (the views redraw on its
 ``refreshed`` signal, 30 Hz); operator actions go out through a
@@ -24,7 +24,7 @@ from pathlib import Path
 
 from PySide6.QtCore import Qt, Slot
 from PySide6.QtGui import QAction, QCloseEvent, QKeyEvent, QKeySequence
-from PySide6.QtWidgets import QApplication, QLabel, QMainWindow, QWidget
+from PySide6.QtWidgets import QApplication, QLabel, QMainWindow
 
 from drone_link.messages import FlightMode
 from station.arena_map import arena_named
@@ -107,15 +107,12 @@ class StationWindow(QMainWindow):
         self.map = MapPanel(geometry, clock=bridge.now)
         self.training = TrainingPanel(arenas, settings.arena, scenarios) if training else None
 
-        bottom: list[tuple[QWidget, int]] = [
-            (self.haptic, 2),
-            (self.map, 2),
-            (self.status, 3),
-            (self.controls, 2),
-        ]
+        bottom = [(self.haptic, 2), (self.status, 3), (self.controls, 2)]
         if self.training is not None:
             bottom.insert(1, (self.training, 2))
-        central = station_layout(self.camera, self.plots, bottom, 290, above=[self.banner])
+        central = station_layout(
+            self.camera, self.plots, bottom, 290, above=[self.banner], side=self.map
+        )
         self.setCentralWidget(central)
 
         self.status_link = live_label([f"<b>link {state.value}</b>" for state in LinkState])

@@ -8,9 +8,10 @@ recent path (grey), the depth minima the avoidance uses (red dots) and the v_obs
 is the simulator's truth or dead-reckoned from the estimate (amber: it drifts).
 
 Cost: a fixed set of items made once; :meth:`MapPanel.refresh` runs at most ``max_rate_hz``
-(20 Hz) and only when the map changed, and then calls ``setData`` on five items. The view range
+(20 Hz) and only when the map changed, and then sets the data of its six items. The view range
 is fixed to the room (no auto-range); without an arena it follows the vehicle with
-hysteresis, so it rarely moves.
+hysteresis, so it rarely moves. No grid: its translucent lines made a paint 20 times dearer
+(docs/gui.md, *Arena map*).
 """
 
 from __future__ import annotations
@@ -20,8 +21,9 @@ from collections.abc import Callable
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt
-from PySide6.QtWidgets import QWidget
+from PySide6.QtCore import QPointF, Qt
+from PySide6.QtGui import QPen, QPolygonF
+from PySide6.QtWidgets import QGraphicsPolygonItem, QWidget
 
 from drone_link.sim.arena import Arena
 from drone_link.vehicle.info import CameraGeometry
@@ -37,7 +39,7 @@ from station.telemetry_model import TelemetryModel
 
 WALL_PEN = pg.mkPen("k", width=2)
 BOX_PEN = pg.mkPen("#8d6e63", width=2)
-PATH_PEN = pg.mkPen("#9e9e9e")
+PATH_PEN = pg.mkPen("#616161")
 VEHICLE_PEN = pg.mkPen("#1565c0", width=2)
 FOV_PEN = pg.mkPen("#1565c0")
 FOV_BRUSH = pg.mkBrush(21, 101, 192, 40)
@@ -93,20 +95,28 @@ class MapPanel(pg.PlotWidget):
         plot.setMouseEnabled(False, False)
         plot.disableAutoRange()
         plot.setAspectLocked(True)
-        plot.showGrid(x=True, y=True, alpha=0.15)
         plot.setLabel("bottom", "east [m]")
         plot.setLabel("left", "north [m]")
-        self.walls = plot.plot(pen=WALL_PEN, connect="finite")
-        self.boxes = plot.plot(pen=BOX_PEN, connect="finite")
-        self.path = plot.plot(pen=PATH_PEN)
-        self.fov = plot.plot(pen=FOV_PEN, brush=FOV_BRUSH, fillOutline=True)
-        self.vehicle = plot.plot(pen=VEHICLE_PEN)
-        self.v_obs = plot.plot(pen=V_OBS_PEN, connect="finite")
+        self.walls = self._curve(WALL_PEN)
+        self.boxes = self._curve(BOX_PEN)
+        self.path = self._curve(PATH_PEN)
+        self.fov = QGraphicsPolygonItem()
+        self.fov.setPen(FOV_PEN)
+        self.fov.setBrush(FOV_BRUSH)
+        plot.addItem(self.fov)
+        self.vehicle = self._curve(VEHICLE_PEN)
+        self.v_obs = self._curve(V_OBS_PEN)
         self.points = pg.ScatterPlotItem(size=5, pen=None, brush=POINT_BRUSH)
         plot.addItem(self.points)
         self._arena: Arena | None = None
         self._view: tuple[float, float, float, float] | None = None
         self._set_title(TITLES[PoseSource.NONE])
+
+    def _curve(self, pen: QPen) -> pg.PlotCurveItem:
+        """A polyline item (NaN rows break it), lighter than a PlotDataItem."""
+        curve = pg.PlotCurveItem(pen=pen, connect="finite")
+        self.getPlotItem().addItem(curve)
+        return curve
 
     def _set_title(self, text: str) -> None:
         if text != self._title:
@@ -159,8 +169,9 @@ class MapPanel(pg.PlotWidget):
         self.path.setData(path[:, 0], path[:, 1])
         pose = m.pose
         if pose is None:
-            for item in (self.vehicle, self.fov, self.v_obs):
+            for item in (self.vehicle, self.v_obs):
                 item.setData([], [])
+            self.fov.setPolygon(QPolygonF())
             self.points.setData([], [])
             return
         info = model.vehicle_info
@@ -169,7 +180,7 @@ class MapPanel(pg.PlotWidget):
         self.vehicle.setData(glyph[:, 0], glyph[:, 1])
         geometry = model.geometry or self.geometry_fallback
         if geometry is None:
-            self.fov.setData([], [])
+            self.fov.setPolygon(QPolygonF())
         else:
             cam = model.camera_info
             depth = cam.depth_max_m if cam is not None and cam.depth_max_m > 0 else 0.0
@@ -179,7 +190,7 @@ class MapPanel(pg.PlotWidget):
                 horizontal_fov_rad(geometry),
                 depth or DEFAULT_FOV_RANGE_M,
             )
-            self.fov.setData(wedge[:, 0], wedge[:, 1])
+            self.fov.setPolygon(QPolygonF([QPointF(e, n) for e, n in wedge]))
         arrow = m.v_obs_arrow_xy()
         self.v_obs.setData(arrow[:, 0], arrow[:, 1])
         points = m.obstacle_points_xy()

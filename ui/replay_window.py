@@ -83,8 +83,10 @@ class ReplayWindow(QMainWindow):
         self.status = StatusPanel(replay=True)
         self.timeline = Timeline(replay.start_s, replay.end_s)
 
-        bottom: list[tuple[QWidget, int]] = [(self.haptic, 2), (self.map, 2), (self.status, 3)]
-        central = station_layout(self.camera, self.plots, bottom, 260, below=[self.timeline])
+        bottom = [(self.haptic, 2), (self.status, 3)]
+        central = station_layout(
+            self.camera, self.plots, bottom, 260, below=[self.timeline], side=self.map
+        )
         self.setCentralWidget(central)
 
         self._timer = QTimer(self)

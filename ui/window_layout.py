@@ -1,6 +1,7 @@
 """The station's window layout, shared by the live window and the replay viewer.
 
-Camera and plots side by side in a splitter (3 : 2), a fixed-height row of panels under them,
+Camera, an optional side view (the arena map) and plots side by side in a splitter
+(3 : 2 : 2), a fixed-height row of panels under them,
 and optional full-width widgets above (the live window's banner) and below (the replay
 timeline).
 """
@@ -20,14 +21,15 @@ def station_layout(
     bottom_height_px: int,
     above: Sequence[QWidget] = (),
     below: Sequence[QWidget] = (),
+    side: QWidget | None = None,
 ) -> QWidget:
-    """The central widget: ``above``, camera | plots, the ``bottom`` row (widget, stretch
-    factor) at ``bottom_height_px``, then ``below``."""
+    """The central widget: ``above``, camera | ``side`` | plots, the ``bottom`` row (widget,
+    stretch factor) at ``bottom_height_px``, then ``below``."""
     splitter = QSplitter(Qt.Orientation.Horizontal)
-    splitter.addWidget(camera)
-    splitter.addWidget(plots)
-    splitter.setStretchFactor(0, 3)
-    splitter.setStretchFactor(1, 2)
+    panes = [(camera, 3), *([(side, 2)] if side is not None else []), (plots, 2)]
+    for index, (widget, stretch) in enumerate(panes):
+        splitter.addWidget(widget)
+        splitter.setStretchFactor(index, stretch)
     row = QHBoxLayout()
     for widget, stretch in bottom:
         row.addWidget(widget, stretch)

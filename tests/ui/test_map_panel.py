@@ -47,7 +47,7 @@ def test_station_map_shows_the_arena_the_true_pose_path_and_fov(
     assert np.linalg.norm(nose - map_xy(ahead_W)) < np.linalg.norm(centre - map_xy(ahead_W))
     np.testing.assert_array_equal(_xy(panel.path), model.arena_map.path_xy())
     assert len(_xy(panel.path)) > 10
-    wedge = _xy(panel.fov)
+    wedge = np.array([(q.x(), q.y()) for q in panel.fov.polygon()])
     np.testing.assert_allclose(wedge[0], centre)  # the wedge starts at the vehicle
     assert len(wedge) > 3
 

@@ -1,0 +1,65 @@
+"""Cost of one arena-map redraw (docs/gui.md, *Arena map*): the map panel offscreen at the
+station's size, a full path ring and 40 avoidance points; each iteration moves the vehicle,
+refreshes the panel and paints it (``grab``). Prints the medians of refresh + paint and of a
+paint alone (the baseline, same run) in ms.
+
+    QT_QPA_PLATFORM=offscreen .venv/bin/python scripts/bench_map.py [--n 300]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+
+import numpy as np
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=300, help="iterations (default 300)")
+    args = parser.parse_args()
+    from drone_link.messages import GroundTruth, Obstacle
+    from drone_link.sim.arena import load_arena
+    from station.synthetic_stream import SyntheticConfig
+    from station.telemetry_model import TelemetryModel
+    from ui.app import make_application
+    from ui.map_panel import MapPanel
+
+    make_application()
+    model = TelemetryModel()
+    model.arena_map.set_arena(load_arena("paper"))
+    clock = [0.0]
+    panel = MapPanel(SyntheticConfig().camera.geometry, clock=lambda: clock[0])
+    panel.resize(460, 580)
+    points = tuple((1.0 + 0.02 * i, -0.4 + 0.02 * i, 0.0) for i in range(40))
+    t = 0.0
+    for _ in range(model.arena_map.config.path_points + 10):  # fill the path ring
+        t += model.arena_map.config.path_step_s
+        model.ingest(GroundTruth(t=t, position=(math.cos(t), math.sin(t), 1.0), yaw=t), t)
+    both, paint = [], []
+    for _ in range(args.n):
+        t += 0.05
+        clock[0] += 0.05
+        model.ingest(GroundTruth(t=t, position=(math.cos(t), math.sin(t), 1.0), yaw=t), t)
+        model.ingest(Obstacle(t=t, v_obs=(-0.2, 0.1, 0.0), points=points), t)
+        a = time.perf_counter()
+        panel.refresh(model)
+        panel.grab()
+        b = time.perf_counter()
+        panel.grab()
+        c = time.perf_counter()
+        both.append(b - a)
+        paint.append(c - b)
+    print(
+        f"map redraw (refresh + paint): median {np.median(both) * 1e3:.2f} ms; "
+        f"paint alone: median {np.median(paint) * 1e3:.2f} ms; "
+        f"{args.n} iterations, load average {os.getloadavg()[0]:.1f}"
+    )
+
+
+if __name__ == "__main__":
+    main()
