@@ -121,3 +121,16 @@ def test_replay_window_map_shows_the_logged_truth_and_the_link_says_replay(qtbot
     np.testing.assert_array_equal(_xy(window.map.path), m.path_xy())
     assert "replay" in window.status.link_label.text()
     assert "CONNECTED" not in window.status.link_label.text()
+
+
+def test_replay_cli_screenshots_the_map_panel(log: Path, tmp_path: Path, monkeypatch) -> None:
+    import cv2
+
+    from station.cli import main
+
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    out = tmp_path / "map.png"
+    argv = ["replay", str(log), "--at", "3", "--screenshot", str(out), "--panel", "map"]
+    assert main([*argv, "--quiet"]) == 0
+    height, width = cv2.imread(str(out)).shape[:2]
+    assert 0 < width < 1600 and 0 < height < 1000  # the panel, not the window
