@@ -1,7 +1,9 @@
 """Cost of one arena-map redraw (docs/gui.md, *Arena map*): the map panel offscreen at the
 station's size, a full path ring and 40 avoidance points; each iteration moves the vehicle,
 refreshes the panel and paints it (``grab``). Prints the medians of refresh + paint and of a
-paint alone (the baseline, same run) in ms.
+paint alone (the baseline, same run) in ms, then what the map adds to the telemetry model's
+ingest of a message (ground truth and estimate at 100 Hz, obstacle at 33 Hz; medians of 5 runs
+with and without the map fed) in µs.
 
     QT_QPA_PLATFORM=offscreen .venv/bin/python scripts/bench_map.py [--n 300]
 """
@@ -59,6 +61,34 @@ def main() -> None:
         f"paint alone: median {np.median(paint) * 1e3:.2f} ms; "
         f"{args.n} iterations, load average {os.getloadavg()[0]:.1f}"
     )
+    ingest_us: dict[bool, list[float]] = {False: [], True: []}
+    for _ in range(5):  # alternated, so both see the same load
+        for fed in (False, True):
+            ingest_us[fed].append(_ingest_us(fed))
+    print(
+        f"ingest per message: {np.median(ingest_us[False]):.2f} us without the map, "
+        f"{np.median(ingest_us[True]):.2f} us with it"
+    )
+
+
+def _ingest_us(fed: bool) -> float:
+    """Mean time [µs] of ``TelemetryModel.ingest`` over 20 s of telemetry."""
+    from drone_link.messages import Estimate, GroundTruth, Message, Obstacle
+    from station.telemetry_model import TelemetryModel
+
+    messages: list[Message] = []
+    for i in range(2000):
+        t = 0.01 * i
+        messages += [GroundTruth(t=t, position=(0.0, 0.0, 1.0)), Estimate(t=t, v=(0.1, 0, 0))]
+        if i % 3 == 0:
+            messages.append(Obstacle(t=t, points=((1.0, 0.0, 0.0),) * 8))
+    model = TelemetryModel()
+    if not fed:
+        model.arena_map.ingest = lambda message: None  # type: ignore[method-assign]
+    start = time.perf_counter()
+    for m in messages:
+        model.ingest(m, m.t)
+    return (time.perf_counter() - start) / len(messages) * 1e6
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -65,9 +66,9 @@ class MapConfig:
             raise ValueError("MapConfig.path_step_s and max_dt_s must be positive")
 
 
-@dataclass(frozen=True)
-class MapPose:
-    """Position of O_Q in W [m] (horizontal) and yaw ψ of H [rad] at drone time ``t`` [s]."""
+class MapPose(NamedTuple):
+    """Position of O_Q in W [m] (horizontal) and yaw ψ of H [rad] at drone time ``t`` [s]
+    (a named tuple, cheaper to make than a frozen dataclass: one per ground-truth message)."""
 
     t: float
     x_W: float
