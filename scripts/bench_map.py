@@ -26,7 +26,7 @@ def main() -> None:
     args = parser.parse_args()
     from drone_link.messages import GroundTruth, Obstacle
     from drone_link.sim.arena import load_arena
-    from station.synthetic_stream import SyntheticConfig
+    from drone_link.sim.camera import CameraConfig
     from station.telemetry_model import TelemetryModel
     from ui.app import make_application
     from ui.map_panel import MapPanel
@@ -35,7 +35,7 @@ def main() -> None:
     model = TelemetryModel()
     model.arena_map.set_arena(load_arena("paper"))
     clock = [0.0]
-    panel = MapPanel(SyntheticConfig().camera.geometry, clock=lambda: clock[0])
+    panel = MapPanel(CameraConfig().geometry, clock=lambda: clock[0])
     panel.resize(460, 580)
     points = tuple((1.0 + 0.02 * i, -0.4 + 0.02 * i, 0.0) for i in range(40))
     t = 0.0
