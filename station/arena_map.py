@@ -21,18 +21,44 @@ v_obs arrow (also in H), both turned into W at the newest pose.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from drone_link.assets import AssetError
 from drone_link.frames import R_HW_from_yaw
 from drone_link.messages import Estimate, GroundTruth, Message, Obstacle
-from drone_link.sim.arena import Arena, ArenaError, load_arena
 from drone_link.vehicle.info import CameraGeometry
+
+
+class RoomShape(Protocol):
+    """The room as the map reads it: its corners ``min_m``, ``max_m`` in W [m]."""
+
+    @property
+    def min_m(self) -> Sequence[float]: ...
+    @property
+    def max_m(self) -> Sequence[float]: ...
+
+
+class BoxShape(Protocol):
+    """A box as the map reads it: its corners ``min_m``, ``max_m`` in W [m] (3,)."""
+
+    @property
+    def min_m(self) -> np.ndarray: ...
+    @property
+    def max_m(self) -> np.ndarray: ...
+
+
+class ArenaShape(Protocol):
+    """What the map reads of an arena (:class:`drone_link.sim.arena.Arena`, which the station
+    loads through :mod:`station.arena_lookup`): the room and the boxes' corners in W [m]."""
+
+    @property
+    def room(self) -> RoomShape: ...
+    @property
+    def boxes(self) -> Sequence[BoxShape]: ...
 
 
 class PoseSource(StrEnum):
@@ -99,7 +125,7 @@ def rectangle_outlines(rects: list[tuple[float, float, float, float]]) -> np.nda
     return np.concatenate(rows) if rows else np.empty((0, 2))
 
 
-def arena_outlines(arena: Arena) -> tuple[np.ndarray, np.ndarray]:
+def arena_outlines(arena: ArenaShape) -> tuple[np.ndarray, np.ndarray]:
     """The room's walls and the boxes' footprints seen from above, as map polylines
     (see :func:`rectangle_outlines`)."""
     room = arena.room
@@ -164,12 +190,12 @@ class ArenaMap:
 
     def __init__(self, config: MapConfig | None = None) -> None:
         self.config = config or MapConfig()
-        self.arena: Arena | None = None
+        self.arena: ArenaShape | None = None
         self._path_W = np.full((self.config.path_points, 2), np.nan)
         self.revision = 0
         self.reset()
 
-    def set_arena(self, arena: Arena | None) -> None:
+    def set_arena(self, arena: ArenaShape | None) -> None:
         """The arena the vehicle flies in (None: unknown, e.g. a real flight)."""
         self.arena = arena
         self.revision += 1
@@ -259,20 +285,3 @@ class ArenaMap:
         start_W = np.array([p.x_W, p.y_W])
         end_W = start_W + seconds * h_to_w_xy(p.yaw, np.asarray(self.obstacle.v_obs))
         return arrow(map_xy(start_W), map_xy(end_W))
-
-
-def arena_named(name: str | None) -> Arena | None:
-    """The arena ``name`` (under ``assets/arenas`` or a file); None for no name or an arena
-    that cannot be loaded here (the map then shows no walls)."""
-    if not name:
-        return None
-    try:
-        return load_arena(name)
-    except (ArenaError, AssetError):
-        return None
-
-
-def arena_from_metadata(metadata: Mapping[str, Mapping[str, str]]) -> Arena | None:
-    """The arena a flight log's ``session`` metadata names (``arena``, written by ``train``);
-    None for a log that names none (a real flight), see :func:`arena_named`."""
-    return arena_named(metadata.get("session", {}).get("arena"))

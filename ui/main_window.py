@@ -27,7 +27,7 @@ from PySide6.QtGui import QAction, QCloseEvent, QKeyEvent, QKeySequence
 from PySide6.QtWidgets import QApplication, QLabel, QMainWindow
 
 from drone_link.messages import FlightMode
-from station.arena_map import arena_named
+from station.arena_lookup import arena_named
 from station.camera_projection import CameraGeometry
 from station.operator_actions import StationActions
 from station.settings import Settings, save_settings, settings_path

@@ -25,9 +25,9 @@ from PySide6.QtCore import QPointF, Qt
 from PySide6.QtGui import QPen, QPolygonF
 from PySide6.QtWidgets import QGraphicsPolygonItem, QWidget
 
-from drone_link.sim.arena import Arena
 from drone_link.vehicle.info import CameraGeometry
 from station.arena_map import (
+    ArenaShape,
     PoseSource,
     arena_outlines,
     fov_wedge,
@@ -108,7 +108,7 @@ class MapPanel(pg.PlotWidget):
         self.v_obs = self._curve(V_OBS_PEN)
         self.points = pg.ScatterPlotItem(size=5, pen=None, brush=POINT_BRUSH)
         plot.addItem(self.points)
-        self._arena: Arena | None = None
+        self._arena: ArenaShape | None = None
         self._view: tuple[float, float, float, float] | None = None
         self._set_title(TITLES[PoseSource.NONE])
 
@@ -123,7 +123,7 @@ class MapPanel(pg.PlotWidget):
             self._title = text
             self.getPlotItem().setTitle(text, size="9pt")
 
-    def _show_arena(self, arena: Arena | None) -> None:
+    def _show_arena(self, arena: ArenaShape | None) -> None:
         self._arena = arena
         if arena is None:
             self.walls.setData([], [])

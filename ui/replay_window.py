@@ -29,7 +29,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from station.arena_map import arena_from_metadata
+from station.arena_lookup import arena_from_metadata
 from station.camera_projection import CameraGeometry
 from station.export import write_series_csv
 from station.playback_clock import ReplayError

@@ -20,7 +20,7 @@ from pathlib import Path
 from PySide6.QtCore import QObject, QTimer, Signal
 
 from haptics.gamepad import GamepadChoice
-from station.arena_map import arena_named
+from station.arena_lookup import arena_named
 from station.errors import StationError
 from station.experiment import demo_hand as demo_hand
 from station.haptic_loop import HapticLoopConfig

@@ -18,8 +18,6 @@ from station.arena_map import (
     MapConfig,
     MapPose,
     PoseSource,
-    arena_from_metadata,
-    arena_named,
     arena_outlines,
     fov_wedge,
     h_to_w_xy,
@@ -140,11 +138,3 @@ def test_arena_outlines_of_the_paper_arena_enclose_its_box() -> None:
     east, north = walls[:, 0], walls[:, 1]
     assert east.min() < corners[:, 0].min() and corners[:, 0].max() < east.max()
     assert north.min() < corners[:, 1].min() and corners[:, 1].max() < north.max()
-
-
-def test_the_arena_comes_from_a_name_or_a_logs_metadata_and_is_none_when_unknown() -> None:
-    assert arena_named("paper") == load_arena("paper")
-    assert arena_named("no_such_arena") is None
-    assert arena_named("") is None
-    assert arena_from_metadata({"session": {"arena": "paper"}}) == load_arena("paper")
-    assert arena_from_metadata({"session": {"mode": "fly"}}) is None
