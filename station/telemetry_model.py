@@ -169,6 +169,8 @@ class TelemetryModel:
         self.depth_times = RingSeries(256, 1)
         """Drone timestamps of the depth frames received (for their rate)."""
         self.log: collections.deque[LogEntry] = collections.deque(maxlen=cfg.log_size)
+        self.arena_map = ArenaMap()
+        """The top-down map (pose, path, avoidance); its arena outlives :meth:`reset`."""
         self._handlers: dict[type[Message], Callable[[Any], None]] = {
             Estimate: self._on_estimate,
             GroundTruth: self._on_ground_truth,
@@ -183,8 +185,6 @@ class TelemetryModel:
             Imu: _not_shown,
         }
         self._newest_request_t = -math.inf
-        self.arena_map = ArenaMap()
-        """The top-down map (pose, path, avoidance); its arena outlives :meth:`reset`."""
         self.reset()
 
     def reset(self) -> None:
