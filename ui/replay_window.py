@@ -78,7 +78,7 @@ class ReplayWindow(QMainWindow):
         self.camera = CameraView(geometry, depth_range_m)
         self.plots = LivePlots(replay.config.window_s)
         self.haptic = HapticPanel()
-        self.map = MapPanel(geometry, clock=clock)
+        self.map = MapPanel(clock=clock)  # the wedge from the log's camera_info
         replay.telemetry.arena_map.set_arena(arena_from_metadata(replay.metadata))
         self.status = StatusPanel(replay=True)
         self.timeline = Timeline(replay.start_s, replay.end_s)
