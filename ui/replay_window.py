@@ -1,8 +1,9 @@
 """The replay window of ``hapteleop replay FILE.mcap``: the live station's panels on a log.
 
-The camera view, the plots, the haptic panel and the link and vehicle panel are the live
-window's own classes (:mod:`ui.camera_view`, :mod:`ui.plots`, :mod:`ui.haptic_panel`,
-:mod:`ui.status_panel`), observing the :class:`~station.window.telemetry_model.TelemetryModel` that
+The camera view, the plots, the haptic panel, the arena map and the link and vehicle panel
+are the live window's own classes (:mod:`ui.camera_view`, :mod:`ui.plots`,
+:mod:`ui.haptic_panel`, :mod:`ui.map_panel`, :mod:`ui.status_panel`; the link row says
+"replay"), observing the :class:`~station.window.telemetry_model.TelemetryModel` that
 a :class:`~station.replay.replay_model.ReplayModel` keeps at the current log time; "now" for them is
 the log time. A ``QTimer`` at ``refresh_hz`` advances the replay by the wall time elapsed
 (times the speed) and redraws; the :class:`~ui.timeline.Timeline` below plays, pauses,
@@ -32,9 +33,11 @@ from PySide6.QtWidgets import (
 from station.replay.export import write_series_csv
 from station.replay.playback_clock import ReplayError
 from station.replay.replay_model import ReplayModel
+from station.training_sim import arena_from_metadata
 from station.window.telemetry_model import Level
 from ui.camera_view import CameraView
 from ui.haptic_panel import HapticPanel
+from ui.map_panel import MapPanel
 from ui.plots import LivePlots
 from ui.status_panel import StatusPanel
 from ui.timeline import Timeline
@@ -71,11 +74,15 @@ class ReplayWindow(QMainWindow):
         self.camera = CameraView()  # the log's camera_info (ReplayModel) sets the geometry
         self.plots = LivePlots(replay.config.window_s)
         self.haptic = HapticPanel()
-        self.status = StatusPanel()
+        self.map = MapPanel(clock=clock)  # the wedge from the log's camera_info
+        replay.telemetry.arena_map.set_arena(arena_from_metadata(replay.metadata))
+        self.status = StatusPanel(replay=True)
         self.timeline = Timeline(replay.start_s, replay.end_s)
 
         bottom = [(self.haptic, 2), (self.status, 3)]
-        central = station_layout(self.camera, self.plots, bottom, 260, below=[self.timeline])
+        central = station_layout(
+            self.camera, self.plots, bottom, 260, below=[self.timeline], side=self.map
+        )
         self.setCentralWidget(central)
 
         self._timer = QTimer(self)
@@ -145,6 +152,7 @@ class ReplayWindow(QMainWindow):
         model, now = self.replay.telemetry, self.replay.position_s
         self.camera.refresh(model, now)
         self.plots.refresh(model)
+        self.map.refresh(model)
         self.haptic.refresh(model)
         self.status.refresh(model, now)
         playback = self.replay.playback
@@ -164,8 +172,14 @@ class ReplayWindow(QMainWindow):
         return n
 
     def save_png(self, path: str | Path, panel: str = "window") -> bool:
-        """Save a picture of the ``window``, the ``plots`` or the ``camera`` view as PNG."""
-        widgets: dict[str, QWidget] = {"window": self, "plots": self.plots, "camera": self.camera}
+        """Save a picture of the ``window``, the ``plots``, the ``camera`` view or the ``map``
+        as PNG."""
+        widgets: dict[str, QWidget] = {
+            "window": self,
+            "plots": self.plots,
+            "camera": self.camera,
+            "map": self.map,
+        }
         if panel not in widgets:
             raise ReplayError(f"unknown panel {panel!r} (use {', '.join(widgets)})")
         ok = widgets[panel].grab().save(str(path), "PNG")

@@ -26,6 +26,7 @@ from station.link_client import ClientConfig, LinkClient
 from station.processes.session import SessionConfig, StationSession
 from station.settings import Settings, settings_path
 from station.teleop.haptic_loop import HapticLoopConfig
+from station.training_sim import arena_named
 from station.window.gamepad_buttons import GamepadChoice
 from station.window.session_actions import HapticPoller, SessionActions
 from station.window.telemetry_inbox import LinkPoller
@@ -165,6 +166,7 @@ def run_station(
             settings_file=settings_path(),
             drone_url=session.drone.command_url if session.drone is not None else None,
         )
+        bridge.model.arena_map.set_arena(arena_named(session_config.metadata.get("arena")))
         if reset is not None:
             reset.finished.connect(window.reset_finished)  # queued: emitted on the reset's thread
         if session.log_path is not None:
