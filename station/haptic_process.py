@@ -88,6 +88,9 @@ CONTROL_PER_CHECK = 50
 """Control messages taken per check (every 10 cycles); the rest wait for the next check."""
 CONTROL_MAX_BYTES = 1 << 16
 """Largest control message [bytes] (a loop configuration is ≈ 0.5 KB)."""
+GIL_SWITCH_S = 2e-4
+"""The process's GIL switch interval [s] (Python's default 5 ms): how long the loop waits at
+most for a link thread busy in Python code before the interpreter makes it let go."""
 _log = logging.getLogger(__name__)
 
 
@@ -238,12 +241,13 @@ def reduce_timer_slack() -> None:
             ctypes.CDLL(None, use_errno=True).prctl(29, 1000, 0, 0, 0)  # PR_SET_TIMERSLACK, ns
 
 
-def try_realtime(priority: int | None) -> bool:
-    """Put the calling thread under SCHED_FIFO at ``priority``; False where not permitted."""
+def try_realtime(priority: int | None, thread_id: int = 0) -> bool:
+    """Put the thread ``thread_id`` (Linux TID; 0: the calling thread) under SCHED_FIFO at
+    ``priority``; False where not permitted."""
     if priority is None or not hasattr(os, "sched_setscheduler"):
         return False
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        os.sched_setscheduler(thread_id, os.SCHED_FIFO, os.sched_param(priority))
     except (OSError, ValueError):
         return False
     return True
@@ -332,7 +336,14 @@ class _Child:
         gc.freeze()
         gc.disable()
 
-        self.realtime = try_realtime(cfg.realtime_priority)  # this thread only, not the link's
+        priority = cfg.realtime_priority
+        self.realtime = try_realtime(priority)
+        link_thread = self.link.thread_id if self.link is not None else None
+        if priority is not None and self.realtime and link_thread is not None:
+            # The link thread holds the GIL while it decodes: at normal scheduling another
+            # process could preempt it there and the loop would wait for it (docs/haptics.md).
+            try_realtime(max(1, priority - 1), link_thread)
+        sys.setswitchinterval(GIL_SWITCH_S)
         reduce_timer_slack()
         self.cpu = pin_to_cpu(cfg.loop_cpu)
         cycle = 0
@@ -611,9 +622,12 @@ class HapticClient:
         """Ask the loop to stop (the process exits; prefer :meth:`HapticProcess.stop`)."""
         self._control(ControlKind.STOP)
 
-    def poll(self, max_messages: int = 10_000) -> HapticUpdate:
-        """Everything received since the previous call (undecodable messages are skipped)."""
+    def poll(self, max_messages: int = 10_000, *, newest_state_only: bool = False) -> HapticUpdate:
+        """Everything received since the previous call (undecodable messages are skipped);
+        ``newest_state_only``: of the 1 kHz states only the newest (a display needs no more,
+        and decoding the others is most of a poll's cost)."""
         update = HapticUpdate()
+        newest: dict[str, Any] | None = None
         for _ in range(max_messages):
             try:
                 frames = self._sub.recv_multipart(zmq.NOBLOCK)
@@ -622,7 +636,9 @@ class HapticClient:
             try:
                 topic, body = unpack(frames)
                 if topic == TOPIC_BATCH:
-                    if self._typed_states:
+                    if newest_state_only:
+                        newest = body["states"][-1] if body["states"] else newest
+                    elif self._typed_states:
                         update.states.extend(HapticState.from_dict(s) for s in body["states"])
                     else:
                         update.raw_states.extend(body["states"])
@@ -639,5 +655,10 @@ class HapticClient:
                 elif topic == TOPIC_ERROR:
                     update.errors.append(str(body["text"]))
             except (HapticProcessError, MessageError, KeyError, TypeError) as exc:
+                update.errors.append(f"bad message from the haptic process: {exc}")
+        if newest is not None:
+            try:
+                update.states.append(HapticState.from_dict(newest))
+            except (MessageError, KeyError, TypeError) as exc:
                 update.errors.append(f"bad message from the haptic process: {exc}")
         return update

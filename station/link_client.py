@@ -233,6 +233,12 @@ class LinkClient:
         return out
 
     @property
+    def thread_id(self) -> int | None:
+        """The OS thread id of the I/O thread (None before :meth:`start`), e.g. to give it a
+        scheduling class."""
+        return self._thread.native_id if self._thread is not None else None
+
+    @property
     def link_lost(self) -> bool:
         """True when no telemetry arrived for ``lost_after_s`` (or none yet)."""
         return self._clock() - self._last_rx > self.config.lost_after_s

@@ -170,3 +170,62 @@ def test_mode_requests_reach_every_subscriber_once_even_one_that_joined_late(
     for got in (got_early, got_late):
         assert [m.request for m in got] == ["arm", "take_off"]
         assert got[0].t <= got[1].t
+
+
+def test_a_display_client_decodes_only_the_newest_state(haptic) -> None:
+    proc, client = haptic
+    every = HapticClient(proc.config.control_url, proc.config.state_url, send_control=False)
+    try:
+        time.sleep(0.3)
+        client.poll(), every.poll()
+        all_states: list = []
+        deadline = time.monotonic() + 10.0
+        while len(all_states) < 300:  # 0.3 s of the loop: 30 commands, 3 statuses
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+            all_states += every.poll().states
+        newest = client.poll(newest_state_only=True)
+    finally:
+        every.close()
+    assert len(newest.states) == 1 and len(newest.commands) >= 20
+    assert newest.states[0].t >= all_states[-1].t  # the newest of all
+    assert newest.status is not None and newest.errors == []
+
+
+def _policies(pid: int) -> list[tuple[int, int]]:
+    """(policy, priority) of every thread of ``pid``."""
+    out = []
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            out.append(
+                (os.sched_getscheduler(int(tid)), os.sched_getparam(int(tid)).sched_priority)
+            )
+        except OSError:  # the thread has gone
+            continue
+    return out
+
+
+def test_the_link_thread_runs_real_time_just_below_the_loop(tmp_path: Path) -> None:
+    # It holds the GIL while it decodes: preempted there, it would hold up the loop.
+    config = HapticProcessConfig(
+        control_url=f"ipc://{tmp_path}/c",
+        state_url=f"ipc://{tmp_path}/s",
+        link=Endpoints("127.0.0.1", 47311),  # nobody serves it: the link thread runs all the same
+    )
+    proc = HapticProcess(config).start()
+    client = HapticClient(config.control_url, config.state_url, send_control=False)
+    try:
+        got = _collect(client, 1.0)
+        assert got.status is not None
+        if not got.status.realtime:
+            pytest.skip("SCHED_FIFO is not permitted here")
+        deadline = time.monotonic() + 5.0
+        while (fifo := _policies(proc.pid).count((os.SCHED_FIFO, 9))) == 0:
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        policies = _policies(proc.pid)
+    finally:
+        client.close()
+        proc.stop()
+    assert policies.count((os.SCHED_FIFO, 10)) == 1  # the loop
+    assert fifo == 1  # the link's I/O thread, one below
