@@ -60,14 +60,14 @@ class SessionActions:
 
 
 class HapticPoller:
-    """Bridge poller: the haptic process's handle states, the commands it sent, its force
+    """Bridge poller: the haptic process's newest handle state, the commands it sent, its force
     state, its loop status and its errors, posted into the window's inbox (once per GUI tick)."""
 
     def __init__(self, haptic: HapticClient) -> None:
         self.haptic = haptic
 
     def __call__(self, inbox: TelemetryInbox) -> None:
-        update = self.haptic.poll()
+        update = self.haptic.poll(newest_state_only=True)  # the window shows the newest
         for state in update.states:
             inbox.post(state)
         for command in update.commands:

@@ -8,7 +8,7 @@ panel with the log, and the flight controls; the status bar (always visible) rep
 link state, flight mode, frame age and latency.
 
 Data comes in through one :class:`ui.bridge.StationBridge` (the views redraw on its
-``refreshed`` signal, 30 Hz); operator actions go out through a
+``refreshed`` signal, 30 Hz; the plots at most at 20 Hz); operator actions go out through a
 :class:`station.operator_actions.StationActions`. An exception raised by an action becomes a
 line in the log, never a traceback or a frozen window. The emergency stop keys (Space, Esc)
 work from the window and every dialog it owns (:mod:`ui.stop_keys`); Ctrl+Q quits from any of
@@ -38,7 +38,7 @@ from ui.first_run_hint import FirstRunHint, ui_state_path
 from ui.haptic_panel import HapticPanel
 from ui.link_state import NO_ANSWER_AFTER_S, shown_link_state, waiting_text
 from ui.live_label import live_label
-from ui.plots import LivePlots
+from ui.plots import LIVE_PLOT_HZ, LivePlots
 from ui.settings_dialog import SettingsDialog
 from ui.status_panel import LINK_COLOURS, StatusPanel, format_ms
 from ui.stop_keys import StopKeyFilter
@@ -98,7 +98,7 @@ class StationWindow(QMainWindow):
         self.banner.setAlignment(Qt.AlignmentFlag.AlignCenter)
         self.banner.setVisible(False)
         self.camera = CameraView(geometry, (settings.depth_min_m, settings.depth_max_m))
-        self.plots = LivePlots(settings.plot_window_s)
+        self.plots = LivePlots(settings.plot_window_s, max_hz=LIVE_PLOT_HZ)
         self.haptic = HapticPanel(settings.deadman_button)
         self.status = StatusPanel()
         self.controls = FlightControls()
@@ -248,7 +248,7 @@ class StationWindow(QMainWindow):
         state = shown_link_state(model, now)
         self._show_banner(state, now)
         self.camera.refresh(model, now)
-        self.plots.refresh(model)
+        self.plots.refresh(model, now)
         self.haptic.refresh(model)
         if self.training is not None:
             self.training.refresh(model)

@@ -8,7 +8,10 @@ Rows, sharing one scrolling time axis (the last ``window_s`` seconds of drone ti
 * yaw rate [rad/s]: commanded (green) and gyro-measured (blue), as Fig. 8.
 
 :meth:`LivePlots.refresh` is called at the bridge's rate (30 Hz) whatever the message rates;
-it hands ``setData`` the windowed views of the ring buffers (no copies; the window is the
+with ``max_hz`` (the station window: :data:`LIVE_PLOT_HZ`) it redraws at most at that rate on a
+fixed grid of the caller's clock (20 Hz: two ticks in three), the camera keeping the bridge's
+rate, and a change it skips is drawn at the next tick that is due. It hands ``setData`` the
+windowed views of the ring buffers (no copies; the window is the
 clipping), peak-decimates to about two samples per pixel with a fixed factor (pyqtgraph's
 view-dependent clipping and auto-downsampling would redo the work on every range change), and
 sets both ranges itself, once per plot, so a refresh costs one repaint and no cascade of
@@ -42,6 +45,10 @@ HEADROOM = 1.25
 """A new y range is this many times the data's half-span around its middle."""
 SHRINK_AFTER = 4.0
 """The y range shrinks once it is wider than this many data half-spans."""
+LIVE_PLOT_HZ = 20.0
+"""Redraw rate of the live plots in the station window [Hz]: a scrolling 20 s window needs no
+more, and plot updates and repaints are the largest share of the window's CPU
+(docs/robustness.md)."""
 
 
 def y_range(
@@ -62,12 +69,18 @@ def y_range(
 class LivePlots(pg.GraphicsLayoutWidget):
     """Five stacked plots; see the module docstring."""
 
-    def __init__(self, window_s: float = 20.0, parent: QWidget | None = None) -> None:
+    def __init__(
+        self, window_s: float = 20.0, max_hz: float | None = None, parent: QWidget | None = None
+    ) -> None:
         super().__init__(parent)
         self.setBackground("w")
         self.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # arrows fly the pad, not scroll the view
         self.window_s = window_s
+        self.max_hz = max_hz
+        self.redraws = 0
+        """Redraws since construction (what :meth:`refresh` did not skip)."""
         self._shown_revision = -1
+        self._due_s = -math.inf
         self.plots: list[pg.PlotItem] = []
         self._y_ranges: list[tuple[float, float] | None] = []
         self.curves: list[list[tuple[pg.PlotDataItem, str, int]]] = []
@@ -117,6 +130,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
         """Width of the scrolling time window [s]."""
         self.window_s = window_s
         self._shown_revision = -1
+        self._due_s = -math.inf
 
     def forget_y_ranges(self) -> None:
         """Forget the y ranges (after a reset of the model). Not ``clear``: the
@@ -124,12 +138,20 @@ class LivePlots(pg.GraphicsLayoutWidget):
         plot (the plots went blank after a training reset)."""
         self._y_ranges = [None] * len(self.plots)
         self._shown_revision = -1
+        self._due_s = -math.inf
 
-    def refresh(self, model: TelemetryModel) -> None:
-        """Redraw from the model's ring buffers (skipped when nothing changed)."""
+    def refresh(self, model: TelemetryModel, now_s: float | None = None) -> None:
+        """Redraw from the model's ring buffers; skipped when nothing changed, and with
+        ``max_hz`` and the caller's time ``now_s`` [s] before the next redraw is due."""
         if model.revision == self._shown_revision:
             return
+        if self.max_hz is not None and now_s is not None:
+            if now_s < self._due_s:
+                return
+            period = 1.0 / self.max_hz
+            self._due_s = max(self._due_s + period, now_s - period)
         self._shown_revision = model.revision
+        self.redraws += 1
         t_end = model.drone_time
         if t_end == float("-inf"):
             return

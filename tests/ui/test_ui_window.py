@@ -16,6 +16,7 @@ from station.depth_colormap import depth_index_table
 from station.haptic_process import HapticUpdate, LoopStatus
 from station.session_actions import HapticPoller
 from ui.camera_view import depth_palette
+from ui.plots import LIVE_PLOT_HZ
 
 pytestmark = pytest.mark.gui
 
@@ -68,6 +69,29 @@ def test_panels_follow_the_stream(make_window, feed, synthetic_items, clock) -> 
     np.testing.assert_array_equal(y_curve, v_est[:, 0])
     x_range = window.plots.plots[0].vb.viewRange()[0]
     assert x_range == pytest.approx([3.0 - window.plots.window_s, 3.0])
+
+
+def test_the_plots_redraw_at_20_hz_and_catch_up_with_what_they_skipped(
+    make_window, feed, clock
+) -> None:
+    window = make_window()
+    window.plots.max_hz = LIVE_PLOT_HZ  # the fixture's windows redraw on every tick
+    camera_frames, drawn = 0, window.plots.redraws
+    for k in range(90):  # 3 s of 30 Hz ticks, new telemetry and a new frame on each
+        depth = DepthImage(t=k / 30.0, depth_mm=np.full((120, 160), 1000 + k, np.uint16))
+        feed(window, [Estimate(t=k / 30.0, v=(0.01 * k, 0.0, 0.0)), depth])
+        camera_frames += int(window.camera.image.buffer[0, 0] != 0)
+        clock.now += 1.0 / 30.0
+    assert window.plots.redraws - drawn == pytest.approx(60, abs=1)  # 2 ticks in 3
+    assert camera_frames == 90  # the camera keeps the bridge's rate
+    drawn = window.plots.redraws
+    feed(window, [Estimate(t=3.0, v=(0.9, 0.0, 0.0))])  # due or not, it must appear
+    clock.now += 1.0 / 30.0
+    feed(window, [])
+    assert window.plots.redraws == drawn + 1
+    t_curve, v_curve = window.plots.curves[0][0][0].getData()
+    assert (t_curve[-1], v_curve[-1]) == (3.0, 0.9)
+    assert window.plots.plots[0].vb.viewRange()[0][1] == pytest.approx(3.0)
 
 
 def test_colour_toggle_shows_the_colour_frame(make_window, feed, synthetic_items, qtbot) -> None:
@@ -183,7 +207,7 @@ class _StatusOnly:
     def __init__(self, statuses: list[LoopStatus]) -> None:
         self.statuses = statuses
 
-    def poll(self) -> HapticUpdate:
+    def poll(self, newest_state_only: bool = False) -> HapticUpdate:
         return HapticUpdate(status=self.statuses.pop(0))
 
 
