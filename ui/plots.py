@@ -10,12 +10,14 @@ Rows, sharing one scrolling time axis (the last ``window_s`` seconds of drone ti
 :meth:`LivePlots.refresh` is called at the bridge's rate (30 Hz) whatever the message rates;
 with ``max_hz`` (the station window: :data:`LIVE_PLOT_HZ`) it redraws at most at that rate on a
 fixed grid of the caller's clock (20 Hz: two ticks in three), the camera keeping the bridge's
-rate, and a change it skips is drawn at the next tick that is due. It hands ``setData`` the
-windowed views of the ring buffers (no copies; the window is the
-clipping), peak-decimates to about two samples per pixel with a fixed factor (pyqtgraph's
-view-dependent clipping and auto-downsampling would redo the work on every range change), and
-sets both ranges itself, once per plot, so a refresh costs one repaint and no cascade of
-linked-view signals. The y range follows the data with
+rate, and a change it skips is drawn at the next tick that is due. It hands the curves the
+windowed views of the ring buffers (the window is the clipping), peak-decimated with a fixed
+factor (:func:`peak_decimate`: the minimum and maximum of one block of samples per pixel
+column, as pyqtgraph's "peak" downsampling, whose view-dependent form would redo the work on
+every range change). The curves are bare ``PlotCurveItem`` items: a ``PlotDataItem`` around
+each redid bounds, finiteness and display-dataset bookkeeping on every ``setData``, a large
+share of a redraw. It sets both ranges itself, once per plot, so a refresh costs one repaint
+and no cascade of linked-view signals. The y range follows the data with
 hysteresis (:func:`y_range`) so the y axes, whose tick labels are costly to lay out, stay
 still most of the time.
 """
@@ -66,6 +68,24 @@ def y_range(
     return (mid - HEADROOM * half, mid + HEADROOM * half)
 
 
+def peak_decimate(t: np.ndarray, y: np.ndarray, ds: int) -> tuple[np.ndarray, np.ndarray]:
+    """Samples ``(t, y)`` (1-D, same length) reduced to the minimum and maximum of each block
+    of ``ds`` consecutive samples, in that order, both at the block's first time; the samples
+    after the last whole block before the newest sample are kept as they are, so the newest
+    one is always drawn at its time. ``ds`` ≤ 1 returns the inputs. A block with a NaN gives
+    NaN (a gap in the curve)."""
+    n = (len(y) - 1) // ds * ds if ds > 1 and len(y) else 0
+    if n == 0:
+        return t, y
+    blocks = y[:n].reshape(-1, ds)
+    out_y = np.empty(2 * len(blocks) + len(y) - n)
+    out_y[0 : 2 * len(blocks) : 2] = blocks.min(axis=1)
+    out_y[1 : 2 * len(blocks) : 2] = blocks.max(axis=1)
+    out_y[2 * len(blocks) :] = y[n:]
+    out_t = np.concatenate((np.repeat(t[:n:ds], 2), t[n:]))
+    return out_t, out_y
+
+
 class LivePlots(pg.GraphicsLayoutWidget):
     """Five stacked plots; see the module docstring."""
 
@@ -83,7 +103,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
         self._due_s = -math.inf
         self.plots: list[pg.PlotItem] = []
         self._y_ranges: list[tuple[float, float] | None] = []
-        self.curves: list[list[tuple[pg.PlotDataItem, str, int]]] = []
+        self.curves: list[list[tuple[pg.PlotCurveItem, str, int]]] = []
         """Per plot: (curve, series attribute of the model, column) of each curve."""
         for axis, name in enumerate(("x", "y", "z")):
             plot = self._add_plot(f"v_{name} H [m/s]", legend=axis == 0)
@@ -124,7 +144,9 @@ class LivePlots(pg.GraphicsLayoutWidget):
         return plot
 
     def _add_curve(self, plot: pg.PlotItem, series: str, column: int, pen, name: str) -> None:
-        self.curves[self.plots.index(plot)].append((plot.plot(pen=pen, name=name), series, column))
+        curve = pg.PlotCurveItem(pen=pen, name=name, connect="finite")  # NaN: a gap
+        plot.addItem(curve)  # and into the plot's legend, by its name
+        self.curves[self.plots.index(plot)].append((curve, series, column))
 
     def set_window(self, window_s: float) -> None:
         """Width of the scrolling time window [s]."""
@@ -162,13 +184,11 @@ class LivePlots(pg.GraphicsLayoutWidget):
         max_samples = max(len(t) for t, _ in views.values())
         for i, (plot, curves) in enumerate(zip(self.plots, self.curves, strict=True)):
             lo, hi = math.inf, -math.inf
-            ds = max(1, math.ceil(max_samples / (2.0 * max(plot.vb.width(), 1.0))))
+            ds = max(1, math.ceil(max_samples / max(plot.vb.width(), 1.0)))
             for curve, name, column in curves:
                 t, y = views[name]
                 values = y[:, column]
-                if curve.opts["downsample"] != ds:
-                    curve.setDownsampling(ds=ds, auto=False, method="peak")
-                curve.setData(t, values)
+                curve.setData(*peak_decimate(t, values, ds))
                 if len(values):
                     lo = min(lo, float(np.fmin.reduce(values)))
                     hi = max(hi, float(np.fmax.reduce(values)))

@@ -16,7 +16,7 @@ from station.depth_colormap import depth_index_table
 from station.haptic_process import HapticUpdate, LoopStatus
 from station.session_actions import HapticPoller
 from ui.camera_view import depth_palette
-from ui.plots import LIVE_PLOT_HZ
+from ui.plots import LIVE_PLOT_HZ, peak_decimate
 
 pytestmark = pytest.mark.gui
 
@@ -253,3 +253,26 @@ def test_the_camera_geometry_comes_from_the_drones_camera_info(make_window, feed
     x, y = window.camera.minima.getData()
     np.testing.assert_allclose(np.column_stack([x, y]), uv[visible] + 0.5)
     assert any("heading α = -30.0°" in e.text for e in window.bridge.model.log)
+
+
+@pytest.mark.parametrize(("n", "ds"), [(10, 1), (10, 3), (9, 3), (2000, 3), (2, 5)])
+def test_peak_decimation_keeps_each_blocks_extremes_and_the_newest_samples(n, ds) -> None:
+    rng = np.random.default_rng(n + ds)
+    t, y = np.arange(n) * 0.01, rng.normal(size=n)
+    y[n // 2] = np.nan
+    t_out, y_out = peak_decimate(t, y, ds)
+    want_t, want_y = [], []
+    whole = (n - 1) // ds * ds if ds > 1 else 0  # whole blocks before the newest sample
+    for start in range(0, whole, ds):  # by hand
+        block = list(y[start : start + ds])
+        low = high = block[0]
+        for v in block:
+            low = v if (math.isnan(v) or v < low) and not math.isnan(low) else low
+            high = v if (math.isnan(v) or v > high) and not math.isnan(high) else high
+        want_t += [t[start], t[start]]
+        want_y += [low, high]
+    want_t += list(t[whole:])
+    want_y += list(y[whole:])
+    np.testing.assert_array_equal(t_out, want_t)
+    np.testing.assert_array_equal(y_out, want_y)
+    assert t_out[-1] == t[-1]
