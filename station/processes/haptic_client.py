@@ -137,9 +137,12 @@ class HapticClient:
         """Ask the loop to stop (the process exits; prefer :meth:`HapticProcess.stop`)."""
         self._control(ControlKind.STOP)
 
-    def poll(self, max_messages: int = 10_000) -> HapticUpdate:
-        """Everything received since the previous call (undecodable messages are skipped)."""
+    def poll(self, max_messages: int = 10_000, *, newest_state_only: bool = False) -> HapticUpdate:
+        """Everything received since the previous call (undecodable messages are skipped);
+        ``newest_state_only``: of the 1 kHz states only the newest (a display needs no more,
+        and decoding the others is most of a poll's cost)."""
         update = HapticUpdate()
+        newest: dict[str, Any] | None = None
         for _ in range(max_messages):
             try:
                 frames = self._sub.recv_multipart(zmq.NOBLOCK)
@@ -148,7 +151,9 @@ class HapticClient:
             try:
                 topic, body = unpack(frames)
                 if topic == TOPIC_BATCH:
-                    if self._typed_states:
+                    if newest_state_only:
+                        newest = body["states"][-1] if body["states"] else newest
+                    elif self._typed_states:
                         update.states.extend(HapticState.from_dict(s) for s in body["states"])
                     else:
                         update.raw_states.extend(body["states"])
@@ -165,5 +170,10 @@ class HapticClient:
                 elif topic == TOPIC_ERROR:
                     update.errors.append(str(body["text"]))
             except (HapticProcessError, MessageError, KeyError, TypeError) as exc:
+                update.errors.append(f"bad message from the haptic process: {exc}")
+        if newest is not None:
+            try:
+                update.states.append(HapticState.from_dict(newest))
+            except (MessageError, KeyError, TypeError) as exc:
                 update.errors.append(f"bad message from the haptic process: {exc}")
         return update

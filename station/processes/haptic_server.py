@@ -25,6 +25,7 @@ import gc
 import logging
 import math
 import os
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -59,6 +60,10 @@ from station.processes.haptic_ipc import (
 from station.processes.realtime import LAST_CPU, pin_to_cpu, reduce_timer_slack, try_realtime
 from station.teleop.haptic_control import Control, ControlError, ControlKind, parse_control
 from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
+
+GIL_SWITCH_S = 2e-4
+"""The process's GIL switch interval [s] (Python's default 5 ms): how long the loop waits at
+most for a link thread busy in Python code before the interpreter makes it let go."""
 
 if TYPE_CHECKING:
     from station.link_client import LinkClient
@@ -212,7 +217,14 @@ class HapticServer:
         gc.freeze()
         gc.disable()
 
-        self.realtime = try_realtime(cfg.realtime_priority)  # this thread only, not the link's
+        priority = cfg.realtime_priority
+        self.realtime = try_realtime(priority)
+        link_thread = self.link.thread_id if self.link is not None else None
+        if priority is not None and self.realtime and link_thread is not None:
+            # The link thread holds the GIL while it decodes: at normal scheduling another
+            # process could preempt it there and the loop would wait for it (docs/haptics.md).
+            try_realtime(max(1, priority - 1), link_thread)
+        sys.setswitchinterval(GIL_SWITCH_S)
         reduce_timer_slack()
         self.cpu = pin_to_cpu(cfg.loop_cpu)
         cycle = 0

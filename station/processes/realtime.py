@@ -38,12 +38,13 @@ def reduce_timer_slack() -> None:
             ctypes.CDLL(None, use_errno=True).prctl(29, 1000, 0, 0, 0)  # PR_SET_TIMERSLACK, ns
 
 
-def try_realtime(priority: int | None) -> bool:
-    """Put the calling thread under SCHED_FIFO at ``priority``; False where not permitted."""
+def try_realtime(priority: int | None, thread_id: int = 0) -> bool:
+    """Put the thread ``thread_id`` (Linux TID; 0: the calling thread) under SCHED_FIFO at
+    ``priority``; False where not permitted."""
     if priority is None or not hasattr(os, "sched_setscheduler"):
         return False
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        os.sched_setscheduler(thread_id, os.SCHED_FIFO, os.sched_param(priority))
     except (OSError, ValueError):
         return False
     return True

@@ -17,6 +17,7 @@ from station.window.camera_projection import project_points_H
 from station.window.depth_colormap import depth_index_table
 from station.window.session_actions import HapticPoller
 from ui.camera_view import UNDESCRIBED_DEPTH_RANGE_M, depth_palette
+from ui.plots import LIVE_PLOT_HZ, peak_decimate
 
 pytestmark = pytest.mark.gui
 
@@ -71,6 +72,29 @@ def test_panels_follow_the_stream(make_window, feed, synthetic_items, clock) -> 
     np.testing.assert_array_equal(y_curve, v_est[:, 0])
     x_range = window.plots.plots[0].vb.viewRange()[0]
     assert x_range == pytest.approx([3.0 - window.plots.window_s, 3.0])
+
+
+def test_the_plots_redraw_at_20_hz_and_catch_up_with_what_they_skipped(
+    make_window, feed, clock
+) -> None:
+    window = make_window()
+    window.plots.max_hz = LIVE_PLOT_HZ  # the fixture's windows redraw on every tick
+    camera_frames, drawn = 0, window.plots.redraws
+    for k in range(90):  # 3 s of 30 Hz ticks, new telemetry and a new frame on each
+        depth = DepthImage(t=k / 30.0, depth_mm=np.full((120, 160), 1000 + k, np.uint16))
+        feed(window, [Estimate(t=k / 30.0, v=(0.01 * k, 0.0, 0.0)), depth])
+        camera_frames += int(window.camera.image.buffer[0, 0] != 0)
+        clock.now += 1.0 / 30.0
+    assert window.plots.redraws - drawn == pytest.approx(60, abs=1)  # 2 ticks in 3
+    assert camera_frames == 90  # the camera keeps the bridge's rate
+    drawn = window.plots.redraws
+    feed(window, [Estimate(t=3.0, v=(0.9, 0.0, 0.0))])  # due or not, it must appear
+    clock.now += 1.0 / 30.0
+    feed(window, [])
+    assert window.plots.redraws == drawn + 1
+    t_curve, v_curve = window.plots.curves[0][0][0].getData()
+    assert (t_curve[-1], v_curve[-1]) == (3.0, 0.9)
+    assert window.plots.plots[0].vb.viewRange()[0][1] == pytest.approx(3.0)
 
 
 def test_colour_toggle_shows_the_colour_frame(make_window, feed, synthetic_items, qtbot) -> None:
@@ -186,7 +210,7 @@ class _StatusOnly:
     def __init__(self, statuses: list[LoopStatus]) -> None:
         self.statuses = statuses
 
-    def poll(self) -> HapticUpdate:
+    def poll(self, newest_state_only: bool = False) -> HapticUpdate:
         return HapticUpdate(status=self.statuses.pop(0))
 
 
@@ -238,3 +262,26 @@ def test_the_camera_geometry_comes_from_the_drones_camera_info(make_window, feed
     assert window.camera.colorbar.levels() == pytest.approx((0.3, 6.0))
     table = depth_palette()[depth_index_table(300.0, 6000.0)]
     np.testing.assert_array_equal(window.camera.image.buffer, table[items[-1].depth_mm])
+
+
+@pytest.mark.parametrize(("n", "ds"), [(10, 1), (10, 3), (9, 3), (2000, 3), (2, 5)])
+def test_peak_decimation_keeps_each_blocks_extremes_and_the_newest_samples(n, ds) -> None:
+    rng = np.random.default_rng(n + ds)
+    t, y = np.arange(n) * 0.01, rng.normal(size=n)
+    y[n // 2] = np.nan
+    t_out, y_out = peak_decimate(t, y, ds)
+    want_t, want_y = [], []
+    whole = (n - 1) // ds * ds if ds > 1 else 0  # whole blocks before the newest sample
+    for start in range(0, whole, ds):  # by hand
+        block = list(y[start : start + ds])
+        low = high = block[0]
+        for v in block:
+            low = v if (math.isnan(v) or v < low) and not math.isnan(low) else low
+            high = v if (math.isnan(v) or v > high) and not math.isnan(high) else high
+        want_t += [t[start], t[start]]
+        want_y += [low, high]
+    want_t += list(t[whole:])
+    want_y += list(y[whole:])
+    np.testing.assert_array_equal(t_out, want_t)
+    np.testing.assert_array_equal(y_out, want_y)
+    assert t_out[-1] == t[-1]
