@@ -74,7 +74,7 @@ BAD_OPTIONS = [
     (["replay", "f.mcap", "--window", "inf"], "argument --window: must be a finite number"),
     (["replay", "f.mcap", "--window", "0"], "argument --window"),
     (["replay", "f.mcap", "--window", "601"], "(0, 600] s"),
-    (["replay", "f.mcap", "--panel", "map"], "argument --panel"),
+    (["replay", "f.mcap", "--panel", "radar"], "argument --panel"),
     (["vo-eval", "seq", "--out", "o.txt", "--max-frames", "-2"], "argument --max-frames"),
     (["vo-eval", "seq", "--out", "o.txt", "--depth-scale", "0"], "argument --depth-scale"),
     (["vo-eval", "seq", "--out", "o.txt", "--depth-scale", "inf"], "argument --depth-scale"),

@@ -14,7 +14,9 @@ from drone_link.control.obstacle_avoidance import AvoidanceParams, ObstacleAvoid
 from drone_link.frames import R_QH_from_roll_pitch
 from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.messages import ColorImage, DepthImage, Estimate
+from drone_link.vehicle.camera_model import CameraModel
 from drone_link.vehicle.description import default_vehicle
+from drone_link.vehicle.info import camera_info
 from station.window.camera_projection import CameraGeometry
 from station.window.depth_colormap import depth_index_table
 from ui.camera_view import depth_palette
@@ -49,8 +51,12 @@ def test_sun3d_frames_and_their_minima(make_window, feed, shared_data: Path) -> 
     )
     roll, pitch = 0.03, -0.05
 
+    # The SUN3D camera described as a drone would (its depth colours follow this range).
+    sun3d = CameraModel("sun3d", 640, 480, k.fx, k.fy, k.cx, k.cy, depth_min_m=0.8,
+                        depth_max_m=3.5)  # fmt: skip
     window = make_window()
     window.camera.camera_geometry = geometry
+    feed(window, [camera_info(frames[0][0], sun3d, mount)])
     for t, depth, rgb in frames:
         obstacle = avoid.update(t, depth, roll, pitch)
         items = [Estimate(t=t, roll=roll, pitch=pitch), obstacle]

@@ -13,6 +13,7 @@ from PySide6.QtCore import QEvent, Qt
 from PySide6.QtGui import QFont, QKeyEvent
 from PySide6.QtWidgets import QApplication, QLineEdit, QWidget
 
+from drone_link.link.link_delay import LinkDelay, LinkDelayEstimator
 from drone_link.messages import DroneStatus, Estimate, FlightMode
 from station.errors import StationError
 from station.window.telemetry_model import Level
@@ -34,9 +35,14 @@ class LostLink:
     latency_p50_s: float = math.nan
     latency_p99_s: float = math.nan
     rates_hz: dict = None  # type: ignore[assignment]
+    delay: LinkDelay = None  # type: ignore[assignment]
+    uplink_loss: float = 0.0
+    downlink_loss: float = 0.0
+    drone: None = None
 
     def __post_init__(self) -> None:
         self.rates_hz = {}
+        self.delay = LinkDelayEstimator().snapshot()  # nothing measured
 
 
 def _focused(qtbot, widget: QWidget) -> QWidget:

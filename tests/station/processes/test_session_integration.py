@@ -156,7 +156,7 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
     for e in entries:
         if e.topic == HapticState.TOPIC:  # batches of states
             by_topic.setdefault(e.topic, []).extend(s.t for s in decode_haptic_batch(e.raw))
-        else:
+        elif e.message is not None:  # /camera/calibration is Foxglove's, not a hapteleop type
             by_topic.setdefault(e.topic, []).append(e.message.t)
     for topic in ("/haptic/state", "/station/command", "/drone/estimate", "/drone/ground_truth"):
         assert len(by_topic.get(topic, ())) > 50, topic
