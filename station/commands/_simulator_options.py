@@ -17,9 +17,13 @@ CAMERA_SIZES = ("320x240", "640x480")
 
 
 def add_simulator_options(
-    parser: argparse.ArgumentParser, *, arena_default: str | None = "paper", camera: bool = True
+    parser: argparse.ArgumentParser,
+    *,
+    arena_default: str | None = "paper",
+    camera: bool = True,
+    velocity_source: bool = True,
 ) -> None:
-    """``--vehicle``, ``--arena``, ``--velocity-source``, ``--seed`` and (optionally)
+    """``--vehicle``, ``--arena``, ``--seed`` and (optionally) ``--velocity-source`` and
     ``--camera``."""
     where = "default: settings" if arena_default is None else f"default {arena_default}"
     parser.add_argument(
@@ -32,12 +36,13 @@ def add_simulator_options(
     parser.add_argument(
         "--arena", default=arena_default, help=f"arena name in assets/arenas or a file ({where})"
     )
-    parser.add_argument(
-        "--velocity-source",
-        choices=("estimate", "oracle"),
-        default="estimate",
-        help="what the drone's tracker flies on: its onboard estimate (default) or the truth",
-    )
+    if velocity_source:
+        parser.add_argument(
+            "--velocity-source",
+            choices=("estimate", "oracle"),
+            default="estimate",
+            help="what the drone's tracker flies on: its onboard estimate (default) or the truth",
+        )
     parser.add_argument(
         "--seed", type=seed, default=0, help=f"simulator seed, 0 to {SEED_MAX} (default 0)"
     )
@@ -62,6 +67,6 @@ def sim_config_from_args(args: argparse.Namespace, **overrides: Any) -> SimConfi
         arena=args.arena,
         vehicle=load_vehicle(args.vehicle),
         camera_size=size,  # type: ignore[arg-type]
-        velocity_source=VelocitySource(args.velocity_source),
+        velocity_source=VelocitySource(getattr(args, "velocity_source", "estimate")),
         **overrides,
     )

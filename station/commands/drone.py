@@ -38,14 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     pace = parser.add_mutually_exclusive_group()
     pace.add_argument("--realtime", action="store_true", help="pace to the wall clock (default)")
     pace.add_argument("--fast", action="store_true", help="run as fast as possible")
-    parser.add_argument(
-        "--start",
-        type=finite_floats(3, "X,Y,YAW_DEG"),
-        default="-1.5,1.0,0",
-        metavar="X,Y,YAW_DEG",
-        help="start on the floor of the arena, in W [m, m, deg] (default -1.5,1.0,0; pass "
-        "negative values as --start=-1.5,1.0,0)",
-    )
+    add_start_option(parser)
     parser.add_argument("--secret-key", type=Path, help="drone CURVE secret key (hapteleop keys)")
     parser.add_argument(
         "--authorized-keys", type=Path, help="folder of station public keys (*.key) allowed in"
@@ -57,7 +50,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _check_start(arena: Arena, x_m: float, y_m: float, rest_height_m: float) -> None:
+def add_start_option(parser: argparse.ArgumentParser) -> None:
+    """``--start X,Y,YAW_DEG``: where the simulated vehicle stands at start."""
+    parser.add_argument(
+        "--start",
+        type=finite_floats(3, "X,Y,YAW_DEG"),
+        default="-1.5,1.0,0",
+        metavar="X,Y,YAW_DEG",
+        help="start on the floor of the arena, in W [m, m, deg] (default -1.5,1.0,0; pass "
+        "negative values as --start=-1.5,1.0,0)",
+    )
+
+
+def check_start(arena: Arena, x_m: float, y_m: float, rest_height_m: float) -> None:
     """StationError unless the drone can stand at ``(x_m, y_m)`` in W: inside the room, not in
     a box."""
     import numpy as np
@@ -98,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     x, y, yaw_deg = args.start
     arena = load_arena(args.arena)
     config = sim_config_from_args(args)
-    _check_start(arena, x, y, config.vehicle.airframe.rest_height_m)
+    check_start(arena, x, y, config.vehicle.airframe.rest_height_m)
     rng = np.random.default_rng(args.seed)
     drone = SimulatedDrone(config, rng, (x, y), math.radians(yaw_deg), arena=arena)
     backend = SimBackend(drone, realtime=not args.fast)
