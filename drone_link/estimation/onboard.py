@@ -46,7 +46,12 @@ from drone_link.estimation.complementary import (
     complementary_update,
     roll_pitch_of,
 )
-from drone_link.estimation.dvo.odometry import DenseRgbdOdometry, DvoParams, TrackingFailure
+from drone_link.estimation.dvo.odometry import (
+    DenseRgbdOdometry,
+    DvoParams,
+    OdometryResult,
+    TrackingFailure,
+)
 from drone_link.estimation.gyro_lowpass import GyroLowPass, GyroLowPassParams, lowpass_update
 from drone_link.estimation.one_euro import OneEuroParams
 from drone_link.estimation.velocity_fusion import (
@@ -279,10 +284,19 @@ class OnboardEstimator:
     def on_rgbd(self, depth: DepthImage, color: ColorImage) -> None:
         """One registered RGB-D frame: odometry, then eq. 2–5. The frame's time is the colour
         image's; depth taken at another time (an unsynchronised camera) is moved to it."""
+        self.on_odometry(color.t, self.track(depth, color))
+
+    def track(self, depth: DepthImage, color: ColorImage) -> OdometryResult:
+        """The odometry of one frame (the costly half of :meth:`on_rgbd`). It touches only the
+        odometry's own state, so a backend may run it while IMU samples go on arriving, then
+        hand the result to :meth:`on_odometry`."""
         depth_m = depth.depth_mm.astype(np.float32)
         depth_m *= np.float32(self.config.depth_scale_m)
-        t_frame = color.t
-        result = self.odometry.track(t_frame, color.rgb, depth_m, depth.t)
+        return self.odometry.track(color.t, color.rgb, depth_m, depth.t)
+
+    def on_odometry(self, t_frame: float, result: OdometryResult) -> None:
+        """eq. 2–5 (and the fusion's correction) on the odometry of the frame at ``t_frame``
+        [s] (the second half of :meth:`on_rgbd`)."""
         if result.reason is TrackingFailure.FIRST_FRAME:
             return
         if not result.ok:

@@ -36,17 +36,12 @@ import numpy as np
 
 from drone_link.camera.sim_socket import SimCameraPublisher
 from drone_link.control.board_mode import BoardMode
-from drone_link.frames import (
-    R_QH_from_roll_pitch,
-    euler_from_R_QW,
-    quat_from_matrix,
-    quat_to_matrix,
-    rot_z,
-)
+from drone_link.frames import rot_z
 from drone_link.mavlink import px4
+from drone_link.mavlink.attitude import euler_of_quaternion, quaternion_of_euler
 from drone_link.mavlink.connection import mavlink
 from drone_link.messages import ColorImage, DepthImage
-from drone_link.sim.board import R_NED_W, BoardEvent, BoardRefusalError, BoardSample, SimulatedBoard
+from drone_link.sim.board import BoardEvent, BoardRefusalError, BoardSample, SimulatedBoard
 
 FORCE_DISARM = 21196.0
 """param2 of ``MAV_CMD_COMPONENT_ARM_DISARM`` that disarms in the air (MAVLink common)."""
@@ -98,18 +93,6 @@ class FcSimConfig:
     realtime: bool = True
     max_reads: int = 200
     """Most messages handled per step."""
-
-
-def euler_of_quaternion(q: Any) -> tuple[float, float, float]:
-    """Roll, pitch, yaw [rad] (NED, ZYX: ``R = Rz(ψ) Ry(θ) Rx(φ)``) of a MAVLink quaternion
-    ``(w, x, y, z)`` (body to local NED)."""
-    R_ned = quat_to_matrix(np.asarray(q, dtype=float) / np.linalg.norm(q))
-    return euler_from_R_QW(R_NED_W @ R_ned)
-
-
-def quaternion_of_euler(roll: float, pitch: float, yaw: float) -> list[float]:
-    """The MAVLink quaternion ``(w, x, y, z)`` of roll, pitch, yaw [rad] (NED, ZYX)."""
-    return [float(v) for v in quat_from_matrix(rot_z(yaw) @ R_QH_from_roll_pitch(roll, pitch))]
 
 
 class FcSim:

@@ -1,5 +1,7 @@
-"""``hapteleop drone --sim``: run the drone side (simulator + estimator + controllers) as its
-own process and serve the link (docs/protocol.md) until SIGINT or SIGTERM."""
+"""``hapteleop drone [--sim | --fc mavlink:URL]``: run the drone side as its own process and
+serve the link (docs/protocol.md) until SIGINT or SIGTERM: the simulator (estimator and
+controllers included, the default) or the bridge to a flight controller over MAVLink, which
+runs the estimator and controllers on the companion computer (docs/real_vehicle.md)."""
 
 from __future__ import annotations
 
@@ -12,20 +14,53 @@ from typing import TYPE_CHECKING
 
 from drone_link.link.endpoints import DEFAULT_PORT
 from station.commands._arguments import endpoint, finite_floats, input_dir, input_file
-from station.commands._simulator_options import add_simulator_options
+from station.commands._simulator_options import CAMERA_SIZES, add_simulator_options
 
 if TYPE_CHECKING:
+    from drone_link.camera.source import CameraSource
+    from drone_link.mavlink.bridge import MavlinkBackend
     from drone_link.sim.arena import Arena
+    from drone_link.sim.sim_backend import SimBackend
+    from drone_link.vehicle.description import VehicleDescription
 
 NAME = "drone"
-HELP = "run the simulated drone as a backend process serving the link until stopped"
+HELP = "run the drone side (simulator, or a MAVLink flight controller) serving the link"
 ORDER = 20
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hapteleop drone``."""
+    backend = parser.add_mutually_exclusive_group()
+    backend.add_argument(
+        "--sim", action="store_true", help="simulate the vehicle (the default without --fc)"
+    )
+    backend.add_argument(
+        "--fc",
+        type=fc_url,
+        metavar="mavlink:URL",
+        help="fly a PX4 flight controller over MAVLink 2; URL as pymavlink takes it: "
+        "udpout:HOST:PORT, udpin:HOST:PORT, tcp:HOST:PORT, /dev/ttyACM0,921600",
+    )
     parser.add_argument(
-        "--sim", action="store_true", required=True, help="simulate the paper's platform"
+        "--fc-mode",
+        choices=("attitude", "velocity"),
+        default="attitude",
+        help="with --fc: send the tracker's attitude and thrust (default, the paper's split) or "
+        "the velocity command to the board's own velocity controller",
+    )
+    parser.add_argument(
+        "--fc-ground-truth",
+        action="store_true",
+        help="with --fc: republish the board's LOCAL_POSITION_NED as /drone/ground_truth for "
+        "evaluation (fc-sim's is the simulator's truth; never flown on)",
+    )
+    parser.add_argument(
+        "--camera",
+        type=camera_spec,
+        default=None,
+        metavar="SPEC",
+        help=f"with --sim: the camera resolution ({', '.join(CAMERA_SIZES)}; default the "
+        "vehicle's); with --fc: the RGB-D source, sim:ENDPOINT (fc-sim's camera socket)",
     )
     parser.add_argument(
         "--bind",
@@ -34,7 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"tcp://HOST:PORT: commands on PORT, telemetry on PORT+1 "
         f"(default loopback:{DEFAULT_PORT})",
     )
-    add_simulator_options(parser)
+    add_simulator_options(parser, camera=False)
     pace = parser.add_mutually_exclusive_group()
     pace.add_argument("--realtime", action="store_true", help="pace to the wall clock (default)")
     pace.add_argument("--fast", action="store_true", help="run as fast as possible")
@@ -47,6 +82,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--allow-insecure",
         action="store_true",
         help="bind a non-loopback address without CURVE (anyone on the network could fly)",
+    )
+
+
+def fc_url(text: str) -> str:
+    """``type=`` of ``--fc mavlink:URL``: the pymavlink URL."""
+    if not text.startswith("mavlink:") or not text.removeprefix("mavlink:"):
+        raise argparse.ArgumentTypeError(f"wants mavlink:URL, got {text!r}")
+    return text.removeprefix("mavlink:")
+
+
+def camera_spec(text: str) -> str:
+    """``type=`` of ``--camera``: a simulator resolution or a source spec."""
+    if text in CAMERA_SIZES or (text.startswith("sim:") and len(text) > 4):
+        return text
+    raise argparse.ArgumentTypeError(
+        f"wants {' or '.join(CAMERA_SIZES)} (--sim) or sim:ENDPOINT (--fc), got {text!r}"
     )
 
 
@@ -78,17 +129,10 @@ def check_start(arena: Arena, x_m: float, y_m: float, rest_height_m: float) -> N
 
 
 def run(args: argparse.Namespace) -> int:
-    """Build the simulator, serve it, shut down cleanly on a signal."""
-    import math
-
-    import numpy as np
-
+    """Build the backend (simulator or MAVLink bridge), serve it, shut down cleanly on a
+    signal."""
     from drone_link.link.security import check_bind_policy, load_server_security
     from drone_link.link.server import serve
-    from drone_link.sim.arena import load_arena
-    from drone_link.sim.sim_backend import SimBackend
-    from drone_link.sim.simulated_drone import SimulatedDrone
-    from station.commands._simulator_options import sim_config_from_args
     from station.errors import StationError
 
     endpoints = args.bind
@@ -100,16 +144,10 @@ def run(args: argparse.Namespace) -> int:
             input_file(args.secret_key), input_dir(args.authorized_keys)
         )
     check_bind_policy(endpoints, security, allow_insecure=args.allow_insecure)
-    x, y, yaw_deg = args.start
-    arena = load_arena(args.arena)
-    config = sim_config_from_args(args)
-    check_start(arena, x, y, config.vehicle.airframe.rest_height_m)
-    rng = np.random.default_rng(args.seed)
-    drone = SimulatedDrone(config, rng, (x, y), math.radians(yaw_deg), arena=arena)
-    backend = SimBackend(drone, realtime=not args.fast)
+    backend, what = _fc_backend(args) if args.fc else _sim_backend(args)
     backend.start()
     print(
-        f"drone: simulated, commands on {endpoints.command_url}, telemetry on "
+        f"drone: {what}, commands on {endpoints.command_url}, telemetry on "
         f"{endpoints.telemetry_url} ({'CURVE' if security else 'no encryption'})",
         file=sys.stderr,
         flush=True,
@@ -133,6 +171,67 @@ def run(args: argparse.Namespace) -> int:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     if backend.error is not None:
-        raise StationError(f"simulator stopped: {backend.error!r}")
+        raise StationError(f"{what} stopped: {backend.error!r}")
     print(f"drone: stopped ({counters})", file=sys.stderr)
     return 0
+
+
+def _sim_backend(args: argparse.Namespace) -> tuple[SimBackend, str]:
+    """The simulator behind the link."""
+    import math
+
+    import numpy as np
+
+    from drone_link.sim.arena import load_arena
+    from drone_link.sim.sim_backend import SimBackend
+    from drone_link.sim.simulated_drone import SimulatedDrone
+    from station.commands._simulator_options import sim_config_from_args
+    from station.errors import StationError
+
+    if args.camera is not None and args.camera not in CAMERA_SIZES:
+        raise StationError(f"--camera {args.camera} is a camera source: it needs --fc")
+    x, y, yaw_deg = args.start
+    arena = load_arena(args.arena)
+    config = sim_config_from_args(args)
+    check_start(arena, x, y, config.vehicle.airframe.rest_height_m)
+    rng = np.random.default_rng(args.seed)
+    drone = SimulatedDrone(config, rng, (x, y), math.radians(yaw_deg), arena=arena)
+    return SimBackend(drone, realtime=not args.fast), "simulated"
+
+
+def _fc_backend(args: argparse.Namespace) -> tuple[MavlinkBackend, str]:
+    """The MAVLink bridge to the flight controller at ``--fc``."""
+    from drone_link.mavlink.bridge import BridgeConfig, FcMode, MavlinkBackend
+    from drone_link.mavlink.connection import COMPONENT_ONBOARD_COMPUTER, open_connection
+    from drone_link.vehicle.description import load_vehicle
+
+    vehicle = load_vehicle(args.vehicle)
+    camera = _open_camera(args.camera, vehicle) if args.camera is not None else None
+    config = BridgeConfig(
+        fc_mode=FcMode(args.fc_mode), ground_truth_from_board=args.fc_ground_truth
+    )
+    try:
+        connection = open_connection(
+            args.fc, system=config.system, component=COMPONENT_ONBOARD_COMPUTER
+        )
+    except BaseException:
+        if camera is not None:
+            camera.close()
+        raise
+    backend = MavlinkBackend(
+        connection, vehicle, camera, config, camera_name=args.camera or "no camera"
+    )
+    return backend, f"flight controller at mavlink:{args.fc} ({args.fc_mode} set-points)"
+
+
+def _open_camera(spec: str, vehicle: VehicleDescription) -> CameraSource:
+    """The camera source of a ``--camera`` spec with --fc. Only ``sim:ENDPOINT`` here: the
+    glue that the camera package's spec parser replaces."""
+    from drone_link.camera.sim_socket import SimCameraSource
+    from station.errors import StationError
+
+    if not spec.startswith("sim:"):
+        raise StationError(
+            f"--camera {spec} is a simulator resolution: with --fc give sim:ENDPOINT"
+        )
+    return SimCameraSource(spec.removeprefix("sim:"), vehicle.camera)
