@@ -214,7 +214,6 @@ class MavlinkBackend:
         """Board time [s] of the newest IMU sample."""
         self._t_wall_of_t = clock()
         self._next_control_t = 0.0
-        self._next_describe_t = 0.0
         self._yaw_rate_cmd = 0.0
         self._height_ref_m: float | None = None
         self._pressure_alt_m = 0.0
@@ -352,7 +351,7 @@ class MavlinkBackend:
 
     # --- MAVLink thread ------------------------------------------------------------------
     def _mavlink_loop(self) -> None:
-        next_heartbeat = next_status = self._clock()
+        next_heartbeat = next_status = next_describe = self._clock()
         try:
             while not self._stop.is_set():
                 msg = self.connection.recv_match(blocking=True, timeout=0.01)
@@ -370,6 +369,11 @@ class MavlinkBackend:
                     if now >= next_status:
                         next_status = max(next_status + 1.0 / self.config.status_rate_hz, now)
                         self._telemetry.append(self.status())
+                    if now >= next_describe:
+                        next_describe = now + DESCRIBE_PERIOD_S
+                        t = self._now_t()
+                        self._telemetry.append(dataclasses.replace(self._camera_info, t=t))
+                        self._telemetry.append(dataclasses.replace(self._vehicle_info, t=t))
         except BaseException as exc:  # reported by the owner (hapteleop drone), never lost
             self.error = exc
             self._stop.set()
@@ -537,10 +541,6 @@ class MavlinkBackend:
             else:
                 self._send_velocity(t, v_des, out.yaw_rate, est.v)
             self._ask_offboard(t)
-        if t >= self._next_describe_t:
-            self._next_describe_t = t + DESCRIBE_PERIOD_S
-            self._telemetry.append(dataclasses.replace(self._camera_info, t=t))
-            self._telemetry.append(dataclasses.replace(self._vehicle_info, t=t))
         self._tilt_history.append((t, est.roll, est.pitch))
         self._telemetry.append(est)
         self._telemetry.append(imu)
