@@ -251,6 +251,7 @@ class MavlinkBackend:
         self._own_changes = 0
         self._seen_mode_changes = 0
         self._pending_arm = False
+        self._t_arm_sent = -math.inf
 
     # --- lifetime ------------------------------------------------------------------------
     def start(self) -> None:
@@ -291,6 +292,7 @@ class MavlinkBackend:
                     self.modes.handle(FlightEvent.RESET)
                 if self.modes.mode is FlightMode.LANDED:
                     self._pending_arm = True
+                    self._t_arm_sent = self._clock()
                     self._send_command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
                 else:
                     self.modes.handle(FlightEvent.ARM)  # refused with a detail
@@ -365,7 +367,7 @@ class MavlinkBackend:
                         self._send_heartbeat()
                     if self._board_heard and now - self._t_last_request >= self.config.retry_s:
                         self._t_last_request = now
-                        self._repeat_requests()
+                        self._repeat_requests(now)
                     if now >= next_status:
                         next_status = max(next_status + 1.0 / self.config.status_rate_hz, now)
                         self._telemetry.append(self.status())
@@ -562,8 +564,12 @@ class MavlinkBackend:
                 float(sub),
             )
 
-    def _repeat_requests(self) -> None:
-        """Ask for the streams until they arrive at (nearly) the rate asked."""
+    def _repeat_requests(self, now: float) -> None:
+        """Ask for the streams until they arrive at (nearly) the rate asked; repeat an arm
+        request the board has not answered for ``retry_s`` (UDP may lose it)."""
+        if self._pending_arm and now - self._t_arm_sent >= self.config.retry_s:
+            self._t_arm_sent = now
+            self._send_command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
         rate = self.imu_stats.rate_hz
         imu_id = mavlink.MAVLINK_MSG_ID_HIGHRES_IMU
         if imu_id in self._intervals_pending and rate >= 0.9 * self.config.imu_rate_hz:

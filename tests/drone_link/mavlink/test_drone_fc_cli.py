@@ -46,6 +46,22 @@ def _mode_is(client: LinkClient, mode: FlightMode) -> Callable[[], bool]:
     return lambda: (s := _status(client)) is not None and s.mode is mode
 
 
+def _request_until(
+    station: LinkClient, request: ModeRequestKind, reached: Callable[[], bool], what: str
+) -> None:
+    """Send ``request`` every 2 s until ``reached`` (the client drops a request it cannot
+    send within a second, e.g. before its command socket connected on a loaded host)."""
+    deadline = time.monotonic() + 120.0
+    while time.monotonic() < deadline:
+        station.request_mode(request)
+        try:
+            _wait(reached, what, 2.0)
+            return
+        except AssertionError:
+            continue
+    raise AssertionError(f"timed out waiting for {what}")
+
+
 def test_the_station_flies_fc_sim_through_drone_fc_and_the_watchdog_lands_it_through_the_board():
     with running_fc_sim("--start=-2.0,0.0,0") as (port, camera):
         link_port = free_port_pair()
@@ -77,9 +93,10 @@ def test_the_station_flies_fc_sim_through_drone_fc_and_the_watchdog_lands_it_thr
                     info = monitor.latest(VehicleInfo.TOPIC)
                     assert info is not None and info.message.backend == "mavlink-attitude"
                     assert monitor.latest(CameraInfo.TOPIC) is not None
-                    station.request_mode(ModeRequestKind.ARM)
-                    _wait(_mode_is(monitor, FlightMode.ARMED), "armed")
-                    station.request_mode(ModeRequestKind.TAKE_OFF)
+                    armed = _mode_is(monitor, FlightMode.ARMED)
+                    _request_until(station, ModeRequestKind.ARM, armed, "armed")
+                    taking_off = _mode_is(monitor, FlightMode.TAKING_OFF)
+                    _request_until(station, ModeRequestKind.TAKE_OFF, taking_off, "take-off")
                     _wait(_mode_is(monitor, FlightMode.FLYING), "flying")
                     assert monitor.latest("/camera/depth") is not None
                     truth = monitor.latest(GroundTruth.TOPIC)
@@ -91,12 +108,9 @@ def test_the_station_flies_fc_sim_through_drone_fc_and_the_watchdog_lands_it_thr
                 _wait(_mode_is(monitor, FlightMode.LANDING), "landing", 30.0)
                 assert _status(monitor).reason.startswith("link lost")
                 _wait(_mode_is(monitor, FlightMode.LANDED), "touch-down", 60.0)
-                _wait(
-                    lambda: (
-                        "Disarmed by external command" in _status(monitor).detail
-                        or "disarmed" in _status(monitor).detail.lower()
-                    ),
-                    "the board disarmed",
+                _wait(  # by the bridge at touch-down, not by the board's failsafe
+                    lambda: "Disarmed by external command" in _status(monitor).detail,
+                    "the bridge disarming the board",
                     30.0,
                 )
                 truth = monitor.latest(GroundTruth.TOPIC)
