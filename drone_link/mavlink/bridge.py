@@ -130,11 +130,9 @@ class ImuStats:
     samples: int = 0
     first_t: float = math.nan
     last_t: float = math.nan
-    offsets_s: deque[float] = field(default_factory=lambda: deque(maxlen=5000))
-    """Arrival (wall, monotonic) minus board time [s] per sample. Within a short window the
-    smallest is the clock offset plus the fastest delivery; the rest above it is how much
-    later a sample reached the estimator (the window follows a board that runs slower or
-    faster than the wall clock)."""
+    gaps_s: deque[float] = field(default_factory=lambda: deque(maxlen=5000))
+    """Wall-clock time [s] between consecutive arrivals (bursts and stalls of delivery)."""
+    last_arrival: float = math.nan
 
     @property
     def rate_hz(self) -> float:
@@ -142,15 +140,9 @@ class ImuStats:
         span = self.last_t - self.first_t
         return (self.samples - 1) / span if self.samples > 1 and span > 0 else 0.0
 
-    def latency_above_min_s(self, q: float, window: int = 250) -> float:
-        """The ``q`` quantile (0–1) of the arrival delay above the smallest one of its window
-        of ``window`` samples [s] (NaN before a full window)."""
-        offsets = np.asarray(self.offsets_s)
-        n = len(offsets) // window * window
-        if n == 0:
-            return math.nan
-        blocks = offsets[-n:].reshape(-1, window)
-        return float(np.quantile(blocks - blocks.min(axis=1, keepdims=True), q))
+    def gap_s(self, q: float) -> float:
+        """The ``q`` quantile (0–1) of the arrival gaps [s] (NaN before two samples)."""
+        return float(np.quantile(self.gaps_s, q)) if self.gaps_s else math.nan
 
 
 class MavlinkBackend:
@@ -217,7 +209,6 @@ class MavlinkBackend:
         self._yaw_rate_cmd = 0.0
         self._height_ref_m: float | None = None
         self._pressure_alt_m = 0.0
-        self._yaw_board = 0.0
         self._attitude = (0.0, 0.0, 0.0)
         """The board's roll, pitch, yaw [rad] (``ATTITUDE``)."""
         self._yaw_sp: float | None = None
@@ -242,6 +233,8 @@ class MavlinkBackend:
         self._attitude_heard = False
         self._t_last_request = -math.inf
         self._last_text = ("", -math.inf)
+        self._refusal: tuple[str, float] | None = None
+        """A refusal whose STATUSTEXT has not arrived yet, and when (wall)."""
         self._t_frame_wall: float | None = None
         """Wall time of the newest frame (None before the first)."""
         self._camera_silent = False
@@ -392,7 +385,6 @@ class MavlinkBackend:
                 self._on_heartbeat(msg)
             elif kind == "ATTITUDE":
                 self._attitude = (float(msg.roll), float(msg.pitch), float(msg.yaw))
-                self._yaw_board = self._attitude[2]
                 self._attitude_heard = True
             elif kind == "LOCAL_POSITION_NED" and self.config.ground_truth_from_board:
                 self._on_local_position(msg)
@@ -456,12 +448,18 @@ class MavlinkBackend:
                 self.modes.handle(FlightEvent.ARM)
         if msg.result in _RESULTS:
             what = _COMMANDS.get(msg.command, f"command {msg.command}")
-            self._autonomous(f"board refused {what}: {_RESULTS[msg.result]}{self._recent_text()}")
+            refusal, text = f"board refused {what}: {_RESULTS[msg.result]}", self._recent_text()
+            self._autonomous(refusal + text)
+            self._refusal = None if text else (refusal, self._clock())
 
     def _on_statustext(self, msg: Any) -> None:
         text = str(msg.text).strip()
-        self._last_text = (text, self._clock())
+        now = self._clock()
+        self._last_text = (text, now)
         self.modes.detail = f"board: {text}"
+        if self._refusal is not None and now - self._refusal[1] < 1.0:
+            self._reason = f"{self._refusal[0]} ({text})"  # the refusal's why, sent after it
+            self._refusal = None
         if msg.severity <= mavlink.MAV_SEVERITY_CRITICAL:
             self._autonomous(f"board: {text}")
 
@@ -479,7 +477,9 @@ class MavlinkBackend:
         s.samples += 1
         s.first_t = t if s.samples == 1 else s.first_t
         s.last_t = t
-        s.offsets_s.append(now - t)
+        if math.isfinite(s.last_arrival):
+            s.gaps_s.append(now - s.last_arrival)
+        s.last_arrival = now
         self._t, self._t_wall_of_t = t, now
         gyro = (float(msg.xgyro), float(msg.ygyro), float(msg.zgyro))
         accel = (float(msg.xacc), float(msg.yacc), float(msg.zacc))
@@ -595,7 +595,7 @@ class MavlinkBackend:
         self, t: float, dt: float, roll: float, pitch: float, yaw_rate: float, thrust_N: float
     ) -> None:
         if self._yaw_sp is None or self.board_mode is not BoardMode.OFFBOARD:
-            self._yaw_sp = self._yaw_board
+            self._yaw_sp = self._attitude[2]
         self._yaw_sp = math.remainder(self._yaw_sp + yaw_rate * dt, math.tau)
         q = quaternion_of_euler(roll, pitch, self._yaw_sp)
         thrust = min(max(thrust_N / self.vehicle.airframe.thrust_max_N, 0.0), 1.0)

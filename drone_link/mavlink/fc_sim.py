@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -120,6 +121,10 @@ class FcSim:
         """Messages received by type."""
         self.sent: dict[str, int] = {}
         """Stream messages sent by type."""
+        self.setpoint_delays_s: deque[float] = deque(maxlen=100_000)
+        """Board time [s] from the IMU sample a set-point was computed on (its
+        ``time_boot_ms``, as the bridge stamps it) to the set-point's arrival: the
+        companion's whole loop (transport, estimator, controller) as the vehicle sees it."""
 
     def run(self, stop: threading.Event) -> None:
         """Serve until ``stop`` is set."""
@@ -316,7 +321,17 @@ class FcSim:
         except BoardRefusalError as refusal:
             self._statustext(str(refusal))
 
+    def _setpoint_delay(self, msg: Any) -> None:
+        self.setpoint_delays_s.append(self.board.t - msg.time_boot_ms * 1e-3)
+
+    def setpoint_delay_ms(self, q: float) -> float:
+        """The ``q`` quantile (0–1) of :attr:`setpoint_delays_s` [ms] (NaN without any)."""
+        if not self.setpoint_delays_s:
+            return math.nan
+        return 1e3 * float(np.quantile(self.setpoint_delays_s, q))
+
     def _on_attitude_target(self, msg: Any) -> None:
+        self._setpoint_delay(msg)
         if msg.type_mask & (_ATTITUDE_IGNORE | _THRUST_IGNORE):
             return
         roll, pitch, yaw = euler_of_quaternion(msg.q)
@@ -324,6 +339,7 @@ class FcSim:
         self.board.attitude_target(roll, pitch, float(msg.thrust), yaw_rate, yaw)
 
     def _on_position_target(self, msg: Any) -> None:
+        self._setpoint_delay(msg)
         mask = msg.type_mask
         if (mask & _POSITION_IGNORE) != _POSITION_IGNORE or mask & _VELOCITY_BITS:
             return

@@ -171,9 +171,9 @@ class SimulatedBoard(SimulatedDrone):
         if mode is self.mode and mode is not BoardMode.TAKEOFF:
             return
         if mode is BoardMode.OFFBOARD and not self._setpoint_fresh():
-            raise BoardRefusalError("Switching to Offboard denied: no set-points streaming")
+            raise BoardRefusalError("Offboard denied: no set-points streaming")
         if mode in (BoardMode.TAKEOFF, BoardMode.HOLD, BoardMode.LAND) and not self.armed:
-            raise BoardRefusalError(f"Switching to {mode.value} denied: not armed")
+            raise BoardRefusalError(f"Mode {mode.value} denied: not armed")
         if mode is BoardMode.TAKEOFF:
             self._hold_height_m = height_m or self.board.takeoff_height_m
         elif mode is BoardMode.HOLD:

@@ -90,7 +90,9 @@ def run(args: argparse.Namespace) -> int:
         connection.close()
     print(
         f"fc-sim: stopped at t={board.t:.1f} s, {board.modes.collisions} collisions, "
-        f"received {dict(sorted(sim.received.items()))}",
+        f"received {dict(sorted(sim.received.items()))}; set-point delay (board time from "
+        f"the IMU sample it was computed on) p50 {sim.setpoint_delay_ms(0.5):.1f} ms, p99 "
+        f"{sim.setpoint_delay_ms(0.99):.1f} ms over {len(sim.setpoint_delays_s)}",
         file=sys.stderr,
     )
     return 0

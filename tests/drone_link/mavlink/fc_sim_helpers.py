@@ -10,6 +10,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -35,21 +36,30 @@ def child_env() -> dict[str, str]:
     return env
 
 
+@dataclass
+class FcSimProcess:
+    """A running fc-sim: its UDP port, its camera endpoint and, once it stopped, what it
+    printed on stderr (its summary)."""
+
+    port: int
+    camera: str
+    log: str = ""
+
+
 @contextmanager
-def running_fc_sim(*extra: str) -> Iterator[tuple[int, str]]:
-    """``hapteleop fc-sim`` on a free UDP port (``udpin``) and a free camera port; yields
-    ``(udp_port, camera_endpoint)``, terminated on exit."""
-    port = free_udp_port()
-    camera = f"tcp://127.0.0.1:{free_port_pair()}"
+def running_fc_sim(*extra: str) -> Iterator[FcSimProcess]:
+    """``hapteleop fc-sim`` on a free UDP port (``udpin``) and a free camera port,
+    terminated on exit (then ``log`` holds its stderr)."""
+    sim = FcSimProcess(free_udp_port(), f"tcp://127.0.0.1:{free_port_pair()}")
     cmd = [
         sys.executable, "-m", "station.cli", "fc-sim",
-        "--mavlink", f"udpin:127.0.0.1:{port}", "--camera-socket", camera, *extra,
+        "--mavlink", f"udpin:127.0.0.1:{sim.port}", "--camera-socket", sim.camera, *extra,
     ]  # fmt: skip
     process = subprocess.Popen(
         cmd, cwd=REPO_ROOT, env=child_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
     )
     try:
-        yield port, camera
+        yield sim
     finally:
         process.terminate()
         try:
@@ -57,7 +67,8 @@ def running_fc_sim(*extra: str) -> Iterator[tuple[int, str]]:
         except subprocess.TimeoutExpired:
             process.kill()
             _, err = process.communicate()
-        assert process.returncode in (0, -15), err.decode()
+        sim.log = err.decode()
+        assert process.returncode in (0, -15), sim.log
 
 
 def connect(port: int, timeout_s: float = 120.0) -> Any:

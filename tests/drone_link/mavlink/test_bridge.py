@@ -15,7 +15,7 @@ from contextlib import contextmanager
 
 import numpy as np
 import pytest
-from fc_sim_helpers import running_fc_sim
+from fc_sim_helpers import FcSimProcess, mavutil, running_fc_sim
 
 from drone_link.camera.sim_socket import SimCameraSource
 from drone_link.control.board_mode import BoardMode
@@ -48,6 +48,10 @@ class Recorder:
         self.messages += self.backend.poll_telemetry()
         self.backend.poll_frames()
 
+    def reasons(self, since: int = 0) -> set[str]:
+        """Every reason the statuses have given (from message ``since`` on)."""
+        return {m.reason for m in self.messages[since:] if isinstance(m, DroneStatus)}
+
     def last(self, kind: type):
         return next((m for m in reversed(self.messages) if isinstance(m, kind)), None)
 
@@ -70,17 +74,19 @@ class Recorder:
 
 
 @contextmanager
-def bridge(fc_mode: FcMode = FcMode.ATTITUDE) -> Iterator[tuple[Recorder, int]]:
-    with running_fc_sim(START) as (port, camera_endpoint):
+def bridge(fc_mode: FcMode = FcMode.ATTITUDE) -> Iterator[tuple[Recorder, FcSimProcess]]:
+    """The bridge in this process against an fc-sim process (whose ``log`` is filled once the
+    block ends)."""
+    with running_fc_sim(START) as sim:
         connection = open_connection(
-            f"udpout:127.0.0.1:{port}", system=1, component=COMPONENT_ONBOARD_COMPUTER
+            f"udpout:127.0.0.1:{sim.port}", system=1, component=COMPONENT_ONBOARD_COMPUTER
         )
-        camera = SimCameraSource(camera_endpoint, VEHICLE.camera)
+        camera = SimCameraSource(sim.camera, VEHICLE.camera)
         config = BridgeConfig(fc_mode=fc_mode, ground_truth_from_board=True)
         backend = MavlinkBackend(connection, VEHICLE, camera, config)
         backend.start()
         try:
-            yield Recorder(backend), port
+            yield Recorder(backend), sim
         finally:
             backend.stop()
             connection.close()
@@ -104,16 +110,11 @@ def _take_off(rec: Recorder) -> None:
 
 @pytest.mark.parametrize("fc_mode", [FcMode.ATTITUDE, FcMode.VELOCITY])
 def test_the_bridge_flies_fc_sim_on_its_own_estimate_and_stops_it_with_a_forced_disarm(fc_mode):
-    with bridge(fc_mode) as (rec, _port):
+    with bridge(fc_mode) as (rec, sim):
         b = rec.backend
         _take_off(rec)
         stats = b.imu_stats
         assert stats.rate_hz >= 190.0, stats.rate_hz  # asked 250 Hz; fc-sim samples at 250 Hz
-        print(
-            f"\nIMU {stats.rate_hz:.0f} Hz over {stats.samples} samples; arrival delay above "
-            f"the smallest p50 {1e3 * stats.latency_above_min_s(0.5):.2f} ms, p99 "
-            f"{1e3 * stats.latency_above_min_s(0.99):.2f} ms"
-        )
         start = rec.last(GroundTruth)
         assert 0.7 <= start.position[2] <= 1.3, start  # hovering at the take-off height
         rec.fly_for(1.5, Command(t=0.0, v_des=(0.2, 0.0, 0.0)))
@@ -129,25 +130,35 @@ def test_the_bridge_flies_fc_sim_on_its_own_estimate_and_stops_it_with_a_forced_
         assert b.modes.mode is FlightMode.EMERGENCY
         rec.wait(lambda: "(forced)" in rec.last(DroneStatus).detail, timeout_s=10)
         assert "collision" not in rec.last(DroneStatus).reason.lower()
+    print(  # the figures of docs/real_vehicle.md (run with -s)
+        f"\n{fc_mode.value}: IMU {stats.rate_hz:.0f} Hz over {stats.samples} samples, arrival "
+        f"gaps p50 {1e3 * stats.gap_s(0.5):.1f} ms, p99 {1e3 * stats.gap_s(0.99):.1f} ms; "
+        + sim.log.strip().rsplit("; ", 1)[-1]
+    )
 
 
-def test_a_refused_arm_comes_back_as_a_one_line_reason_and_board_silence_is_reported():
-    with bridge() as (rec, port):
+def test_a_board_refusal_comes_back_as_a_one_line_reason_and_board_silence_is_reported():
+    with bridge() as (rec, sim):
         b = rec.backend
         rec.wait(lambda: b.board_mode is not None)
-        b._send_command(400, 1.0)  # arm behind the mode machine's back: the board is armed
-        rec.wait(lambda: b.board_armed)
-        b.request_mode(ModeRequestKind.TAKE_OFF)  # refused by our machine: not armed here
-        rec.wait(lambda: "take_off refused" in rec.last(DroneStatus).detail)
-        fc_sim = _fc_sim_pid(port)
+        offboard = mavutil.mavlink.MAV_CMD_DO_SET_MODE
+        b._send_command(offboard, 1.0, 6.0, 0.0)  # OFFBOARD with no set-points: PX4 refuses
+        expected = "board refused offboard: denied (Offboard denied: no set-points streaming)"
+        rec.wait(lambda: expected in rec.reasons())  # a loaded host may add later reasons
+        fc_sim = _fc_sim_pid(sim.port)
+        rec.poll()
+        since = len(rec.messages)
         os.kill(fc_sim, signal.SIGSTOP)
         try:
             t0 = time.monotonic()
-            rec.wait(lambda: "board link lost" in rec.last(DroneStatus).reason, timeout_s=10)
+            rec.wait(
+                lambda: any(r.startswith("board link lost") for r in rec.reasons(since)),
+                timeout_s=10,
+            )
             assert 0.5 <= time.monotonic() - t0 <= 3.0
         finally:
             os.kill(fc_sim, signal.SIGCONT)
-        rec.wait(lambda: rec.last(DroneStatus).reason == "board link back", timeout_s=30)
+        rec.wait(lambda: "board link back" in rec.reasons(since), timeout_s=30)
 
 
 def _fc_sim_pid(port: int) -> int:

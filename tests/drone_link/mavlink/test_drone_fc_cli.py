@@ -63,7 +63,7 @@ def _request_until(
 
 
 def test_the_station_flies_fc_sim_through_drone_fc_and_the_watchdog_lands_it_through_the_board():
-    with running_fc_sim("--start=-2.0,0.0,0") as (port, camera):
+    with running_fc_sim("--start=-2.0,0.0,0") as sim:
         link_port = free_port_pair()
         drone = subprocess.Popen(
             [
@@ -72,9 +72,9 @@ def test_the_station_flies_fc_sim_through_drone_fc_and_the_watchdog_lands_it_thr
                 "station.cli",
                 "drone",
                 "--fc",
-                f"mavlink:udpout:127.0.0.1:{port}",
+                f"mavlink:udpout:127.0.0.1:{sim.port}",
                 "--camera",
-                f"sim:{camera}",
+                f"sim:{sim.camera}",
                 "--bind",
                 f"tcp://127.0.0.1:{link_port}",
                 "--fc-ground-truth",

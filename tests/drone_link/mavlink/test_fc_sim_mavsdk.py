@@ -77,5 +77,5 @@ async def _session(port: int) -> None:
 
 
 def test_mavsdk_connects_reads_arms_flies_offboard_on_attitude_and_kills():
-    with running_fc_sim() as (port, _camera):
-        asyncio.run(_session(port))
+    with running_fc_sim() as sim:
+        asyncio.run(_session(sim.port))

@@ -51,8 +51,8 @@ def _stream_until(client, thrust: float, until) -> object:
 
 
 def test_mavutil_sees_a_px4_board_that_arms_flies_offboard_and_leaves_it_without_setpoints():
-    with running_fc_sim() as (port, _camera):
-        client = connect(port)
+    with running_fc_sim() as sim:
+        client = connect(sim.port)
         beat = wait_for(client, "HEARTBEAT")
         assert beat.autopilot == M.MAV_AUTOPILOT_PX4 and beat.type == M.MAV_TYPE_QUADROTOR
         assert beat.get_msgbuf()[0] == 0xFD  # MAVLink 2 magic byte
@@ -104,8 +104,8 @@ def test_mavutil_sees_a_px4_board_that_arms_flies_offboard_and_leaves_it_without
 
 
 def test_mavutil_takes_off_and_lands_with_the_boards_own_modes():
-    with running_fc_sim() as (port, _camera):
-        client = connect(port)
+    with running_fc_sim() as sim:
+        client = connect(sim.port)
         client.arducopter_arm()
         assert _ack(client, M.MAV_CMD_COMPONENT_ARM_DISARM) == M.MAV_RESULT_ACCEPTED
         client.mav.command_long_send(1, 1, M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0, 1.0)
