@@ -30,9 +30,9 @@ def _hover_fraction() -> float:
     return airframe.weight_N / airframe.thrust_max_N
 
 
-def _send_attitude(client, thrust: float) -> None:
+def _send_attitude(client, thrust: float, t_ms: int = 0) -> None:
     client.mav.set_attitude_target_send(
-        0, 1, 1, M.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
+        t_ms, 1, 1, M.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
         | M.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE,
         [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, thrust,
     )  # fmt: skip
@@ -45,7 +45,7 @@ def _stream_until(client, thrust: float, until) -> object:
         msg = wait_for(client, ["HIGHRES_IMU", "HEARTBEAT", "STATUSTEXT", "COMMAND_ACK"])
         if msg.get_type() == "HIGHRES_IMU" and msg.time_usec * 1e-6 >= next_t:
             next_t = msg.time_usec * 1e-6 + 0.02
-            _send_attitude(client, thrust)
+            _send_attitude(client, thrust, msg.time_usec // 1000)  # stamped as the bridge does
         if until(msg):
             return msg
 
@@ -101,6 +101,8 @@ def test_mavutil_sees_a_px4_board_that_arms_flies_offboard_and_leaves_it_without
         )  # fmt: skip
         assert _ack(client, M.MAV_CMD_COMPONENT_ARM_DISARM) == M.MAV_RESULT_ACCEPTED
         wait_for(client, "HEARTBEAT", lambda m: not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
+    # the baseline of docs/real_vehicle.md (run with -s): a client answering the IMU at once
+    print("\nmavutil client: " + sim.log.strip().rsplit("; ", 1)[-1])
 
 
 def test_mavutil_takes_off_and_lands_with_the_boards_own_modes():
