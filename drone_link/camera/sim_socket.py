@@ -2,21 +2,24 @@
 frames, the companion side reads them (``--camera sim:ENDPOINT``) as it would read a USB
 camera.
 
-One ZeroMQ PUB → SUB pair, the publisher binds. Each frame is one multipart message::
+One ZeroMQ PUB → SUB pair, the publisher binds. Each frame is one single-part message::
 
-    [b"rgbd", header, depth, rgb]
+    b"rgbd" | header length (uint32, little-endian) | header | depth | rgb
 
 ``header`` is a MessagePack map ``{"proto": 1, "t": s, "width": px, "height": px, "fx", "fy",
 "cx", "cy": px, "depth_scale_m": m}``, ``depth`` the uint16 depth image (little-endian,
 row-major, 0 = no reading) and ``rgb`` the registered uint8 colour image (R G B). ``t`` is
-the capture time on the board's clock [s]. The reader keeps at most two frames queued and
-hands out the newest, so a slow reader skips frames instead of falling behind.
+the capture time on the board's clock [s]. The reader conflates (``ZMQ_CONFLATE``, which is
+why the message is single-part): it keeps only the newest frame, so a slow reader skips
+frames instead of working through old ones that queued up in ZeroMQ's or the kernel's
+buffers (they had held seconds of frames, taken where the vehicle no longer is).
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
+import struct
 
 import msgpack
 import numpy as np
@@ -52,14 +55,17 @@ class SimCameraPublisher:
     def publish(self, depth: DepthImage, color: ColorImage) -> None:
         """Send one registered frame pair (dropped when no reader keeps up)."""
         header = msgpack.packb({**self._header, "t": float(color.t)})
-        frames = [
-            TOPIC,
-            header,
-            np.ascontiguousarray(depth.depth_mm, dtype="<u2"),
-            np.ascontiguousarray(color.rgb, dtype=np.uint8),
-        ]
+        message = b"".join(
+            (
+                TOPIC,
+                struct.pack("<I", len(header)),
+                header,
+                np.ascontiguousarray(depth.depth_mm, dtype="<u2").tobytes(),
+                np.ascontiguousarray(color.rgb, dtype=np.uint8).tobytes(),
+            )
+        )
         with contextlib.suppress(zmq.Again):  # no reader keeps up: the frame is dropped
-            self._socket.send_multipart(frames, zmq.NOBLOCK, copy=False)
+            self._socket.send(message, zmq.NOBLOCK, copy=False)
 
     def close(self) -> None:
         """Close the socket; idempotent."""
@@ -77,7 +83,7 @@ class SimCameraSource:
         self._context = zmq.Context()
         self._socket = self._context.socket(zmq.SUB)
         self._socket.linger = 0
-        self._socket.rcvhwm = 2
+        self._socket.setsockopt(zmq.CONFLATE, 1)
         self._socket.setsockopt(zmq.SUBSCRIBE, TOPIC)
         try:
             self._socket.connect(endpoint)
@@ -95,22 +101,19 @@ class SimCameraSource:
         """The newest frame pair, or None after ``timeout_s`` [s] without one."""
         if not self._socket.poll(max(0, math.ceil(timeout_s * 1e3))):
             return None
-        frames = self._socket.recv_multipart()
-        while self._socket.poll(0):
-            frames = self._socket.recv_multipart()
-        return self._decode(frames)
+        return self._decode(self._socket.recv())
 
-    def _decode(self, frames: list[bytes]) -> tuple[DepthImage, ColorImage] | None:
+    def _decode(self, message: bytes) -> tuple[DepthImage, ColorImage] | None:
         k = self._camera
-        if len(frames) != 4:
-            raise CameraSourceError(f"camera {self.endpoint}: {len(frames)} frames, expected 4")
+        start = len(TOPIC) + 4
         try:
-            header = msgpack.unpackb(frames[1])
+            (n,) = struct.unpack_from("<I", message, len(TOPIC))
+            header = msgpack.unpackb(message[start : start + n])
             t = float(header["t"])
             size = (int(header["width"]), int(header["height"]))
             intrinsics = tuple(float(header[key]) for key in _INTRINSICS)
             proto = header["proto"]
-        except (ValueError, KeyError, TypeError, msgpack.UnpackException) as exc:
+        except (ValueError, KeyError, TypeError, struct.error, msgpack.UnpackException) as exc:
             raise CameraSourceError(f"camera {self.endpoint}: bad header ({exc})") from exc
         if proto != PROTO:
             raise CameraSourceError(f"camera {self.endpoint}: protocol {proto}, expected {PROTO}")
@@ -122,13 +125,14 @@ class SimCameraSource:
                 f"{expected} (same --vehicle on both sides?)"
             )
         pixels = k.width * k.height
-        if len(frames[2]) != 2 * pixels or len(frames[3]) != 3 * pixels:
+        body = memoryview(message)[start + n :]
+        if len(body) != 5 * pixels:
             raise CameraSourceError(f"camera {self.endpoint}: image sizes do not match")
         if t <= self._last_t:
             return None
         self._last_t = t
-        depth = np.frombuffer(frames[2], dtype="<u2").reshape(k.height, k.width)
-        rgb = np.frombuffer(frames[3], dtype=np.uint8).reshape(k.height, k.width, 3)
+        depth = np.frombuffer(body[: 2 * pixels], dtype="<u2").reshape(k.height, k.width)
+        rgb = np.frombuffer(body[2 * pixels :], dtype=np.uint8).reshape(k.height, k.width, 3)
         return DepthImage(t, depth.astype(np.uint16)), ColorImage(t, rgb)
 
     def close(self) -> None:

@@ -55,6 +55,12 @@ from drone_link.frames import R_QH_from_roll_pitch, rot_z
 from drone_link.mavlink import px4
 from drone_link.mavlink.attitude import R_X_PI, quaternion_of_euler
 from drone_link.mavlink.connection import mavlink
+from drone_link.mavlink.imu_stats import ImuStats
+from drone_link.mavlink.setpoints import (
+    send_attitude_target,
+    send_velocity_estimate,
+    send_velocity_target,
+)
 from drone_link.messages import (
     ColorImage,
     Command,
@@ -84,9 +90,6 @@ _COMMANDS = {
     mavlink.MAV_CMD_DO_SET_MODE: "offboard",
     mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: "message interval",
 }
-_POSITION_TARGET_MASK = 0b111 | 0b111 << 6 | 1 << 10
-"""Position, acceleration and yaw ignored: velocity and yaw rate only."""
-_NAN21 = [math.nan] * 21
 
 
 class FcMode(StrEnum):
@@ -111,6 +114,10 @@ class BridgeConfig:
     """MAVLink silence [s] that counts as the board link lost."""
     camera_timeout_s: float = 1.0
     """Camera silence [s] reported in the status."""
+    max_frame_age_s: float = 0.25
+    """A frame older than this [s of board time] when it is read is skipped: the avoidance
+    would place its points with today's height, the odometry would difference it with
+    today's attitude."""
     offboard_after_s: float = 0.2
     """Set-points streamed [s] before ``OFFBOARD`` is asked (PX4 wants them first)."""
     retry_s: float = 0.5
@@ -121,28 +128,6 @@ class BridgeConfig:
     system: int = 1
     component: int = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
-
-
-@dataclass
-class ImuStats:
-    """What the estimator got from the board's IMU stream (mutable statistics)."""
-
-    samples: int = 0
-    first_t: float = math.nan
-    last_t: float = math.nan
-    gaps_s: deque[float] = field(default_factory=lambda: deque(maxlen=5000))
-    """Wall-clock time [s] between consecutive arrivals (bursts and stalls of delivery)."""
-    last_arrival: float = math.nan
-
-    @property
-    def rate_hz(self) -> float:
-        """Samples per second of board time."""
-        span = self.last_t - self.first_t
-        return (self.samples - 1) / span if self.samples > 1 and span > 0 else 0.0
-
-    def gap_s(self, q: float) -> float:
-        """The ``q`` quantile (0–1) of the arrival gaps [s] (NaN before two samples)."""
-        return float(np.quantile(self.gaps_s, q)) if self.gaps_s else math.nan
 
 
 class MavlinkBackend:
@@ -187,6 +172,8 @@ class MavlinkBackend:
             estimator="fused" if c.estimator.fusion is not None else "paper",
         )
         self.imu_stats = ImuStats()
+        self.stale_frames = 0
+        """Camera frames skipped as older than ``max_frame_age_s``."""
         self.error: BaseException | None = None
         """The exception that stopped a backend thread, if any."""
 
@@ -473,13 +460,7 @@ class MavlinkBackend:
         t = msg.time_usec * 1e-6
         if t <= self._t and self.imu_stats.samples:
             return
-        s = self.imu_stats
-        s.samples += 1
-        s.first_t = t if s.samples == 1 else s.first_t
-        s.last_t = t
-        if math.isfinite(s.last_arrival):
-            s.gaps_s.append(now - s.last_arrival)
-        s.last_arrival = now
+        self.imu_stats.add(t, now)
         self._t, self._t_wall_of_t = t, now
         gyro = (float(msg.xgyro), float(msg.ygyro), float(msg.zgyro))
         accel = (float(msg.xacc), float(msg.yacc), float(msg.zacc))
@@ -598,34 +579,18 @@ class MavlinkBackend:
             self._yaw_sp = self._attitude[2]
         self._yaw_sp = math.remainder(self._yaw_sp + yaw_rate * dt, math.tau)
         q = quaternion_of_euler(roll, pitch, self._yaw_sp)
-        thrust = min(max(thrust_N / self.vehicle.airframe.thrust_max_N, 0.0), 1.0)
-        mask = (
-            mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
-            | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
-        )
+        thrust = thrust_N / self.vehicle.airframe.thrust_max_N
         with self._send_lock:
-            self.connection.mav.set_attitude_target_send(
-                round(t * 1e3), *self._target, mask, q, 0.0, 0.0, yaw_rate, thrust
-            )
+            send_attitude_target(self.connection.mav, self._target, t, q, yaw_rate, thrust)
 
     def _send_velocity(
         self, t: float, v_des_H: np.ndarray, yaw_rate: float, v_H: tuple[float, float, float]
     ) -> None:
         R_QH = R_QH_from_roll_pitch(self.estimator.roll, self.estimator.pitch)
-        v_Q = (R_QH.T @ np.asarray(v_H)).tolist()
-        vx, vy, vz = (float(v) for v in v_des_H)
+        v_Q = R_QH.T @ np.asarray(v_H)
         with self._send_lock:
-            mav = self.connection.mav
-            mav.set_position_target_local_ned_send(
-                round(t * 1e3), *self._target, mavlink.MAV_FRAME_BODY_NED,
-                _POSITION_TARGET_MASK, 0.0, 0.0, 0.0, vx, vy, vz, 0.0, 0.0, 0.0, 0.0, yaw_rate,
-            )  # fmt: skip
-            mav.odometry_send(
-                round(t * 1e6), mavlink.MAV_FRAME_LOCAL_FRD, mavlink.MAV_FRAME_BODY_FRD,
-                math.nan, math.nan, math.nan, [math.nan, 0.0, 0.0, 0.0],
-                v_Q[0], v_Q[1], v_Q[2], math.nan, math.nan, math.nan, _NAN21, _NAN21,
-                0, mavlink.MAV_ESTIMATOR_TYPE_VIO, 0,
-            )  # fmt: skip
+            send_velocity_target(self.connection.mav, self._target, t, v_des_H, yaw_rate)
+            send_velocity_estimate(self.connection.mav, t, v_Q)
 
     # --- camera thread -------------------------------------------------------------------
     def _camera_loop(self) -> None:
@@ -671,6 +636,9 @@ class MavlinkBackend:
         return roll, pitch
 
     def _on_frame(self, depth: DepthImage, color: ColorImage) -> None:
+        if self._t - color.t > self.config.max_frame_age_s:
+            self.stale_frames += 1
+            return
         result = self.estimator.track(depth, color)  # the costly part, outside the lock
         with self._lock:
             self.estimator.on_odometry(color.t, result)

@@ -41,6 +41,12 @@ from drone_link.frames import rot_z
 from drone_link.mavlink import px4
 from drone_link.mavlink.attitude import euler_of_quaternion, quaternion_of_euler
 from drone_link.mavlink.connection import mavlink
+from drone_link.mavlink.setpoints import (
+    ACCEL_IGNORE,
+    POSITION_IGNORE,
+    VELOCITY_BITS,
+    YAW_RATE_IGNORE,
+)
 from drone_link.messages import ColorImage, DepthImage
 from drone_link.sim.board import BoardEvent, BoardRefusalError, BoardSample, SimulatedBoard
 
@@ -50,10 +56,6 @@ FORCE_DISARM = 21196.0
 _ATTITUDE_IGNORE = mavlink.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE
 _THRUST_IGNORE = mavlink.ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE
 _YAW_RATE_IGNORE = mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE
-_POSITION_IGNORE = 0b111
-_VELOCITY_BITS = 0b111 << 3
-_ACCEL_IGNORE = 0b111 << 6
-_YAW_RATE_SP_IGNORE = 1 << 11
 _H_FRAMES = (
     mavlink.MAV_FRAME_BODY_NED,
     mavlink.MAV_FRAME_BODY_OFFSET_NED,
@@ -341,16 +343,16 @@ class FcSim:
     def _on_position_target(self, msg: Any) -> None:
         self._setpoint_delay(msg)
         mask = msg.type_mask
-        if (mask & _POSITION_IGNORE) != _POSITION_IGNORE or mask & _VELOCITY_BITS:
+        if (mask & POSITION_IGNORE) != POSITION_IGNORE or mask & VELOCITY_BITS:
             return
-        if (mask & _ACCEL_IGNORE) != _ACCEL_IGNORE:
+        if (mask & ACCEL_IGNORE) != ACCEL_IGNORE:
             return
         v = np.array([msg.vx, msg.vy, msg.vz], dtype=float)
         if msg.coordinate_frame == mavlink.MAV_FRAME_LOCAL_NED and self._sample is not None:
             v = rot_z(self._sample.yaw).T @ v
         elif msg.coordinate_frame not in _H_FRAMES:
             return
-        yaw_rate = 0.0 if mask & _YAW_RATE_SP_IGNORE else float(msg.yaw_rate)
+        yaw_rate = 0.0 if mask & YAW_RATE_IGNORE else float(msg.yaw_rate)
         if np.all(np.isfinite(v)) and math.isfinite(yaw_rate):
             self.board.velocity_target((float(v[0]), float(v[1]), float(v[2])), yaw_rate)
 

@@ -155,7 +155,7 @@ def test_a_board_refusal_comes_back_as_a_one_line_reason_and_board_silence_is_re
                 lambda: any(r.startswith("board link lost") for r in rec.reasons(since)),
                 timeout_s=10,
             )
-            assert 0.5 <= time.monotonic() - t0 <= 3.0
+            assert 0.4 <= time.monotonic() - t0 <= 3.0  # 0.5 s after the last message heard
         finally:
             os.kill(fc_sim, signal.SIGCONT)
         rec.wait(lambda: "board link back" in rec.reasons(since), timeout_s=30)
