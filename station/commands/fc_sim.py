@@ -58,6 +58,12 @@ def run(args: argparse.Namespace) -> int:
     config = sim_config_from_args(args, telemetry_rate_hz=250.0)
     check_start(arena, x, y, config.vehicle.airframe.rest_height_m)
     fc = FcSimConfig()
+    connection = open_connection(args.mavlink, system=fc.system, component=COMPONENT_AUTOPILOT)
+    try:
+        camera = SimCameraPublisher(args.camera_socket, config.camera_model)
+    except BaseException:
+        connection.close()
+        raise
     board = SimulatedBoard(
         config,
         np.random.default_rng(args.seed),
@@ -65,12 +71,6 @@ def run(args: argparse.Namespace) -> int:
         start_yaw=math.radians(yaw_deg),
         arena=arena,
     )
-    camera = SimCameraPublisher(args.camera_socket, config.camera_model)
-    try:
-        connection = open_connection(args.mavlink, system=fc.system, component=COMPONENT_AUTOPILOT)
-    except BaseException:
-        camera.close()
-        raise
     print(
         f"fc-sim: PX4-like board on MAVLink {args.mavlink}, camera on {args.camera_socket}",
         file=sys.stderr,
