@@ -277,6 +277,12 @@ class HapticState(Message):
     buttons: int = 0
 
 
+CAMERA_FRAME_ID = "C"
+"""``frame_id`` of the camera's optical frame C in every message that carries one (the camera
+description and both image streams: depth is registered to colour), so that Foxglove pairs the
+images with their calibration."""
+
+
 @dataclass(frozen=True)
 class CameraInfo(Message):
     """The onboard camera as the drone describes it (latched: sent on connect and at 1 Hz).
@@ -290,7 +296,7 @@ class CameraInfo(Message):
     (:meth:`drone_link.vehicle.info.CameraGeometry.from_camera_info`)."""
 
     TOPIC: ClassVar[str] = "/drone/camera_info"
-    frame_id: str = "camera_optical"
+    frame_id: str = CAMERA_FRAME_ID
     width: int = 0
     height: int = 0
     distortion_model: str = "plumb_bob"
@@ -328,6 +334,25 @@ class VehicleInfo(Message):
 
 
 @dataclass(frozen=True)
+class LinkTiming(Message):
+    """The link's timing as a station measured it (1 Hz, recorded; ``t`` the station's wall
+    clock [s]; :mod:`drone_link.link.link_delay`): round trip p50 / p99, drone clock − station
+    clock, one-way delays up and down (assuming equal ways, as NTP), the downlink's RFC 3550
+    jitter [s], and the loss each way (0–1) over the heartbeat exchanges of the last window."""
+
+    TOPIC: ClassVar[str] = "/station/link_timing"
+    samples: int = 0
+    rtt_p50_s: float = 0.0
+    rtt_p99_s: float = 0.0
+    offset_s: float = 0.0
+    uplink_p50_s: float = 0.0
+    downlink_p50_s: float = 0.0
+    jitter_s: float = 0.0
+    uplink_loss: float = 0.0
+    downlink_loss: float = 0.0
+
+
+@dataclass(frozen=True)
 class DepthImage:
     """Depth frame of camera C: ``depth_mm`` uint16 (H×W) in millimetres, 0 = no reading."""
 
@@ -357,5 +382,6 @@ SMALL_MESSAGES: tuple[type[Message], ...] = (
     ModeRequest,
     CameraInfo,
     VehicleInfo,
+    LinkTiming,
 )
 MESSAGE_BY_TOPIC: dict[str, type[Message]] = {m.TOPIC: m for m in SMALL_MESSAGES}

@@ -3,7 +3,7 @@
 :func:`run_experiment` starts a :class:`~station.session.StationSession` (the simulated drone
 ``hapteleop drone --sim`` with the given seed, the recorder writing ``DIR/flight.mcap``, the
 haptic process with the mock device) and plays the operator of the paper's timeline
-(:func:`~drone_link.sim.scenarios.get_scenario` ``"paper"``): mode requests (arm 12 s, take-off
+(:func:`~station.training_sim.get_scenario` ``"paper"``): mode requests (arm 12 s, take-off
 15 s, land 51 s) and a hand on the mock handle (:func:`paper_hand`: turn toward the box
 17–20 s, 0.12 m/s forward 20–28 s, 0.35 m/s pushes 28–32, 41–42.5 and 46–47.5 s), all keyed
 to the **drone's telemetry time**, not to the wall clock, so a run does not depend on how fast
@@ -28,14 +28,16 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from drone_link.link.impairment import RelayConfig
 from drone_link.messages import DroneStatus, ModeRequestKind
-from drone_link.sim.scenarios import Scenario, get_scenario
 from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
 from haptics.mock import MockParams
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.errors import StationError
 from station.haptic_loop import HapticLoopConfig
 from station.mapping import device_from_command
+from station.passivity import PassivityMode, PassivityParams
+from station.training_sim import Scenario, get_scenario, start_option
 
 if TYPE_CHECKING:
     from station.haptic_process import HapticClient
@@ -60,6 +62,8 @@ class ExperimentConfig:
     arena            : arena name or file (the paper's 4 m × 6 m room with the box).
     vehicle          : vehicle name or description file (``hapteleop drone --vehicle``).
     overwrite        : replace the outputs of an earlier run in ``out_dir``.
+    link_delay       : delay, jitter and loss put on the link (``--link-delay``; None: none).
+    passivity        : the force cue's passivity layer (``--passivity``).
     hand_rate_hz     : rate of the hand targets sent to the haptic process [Hz].
     telemetry_timeout_s : abort when the drone's time stops advancing for this long [s].
     """
@@ -70,6 +74,8 @@ class ExperimentConfig:
     arena: str = "paper"
     vehicle: str = DEFAULT_VEHICLE
     overwrite: bool = False
+    link_delay: RelayConfig | None = None
+    passivity: PassivityMode = PassivityMode.AUTO
     hand_rate_hz: float = 50.0
     telemetry_timeout_s: float = 10.0
 
@@ -193,10 +199,10 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
 
     vehicle = load_vehicle(config.vehicle)
     scenario = get_scenario("paper", vehicle.mount.heading_rad)
-    loop = HapticLoopConfig()  # α comes from the drone's camera_info
+    # α comes from the drone's camera_info
+    loop = HapticLoopConfig(passivity=PassivityParams(mode=config.passivity))
     mock = MockParams()
     hand = paper_hand(loop, mock, scenario, vehicle.mount.heading_rad)
-    x0, y0 = scenario.start_xy_W
     drone_args: tuple[str, ...] = (
         "--arena",
         config.arena,
@@ -207,13 +213,14 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     drone_args += (
         "--seed",
         str(config.seed),
-        f"--start={x0},{y0},{math.degrees(scenario.start_yaw)}",
+        start_option(scenario),
     )
     session_config = SessionConfig(
         training=True,
         drone_args=drone_args,
         haptic=HapticProcessConfig("", "", device=DeviceKind.MOCK, loop=loop, mock=mock),
         record=log,
+        link_delay=config.link_delay,
         metadata={
             "mode": "experiment",
             "scenario": scenario.name,
@@ -283,19 +290,23 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
     """Fly the experiment, analyse its log, write ``summary.json`` and the figures; returns
     the summary."""
     from station.experiment_analysis import analyse_log, write_figures
+    from station.teleop_metrics import teleop_figures
 
     log = _prepare_out_dir(config)
     timing = fly(config, log, progress)
     progress(f"experiment: analysing {log} ...")
     vehicle = load_vehicle(config.vehicle)
     t_end = get_scenario("paper", vehicle.mount.heading_rad).duration_s
-    summary, series = analyse_log(log, config.arena, t_end, vehicle)
+    summary, series = analyse_log(log, t_end)
     summary.update(
         {
             "seed": config.seed,
             "velocity_source": config.velocity_source,
             "realtime_factor": timing.realtime_factor,
             "wall_time_s": timing.wall_s,
+            "link_delay": str(config.link_delay.uplink) if config.link_delay else None,
+            "passivity": config.passivity.value,
+            **teleop_figures(log, t_end),
         }
     )
     write_figures(series, config.out_dir)

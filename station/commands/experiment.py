@@ -8,7 +8,9 @@ import json
 import sys
 from pathlib import Path
 
-from station.commands._simulator_options import add_simulator_options
+from drone_link.cli.arguments import LINK_DELAY_HELP, link_delay
+from drone_link.cli.simulator_options import add_simulator_options
+from station.commands._options import add_passivity_option
 
 NAME = "experiment"
 HELP = "the paper's §4 experiment through the station's processes: flight.mcap, summary, figures"
@@ -19,16 +21,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hapteleop experiment``."""
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
     add_simulator_options(parser, camera=False)
+    parser.add_argument(
+        "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
+    )
+    add_passivity_option(parser)
     parser.add_argument("--force", action="store_true", help="overwrite an earlier run in DIR")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
 def run(args: argparse.Namespace) -> int:
     """Fly, analyse, print the summary as JSON on stdout."""
-    from drone_link.sim.arena import load_arena
     from station.experiment import ExperimentConfig, run_experiment
+    from station.training_sim import check_arena
 
-    load_arena(args.arena)
+    check_arena(args.arena)
     config = ExperimentConfig(
         out_dir=args.out,
         seed=args.seed,
@@ -36,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
         arena=args.arena,
         vehicle=args.vehicle,
         overwrite=args.force,
+        link_delay=args.link_delay,
+        passivity=args.passivity,
     )
 
     def progress(line: str) -> None:

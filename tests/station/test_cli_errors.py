@@ -71,6 +71,9 @@ BAD_OPTIONS = [
     (["device-info", "--min-rate", "nan"], "argument --min-rate"),
     (["device-info", "--duration", "inf"], "argument --duration"),
     (["device-info", "--index", "-2"], "argument --index: must be an integer in -1..127"),
+    (["camera-info", "--camera", "webcam:0"], "argument --camera: camera 'webcam:0': unknown kind"),
+    (["camera-info", "--camera", "sequence"], "argument --camera: camera 'sequence': wants"),
+    (["camera-info", "--camera", "realsense", "--duration", "0"], "argument --duration"),
     (["replay", "f.mcap", "--window", "inf"], "argument --window: must be a finite number"),
     (["replay", "f.mcap", "--window", "0"], "argument --window"),
     (["replay", "f.mcap", "--window", "601"], "(0, 600] s"),
@@ -185,7 +188,7 @@ def test_a_broken_pipe_that_is_not_stdout_stays_an_error(monkeypatch, capsys) ->
     def run(args) -> int:
         raise BrokenPipeError(32, "Broken pipe")
 
-    monkeypatch.setattr("station.commands.keys.run", run)
+    monkeypatch.setattr("drone_link.commands.keys.run", run)
     assert main(["keys", "--out", "x"]) == 1
     _assert_one_line(capsys.readouterr().err, "keys", "Broken pipe")
 
