@@ -30,9 +30,9 @@ from mcap.reader import make_reader
 from drone_link.messages import ModeRequestKind
 from drone_link.vehicle.description import default_vehicle
 from station.experiment import demo_hand
-from station.haptic_loop import HapticLoopConfig
-from station.haptic_process import HapticProcessConfig
-from station.session import SessionConfig, StationSession
+from station.processes.haptic_server import HapticOptions
+from station.processes.session import SessionConfig, StationSession
+from station.teleop.haptic_loop import HapticLoopConfig
 
 TICKS = os.sysconf("SC_CLK_TCK")
 
@@ -74,8 +74,8 @@ def run(seconds: float, record: Path | None, with_gui: bool) -> dict[str, float]
     loop = HapticLoopConfig()
     config = SessionConfig(
         drone_args=("--velocity-source", "oracle", "--start=-2.3,0,0"),
-        haptic=HapticProcessConfig(
-            "", "", loop=loop, scripted_hand=demo_hand(loop, default_vehicle().mount.heading_rad)
+        haptic=HapticOptions(
+            loop=loop, scripted_hand=demo_hand(loop, default_vehicle().mount.heading_rad)
         ),
         record=record,
     )

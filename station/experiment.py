@@ -1,7 +1,7 @@
 """The paper's §4 experiment through the real processes: ``hapteleop experiment``.
 
-:func:`run_experiment` starts a :class:`~station.session.StationSession` (the simulated drone
-``hapteleop drone --sim`` with the given seed, the recorder writing ``DIR/flight.mcap``, the
+:func:`run_experiment` starts a :class:`~station.processes.session.StationSession` (the simulated
+drone ``hapteleop drone --sim`` with the given seed, the recorder writing ``DIR/flight.mcap``, the
 haptic process with the mock device) and plays the operator of the paper's timeline
 (:func:`~station.training_sim.get_scenario` ``"paper"``): mode requests (arm 12 s, take-off
 15 s, land 51 s) and a hand on the mock handle (:func:`paper_hand`: turn toward the box
@@ -10,7 +10,8 @@ to the **drone's telemetry time**, not to the wall clock, so a run does not depe
 the processes start. The flight log is then analysed (:mod:`station.experiment_analysis`):
 ``summary.json`` and the figures 6–8.
 
-The hand drives the handle through :meth:`~station.haptic_process.HapticClient.set_hand_target`
+The hand drives the handle through
+:meth:`~station.processes.haptic_client.HapticClient.set_hand_target`
 at ``hand_rate_hz``; the handle settles where the hand's grip spring balances the centring
 spring of the cue, so the hand aims past the handle position whose command is wanted
 (:func:`hand_reach`).
@@ -28,21 +29,28 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from drone_link.estimation.onboard import EstimatorKind
 from drone_link.link.impairment import RelayConfig
 from drone_link.messages import DroneStatus, ModeRequestKind
 from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
 from haptics.mock import MockParams
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.errors import StationError
-from station.haptic_loop import HapticLoopConfig
-from station.mapping import device_from_command
-from station.passivity import PassivityMode, PassivityParams
-from station.training_sim import Scenario, get_scenario, start_option
+from station.teleop.haptic_loop import HapticLoopConfig
+from station.teleop.mapping import device_from_command
+from station.teleop.passivity import PassivityMode, PassivityParams
+from station.training_sim import (
+    LatencyPreset,
+    OdometryTiming,
+    Scenario,
+    get_scenario,
+    start_option,
+)
 
 if TYPE_CHECKING:
-    from station.haptic_process import HapticClient
     from station.link_client import LinkClient
-    from station.session import StationSession
+    from station.processes.haptic_client import HapticClient
+    from station.processes.session import StationSession
 
 Progress = Callable[[str], None]
 """Receives one line of progress text."""
@@ -59,6 +67,9 @@ class ExperimentConfig:
     out_dir          : folder of ``flight.mcap``, ``summary.json`` and the figures.
     seed             : simulator seed (``hapteleop drone --sim --seed``).
     velocity_source  : what the simulated drone flies on: ``estimate`` (the paper) or ``oracle``.
+    estimator        : the drone's velocity pipeline, ``paper`` or ``fused``.
+    latency          : the simulator's delays, ``default`` or ``none``.
+    odometry_time    : the odometry's compute time in the latency, ``budget`` or ``measured``.
     arena            : arena name or file (the paper's 4 m × 6 m room with the box).
     vehicle          : vehicle name or description file (``hapteleop drone --vehicle``).
     overwrite        : replace the outputs of an earlier run in ``out_dir``.
@@ -71,6 +82,9 @@ class ExperimentConfig:
     out_dir: Path
     seed: int = 0
     velocity_source: str = "estimate"
+    estimator: str = "fused"
+    latency: str = "default"
+    odometry_time: str = "budget"
     arena: str = "paper"
     vehicle: str = DEFAULT_VEHICLE
     overwrite: bool = False
@@ -82,6 +96,15 @@ class ExperimentConfig:
     def __post_init__(self) -> None:
         if self.velocity_source not in ("estimate", "oracle"):
             raise ExperimentError(f"velocity_source must be estimate or oracle, got {self}")
+        choices = (
+            ("estimator", self.estimator, EstimatorKind),
+            ("latency", self.latency, LatencyPreset),
+            ("odometry_time", self.odometry_time, OdometryTiming),
+        )
+        for name, value, kind in choices:
+            if value not in tuple(kind):
+                allowed = ", ".join(tuple(kind))
+                raise ExperimentError(f"{name} must be one of {allowed}, got {value!r}")
         if not (self.hand_rate_hz > 0.0 and self.telemetry_timeout_s > 0.0):
             raise ExperimentError(f"hand_rate_hz and telemetry_timeout_s must be > 0: {self}")
 
@@ -117,7 +140,7 @@ def paper_hand(
     """A hand that flies ``scenario``'s command segments (times in drone time [s]) holding the
     dead-man, for a camera looking ``alpha_rad`` right of the nose (the operator knows where
     the camera looks): for each segment, a minimum-jerk move over ``ramp_s`` to the handle
-    position whose command (eq. 6–10, :func:`~station.mapping.device_from_command`) is the
+    position whose command (eq. 6–10, :func:`~station.teleop.mapping.device_from_command`) is the
     segment's, held to the segment's end, then back to the centre unless the next segment
     follows."""
     held = 1 << loop.deadman_button
@@ -193,9 +216,9 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     """Run the session and play the paper's operator on the drone's clock; returns the timing
     once the scenario's duration has passed in drone time (the processes are stopped then)."""
     from haptics.device import DeviceKind
-    from station.haptic_process import HapticProcessConfig
     from station.link_client import ClientConfig, LinkClient
-    from station.session import SessionConfig, StationSession
+    from station.processes.haptic_server import HapticOptions
+    from station.processes.session import SessionConfig, StationSession
 
     vehicle = load_vehicle(config.vehicle)
     scenario = get_scenario("paper", vehicle.mount.heading_rad)
@@ -211,6 +234,14 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     )
     drone_args += ("--vehicle", vehicle.source)
     drone_args += (
+        "--estimator",
+        config.estimator,
+        "--latency",
+        config.latency,
+        "--odometry-time",
+        config.odometry_time,
+    )
+    drone_args += (
         "--seed",
         str(config.seed),
         start_option(scenario),
@@ -218,7 +249,7 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     session_config = SessionConfig(
         training=True,
         drone_args=drone_args,
-        haptic=HapticProcessConfig("", "", device=DeviceKind.MOCK, loop=loop, mock=mock),
+        haptic=HapticOptions(device=DeviceKind.MOCK, loop=loop, mock=mock),
         record=log,
         link_delay=config.link_delay,
         metadata={
@@ -229,6 +260,9 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
             "vehicle": vehicle.name,
             "vehicle_sha256": vehicle.sha256,
             "velocity_source": config.velocity_source,
+            "estimator": config.estimator,
+            "latency": config.latency,
+            "odometry_time": config.odometry_time,
         },
     )
     progress("experiment: starting the simulated drone, the recorder and the haptic loop ...")
@@ -302,6 +336,9 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
         {
             "seed": config.seed,
             "velocity_source": config.velocity_source,
+            "estimator": config.estimator,
+            "latency": config.latency,
+            "odometry_time": config.odometry_time,
             "realtime_factor": timing.realtime_factor,
             "wall_time_s": timing.wall_s,
             "link_delay": str(config.link_delay.uplink) if config.link_delay else None,

@@ -1,6 +1,8 @@
 """The one module of the operator side that imports the simulator (a pyproject.toml contract):
 what ``train`` and ``experiment`` need to launch the simulated drone (``hapteleop drone
---sim``) for training: the arena check, the scripted scenarios and their start poses.
+--sim``) for training: the arena check, the scripted scenarios and their start poses, the
+names of the simulator's latency presets, and the arena the map draws (looked up by name; a
+real flight has none).
 
 Everything else the station knows about the drone comes over the link or from the flight log
 (``/drone/camera_info``, ``/drone/vehicle_info``, the session metadata).
@@ -9,11 +11,25 @@ Everything else the station knows about the drone comes over the link or from th
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
-from drone_link.sim.arena import load_arena
+from drone_link.assets import AssetError
+from drone_link.sim.arena import Arena, ArenaError, load_arena
+from drone_link.sim.latency import LatencyPreset, OdometryTiming
 from drone_link.sim.scenarios import SCENARIOS, Scenario, get_scenario
 
-__all__ = ["SCENARIO_NAMES", "Scenario", "check_arena", "get_scenario", "start_option"]
+__all__ = [
+    "SCENARIO_NAMES",
+    "Arena",
+    "LatencyPreset",
+    "OdometryTiming",
+    "Scenario",
+    "arena_from_metadata",
+    "arena_named",
+    "check_arena",
+    "get_scenario",
+    "start_option",
+]
 
 SCENARIO_NAMES: tuple[str, ...] = tuple(sorted(SCENARIOS))
 """Names of the simulator's scripted scenarios."""
@@ -30,3 +46,20 @@ def start_option(scenario: Scenario) -> str:
     [m], yaw [deg])."""
     x, y = scenario.start_xy_W
     return f"--start={x},{y},{math.degrees(scenario.start_yaw)}"
+
+
+def arena_named(name: str | None) -> Arena | None:
+    """The arena ``name`` (under ``assets/arenas`` or a file); None for no name or an arena
+    that cannot be loaded here (the map then shows no walls)."""
+    if not name:
+        return None
+    try:
+        return load_arena(name)
+    except (ArenaError, AssetError):
+        return None
+
+
+def arena_from_metadata(metadata: Mapping[str, Mapping[str, str]]) -> Arena | None:
+    """The arena a flight log's ``session`` metadata names (``arena``, written by ``train``);
+    None for a log that names none (a real flight), see :func:`arena_named`."""
+    return arena_named(metadata.get("session", {}).get("arena"))

@@ -2,14 +2,14 @@
 
 Layout: a LINK LOST banner across the top (red, only while the link is lost; amber while
 waiting for the first message, with the drone's address and, after 10 s, why it may not
-answer), the camera view (large, left) beside the live plots (right),
-and along the bottom the haptic panel, the training pad (training only), the link and vehicle
-panel with the log, and the flight controls; the status bar (always visible) repeats the
-link state, flight mode, frame age and latency.
+answer), the camera view (large, left), the arena map (:mod:`ui.map_panel`) and the live
+plots (right), and along the bottom the haptic panel, the training pad (training only), the
+link and vehicle panel with the log, and the flight controls; the status bar (always
+visible) repeats the link state, flight mode, frame age and latency.
 
 Data comes in through one :class:`ui.bridge.StationBridge` (the views redraw on its
-``refreshed`` signal, 30 Hz); operator actions go out through a
-:class:`station.operator_actions.StationActions`. An exception raised by an action becomes a
+``refreshed`` signal, 30 Hz; the plots at most at 20 Hz); operator actions go out through a
+:class:`station.window.operator_actions.StationActions`. An exception raised by an action becomes a
 line in the log, never a traceback or a frozen window. The emergency stop keys (Space, Esc)
 work from the window and every dialog it owns (:mod:`ui.stop_keys`); Ctrl+Q quits from any of
 them. In training a first-run hint over the camera view explains the first minute
@@ -27,10 +27,11 @@ from PySide6.QtGui import QAction, QCloseEvent, QKeyEvent, QKeySequence
 from PySide6.QtWidgets import QApplication, QLabel, QMainWindow
 
 from drone_link.messages import FlightMode
-from station.camera_projection import CameraGeometry
-from station.operator_actions import StationActions
 from station.settings import Settings, save_settings, settings_path
-from station.telemetry_model import Level, LinkState
+from station.training_sim import arena_named
+from station.window.camera_projection import CameraGeometry
+from station.window.operator_actions import StationActions
+from station.window.telemetry_model import Level, LinkState
 from ui.bridge import StationBridge
 from ui.camera_view import CameraView, age_text
 from ui.controls import FlightControls
@@ -38,7 +39,8 @@ from ui.first_run_hint import FirstRunHint, ui_state_path
 from ui.haptic_panel import HapticPanel
 from ui.link_state import NO_ANSWER_AFTER_S, shown_link_state, waiting_text
 from ui.live_label import live_label
-from ui.plots import LivePlots
+from ui.map_panel import MapPanel
+from ui.plots import LIVE_PLOT_HZ, LivePlots
 from ui.settings_dialog import SettingsDialog
 from ui.status_panel import LINK_COLOURS, StatusPanel, format_ms
 from ui.stop_keys import StopKeyFilter
@@ -98,16 +100,19 @@ class StationWindow(QMainWindow):
         self.banner.setAlignment(Qt.AlignmentFlag.AlignCenter)
         self.banner.setVisible(False)
         self.camera = CameraView(geometry)
-        self.plots = LivePlots(settings.plot_window_s)
+        self.plots = LivePlots(settings.plot_window_s, max_hz=LIVE_PLOT_HZ)
         self.haptic = HapticPanel(settings.deadman_button)
         self.status = StatusPanel()
         self.controls = FlightControls()
+        self.map = MapPanel(geometry, clock=bridge.now)
         self.training = TrainingPanel(arenas, settings.arena, scenarios) if training else None
 
         bottom = [(self.haptic, 2), (self.status, 3), (self.controls, 2)]
         if self.training is not None:
             bottom.insert(1, (self.training, 2))
-        central = station_layout(self.camera, self.plots, bottom, 290, above=[self.banner])
+        central = station_layout(
+            self.camera, self.plots, bottom, 290, above=[self.banner], side=self.map
+        )
         self.setCentralWidget(central)
 
         self.status_link = live_label([f"<b>link {state.value}</b>" for state in LinkState])
@@ -183,6 +188,7 @@ class StationWindow(QMainWindow):
         the banner says so until :meth:`reset_finished`."""
         what = f"reset training in {arena!r}" + (f", scenario {scenario!r}" if scenario else "")
         if self.invoke(what, lambda: self.actions_sink.reset_training(arena, scenario)):
+            self.bridge.model.arena_map.set_arena(arena_named(arena))
             self._resetting = True
             self._clear_display()
 
@@ -247,7 +253,8 @@ class StationWindow(QMainWindow):
         state = shown_link_state(model, now)
         self._show_banner(state, now)
         self.camera.refresh(model, now)
-        self.plots.refresh(model)
+        self.plots.refresh(model, now)
+        self.map.refresh(model)
         self.haptic.refresh(model)
         if self.training is not None:
             self.training.refresh(model)

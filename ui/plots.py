@@ -8,11 +8,16 @@ Rows, sharing one scrolling time axis (the last ``window_s`` seconds of drone ti
 * yaw rate [rad/s]: commanded (green) and gyro-measured (blue), as Fig. 8.
 
 :meth:`LivePlots.refresh` is called at the bridge's rate (30 Hz) whatever the message rates;
-it hands ``setData`` the windowed views of the ring buffers (no copies; the window is the
-clipping), peak-decimates to about two samples per pixel with a fixed factor (pyqtgraph's
-view-dependent clipping and auto-downsampling would redo the work on every range change), and
-sets both ranges itself, once per plot, so a refresh costs one repaint and no cascade of
-linked-view signals. The y range follows the data with
+with ``max_hz`` (the station window: :data:`LIVE_PLOT_HZ`) it redraws at most at that rate on a
+fixed grid of the caller's clock (20 Hz: two ticks in three), the camera keeping the bridge's
+rate, and a change it skips is drawn at the next tick that is due. It hands the curves the
+windowed views of the ring buffers (the window is the clipping), peak-decimated with a fixed
+factor (:func:`peak_decimate`: the minimum and maximum of one block of samples per pixel
+column, as pyqtgraph's "peak" downsampling, whose view-dependent form would redo the work on
+every range change). The curves are bare ``PlotCurveItem`` items: a ``PlotDataItem`` around
+each redid bounds, finiteness and display-dataset bookkeeping on every ``setData``, a large
+share of a redraw. It sets both ranges itself, once per plot, so a refresh costs one repaint
+and no cascade of linked-view signals. The y range follows the data with
 hysteresis (:func:`y_range`) so the y axes, whose tick labels are costly to lay out, stay
 still most of the time.
 """
@@ -26,7 +31,7 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QGraphicsItem, QWidget
 
-from station.telemetry_model import TelemetryModel
+from station.window.telemetry_model import TelemetryModel
 
 # One-pixel pens: wider pens cost several times more to rasterise in Qt.
 ESTIMATE_PEN = pg.mkPen("#1f77b4")
@@ -42,6 +47,10 @@ HEADROOM = 1.25
 """A new y range is this many times the data's half-span around its middle."""
 SHRINK_AFTER = 4.0
 """The y range shrinks once it is wider than this many data half-spans."""
+LIVE_PLOT_HZ = 20.0
+"""Redraw rate of the live plots in the station window [Hz]: a scrolling 20 s window needs no
+more, and plot updates and repaints are the largest share of the window's CPU
+(docs/robustness.md)."""
 
 
 def y_range(
@@ -59,18 +68,42 @@ def y_range(
     return (mid - HEADROOM * half, mid + HEADROOM * half)
 
 
+def peak_decimate(t: np.ndarray, y: np.ndarray, ds: int) -> tuple[np.ndarray, np.ndarray]:
+    """Samples ``(t, y)`` (1-D, same length) reduced to the minimum and maximum of each block
+    of ``ds`` consecutive samples, in that order, both at the block's first time; the samples
+    after the last whole block before the newest sample are kept as they are, so the newest
+    one is always drawn at its time. ``ds`` ≤ 1 returns the inputs. A block with a NaN gives
+    NaN (a gap in the curve)."""
+    n = (len(y) - 1) // ds * ds if ds > 1 and len(y) else 0
+    if n == 0:
+        return t, y
+    blocks = y[:n].reshape(-1, ds)
+    out_y = np.empty(2 * len(blocks) + len(y) - n)
+    out_y[0 : 2 * len(blocks) : 2] = blocks.min(axis=1)
+    out_y[1 : 2 * len(blocks) : 2] = blocks.max(axis=1)
+    out_y[2 * len(blocks) :] = y[n:]
+    out_t = np.concatenate((np.repeat(t[:n:ds], 2), t[n:]))
+    return out_t, out_y
+
+
 class LivePlots(pg.GraphicsLayoutWidget):
     """Five stacked plots; see the module docstring."""
 
-    def __init__(self, window_s: float = 20.0, parent: QWidget | None = None) -> None:
+    def __init__(
+        self, window_s: float = 20.0, max_hz: float | None = None, parent: QWidget | None = None
+    ) -> None:
         super().__init__(parent)
         self.setBackground("w")
         self.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # arrows fly the pad, not scroll the view
         self.window_s = window_s
+        self.max_hz = max_hz
+        self.redraws = 0
+        """Redraws since construction (what :meth:`refresh` did not skip)."""
         self._shown_revision = -1
+        self._due_s = -math.inf
         self.plots: list[pg.PlotItem] = []
         self._y_ranges: list[tuple[float, float] | None] = []
-        self.curves: list[list[tuple[pg.PlotDataItem, str, int]]] = []
+        self.curves: list[list[tuple[pg.PlotCurveItem, str, int]]] = []
         """Per plot: (curve, series attribute of the model, column) of each curve."""
         for axis, name in enumerate(("x", "y", "z")):
             plot = self._add_plot(f"v_{name} H [m/s]", legend=axis == 0)
@@ -111,12 +144,15 @@ class LivePlots(pg.GraphicsLayoutWidget):
         return plot
 
     def _add_curve(self, plot: pg.PlotItem, series: str, column: int, pen, name: str) -> None:
-        self.curves[self.plots.index(plot)].append((plot.plot(pen=pen, name=name), series, column))
+        curve = pg.PlotCurveItem(pen=pen, name=name, connect="finite")  # NaN: a gap
+        plot.addItem(curve)  # and into the plot's legend, by its name
+        self.curves[self.plots.index(plot)].append((curve, series, column))
 
     def set_window(self, window_s: float) -> None:
         """Width of the scrolling time window [s]."""
         self.window_s = window_s
         self._shown_revision = -1
+        self._due_s = -math.inf
 
     def forget_y_ranges(self) -> None:
         """Forget the y ranges (after a reset of the model). Not ``clear``: the
@@ -124,12 +160,20 @@ class LivePlots(pg.GraphicsLayoutWidget):
         plot (the plots went blank after a training reset)."""
         self._y_ranges = [None] * len(self.plots)
         self._shown_revision = -1
+        self._due_s = -math.inf
 
-    def refresh(self, model: TelemetryModel) -> None:
-        """Redraw from the model's ring buffers (skipped when nothing changed)."""
+    def refresh(self, model: TelemetryModel, now_s: float | None = None) -> None:
+        """Redraw from the model's ring buffers; skipped when nothing changed, and with
+        ``max_hz`` and the caller's time ``now_s`` [s] before the next redraw is due."""
         if model.revision == self._shown_revision:
             return
+        if self.max_hz is not None and now_s is not None:
+            if now_s < self._due_s:
+                return
+            period = 1.0 / self.max_hz
+            self._due_s = max(self._due_s + period, now_s - period)
         self._shown_revision = model.revision
+        self.redraws += 1
         t_end = model.drone_time
         if t_end == float("-inf"):
             return
@@ -140,13 +184,11 @@ class LivePlots(pg.GraphicsLayoutWidget):
         max_samples = max(len(t) for t, _ in views.values())
         for i, (plot, curves) in enumerate(zip(self.plots, self.curves, strict=True)):
             lo, hi = math.inf, -math.inf
-            ds = max(1, math.ceil(max_samples / (2.0 * max(plot.vb.width(), 1.0))))
+            ds = max(1, math.ceil(max_samples / max(plot.vb.width(), 1.0)))
             for curve, name, column in curves:
                 t, y = views[name]
                 values = y[:, column]
-                if curve.opts["downsample"] != ds:
-                    curve.setDownsampling(ds=ds, auto=False, method="peak")
-                curve.setData(t, values)
+                curve.setData(*peak_decimate(t, values, ds))
                 if len(values):
                     lo = min(lo, float(np.fmin.reduce(values)))
                     hi = max(hi, float(np.fmax.reduce(values)))

@@ -5,6 +5,7 @@ that turns them into a :class:`~drone_link.sim.simulated_drone.SimConfig`."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from drone_link.cli.arguments import SEED_MAX, seed
@@ -14,6 +15,13 @@ if TYPE_CHECKING:
     from drone_link.sim.simulated_drone import SimConfig
 
 CAMERA_SIZES = ("320x240", "640x480")
+ESTIMATORS = ("paper", "fused")
+"""``--estimator`` choices: the values of :class:`~drone_link.estimation.onboard.EstimatorKind`
+(spelled out so that ``--help`` does not load the estimator's compiled code)."""
+LATENCIES = ("default", "none")
+"""``--latency`` choices: :class:`~drone_link.sim.latency.LatencyPreset`."""
+ODOMETRY_TIMINGS = ("budget", "measured")
+"""``--odometry-time`` choices: :class:`~drone_link.sim.latency.OdometryTiming`."""
 
 
 def add_simulator_options(
@@ -21,10 +29,11 @@ def add_simulator_options(
     *,
     arena_default: str | None = "paper",
     camera: bool = True,
-    velocity_source: bool = True,
+    estimator_both: bool = False,
 ) -> None:
-    """``--vehicle``, ``--arena``, ``--seed`` and (optionally) ``--velocity-source`` and
-    ``--camera``."""
+    """``--vehicle``, ``--arena``, ``--velocity-source``, ``--estimator`` (with
+    ``estimator_both`` also ``both``: the command flies each pipeline, :func:`estimator_runs`),
+    ``--latency``, ``--odometry-time``, ``--seed`` and (optionally) ``--camera``."""
     where = "default: settings" if arena_default is None else f"default {arena_default}"
     parser.add_argument(
         "--vehicle",
@@ -36,13 +45,35 @@ def add_simulator_options(
     parser.add_argument(
         "--arena", default=arena_default, help=f"arena name in assets/arenas or a file ({where})"
     )
-    if velocity_source:
-        parser.add_argument(
-            "--velocity-source",
-            choices=("estimate", "oracle"),
-            default="estimate",
-            help="what the drone's tracker flies on: its onboard estimate (default) or the truth",
-        )
+    parser.add_argument(
+        "--velocity-source",
+        choices=("estimate", "oracle"),
+        default="estimate",
+        help="what the drone's tracker flies on: its onboard estimate (default) or the truth",
+    )
+    both = " or both (each in its own subfolder OUT/paper, OUT/fused)" if estimator_both else ""
+    parser.add_argument(
+        "--estimator",
+        choices=ESTIMATORS + (("both",) if estimator_both else ()),
+        default="fused",
+        help="velocity estimator: paper (eq. 1-5 with the lab's 1€ settings, as the paper flew), "
+        f"fused (the visual velocity aided by the accelerometer){both} (default fused)",
+    )
+    parser.add_argument(
+        "--latency",
+        choices=LATENCIES,
+        default="default",
+        help="delays of the real loop: default (camera over USB, odometry time, serial link to "
+        "the low-level board, station link; docs/simulator.md) or none (default: default)",
+    )
+    parser.add_argument(
+        "--odometry-time",
+        choices=ODOMETRY_TIMINGS,
+        default="budget",
+        help="compute time of a frame's odometry with --latency default: budget (the onboard "
+        "computer's fixed budget: repeatable) or measured (what each frame took here) "
+        "(default budget)",
+    )
     parser.add_argument(
         "--seed", type=seed, default=0, help=f"simulator seed, 0 to {SEED_MAX} (default 0)"
     )
@@ -56,8 +87,21 @@ def add_simulator_options(
         )
 
 
-def sim_config_from_args(args: argparse.Namespace, **overrides: Any) -> SimConfig:
-    """The simulator configuration of the shared options (vehicle loaded and validated)."""
+def estimator_runs(args: argparse.Namespace, out: Path) -> list[tuple[str, Path]]:
+    """(estimator, output folder) of each flight: ``out`` for one estimator, ``out/paper`` and
+    ``out/fused`` for ``--estimator both``."""
+    if args.estimator == "both":
+        return [(name, out / name) for name in ESTIMATORS]
+    return [(args.estimator, out)]
+
+
+def sim_config_from_args(
+    args: argparse.Namespace, *, estimator: str | None = None, **overrides: Any
+) -> SimConfig:
+    """The simulator configuration of the shared options (vehicle loaded and validated);
+    ``estimator`` (``paper`` or ``fused``) in place of ``--estimator``."""
+    from drone_link.estimation.onboard import EstimatorConfig, EstimatorKind
+    from drone_link.sim.latency import LatencyParams, LatencyPreset, OdometryTiming
     from drone_link.sim.simulated_drone import SimConfig, VelocitySource
     from drone_link.vehicle.description import load_vehicle
 
@@ -67,6 +111,10 @@ def sim_config_from_args(args: argparse.Namespace, **overrides: Any) -> SimConfi
         arena=args.arena,
         vehicle=load_vehicle(args.vehicle),
         camera_size=size,  # type: ignore[arg-type]
-        velocity_source=VelocitySource(getattr(args, "velocity_source", "estimate")),
+        velocity_source=VelocitySource(args.velocity_source),
+        estimator=EstimatorConfig.of_kind(EstimatorKind(estimator or args.estimator)),
+        latency=LatencyParams.of_preset(
+            LatencyPreset(args.latency), OdometryTiming(args.odometry_time)
+        ),
         **overrides,
     )

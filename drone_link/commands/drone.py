@@ -198,6 +198,7 @@ def run(args: argparse.Namespace) -> int:
 def _sim_backend(args: argparse.Namespace) -> tuple[SimBackend, str]:
     """The simulator behind the link."""
     import math
+    import time
 
     import numpy as np
 
@@ -213,7 +214,9 @@ def _sim_backend(args: argparse.Namespace) -> tuple[SimBackend, str]:
     config = sim_config_from_args(args)
     check_start(arena, x, y, config.vehicle.airframe.rest_height_m)
     rng = np.random.default_rng(args.seed)
-    drone = SimulatedDrone(config, rng, (x, y), math.radians(yaw_deg), arena=arena)
+    drone = SimulatedDrone(
+        config, rng, (x, y), math.radians(yaw_deg), arena=arena, perf_clock=time.perf_counter
+    )
     return SimBackend(drone, realtime=not args.fast), "simulated"
 
 

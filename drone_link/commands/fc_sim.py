@@ -35,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="ZeroMQ endpoint the rendered RGB-D frames are published on, read by "
         f"drone --fc ... --camera sim:ENDPOINT (default {DEFAULT_CAMERA_SOCKET})",
     )
-    add_simulator_options(parser, camera=False, velocity_source=False)
+    add_simulator_options(parser, camera=False)
     add_start_option(parser)
 
 

@@ -102,6 +102,9 @@ def run_scenario(
         "scenario": scenario.name,
         "seed": seed,
         "velocity_source": config.velocity_source.value,
+        "estimator": config.estimator.kind.value,
+        "latency": config.latency.preset,
+        "odometry_time": config.latency.odometry_timing.value,
         "duration_s": run.duration_s,
         "velocity_rmse_mps": score.velocity_rmse(),
         "yaw_rate_rmse_dps": score.yaw_rate_rmse_dps(),
@@ -112,5 +115,6 @@ def run_scenario(
         "wall_time_s": run.wall_time_s,
         "estimator_fps": run.frames / run.estimator_time_s if run.estimator_time_s > 0 else None,
         "odometry_failures": run.odometry_failures,
+        "frames_dropped": run.frames_dropped,
         "camera": f"{config.camera.width}x{config.camera.height}",
     }

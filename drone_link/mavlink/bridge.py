@@ -639,9 +639,10 @@ class MavlinkBackend:
         if self._t - color.t > self.config.max_frame_age_s:
             self.stale_frames += 1
             return
-        result = self.estimator.track(depth, color)  # the costly part, outside the lock
+        update = self.estimator.measure_rgbd(depth, color)  # the costly part, outside the lock
         with self._lock:
-            self.estimator.on_odometry(color.t, result)
+            if update is not None:  # applied now: when its computation ended
+                self.estimator.apply_visual(update, max(self._t, update.t_frame))
             est = self.estimator.estimate(self._t)
             roll, pitch = self._tilt_at(color.t, est.roll, est.pitch)
             floor_depth = self.modes.height_m + self.vehicle.airframe.rest_height_m

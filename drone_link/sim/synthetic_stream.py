@@ -1,7 +1,8 @@
 """A deterministic synthetic drone stream for the window's screenshot, benchmark and tests.
 
 The vehicle hovers 1 m above the floor of the paper's arena, 1.2–2.2 m south of the box,
-with its yaw (−45°) chosen so the camera (45° right of the nose) looks at the box, and moves
+with its yaw (−α) chosen so the camera (the default vehicle's mount: α = 45° right of the
+nose) looks north at the box, and moves
 back and forth along the camera heading α, the only horizontal direction eq. 6–7 command:
 position ``s(t) = A (1 − cos 2πt/T) / 2`` along α, speed ``ṡ``.
 
@@ -66,8 +67,6 @@ class SyntheticConfig:
         return CameraConfig(width=self.width, height=self.height, mount=default_vehicle().mount)
 
 
-YAW_RAD = -math.radians(45.0)
-"""Vehicle yaw: the camera, 45° right of the nose, then looks north at the box."""
 START_W = np.array([-2.2, 0.0, 1.0])
 """Start of the path in W (NWU) [m]."""
 
@@ -81,13 +80,15 @@ class SyntheticStream:
         cam_cfg = config.camera
         self.camera = RgbdCamera(cam_cfg, load_arena("paper"))
         self.alpha = float(cam_cfg.mount.yaw_right_rad)
+        self.yaw_rad = -self.alpha
+        """Vehicle yaw [rad, NED]: the camera, α right of the nose, then looks north."""
         self._frames = self._render(rng)
         self._n_tel = 0
         self._n_cam = 0
 
     def _render(self, rng: np.random.Generator) -> list[tuple[np.ndarray, np.ndarray, Obstacle]]:
         c = self.config
-        R_QW = R_QW_from_euler(0.0, 0.0, YAW_RAD)
+        R_QW = R_QW_from_euler(0.0, 0.0, self.yaw_rad)
         heading_W = np.array([1.0, 0.0, 0.0])
         avoid = ObstacleAvoidance(self.camera.intrinsics, self.camera.R_CQ, self.camera.p_QC_Q)
         frames = []
@@ -140,7 +141,7 @@ class SyntheticStream:
                 t=t,
                 v=(v * ca, v * sa, 0.0),
                 position=(-2.2 + self.position(t), 0.0, 1.0),
-                yaw=YAW_RAD,
+                yaw=self.yaw_rad,
             ),
             Estimate(t=t, v=(v * ca + noise[0], v * sa + noise[1], noise[2])),
             Command(t=t, v_des=(v_cmd * ca, v_cmd * sa, 0.0)),

@@ -41,7 +41,7 @@ from station.experiment_analysis import (
     compare_summaries,
     write_figures,
 )
-from station.haptic_loop import HapticLoopConfig
+from station.teleop.haptic_loop import HapticLoopConfig
 
 LOOP = HapticLoopConfig()
 MOCK = MockParams()
@@ -49,7 +49,7 @@ ALPHA = default_vehicle().mount.heading_rad
 
 
 def _command_eq_6_to_10(p_D: np.ndarray) -> tuple[np.ndarray, float]:
-    """Paper eq. 6–10 with the deadband, written out (independent of station.mapping)."""
+    """Paper eq. 6–10 with the deadband, written out (independent of station.teleop.mapping)."""
     m, a = LOOP.mapping, ALPHA
     p = np.sign(p_D) * np.maximum(np.abs(p_D) - m.deadband_m, 0.0)
     v = np.array([m.k_v * p[0] * math.cos(a), m.k_v * p[0] * math.sin(a), -m.k_v * p[2]])
@@ -247,3 +247,12 @@ def test_compare_summaries_differences_every_shared_number() -> None:
     a = {"v": {"x": 0.01, "y": None}, "pushes": [{"peak": 0.4}], "n": 3, "ok": True, "s": "x"}
     b = {"v": {"x": 0.015, "y": 0.2}, "pushes": [{"peak": 0.3}], "n": 5, "ok": False}
     assert compare_summaries(a, b) == pytest.approx({"v.x": 0.005, "pushes.0.peak": 0.1, "n": 2})
+
+
+@pytest.mark.parametrize(
+    ("field", "value"), [("estimator", "magic"), ("latency", "some"), ("odometry_time", "x")]
+)
+def test_the_experiment_refuses_an_unknown_pipeline_choice(field: str, value: str) -> None:
+    with pytest.raises(ExperimentError, match=field):
+        ExperimentConfig(out_dir=Path("x"), **{field: value})
+    assert ExperimentConfig(out_dir=Path("x"), estimator="paper", latency="none").estimator

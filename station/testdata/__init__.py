@@ -1,0 +1,2 @@
+"""Deterministic synthetic flight logs, every topic at its rate, for replay tests and
+benchmarks."""
