@@ -49,11 +49,13 @@ import numpy as np
 
 from drone_link.errors import DroneLinkError
 from drone_link.estimation.dvo.depth_timing import depth_in_image_camera, pixel_rays
-from drone_link.estimation.dvo.geometric import depth_gradients, depth_residuals
+from drone_link.estimation.dvo.geometric import DepthBuffers, depth_gradients, depth_residuals
+from drone_link.estimation.dvo.normal_equations import accumulate_normal_equations
+from drone_link.estimation.dvo.photometric import WarpBuffers, photometric_residuals
 from drone_link.estimation.dvo.pose_fusion import chained_information, pose_information
 from drone_link.estimation.dvo.pyramid import build_pyramid
 from drone_link.estimation.dvo.reference import ReferenceLevel, SelectionParams, prepare_level
-from drone_link.estimation.dvo.weights import student_t_scale, student_t_weights
+from drone_link.estimation.dvo.weights import student_t_scale
 from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.se3 import invert_T, orthonormalised, rotation_angle, se3_exp, se3_log
 
@@ -206,6 +208,9 @@ class DenseRgbdOdometry:
         self.params = params if params is not None else DvoParams.for_width(intrinsics.width)
         self._levels = [intrinsics.scaled(level) for level in range(self.params.n_levels)]
         self._rays: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._warp = WarpBuffers.empty(self.params.selection.max_pixels)
+        self._depth = DepthBuffers.empty(self.params.selection.max_pixels)
+        self._scratch = np.empty((self.params.selection.max_pixels, 9), np.float32)
         self.reset()
 
     def reset(self) -> None:
@@ -417,39 +422,59 @@ class DenseRgbdOdometry:
 
         for level in range(p.n_levels - 1, p.finest_level - 1, -1):
             ref = self._reference_level(key, level)
-            if ref.count < p.min_pixels // 4 ** (level - p.finest_level):
+            min_pixels = p.min_pixels // 4 ** (level - p.finest_level)
+            if ref.count < min_pixels:
                 if level == p.finest_level:
                     return failed(ref.count, TrackingFailure.TOO_FEW_PIXELS)
                 continue
             cur = frame.grays[level]
-            J = ref.J[:, :n_params]
+            if ref.count > self._warp.r.size:
+                self._warp = WarpBuffers.empty(ref.count)
+                self._depth = DepthBuffers.empty(ref.count)
+                self._scratch = np.empty((ref.count, 9), np.float32)
+            warp = self._warp.head(ref.count)
+            depth = self._depth.head(ref.count)
             sigma_z = 0.0
             for _ in range(p.max_iterations):
-                r, valid, n_valid, P_K, u, v = self._residuals(ref, cur, T, ab)
-                if n_valid < p.min_pixels // 4 ** (level - p.finest_level):
+                n_valid = photometric_residuals(
+                    ref.P_R, ref.I_R, cur, T, ref.intrinsics, ab[0], ab[1], warp
+                )
+                if n_valid < min_pixels:
                     return failed(n_valid, TrackingFailure.TOO_FEW_PIXELS)
-                sigma = student_t_scale(r, p.nu, n_valid, 1 if sigma > 0.0 else 3, sigma)
-                w = student_t_weights(r, sigma, p.nu)
-                w *= valid
-                w *= np.float32(1.0 / (sigma * sigma))
-                eps = se3_log(invert_T(T_pred) @ T) if has_prior else np.zeros(6)
-                Jw = J * w[:, None]
-                H = (Jw.T @ J).astype(float)
-                g = (Jw.T @ r).astype(float)
-                g[:6] += prior @ eps
+                sigma = student_t_scale(warp.r, p.nu, n_valid, 1 if sigma > 0.0 else 3, sigma)
+                H = np.zeros((n_params, n_params))
+                g = np.zeros(n_params)
+                accumulate_normal_equations(
+                    ref.J, warp.r, warp.valid, sigma, p.nu, 1.0, n_params, H, g, self._scratch
+                )
+                if has_prior:
+                    g[:6] += prior @ se3_log(invert_T(T_pred) @ T)
                 if p.depth_weight > 0.0:
-                    rz, Jz, ok_z = depth_residuals(
-                        P_K, ref.P_R, T[:3, :3], u, v, valid, ref.intrinsics, frame.zgrad(level)
+                    n_z = depth_residuals(
+                        warp.P_K,
+                        ref.P_R,
+                        T[:3, :3],
+                        warp.u,
+                        warp.v,
+                        warp.valid,
+                        ref.intrinsics,
+                        frame.zgrad(level),
+                        depth,
                     )
-                    n_z = int(np.count_nonzero(ok_z))
-                    if n_z > p.min_pixels // 4 ** (level - p.finest_level):
-                        sigma_z = student_t_scale(rz, p.nu, n_z, sigma0=sigma_z)
-                        wz = student_t_weights(rz, sigma_z, p.nu)
-                        wz *= ok_z
-                        wz *= np.float32(p.depth_weight / (sigma_z * sigma_z))
-                        Jzw = Jz * wz[:, None]
-                        H[:6, :6] += Jzw.T @ Jz
-                        g[:6] += Jzw.T @ rz
+                    if n_z > min_pixels:
+                        sigma_z = student_t_scale(depth.r, p.nu, n_z, sigma0=sigma_z)
+                        accumulate_normal_equations(
+                            depth.J,
+                            depth.r,
+                            depth.ok,
+                            sigma_z,
+                            p.nu,
+                            p.depth_weight,
+                            6,
+                            H,
+                            g,
+                            self._scratch,
+                        )
                 try:
                     delta = np.linalg.solve(H + prior_full, g)
                 except np.linalg.LinAlgError:
@@ -483,32 +508,6 @@ class DenseRgbdOdometry:
         if sigma > p.max_residual:
             return TrackingFailure.LARGE_RESIDUAL
         return TrackingFailure.NONE
-
-    @staticmethod
-    def _residuals(
-        ref: ReferenceLevel, cur: np.ndarray, T: np.ndarray, ab: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
-        """Warp the reference points by ``T`` and sample the current image there."""
-        K = ref.intrinsics
-        R = T[:3, :3].astype(np.float32)
-        P = ref.P_R @ R.T
-        P += T[:3, 3].astype(np.float32)
-        z = P[:, 2]
-        iz = np.float32(1.0) / np.where(z > 1e-3, z, np.float32(1e-3))
-        u = P[:, 0] * iz * np.float32(K.fx) + np.float32(K.cx)
-        v = P[:, 1] * iz * np.float32(K.fy) + np.float32(K.cy)
-        h, w = cur.shape
-        valid = (z > 1e-3) & (u >= 0.0) & (u <= w - 1.0) & (v >= 0.0) & (v <= h - 1.0)
-        sampled = cv2.remap(
-            cur,
-            u.reshape(-1, 1),
-            v.reshape(-1, 1),
-            cv2.INTER_LINEAR,
-            borderMode=cv2.BORDER_REPLICATE,
-        ).ravel()
-        r = sampled - np.float32(1.0 + ab[0]) * ref.I_R - np.float32(ab[1])
-        r *= valid
-        return r, valid, int(np.count_nonzero(valid)), P, u, v
 
 
 def _pad(prior: np.ndarray, n: int) -> np.ndarray:

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from drone_link.estimation.dvo.geometric import depth_gradients, depth_residuals
+from drone_link.estimation.dvo.geometric import DepthBuffers, depth_gradients, depth_residuals
 from drone_link.estimation.dvo.pyramid import build_pyramid, downsample_depth
-from drone_link.estimation.dvo.weights import student_t_scale, student_t_weights
+from drone_link.estimation.dvo.weights import student_t_scale, student_t_weight
 from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.se3 import invert_T, se3_exp
 
@@ -44,7 +44,8 @@ def test_student_t_weights_are_the_irls_weights_of_the_t_likelihood():
     ) / (2 * h)
     nonzero = np.abs(r) > 1e-6
     expected = -dlogp[nonzero] * sigma**2 / r64[nonzero]
-    np.testing.assert_allclose(student_t_weights(r, sigma, nu)[nonzero], expected, rtol=1e-5)
+    weights = np.array([student_t_weight(float(x) ** 2, sigma**-2, nu) for x in r64])
+    np.testing.assert_allclose(weights[nonzero], expected, rtol=1e-5)
 
 
 def test_student_t_scale_recovers_the_scale_of_t_samples():
@@ -81,7 +82,9 @@ def test_depth_residual_jacobian_matches_finite_differences():
         u = (K.fx * P[:, 0] / P[:, 2] + K.cx).astype(np.float32)
         v = (K.fy * P[:, 1] / P[:, 2] + K.cy).astype(np.float32)
         valid = (u > 2) & (u < 77) & (v > 2) & (v < 57)
-        return depth_residuals(P, P_R, T[:3, :3], u, v, valid, K, zgrad)
+        out = DepthBuffers.empty(len(P))
+        depth_residuals(P, P_R, T[:3, :3], u, v, valid, K, zgrad, out)
+        return out.r, out.J, out.ok
 
     T0 = se3_exp(np.array([0.01, -0.02, 0.03, 0.01, 0.005, -0.01]))
     r0, J, ok = residual(T0)

@@ -13,6 +13,7 @@ from drone_link.estimation.dvo import (
     DvoParams,
     TrackingFailure,
 )
+from drone_link.estimation.dvo.photometric import WarpBuffers, photometric_residuals
 from drone_link.estimation.dvo.reference import SelectionParams, prepare_level
 from drone_link.se3 import invert_T, rotation_angle, se3_exp
 from drone_link.sim.arena import load_arena
@@ -154,12 +155,17 @@ def test_reset_starts_a_new_origin(fr1_frame):
 def test_jacobian_matches_finite_differences(fr1_frame):
     gray, depth, K = fr1_frame
     ref = prepare_level(gray, depth, K, SelectionParams(max_pixels=3000))
-    odo = DenseRgbdOdometry(K)
-    r0, *_ = odo._residuals(ref, gray, np.eye(4), np.zeros(2))
+
+    def residuals(T):
+        out = WarpBuffers.empty(ref.count)
+        photometric_residuals(ref.P_R, ref.I_R, gray, T, K, 0.0, 0.0, out)
+        return out.r, out.valid
+
+    r0, _ = residuals(np.eye(4))
     for k in range(6):
         e = np.zeros(6)
         e[k] = 1e-4
-        r1, valid, *_ = odo._residuals(ref, gray, se3_exp(e), np.zeros(2))
+        r1, valid = residuals(se3_exp(e))
         numeric = (r1 - r0) / 1e-4
         strong = valid & (np.abs(ref.J[:, k]) > np.percentile(np.abs(ref.J[:, k]), 50))
         assert np.corrcoef(numeric[strong], ref.J[strong, k])[0, 1] > 0.85
