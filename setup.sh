@@ -48,9 +48,10 @@ if [ "$with_tests" -eq 1 ]; then
 else
   .venv/bin/python -m pip install -q -e .
 fi
-# Compile the simulator's numba kernels once now (≈ 15 s of CPU), into their on-disk cache,
-# so that the first simulated flight starts at once.
+# Compile the simulator's and the odometry's numba kernels once now (≈ 20 s of CPU), into their
+# on-disk cache, so that the first simulated flight starts at once. 3 s of hover: past the
+# take-off at 1 s, so that the odometry tracks frames and its per-iteration kernels compile too.
 warm=$(mktemp -d)
-.venv/bin/hapteleop simulate --scenario hover --duration 0.1 --out "$warm" --quiet >/dev/null
+.venv/bin/hapteleop simulate --scenario hover --duration 3 --out "$warm" --quiet >/dev/null
 rm -rf "$warm"
 echo "setup.sh: hapteleop installed in $(pwd)/.venv"
