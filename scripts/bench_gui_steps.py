@@ -3,7 +3,7 @@
     .venv/bin/python scripts/bench_gui_steps.py [--ticks 600] [--plot-hz 20 | --plot-hz 0]
 
 The window runs offscreen (``QT_QPA_PLATFORM=offscreen``) on a clock advanced by hand: each
-tick moves it by 1/30 s, posts what the synthetic stream (:mod:`station.synthetic_stream`,
+tick moves it by 1/30 s, posts what the synthetic stream (:mod:`drone_link.sim.synthetic_stream`,
 640×480 depth and colour at 30 Hz, 100 Hz telemetry) produced up to then into the bridge's
 inbox, runs the bridge's tick and lets Qt paint. So every run does the same work whatever
 else the machine does (``scripts/bench_gui.py`` paces it in real time, and on a busy machine
@@ -47,16 +47,21 @@ def main() -> int:
     if args.ticks < 1 or (args.plot_hz is not None and args.plot_hz < 0.0):
         parser.error("--ticks must be >= 1 and --plot-hz >= 0")
 
-    from station.synthetic_stream import SyntheticConfig, SyntheticStream
-
     from drone_link.messages import ColorImage, DepthImage
+    from drone_link.sim.synthetic_stream import HandleGains, SyntheticConfig, SyntheticStream
     from station.settings import Settings
+    from station.teleop.force_cue import ForceCueParams
+    from station.teleop.mapping import MappingParams
     from ui.app import make_application
     from ui.bridge import StationBridge
     from ui.main_window import StationWindow
 
     app = make_application()
-    config = SyntheticConfig(width=640, height=480)
+    config = SyntheticConfig(
+        HandleGains(MappingParams().k_v, MappingParams().k_psi, ForceCueParams().k_p_N_per_m),
+        width=640,
+        height=480,
+    )
     stream = SyntheticStream(config, np.random.default_rng(3))
     clock = SteppedClock()
     bridge = StationBridge(clock=clock)

@@ -44,14 +44,18 @@ def main() -> int:
     import numpy as np
 
     from drone_link.messages import ColorImage, DepthImage
-    from drone_link.sim.synthetic_stream import SyntheticConfig, SyntheticStream
+    from drone_link.sim.synthetic_stream import HandleGains, SyntheticConfig, SyntheticStream
     from station.settings import Settings
+    from station.teleop.force_cue import ForceCueParams
+    from station.teleop.mapping import MappingParams
     from ui.app import available_arenas, available_scenarios, make_application
     from ui.bridge import StationBridge
     from ui.main_window import StationWindow
 
     app = make_application()
-    config = SyntheticConfig()
+    config = SyntheticConfig(
+        HandleGains(MappingParams().k_v, MappingParams().k_psi, ForceCueParams().k_p_N_per_m)
+    )
     print("rendering the synthetic camera frames ...", flush=True)
     stream = SyntheticStream(config, np.random.default_rng(7))
     bridge = StationBridge()

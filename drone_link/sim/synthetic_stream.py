@@ -9,7 +9,8 @@ position ``s(t) = A (1 − cos 2πt/T) / 2`` along α, speed ``ṡ``.
 * 100 Hz: ``GroundTruth`` (v_H = ṡ (cos α, sin α, 0)), ``Estimate`` (truth + white noise), the
   operator's ``Command`` (the truth 0.3 s ahead), ``YawRate`` (an independent test signal:
   commanded 0.3 sin(2πt/5) rad/s, measured = commanded 0.1 s late + noise), the handle
-  ``HapticState`` (deflection ṽ/k_v along x_D, a −20 N/m centring force), and at 10 Hz the
+  ``HapticState`` (deflection ṽ/k_v along x_D and −ψ̇/k_ψ along y_D, the centring force
+  K_p·p: the station's gains, :class:`HandleGains`, passed in), and at 10 Hz the
   ``DroneStatus`` (FLYING).
 * 30 Hz: depth and colour frames and the ``Obstacle`` of that frame. ``n_poses`` frames are
   rendered once by the simulator's camera (:class:`drone_link.sim.camera.RgbdCamera`) at poses
@@ -48,9 +49,22 @@ Item = Message | DepthImage | ColorImage
 
 
 @dataclass(frozen=True)
-class SyntheticConfig:
-    """Rates [Hz], image size [px], path amplitude [m] and period [s], poses rendered."""
+class HandleGains:
+    """The station's mapping gains k_v [1/s], k_ψ [rad/(s·m)] (eq. 6–10) and its centring
+    spring K_p [N/m] (≤ 0), which place the synthetic handle: the station's own defaults,
+    passed in (``MappingParams``, ``ForceCueParams``), never copied here."""
 
+    k_v: float
+    k_psi: float
+    k_p_N_per_m: float
+
+
+@dataclass(frozen=True)
+class SyntheticConfig:
+    """The station's handle gains; rates [Hz], image size [px], path amplitude [m] and period
+    [s], poses rendered."""
+
+    handle: HandleGains
     telemetry_hz: float = 100.0
     camera_hz: float = 30.0
     width: int = 640
@@ -58,7 +72,6 @@ class SyntheticConfig:
     amplitude_m: float = 1.0
     period_s: float = 8.0
     n_poses: int = 12
-    k_v: float = 10.0
     velocity_noise_m_s: float = 0.03
 
     @property
@@ -135,7 +148,8 @@ class SyntheticStream:
         w_yaw = 2.0 * math.pi / 5.0
         yaw_cmd = 0.3 * math.sin(w_yaw * t)
         yaw_meas = 0.3 * math.sin(w_yaw * (t - 0.1)) + 0.02 * float(rng.standard_normal())
-        p_x = v_cmd / c.k_v
+        gains = c.handle
+        p_x = v_cmd / gains.k_v
         items: list[Item] = [
             GroundTruth(
                 t=t,
@@ -147,7 +161,10 @@ class SyntheticStream:
             Command(t=t, v_des=(v_cmd * ca, v_cmd * sa, 0.0)),
             YawRate(t=t, commanded=yaw_cmd, measured=yaw_meas),
             HapticState(
-                t=t, position=(p_x, -yaw_cmd / 12.0, 0.0), force=(-20.0 * p_x, 0.0, 0.0), buttons=1
+                t=t,
+                position=(p_x, -yaw_cmd / gains.k_psi, 0.0),
+                force=(gains.k_p_N_per_m * p_x, 0.0, 0.0),
+                buttons=1,
             ),
         ]
         if n % max(1, round(c.telemetry_hz / 10.0)) == 0:

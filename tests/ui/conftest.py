@@ -9,10 +9,17 @@ import numpy as np
 import pytest
 
 from drone_link.messages import ColorImage, DepthImage
-from drone_link.sim.synthetic_stream import SyntheticConfig, SyntheticStream
+from drone_link.sim.synthetic_stream import HandleGains, SyntheticConfig, SyntheticStream
 from station.settings import Settings
+from station.teleop.force_cue import ForceCueParams
+from station.teleop.mapping import MappingParams
 
-SMALL = SyntheticConfig(width=160, height=120, n_poses=3)
+STATION_GAINS = HandleGains(
+    MappingParams().k_v, MappingParams().k_psi, ForceCueParams().k_p_N_per_m
+)
+"""The station's own defaults place the synthetic handle."""
+
+SMALL = SyntheticConfig(STATION_GAINS, width=160, height=120, n_poses=3)
 """A small camera keeps the tests fast; the projection uses the same intrinsics."""
 
 

@@ -16,14 +16,21 @@ from drone_link.messages import (
     GroundTruth,
     Obstacle,
 )
-from drone_link.sim.synthetic_stream import SyntheticConfig, SyntheticStream
+from drone_link.sim.synthetic_stream import HandleGains, SyntheticConfig, SyntheticStream
 from drone_link.vehicle.description import default_vehicle
+from station.teleop.force_cue import ForceCueParams
+from station.teleop.mapping import MappingParams
+
+STATION_GAINS = HandleGains(
+    MappingParams().k_v, MappingParams().k_psi, ForceCueParams().k_p_N_per_m
+)
+"""The station's own defaults place the synthetic handle."""
 
 
 @pytest.fixture(scope="module")
 def stream_items() -> list:
     stream = SyntheticStream(
-        SyntheticConfig(width=80, height=60, n_poses=3), np.random.default_rng(0)
+        SyntheticConfig(STATION_GAINS, width=80, height=60, n_poses=3), np.random.default_rng(0)
     )
     return stream.until(1.0) + stream.until(2.0)
 
