@@ -58,3 +58,28 @@ def test_every_anchor_cited_is_defined() -> None:
     assert {"R-ONE-EURO-LAB", "R-TRACKER-LAB", "R-HAPTIC-CUE-LAB"} <= cited.keys()
     missing = {a: sorted(set(where)) for a, where in cited.items() if a not in defined}
     assert not missing, f"anchors cited but not defined in docs/references.md: {missing}"
+
+
+def test_the_protocol_page_states_the_numbers_the_code_uses() -> None:
+    """docs/protocol.md is what a third party writes a client from: each number it states that
+    the code defines is checked against the code."""
+    from drone_link.link.endpoints import DEFAULT_PORT
+    from drone_link.link.protocol import STATION_TO_DRONE
+    from drone_link.link.server import ServerConfig
+    from drone_link.link.watchdog import WatchdogConfig
+    from station.link_client import ClientConfig
+
+    text = (ROOT / "docs" / "protocol.md").read_text()
+    server, watchdog, client = ServerConfig(), WatchdogConfig(), ClientConfig()
+    stated = [
+        f"`PORT` (default {DEFAULT_PORT})",
+        f"payload ≤ {STATION_TO_DRONE.max_payload_bytes} bytes",
+        f"no valid command for **{watchdog.command_timeout_s * 1e3:g} ms**",
+        f"no valid message at all for **{watchdog.link_timeout_s:g} s**",
+        f"`ServerConfig.command_validity_s` ({server.command_validity_s:g} s)",
+        f"| `/drone/heartbeat` | → station | {server.heartbeat_hz:g} Hz |",
+        f"| `/station/heartbeat` | → drone | {client.heartbeat_hz:g} Hz |",
+        f"| `/station/command` | → drone | {client.command_rate_hz:g} Hz |",
+    ]
+    missing = [phrase for phrase in stated if phrase not in text]
+    assert not missing, f"docs/protocol.md does not state what the code does: {missing}"
