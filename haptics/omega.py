@@ -78,11 +78,6 @@ class OmegaDevice(HapticDevice):
         return self._lib
 
     @property
-    def device_id(self) -> int:
-        """The SDK's ID of the open device."""
-        return self._id
-
-    @property
     def identity(self) -> DeviceIdentity:
         if self._identity is None:
             raise DeviceStateError("the omega.6 identity is known once the device is open")

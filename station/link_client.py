@@ -240,10 +240,6 @@ class LinkClient:
         """Make ``command`` the one streamed at ``command_rate_hz`` (thread-safe)."""
         self._command = (command, self._clock())
 
-    def clear_command(self) -> None:
-        """Stop streaming commands (the drone holds hover after its 200 ms watchdog)."""
-        self._command = None
-
     def request_mode(self, request: ModeRequestKind) -> None:
         """Queue a mode request; sent within one command period, retried for
         ``mode_retry_s`` while the drone is not connected (thread-safe)."""

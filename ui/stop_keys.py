@@ -44,8 +44,8 @@ def _widget_of(obj: QObject) -> QWidget | None:
 class StopKeyFilter(QObject):
     """Calls ``stop`` on a first press of a stop key in ``owner`` or any window it owns.
 
-    Install it with ``QApplication.instance().installEventFilter(f)``; :meth:`remove` takes it
-    off again (the owner's destruction does too).
+    Install it with ``QApplication.instance().installEventFilter(f)``; the owner's destruction
+    takes it off again.
     """
 
     def __init__(self, owner: QWidget, stop: Callable[[], None]) -> None:
@@ -75,9 +75,3 @@ class StopKeyFilter(QObject):
         elif event.type() is QEvent.Type.KeyPress and not event.isAutoRepeat():
             self.stop()
         return True
-
-    def remove(self) -> None:
-        """Stop filtering the application's events."""
-        app = QApplication.instance()
-        if app is not None:
-            app.removeEventFilter(self)

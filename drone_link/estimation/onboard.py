@@ -280,12 +280,6 @@ class OnboardEstimator:
         return self.gyro.value
 
     @property
-    def omega_raw_Q(self) -> Vec3:
-        """Latest raw gyro sample [rad/s] in Q (for the attitude controller)."""
-        g = self.imu_state[I_GYRO : I_GYRO + 3].tolist()
-        return (g[0], g[1], g[2])
-
-    @property
     def accel_clips(self) -> int:
         """Clipped accelerometer samples since start (each made the fusion forget its velocity)."""
         return int(self.imu_state[_CLIPS])

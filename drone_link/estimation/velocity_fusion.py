@@ -151,11 +151,6 @@ class VelocityFusion:
         self.rejected_total = 0
         fusion_lose_velocity(self.state)
 
-    def lose_velocity(self) -> None:
-        """The velocity is no longer known (an unusable IMU sample); the bias estimate stays.
-        Zero until the next measurement or :meth:`set_velocity` initialises it again."""
-        fusion_lose_velocity(self.state)
-
     def set_velocity(self, v: tuple[float, float, float]) -> None:
         """Known velocity [m/s] (e.g. zero while standing on the floor)."""
         fusion_lose_velocity(self.state)

@@ -166,11 +166,6 @@ class ImuModel:
         """Gyro bias [rad/s] (3,), a view of :attr:`bias`."""
         return self.bias[0:3]
 
-    @property
-    def accel_bias(self) -> np.ndarray:
-        """Accelerometer bias [m/s²] (3,), a view of :attr:`bias`."""
-        return self.bias[3:6]
-
     def sample(
         self,
         t: float,

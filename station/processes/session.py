@@ -200,12 +200,6 @@ class StationSession:
         """The current flight log's recording status (None without a recorder)."""
         return None if self.recorder is None else self.recorder.status()
 
-    @property
-    def recordings(self) -> tuple[RecordingStatus, ...]:
-        """The final status of every flight log of this session that has ended (training
-        resets start a new one)."""
-        return tuple(self._recordings)
-
     def recording_loss(self) -> str | None:
         """One line naming the segments of every flight log of this session whose recorder
         died at some time (None when recording was never lost)."""
