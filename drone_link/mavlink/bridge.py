@@ -52,6 +52,7 @@ from drone_link.control.obstacle_avoidance import AvoidanceParams, ObstacleAvoid
 from drone_link.control.velocity_tracker import VelocityTracker
 from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator
 from drone_link.frames import R_QH_from_roll_pitch, rot_z
+from drone_link.link.outbox import drain
 from drone_link.mavlink import px4
 from drone_link.mavlink.attitude import R_X_PI, quaternion_of_euler
 from drone_link.mavlink.connection import mavlink
@@ -297,17 +298,11 @@ class MavlinkBackend:
 
     def poll_telemetry(self) -> list[Message]:
         """VehicleBackend: small messages since the last call, oldest first."""
-        with self._lock:
-            out = list(self._telemetry)
-            self._telemetry.clear()
-        return out
+        return drain(self._lock, self._telemetry)
 
     def poll_frames(self) -> list[DepthImage | ColorImage]:
         """VehicleBackend: the newest frames since the last call, oldest first."""
-        with self._lock:
-            out = list(self._frames)
-            self._frames.clear()
-        return out
+        return drain(self._lock, self._frames)
 
     # --- status --------------------------------------------------------------------------
     def _autonomous(self, reason: str) -> None:

@@ -19,6 +19,7 @@ from collections import deque
 from collections.abc import Callable
 
 from drone_link.control.flight_modes import FlightEvent
+from drone_link.link.outbox import drain
 from drone_link.messages import (
     ColorImage,
     Command,
@@ -110,17 +111,11 @@ class SimBackend:
 
     def poll_telemetry(self) -> list[Message]:
         """VehicleBackend: small messages since the last call, oldest first."""
-        with self._lock:
-            out = list(self._telemetry)
-            self._telemetry.clear()
-        return out
+        return drain(self._lock, self._telemetry)
 
     def poll_frames(self) -> list[DepthImage | ColorImage]:
         """VehicleBackend: the newest frames since the last call, oldest first."""
-        with self._lock:
-            out = list(self._frames)
-            self._frames.clear()
-        return out
+        return drain(self._lock, self._frames)
 
     def _sink(self, msg: object) -> None:
         if isinstance(msg, DroneStatus):
