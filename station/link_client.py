@@ -279,6 +279,12 @@ class LinkClient:
         """True when no telemetry arrived for ``lost_after_s`` (or none yet)."""
         return self._clock() - self._last_rx > self.config.lost_after_s
 
+    def delay(self) -> LinkDelay:
+        """The link's timing from the heartbeat exchanges alone (far cheaper than
+        :meth:`stats`, which also goes over every topic's rate and latency window)."""
+        with self._lock:
+            return self._delay.snapshot()
+
     def stats(self) -> LinkStats:
         """A snapshot of the link's health (cheap; call at GUI rate)."""
         now, wall = self._clock(), self._wall()

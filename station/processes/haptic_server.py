@@ -268,7 +268,7 @@ class HapticServer:
             if t >= next_status:
                 next_status = max(next_status + status_dt, t)
                 if self.link is not None:
-                    loop.on_round_trip(self.link.stats().delay.rtt_p50_s)
+                    loop.on_round_trip(self.link.delay().rtt_p50_s)
                 self._send(pack(TOPIC_STATUS, self._status(t, stats, pacer, out.deadman)))
                 gc.collect(1)
 
