@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from station.processes.foxglove_server import FoxgloveConfig
 
 
 def add_passivity_option(parser: argparse.ArgumentParser) -> None:
@@ -18,3 +22,51 @@ def add_passivity_option(parser: argparse.ArgumentParser) -> None:
         "energy tank, or the tank once the measured round trip exceeds 50 ms (auto, "
         "default); docs/haptics.md",
     )
+
+
+FOXGLOVE_PORT = 8765
+"""Foxglove's usual WebSocket port (the app's *Open connection* default)."""
+
+
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        port = -1
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"a TCP port is 1–65535, got {text!r}")
+    return port
+
+
+def add_foxglove_options(parser: argparse.ArgumentParser) -> None:
+    """``--foxglove [PORT]`` and ``--foxglove-host HOST``: the live view in Foxglove."""
+    parser.add_argument(
+        "--foxglove",
+        type=_port,
+        nargs="?",
+        const=FOXGLOVE_PORT,
+        default=None,
+        metavar="PORT",
+        help=f"serve the live topics to Foxglove over its WebSocket protocol on PORT (default "
+        f"{FOXGLOVE_PORT}), with the flight log's schemas; needs the 'foxglove' extra "
+        "(docs/gui.md)",
+    )
+    parser.add_argument(
+        "--foxglove-host",
+        default="127.0.0.1",
+        metavar="HOST",
+        help="address the Foxglove server binds (default 127.0.0.1, this machine only; "
+        "0.0.0.0 serves every network interface)",
+    )
+
+
+def foxglove_config(args: argparse.Namespace) -> FoxgloveConfig | None:
+    """The live view the options ask for (None without ``--foxglove``); raises
+    :class:`~station.processes.foxglove_server.FoxgloveError` at once when ``foxglove-sdk``
+    is missing."""
+    from station.processes.foxglove_server import FoxgloveConfig, check_available
+
+    if args.foxglove is None:
+        return None
+    check_available()
+    return FoxgloveConfig(port=args.foxglove, host=args.foxglove_host)

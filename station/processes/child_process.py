@@ -116,6 +116,8 @@ class ChildProcess:
         self.config = config
         self._target, self._name = target, name
         self._process: multiprocessing.process.BaseProcess | None = None
+        self.ready_detail: object = None
+        """What the child sent with its ``"ok"`` (its pid, and whatever else it reports)."""
 
     def start(self, timeout_s: float = 20.0):
         """Spawn the process and wait up to ``timeout_s`` for it to report ready."""
@@ -139,6 +141,7 @@ class ChildProcess:
         if status != "ok":
             self.stop()
             raise self.error(f"the {self.what} failed to start: {detail}")
+        self.ready_detail = detail
         return self
 
     @property

@@ -12,11 +12,13 @@
    and restarts it on a new segment file (:meth:`recording_status`);
 3. the haptic process (:class:`~station.processes.haptic_client.HapticProcess`), the one station
    session that commands the drone;
+4. with ``foxglove``, the live view for Foxglove
+   (:class:`~station.processes.foxglove_server.FoxgloveProcess`), listen-only like the recorder;
 
-and stops them in reverse order (haptic: forces to zero, commands stop and the drone holds
-hover; recorder: last data and index; drone). No orphans: :meth:`stop` is registered with
-``atexit``, SIGTERM/SIGHUP to this process stop the children before exiting (when started on
-the main thread), and on Linux every child also gets SIGTERM if this process dies
+and stops them in reverse order (live view; haptic: forces to zero, commands stop and the
+drone holds hover; recorder: last data and index; drone). No orphans: :meth:`stop` is
+registered with ``atexit``, SIGTERM/SIGHUP to this process stop the children before exiting
+(when started on the main thread), and on Linux every child also gets SIGTERM if this process dies
 (``PR_SET_PDEATHSIG``). That signal fires when the *thread* that forked the child ends, so
 every child is forked on the one launcher thread of :func:`station.processes.child_process.launch`,
 which lives as long as the process: :meth:`start` and :meth:`restart_training` may be called
@@ -49,6 +51,7 @@ from drone_link.link.endpoints import Endpoints, free_port_pair
 from drone_link.link.impairment import RelayConfig
 from station.errors import StationError
 from station.processes.child_process import launch
+from station.processes.foxglove_server import FoxgloveConfig, FoxgloveProcess
 from station.processes.haptic_client import HapticClient, HapticProcess
 from station.processes.haptic_server import HapticOptions, HapticProcessConfig
 from station.processes.recorder_process import RecorderConfig
@@ -85,6 +88,8 @@ class SessionConfig:
     link_delay   : delay, jitter and loss to put on the link (None: as it is). Training: the
                    simulated drone serves through its relay (``drone --link-delay``); flying:
                    a relay in this process between the station's processes and the drone.
+    foxglove     : serve the live topics to Foxglove on this port and host (None: not);
+                   the link, the haptic stream and the image policy are filled in here.
     """
 
     training: bool = True
@@ -97,6 +102,7 @@ class SessionConfig:
     log_options: WriterOptions = field(default_factory=WriterOptions)
     drone_timeout_s: float = 30.0
     link_delay: RelayConfig | None = None
+    foxglove: FoxgloveConfig | None = None
 
 
 def _linux_parent_death_signal() -> None:
@@ -120,6 +126,7 @@ class StationSession:
         self.recorder: RecorderSupervisor | None = None
         self._recordings: list[RecordingStatus] = []
         self.haptic: HapticProcess | None = None
+        self.foxglove: FoxgloveProcess | None = None
         self._previous_handlers: dict[int, _SignalHandler] = {}
         self._stopped = False
 
@@ -146,6 +153,7 @@ class StationSession:
                 security=self._station_security,
             )
             self.haptic = HapticProcess(haptic).start()
+            self._start_foxglove()
         except BaseException:
             self.stop()
             raise
@@ -156,6 +164,8 @@ class StationSession:
         if self._stopped:
             return
         self._stopped = True
+        if self.foxglove is not None:
+            self.foxglove.stop()
         if self.haptic is not None:
             self.haptic.stop()
         self._stop_recorder()
@@ -210,7 +220,8 @@ class StationSession:
 
     @property
     def pids(self) -> dict[str, int]:
-        """Process ids of the children still running: ``haptic``, ``recorder``, ``drone``."""
+        """Process ids of the children still running: ``haptic``, ``recorder``, ``drone``,
+        ``foxglove``."""
         out: dict[str, int] = {}
         if self.haptic is not None and self.haptic.is_alive() and self.haptic.pid is not None:
             out["haptic"] = self.haptic.pid
@@ -218,6 +229,8 @@ class StationSession:
             out["recorder"] = self.recorder.pid
         if self._drone_proc is not None and self._drone_proc.poll() is None:
             out["drone"] = self._drone_proc.pid
+        if self.foxglove is not None and self.foxglove.is_alive() and self.foxglove.pid:
+            out["foxglove"] = self.foxglove.pid
         return out
 
     @property
@@ -305,6 +318,18 @@ class StationSession:
                         f"{self.config.drone_timeout_s} s"
                     )
                 time.sleep(0.05)
+
+    def _start_foxglove(self) -> None:
+        """The live view, listen-only on the link and the haptic stream (docs/gui.md)."""
+        if self.config.foxglove is not None:
+            config = dataclasses.replace(
+                self.config.foxglove,
+                link=self.drone,
+                security=self._station_security,
+                haptic_state_url=self.haptic_state_url,
+                images=self.config.log_options.images,
+            )
+            self.foxglove = FoxgloveProcess(config).start()
 
     def _start_recorder(self) -> None:
         if self.config.record is not None:

@@ -36,6 +36,8 @@ BAD_OPTIONS = [
     (["simulate", "--out", "{tmp}/s", "--seed", "-1"], "argument --seed"),
     (["experiment", "--out", "{tmp}/e", "--seed", "-1"], "argument --seed"),
     (["train", "--seed", "-1"], "argument --seed"),
+    (["train", "--foxglove", "0"], "argument --foxglove: a TCP port is 1–65535"),
+    (["fly", "--foxglove", "port"], "argument --foxglove"),
     (["render-sequence", "--trajectory", "t", "--out", "o", "--seed", "-1"], "argument --seed"),
     (["drone", "--sim", "--start=nan,0,0"], "argument --start: wants X,Y,YAW_DEG"),
     (["drone", "--sim", "--start=0,inf,0"], "argument --start"),

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from drone_link.cli.arguments import LINK_DELAY_HELP, endpoint, input_file, link_delay, output_dir
 from drone_link.link.endpoints import DEFAULT_PORT
-from station.commands._options import add_passivity_option
+from station.commands._options import add_foxglove_options, add_passivity_option, foxglove_config
 
 NAME = "fly"
 HELP = "operator station against a running drone (hapteleop drone) with the omega.6 or the mock"
@@ -37,6 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
     )
     add_passivity_option(parser)
+    add_foxglove_options(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -74,5 +75,6 @@ def run(args: argparse.Namespace) -> int:
         haptic=HapticOptions(device=device, loop=loop),
         record=record,
         metadata={"mode": "fly", "device": device.value, "drone": drone.command_url},
+        foxglove=foxglove_config(args),
     )
     return run_station(config, settings, loop, RunOptions(training=False))

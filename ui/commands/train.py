@@ -8,7 +8,7 @@ from pathlib import Path
 
 from drone_link.cli.arguments import LINK_DELAY_HELP, float_in, link_delay, output_dir
 from drone_link.cli.simulator_options import add_simulator_options
-from station.commands._options import add_passivity_option
+from station.commands._options import add_foxglove_options, add_passivity_option, foxglove_config
 
 NAME = "train"
 HELP = "training station: simulated drone, mock haptic device, recording, the station window"
@@ -31,6 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
     )
     add_passivity_option(parser)
+    add_foxglove_options(parser)
     parser.add_argument(
         "--demo",
         action="store_true",
@@ -128,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
             "latency": args.latency,
             "odometry_time": args.odometry_time,
         },
+        foxglove=foxglove_config(args),
     )
     options = RunOptions(
         training=True,
