@@ -13,8 +13,9 @@ case "${1:-}" in
   *) echo "setup.sh: unknown option '$1' (use --test or nothing)" >&2; exit 2 ;;
 esac
 
-# Qt's xcb platform (a real window, also under Xvfb), Xvfb for screenshots, gcc for fixtures.
-apt_packages=(gcc libegl1 libgl1 libfontconfig1 libdbus-1-3 libxkbcommon0 libxkbcommon-x11-0
+# Qt's xcb platform (a real window, also under Xvfb), Xvfb for screenshots, gcc for fixtures,
+# Mesa's drivers for the map's 3-D tab (software rendering where there is no GPU).
+apt_packages=(gcc libegl1 libgl1 libgl1-mesa-dri libfontconfig1 libdbus-1-3 libxkbcommon0 libxkbcommon-x11-0
   libxcb-cursor0 libxcb-icccm4 libxcb-keysyms1 libxcb-image0 libxcb-render-util0 libxcb-shape0
   libxcb-xinerama0 libxcb-randr0 libxcb-xfixes0 libxcb-sync1 libxcb-xkb1 libx11-xcb1 xvfb xauth)
 missing=()

@@ -1,7 +1,7 @@
 """CPU load of the station window under a 30 Hz depth stream and 100 Hz telemetry.
 
     .venv/bin/python scripts/bench_gui.py [--seconds 20] [--idle-seconds 5] [--size 640x480]
-        [--hide plots|camera]
+        [--hide plots|camera] [--map top-down|3d]
 
 Runs the real window offscreen (``QT_QPA_PLATFORM=offscreen``; widgets still paint into
 their backing store). A producer thread posts the synthetic stream
@@ -57,20 +57,30 @@ def main() -> int:
     parser.add_argument(
         "--hide", choices=("plots", "camera"), help="hide one view to see the other's share"
     )
+    parser.add_argument(
+        "--map",
+        choices=("top-down", "3d"),
+        default="top-down",
+        help="the arena map's tab shown (3d needs an OpenGL context: a display such as Xvfb "
+        "with QT_QPA_PLATFORM=xcb; docs/gui.md, Arena map)",
+    )
     args = parser.parse_args()
     width, height = (int(v) for v in args.size.lower().split("x"))
 
     from PySide6.QtCore import QEvent, QEventLoop, QObject, QTimer
 
     from drone_link.messages import ColorImage, DepthImage
-    from drone_link.sim.synthetic_stream import SyntheticConfig, SyntheticStream
+    from drone_link.sim.synthetic_stream import HandleGains, SyntheticConfig, SyntheticStream
     from station.settings import Settings
+    from station.teleop.force_cue import ForceCueParams
+    from station.teleop.mapping import MappingParams
     from ui.app import make_application
     from ui.bridge import StationBridge
     from ui.main_window import StationWindow
 
     make_application()
-    config = SyntheticConfig(width=width, height=height)
+    gains = HandleGains(MappingParams().k_v, MappingParams().k_psi, ForceCueParams().k_p_N_per_m)
+    config = SyntheticConfig(gains, width=width, height=height)
     print(f"rendering {config.n_poses} synthetic {width}x{height} frames ...", flush=True)
     stream = SyntheticStream(config, np.random.default_rng(3))
     bridge = StationBridge()
@@ -85,6 +95,10 @@ def main() -> int:
     window.show()
     if args.hide is not None:
         (window.plots if args.hide == "plots" else window.camera).hide()
+    if args.map == "3d":
+        window.map_tabs.show_3d()
+        if window.map_tabs.unavailable is not None:
+            raise SystemExit(f"bench_gui.py --map 3d: {window.map_tabs.unavailable}")
 
     paints: dict[str, list[float]] = {"camera": [], "plots": []}
 

@@ -1,6 +1,7 @@
 """GUI-thread CPU per bridge tick of the station window, the stream stepped rather than paced.
 
     .venv/bin/python scripts/bench_gui_steps.py [--ticks 600] [--plot-hz 20 | --plot-hz 0]
+        [--map top-down|3d]
 
 The window runs offscreen (``QT_QPA_PLATFORM=offscreen``) on a clock advanced by hand: each
 tick moves it by 1/30 s, posts what the synthetic stream (:mod:`drone_link.sim.synthetic_stream`,
@@ -11,6 +12,10 @@ its ticks fall below 30 Hz). After 300 ticks of warm-up (the 20 s plot window fi
 prints the GUI thread's CPU time (``time.thread_time``) per tick over ``--ticks`` ticks, what
 that is at 30 ticks a second in % of one core, and how many ticks redrew the plots.
 ``--plot-hz``: the plots' redraw limit (default the window's ``LIVE_PLOT_HZ``; 0: every tick).
+``--map 3d`` shows the arena map's 3-D tab instead of the top-down one; it needs an OpenGL
+context, i.e. a display (``Xvfb :91 &``, then ``DISPLAY=:91 QT_QPA_PLATFORM=xcb``), and
+as OpenGL may render on threads of its own (Mesa's llvmpipe does) the process CPU per tick is
+printed too.
 """
 
 from __future__ import annotations
@@ -43,6 +48,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ticks", type=int, default=600, help="measured ticks (30 per s)")
     parser.add_argument("--plot-hz", type=float, help="plot redraw limit [Hz] (0: every tick)")
+    parser.add_argument(
+        "--map", choices=("top-down", "3d"), default="top-down", help="the map tab shown"
+    )
     args = parser.parse_args()
     if args.ticks < 1 or (args.plot_hz is not None and args.plot_hz < 0.0):
         parser.error("--ticks must be >= 1 and --plot-hz >= 0")
@@ -77,6 +85,10 @@ def main() -> int:
     window.show()
     if args.plot_hz is not None:
         window.plots.max_hz = args.plot_hz or None
+    if args.map == "3d":
+        window.map_tabs.show_3d()
+        if window.map_tabs.unavailable is not None:
+            raise SystemExit(f"bench_gui_steps.py --map 3d: {window.map_tabs.unavailable}")
 
     def step(k: int) -> None:
         clock.now = k * TICK_S
@@ -90,14 +102,16 @@ def main() -> int:
 
     for k in range(WARMUP_TICKS):
         step(k)
-    cpu0, redraws0 = time.thread_time(), window.plots.redraws
+    cpu0, process0, redraws0 = time.thread_time(), time.process_time(), window.plots.redraws
     for k in range(WARMUP_TICKS, WARMUP_TICKS + args.ticks):
         step(k)
     per_tick = (time.thread_time() - cpu0) / args.ticks
+    process_per_tick = (time.process_time() - process0) / args.ticks
     limit = "every tick" if window.plots.max_hz is None else f"{window.plots.max_hz:g} Hz"
     print(
-        f"plots at most {limit}: {1e3 * per_tick:.2f} ms GUI-thread CPU per tick, "
-        f"{100.0 * per_tick / TICK_S:.1f} % of one core at 30 ticks/s, plots redrawn on "
+        f"plots at most {limit}, map {args.map}: {1e3 * per_tick:.2f} ms GUI-thread CPU per "
+        f"tick, {100.0 * per_tick / TICK_S:.1f} % of one core at 30 ticks/s (process "
+        f"{1e3 * process_per_tick:.2f} ms per tick), plots redrawn on "
         f"{window.plots.redraws - redraws0} of {args.ticks} ticks (load average "
         f"{os.getloadavg()[0]:.1f})"
     )

@@ -6,6 +6,14 @@ ingest of a message (ground truth and estimate at 100 Hz, obstacle at 33 Hz; med
 with and without the map fed) in µs.
 
     QT_QPA_PLATFORM=offscreen .venv/bin/python scripts/bench_map.py [--n 300]
+
+``--3d`` also times the 3-D view (``ui.map_view_3d``) against the top-down one, alternated in
+the same run: refresh + render (``grab`` / ``grabFramebuffer``), process CPU time (OpenGL
+driver threads included) and wall time, medians in ms. It needs an OpenGL context, i.e. a
+display (Xvfb: Mesa's llvmpipe renders in software):
+
+    Xvfb :91 -screen 0 1600x1000x24 &
+    DISPLAY=:91 QT_QPA_PLATFORM=xcb .venv/bin/python scripts/bench_map.py --3d
 """
 
 from __future__ import annotations
@@ -23,6 +31,9 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=300, help="iterations (default 300)")
+    parser.add_argument(
+        "--3d", dest="three_d", action="store_true", help="also time the 3-D view (needs GL)"
+    )
     args = parser.parse_args()
     from drone_link.messages import GroundTruth, Obstacle
     from drone_link.sim.arena import load_arena
@@ -61,6 +72,8 @@ def main() -> None:
         f"paint alone: median {np.median(paint) * 1e3:.2f} ms; "
         f"{args.n} iterations, load average {os.getloadavg()[0]:.1f}"
     )
+    if args.three_d:
+        _compare_3d(model, panel, clock, points, t, args.n)
     ingest_us: dict[bool, list[float]] = {False: [], True: []}
     for _ in range(5):  # alternated, so both see the same load
         for fed in (False, True):
@@ -69,6 +82,45 @@ def main() -> None:
         f"ingest per message: {np.median(ingest_us[False]):.2f} us without the map, "
         f"{np.median(ingest_us[True]):.2f} us with it"
     )
+
+
+def _compare_3d(model, panel, clock: list[float], points, t: float, n: int) -> None:
+    """Top-down and 3-D redraws alternated on the same model: CPU and wall medians [ms]."""
+    from drone_link.messages import GroundTruth, Obstacle
+    from ui.map_view_3d import MapView3D, gl_unavailable
+
+    reason = gl_unavailable()
+    if reason is not None:
+        raise SystemExit(f"bench_map.py --3d: {reason} (run under Xvfb, see --help)")
+    from drone_link.sim.camera import CameraConfig
+
+    view = MapView3D(CameraConfig().geometry, clock=lambda: clock[0])
+    view.resize(460, 580)
+    view.show()
+    panel.show()
+    if view.view.grabFramebuffer().isNull():  # the first frame also compiles shaders
+        raise SystemExit("bench_map.py --3d: the 3-D view renders nothing here")
+    renders = {"top-down": (panel, panel.grab), "3-D": (view, view.view.grabFramebuffer)}
+    cpu: dict[str, list[float]] = {k: [] for k in renders}
+    wall: dict[str, list[float]] = {k: [] for k in renders}
+    for _ in range(n):
+        t += 0.05
+        clock[0] += 0.05
+        model.ingest(GroundTruth(t=t, position=(math.cos(t), math.sin(t), 1.0), yaw=t), t)
+        model.ingest(Obstacle(t=t, v_obs=(-0.2, 0.1, 0.0), points=points), t)
+        for name, (widget, render) in renders.items():
+            c0, w0 = time.process_time(), time.perf_counter()
+            widget.refresh(model)
+            render()
+            cpu[name].append(time.process_time() - c0)
+            wall[name].append(time.perf_counter() - w0)
+    ratio = np.median(cpu["3-D"]) / np.median(cpu["top-down"])
+    for name in renders:
+        print(
+            f"{name:>8} refresh + render: CPU median {np.median(cpu[name]) * 1e3:.2f} ms, "
+            f"wall median {np.median(wall[name]) * 1e3:.2f} ms"
+        )
+    print(f"3-D / top-down CPU: {ratio:.2f}; {n} iterations each, alternated, 460x580 px")
 
 
 def _ingest_us(fed: bool) -> float:

@@ -40,6 +40,7 @@ from ui.haptic_panel import HapticPanel
 from ui.link_state import NO_ANSWER_AFTER_S, shown_link_state, waiting_text
 from ui.live_label import live_label
 from ui.map_panel import MapPanel
+from ui.map_tabs import MapTabs
 from ui.plots import LIVE_PLOT_HZ, LivePlots
 from ui.settings_dialog import SettingsDialog
 from ui.status_panel import LINK_COLOURS, StatusPanel, format_ms
@@ -105,13 +106,14 @@ class StationWindow(QMainWindow):
         self.status = StatusPanel()
         self.controls = FlightControls()
         self.map = MapPanel(geometry, clock=bridge.now)
+        self.map_tabs = MapTabs(self.map, geometry, clock=bridge.now)
         self.training = TrainingPanel(arenas, settings.arena, scenarios) if training else None
 
         bottom = [(self.haptic, 2), (self.status, 3), (self.controls, 2)]
         if self.training is not None:
             bottom.insert(1, (self.training, 2))
         central = station_layout(
-            self.camera, self.plots, bottom, 290, above=[self.banner], side=self.map
+            self.camera, self.plots, bottom, 290, above=[self.banner], side=self.map_tabs
         )
         self.setCentralWidget(central)
 
@@ -254,7 +256,7 @@ class StationWindow(QMainWindow):
         self._show_banner(state, now)
         self.camera.refresh(model, now)
         self.plots.refresh(model, now)
-        self.map.refresh(model)
+        self.map_tabs.refresh(model)
         self.haptic.refresh(model)
         if self.training is not None:
             self.training.refresh(model)

@@ -93,13 +93,15 @@ class MapConfig:
 
 
 class MapPose(NamedTuple):
-    """Position of O_Q in W [m] (horizontal) and yaw ψ of H [rad] at drone time ``t`` [s]
-    (a named tuple, cheaper to make than a frozen dataclass: one per ground-truth message)."""
+    """Position of O_Q in W [m] and yaw ψ of H [rad] at drone time ``t`` [s] (a named tuple,
+    cheaper to make than a frozen dataclass: one per ground-truth message); ``z_W`` the height
+    (up, W is NWU) for the 3-D view (:mod:`station.window.arena_scene`)."""
 
     t: float
     x_W: float
     y_W: float
     yaw: float
+    z_W: float = 0.0
 
 
 def map_xy(p_W: np.ndarray) -> np.ndarray:
@@ -108,9 +110,14 @@ def map_xy(p_W: np.ndarray) -> np.ndarray:
     return np.stack([-p[..., 1], p[..., 0]], axis=-1)
 
 
+def h_to_w(yaw: float, v_H: np.ndarray) -> np.ndarray:
+    """Vectors ``v_H`` (…, 3) given in H at yaw ψ [rad], in W (…, 3)."""
+    return np.asarray(v_H, dtype=float) @ R_HW_from_yaw(yaw).T
+
+
 def h_to_w_xy(yaw: float, v_H: np.ndarray) -> np.ndarray:
     """Horizontal part in W (…, 2) of vectors ``v_H`` (…, 3) given in H at yaw ψ [rad]."""
-    return (np.asarray(v_H, dtype=float) @ R_HW_from_yaw(yaw).T)[..., :2]
+    return h_to_w(yaw, v_H)[..., :2]
 
 
 def rectangle_outlines(rects: list[tuple[float, float, float, float]]) -> np.ndarray:
@@ -192,7 +199,7 @@ class ArenaMap:
     def __init__(self, config: MapConfig | None = None) -> None:
         self.config = config or MapConfig()
         self.arena: ArenaShape | None = None
-        self._path_W = np.full((self.config.path_points, 2), np.nan)
+        self._path_W = np.full((self.config.path_points, 3), np.nan)
         self.revision = 0
         self.reset()
 
@@ -229,7 +236,7 @@ class ArenaMap:
             self._path_n = self._path_next = 0
             self._path_t = -math.inf
         self.source = PoseSource.TRUTH
-        self._set_pose(MapPose(m.t, m.position[0], m.position[1], m.yaw))
+        self._set_pose(MapPose(m.t, m.position[0], m.position[1], m.yaw, m.position[2]))
 
     def _dead_reckon(self, m: Estimate) -> None:
         previous = self.pose
@@ -240,13 +247,14 @@ class ArenaMap:
             self._set_pose(MapPose(m.t, 0.0, 0.0, 0.0))
             return
         if not (0.0 < dt <= self.config.max_dt_s):
-            self._set_pose(MapPose(m.t, previous.x_W, previous.y_W, previous.yaw))
+            self._set_pose(previous._replace(t=m.t))
             return
         _, q, r = m.omega
         yaw_rate = (q * math.sin(m.roll) + r * math.cos(m.roll)) / math.cos(m.pitch)
         yaw = previous.yaw + yaw_rate * dt
-        dx, dy = h_to_w_xy(previous.yaw + 0.5 * yaw_rate * dt, np.asarray(m.v)) * dt
-        self._set_pose(MapPose(m.t, previous.x_W + dx, previous.y_W + dy, yaw))
+        dx, dy, dz = h_to_w(previous.yaw + 0.5 * yaw_rate * dt, np.asarray(m.v)) * dt
+        p = previous
+        self._set_pose(MapPose(m.t, p.x_W + dx, p.y_W + dy, yaw, p.z_W + dz))
 
     def _set_pose(self, pose: MapPose) -> None:
         if self.pose is not None and pose.t < self.pose.t:  # the clock went back: a new flight
@@ -256,26 +264,33 @@ class ArenaMap:
         self.pose = pose
         if pose.t >= self._path_t + self.config.path_step_s:
             self._path_t = pose.t
-            self._path_W[self._path_next] = (pose.x_W, pose.y_W)
+            self._path_W[self._path_next] = (pose.x_W, pose.y_W, pose.z_W)
             self._path_next = (self._path_next + 1) % self.config.path_points
             self._path_n = min(self._path_n + 1, self.config.path_points)
         self.revision += 1
 
     # --- output ----------------------------------------------------------------------------
-    def path_xy(self) -> np.ndarray:
-        """The recent path, oldest first, in map coordinates (n, 2)."""
+    def path_W(self) -> np.ndarray:
+        """The recent path, oldest first: positions of O_Q in W (n, 3) [m]."""
         n, cap = self._path_n, self.config.path_points
         if n < cap:
-            return map_xy(self._path_W[:n])
-        return map_xy(np.roll(self._path_W, -self._path_next, axis=0))
+            return self._path_W[:n]
+        return np.roll(self._path_W, -self._path_next, axis=0)
+
+    def path_xy(self) -> np.ndarray:
+        """The recent path, oldest first, in map coordinates (n, 2)."""
+        return map_xy(self.path_W())
+
+    def obstacle_points_W(self) -> np.ndarray:
+        """The avoidance's depth minima in W (n, 3) [m], at the newest pose."""
+        if self.pose is None or self.obstacle is None or not self.obstacle.points:
+            return np.empty((0, 3))
+        p = self.pose
+        return np.array([p.x_W, p.y_W, p.z_W]) + h_to_w(p.yaw, np.asarray(self.obstacle.points))
 
     def obstacle_points_xy(self) -> np.ndarray:
         """The avoidance's depth minima in map coordinates (n, 2), at the newest pose."""
-        if self.pose is None or self.obstacle is None or not self.obstacle.points:
-            return np.empty((0, 2))
-        p = self.pose
-        p_W = np.array([p.x_W, p.y_W]) + h_to_w_xy(p.yaw, np.asarray(self.obstacle.points))
-        return map_xy(p_W)
+        return map_xy(self.obstacle_points_W())
 
     def v_obs_arrow_xy(self, seconds: float = 1.0) -> np.ndarray:
         """The v_obs arrow (see :func:`arrow`) from the vehicle to where v_obs would carry it

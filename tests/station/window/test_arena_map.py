@@ -101,7 +101,7 @@ def test_truth_replaces_the_dead_reckoned_pose_and_path() -> None:
     m.ingest(GroundTruth(t=1.0, position=(2.0, 3.0, 1.0), yaw=0.5))
     m.ingest(Estimate(t=1.05, v=(9.0, 0.0, 0.0)))  # ignored while the truth is known
     assert m.source is PoseSource.TRUTH
-    assert m.pose == MapPose(1.0, 2.0, 3.0, 0.5)
+    assert m.pose == MapPose(1.0, 2.0, 3.0, 0.5, 1.0)
     np.testing.assert_allclose(m.path_xy(), [[-3.0, 2.0]])
 
 
