@@ -208,3 +208,40 @@ def test_a_missing_package_is_one_clear_error(monkeypatch: pytest.MonkeyPatch) -
 def test_a_bad_port_is_refused() -> None:
     with pytest.raises(FoxgloveError, match="0–65535"):
         FoxgloveConfig(port=70000)
+
+
+class _Channel:
+    """Records what :class:`LivePublisher` logs (the foxglove channel's ``log``)."""
+
+    def __init__(self) -> None:
+        self.logged: list[tuple[int, bytes]] = []
+
+    def log(self, data: bytes, *, log_time: int) -> None:
+        self.logged.append((log_time, data))
+
+
+def test_station_times_follow_the_drone_clock_and_a_reset_starts_a_new_one() -> None:
+    from drone_link.flightlog import ImagePolicy
+    from station.link_client import Received
+    from station.processes.foxglove_server import LivePublisher, log_channels
+
+    channels = {topic: _Channel() for topic in log_channels(ImagePolicy())}
+    publisher = LivePublisher(channels, ImagePolicy(), drone=True)
+    publisher.subscribed = frozenset(channels)
+    wall = 1.7e9
+    publisher.add_station([Command(t=wall)])  # before the drone's first message: not sent
+    assert channels[Command.TOPIC].logged == []
+
+    def heard(t_drone: float, t_recv: float) -> None:
+        message = Estimate(t=t_drone)
+        publisher.add_received([Received(message.TOPIC, message, 0, t_recv, t_recv)])
+
+    heard(50.0, wall + 1.0)
+    heard(51.0, wall + 2.0)
+    publisher.add_station([Command(t=wall + 1.5)])
+    assert channels[Command.TOPIC].logged[-1][0] == round(50.5e9)
+    heard(0.5, wall + 3.0)  # a training reset: the drone's time starts again
+    publisher.add_station([Command(t=wall + 3.0)])
+    assert channels[Command.TOPIC].logged[-1][0] == round(0.5e9)
+    assert [t for t, _ in channels[Estimate.TOPIC].logged] == [50_000_000_000, 51_000_000_000,
+                                                                500_000_000]  # fmt: skip
