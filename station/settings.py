@@ -73,6 +73,8 @@ class Settings:
     arena               : arena name for training (``assets/arenas/<name>.json``).
     deadman_button      : bit of ``HapticState.buttons`` that is the dead-man switch (0–15).
     plot_window_s       : width of the scrolling plots [s].
+    trainee             : the trainee's name in the training history (empty: the login
+                          name; :mod:`station.training.history`).
     """
 
     k_v: float = _MAPPING.k_v
@@ -84,6 +86,7 @@ class Settings:
     arena: str = "paper"
     deadman_button: int = 0
     plot_window_s: float = 20.0
+    trainee: str = ""
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

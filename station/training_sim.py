@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from drone_link.assets import AssetError
 from drone_link.sim.arena import Arena, ArenaError, load_arena
 from drone_link.sim.latency import LatencyPreset, OdometryTiming
+from drone_link.sim.physics_loop import arena_arrays, clearance
 from drone_link.sim.scenarios import SCENARIOS, Scenario, get_scenario
 
 __all__ = [
@@ -28,6 +29,8 @@ __all__ = [
     "arena_named",
     "check_arena",
     "get_scenario",
+    "lateral_clearance_m",
+    "load_arena",
     "start_option",
 ]
 
@@ -46,6 +49,13 @@ def start_option(scenario: Scenario) -> str:
     [m], yaw [deg])."""
     x, y = scenario.start_xy_W
     return f"--start={x},{y},{math.degrees(scenario.start_yaw)}"
+
+
+def lateral_clearance_m(arena: Arena, p_W: tuple[float, float, float]) -> float:
+    """Distance [m] from the point ``p_W`` (W) to the nearest wall, the ceiling or a box of
+    ``arena`` (the floor, where the vehicle stands and lands, is excluded), as the simulator
+    checks contacts; negative inside an obstacle or outside the room."""
+    return float(clearance(*arena_arrays(arena), p_W[0], p_W[1], p_W[2]))
 
 
 def arena_named(name: str | None) -> Arena | None:

@@ -35,6 +35,7 @@ from ui.app import available_arenas, available_scenarios, make_application, run
 from ui.bridge import StationBridge
 from ui.gamepad_input import add_gamepad
 from ui.main_window import StationWindow
+from ui.training_run import ScenarioOptions, ScenarioRun
 
 
 def default_log_dir(environ: dict[str, str] | None = None) -> Path:
@@ -65,13 +66,16 @@ ResetPlan = Callable[[str, str], tuple[tuple[str, ...], Path | None]]
 class RunOptions:
     """``demo``: arm, take off and run the demo hand; ``quit_after_s``: close the window then;
     ``reset_plan``: how a training reset restarts the simulated flight (None: no reset);
-    ``gamepad``: the gamepad that moves the training pad (None: none)."""
+    ``gamepad``: the gamepad that moves the training pad (None: none); ``scenario``: a
+    training scenario to run (:mod:`ui.training_run`; its scripted trainee replaces the demo
+    script)."""
 
     training: bool
     demo: bool = False
     quit_after_s: float | None = None
     reset_plan: ResetPlan | None = None
     gamepad: GamepadChoice | None = None
+    scenario: ScenarioOptions | None = None
 
 
 class TrainingReset(QObject):
@@ -177,7 +181,9 @@ def run_station(
             gamepad = add_gamepad(window.training, options.gamepad, window.controls.flight_actions)
             print(f"station: {gamepad.status}", file=sys.stderr)
             app.aboutToQuit.connect(gamepad.stop)
-        if options.demo:
+        if options.scenario is not None:
+            ScenarioRun(window, options.scenario)
+        elif options.demo:
             QTimer.singleShot(1000, actions.arm)
             QTimer.singleShot(2000, actions.take_off)
             QTimer.singleShot(8000, haptic.start_script)

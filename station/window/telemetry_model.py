@@ -191,6 +191,9 @@ class TelemetryModel:
             VehicleInfo: self._on_vehicle_info,
             Imu: _not_shown,
         }
+        self.listeners: list[Callable[[Message], None]] = []
+        """Called with every small message ingested, after the model took it (observers such
+        as the training score, :class:`station.training.score.ScoreTracker`)."""
         self._newest_request_t = -math.inf
         self._shown_camera_info: CameraInfo | None = None
         """The camera description last reported in the log (kept by :meth:`reset`)."""
@@ -248,6 +251,8 @@ class TelemetryModel:
             self.last_rx_s = now_s
         handler(message)
         self.arena_map.ingest(message)
+        for listener in self.listeners:
+            listener(message)
         self.revision += 1
 
     def ingest_frame(self, frame: DepthImage | ColorImage, now_s: float) -> None:

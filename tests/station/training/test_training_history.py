@@ -1,0 +1,94 @@
+"""The SQLite training history: round trip, per trainee and scenario, CSV, its location."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import sqlite3
+from datetime import UTC, datetime
+from pathlib import Path
+
+import pytest
+
+from station.training.history import (
+    COLUMNS,
+    HistoryError,
+    TrainingHistory,
+    default_trainee,
+    history_path,
+    write_csv,
+)
+from station.training.score import Score
+from station.training.tasks import TaskItem
+
+
+def _score(scenario: str, pts: float, clearance: float = 0.25) -> Score:
+    return Score(
+        scenario=scenario, completed=pts > 50, progress=min(1.0, pts / 50), time_s=12.5,
+        time_limit_s=60.0, collisions=1, near_misses=2, min_clearance_m=clearance,
+        command_rate_rms_mps2=0.3, force_mean_N=1.25, force_peak_N=float("nan"), points=pts,
+        items=(TaskItem("best_hold_s", "longest hold", 5.0, "s"),),
+    )  # fmt: skip
+
+
+def test_runs_come_back_as_stored_per_trainee_and_scenario_oldest_first(tmp_path: Path) -> None:
+    path = tmp_path / "deep" / "training.db"
+    day = datetime(2026, 12, 1, 9, 30, tzinfo=UTC)
+    with TrainingHistory(path) as history:
+        a2 = history.add("ann", _score("approach", 81.2), tmp_path / "b.mcap", day.replace(day=2))
+        a1 = history.add("ann", _score("approach", 60.0), tmp_path / "a.mcap", day)
+        history.add("ann", _score("slalom", 40.0, float("nan")), None, day.replace(day=3))
+        history.add("bob", _score("approach", 90.0), None, day)
+    with TrainingHistory(path) as history:  # reopened: persisted
+        assert history.trainees() == ["ann", "bob"]
+        rows = history.rows("ann", "approach")
+        assert [r.id for r in rows] == [a1, a2]
+        assert len(history.rows("ann")) == 3 and len(history.rows()) == 4
+        slalom = history.rows("ann", "slalom")[0]
+    row = rows[1]
+    assert (row.trainee, row.scenario, row.points, row.completed) == ("ann", "approach", 81.2, True)
+    assert row.started_utc == "2026-12-02T09:30:00+00:00"
+    assert (row.time_s, row.collisions, row.near_misses) == (12.5, 1, 2)
+    assert (row.min_clearance_m, row.force_mean_N) == (0.25, 1.25)
+    assert math.isnan(row.force_peak_N) and math.isnan(slalom.min_clearance_m)
+    assert row.items == {"best_hold_s": 5.0}
+    assert row.log_path == str(tmp_path / "b.mcap") and slalom.log_path == ""
+
+
+def test_csv_has_a_header_and_one_line_per_run(tmp_path: Path) -> None:
+    with TrainingHistory(tmp_path / "t.db") as history:
+        history.add("ann", _score("approach", 81.2), None)
+        rows = history.rows("ann")
+    out = io.StringIO()
+    write_csv(rows, out)
+    table = list(csv.DictReader(io.StringIO(out.getvalue())))
+    assert list(table[0]) == list(COLUMNS)
+    assert len(table) == 1
+    assert table[0]["points"] == "81.2" and table[0]["completed"] == "1"
+    assert table[0]["force_peak_N"] == "" and table[0]["items_json"] == '{"best_hold_s": 5.0}'
+
+
+def test_a_newer_or_broken_database_is_refused_with_one_line(tmp_path: Path) -> None:
+    newer = tmp_path / "newer.db"
+    with sqlite3.connect(newer) as db:
+        db.execute("PRAGMA user_version = 99")
+    with pytest.raises(HistoryError, match="version 99 is newer"):
+        TrainingHistory(newer)
+    junk = tmp_path / "junk.db"
+    junk.write_bytes(b"this is not sqlite" * 100)
+    with pytest.raises(HistoryError, match=r"junk\.db") as caught:
+        TrainingHistory(junk)
+    assert "\n" not in str(caught.value)
+
+
+def test_the_database_lives_under_xdg_data_home_and_the_trainee_defaults_to_the_login(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    assert history_path({"XDG_DATA_HOME": "/data"}) == Path("/data/hapteleop/training.db")
+    home = Path.home() / ".local" / "share" / "hapteleop" / "training.db"
+    assert history_path({"XDG_DATA_HOME": "relative"}) == home
+    assert history_path({}) == home
+    assert default_trainee("  ann ") == "ann"
+    monkeypatch.setattr("getpass.getuser", lambda: "carol")
+    assert default_trainee("  ") == "carol"
