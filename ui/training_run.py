@@ -71,6 +71,7 @@ class ScenarioRun(QObject):
         self.dock.setFeatures(QDockWidget.DockWidgetFeature.NoDockWidgetFeatures)
         self.dock.setWidget(self.panel)
         window.addDockWidget(Qt.DockWidgetArea.TopDockWidgetArea, self.dock)
+        self.dock.show()  # also when the window is already shown
         history = QAction("Training history", window)
         history.setShortcut(QKeySequence("Ctrl+H"))
         history.triggered.connect(self.open_history)

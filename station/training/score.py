@@ -4,8 +4,9 @@ and for ``hapteleop score FLIGHT.mcap`` (pure logic; the log is read by :func:`s
 A :class:`ScoreTracker` is fed the flight's messages in time order (:meth:`ScoreTracker.feed`,
 live from the window's model, or from a log) and keeps:
 
-* **time**: drone time from the first drone message to the end of the run: the task done, the
-  scenario's time limit reached, or the messages ending (a log cut short);
+* **time**: drone time from the start of the run, the first status out of ``landed`` (the
+  trainee armed; nothing before it counts), to its end: the task done, the scenario's time
+  limit reached, or the messages ending (a log cut short);
 * **collisions**: the drone's own count (``DroneStatus.collisions``, contacts of the body
   sphere with a wall, the ceiling or a box) over the run;
 * **near misses**: passes with the body surface closer than :attr:`ScoreParams.near_miss_m`
@@ -188,23 +189,26 @@ class ScoreTracker:
 
     # --- input -----------------------------------------------------------------------------
     def feed(self, message: Message) -> None:
-        """One message of the flight (others than :data:`SCORE_TOPICS`' are ignored)."""
+        """One message of the flight (others than :data:`SCORE_TOPICS`' are ignored); the run
+        starts with the first status out of ``landed`` (the trainee armed)."""
         if self.finished:
             return
-        if isinstance(message, GroundTruth):
-            self._on_ground_truth(message)
-        elif isinstance(message, DroneStatus):
-            self._on_status(message)
-        elif isinstance(message, Command):
-            self._on_command(message)
-        elif isinstance(message, HapticState):
-            self._on_haptic(message)
-        elif isinstance(message, VehicleInfo):
+        if isinstance(message, VehicleInfo):
             self.body_radius_m = message.body_radius_m
         elif isinstance(message, CameraInfo):
             # α stays on a refused camera description (the window reports it)
             with contextlib.suppress(MessageError):
                 self.alpha = CameraGeometry.from_camera_info(message).heading_rad
+        elif isinstance(message, DroneStatus):
+            self._on_status(message)
+        elif self.t0 is None:
+            return  # not started yet
+        elif isinstance(message, GroundTruth):
+            self._on_ground_truth(message)
+        elif isinstance(message, Command):
+            self._on_command(message)
+        elif isinstance(message, HapticState):
+            self._on_haptic(message)
 
     def feed_all(self, messages: Iterable[Message]) -> ScoreTracker:
         """:meth:`feed` each of ``messages``; returns self."""
@@ -213,15 +217,14 @@ class ScoreTracker:
         return self
 
     def _drone_time(self, t: float) -> None:
-        if self.t0 is None:
-            self.t0 = t
         self.t_last = t
-        if t - self.t0 >= self.scenario.time_limit_s:
+        if self.t0 is not None and t - self.t0 >= self.scenario.time_limit_s:
             self.finished = True
 
     def _on_ground_truth(self, m: GroundTruth) -> None:
         self._drone_time(m.t)
-        self.task.update(Pose(m.t, m.position, m.yaw, self.mode, self.alpha))
+        assert self.t0 is not None  # started
+        self.task.update(Pose(m.t - self.t0, m.position, m.yaw, self.mode, self.alpha))
         centre = lateral_clearance_m(self.arena, m.position)
         self._centre_clearance_min = min(self._centre_clearance_min, centre)
         body = centre - self.body_radius_m
@@ -237,8 +240,12 @@ class ScoreTracker:
             self.finished = True
 
     def _on_status(self, m: DroneStatus) -> None:
-        self._drone_time(m.t)
         self.mode = m.mode
+        if self.t0 is None:
+            if m.mode is FlightMode.LANDED:
+                return
+            self.t0 = m.t
+        self._drone_time(m.t)
         if self._collisions_first is None:
             self._collisions_first = m.collisions
         self.collisions = max(self.collisions, m.collisions - self._collisions_first)

@@ -46,8 +46,8 @@ class TaskItem:
 
 @dataclass(frozen=True)
 class Pose:
-    """One ground-truth sample: drone time [s], O_Q in W [m], yaw ψ [rad], the drone's mode,
-    the camera heading α right of the nose [rad]."""
+    """One ground-truth sample: time since the run started [s] (drone clock), O_Q in W [m],
+    yaw ψ [rad], the drone's mode, the camera heading α right of the nose [rad]."""
 
     t: float
     p_W: tuple[float, float, float]
@@ -99,12 +99,9 @@ class ApproachTracker:
         self.done = self.completed = False
         self.hold_s = self.best_hold_s = 0.0
         self.first_in_zone_t: float | None = None
-        self._t0: float | None = None
         self._last_t: float | None = None
 
     def update(self, pose: Pose) -> None:
-        if self._t0 is None:
-            self._t0 = pose.t
         task = self.task
         xy = (pose.p_W[0], pose.p_W[1])
         aim = wrap(pose.yaw + pose.alpha - bearing(xy, task.face_xy_m))
@@ -115,7 +112,7 @@ class ApproachTracker:
         )
         if inside:
             if self.first_in_zone_t is None:
-                self.first_in_zone_t = pose.t - self._t0
+                self.first_in_zone_t = pose.t
             elif self._last_t is not None:
                 self.hold_s += min(pose.t - self._last_t, MAX_STEP_S)
             self.best_hold_s = max(self.best_hold_s, self.hold_s)

@@ -36,16 +36,17 @@ NEAR_Y_M = 2.0 - RADIUS_M - 0.10
 
 
 def _approach_flight() -> Iterator[Message]:
-    """10 s at 1 kHz: landed at the start until 1 s; flying, a pass toward the west wall
-    (1–2 s, body clearance down to 0.10 m: a near miss) while the drone counts two
-    collisions; from 2 s in the approach zone facing the box (hold 5 s: done at 7 s); the
-    command ramps at 0.2 m/s²; the force is 1.5 N but for one 4 N state."""
+    """10 s at 1 kHz: landed at the start until 1 s (the run starts then: nothing before
+    counts, the near wall neither); flying, a pass toward the west wall (1–2 s, body
+    clearance down to 0.10 m: a near miss) while the drone counts two collisions; from 2 s
+    in the approach zone facing the box (hold 4 s: done at 6 s); the command ramps at
+    0.2 m/s²; the force is 1.5 N but for one 4 N state."""
     yield VehicleInfo(t=0.0, name="synthetic", body_radius_m=RADIUS_M)
     for i in range(10001):
         t = i / 1000
         if i % 10 == 0:
             if t < 1.0:
-                p = (-2.3, 0.0, 0.0)
+                p = (-2.3, 1.99 - RADIUS_M, 0.0)
             elif t < 2.0:
                 y = NEAR_Y_M * (1.0 - abs(t - 1.5) / 0.5)
                 p = (-2.3, y, 1.0)
@@ -65,19 +66,19 @@ def test_the_score_of_a_known_flight_from_its_messages() -> None:
     tracker.feed_all(_approach_flight())
     score = tracker.score()
     assert tracker.finished and score.completed and score.progress == 1.0
-    assert score.time_s == pytest.approx(7.0, abs=0.011)
+    assert score.time_s == pytest.approx(5.0, abs=0.011)
     assert score.collisions == 2
     assert score.near_misses == 1
     assert score.min_clearance_m == pytest.approx(0.10, abs=1e-9)
     assert score.command_rate_rms_mps2 == pytest.approx(0.2, rel=1e-6)
     assert score.force_peak_N == pytest.approx(4.0)
-    # one 1 ms state of 4 N among 1.5 N ones over ≈ 7 s
-    assert score.force_mean_N == pytest.approx(1.5 + 2.5 * 0.001 / 7.0, abs=5e-5)
+    # one 1 ms state of 4 N among 1.5 N ones over ≈ 5 s
+    assert score.force_mean_N == pytest.approx(1.5 + 2.5 * 0.001 / 5.0, abs=5e-5)
     items = {item.key: item.value for item in score.items}
-    assert items["first_in_zone_s"] == pytest.approx(2.0)
-    assert items["best_hold_s"] == pytest.approx(5.0, abs=0.011)
-    # 50 for the task, 20 (1 − 7/60) for the time, 30 (1 − 2·0.25 − 0.05) for safety
-    assert score.points == pytest.approx(50 + 20 * (1 - 7 / 60) + 30 * 0.45, abs=0.1)
+    assert items["first_in_zone_s"] == pytest.approx(1.0)
+    assert items["best_hold_s"] == pytest.approx(4.0, abs=0.011)
+    # 50 for the task, 20 (1 − 5/60) for the time, 30 (1 − 2·0.25 − 0.05) for safety
+    assert score.points == pytest.approx(50 + 20 * (1 - 5 / 60) + 30 * 0.45, abs=0.1)
 
 
 def test_the_score_of_a_log_is_the_score_of_its_messages(tmp_path: Path) -> None:
