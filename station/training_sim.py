@@ -11,7 +11,7 @@ Everything else the station knows about the drone comes over the link or from th
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 from drone_link.assets import AssetError
 from drone_link.sim.arena import Arena, ArenaError, load_arena
@@ -22,6 +22,7 @@ from drone_link.sim.scenarios import SCENARIOS, Scenario, get_scenario
 __all__ = [
     "SCENARIO_NAMES",
     "Arena",
+    "Clearance",
     "LatencyPreset",
     "OdometryTiming",
     "Scenario",
@@ -29,7 +30,7 @@ __all__ = [
     "arena_named",
     "check_arena",
     "get_scenario",
-    "lateral_clearance_m",
+    "lateral_clearance",
     "load_arena",
     "start_option",
 ]
@@ -51,11 +52,21 @@ def start_option(scenario: Scenario) -> str:
     return f"--start={x},{y},{math.degrees(scenario.start_yaw)}"
 
 
-def lateral_clearance_m(arena: Arena, p_W: tuple[float, float, float]) -> float:
-    """Distance [m] from the point ``p_W`` (W) to the nearest wall, the ceiling or a box of
+Clearance = Callable[[Sequence[float]], float]
+"""``p_W -> distance [m]`` (see :func:`lateral_clearance`)."""
+
+
+def lateral_clearance(arena: Arena) -> Clearance:
+    """The distance [m] from a point ``p_W`` (W) to the nearest wall, the ceiling or a box of
     ``arena`` (the floor, where the vehicle stands and lands, is excluded), as the simulator
-    checks contacts; negative inside an obstacle or outside the room."""
-    return float(clearance(*arena_arrays(arena), p_W[0], p_W[1], p_W[2]))
+    checks contacts; negative inside an obstacle or outside the room. The arena's arrays are
+    made once, for the 100 Hz ground truth of a training score."""
+    lo, hi, boxes = arena_arrays(arena)
+
+    def distance(p_W: Sequence[float]) -> float:
+        return float(clearance(lo, hi, boxes, p_W[0], p_W[1], p_W[2]))
+
+    return distance
 
 
 def arena_named(name: str | None) -> Arena | None:

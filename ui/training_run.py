@@ -31,6 +31,9 @@ from ui.main_window import StationWindow
 from ui.score_card import ScoreCard
 
 
+NO_RESET = "a scenario is flown once: start train --scenario again for another run"
+
+
 @dataclass(frozen=True)
 class ScenarioOptions:
     """A scenario run: the ``scenario``, its ``tracker``, the ``trainee``, the history
@@ -76,6 +79,12 @@ class ScenarioRun(QObject):
         history.setShortcut(QKeySequence("Ctrl+H"))
         history.triggered.connect(self.open_history)
         window.addAction(history)
+        if window.training is not None:  # one run per start: no reset into another flight
+            for widget in (window.training.arena_box, window.training.scenario_box):
+                widget.setEnabled(False)
+            window.training.arena_box.setCurrentText(options.scenario.arena)
+            window.training.reset_button.setEnabled(False)
+            window.training.reset_button.setToolTip(NO_RESET)
         window.bridge.model.listeners.append(self._observe)
         window.bridge.refreshed.connect(self.refresh)
 

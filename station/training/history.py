@@ -1,9 +1,10 @@
 """The training history: one row per scored run in SQLite, per trainee and scenario.
 
 The database is ``$XDG_DATA_HOME/hapteleop/training.db`` (``~/.local/share/hapteleop/
-training.db`` when ``XDG_DATA_HOME`` is unset, empty or relative: XDG Base Directory rules),
-one table ``runs`` (columns :data:`COLUMNS`; the task's own items as JSON). The schema's
-version is SQLite's ``user_version``; a database of a newer version is refused. Every write
+training.db`` when ``XDG_DATA_HOME`` is unset, empty or relative: docs/references.md
+[R-XDG-BASEDIR]), one table ``runs`` (columns :data:`COLUMNS`; the task's own items as JSON).
+The schema's version is SQLite's ``user_version`` ([R-SQLITE-USER-VERSION]); a database of a
+newer version is refused. Every write
 is one transaction, so a crash leaves the history as it was.
 """
 

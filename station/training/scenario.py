@@ -28,7 +28,7 @@ from typing import Any, TypeVar
 from drone_link.assets import AssetError, asset_path, assets_dir
 from drone_link.errors import DroneLinkError
 from station.errors import StationError
-from station.training_sim import lateral_clearance_m, load_arena
+from station.training_sim import lateral_clearance, load_arena
 
 XY = tuple[float, float]
 XYZ = tuple[float, float, float]
@@ -361,8 +361,9 @@ def _check_in_arena(scenario: TrainingScenario, source: str) -> None:
         arena = load_arena(scenario.arena)
     except DroneLinkError as exc:
         raise ScenarioFileError(f"{source}.arena: {exc}") from None
+    clearance = lateral_clearance(arena)
     for key, p in _points(scenario):
-        if lateral_clearance_m(arena, p) <= 0.0 or p[2] <= 0.0:
+        if clearance(p) <= 0.0 or p[2] <= 0.0:
             raise ScenarioFileError(
                 f"{source}.{key}: {p} is not in free space of the arena {scenario.arena!r}"
             )

@@ -51,7 +51,7 @@ from drone_link.vehicle.info import CameraGeometry
 from station.errors import StationError
 from station.training.scenario import TrainingScenario, load_training_scenario
 from station.training.tasks import MAX_STEP_S, Pose, TaskItem, task_tracker
-from station.training_sim import Arena, lateral_clearance_m, load_arena
+from station.training_sim import Arena, lateral_clearance, load_arena
 
 SCENARIO_METADATA_KEY = "training_scenario"
 """Key of the ``session`` metadata of a flight log that names its training scenario."""
@@ -161,6 +161,7 @@ class ScoreTracker:
     ) -> None:
         self.scenario = scenario
         self.arena = arena
+        self._clearance = lateral_clearance(arena)
         self.params = params or ScoreParams()
         self.task = task_tracker(scenario.task)
         self.t0: float | None = None
@@ -225,7 +226,7 @@ class ScoreTracker:
         self._drone_time(m.t)
         assert self.t0 is not None  # started
         self.task.update(Pose(m.t - self.t0, m.position, m.yaw, self.mode, self.alpha))
-        centre = lateral_clearance_m(self.arena, m.position)
+        centre = self._clearance(m.position)
         self._centre_clearance_min = min(self._centre_clearance_min, centre)
         body = centre - self.body_radius_m
         near = self.params.near_miss_m

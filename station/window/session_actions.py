@@ -52,7 +52,7 @@ class SessionActions:
 
     def reset_training(self, arena: str, scenario: str) -> None:
         if self.on_reset is None:
-            raise StationError("reset is only available in training")
+            raise StationError("no reset here: only in training, and not during a scenario run")
         self.on_reset(arena, scenario)
 
     def apply_settings(self, settings: Settings) -> None:

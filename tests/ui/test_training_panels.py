@@ -95,6 +95,7 @@ def test_a_scenario_run_scores_stores_and_shows_its_card(make_window, feed, tmp_
     ended: list[Score] = []
     run.ended.connect(ended.append)
     assert run.dock.widget() is run.panel and run.panel.isVisible()
+    assert window.training is not None and not window.training.reset_button.isEnabled()
     feed(
         window, [VehicleInfo(t=0.0, body_radius_m=0.377), DroneStatus(t=0.0, mode=FlightMode.ARMED)]
     )

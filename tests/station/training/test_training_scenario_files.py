@@ -17,7 +17,7 @@ from station.training.scenario import (
     load_training_scenario,
     training_scenario_names,
 )
-from station.training_sim import lateral_clearance_m, load_arena
+from station.training_sim import lateral_clearance, load_arena
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
 APPROACH = json.loads((REPO_ROOT / "assets" / "scenarios" / "approach.json").read_text())
@@ -38,7 +38,7 @@ def test_the_shipped_scenarios_load_with_their_tasks_and_start_in_free_space() -
         assert isinstance(scenario.task, kinds[name])
         arena = load_arena(scenario.arena)
         x, y = scenario.start_xy_m
-        assert lateral_clearance_m(arena, (x, y, 1.0)) > 0.377  # the MK-Quadro's body fits
+        assert lateral_clearance(arena)((x, y, 1.0)) > 0.377  # the MK-Quadro's body fits
     assert load_training_scenario("approach").arena == "paper"  # the paper's task
     assert {load_training_scenario(n).arena for n in names} >= {"corridor", "cluttered"}
 
