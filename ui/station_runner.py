@@ -4,7 +4,9 @@ listen-only link to the drone, and the window fed by both through one bridge.
 
 Used by ``hapteleop train`` (simulated drone child, mock device) and ``hapteleop fly`` (a
 running drone, the omega.6 or the mock). A demo script (training) arms, takes off and lets a
-scripted hand fly the paper's pattern, for unattended runs and screenshots.
+scripted hand fly the paper's pattern, for unattended runs and screenshots; with a training
+scenario its run (:mod:`ui.training_run`: task panel, scripted trainee, score card) takes the
+demo script's place.
 """
 
 from __future__ import annotations

@@ -30,7 +30,6 @@ from ui.history_dialog import HistoryDialog
 from ui.main_window import StationWindow
 from ui.score_card import ScoreCard
 
-
 NO_RESET = "a scenario is flown once: start train --scenario again for another run"
 
 

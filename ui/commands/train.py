@@ -58,7 +58,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--demo",
         action="store_true",
         help="fly unattended: arm, take off, and let a scripted hand fly the paper's pattern "
-        "(with --scenario: fly the scenario, show the score card, save it, and close)",
+        "(with --scenario: fly the scenario, show the score card, save it, and close 3 s "
+        "later, or at --quit-after when given)",
     )
     parser.add_argument(
         "--quit-after",
@@ -96,9 +97,11 @@ def _scenario_options(
     log: Path | None,
     loop: HapticLoopConfig,
     demo: bool,
+    quit_after_s: float | None,
 ) -> ScenarioOptions:
     """The run of ``scenario`` in the window; ``demo``: flown by the scripted trainee, and
-    the window closes :data:`DEMO_CARD_S` after the score card."""
+    the window closes :data:`DEMO_CARD_S` after the score card unless ``quit_after_s``
+    (``--quit-after``) says when."""
     from station.training.history import history_path
     from station.training.pilot import DemoPilot
     from station.training.score import tracker_for
@@ -111,7 +114,7 @@ def _scenario_options(
         history_path=history_path(),
         log_path=log,
         pilot=DemoPilot(scenario.demo, loop) if demo else None,
-        close_after_card_s=DEMO_CARD_S if demo else None,
+        close_after_card_s=DEMO_CARD_S if demo and quit_after_s is None else None,
     )
 
 
@@ -208,6 +211,6 @@ def run(args: argparse.Namespace) -> int:
         gamepad=gamepad,
         scenario=None
         if scenario is None
-        else _scenario_options(scenario, trainee, record, loop, args.demo),
+        else _scenario_options(scenario, trainee, record, loop, args.demo, args.quit_after),
     )
     return run_station(config, settings, loop, options)
