@@ -29,6 +29,7 @@ from station.window.telemetry_model import Level
 from ui.history_dialog import HistoryDialog
 from ui.main_window import StationWindow
 from ui.score_card import ScoreCard
+from ui.task_panel import TaskPanel
 
 NO_RESET = "a scenario is flown once: start train --scenario again for another run"
 
@@ -57,8 +58,6 @@ class ScenarioRun(QObject):
 
     def __init__(self, window: StationWindow, options: ScenarioOptions) -> None:
         super().__init__(window)
-        from ui.task_panel import TaskPanel
-
         self.window = window
         self.options = options
         self.tracker = options.tracker

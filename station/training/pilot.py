@@ -82,7 +82,7 @@ class DemoPilot:
         self.params = params or PilotParams()
         self.reach = hand_reach(loop, mock or MockParams())
         self.waypoint = 0
-        self.flew = False
+        self.landing = False
         self._last_request: tuple[float, ModeRequestKind] | None = None
 
     def _request(self, t: float, kind: ModeRequestKind) -> ModeRequestKind | None:
@@ -99,16 +99,18 @@ class DemoPilot:
         mode (None before the first status) and camera heading α [rad]."""
         if mode is None or truth is None:
             return PilotStep(None, CENTRE)
-        if mode is FlightMode.LANDED and not self.flew:
+        # On the ground (at the start, or after the drone landed by itself: a watchdog on a
+        # starved link) the trainee arms and takes off, unless it landed on purpose.
+        if mode is FlightMode.LANDED and not self.landing:
             return PilotStep(self._request(t, ModeRequestKind.ARM), CENTRE)
-        if mode is FlightMode.ARMED and not self.flew:
+        if mode is FlightMode.ARMED and not self.landing:
             return PilotStep(self._request(t, ModeRequestKind.TAKE_OFF), CENTRE)
         if mode is not FlightMode.FLYING:
             return PilotStep(None, CENTRE)
-        self.flew = True
         v_H, yaw_rate, distance = self._command(truth, alpha)
         request = None
         if self.plan.land and distance < self.params.land_within_m:
+            self.landing = True
             request = self._request(t, ModeRequestKind.LAND)
             v_H, yaw_rate = np.zeros(3), 0.0
         p = self.reach * device_from_command(v_H, yaw_rate, alpha, self.loop.mapping)

@@ -116,12 +116,18 @@ RUN_TIME_ERRORS = [
     ),
     (["replay", "{tmp}/f.mcap", "--export-csv", "{tmp}/dir"], "{tmp}/dir is a folder"),
     (["replay", "{tmp}/f.mcap", "--screenshot", "{tmp}/dir"], "{tmp}/dir is a folder"),
+    (["score", "{tmp}/missing.mcap"], "{tmp}/missing.mcap: no such flight log"),
+    (["score", "{tmp}/file.txt"], "{tmp}/file.txt"),
+    (["history", "--everyone", "--trainee", "ann"], "--everyone and --trainee exclude each"),
+    (["history", "--db", "{tmp}/none.db"], "{tmp}/none.db: no such history database"),
 ]
 
 STARTING_COMMANDS = [
     (["fly", "--device", "omega", "--no-record"], "HAPTELEOP_DHD_LIBRARY={tmp}/libdhd.so.3"),
     (["fly", "--device", "mock", "--log-dir", "{tmp}/file.txt"], "is not a folder"),
     (["train", "--log-dir", "{tmp}/file.txt"], "{tmp}/file.txt exists and is not a folder"),
+    (["train", "--scenario", "nope"], "unknown scenario 'nope' (known: approach, corridor"),
+    (["train", "--scenario", "approach", "--arena", "corridor"], "conflicts with scenario"),
     (["drone", "--sim", "--start=1e9,0,0"], "--start 1e+09,0 is not free floor in arena 'paper'"),
     (["drone", "--fc", "mavlink:bogus"], "MAVLink URL 'bogus' must start with one of"),
     (["drone", "--camera", "sim:tcp://127.0.0.1:9"], "is a camera source: it needs --fc"),
