@@ -28,7 +28,7 @@ from station.training.history import HistoryRow, TrainingHistory, write_csv
 ALL = "all scenarios"
 COLOURS = ("#1565c0", "#c62828", "#2e7d32", "#ef6c00", "#6a1b9a", "#00838f")
 TABLE_COLUMNS = (
-    ("when (UTC)", lambda r: r.started_utc.replace("T", " ").replace("+00:00", "")),
+    ("when (UTC)", lambda r: r.finished_utc.replace("T", " ").replace("+00:00", "")),
     ("scenario", lambda r: r.scenario),
     ("points", lambda r: f"{r.points:.1f}"),
     ("done", lambda r: "yes" if r.completed else f"{100 * r.progress:.0f} %"),
@@ -55,7 +55,7 @@ class HistoryDialog(QDialog):
         self.plot.setLabel("bottom", "session (run of this trainee)")
         self.plot.setLabel("left", "points")
         self.plot.setYRange(0, 100)
-        self.plot.addLegend(offset=(10, 10))
+        self.plot.addLegend(offset=(10, -10))  # bottom left: the best points are at the top
         self.plot.showGrid(x=True, y=True, alpha=0.3)
         self.table = QTableWidget(0, len(TABLE_COLUMNS))
         self.table.setHorizontalHeaderLabels([name for name, _ in TABLE_COLUMNS])

@@ -22,7 +22,7 @@ from PySide6.QtWidgets import QDockWidget
 
 from drone_link.messages import GroundTruth, Message, ModeRequestKind
 from station.training.history import HistoryError, TrainingHistory
-from station.training.pilot import DemoPilot
+from station.training.pilot import CENTRE, DemoPilot
 from station.training.scenario import TrainingScenario
 from station.training.score import Score, ScoreTracker
 from station.window.telemetry_model import Level
@@ -119,8 +119,8 @@ class ScenarioRun(QObject):
         options = self.options
         self.score = score = self.tracker.score()
         actions = self.window.actions_sink
-        if options.pilot is not None:  # hands off: the vehicle hovers
-            self.window.invoke("hand target", lambda: actions.set_hand_target(None), quiet=True)
+        if options.pilot is not None:  # the hand stays, the handle centred: the vehicle hovers
+            self.window.invoke("hand target", lambda: actions.set_hand_target(CENTRE), quiet=True)
         try:
             with TrainingHistory(options.history_path) as history:
                 run_id = history.add(options.trainee, score, options.log_path)

@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
           f"{'done':>4}  {'time':>7}  {'coll.':>5}  {'near':>4}  {'clear.':>6}")  # fmt: skip
     for r in rows:
         done = "yes" if r.completed else f"{100 * r.progress:.0f}%"
-        when = r.started_utc.replace("T", " ")[:19]
+        when = r.finished_utc.replace("T", " ")[:19]
         print(
             f"  {when:<19}  {r.trainee[:12]:<12} {r.scenario[:10]:<10} {r.points:6.1f}  "
             f"{done:>4}  {r.time_s:6.1f}s  {r.collisions:5d}  {r.near_misses:4d}  "

@@ -30,7 +30,7 @@ COLUMNS: tuple[str, ...] = (
     "id",
     "trainee",
     "scenario",
-    "started_utc",
+    "finished_utc",
     "points",
     "completed",
     "progress",
@@ -52,7 +52,7 @@ CREATE TABLE IF NOT EXISTS runs (
     id INTEGER PRIMARY KEY AUTOINCREMENT,
     trainee TEXT NOT NULL,
     scenario TEXT NOT NULL,
-    started_utc TEXT NOT NULL,
+    finished_utc TEXT NOT NULL,
     points REAL NOT NULL,
     completed INTEGER NOT NULL,
     progress REAL NOT NULL,
@@ -67,7 +67,7 @@ CREATE TABLE IF NOT EXISTS runs (
     items_json TEXT NOT NULL,
     log_path TEXT NOT NULL
 );
-CREATE INDEX IF NOT EXISTS runs_by_trainee ON runs (trainee, scenario, started_utc);
+CREATE INDEX IF NOT EXISTS runs_by_trainee ON runs (trainee, scenario, finished_utc);
 """
 
 
@@ -77,12 +77,12 @@ class HistoryError(StationError):
 
 @dataclass(frozen=True)
 class HistoryRow:
-    """One run in the history (NULL figures as NaN); ``started_utc`` ISO 8601."""
+    """One run in the history (NULL figures as NaN); ``finished_utc`` ISO 8601."""
 
     id: int
     trainee: str
     scenario: str
-    started_utc: str
+    finished_utc: str
     points: float
     completed: bool
     progress: float
@@ -152,10 +152,10 @@ class TrainingHistory:
         self.close()
 
     def add(
-        self, trainee: str, score: Score, log_path: Path | None, started: datetime | None = None
+        self, trainee: str, score: Score, log_path: Path | None, finished: datetime | None = None
     ) -> int:
-        """Store one scored run; returns its id. ``started``: when the run began (now)."""
-        when = (started or datetime.now(UTC)).astimezone(UTC).isoformat(timespec="seconds")
+        """Store one scored run; returns its id. ``finished``: when the run ended (default: now)."""
+        when = (finished or datetime.now(UTC)).astimezone(UTC).isoformat(timespec="seconds")
         d = score.to_dict()
         values = (
             trainee, score.scenario, when, score.points, int(score.completed), score.progress,
@@ -187,7 +187,7 @@ class TrainingHistory:
         if where:
             sql += " WHERE " + " AND ".join(where)
         try:
-            found = self._db.execute(sql + " ORDER BY started_utc, id", args).fetchall()
+            found = self._db.execute(sql + " ORDER BY finished_utc, id", args).fetchall()
         except sqlite3.Error as exc:
             raise HistoryError(f"training history {self.path}: {exc}") from None
         return [_row(r) for r in found]
@@ -202,13 +202,13 @@ class TrainingHistory:
 
 
 def _row(r: Sequence[Any]) -> HistoryRow:
-    (id_, trainee, scenario, started, pts, completed, progress, time_s, limit, collisions,
+    (id_, trainee, scenario, finished, pts, completed, progress, time_s, limit, collisions,
      near, clearance, rms, force_mean, force_peak, items, log) = r  # fmt: skip
     return HistoryRow(
         id=int(id_),
         trainee=str(trainee),
         scenario=str(scenario),
-        started_utc=str(started),
+        finished_utc=str(finished),
         points=float(pts),
         completed=bool(completed),
         progress=float(progress),

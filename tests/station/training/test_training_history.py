@@ -48,7 +48,7 @@ def test_runs_come_back_as_stored_per_trainee_and_scenario_oldest_first(tmp_path
         slalom = history.rows("ann", "slalom")[0]
     row = rows[1]
     assert (row.trainee, row.scenario, row.points, row.completed) == ("ann", "approach", 81.2, True)
-    assert row.started_utc == "2026-12-02T09:30:00+00:00"
+    assert row.finished_utc == "2026-12-02T09:30:00+00:00"
     assert (row.time_s, row.collisions, row.near_misses) == (12.5, 1, 2)
     assert (row.min_clearance_m, row.force_mean_N) == (0.25, 1.25)
     assert math.isnan(row.force_peak_N) and math.isnan(slalom.min_clearance_m)
