@@ -50,7 +50,7 @@ from drone_link.messages import (
 from drone_link.vehicle.info import CameraGeometry
 from station.errors import StationError
 from station.training.scenario import TrainingScenario, load_training_scenario
-from station.training.tasks import MAX_STEP_S, Pose, TaskItem, task_tracker
+from station.training.tasks import Pose, TaskItem, task_tracker
 from station.training_sim import Arena, lateral_clearance, load_arena
 
 SCENARIO_METADATA_KEY = "training_scenario"
@@ -67,6 +67,9 @@ SCORE_TOPICS: tuple[str, ...] = (
 """The log topics a score reads."""
 
 
+MAX_STEP_S = 0.1
+"""Longest interval between two haptic states integrated over [s] (1 kHz in a log, 30 Hz live;
+longer gaps are states lost, not force felt)."""
 GRID_EPS_S = 1e-6
 """A command stamped this close to a grid time counts as in force at it [s]."""
 

@@ -28,10 +28,6 @@ from station.training.scenario import (
     Task,
 )
 
-MAX_STEP_S = 0.1
-"""Longest interval between two samples that counts as continuous time [s] (telemetry at
-100 Hz; longer gaps are messages lost, not time held)."""
-
 
 @dataclass(frozen=True)
 class TaskItem:
@@ -92,14 +88,16 @@ class TaskTracker(Protocol):
 
 
 class ApproachTracker:
-    """Hold in the zone, the camera on the obstacle: the hold restarts when either fails."""
+    """Hold in the zone, the camera on the obstacle: the hold restarts when a sample fails
+    either. The hold is the drone time since the first sample of the current streak, so
+    samples a receiver missed (a loaded station drops telemetry) do not shorten it."""
 
     def __init__(self, task: ApproachTask) -> None:
         self.task = task
         self.done = self.completed = False
         self.hold_s = self.best_hold_s = 0.0
         self.first_in_zone_t: float | None = None
-        self._last_t: float | None = None
+        self._since: float | None = None
 
     def update(self, pose: Pose) -> None:
         task = self.task
@@ -113,12 +111,12 @@ class ApproachTracker:
         if inside:
             if self.first_in_zone_t is None:
                 self.first_in_zone_t = pose.t
-            elif self._last_t is not None:
-                self.hold_s += min(pose.t - self._last_t, MAX_STEP_S)
+            if self._since is None:
+                self._since = pose.t
+            self.hold_s = pose.t - self._since
             self.best_hold_s = max(self.best_hold_s, self.hold_s)
         else:
-            self.hold_s = 0.0
-        self._last_t = pose.t
+            self._since, self.hold_s = None, 0.0
         if self.hold_s >= task.hold_s:
             self.done = self.completed = True
 

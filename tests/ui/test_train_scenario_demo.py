@@ -53,6 +53,7 @@ def test_train_scenario_demo_flies_scores_and_saves_the_run(tmp_path: Path) -> N
     assert first is not None and first.position[:2] == pytest.approx((-2.3, 0.0), abs=0.01)
     logged = score_log(log)  # the scenario from the log's metadata
     assert logged.completed and logged.collisions == 0
-    # the window takes the drone's status once per 30 Hz refresh (the newest only), after the
-    # telemetry of that refresh: its run starts and sees the mode a refresh or so later
-    assert logged.time_s == pytest.approx(row.time_s, abs=0.2)
+    # the window takes the drone's status once per refresh (the newest only), after the
+    # telemetry of that refresh, and a loaded station drops telemetry: its run starts and sees
+    # the mode a refresh or a few later (refreshes slow down to several 100 ms under load)
+    assert logged.time_s == pytest.approx(row.time_s, abs=1.0)

@@ -180,3 +180,17 @@ def test_the_time_limit_ends_a_run_and_later_messages_are_ignored() -> None:
     assert not score.completed and score.time_s == scenario.time_limit_s
     assert score.collisions == 3
     assert score.points == points(0.0, False, score.time_s, score.time_limit_s, 3, 0) == 7.5
+
+
+def test_samples_a_receiver_missed_do_not_shorten_the_hold() -> None:
+    """A loaded station drops telemetry: the hold is the drone time since the streak began."""
+    scenario = load_training_scenario("approach")
+    in_zone = (-1.7, 0.0, 1.0)
+    full = tracker_for(scenario).feed_all(_flying([in_zone] * 600))
+    gappy = [m for m in _flying([in_zone] * 600) if not 1.0 <= m.t < 2.5]
+    missed = tracker_for(scenario).feed_all(gappy)
+    assert full.finished and missed.finished
+    assert missed.score().time_s == full.score().time_s == pytest.approx(4.0, abs=0.011)
+    out = [(-2.3, 0.0, 1.0) if 100 <= k < 110 else in_zone for k in range(800)]
+    left = tracker_for(scenario).feed_all(_flying(out)).score()  # left the zone at 1.0–1.1 s
+    assert left.time_s == pytest.approx(1.1 + 4.0, abs=0.011)
