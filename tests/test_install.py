@@ -78,6 +78,7 @@ def test_the_installed_copy_is_not_the_checkout(installed: Path, tmp_path: Path)
     ).stdout.strip()
     assert not Path(where).is_relative_to(REPO_ROOT), where
     assert (Path(where) / "vehicles" / "quad250_d435.json").is_file()
+    assert (Path(where) / "scenarios" / "approach.json").is_file()
 
 
 def test_simulate_and_train_run_from_another_directory(installed: Path, tmp_path: Path) -> None:
