@@ -11,16 +11,18 @@ Everything else the station knows about the drone comes over the link or from th
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 from drone_link.assets import AssetError
 from drone_link.sim.arena import Arena, ArenaError, load_arena
 from drone_link.sim.latency import LatencyPreset, OdometryTiming
+from drone_link.sim.physics_loop import arena_arrays, clearance
 from drone_link.sim.scenarios import SCENARIOS, Scenario, get_scenario
 
 __all__ = [
     "SCENARIO_NAMES",
     "Arena",
+    "Clearance",
     "LatencyPreset",
     "OdometryTiming",
     "Scenario",
@@ -28,6 +30,8 @@ __all__ = [
     "arena_named",
     "check_arena",
     "get_scenario",
+    "lateral_clearance",
+    "load_arena",
     "start_option",
 ]
 
@@ -46,6 +50,23 @@ def start_option(scenario: Scenario) -> str:
     [m], yaw [deg])."""
     x, y = scenario.start_xy_W
     return f"--start={x},{y},{math.degrees(scenario.start_yaw)}"
+
+
+Clearance = Callable[[Sequence[float]], float]
+"""``p_W -> distance [m]`` (see :func:`lateral_clearance`)."""
+
+
+def lateral_clearance(arena: Arena) -> Clearance:
+    """The distance [m] from a point ``p_W`` (W) to the nearest wall, the ceiling or a box of
+    ``arena`` (the floor, where the vehicle stands and lands, is excluded), as the simulator
+    checks contacts; negative inside an obstacle or outside the room. The arena's arrays are
+    made once, for the 100 Hz ground truth of a training score."""
+    lo, hi, boxes = arena_arrays(arena)
+
+    def distance(p_W: Sequence[float]) -> float:
+        return float(clearance(lo, hi, boxes, p_W[0], p_W[1], p_W[2]))
+
+    return distance
 
 
 def arena_named(name: str | None) -> Arena | None:
