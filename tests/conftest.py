@@ -44,7 +44,10 @@ def _write_overlapping_log(
     chunking becomes); returns the items in log-time order (ties in file order)."""
     arrival = sorted(items, key=lambda m: m.t + (lag_s if m.TOPIC in late_topics else 0.0))
     one_chunk = WriterOptions(
-        chunk_size_bytes=1 << 40, max_chunk_duration_s=1e9, images=ImagePolicy.lossless()
+        chunk_size_bytes=1 << 40,
+        max_chunk_duration_s=1e9,
+        images=ImagePolicy.lossless(),
+        separate_frame_chunks=False,
     )
     encoded = io.BytesIO()
     with FlightLogWriter(encoded, options=one_chunk, clock=lambda: 0.0) as log:

@@ -9,9 +9,16 @@ of each channel from 0.
 Chunks and crash safety: the writer closes the open chunk (and flushes it to the OS) when it
 holds ``chunk_size_bytes`` of messages, when the next message would make it span
 ``max_chunk_duration_s`` of log time, or when it is that old by the wall clock. Messages written
-in log-time order (the recorder sorts them) so give chunks of about a second that do not
-overlap, and a crash loses at most about a second; :mod:`drone_link.flightlog.recover`
-rebuilds the index of such a file. Session metadata are MCAP metadata records.
+in log-time order (the recorder sorts them) so give chunks of about a second, and a crash loses
+at most about a second; :mod:`drone_link.flightlog.recover` rebuilds the index of such a file.
+Session metadata are MCAP metadata records.
+
+With ``WriterOptions.separate_frame_chunks`` (the default) the camera frames (``/camera/depth``,
+``/camera/rgb``) and the small topics fill chunks of their own, each group under the limits
+above: a reader of the small topics (replay's whole-flight plots) then never decompresses an
+image. The two groups' chunks overlap in log time; within a group they follow each other. Off,
+every topic shares one chunk (format 2 before this option: such logs read the same, only
+slower for the small topics).
 """
 
 from __future__ import annotations
@@ -53,6 +60,20 @@ FORMAT_METADATA = "hapteleop"
 _NO_SIZE_LIMIT = 1 << 62
 _RECORD_OVERHEAD = 31
 """Bytes of an MCAP message record besides its data (opcode, length, ids, times)."""
+FRAME_TOPICS = frozenset({DepthImage.TOPIC, ColorImage.TOPIC})
+"""Topics that fill chunks of their own with ``WriterOptions.separate_frame_chunks``."""
+
+
+@dataclass
+class _ChunkGroup:
+    """The messages of one open chunk, held until it is closed (MCAP's writer builds one chunk
+    at a time, so each group's chunk is handed to it whole)."""
+
+    records: list[tuple[int, int, bytes, int, int]] = field(default_factory=list)
+    """(channel id, log time [ns], data, publish time [ns], sequence) in write order."""
+    size_bytes: int = 0
+    t0_ns: int = 0
+    wall0_s: float = 0.0
 
 
 class Compression(StrEnum):
@@ -103,6 +124,8 @@ class WriterOptions:
     chunk_size_bytes: int = 32 << 20
     max_chunk_duration_s: float = 1.0
     images: ImagePolicy = field(default_factory=ImagePolicy)
+    separate_frame_chunks: bool = True
+    """Camera frames in chunks of their own, apart from the small topics (module docstring)."""
 
     @classmethod
     def lossless(cls) -> WriterOptions:
@@ -192,9 +215,12 @@ class FlightLogWriter:
         self._schemas: dict[str, str] = {}
         self._sequence: dict[int, int] = {}
         self._last_image_t: dict[str, float] = {}
-        self._chunk_bytes = 0
-        self._chunk_t0_ns = 0
-        self._chunk_wall0 = 0.0
+        self._small = _ChunkGroup()
+        self._frames = _ChunkGroup() if self.options.separate_frame_chunks else self._small
+        self._groups = (
+            (self._small, self._frames) if self._frames is not self._small else (self._small,)
+        )
+        self._frame_channels: set[int] = set()
         self._closed = False
         self.messages_written = 0
         self.frames_skipped = 0
@@ -210,6 +236,8 @@ class FlightLogWriter:
             self._channels[topic] = channel_id
             self._schemas[topic] = schema
             self._sequence[channel_id] = 0
+            if topic in FRAME_TOPICS:
+                self._frame_channels.add(channel_id)
         return channel_id
 
     def _check_open(self) -> None:
@@ -222,21 +250,31 @@ class FlightLogWriter:
         ns = round(t * 1e9)
         publish_ns = ns if publish_t is None else _publish_ns(publish_t)
         limit_s = self.options.max_chunk_duration_s
-        if self._chunk_bytes and abs(ns - self._chunk_t0_ns) >= limit_s * 1e9:
-            self.flush()
-        if self._chunk_bytes == 0:
-            self._chunk_t0_ns = ns
-            self._chunk_wall0 = self._clock()
+        group = self._frames if channel_id in self._frame_channels else self._small
+        if group.size_bytes and abs(ns - group.t0_ns) >= limit_s * 1e9:
+            self._close_chunk(group)
+        now = self._clock()
+        if group.size_bytes == 0:
+            group.t0_ns = ns
+            group.wall0_s = now
         seq = self._sequence[channel_id]
         self._sequence[channel_id] = seq + 1
-        self._mcap.add_message(channel_id, ns, data, publish_ns, seq)
+        group.records.append((channel_id, ns, data, publish_ns, seq))
         self.messages_written += 1
-        self._chunk_bytes += len(data) + _RECORD_OVERHEAD
-        if (
-            self._chunk_bytes >= self.options.chunk_size_bytes
-            or self._clock() - self._chunk_wall0 >= limit_s
-        ):
-            self.flush()
+        group.size_bytes += len(data) + _RECORD_OVERHEAD
+        if group.size_bytes >= self.options.chunk_size_bytes:
+            self._close_chunk(group)
+        for open_group in self._groups:  # a group no message comes to closes by age too
+            if open_group.size_bytes and now - open_group.wall0_s >= limit_s:
+                self._close_chunk(open_group)
+
+    def _close_chunk(self, group: _ChunkGroup) -> None:
+        """Write the chunk of ``group`` and hand it to the OS."""
+        for record in group.records:
+            self._mcap.add_message(*record)
+        self._mcap.flush()
+        group.records.clear()
+        group.size_bytes = 0
 
     def write(self, msg: Message, *, publish_t: float | None = None) -> None:
         """Record one small message on its topic (``type(msg).TOPIC``) at log time ``msg.t``;
@@ -323,16 +361,17 @@ class FlightLogWriter:
         self._mcap.add_metadata(name, _check_metadata(name, data))
 
     def flush(self) -> None:
-        """Close the open chunk and hand everything written so far to the OS."""
-        if self._chunk_bytes:
-            self._mcap.flush()
-            self._chunk_bytes = 0
+        """Close the open chunks and hand everything written so far to the OS."""
+        for group in self._groups:
+            if group.size_bytes:
+                self._close_chunk(group)
 
     def close(self) -> None:
         """Write the last chunk, the index and the summary; close the file if we opened it."""
         if self._closed:
             return
         self._closed = True
+        self.flush()
         self._mcap.finish()
         self._file.flush()
         if self._owns_file:

@@ -37,9 +37,16 @@ def test_round_trip_is_exact_in_log_time_order(
     with FlightLogReader(path) as r:
         back = _typed(r.iter_messages())
         meta = r.metadata()
-    expected = sorted(items, key=lambda m: round(m.t * 1e9))  # stable: ties keep write order
     assert len(back) == len(items)
-    assert all(same_item(a, b) for a, b in zip(back, expected, strict=True))
+    times = [round(m.t * 1e9) for m in back]
+    assert times == sorted(times)
+    # per topic in write order; across topics, ties in file order (frames fill chunks of
+    # their own, WriterOptions.separate_frame_chunks, so a frame and a small message of the
+    # same time come in the order of their chunks)
+    for topic in {m.TOPIC for m in items}:
+        written = sorted((m for m in items if m.TOPIC == topic), key=lambda m: round(m.t * 1e9))
+        read = [m for m in back if m.TOPIC == topic]
+        assert all(same_item(a, b) for a, b in zip(read, written, strict=True)), topic
     assert meta["session"] == {"gain": "7.5"}
     assert meta["hapteleop"]["format_version"] == "2"
 
@@ -58,7 +65,10 @@ def test_mcap_package_reads_the_layout(tmp_path, rng, make_flight, write_log, sm
     assert metadata["session"] == {"a": "b"}
     assert len(records) == len(items)
     depth_seen = 0
-    for item, (schema, channel, msg) in zip(items, records, strict=True):
+    # frames and small topics fill chunks of their own: file order is write order per topic
+    by_topic = sorted(records, key=lambda r: r[1].topic)  # stable
+    in_order = sorted(items, key=lambda m: m.TOPIC)
+    for item, (schema, channel, msg) in zip(in_order, by_topic, strict=True):
         assert channel.topic == item.TOPIC
         assert channel.message_encoding == "json"
         assert schema.encoding == "jsonschema"

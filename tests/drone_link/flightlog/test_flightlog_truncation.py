@@ -44,9 +44,11 @@ def flight_log(tmp_path, rng, make_flight, write_log, small_frames):
     """A 3 s log with every topic and small lossless camera frames, chunks of ≈ 64 kB, and what was
     written, in write order."""
     items = make_flight(rng, 3.0, frames=small_frames)
-    opts = WriterOptions(chunk_size_bytes=64 << 10, images=ImagePolicy.lossless())
+    opts = WriterOptions(
+        chunk_size_bytes=64 << 10, images=ImagePolicy.lossless(), separate_frame_chunks=False
+    )
     path = write_log(tmp_path / "flight.mcap", items, options=opts, metadata={"run": "7"})
-    return path, items  # file order is write order
+    return path, items  # one chunk group: file order is write order
 
 
 def _cuts(path: Path, n: int, seed: int) -> list[int]:
