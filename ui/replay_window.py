@@ -1,18 +1,22 @@
-"""The replay window of ``hapteleop replay FILE.mcap``: the live station's panels on a log.
+"""The replay window of ``hapteleop replay FILE.mcap``: the live station's panels on a log,
+with plots of the whole flight.
 
-The camera view, the plots, the haptic panel, the arena map and the link and vehicle panel
-are the live window's own classes (:mod:`ui.camera_view`, :mod:`ui.plots`,
-:mod:`ui.haptic_panel`, :mod:`ui.map_panel`, :mod:`ui.status_panel`; the link row says
-"replay"), observing the :class:`~station.window.telemetry_model.TelemetryModel` that
-a :class:`~station.replay.replay_model.ReplayModel` keeps at the current log time; "now" for them is
-the log time. A ``QTimer`` at ``refresh_hz`` advances the replay by the wall time elapsed
-(times the speed) and redraws; the :class:`~ui.timeline.Timeline` below plays, pauses,
-changes speed, scrubs and takes typed times. Keys: Space play/pause, ←/→ ∓/± 1 s, Home/End,
-Ctrl+Q quits.
+The camera view, the haptic panel, the arena map and the link and vehicle panel are the live
+window's own classes (:mod:`ui.camera_view`, :mod:`ui.haptic_panel`, :mod:`ui.map_panel`,
+:mod:`ui.status_panel`; the link row says "replay"), observing the
+:class:`~station.window.telemetry_model.TelemetryModel` that a
+:class:`~station.replay.replay_model.ReplayModel` keeps at the current log time; "now" for them is
+the log time. The plots are the whole flight (:class:`ui.flight_plots.FlightPlots`, from
+:meth:`ReplayModel.flight`) with a cursor at the current time and the markers of
+:mod:`station.replay.markers`; a click in them seeks there. A ``QTimer`` at ``refresh_hz``
+advances the replay by the wall time elapsed (times the speed) and redraws; the
+:class:`~ui.timeline.Timeline` below plays, pauses, changes speed, scrubs, takes typed times
+and jumps to a marker clicked. Keys: Space play/pause, ←/→ ∓/± 1 s, Home/End, + and − zoom the
+plots around the cursor, 0 shows the whole flight again, Ctrl+Q quits.
 
-Export: :meth:`ReplayWindow.export_csv` writes the plotted series of the window shown
-(:mod:`station.replay.export`), :meth:`ReplayWindow.save_png` a picture of the window or of one
-panel.
+Export: :meth:`ReplayWindow.export_csv` writes the series of the replay window ending at the
+cursor (``ReplayConfig.window_s``, :mod:`station.replay.export`), :meth:`ReplayWindow.save_png`
+a picture of the window or of one panel.
 Errors (unreadable chunks, files that cannot be written) go to the log of the status panel.
 """
 
@@ -31,14 +35,15 @@ from PySide6.QtWidgets import (
 )
 
 from station.replay.export import write_series_csv
+from station.replay.markers import find_markers
 from station.replay.playback_clock import ReplayError
 from station.replay.replay_model import ReplayModel
 from station.training_sim import arena_from_metadata
 from station.window.telemetry_model import Level
 from ui.camera_view import CameraView
+from ui.flight_plots import ZOOM_STEP, FlightPlots
 from ui.haptic_panel import HapticPanel
 from ui.map_panel import MapPanel
-from ui.plots import LivePlots
 from ui.status_panel import StatusPanel
 from ui.timeline import Timeline
 from ui.window_layout import station_layout
@@ -72,12 +77,14 @@ class ReplayWindow(QMainWindow):
         self.start_timer = start_timer
         self.setWindowTitle(f"hapteleop — replay of {replay.path.name}")
         self.camera = CameraView()  # the log's camera_info (ReplayModel) sets the geometry
-        self.plots = LivePlots(replay.config.window_s)
+        flight = replay.flight()
+        self.markers = find_markers(flight)
+        self.plots = FlightPlots(flight, replay.start_s, replay.end_s, self.markers)
         self.haptic = HapticPanel()
         self.map = MapPanel(clock=clock)  # the wedge from the log's camera_info
         replay.telemetry.arena_map.set_arena(arena_from_metadata(replay.metadata))
         self.status = StatusPanel(replay=True)
-        self.timeline = Timeline(replay.start_s, replay.end_s)
+        self.timeline = Timeline(replay.start_s, replay.end_s, self.markers)
 
         bottom = [(self.haptic, 2), (self.status, 3)]
         central = station_layout(
@@ -100,12 +107,18 @@ class ReplayWindow(QMainWindow):
         t.seek_requested.connect(self.seek)
         t.export_csv_requested.connect(self._ask_csv)
         t.save_png_requested.connect(self._ask_png)
+        t.whole_flight_requested.connect(self.plots.show_whole_flight)
+        self.plots.time_clicked.connect(self.seek)
         keys: dict[str, Callable[[], object]] = {
             "Space": self.toggle_play,
             "Left": lambda: self.seek(self.replay.position_s - STEP_S),
             "Right": lambda: self.seek(self.replay.position_s + STEP_S),
             "Home": lambda: self.seek(self.replay.start_s),
             "End": lambda: self.seek(self.replay.end_s),
+            "+": lambda: self.plots.zoom(ZOOM_STEP),
+            "=": lambda: self.plots.zoom(ZOOM_STEP),
+            "-": lambda: self.plots.zoom(1.0 / ZOOM_STEP),
+            "0": self.plots.show_whole_flight,
             "C": self.camera.colour_toggle.toggle,
             "Ctrl+Q": self.close,
         }
@@ -151,7 +164,7 @@ class ReplayWindow(QMainWindow):
         """Redraw every panel from the replay's telemetry model."""
         model, now = self.replay.telemetry, self.replay.position_s
         self.camera.refresh(model, now)
-        self.plots.refresh(model)
+        self.plots.show_time(now)
         self.map.refresh(model)
         self.haptic.refresh(model)
         self.status.refresh(model, now)
@@ -160,11 +173,11 @@ class ReplayWindow(QMainWindow):
 
     # --- export ----------------------------------------------------------------------------
     def export_csv(self, path: str | Path) -> int:
-        """Write the plotted series of the window shown to ``path``; the number of samples
-        (−1 when the file could not be written: the reason is logged)."""
+        """Write the series of the replay window ending at the cursor to ``path``; the number
+        of samples (−1 when the file could not be written: the reason is logged)."""
         t = self.replay.position_s
         try:
-            n = write_series_csv(path, self.replay.telemetry, t - self.plots.window_s, t)
+            n = write_series_csv(path, self.replay.telemetry, t - self.replay.config.window_s, t)
         except OSError as exc:
             self._report(Level.ERROR, f"CSV not written: {exc}")
             return -1

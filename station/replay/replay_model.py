@@ -50,6 +50,7 @@ from drone_link.messages import (
 from drone_link.messages import Message as SmallMessage
 from drone_link.vehicle.description import VehicleFileError, default_vehicle, load_vehicle
 from drone_link.vehicle.info import camera_info
+from station.replay.flight_series import FlightSeries, read_flight_series
 from station.replay.playback_clock import PlaybackClock, ReplayError
 from station.replay.replay_chunks import (
     ChunkData,
@@ -204,6 +205,7 @@ class ReplayModel:
             + (f"; not in the log: {', '.join(missing)}" if missing else ""),
             start,
         )
+        self._flight: FlightSeries | None = None
         self.fallback_camera: CameraInfo | None = None
         """The camera the minima are drawn with when the log has no ``/drone/camera_info``."""
         if CameraInfo.TOPIC not in self.topics:
@@ -280,6 +282,21 @@ class ReplayModel:
             self.tick(0.0)
             if progress is not None and span > 0:
                 progress(min(1.0, (self.position_s - self.window_from_s) / span))
+
+    def flight(self) -> FlightSeries:
+        """The whole flight's plotted series and events (:mod:`station.replay.flight_series`),
+        read on the first call. Damaged chunks are left out, with one warning."""
+        if self._flight is None:
+            self._flight = read_flight_series(self._file, self._summary)
+            if self._flight.skipped_chunks:
+                text = (
+                    f"{self.path.name}: whole-flight plots: {self._flight.skipped_chunks} "
+                    "damaged chunk(s) left out"
+                )
+                self.telemetry.report(Level.WARNING, text, self.position_s)
+                if self._warn is not None:
+                    self._warn(text)
+        return self._flight
 
     def close(self) -> None:
         """Close the file."""

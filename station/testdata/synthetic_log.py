@@ -31,6 +31,8 @@ from drone_link.messages import (
     HapticState,
     Imu,
     Message,
+    ModeRequest,
+    ModeRequestKind,
     Obstacle,
     YawRate,
 )
@@ -63,11 +65,45 @@ class LogRates:
                 raise ValueError(f"{name} must be in [0, {BASE_HZ}] Hz, got {value}")
 
 
+@dataclass(frozen=True)
+class FlightEvents:
+    """What happens in a synthetic flight (the replay's timeline markers are tested on them).
+
+    modes      : (from time [s], mode) in time order; the status is ``FLYING`` before the first.
+    collisions : times [s] at which the status's collision count goes up by one.
+    pushes     : (time t_p [s], peak [m/s]): ``v_obs`` x gains
+                 ``−peak · exp(−((t − t_p) / PUSH_WIDTH_S)²)``.
+    requests   : (time [s], :class:`ModeRequestKind`) of the operator's mode requests.
+    """
+
+    modes: tuple[tuple[float, FlightMode], ...] = ()
+    collisions: tuple[float, ...] = ()
+    pushes: tuple[tuple[float, float], ...] = ()
+    requests: tuple[tuple[float, ModeRequestKind], ...] = ()
+
+    def mode_at(self, t: float) -> FlightMode:
+        """The flight mode at ``t`` [s]."""
+        mode = FlightMode.FLYING
+        for start, m in self.modes:
+            if start <= t:
+                mode = m
+        return mode
+
+    def push_at(self, t: float) -> float:
+        """The pushes' share of ``v_obs`` x at ``t`` [m/s]."""
+        return -sum(peak * math.exp(-(((t - tp) / PUSH_WIDTH_S) ** 2)) for tp, peak in self.pushes)
+
+
+PUSH_WIDTH_S = 0.2
+"""Width of a scripted push [s] (:class:`FlightEvents`)."""
+NO_EVENTS = FlightEvents()
+
+
 def _v(t: float) -> tuple[float, float, float]:
     return (0.3 * math.sin(0.5 * t), 0.2 * math.cos(0.3 * t), 0.05 * math.sin(t))
 
 
-def _small(kind: str, t: float, rng: np.random.Generator) -> Message:
+def _small(kind: str, t: float, rng: np.random.Generator, events: FlightEvents) -> Message:
     n = rng.normal(scale=0.01, size=3)
     vx, vy, vz = _v(t)
     noisy = (vx + n[0], vy + n[1], vz + n[2])
@@ -87,8 +123,11 @@ def _small(kind: str, t: float, rng: np.random.Generator) -> Message:
         return Estimate(t=t, v=noisy, roll=0.01 * n[0], pitch=0.01 * n[1])
     if kind == "obstacle_hz":
         points = tuple((1.2 + 0.1 * k + n[0], 0.1 * k, 0.05) for k in range(3))
-        return Obstacle(t=t, v_obs=(-0.1 * abs(vx), n[1], 0.0), points=points)
-    return DroneStatus(t=t, mode=FlightMode.FLYING, detail=f"synthetic t={t:.1f}")
+        v_obs = (-0.1 * abs(vx) + events.push_at(t), n[1], 0.0)
+        return Obstacle(t=t, v_obs=v_obs, points=points)
+    collisions = sum(1 for tc in events.collisions if tc <= t)
+    mode = events.mode_at(t)
+    return DroneStatus(t=t, mode=mode, collisions=collisions, detail=f"synthetic t={t:.1f}")
 
 
 def synthetic_flight(
@@ -96,10 +135,13 @@ def synthetic_flight(
     rng: np.random.Generator,
     frames: Sequence[tuple[np.ndarray, np.ndarray]],
     rates: LogRates | None = None,
+    events: FlightEvents = NO_EVENTS,
 ) -> Iterator[Item]:
     """Every message of a ``seconds`` long flight in time order; ``frames`` are (depth uint16
-    mm, colour uint8 RGB) pairs cycled at ``camera_hz`` (none: no camera topics)."""
+    mm, colour uint8 RGB) pairs cycled at ``camera_hz`` (none: no camera topics); ``events``
+    shape the status, ``v_obs`` and the operator's requests."""
     rates = rates or LogRates()
+    requests = sorted(events.requests)
     camera_kinds = ("camera_hz", "camera_info_hz")
     kinds = [(k, v) for k, v in vars(rates).items() if v > 0 and k not in camera_kinds]
     counts = dict.fromkeys([k for k, _ in kinds] + list(camera_kinds), 0)
@@ -117,15 +159,20 @@ def synthetic_flight(
             while hz > 0 and counts[kind] / hz <= t_tick + 1e-12:
                 due.append((counts[kind] / hz, kind))
                 counts[kind] += 1
+        while requests and requests[0][0] <= t_tick + 1e-12:
+            t_request, request = requests.pop(0)
+            due.append((t_request, f"request:{request.value}"))
         for t, kind in sorted(due):
-            if kind == "camera_hz":
+            if kind.startswith("request:"):
+                yield ModeRequest(t=t, request=kind.removeprefix("request:"))
+            elif kind == "camera_hz":
                 depth, rgb = frames[counts[kind] % len(frames)]
                 yield DepthImage(t=t, depth_mm=depth)
                 yield ColorImage(t=t, rgb=rgb)
             elif kind == "camera_info_hz":
                 yield camera_info(t, camera, vehicle.mount)
             else:
-                yield _small(kind, t, rng)
+                yield _small(kind, t, rng, events)
 
 
 HAPTIC_BATCH = 10

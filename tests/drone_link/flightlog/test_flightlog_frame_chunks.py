@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import itertools
 from pathlib import Path
 
 from mcap.reader import make_reader
@@ -37,7 +38,7 @@ def test_frames_and_small_topics_fill_separate_chunks(
     assert len(frames) >= 3 and len(small) >= 3
     assert all(c[0] <= FRAME_TOPICS for c in frames)  # no small topic among the frames
     for group in (frames, small):  # each group: ≈ 1 s chunks one after the other
-        assert all(b[1] >= a[2] for a, b in zip(group, group[1:], strict=False))
+        assert all(b[1] >= a[2] for a, b in itertools.pairwise(group))
         assert all(end - start < LIMIT_NS for _, start, end in group)
     # the old layout is still written on request: frames and small topics share chunks
     old = WriterOptions(images=ImagePolicy.lossless(), separate_frame_chunks=False)
@@ -55,8 +56,8 @@ def test_a_cut_log_keeps_a_prefix_of_every_topic(
         got = [e.message for e in stream_messages(io.BytesIO(data[:cut]))]
         assert len(got) > 100
         for topic in {m.TOPIC for m in items}:
-            read = [m for m in got if m.TOPIC == topic]
-            written = [m for m in items if m.TOPIC == topic][: len(read)]
+            read = [m for m in got if topic == m.TOPIC]
+            written = [m for m in items if topic == m.TOPIC][: len(read)]
             assert all(same_item(a, b) for a, b in zip(read, written, strict=True)), topic
 
 

@@ -44,8 +44,8 @@ def test_round_trip_is_exact_in_log_time_order(
     # their own, WriterOptions.separate_frame_chunks, so a frame and a small message of the
     # same time come in the order of their chunks)
     for topic in {m.TOPIC for m in items}:
-        written = sorted((m for m in items if m.TOPIC == topic), key=lambda m: round(m.t * 1e9))
-        read = [m for m in back if m.TOPIC == topic]
+        written = sorted((m for m in items if topic == m.TOPIC), key=lambda m: round(m.t * 1e9))
+        read = [m for m in back if topic == m.TOPIC]
         assert all(same_item(a, b) for a, b in zip(read, written, strict=True)), topic
     assert meta["session"] == {"gain": "7.5"}
     assert meta["hapteleop"]["format_version"] == "2"

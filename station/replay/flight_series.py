@@ -1,0 +1,237 @@
+"""The whole flight's plotted series and events, read from a log's small-topic chunks only.
+
+:func:`read_flight_series` gives what the replay's whole-flight plots draw (the series of the
+live plots over the whole log: :data:`station.replay.export.PLOTTED_SERIES`) and what its
+timeline marks (:mod:`station.replay.markers`): the drone's status (mode, collision count) and
+the operator's mode requests.
+
+Reading goes through the summary: only the chunks whose message indexes (in the summary) list
+one of :data:`SERIES_TOPICS` are read, with their message index records (right after each
+chunk), which give the offset of every message of those topics in the decompressed chunk; the
+other records (IMU, haptic state, frames) are never parsed, and the messages of one topic are
+decoded in one ``json.loads`` of their concatenation. A log whose frames fill chunks of their
+own (``WriterOptions.separate_frame_chunks``, docs/recording.md) is read without decompressing
+a single image; an older one (frames and small topics in the same chunks) reads the same, at
+the cost of decompressing every chunk.
+
+Times: each message's own ``t`` [s] (the log time, ``round(t·10⁹)`` ns, orders them; ties in
+file order), as the live model places them; a command at its log time, the drone time the
+station had heard when it sent it (docs/recording.md, *Recorder process*).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import re
+import struct
+import zlib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import IO
+
+import lz4.frame
+import numpy as np
+import zstandard
+from mcap.records import ChunkIndex
+from mcap.summary import Summary
+
+from drone_link.flightlog import RecordingError
+from drone_link.messages import (
+    Command,
+    DroneStatus,
+    Estimate,
+    GroundTruth,
+    ModeRequest,
+    Obstacle,
+    YawRate,
+)
+
+_CHUNK_HEAD = struct.Struct("<BQQQQI")
+"""Opcode, record length, message start and end time, uncompressed size, uncompressed CRC."""
+_U32 = struct.Struct("<I")
+_U64 = struct.Struct("<Q")
+_MESSAGE_DATA = 31
+"""Bytes of a message record before its data: opcode, length, channel, sequence, two times."""
+
+
+_NUMBER = rb"([^,\]}]+)"
+_VECTOR = rb"\[" + rb",".join([_NUMBER] * 3) + rb"\]"
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Where a series' numbers are in one message: ``pattern`` matches the compact JSON the
+    writer writes (``schemas.encode_message``: fields in declaration order, ``t`` first) with
+    one group per number, ``t`` first; ``fields`` the same numbers from a decoded document,
+    for messages the pattern does not match."""
+
+    topic: str
+    pattern: re.Pattern[bytes]
+    fields: Callable[[dict], Sequence[float]]
+
+
+def _layout(topic: str, tail: bytes, fields: Callable[[dict], Sequence[float]]) -> _Layout:
+    return _Layout(topic, re.compile(rb'\{"t":' + _NUMBER + tail), fields)
+
+
+SERIES_LAYOUTS: dict[str, _Layout] = {
+    "v_est": _layout(Estimate.TOPIC, rb',"v":' + _VECTOR, lambda d: (d["t"], *d["v"])),
+    "v_gt": _layout(GroundTruth.TOPIC, rb',"v":' + _VECTOR, lambda d: (d["t"], *d["v"])),
+    "v_cmd": _layout(Command.TOPIC, rb',"v_des":' + _VECTOR, lambda d: (d["t"], *d["v_des"])),
+    "v_obs": _layout(Obstacle.TOPIC, rb',"v_obs":' + _VECTOR, lambda d: (d["t"], *d["v_obs"])),
+    "yaw_rate": _layout(
+        YawRate.TOPIC,
+        rb',"commanded":' + _NUMBER + rb',"measured":' + _NUMBER,
+        lambda d: (d["t"], d["commanded"], d["measured"]),
+    ),
+}
+"""Series name → where its (t, columns…) are in a message, as the live model fills them."""
+SERIES_TOPICS = frozenset(
+    {layout.topic for layout in SERIES_LAYOUTS.values()} | {DroneStatus.TOPIC, ModeRequest.TOPIC}
+)
+"""The topics read."""
+
+
+@dataclass(frozen=True)
+class Series:
+    """One series: ``t_s`` (n,) times [s], non-decreasing; ``y`` (n, k) its columns."""
+
+    t_s: np.ndarray
+    y: np.ndarray
+
+
+@dataclass(frozen=True)
+class StatusTrack:
+    """The drone's status over the flight: ``t_s`` (n,) [s], ``modes`` (n,) the flight mode
+    values, ``collisions`` (n,) the drone's collision count."""
+
+    t_s: np.ndarray
+    modes: tuple[str, ...]
+    collisions: np.ndarray
+
+
+@dataclass(frozen=True)
+class FlightSeries:
+    """The whole flight (see the module docstring).
+
+    series   : name → :class:`Series`, the names of :data:`SERIES_LAYOUTS` (empty series for
+               topics the log lacks).
+    status   : the drone's status messages.
+    requests : (time [s], request) of the operator's mode requests, in time order.
+    skipped_chunks : chunks left out because they are damaged (CRC, decompression, parsing).
+    """
+
+    series: dict[str, Series]
+    status: StatusTrack
+    requests: tuple[tuple[float, str], ...]
+    skipped_chunks: int
+
+
+def _decompress(compression: str, data: bytes, size: int) -> bytes:
+    if compression == "zstd":
+        return zstandard.decompress(data, size)
+    if compression == "lz4":
+        return lz4.frame.decompress(data)
+    if compression == "":
+        return data
+    raise ValueError(f"unknown chunk compression {compression!r}")
+
+
+def _chunk_messages(
+    file: IO[bytes], index: ChunkIndex, channels: dict[int, str]
+) -> dict[str, list[tuple[int, bytes]]]:
+    """(log time [ns], data) of the messages of ``channels`` in one chunk, in file order.
+    Raises ValueError (and zstd/lz4 errors) when the chunk is damaged."""
+    file.seek(index.chunk_start_offset)
+    raw = file.read(index.chunk_length + index.message_index_length)
+    _, _, _, _, size, crc = _CHUNK_HEAD.unpack_from(raw, 0)
+    at = _CHUNK_HEAD.size
+    (name_length,) = _U32.unpack_from(raw, at)
+    compression = raw[at + 4 : at + 4 + name_length].decode()
+    at += 4 + name_length
+    (records_length,) = _U64.unpack_from(raw, at)
+    data = _decompress(compression, raw[at + 8 : at + 8 + records_length], size)
+    if len(data) != size or (crc and zlib.crc32(data) != crc):
+        raise ValueError("chunk CRC mismatch")
+    out: dict[str, list[tuple[int, bytes]]] = {}
+    for channel_id, topic in channels.items():
+        offset = index.message_index_offsets.get(channel_id)
+        if offset is None:
+            continue
+        at = offset - index.chunk_start_offset + 1 + 8 + 2  # opcode, length, channel id
+        (entries_length,) = _U32.unpack_from(raw, at)
+        entries = np.frombuffer(raw, "<u8", entries_length // 8, at + 4).reshape(-1, 2)
+        entries = entries[np.argsort(entries[:, 1], kind="stable")]  # file order
+        messages = out.setdefault(topic, [])
+        for log_time, start in entries.tolist():
+            (length,) = _U64.unpack_from(data, start + 1)
+            messages.append((log_time, data[start + _MESSAGE_DATA : start + 9 + length]))
+    return out
+
+
+def _in_log_order(messages: list[tuple[int, bytes]]) -> list[bytes]:
+    """The data of ``messages`` in log-time order (ties in the order given)."""
+    times = np.fromiter((t for t, _ in messages), np.int64, len(messages))
+    return [messages[k][1] for k in np.argsort(times, kind="stable").tolist()]
+
+
+def _json_documents(data: list[bytes]) -> list[dict]:
+    docs = json.loads(b"[" + b",".join(data) + b"]")
+    if len(docs) != len(data):
+        raise ValueError("a message is not one JSON document")
+    return docs
+
+
+def _numbers(data: list[bytes], layout: _Layout) -> np.ndarray:
+    """(n, 1 + k) the time and columns of each message: found by ``layout.pattern`` in all
+    of them at once and parsed by numpy, or (a message it does not match) from the decoded
+    JSON documents."""
+    width = layout.pattern.groups
+    if not data:
+        return np.zeros((0, width))
+    found = layout.pattern.findall(b"\n".join(data))
+    if len(found) == len(data):
+        text = b",".join(itertools.chain.from_iterable(found)).replace(b"null", b"nan")
+        values = np.fromstring(text, sep=",")  # C parsing; ≈ 3× json.loads here
+        if values.size == width * len(data):
+            return values.reshape(len(data), width)
+    rows = [layout.fields(d) for d in _json_documents(data)]
+    return np.array(rows, dtype=float).reshape(len(data), width)
+
+
+def read_flight_series(file: IO[bytes], summary: Summary) -> FlightSeries:
+    """The whole flight of the indexed log open in ``file`` (its ``summary`` read already)."""
+    channels = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in SERIES_TOPICS}
+    chunks = sorted(
+        (c for c in summary.chunk_indexes if channels.keys() & c.message_index_offsets.keys()),
+        key=lambda c: c.chunk_start_offset,
+    )
+    by_topic: dict[str, list[tuple[int, bytes]]] = {topic: [] for topic in SERIES_TOPICS}
+    skipped = 0
+    for index in chunks:
+        try:
+            found = _chunk_messages(file, index, channels)
+        except (ValueError, struct.error, zstandard.ZstdError, RuntimeError):
+            skipped += 1
+            continue
+        for topic, messages in found.items():
+            by_topic[topic].extend(messages)
+    try:
+        series = {}
+        for name, layout in SERIES_LAYOUTS.items():
+            numbers = _numbers(_in_log_order(by_topic[layout.topic]), layout)
+            series[name] = Series(numbers[:, 0].copy(), numbers[:, 1:].copy())
+        status_docs = _json_documents(_in_log_order(by_topic[DroneStatus.TOPIC]))
+        status = StatusTrack(
+            t_s=np.fromiter((d["t"] for d in status_docs), float, len(status_docs)),
+            modes=tuple(str(d["mode"]) for d in status_docs),
+            collisions=np.fromiter(
+                (d.get("collisions", 0) for d in status_docs), np.int64, len(status_docs)
+            ),
+        )
+        request_docs = _json_documents(_in_log_order(by_topic[ModeRequest.TOPIC]))
+        requests = tuple((float(d["t"]), str(d["request"])) for d in request_docs)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise RecordingError(f"a plotted message is corrupt: {exc}") from exc
+    return FlightSeries(series, status, requests, skipped)
