@@ -6,14 +6,17 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import pyqtgraph as pg
 import pytest
-from PySide6.QtCore import Qt
+from PySide6.QtCore import QPoint, Qt
 
-from drone_link.flightlog import ImagePolicy, WriterOptions
+from drone_link.flightlog import FlightLogReader, ImagePolicy, WriterOptions
+from drone_link.messages import Estimate, FlightMode, ModeRequestKind, Obstacle, YawRate
 from station.cli import main
 from station.replay.export import PLOTTED_SERIES, read_series_csv
+from station.replay.markers import MarkerKind
 from station.replay.replay_model import ReplayConfig, ReplayModel
-from station.testdata.synthetic_log import synthetic_flight, write_synthetic_log
+from station.testdata.synthetic_log import FlightEvents, synthetic_flight, write_synthetic_log
 from station.window.depth_colormap import depth_index_table
 from ui.camera_view import depth_palette
 from ui.plots import SERIES
@@ -41,7 +44,14 @@ def log(tmp_path_factory) -> Path:
     ]  # fmt: skip
     path = tmp_path_factory.mktemp("replay_ui") / "flight.mcap"
     options = WriterOptions(max_chunk_duration_s=0.5, images=ImagePolicy.lossless())
-    write_synthetic_log(path, synthetic_flight(6.0, np.random.default_rng(9), frames), options)
+    events = FlightEvents(
+        modes=((5.0, FlightMode.LANDING),),
+        collisions=(1.0,),
+        pushes=((3.0, 0.5),),
+        requests=((4.9, ModeRequestKind.LAND),),
+    )
+    flight = synthetic_flight(6.0, np.random.default_rng(9), frames, events=events)
+    write_synthetic_log(path, flight, options)
     return path
 
 
@@ -72,21 +82,86 @@ def test_panels_show_the_replayed_state(window) -> None:
     np.testing.assert_array_equal(window.camera.image.buffer, table[model.depth.depth_mm])
     assert window.camera.age_label.text() == "age 0 ms"
     assert not window.camera.stale_badge.isVisible()
-    # Plots: every curve is the model's series over the window ending at t.
-    for plot, curves in zip(window.plots.plots, window.plots.curves, strict=True):
-        assert plot.vb.viewRange()[0] == pytest.approx([model.drone_time - 2.0, model.drone_time])
+    # Plots: the whole flight, with the cursor at t.
+    assert window.plots.whole_flight_shown() and window.plots.cursor_s == 4.0
+    with FlightLogReader(window.replay.path) as reader:
+        typed = {
+            "v_est": [(m.t, *m.v) for m in _typed(reader, Estimate)],
+            "v_obs": [(m.t, *m.v_obs) for m in _typed(reader, Obstacle)],
+            "yaw_rate": [(m.t, m.commanded, m.measured) for m in _typed(reader, YawRate)],
+        }
+    checked = 0
+    for curves in window.plots.curves:
         for curve, name, column in curves:
-            t, y = getattr(model, name).since(model.drone_time - 2.0)
-            t_curve, y_curve = curve.getData()
-            np.testing.assert_array_equal(t_curve, t)
-            np.testing.assert_array_equal(y_curve, y[:, column])
-    assert len(window.plots.curves[0][0][0].getData()[0]) >= 55  # 30 Hz estimate × 2 s
+            if name in typed:
+                t_curve, y_curve = curve.getOriginalDataset()
+                rows = np.array(typed[name])
+                np.testing.assert_array_equal(t_curve, rows[:, 0])
+                np.testing.assert_array_equal(y_curve, rows[:, 1 + column])
+                checked += 1
+    assert checked == 3 + 3 + 2 and len(typed["v_est"]) >= 175  # 30 Hz estimate × 6 s
     # Haptic panel and status.
     assert window.haptic.position_label.text().startswith("p_D [mm]:")
     assert "flying" in window.status.mode_label.text()
     assert "replay" in window.status.link_label.text()
     assert "CONNECTED" not in window.status.link_label.text()
     assert window.timeline.position_label.text().startswith("0:04.000 / 0:06.000")
+
+
+def _typed(reader: FlightLogReader, cls: type) -> list:
+    return [e.message for e in reader.iter_messages(cls.TOPIC)]
+
+
+def test_zoom_follow_and_whole_flight(window, qtbot) -> None:
+    plots = window.plots
+    window.seek(3.0)
+    window.setFocus()
+    qtbot.keyClick(window, Qt.Key.Key_Plus)
+    a, b = plots.x_range()
+    assert b - a == pytest.approx(3.0) and a <= 3.0 <= b  # 6 s halved around the cursor
+    qtbot.keyClick(window, Qt.Key.Key_Plus)
+    assert plots.x_range()[1] - plots.x_range()[0] == pytest.approx(1.5)
+    assert not plots.whole_flight_shown()
+    for plot in plots.plots:  # the rows share the zoom
+        assert plot.vb.viewRange()[0] == pytest.approx(list(plots.x_range()))
+    window.seek(5.5)  # out of view: the view pans along, keeping its span
+    a, b = plots.x_range()
+    assert a < 5.5 <= b and b - a == pytest.approx(1.5)
+    qtbot.keyClick(window, Qt.Key.Key_Minus)
+    assert plots.x_range()[1] - plots.x_range()[0] == pytest.approx(3.0)
+    qtbot.keyClick(window, Qt.Key.Key_0)
+    assert plots.whole_flight_shown()
+    qtbot.keyClick(window, Qt.Key.Key_Plus)
+    qtbot.mouseClick(window.timeline.whole_button, Qt.MouseButton.LeftButton)
+    assert plots.whole_flight_shown()
+
+
+def test_a_click_in_the_plots_seeks_there(window, qtbot) -> None:
+    plot = window.plots.plots[0]
+    scene_point = plot.vb.mapViewToScene(pg.Point(2.5, 0.0))
+    widget_point = window.plots.mapFromScene(scene_point)
+    qtbot.mouseClick(window.plots.viewport(), Qt.MouseButton.LeftButton, pos=widget_point)
+    assert window.replay.position_s == pytest.approx(2.5, abs=6.0 / plot.vb.width() * 2)
+    assert window.plots.cursor_s == window.replay.position_s
+
+
+def test_clicking_a_timeline_marker_jumps_to_it(window, qtbot) -> None:
+    strip = window.timeline.markers
+    kinds = {m.kind for m in strip.markers}
+    assert kinds == set(MarkerKind)  # the log's collision, push, request and mode change
+    assert len(window.plots.marker_lines) == len(strip.markers) * len(window.plots.plots)
+    window.seek(0.0)
+    for marker in strip.markers:
+        x = strip.marker_x(marker)
+        qtbot.mouseClick(strip, Qt.MouseButton.LeftButton, pos=QPoint(x + 2, strip.height() // 2))
+        assert window.replay.position_s == marker.t_s, marker
+        assert window.plots.cursor_s == marker.t_s
+    # between markers: nothing happens
+    window.seek(0.0)
+    gap = (strip.marker_x(strip.markers[0]) + strip.marker_x(strip.markers[1])) // 2
+    assert min(abs(gap - strip.marker_x(m)) for m in strip.markers) > 6
+    qtbot.mouseClick(strip, Qt.MouseButton.LeftButton, pos=QPoint(gap, strip.height() // 2))
+    assert window.replay.position_s == 0.0
 
 
 def test_play_pause_speed_and_reverse(window, qtbot) -> None:
