@@ -1,23 +1,27 @@
-"""Benchmark of ``hapteleop replay`` (docs/replay.md quotes its figures; targets:
-a 10-minute flight with depth at 30 Hz opens in < 2 s and seeks in < 100 ms).
+"""Benchmark of ``hapteleop replay`` (docs/replay.md quotes its figures; targets: a 10-minute
+flight opens with its whole-flight plots drawn in < 2 s and seeks in < 100 ms).
 
 Writes a synthetic log of ``--minutes`` (default 10) with every topic at its rate (IMU and
 haptic state 1 kHz; command, ground truth, yaw rate 100 Hz; estimate, obstacle 30 Hz; status
-10 Hz) and depth + colour at 30 Hz (``--camera``, default 640x480; frames cycled from the real
-SUN3D fragment in ../shared/data, random ones if it is absent), with the default writer
-settings except that every frame is kept (``ImagePolicy(max_rate_hz=None)``). Then measures,
-on a warm page cache:
+10 Hz; a few scripted mode changes, collisions, pushes and operator requests) and depth +
+colour at 30 Hz (``--camera``, default 320x240, the training camera; frames cycled from the
+real SUN3D fragment in ../shared/data, random ones if it is absent), with the default writer
+settings (colour JPEG, 15 Hz kept: ≈ 0.4 GB for 10 minutes; ``--every-frame`` keeps all),
+frames in chunks of their own (``--layout separate``, the writer's default) or sharing the
+small topics' chunks as logs written before (``--layout shared``). Then measures, on a warm
+page cache, in the offscreen Qt platform:
 
-* open: :class:`ReplayModel` construction (summary + the first chunk shown) against the bare
-  ``mcap`` summary read (``make_reader(f).get_summary()``) in the same run;
-* seek: :meth:`ReplayModel.seek` to random times (frame, state and as much of the plotted
-  window as the 15 ms load budget allows) against the bare ``mcap`` index read of the newest
-  depth message before the same times (one open reader, ``iter_messages`` over the last
-  0.1 s, undecoded);
-* the time until the whole 20 s window is loaded after a seek, and the cost of a 30 Hz tick
-  while playing at 1×, 10× and −10×.
+* open: from nothing to the replay window with its whole-flight plots drawn (the
+  :class:`ReplayModel`, the whole flight's series and markers, the window built, shown and
+  painted), ``--repeat`` times, with its parts, against the bare ``mcap`` summary read
+  (``make_reader(f).get_summary()``) in the same run;
+* seek: :meth:`ReplayWindow.seek` to ``--seeks`` random times and the repaint (camera frame,
+  state, cursor; the model's 20 s window as far as its 15 ms load budget allows), against the
+  bare ``mcap`` index read of the newest depth message before the same times (one open
+  reader, ``iter_messages`` over the last 0.1 s, undecoded).
 
-    .venv/bin/python scripts/bench_replay.py [--minutes 10] [--camera 640x480] [--seeks 40]
+    .venv/bin/python scripts/bench_replay.py [--minutes 10] [--camera 320x240]
+        [--layout separate|shared] [--every-frame] [--seeks 40] [--repeat 5]
         [--out /tmp/hapteleop_bench_replay.mcap] [--reuse]
 """
 
@@ -35,9 +39,10 @@ import numpy as np
 from mcap.reader import McapReader, make_reader
 
 from drone_link.flightlog import ImagePolicy, WriterOptions
-from drone_link.messages import DepthImage
+from drone_link.messages import DepthImage, FlightMode, ModeRequestKind
+from station.replay.markers import find_markers
 from station.replay.replay_model import ReplayModel
-from station.testdata.synthetic_log import synthetic_flight, write_synthetic_log
+from station.testdata.synthetic_log import FlightEvents, synthetic_flight, write_synthetic_log
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "sun3d_fragment1"
 
@@ -63,27 +68,37 @@ def camera_frames(width: int, height: int, rng: np.random.Generator) -> tuple[li
     return pairs, "random frames (SUN3D data not found)"
 
 
-def write_log(path: Path, minutes: float, width: int, height: int) -> None:
+def flight_events(seconds: float) -> FlightEvents:
+    """Take-off, a push and a collision every minute, landing: markers to draw."""
+    minutes = int(seconds // 60)
+    return FlightEvents(
+        modes=((1.0, FlightMode.TAKING_OFF), (3.0, FlightMode.FLYING),
+               (seconds - 5.0, FlightMode.LANDING)),  # fmt: skip
+        collisions=tuple(60.0 * k + 40.0 for k in range(minutes)),
+        pushes=tuple((60.0 * k + 20.0, 0.5) for k in range(minutes)),
+        requests=((0.5, ModeRequestKind.TAKE_OFF), (seconds - 5.5, ModeRequestKind.LAND)),
+    )
+
+
+def write_log(path: Path, args: argparse.Namespace, width: int, height: int) -> None:
     rng = np.random.default_rng(0)
     frames, source = camera_frames(width, height, rng)
-    seconds = 60.0 * minutes
-    print(f"writing {seconds:.0f} s, depth + colour {width}x{height} at 30 Hz ({source}) to "
-          f"{path}", file=sys.stderr)  # fmt: skip
+    seconds = 60.0 * args.minutes
+    print(f"writing {seconds:.0f} s, depth + colour {width}x{height} at 30 Hz ({source}), "
+          f"layout {args.layout}, to {path}", file=sys.stderr)  # fmt: skip
     t0 = time.perf_counter()
 
     def progress(t: float) -> None:
         print(f"\r  {t:6.1f} / {seconds:.0f} s", end="", file=sys.stderr, flush=True)
 
-    options = WriterOptions(images=ImagePolicy(max_rate_hz=None))
-    items = synthetic_flight(seconds, np.random.default_rng(1), frames)
+    options = WriterOptions(
+        images=ImagePolicy(max_rate_hz=None) if args.every_frame else ImagePolicy(),
+        separate_frame_chunks=args.layout == "separate",
+    )
+    events = flight_events(seconds)
+    items = synthetic_flight(seconds, np.random.default_rng(1), frames, events=events)
     n = write_synthetic_log(path, items, options, progress)
     print(f"\r  {n} messages in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
-
-
-def timed(call) -> float:
-    t0 = time.perf_counter()
-    call()
-    return time.perf_counter() - t0
 
 
 def p95(values: list[float]) -> float:
@@ -110,10 +125,31 @@ def bare_newest_depth(reader: McapReader, t: float) -> None:
     assert last is not None
 
 
+def open_window(path: Path, app) -> tuple[object, dict[str, float]]:
+    """The replay window of ``path``, shown and painted; the seconds of each step."""
+    from ui.replay_window import ReplayWindow
+
+    steps: dict[str, float] = {}
+    t0 = time.perf_counter()
+    replay = ReplayModel(path)
+    t1 = time.perf_counter()
+    replay.flight()
+    t2 = time.perf_counter()
+    window = ReplayWindow(replay, start_timer=False)
+    window.show()
+    app.processEvents()
+    window.plots.grab()  # paints the whole-flight plots now
+    t3 = time.perf_counter()
+    steps.update(model=t1 - t0, series=t2 - t1, window=t3 - t2, total=t3 - t0)
+    return window, steps
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--minutes", type=float, default=10.0)
-    parser.add_argument("--camera", default="640x480", help="WxH of depth and colour")
+    parser.add_argument("--camera", default="320x240", help="WxH of depth and colour")
+    parser.add_argument("--layout", choices=("separate", "shared"), default="separate")
+    parser.add_argument("--every-frame", action="store_true", help="keep all 30 Hz frames")
     parser.add_argument("--seeks", type=int, default=40)
     parser.add_argument("--repeat", type=int, default=5, help="opens measured")
     parser.add_argument("--out", type=Path, default=Path("/tmp/hapteleop_bench_replay.mcap"))
@@ -121,51 +157,61 @@ def main() -> int:
     args = parser.parse_args()
     width, height = (int(v) for v in args.camera.split("x"))
     if not (args.reuse and args.out.exists()):
-        write_log(args.out, args.minutes, width, height)
+        write_log(args.out, args, width, height)
+    os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    from ui.app import make_application
+
+    app = make_application()
     size = args.out.stat().st_size
     load = os.getloadavg()
-    print(f"log {args.out}: {size / 1e9:.2f} GB; load average {load[0]:.2f} {load[1]:.2f}")
+    print(f"log {args.out}: {size / 1e6:.0f} MB; load average {load[0]:.2f} {load[1]:.2f}")
     bare_summary(args.out)  # warm the page cache
-
-    base_open = [timed(lambda: bare_summary(args.out)) for _ in range(args.repeat)]
-    replay_open = []
+    base_open = []
     for _ in range(args.repeat):
         t0 = time.perf_counter()
-        replay = ReplayModel(args.out)
-        replay_open.append(time.perf_counter() - t0)
-        replay.close()
-    print(f"open   bare mcap summary  {ms(base_open)}")
-    print(f"open   ReplayModel        {ms(replay_open)}   "
-          f"ratio {statistics.median(replay_open) / statistics.median(base_open):.1f}")  # fmt: skip
+        bare_summary(args.out)
+        base_open.append(time.perf_counter() - t0)
+    opens: list[dict[str, float]] = []
+    for _ in range(args.repeat):
+        window, steps = open_window(args.out, app)
+        opens.append(steps)
+        window.close()
+        app.processEvents()
+    print(f"open   bare mcap summary      {ms(base_open)}")
+    for step in ("model", "series", "window", "total"):
+        values = [o[step] for o in opens]
+        print(f"open   {step:<22} {ms(values)}")
+    total = statistics.median(o["total"] for o in opens)
+    print(f"       whole-flight plots drawn / bare summary: {total / statistics.median(base_open):.0f}")
 
-    replay = ReplayModel(args.out)
-    print(f"       {replay.chunk_count} chunks, {replay.end_s - replay.start_s:.0f} s")
+    window, _ = open_window(args.out, app)
+    replay = window.replay
+    flight = replay.flight()
+    samples = sum(len(s.t_s) for s in flight.series.values())
+    print(f"       {replay.chunk_count} chunks, {replay.end_s - replay.start_s:.0f} s, "
+          f"{samples} plotted samples, {len(find_markers(flight))} markers")  # fmt: skip
     rng = np.random.default_rng(7)
     times = rng.uniform(replay.start_s + 25.0, replay.end_s, args.seeks)
     with open(args.out, "rb") as f:
         reader = make_reader(f)
         reader.get_summary()  # read once, as ReplayModel does
-        base_seek = [timed(lambda t=t: bare_newest_depth(reader, t)) for t in times]
-    seeks, completes, chunks = [], [], []
+        base_seek = []
+        for t in times:
+            t0 = time.perf_counter()
+            bare_newest_depth(reader, float(t))
+            base_seek.append(time.perf_counter() - t0)
+    seeks = []
     for t in times:
-        seeks.append(timed(lambda t=t: replay.seek(float(t))))
-        completes.append(seeks[-1] + timed(replay.complete_window))
-        chunks.append(len(replay.chunks))
+        t0 = time.perf_counter()
+        window.seek(float(t))
+        app.processEvents()
+        window.grab()
+        seeks.append(time.perf_counter() - t0)
         assert replay.telemetry.depth is not None
     print(f"seek   bare mcap newest depth   {ms(base_seek)}")
-    print(f"seek   ReplayModel.seek         {ms(seeks)}   "
+    print(f"seek   window, repainted        {ms(seeks)}   "
           f"ratio {statistics.median(seeks) / statistics.median(base_seek):.1f}")  # fmt: skip
-    print(f"seek   + whole 20 s window      {ms(completes)}   "
-          f"({statistics.median(chunks):.0f} chunks decoded and kept)")  # fmt: skip
-
-    for speed in (1.0, 10.0, -10.0):
-        replay.seek(replay.start_s + 0.5 * (replay.end_s - replay.start_s))
-        replay.complete_window()
-        replay.playback.set_speed(speed)
-        replay.playback.play()
-        ticks = [timed(lambda: replay.tick(1.0 / 30.0)) for _ in range(90)]
-        print(f"play   {speed:+5.0f}x  30 Hz tick       {ms(ticks)}")
-    replay.close()
+    window.close()
     return 0
 
 

@@ -14,14 +14,17 @@ from __future__ import annotations
 
 import io
 import struct
-from collections.abc import Callable, Iterator
+import zlib
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import replace
 from typing import IO
 
+import lz4.frame
+import numpy as np
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
-from mcap.records import Chunk, ChunkIndex, Footer, Header, McapRecord, MessageIndex
+from mcap.records import Chunk, ChunkIndex, Footer, Header, McapRecord, Message, MessageIndex
 from mcap.stream_reader import (
     CRCValidationError,
     StreamReader,
@@ -81,6 +84,83 @@ def read_chunk_records(file: IO[bytes], summary: Summary, index: ChunkIndex) -> 
     """
     try:
         return breakup_chunk(_read_chunk(file, index), validate_crc=True)
+    except _DAMAGE as exc:
+        damage = _damage(file, summary, index, exc)
+        raise DamagedChunkError(f"damaged {damage.describe()}", damage) from exc
+
+
+_CHUNK_HEAD = struct.Struct("<BQQQQI")
+"""Opcode, record length, message start and end time, uncompressed size, uncompressed CRC."""
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+"""Opcode, record length, channel id, sequence, log time, publish time: then the data."""
+_U32 = struct.Struct("<I")
+_U64 = struct.Struct("<Q")
+
+
+def _decompress(compression: str, data: bytes, size: int) -> bytes:
+    if compression == "zstd":
+        return zstandard.decompress(data, size)
+    if compression == "lz4":
+        return lz4.frame.decompress(data)
+    if compression == "":
+        return data
+    raise ValueError(f"unknown chunk compression {compression!r}")
+
+
+def _indexed_records(
+    file: IO[bytes], index: ChunkIndex, channel_ids: Collection[int]
+) -> list[Message]:
+    file.seek(index.chunk_start_offset)
+    raw = file.read(index.chunk_length + index.message_index_length)
+    _, _, _, _, size, crc = _CHUNK_HEAD.unpack_from(raw, 0)
+    at = _CHUNK_HEAD.size
+    (name_length,) = _U32.unpack_from(raw, at)
+    compression = raw[at + 4 : at + 4 + name_length].decode()
+    at += 4 + name_length
+    (records_length,) = _U64.unpack_from(raw, at)
+    data = _decompress(compression, raw[at + 8 : at + 8 + records_length], size)
+    if len(data) != size:
+        raise ValueError(f"chunk decompressed to {len(data)} bytes, not {size}")
+    if crc and zlib.crc32(data) != crc:
+        raise CRCValidationError(expected=crc, actual=zlib.crc32(data), record=index)
+    offsets: list[int] = []
+    for channel_id in channel_ids:
+        offset = index.message_index_offsets.get(channel_id)
+        if offset is None:
+            continue
+        at = offset - index.chunk_start_offset + 1 + 8 + 2  # opcode, length, channel id
+        (entries_length,) = _U32.unpack_from(raw, at)
+        entries = np.frombuffer(raw, "<u8", entries_length // 8, at + 4)
+        offsets.extend(entries[1::2].tolist())  # (log time, offset) pairs
+    out = []
+    for start in sorted(offsets):
+        _, length, channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(
+            data, start
+        )
+        body = data[start + _MESSAGE_HEAD.size : start + 9 + length]
+        out.append(
+            Message(
+                channel_id=channel_id,
+                log_time=log_time,
+                data=body,
+                publish_time=publish_time,
+                sequence=sequence,
+            )
+        )
+    return out
+
+
+def read_chunk_messages(
+    file: IO[bytes], summary: Summary, index: ChunkIndex, channel_ids: Collection[int]
+) -> list[Message]:
+    """The message records of ``channel_ids`` in the chunk ``index`` of an indexed log, in file
+    order, CRC-checked: located through the chunk's message index records (which follow it),
+    so the records of other channels are never parsed.
+
+    Raises :class:`DamagedChunkError` as :func:`read_chunk_records` does.
+    """
+    try:
+        return _indexed_records(file, index, channel_ids)
     except _DAMAGE as exc:
         damage = _damage(file, summary, index, exc)
         raise DamagedChunkError(f"damaged {damage.describe()}", damage) from exc

@@ -24,19 +24,15 @@ from __future__ import annotations
 import itertools
 import json
 import re
-import struct
-import zlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import IO
 
-import lz4.frame
 import numpy as np
-import zstandard
-from mcap.records import ChunkIndex
 from mcap.summary import Summary
 
-from drone_link.flightlog import RecordingError
+from drone_link.flightlog import DamagedChunkError, RecordingError
+from drone_link.flightlog.scan import read_chunk_messages
 from drone_link.messages import (
     Command,
     DroneStatus,
@@ -46,14 +42,6 @@ from drone_link.messages import (
     Obstacle,
     YawRate,
 )
-
-_CHUNK_HEAD = struct.Struct("<BQQQQI")
-"""Opcode, record length, message start and end time, uncompressed size, uncompressed CRC."""
-_U32 = struct.Struct("<I")
-_U64 = struct.Struct("<Q")
-_MESSAGE_DATA = 31
-"""Bytes of a message record before its data: opcode, length, channel, sequence, two times."""
-
 
 _NUMBER = rb"([^,\]}]+)"
 _VECTOR = rb"\[" + rb",".join([_NUMBER] * 3) + rb"\]"
@@ -128,48 +116,6 @@ class FlightSeries:
     skipped_chunks: int
 
 
-def _decompress(compression: str, data: bytes, size: int) -> bytes:
-    if compression == "zstd":
-        return zstandard.decompress(data, size)
-    if compression == "lz4":
-        return lz4.frame.decompress(data)
-    if compression == "":
-        return data
-    raise ValueError(f"unknown chunk compression {compression!r}")
-
-
-def _chunk_messages(
-    file: IO[bytes], index: ChunkIndex, channels: dict[int, str]
-) -> dict[str, list[tuple[int, bytes]]]:
-    """(log time [ns], data) of the messages of ``channels`` in one chunk, in file order.
-    Raises ValueError (and zstd/lz4 errors) when the chunk is damaged."""
-    file.seek(index.chunk_start_offset)
-    raw = file.read(index.chunk_length + index.message_index_length)
-    _, _, _, _, size, crc = _CHUNK_HEAD.unpack_from(raw, 0)
-    at = _CHUNK_HEAD.size
-    (name_length,) = _U32.unpack_from(raw, at)
-    compression = raw[at + 4 : at + 4 + name_length].decode()
-    at += 4 + name_length
-    (records_length,) = _U64.unpack_from(raw, at)
-    data = _decompress(compression, raw[at + 8 : at + 8 + records_length], size)
-    if len(data) != size or (crc and zlib.crc32(data) != crc):
-        raise ValueError("chunk CRC mismatch")
-    out: dict[str, list[tuple[int, bytes]]] = {}
-    for channel_id, topic in channels.items():
-        offset = index.message_index_offsets.get(channel_id)
-        if offset is None:
-            continue
-        at = offset - index.chunk_start_offset + 1 + 8 + 2  # opcode, length, channel id
-        (entries_length,) = _U32.unpack_from(raw, at)
-        entries = np.frombuffer(raw, "<u8", entries_length // 8, at + 4).reshape(-1, 2)
-        entries = entries[np.argsort(entries[:, 1], kind="stable")]  # file order
-        messages = out.setdefault(topic, [])
-        for log_time, start in entries.tolist():
-            (length,) = _U64.unpack_from(data, start + 1)
-            messages.append((log_time, data[start + _MESSAGE_DATA : start + 9 + length]))
-    return out
-
-
 def _in_log_order(messages: list[tuple[int, bytes]]) -> list[bytes]:
     """The data of ``messages`` in log-time order (ties in the order given)."""
     times = np.fromiter((t for t, _ in messages), np.int64, len(messages))
@@ -211,12 +157,12 @@ def read_flight_series(file: IO[bytes], summary: Summary) -> FlightSeries:
     skipped = 0
     for index in chunks:
         try:
-            found = _chunk_messages(file, index, channels)
-        except (ValueError, struct.error, zstandard.ZstdError, RuntimeError):
+            records = read_chunk_messages(file, summary, index, channels)
+        except DamagedChunkError:
             skipped += 1
             continue
-        for topic, messages in found.items():
-            by_topic[topic].extend(messages)
+        for record in records:
+            by_topic[channels[record.channel_id]].append((record.log_time, record.data))
     try:
         series = {}
         for name, layout in SERIES_LAYOUTS.items():

@@ -8,7 +8,7 @@ comes out at once. :func:`read_chunk` keeps
 * the messages the station window ingests in order (:data:`ORDERED_TOPICS`), typed, with their
   times ``t`` [s] in an array for bisection;
 * the haptic state (1 kHz) and the camera frames as times plus undecoded records, decoded only
-  when one is shown (:meth:`ChunkData.haptic`, :func:`decode_frame`); the IMU is dropped
+  when one is shown (:meth:`ChunkData.haptic`, :func:`decode_frame`); the IMU is never parsed
   (the window does not show it). Haptic states come one per record (format 1) or in
   ``hapteleop.HapticStateBatch`` records (format 2, the recorder's), whose per-state times
   are read when the chunk is.
@@ -30,7 +30,7 @@ from mcap.records import ChunkIndex, Message
 from mcap.summary import Summary
 
 from drone_link.flightlog import RecordingError, images, schemas
-from drone_link.flightlog.scan import read_chunk_records
+from drone_link.flightlog.scan import read_chunk_messages
 from drone_link.messages import (
     CameraInfo,
     ColorImage,
@@ -64,6 +64,8 @@ ORDERED_TOPICS: dict[str, type[SmallMessage]] = {
 """Topics fed to the telemetry model message by message, in log order (plots, status, and
 the operator's mode requests for the log panel)."""
 FRAME_TOPICS = (DepthImage.TOPIC, ColorImage.TOPIC)
+READ_TOPICS = frozenset({*ORDERED_TOPICS, HapticState.TOPIC, *FRAME_TOPICS})
+"""The topics replay reads of a chunk (the others, the IMU's 1 kHz, are never parsed)."""
 
 
 @dataclass
@@ -166,15 +168,13 @@ def read_chunk(
     haptic_record: list[int] = []
     haptic_slot: list[int] = []
     frames: dict[str, list[Message]] = {topic: [] for topic in FRAME_TOPICS}
-    topics = {cid: ch.topic for cid, ch in summary.channels.items()}
+    topics = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in READ_TOPICS}
     batched = {
         cid
         for cid, ch in summary.channels.items()
         if getattr(summary.schemas.get(ch.schema_id), "name", "") == schemas.HAPTIC_BATCH
     }
-    for record in read_chunk_records(file, summary, index):
-        if not isinstance(record, Message):
-            continue
+    for record in read_chunk_messages(file, summary, index, topics):
         topic = topics.get(record.channel_id)
         cls = ORDERED_TOPICS.get(topic or "")
         if cls is not None:

@@ -1,4 +1,5 @@
-"""Camera frames in chunks of their own (``WriterOptions.separate_frame_chunks``)."""
+"""Camera frames in chunks of their own (``WriterOptions.separate_frame_chunks``), and chunks
+read through their message indexes."""
 
 from __future__ import annotations
 
@@ -7,8 +8,16 @@ import itertools
 from pathlib import Path
 
 from mcap.reader import make_reader
+from mcap.records import Message
 
-from drone_link.flightlog import FlightLogWriter, ImagePolicy, WriterOptions, stream_messages
+from drone_link.flightlog import (
+    Compression,
+    FlightLogWriter,
+    ImagePolicy,
+    WriterOptions,
+    stream_messages,
+)
+from drone_link.flightlog.scan import read_chunk_messages, read_chunk_records
 from drone_link.flightlog.writer import FRAME_TOPICS
 from drone_link.messages import DepthImage, Estimate
 
@@ -73,3 +82,23 @@ def test_a_group_no_message_comes_to_closes_by_wall_clock(tmp_path, small_frames
             log.write(Estimate(t=0.05 * k))
         topics = {e.topic for e in stream_messages(path)}
         assert DepthImage.TOPIC in topics
+
+
+def test_indexed_chunk_reads_equal_mcaps_own_parse(
+    tmp_path, rng, make_flight, write_log, small_frames
+) -> None:
+    """``read_chunk_messages`` (through the message indexes) gives the records of the channels
+    asked for exactly as ``mcap`` parses the whole chunk, in file order."""
+    items = make_flight(rng, 2.0, frames=small_frames)
+    for compression in (Compression.ZSTD, Compression.LZ4, Compression.NONE):
+        options = WriterOptions(compression=compression, images=ImagePolicy.lossless())
+        path = write_log(tmp_path / f"{compression}.mcap", items, options=options)
+        with open(path, "rb") as f:
+            summary = make_reader(f).get_summary()
+            assert summary is not None
+            wanted = {c for c, ch in summary.channels.items() if ch.topic != "/drone/imu"}
+            for index in summary.chunk_indexes:
+                records = read_chunk_records(f, summary, index)
+                expected = [r for r in records if isinstance(r, Message) and r.channel_id in wanted]
+                assert read_chunk_messages(f, summary, index, wanted) == expected
+                assert expected or not wanted & index.message_index_offsets.keys()
