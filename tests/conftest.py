@@ -1,5 +1,6 @@
-"""Shared test configuration: headless Qt, the location of the shared RGB-D test data, and
-flight logs laid out as a starved recorder wrote them (overlapping chunks)."""
+"""Shared test configuration: headless Qt, caches in the run's tmp, the location of the shared
+RGB-D test data, and flight logs laid out as a starved recorder wrote them (overlapping
+chunks)."""
 
 from __future__ import annotations
 
@@ -19,6 +20,12 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO_ROOT.parent / "shared" / "data"
+
+
+@pytest.fixture(autouse=True)
+def _cache_in_tmp(tmp_path_factory, monkeypatch) -> None:
+    """Caches (replay's whole-flight series) go to the test run's tmp, never ``~/.cache``."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg_cache"))
 
 
 @pytest.fixture(scope="session")

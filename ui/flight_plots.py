@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, Qt, Signal
 from PySide6.QtWidgets import QWidget
@@ -39,6 +40,8 @@ ZOOM_STEP = 2.0
 """Factor of one zoom step (keys + and −)."""
 MIN_SPAN_S = 0.5
 """Narrowest time span shown [s]."""
+MARKER_LINE_Y = 1e4
+"""Half-height of the marker lines [m/s, rad/s] (clipped to the view)."""
 FOLLOW_AT = 0.1
 """A cursor that left the zoomed view is put back this fraction of the span from its edge."""
 
@@ -91,7 +94,8 @@ class FlightPlots(pg.GraphicsLayoutWidget):
         self.curves: list[list[tuple[pg.PlotDataItem, str, int]]] = []
         """Per row: (curve, series name, column) of each curve."""
         self.cursors: list[pg.InfiniteLine] = []
-        self.marker_lines: list[pg.InfiniteLine] = []
+        self.marker_lines: list[pg.PlotCurveItem] = []
+        """Per row and kind of marker: the vertical lines of the markers."""
         for title, curves in ROWS:
             plot = self._add_plot(title)
             row = []
@@ -104,13 +108,10 @@ class FlightPlots(pg.GraphicsLayoutWidget):
                 item.setData(series.t_s, series.y[:, column])
                 row.append((item, name, column))
             self.curves.append(row)
-            for marker in markers:
-                line = pg.InfiniteLine(
-                    marker.t_s, angle=90, pen=pg.mkPen(MARKER_COLOURS[marker.kind], width=1)
-                )
-                line.setOpacity(0.35)
-                plot.addItem(line, ignoreBounds=True)
-                self.marker_lines.append(line)
+            for kind, colour in MARKER_COLOURS.items():
+                times = np.array([m.t_s for m in markers if m.kind is kind])
+                if len(times):
+                    self._add_marker_lines(plot, times, colour)
             cursor = pg.InfiniteLine(start_s, angle=90, pen=CURSOR_PEN, movable=False)
             cursor.setZValue(10)
             plot.addItem(cursor, ignoreBounds=True)
@@ -119,11 +120,24 @@ class FlightPlots(pg.GraphicsLayoutWidget):
         self.scene().sigMouseClicked.connect(self._clicked)
         self.show_whole_flight()
 
+    def _add_marker_lines(self, plot: pg.PlotItem, times: np.ndarray, colour: str) -> None:
+        """One item of vertical lines at ``times`` [s] (one per marker would cost ≈ 10 ms
+        each to build), outside the data bounds so the y range follows the curves only."""
+        lines = pg.PlotCurveItem(
+            np.repeat(times, 2),
+            np.tile([-MARKER_LINE_Y, MARKER_LINE_Y], len(times)),
+            connect="pairs",
+            pen=pg.mkPen(colour, width=1),
+        )
+        lines.setOpacity(0.35)
+        plot.addItem(lines, ignoreBounds=True)
+        self.marker_lines.append(lines)
+
     def _add_plot(self, title: str) -> pg.PlotItem:
         plot = self.addPlot(row=len(self.plots), col=0)
+        for side in ("left", "bottom", "top", "right"):  # a prefix update re-renders HTML
+            plot.getAxis(side).enableAutoSIPrefix(False)  # and m/s stay m/s
         plot.setLabel("left", title)
-        for side in ("left", "bottom"):
-            plot.getAxis(side).enableAutoSIPrefix(False)  # m/s stay m/s
         plot.showGrid(x=True, y=True, alpha=0.25)
         plot.setMenuEnabled(False)
         plot.hideButtons()

@@ -50,7 +50,8 @@ from drone_link.messages import (
 from drone_link.messages import Message as SmallMessage
 from drone_link.vehicle.description import VehicleFileError, default_vehicle, load_vehicle
 from drone_link.vehicle.info import camera_info
-from station.replay.flight_series import FlightSeries, read_flight_series
+from station.replay import series_cache
+from station.replay.flight_series import SERIES_LAYOUTS, FlightSeries, read_flight_series
 from station.replay.playback_clock import PlaybackClock, ReplayError
 from station.replay.replay_chunks import (
     ChunkData,
@@ -114,12 +115,15 @@ class ReplayConfig:
                     current time and the newest frame are always read.
     keep_margin_s : decoded chunks this far outside the window are kept (for scrubbing) [s].
     frame_chunks  : chunks whose raw frame records are kept (frames are ≈ 0.8 MB each).
+    cache_dir     : where the whole flight's series are cached after the first open
+                    (:mod:`station.replay.series_cache`); None: no cache.
     """
 
     window_s: float = 20.0
     load_budget_s: float = 0.015
     keep_margin_s: float = 5.0
     frame_chunks: int = 4
+    cache_dir: Path | None = None
 
     def __post_init__(self) -> None:
         if not (self.window_s > 0 and self.load_budget_s >= 0 and self.keep_margin_s >= 0):
@@ -287,7 +291,7 @@ class ReplayModel:
         """The whole flight's plotted series and events (:mod:`station.replay.flight_series`),
         read on the first call. Damaged chunks are left out, with one warning."""
         if self._flight is None:
-            self._flight = read_flight_series(self._file, self._summary)
+            self._flight = self._cached_flight()
             if self._flight.skipped_chunks:
                 text = (
                     f"{self.path.name}: whole-flight plots: {self._flight.skipped_chunks} "
@@ -297,6 +301,22 @@ class ReplayModel:
                 if self._warn is not None:
                     self._warn(text)
         return self._flight
+
+    def _cached_flight(self) -> FlightSeries:
+        """The flight from the cache, else from the log (then cached: a cache that cannot be
+        written is said once in the log panel, and replay goes on without it)."""
+        if self.config.cache_dir is None:
+            return read_flight_series(self._file, self._summary)
+        entry = series_cache.cache_file(self.config.cache_dir, self.path)
+        flight = series_cache.load(entry, tuple(SERIES_LAYOUTS))
+        if flight is None:
+            flight = read_flight_series(self._file, self._summary)
+            try:
+                series_cache.save(entry, flight)
+            except OSError as exc:
+                text = f"whole-flight series not cached: {exc}"
+                self.telemetry.report(Level.INFO, text, self.position_s)
+        return flight
 
     def close(self) -> None:
         """Close the file."""

@@ -149,7 +149,8 @@ def test_clicking_a_timeline_marker_jumps_to_it(window, qtbot) -> None:
     strip = window.timeline.markers
     kinds = {m.kind for m in strip.markers}
     assert kinds == set(MarkerKind)  # the log's collision, push, request and mode change
-    assert len(window.plots.marker_lines) == len(strip.markers) * len(window.plots.plots)
+    in_plots = sorted(set(np.concatenate([c.getData()[0] for c in window.plots.marker_lines])))
+    assert in_plots == sorted(m.t_s for m in strip.markers)  # the same markers in the plots
     window.seek(0.0)
     for marker in strip.markers:
         x = strip.marker_x(marker)

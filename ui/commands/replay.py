@@ -1,6 +1,7 @@
 """``hapteleop replay FILE.mcap``: the station's panels driven from a flight log.
 
-Opens a window (camera view, plots, haptic panel, link and vehicle panel, timeline). With
+Opens a window (camera view, whole-flight plots, haptic panel, link and vehicle panel, timeline
+with markers). With
 ``--export-csv`` and/or ``--screenshot`` it writes the plotted series / a picture at ``--at``
 and exits without showing a window (the CSV needs no display at all).
 """
@@ -71,6 +72,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="window",
         help="what --screenshot shows (default: the whole window)",
     )
+    parser.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="read the whole flight's plotted series from the log, without the cache kept "
+        "under $XDG_CACHE_HOME/hapteleop/replay (~/.cache/...) since its first open",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -98,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
     from station.replay.export import write_series_csv
     from station.replay.playback_clock import ReplayError, parse_time
     from station.replay.replay_model import ReplayConfig, ReplayModel
+    from station.replay.series_cache import default_cache_dir
     from station.settings import load_settings
 
     for out in (args.export_csv, args.screenshot):
@@ -114,7 +122,9 @@ def run(args: argparse.Namespace) -> int:
         raise ReplayError(
             "no display to open a window on (set DISPLAY, or use --export-csv / --screenshot)"
         )
-    replay = ReplayModel(args.file, ReplayConfig(window_s=window_s), warn=_warn)
+    cache_dir = None if args.no_cache else default_cache_dir()
+    config = ReplayConfig(window_s=window_s, cache_dir=cache_dir)
+    replay = ReplayModel(args.file, config, warn=_warn)
     try:
         replay.playback.set_speed(args.speed)
         if args.at is not None:
