@@ -13,10 +13,12 @@ page cache, in the offscreen Qt platform:
 
 * open: from nothing to the replay window with its whole-flight plots drawn (the
   :class:`ReplayModel`, the whole flight's series and markers, the window built, shown and
-  painted), ``--repeat`` times, with its parts, against the bare ``mcap`` summary read
+  painted), ``--repeat`` times, with its parts, at a first open (no series cache) and with the
+  series cache the first open built, against the bare ``mcap`` summary read
   (``make_reader(f).get_summary()``) in the same run;
-* seek: :meth:`ReplayWindow.seek` to ``--seeks`` random times and the repaint (camera frame,
-  state, cursor; the model's 20 s window as far as its 15 ms load budget allows), against the
+* seek: :meth:`ReplayWindow.seek` to ``--seeks`` random times and the events that repaint
+  what changed (camera frame, state, cursor; the model's 20 s window as far as its 15 ms load
+  budget allows), against the
   bare ``mcap`` index read of the newest depth message before the same times (one open
   reader, ``iter_messages`` over the last 0.1 s, undecoded).
 
@@ -31,6 +33,7 @@ import argparse
 import os
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -41,7 +44,7 @@ from mcap.reader import McapReader, make_reader
 from drone_link.flightlog import ImagePolicy, WriterOptions
 from drone_link.messages import DepthImage, FlightMode, ModeRequestKind
 from station.replay.markers import find_markers
-from station.replay.replay_model import ReplayModel
+from station.replay.replay_model import ReplayConfig, ReplayModel
 from station.testdata.synthetic_log import FlightEvents, synthetic_flight, write_synthetic_log
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "sun3d_fragment1"
@@ -72,8 +75,11 @@ def flight_events(seconds: float) -> FlightEvents:
     """Take-off, a push and a collision every minute, landing: markers to draw."""
     minutes = int(seconds // 60)
     return FlightEvents(
-        modes=((1.0, FlightMode.TAKING_OFF), (3.0, FlightMode.FLYING),
-               (seconds - 5.0, FlightMode.LANDING)),  # fmt: skip
+        modes=(
+            (1.0, FlightMode.TAKING_OFF),
+            (3.0, FlightMode.FLYING),
+            (seconds - 5.0, FlightMode.LANDING),
+        ),
         collisions=tuple(60.0 * k + 40.0 for k in range(minutes)),
         pushes=tuple((60.0 * k + 20.0, 0.5) for k in range(minutes)),
         requests=((0.5, ModeRequestKind.TAKE_OFF), (seconds - 5.5, ModeRequestKind.LAND)),
@@ -125,13 +131,13 @@ def bare_newest_depth(reader: McapReader, t: float) -> None:
     assert last is not None
 
 
-def open_window(path: Path, app) -> tuple[object, dict[str, float]]:
+def open_window(path: Path, app, cache_dir: Path | None) -> tuple[object, dict[str, float]]:
     """The replay window of ``path``, shown and painted; the seconds of each step."""
     from ui.replay_window import ReplayWindow
 
     steps: dict[str, float] = {}
     t0 = time.perf_counter()
-    replay = ReplayModel(path)
+    replay = ReplayModel(path, ReplayConfig(cache_dir=cache_dir))
     t1 = time.perf_counter()
     replay.flight()
     t2 = time.perf_counter()
@@ -171,20 +177,25 @@ def main() -> int:
         t0 = time.perf_counter()
         bare_summary(args.out)
         base_open.append(time.perf_counter() - t0)
-    opens: list[dict[str, float]] = []
-    for _ in range(args.repeat):
-        window, steps = open_window(args.out, app)
-        opens.append(steps)
-        window.close()
-        app.processEvents()
     print(f"open   bare mcap summary      {ms(base_open)}")
-    for step in ("model", "series", "window", "total"):
-        values = [o[step] for o in opens]
-        print(f"open   {step:<22} {ms(values)}")
-    total = statistics.median(o["total"] for o in opens)
-    print(f"       whole-flight plots drawn / bare summary: {total / statistics.median(base_open):.0f}")
+    with tempfile.TemporaryDirectory() as cache:
+        for label, cache_dir in (("first open", None), ("cached", Path(cache))):
+            if cache_dir is not None:
+                open_window(args.out, app, cache_dir)[0].close()  # builds the cache entry
+            opens: list[dict[str, float]] = []
+            for _ in range(args.repeat):
+                window, steps = open_window(args.out, app, cache_dir)
+                opens.append(steps)
+                window.close()
+                app.processEvents()
+            for step in ("model", "series", "window", "total"):
+                values = [o[step] for o in opens]
+                print(f"open   {label:<10} {step:<11} {ms(values)}")
+            total = statistics.median(o["total"] for o in opens)
+            ratio = total / statistics.median(base_open)
+            print(f"       {label}: whole-flight plots drawn / bare summary read: {ratio:.0f}")
 
-    window, _ = open_window(args.out, app)
+    window, _ = open_window(args.out, app, None)
     replay = window.replay
     flight = replay.flight()
     samples = sum(len(s.t_s) for s in flight.series.values())
@@ -200,17 +211,20 @@ def main() -> int:
             t0 = time.perf_counter()
             bare_newest_depth(reader, float(t))
             base_seek.append(time.perf_counter() - t0)
-    seeks = []
+    seeks, paints = [], []
     for t in times:
         t0 = time.perf_counter()
         window.seek(float(t))
-        app.processEvents()
-        window.grab()
+        app.processEvents()  # the repaint of what changed
         seeks.append(time.perf_counter() - t0)
         assert replay.telemetry.depth is not None
+        t0 = time.perf_counter()
+        window.grab()
+        paints.append(time.perf_counter() - t0)
     print(f"seek   bare mcap newest depth   {ms(base_seek)}")
-    print(f"seek   window, repainted        {ms(seeks)}   "
+    print(f"seek   window.seek + events     {ms(seeks)}   "
           f"ratio {statistics.median(seeks) / statistics.median(base_seek):.1f}")  # fmt: skip
+    print(f"       full repaint of the window (grab) {ms(paints)}")
     window.close()
     return 0
 

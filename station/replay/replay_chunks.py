@@ -1,9 +1,10 @@
 """One MCAP chunk of a flight log, decoded for replay (:mod:`station.replay.replay_model`).
 
-A flight log's chunks hold every topic interleaved, about one second of log time each (less
-when camera frames fill the 4 MiB limit first: ≈ 0.17 s at 640×480 and 30 Hz), so a chunk is
-the unit of reading: decompressing it is most of the cost, and every topic of its time span
-comes out at once. :func:`read_chunk` keeps
+A flight log's chunks hold about one second of log time each: the small topics in some, the
+camera frames in others (``WriterOptions.separate_frame_chunks``; logs written before hold
+every topic interleaved in the same chunks). A chunk is the unit of reading: decompressing it
+is most of the cost; the records of the topics read are located through its message indexes
+(:func:`drone_link.flightlog.scan.read_chunk_messages`). :func:`read_chunk` keeps
 
 * the messages the station window ingests in order (:data:`ORDERED_TOPICS`), typed, with their
   times ``t`` [s] in an array for bisection;
