@@ -85,8 +85,7 @@ def read_chunk_records(file: IO[bytes], summary: Summary, index: ChunkIndex) -> 
     try:
         return breakup_chunk(_read_chunk(file, index), validate_crc=True)
     except _DAMAGE as exc:
-        damage = _damage(file, summary, index, exc)
-        raise DamagedChunkError(f"damaged {damage.describe()}", damage) from exc
+        raise _damaged(file, summary, index, exc) from exc
 
 
 _CHUNK_HEAD = struct.Struct("<BQQQQI")
@@ -107,9 +106,11 @@ def _decompress(compression: str, data: bytes, size: int) -> bytes:
     raise ValueError(f"unknown chunk compression {compression!r}")
 
 
-def _indexed_records(
+def _indexed_chunk(
     file: IO[bytes], index: ChunkIndex, channel_ids: Collection[int]
-) -> list[Message]:
+) -> tuple[bytes, dict[int, np.ndarray]]:
+    """The decompressed, CRC-checked records of one chunk and, per channel of ``channel_ids``
+    it holds, the (log time, offset) pairs of its message index, in file order."""
     file.seek(index.chunk_start_offset)
     raw = file.read(index.chunk_length + index.message_index_length)
     _, _, _, _, size, crc = _CHUNK_HEAD.unpack_from(raw, 0)
@@ -123,31 +124,23 @@ def _indexed_records(
         raise ValueError(f"chunk decompressed to {len(data)} bytes, not {size}")
     if crc and zlib.crc32(data) != crc:
         raise CRCValidationError(expected=crc, actual=zlib.crc32(data), record=index)
-    offsets: list[int] = []
+    entries: dict[int, np.ndarray] = {}
     for channel_id in channel_ids:
         offset = index.message_index_offsets.get(channel_id)
         if offset is None:
             continue
         at = offset - index.chunk_start_offset + 1 + 8 + 2  # opcode, length, channel id
         (entries_length,) = _U32.unpack_from(raw, at)
-        entries = np.frombuffer(raw, "<u8", entries_length // 8, at + 4)
-        offsets.extend(entries[1::2].tolist())  # (log time, offset) pairs
-    out = []
-    for start in sorted(offsets):
-        _, length, channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(
-            data, start
-        )
-        body = data[start + _MESSAGE_HEAD.size : start + 9 + length]
-        out.append(
-            Message(
-                channel_id=channel_id,
-                log_time=log_time,
-                data=body,
-                publish_time=publish_time,
-                sequence=sequence,
-            )
-        )
-    return out
+        pairs = np.frombuffer(raw, "<u8", entries_length // 8, at + 4).reshape(-1, 2)
+        entries[channel_id] = pairs[np.argsort(pairs[:, 1], kind="stable")]
+    return data, entries
+
+
+def _damaged(
+    file: IO[bytes], summary: Summary, index: ChunkIndex, exc: BaseException
+) -> DamagedChunkError:
+    damage = _damage(file, summary, index, exc)
+    return DamagedChunkError(f"damaged {damage.describe()}", damage)
 
 
 def read_chunk_messages(
@@ -160,10 +153,49 @@ def read_chunk_messages(
     Raises :class:`DamagedChunkError` as :func:`read_chunk_records` does.
     """
     try:
-        return _indexed_records(file, index, channel_ids)
+        data, entries = _indexed_chunk(file, index, channel_ids)
+        offsets = sorted(o for pairs in entries.values() for o in pairs[:, 1].tolist())
+        out = []
+        for start in offsets:
+            _, length, channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(
+                data, start
+            )
+            body = data[start + _MESSAGE_HEAD.size : start + 9 + length]
+            out.append(Message(channel_id=channel_id, log_time=log_time, data=body,
+                               publish_time=publish_time, sequence=sequence))  # fmt: skip
     except _DAMAGE as exc:
-        damage = _damage(file, summary, index, exc)
-        raise DamagedChunkError(f"damaged {damage.describe()}", damage) from exc
+        raise _damaged(file, summary, index, exc) from exc
+    return out
+
+
+def read_chunk_payloads(
+    file: IO[bytes], summary: Summary, index: ChunkIndex, channel_ids: Collection[int]
+) -> dict[int, tuple[np.ndarray, bytes]]:
+    """Per channel of ``channel_ids`` in the chunk ``index``: the log times [ns] (n,) of its
+    messages in file order and their data joined by ``,`` (so ``b"[" + joined + b"]"`` is the
+    JSON array of JSON messages), gathered by numpy in one pass (no Python work per message).
+    CRC-checked; raises :class:`DamagedChunkError` as :func:`read_chunk_records` does."""
+    try:
+        data, entries = _indexed_chunk(file, index, channel_ids)
+        buffer = np.frombuffer(data, np.uint8)
+        out = {}
+        for channel_id, pairs in entries.items():
+            if not len(pairs):
+                continue
+            offsets = pairs[:, 1].astype(np.int64)
+            length_bytes = buffer[offsets[:, None] + 1 + np.arange(8)]  # the record length
+            length = np.ascontiguousarray(length_bytes).view("<u8").ravel().astype(np.int64)
+            sizes = length - (_MESSAGE_HEAD.size - 9) + 1  # the data and a separator
+            ends = np.cumsum(sizes)
+            where = np.arange(int(ends[-1])) + np.repeat(
+                offsets + _MESSAGE_HEAD.size - ends + sizes, sizes
+            )
+            joined = buffer[np.minimum(where, len(buffer) - 1)]
+            joined[ends - 1] = ord(",")
+            out[channel_id] = (pairs[:, 0].astype(np.int64), joined[:-1].tobytes())
+    except _DAMAGE as exc:
+        raise _damaged(file, summary, index, exc) from exc
+    return out
 
 
 def check_chunks(

@@ -8,8 +8,10 @@ the operator's mode requests.
 Reading goes through the summary: only the chunks whose message indexes (in the summary) list
 one of :data:`SERIES_TOPICS` are read, with their message index records (right after each
 chunk), which give the offset of every message of those topics in the decompressed chunk; the
-other records (IMU, haptic state, frames) are never parsed, and the messages of one topic are
-decoded in one ``json.loads`` of their concatenation. A log whose frames fill chunks of their
+other records (IMU, haptic state, frames) are never parsed. The messages of a topic are
+gathered by numpy (:func:`drone_link.flightlog.scan.read_chunk_payloads`), their numbers found
+by one regular expression over all of them and parsed by numpy in one call (``json.loads`` of
+them all when one does not match the writer's layout). A log whose frames fill chunks of their
 own (``WriterOptions.separate_frame_chunks``, docs/recording.md) is read without decompressing
 a single image; an older one (frames and small topics in the same chunks) reads the same, at
 the cost of decompressing every chunk.
@@ -32,7 +34,7 @@ import numpy as np
 from mcap.summary import Summary
 
 from drone_link.flightlog import DamagedChunkError, RecordingError
-from drone_link.flightlog.scan import read_chunk_messages
+from drone_link.flightlog.scan import read_chunk_payloads
 from drone_link.messages import (
     Command,
     DroneStatus,
@@ -116,34 +118,44 @@ class FlightSeries:
     skipped_chunks: int
 
 
-def _in_log_order(messages: list[tuple[int, bytes]]) -> list[bytes]:
-    """The data of ``messages`` in log-time order (ties in the order given)."""
-    times = np.fromiter((t for t, _ in messages), np.int64, len(messages))
-    return [messages[k][1] for k in np.argsort(times, kind="stable").tolist()]
-
-
-def _json_documents(data: list[bytes]) -> list[dict]:
-    docs = json.loads(b"[" + b",".join(data) + b"]")
-    if len(docs) != len(data):
+def _json_documents(joined: bytes, count: int) -> list[dict]:
+    docs = json.loads(b"[" + joined + b"]") if count else []
+    if len(docs) != count:
         raise ValueError("a message is not one JSON document")
     return docs
 
 
-def _numbers(data: list[bytes], layout: _Layout) -> np.ndarray:
-    """(n, 1 + k) the time and columns of each message: found by ``layout.pattern`` in all
-    of them at once and parsed by numpy, or (a message it does not match) from the decoded
-    JSON documents."""
+def _numbers(joined: bytes, count: int, layout: _Layout) -> np.ndarray:
+    """(count, 1 + k) the time and columns of each of the ``count`` messages whose data
+    ``joined`` holds (``,``-separated): found by ``layout.pattern`` in all of them at once and
+    parsed by numpy, or (a message it does not match) from the decoded JSON documents."""
     width = layout.pattern.groups
-    if not data:
+    if not count:
         return np.zeros((0, width))
-    found = layout.pattern.findall(b"\n".join(data))
-    if len(found) == len(data):
+    found = layout.pattern.findall(joined)
+    if len(found) == count:
         text = b",".join(itertools.chain.from_iterable(found)).replace(b"null", b"nan")
-        values = np.fromstring(text, sep=",")  # C parsing; ≈ 3× json.loads here
-        if values.size == width * len(data):
-            return values.reshape(len(data), width)
-    rows = [layout.fields(d) for d in _json_documents(data)]
-    return np.array(rows, dtype=float).reshape(len(data), width)
+        values = np.fromstring(text, sep=",")  # C parsing of the numbers only
+        if values.size == width * count:
+            return values.reshape(count, width)
+    rows = [layout.fields(d) for d in _json_documents(joined, count)]
+    return np.array(rows, dtype=float).reshape(count, width)
+
+
+def _log_order(parts: list[tuple[np.ndarray, bytes]]) -> tuple[bytes, int, np.ndarray | None]:
+    """The data of one topic's chunks (in file order) joined, its message count and the
+    permutation into log-time order (ties in file order), None when it is the identity."""
+    times = np.concatenate([t for t, _ in parts]) if parts else np.zeros(0, np.int64)
+    order = None
+    if np.any(np.diff(times) < 0):  # chunks overlapping in log time (old recorder logs)
+        order = np.argsort(times, kind="stable")
+    return b",".join(joined for _, joined in parts), len(times), order
+
+
+def _documents_in_log_order(parts: list[tuple[np.ndarray, bytes]]) -> list[dict]:
+    joined, count, order = _log_order(parts)
+    docs = _json_documents(joined, count)
+    return docs if order is None else [docs[k] for k in order.tolist()]
 
 
 def read_flight_series(file: IO[bytes], summary: Summary) -> FlightSeries:
@@ -153,22 +165,28 @@ def read_flight_series(file: IO[bytes], summary: Summary) -> FlightSeries:
         (c for c in summary.chunk_indexes if channels.keys() & c.message_index_offsets.keys()),
         key=lambda c: c.chunk_start_offset,
     )
-    by_topic: dict[str, list[tuple[int, bytes]]] = {topic: [] for topic in SERIES_TOPICS}
+    parts: dict[str, list[tuple[np.ndarray, bytes]]] = {topic: [] for topic in SERIES_TOPICS}
     skipped = 0
     for index in chunks:
         try:
-            records = read_chunk_messages(file, summary, index, channels)
+            payloads = read_chunk_payloads(file, summary, index, channels)
         except DamagedChunkError:
             skipped += 1
             continue
-        for record in records:
-            by_topic[channels[record.channel_id]].append((record.log_time, record.data))
+        for channel_id, payload in payloads.items():
+            parts[channels[channel_id]].append(payload)
     try:
         series = {}
         for name, layout in SERIES_LAYOUTS.items():
-            numbers = _numbers(_in_log_order(by_topic[layout.topic]), layout)
+            joined, count, order = _log_order(parts[layout.topic])
+            numbers = _numbers(joined, count, layout)
+            if order is not None:
+                numbers = numbers[order]
             series[name] = Series(numbers[:, 0].copy(), numbers[:, 1:].copy())
-        status_docs = _json_documents(_in_log_order(by_topic[DroneStatus.TOPIC]))
+        status_docs, request_docs = (
+            _documents_in_log_order(parts[topic])
+            for topic in (DroneStatus.TOPIC, ModeRequest.TOPIC)
+        )
         status = StatusTrack(
             t_s=np.fromiter((d["t"] for d in status_docs), float, len(status_docs)),
             modes=tuple(str(d["mode"]) for d in status_docs),
@@ -176,7 +194,6 @@ def read_flight_series(file: IO[bytes], summary: Summary) -> FlightSeries:
                 (d.get("collisions", 0) for d in status_docs), np.int64, len(status_docs)
             ),
         )
-        request_docs = _json_documents(_in_log_order(by_topic[ModeRequest.TOPIC]))
         requests = tuple((float(d["t"]), str(d["request"])) for d in request_docs)
     except (ValueError, KeyError, TypeError) as exc:
         raise RecordingError(f"a plotted message is corrupt: {exc}") from exc

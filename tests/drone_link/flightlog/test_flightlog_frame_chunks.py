@@ -17,7 +17,11 @@ from drone_link.flightlog import (
     WriterOptions,
     stream_messages,
 )
-from drone_link.flightlog.scan import read_chunk_messages, read_chunk_records
+from drone_link.flightlog.scan import (
+    read_chunk_messages,
+    read_chunk_payloads,
+    read_chunk_records,
+)
 from drone_link.flightlog.writer import FRAME_TOPICS
 from drone_link.messages import DepthImage, Estimate
 
@@ -101,4 +105,10 @@ def test_indexed_chunk_reads_equal_mcaps_own_parse(
                 records = read_chunk_records(f, summary, index)
                 expected = [r for r in records if isinstance(r, Message) and r.channel_id in wanted]
                 assert read_chunk_messages(f, summary, index, wanted) == expected
+                payloads = read_chunk_payloads(f, summary, index, wanted)
+                for channel_id, (times, joined) in payloads.items():
+                    mine = [r for r in expected if r.channel_id == channel_id]
+                    assert times.tolist() == [r.log_time for r in mine]
+                    assert joined == b",".join(r.data for r in mine)
+                assert sum(len(t) for t, _ in payloads.values()) == len(expected)
                 assert expected or not wanted & index.message_index_offsets.keys()

@@ -8,8 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from mcap.records import Message
 
 from drone_link.flightlog import FlightLogReader, ImagePolicy, RecordingError, WriterOptions
+from drone_link.flightlog.scan import read_chunk_records
 from drone_link.flightlog.writer import FRAME_TOPICS
 from drone_link.messages import (
     Command,
@@ -42,11 +44,18 @@ def _frames(rng: np.random.Generator) -> list[tuple[np.ndarray, np.ndarray]]:
     ]  # fmt: skip
 
 
-@pytest.fixture(scope="module", params=["separate", "shared"])
-def log(request, tmp_path_factory) -> Path:
+@pytest.fixture(scope="module", params=["separate", "shared", "overlapping"])
+def log(request, tmp_path_factory, write_overlapping_log) -> Path:
     """A 4 s log of every topic with frames: frames in chunks of their own, or (as logs
-    written before) in the same chunks as the small topics."""
+    written before) in the same chunks as the small topics, or as a starved recorder wrote
+    them (chunks overlapping in log time, messages out of order within a chunk)."""
     path = tmp_path_factory.mktemp("series") / f"{request.param}.mcap"
+    if request.param == "overlapping":
+        rng = np.random.default_rng(3)
+        items = list(synthetic_flight(4.0, rng, _frames(rng), events=EVENTS))
+        late = frozenset({Estimate.TOPIC, Obstacle.TOPIC, DroneStatus.TOPIC})
+        write_overlapping_log(path, items, late_topics=late, lag_s=0.3, chunk_bytes=8 << 10)
+        return path
     options = WriterOptions(
         max_chunk_duration_s=0.5,
         images=ImagePolicy.lossless(),
@@ -116,8 +125,8 @@ def test_no_image_is_read_when_frames_have_chunks_of_their_own(log: Path) -> Non
     touched = sum(any(a < end and start < b for a, b in f.ranges) for start, end in with_frames)
     if log.name.startswith("separate"):
         assert len(with_frames) >= 4 and touched == 0
-    else:  # the old layout: every chunk holds frames and is read (the slower path)
-        assert touched == len(with_frames) == len(summary.chunk_indexes)
+    else:  # older layouts: frames share chunks with what is plotted, and are read
+        assert touched >= len(with_frames) // 2 > 2
 
 
 def test_a_damaged_chunk_is_left_out(log: Path, tmp_path: Path) -> None:
@@ -129,6 +138,12 @@ def test_a_damaged_chunk_is_left_out(log: Path, tmp_path: Path) -> None:
         key=lambda c: c.chunk_start_offset,
     )  # fmt: skip
     damaged = small[2]
+    with open(log, "rb") as f:  # the estimates in it, by mcap's own parse
+        lost = {
+            r.log_time
+            for r in read_chunk_records(f, summary, damaged)
+            if isinstance(r, Message) and summary.channels[r.channel_id].topic == Estimate.TOPIC
+        }
     data = bytearray(log.read_bytes())
     data[damaged.chunk_start_offset + damaged.chunk_length // 2] ^= 0xFF
     path = tmp_path / "damaged.mcap"
@@ -136,9 +151,9 @@ def test_a_damaged_chunk_is_left_out(log: Path, tmp_path: Path) -> None:
     with open(path, "rb") as f:
         flight = read_flight_series(f, make_reader(f).get_summary())
     assert flight.skipped_chunks == 1
-    t = flight.series["v_est"].t_s
-    lost = (t >= damaged.message_start_time * 1e-9) & (t <= damaged.message_end_time * 1e-9)
-    assert len(t) > 100 and not lost.any()
+    every = [round(m.t * 1e9) for m in _typed(log, Estimate)]
+    kept = [round(t * 1e9) for t in flight.series["v_est"].t_s]
+    assert lost and kept == [t for t in every if t not in lost]
 
 
 def test_messages_the_fast_pattern_misses_are_decoded_as_json() -> None:
@@ -147,10 +162,10 @@ def test_messages_the_fast_pattern_misses_are_decoded_as_json() -> None:
         b'{"t":1.0,"v":[0.1,null,-2e-05],"roll":0.0}',
         b'{"t": 2.5, "v": [1, 2, 3]}',  # spaced: not the writer's layout
     ]
-    numbers = flight_series._numbers(data, layout)
+    numbers = flight_series._numbers(b",".join(data), 2, layout)
     np.testing.assert_array_equal(numbers, [[1.0, 0.1, np.nan, -2e-05], [2.5, 1.0, 2.0, 3.0]])
-    nested = [b'{"t":1.0,"v":[1,2,3],"x":{"t":2.0,"v":[4,5,6]}}']  # two matches in one
-    np.testing.assert_array_equal(flight_series._numbers(nested, layout), [[1.0, 1.0, 2.0, 3.0]])
+    nested = b'{"t":1.0,"v":[1,2,3],"x":{"t":2.0,"v":[4,5,6]}}'  # two matches in one
+    np.testing.assert_array_equal(flight_series._numbers(nested, 1, layout), [[1.0, 1.0, 2.0, 3.0]])
 
 
 def test_a_corrupt_plotted_message_is_one_error(tmp_path: Path) -> None:
