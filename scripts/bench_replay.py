@@ -22,6 +22,9 @@ page cache, in the offscreen Qt platform:
   bare ``mcap`` index read of the newest depth message before the same times (one open
   reader, ``iter_messages`` over the last 0.1 s, undecoded).
 
+Wall times and, as the machine is shared, the process's CPU time (``time.process_time``) of
+the whole open and of each seek.
+
     .venv/bin/python scripts/bench_replay.py [--minutes 10] [--camera 320x240]
         [--layout separate|shared] [--every-frame] [--seeks 40] [--repeat 5]
         [--out /tmp/hapteleop_bench_replay.mcap] [--reuse]
@@ -136,7 +139,7 @@ def open_window(path: Path, app, cache_dir: Path | None) -> tuple[object, dict[s
     from ui.replay_window import ReplayWindow
 
     steps: dict[str, float] = {}
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     replay = ReplayModel(path, ReplayConfig(cache_dir=cache_dir))
     t1 = time.perf_counter()
     replay.flight()
@@ -145,8 +148,8 @@ def open_window(path: Path, app, cache_dir: Path | None) -> tuple[object, dict[s
     window.show()
     app.processEvents()
     window.plots.grab()  # paints the whole-flight plots now
-    t3 = time.perf_counter()
-    steps.update(model=t1 - t0, series=t2 - t1, window=t3 - t2, total=t3 - t0)
+    t3, c3 = time.perf_counter(), time.process_time()
+    steps.update(model=t1 - t0, series=t2 - t1, window=t3 - t2, total=t3 - t0, cpu=c3 - c0)
     return window, steps
 
 
@@ -188,7 +191,7 @@ def main() -> int:
                 opens.append(steps)
                 window.close()
                 app.processEvents()
-            for step in ("model", "series", "window", "total"):
+            for step in ("model", "series", "window", "total", "cpu"):
                 values = [o[step] for o in opens]
                 print(f"open   {label:<10} {step:<11} {ms(values)}")
             total = statistics.median(o["total"] for o in opens)
@@ -211,12 +214,13 @@ def main() -> int:
             t0 = time.perf_counter()
             bare_newest_depth(reader, float(t))
             base_seek.append(time.perf_counter() - t0)
-    seeks, paints = [], []
+    seeks, seek_cpu, paints = [], [], []
     for t in times:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         window.seek(float(t))
         app.processEvents()  # the repaint of what changed
         seeks.append(time.perf_counter() - t0)
+        seek_cpu.append(time.process_time() - c0)
         assert replay.telemetry.depth is not None
         t0 = time.perf_counter()
         window.grab()
@@ -224,6 +228,7 @@ def main() -> int:
     print(f"seek   bare mcap newest depth   {ms(base_seek)}")
     print(f"seek   window.seek + events     {ms(seeks)}   "
           f"ratio {statistics.median(seeks) / statistics.median(base_seek):.1f}")  # fmt: skip
+    print(f"seek   CPU time (process_time)  {ms(seek_cpu)}")
     print(f"       full repaint of the window (grab) {ms(paints)}")
     window.close()
     return 0
