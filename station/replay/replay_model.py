@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -279,11 +280,18 @@ class ReplayModel:
         return self.telemetry.revision != revision
 
     def complete_window(self, progress: Callable[[float], None] | None = None) -> None:
-        """Load the whole plotted window now (for exports and pictures); ``progress`` gets the
-        fraction of the window covered after each step."""
+        """Load the whole plotted window now (for exports and pictures): every chunk it needs
+        in one step, without the load budget, so the model is fed once (step by step, each
+        newly loaded older chunk re-feeds the whole window); ``progress`` gets the fraction of
+        the window covered after each step."""
         span = max(self.position_s - max(self.position_s - self.config.window_s, self.start_s), 0)
+        step = 0
         while not self.window_complete:
-            self.tick(0.0)
+            if step == 0:
+                self._update(forward=False, budget_s=math.inf)
+            else:
+                self.tick(0.0)
+            step += 1
             if progress is not None and span > 0:
                 progress(min(1.0, (self.position_s - self.window_from_s) / span))
 
@@ -365,7 +373,7 @@ class ReplayModel:
     def _span_ns(self) -> int:
         return to_ns(self.config.window_s + LEAD_S)
 
-    def _update(self, forward: bool) -> None:
+    def _update(self, forward: bool, budget_s: float | None = None) -> None:
         t = to_ns(self.position_s)
         hi = self._hi = newest_before(self._starts, t)
         lo_target = min(first_reaching(self._reach, t - self._span_ns), hi)
@@ -373,7 +381,7 @@ class ReplayModel:
         for i in range(first, hi + 1):  # the present and what playback passed over
             self._chunk(i)
         window_from = t - self._span_ns
-        deadline = self._clock() + self.config.load_budget_s
+        deadline = self._clock() + (self.config.load_budget_s if budget_s is None else budget_s)
         for i in range(hi - 1, lo_target - 1, -1):  # at least one chunk per call
             if i not in self.chunks and self._index[i].message_end_time >= window_from:
                 self._chunk(i)

@@ -174,6 +174,25 @@ def test_seek_is_progressive_within_the_load_budget(written) -> None:
     replay.close()
 
 
+def test_complete_window_loads_everything_in_one_step(written, monkeypatch) -> None:
+    """For exports and pictures the window is loaded without the budget and fed once: step by
+    step each older chunk re-fed the whole window (61 feeds for one screenshot)."""
+    path, items = written
+    ticks = iter(range(10**6))
+    replay = ReplayModel(path, WINDOW, clock=lambda: float(next(ticks)))  # 1 s per call
+    replay.items = items
+    replay.seek(4.0)
+    assert not replay.window_complete
+    resets = []
+    real_reset = replay.telemetry.reset
+    monkeypatch.setattr(replay.telemetry, "reset", lambda: (resets.append(1), real_reset()))
+    fractions: list[float] = []
+    replay.complete_window(fractions.append)
+    assert fractions == [1.0] and len(resets) == 1
+    assert_same_state(replay, 4.0)
+    replay.close()
+
+
 def test_only_the_chunks_around_the_current_time_are_read(written, monkeypatch) -> None:
     path, _ = written
     reads: list[int] = []
