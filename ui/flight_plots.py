@@ -26,7 +26,7 @@ from PySide6.QtWidgets import QWidget
 
 from station.replay.flight_series import FlightSeries
 from station.replay.markers import Marker, MarkerKind
-from ui.plots import AXIS_PENS, COMMAND_PEN, ESTIMATE_PEN, TRUTH_PEN
+from ui.plots import LEGEND_ROWS, ROWS
 
 CURSOR_PEN = pg.mkPen("#000000", width=1)
 MARKER_COLOURS = {
@@ -44,26 +44,6 @@ MARKER_LINE_Y = 1e4
 """Half-height of the marker lines [m/s, rad/s] (clipped to the view)."""
 FOLLOW_AT = 0.1
 """A cursor that left the zoomed view is put back this fraction of the span from its edge."""
-
-ROWS: tuple[tuple[str, tuple[tuple[str, int, object, str], ...]], ...] = (
-    *(
-        (
-            f"v_{axis} H [m/s]",
-            (
-                ("v_est", k, ESTIMATE_PEN, "estimate"),
-                ("v_gt", k, TRUTH_PEN, "ground truth"),
-                ("v_cmd", k, COMMAND_PEN, "command v*_des"),
-            ),
-        )
-        for k, axis in enumerate("xyz")
-    ),
-    ("v_obs H [m/s]", tuple(("v_obs", k, AXIS_PENS[k], f"v_obs,{a}") for k, a in enumerate("xyz"))),
-    (
-        "yaw rate [rad/s]",
-        (("yaw_rate", 0, COMMAND_PEN, "commanded"), ("yaw_rate", 1, ESTIMATE_PEN, "gyro")),
-    ),
-)
-"""Per row: its axis label and its curves (series, column, pen, legend name)."""
 
 
 class FlightPlots(pg.GraphicsLayoutWidget):
@@ -146,7 +126,7 @@ class FlightPlots(pg.GraphicsLayoutWidget):
         plot.enableAutoRange(axis="y")
         plot.setAutoVisible(y=True)
         plot.vb.setLimits(xMin=self.start_s, xMax=self.end_s, minXRange=MIN_SPAN_S)
-        if len(self.plots) in (0, 3, 4):
+        if len(self.plots) in LEGEND_ROWS:
             plot.addLegend(offset=(5, 1), labelTextSize="8pt", colCount=3)
         if self.plots:
             plot.setXLink(self.plots[0])

@@ -47,6 +47,28 @@ HEADROOM = 1.25
 """A new y range is this many times the data's half-span around its middle."""
 SHRINK_AFTER = 4.0
 """The y range shrinks once it is wider than this many data half-spans."""
+ROWS: tuple[tuple[str, tuple[tuple[str, int, object, str], ...]], ...] = (
+    *(
+        (
+            f"v_{axis} H [m/s]",
+            (
+                ("v_est", k, ESTIMATE_PEN, "estimate"),
+                ("v_gt", k, TRUTH_PEN, "ground truth"),
+                ("v_cmd", k, COMMAND_PEN, "command v*_des"),
+            ),
+        )
+        for k, axis in enumerate("xyz")
+    ),
+    ("v_obs H [m/s]", tuple(("v_obs", k, AXIS_PENS[k], f"v_obs,{a}") for k, a in enumerate("xyz"))),
+    (
+        "yaw rate [rad/s]",
+        (("yaw_rate", 0, COMMAND_PEN, "commanded"), ("yaw_rate", 1, ESTIMATE_PEN, "gyro")),
+    ),
+)
+"""Per row: its axis label and its curves (series, column, pen, legend name); the replay's
+whole-flight plots (:mod:`ui.flight_plots`) have the same rows."""
+LEGEND_ROWS = (0, 3, 4)
+"""Rows with a legend (the first velocity row names the three velocity curves)."""
 LIVE_PLOT_HZ = 20.0
 """Redraw rate of the live plots in the station window [Hz]: a scrolling 20 s window needs no
 more, and plot updates and repaints are the largest share of the window's CPU
@@ -105,17 +127,10 @@ class LivePlots(pg.GraphicsLayoutWidget):
         self._y_ranges: list[tuple[float, float] | None] = []
         self.curves: list[list[tuple[pg.PlotCurveItem, str, int]]] = []
         """Per plot: (curve, series attribute of the model, column) of each curve."""
-        for axis, name in enumerate(("x", "y", "z")):
-            plot = self._add_plot(f"v_{name} H [m/s]", legend=axis == 0)
-            self._add_curve(plot, "v_est", axis, ESTIMATE_PEN, "estimate")
-            self._add_curve(plot, "v_gt", axis, TRUTH_PEN, "ground truth")
-            self._add_curve(plot, "v_cmd", axis, COMMAND_PEN, "command v*_des")
-        plot = self._add_plot("v_obs H [m/s]", legend=True)
-        for axis, name in enumerate(("x", "y", "z")):
-            self._add_curve(plot, "v_obs", axis, AXIS_PENS[axis], f"v_obs,{name}")
-        plot = self._add_plot("yaw rate [rad/s]", legend=True)
-        self._add_curve(plot, "yaw_rate", 0, COMMAND_PEN, "commanded")
-        self._add_curve(plot, "yaw_rate", 1, ESTIMATE_PEN, "gyro")
+        for row, (title, curves) in enumerate(ROWS):
+            plot = self._add_plot(title, legend=row in LEGEND_ROWS)
+            for series, column, pen, label in curves:
+                self._add_curve(plot, series, column, pen, label)
         self.plots[-1].setLabel("bottom", "drone time [s]")
 
     def _add_plot(self, title: str, legend: bool) -> pg.PlotItem:
