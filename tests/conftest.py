@@ -1,5 +1,6 @@
-"""Shared test configuration: headless Qt, the location of the shared RGB-D test data, and
-flight logs laid out as a starved recorder wrote them (overlapping chunks)."""
+"""Shared test configuration: headless Qt, caches in the run's tmp, the location of the shared
+RGB-D test data, and flight logs laid out as a starved recorder wrote them (overlapping
+chunks)."""
 
 from __future__ import annotations
 
@@ -19,6 +20,12 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO_ROOT.parent / "shared" / "data"
+
+
+@pytest.fixture(autouse=True)
+def _cache_in_tmp(tmp_path_factory, monkeypatch) -> None:
+    """Caches (replay's whole-flight series) go to the test run's tmp, never ``~/.cache``."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg_cache"))
 
 
 @pytest.fixture(scope="session")
@@ -44,7 +51,10 @@ def _write_overlapping_log(
     chunking becomes); returns the items in log-time order (ties in file order)."""
     arrival = sorted(items, key=lambda m: m.t + (lag_s if m.TOPIC in late_topics else 0.0))
     one_chunk = WriterOptions(
-        chunk_size_bytes=1 << 40, max_chunk_duration_s=1e9, images=ImagePolicy.lossless()
+        chunk_size_bytes=1 << 40,
+        max_chunk_duration_s=1e9,
+        images=ImagePolicy.lossless(),
+        separate_frame_chunks=False,
     )
     encoded = io.BytesIO()
     with FlightLogWriter(encoded, options=one_chunk, clock=lambda: 0.0) as log:

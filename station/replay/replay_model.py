@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -50,6 +51,8 @@ from drone_link.messages import (
 from drone_link.messages import Message as SmallMessage
 from drone_link.vehicle.description import VehicleFileError, default_vehicle, load_vehicle
 from drone_link.vehicle.info import camera_info
+from station.replay import series_cache
+from station.replay.flight_series import SERIES_LAYOUTS, FlightSeries, read_flight_series
 from station.replay.playback_clock import PlaybackClock, ReplayError
 from station.replay.replay_chunks import (
     ChunkData,
@@ -113,12 +116,15 @@ class ReplayConfig:
                     current time and the newest frame are always read.
     keep_margin_s : decoded chunks this far outside the window are kept (for scrubbing) [s].
     frame_chunks  : chunks whose raw frame records are kept (frames are ≈ 0.8 MB each).
+    cache_dir     : where the whole flight's series are cached after the first open
+                    (:mod:`station.replay.series_cache`); None: no cache.
     """
 
     window_s: float = 20.0
     load_budget_s: float = 0.015
     keep_margin_s: float = 5.0
     frame_chunks: int = 4
+    cache_dir: Path | None = None
 
     def __post_init__(self) -> None:
         if not (self.window_s > 0 and self.load_budget_s >= 0 and self.keep_margin_s >= 0):
@@ -204,6 +210,7 @@ class ReplayModel:
             + (f"; not in the log: {', '.join(missing)}" if missing else ""),
             start,
         )
+        self._flight: FlightSeries | None = None
         self.fallback_camera: CameraInfo | None = None
         """The camera the minima are drawn with when the log has no ``/drone/camera_info``."""
         if CameraInfo.TOPIC not in self.topics:
@@ -273,13 +280,51 @@ class ReplayModel:
         return self.telemetry.revision != revision
 
     def complete_window(self, progress: Callable[[float], None] | None = None) -> None:
-        """Load the whole plotted window now (for exports and pictures); ``progress`` gets the
-        fraction of the window covered after each step."""
+        """Load the whole plotted window now (for exports and pictures): every chunk it needs
+        in one step, without the load budget, so the model is fed once (step by step, each
+        newly loaded older chunk re-feeds the whole window); ``progress`` gets the fraction of
+        the window covered after each step."""
         span = max(self.position_s - max(self.position_s - self.config.window_s, self.start_s), 0)
+        step = 0
         while not self.window_complete:
-            self.tick(0.0)
+            if step == 0:
+                self._update(forward=False, budget_s=math.inf)
+            else:
+                self.tick(0.0)
+            step += 1
             if progress is not None and span > 0:
                 progress(min(1.0, (self.position_s - self.window_from_s) / span))
+
+    def flight(self) -> FlightSeries:
+        """The whole flight's plotted series and events (:mod:`station.replay.flight_series`),
+        read on the first call. Damaged chunks are left out, with one warning."""
+        if self._flight is None:
+            self._flight = self._cached_flight()
+            if self._flight.skipped_chunks:
+                text = (
+                    f"{self.path.name}: whole-flight plots: {self._flight.skipped_chunks} "
+                    "damaged chunk(s) left out"
+                )
+                self.telemetry.report(Level.WARNING, text, self.position_s)
+                if self._warn is not None:
+                    self._warn(text)
+        return self._flight
+
+    def _cached_flight(self) -> FlightSeries:
+        """The flight from the cache, else from the log (then cached: a cache that cannot be
+        written is said once in the log panel, and replay goes on without it)."""
+        if self.config.cache_dir is None:
+            return read_flight_series(self._file, self._summary)
+        entry = series_cache.cache_file(self.config.cache_dir, self.path)
+        flight = series_cache.load(entry, tuple(SERIES_LAYOUTS))
+        if flight is None:
+            flight = read_flight_series(self._file, self._summary)
+            try:
+                series_cache.save(entry, flight)
+            except OSError as exc:
+                text = f"whole-flight series not cached: {exc}"
+                self.telemetry.report(Level.INFO, text, self.position_s)
+        return flight
 
     def close(self) -> None:
         """Close the file."""
@@ -328,7 +373,7 @@ class ReplayModel:
     def _span_ns(self) -> int:
         return to_ns(self.config.window_s + LEAD_S)
 
-    def _update(self, forward: bool) -> None:
+    def _update(self, forward: bool, budget_s: float | None = None) -> None:
         t = to_ns(self.position_s)
         hi = self._hi = newest_before(self._starts, t)
         lo_target = min(first_reaching(self._reach, t - self._span_ns), hi)
@@ -336,7 +381,7 @@ class ReplayModel:
         for i in range(first, hi + 1):  # the present and what playback passed over
             self._chunk(i)
         window_from = t - self._span_ns
-        deadline = self._clock() + self.config.load_budget_s
+        deadline = self._clock() + (self.config.load_budget_s if budget_s is None else budget_s)
         for i in range(hi - 1, lo_target - 1, -1):  # at least one chunk per call
             if i not in self.chunks and self._index[i].message_end_time >= window_from:
                 self._chunk(i)
