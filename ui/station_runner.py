@@ -4,7 +4,9 @@ listen-only link to the drone, and the window fed by both through one bridge.
 
 Used by ``hapteleop train`` (simulated drone child, mock device) and ``hapteleop fly`` (a
 running drone, the omega.6 or the mock). A demo script (training) arms, takes off and lets a
-scripted hand fly the paper's pattern, for unattended runs and screenshots.
+scripted hand fly the paper's pattern, for unattended runs and screenshots; with a training
+scenario its run (:mod:`ui.training_run`: task panel, scripted trainee, score card) takes the
+demo script's place.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from ui.app import available_arenas, available_scenarios, make_application, run
 from ui.bridge import StationBridge
 from ui.gamepad_input import add_gamepad
 from ui.main_window import StationWindow
+from ui.training_run import ScenarioOptions, ScenarioRun
 
 
 def default_log_dir(environ: dict[str, str] | None = None) -> Path:
@@ -65,13 +68,16 @@ ResetPlan = Callable[[str, str], tuple[tuple[str, ...], Path | None]]
 class RunOptions:
     """``demo``: arm, take off and run the demo hand; ``quit_after_s``: close the window then;
     ``reset_plan``: how a training reset restarts the simulated flight (None: no reset);
-    ``gamepad``: the gamepad that moves the training pad (None: none)."""
+    ``gamepad``: the gamepad that moves the training pad (None: none); ``scenario``: a
+    training scenario to run (:mod:`ui.training_run`; its scripted trainee replaces the demo
+    script)."""
 
     training: bool
     demo: bool = False
     quit_after_s: float | None = None
     reset_plan: ResetPlan | None = None
     gamepad: GamepadChoice | None = None
+    scenario: ScenarioOptions | None = None
 
 
 class TrainingReset(QObject):
@@ -177,7 +183,9 @@ def run_station(
             gamepad = add_gamepad(window.training, options.gamepad, window.controls.flight_actions)
             print(f"station: {gamepad.status}", file=sys.stderr)
             app.aboutToQuit.connect(gamepad.stop)
-        if options.demo:
+        if options.scenario is not None:
+            ScenarioRun(window, options.scenario)
+        elif options.demo:
             QTimer.singleShot(1000, actions.arm)
             QTimer.singleShot(2000, actions.take_off)
             QTimer.singleShot(8000, haptic.start_script)

@@ -14,14 +14,17 @@ from __future__ import annotations
 
 import io
 import struct
-from collections.abc import Callable, Iterator
+import zlib
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import replace
 from typing import IO
 
+import lz4.frame
+import numpy as np
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
-from mcap.records import Chunk, ChunkIndex, Footer, Header, McapRecord, MessageIndex
+from mcap.records import Chunk, ChunkIndex, Footer, Header, McapRecord, Message, MessageIndex
 from mcap.stream_reader import (
     CRCValidationError,
     StreamReader,
@@ -82,8 +85,117 @@ def read_chunk_records(file: IO[bytes], summary: Summary, index: ChunkIndex) -> 
     try:
         return breakup_chunk(_read_chunk(file, index), validate_crc=True)
     except _DAMAGE as exc:
-        damage = _damage(file, summary, index, exc)
-        raise DamagedChunkError(f"damaged {damage.describe()}", damage) from exc
+        raise _damaged(file, summary, index, exc) from exc
+
+
+_CHUNK_HEAD = struct.Struct("<BQQQQI")
+"""Opcode, record length, message start and end time, uncompressed size, uncompressed CRC."""
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+"""Opcode, record length, channel id, sequence, log time, publish time: then the data."""
+_U32 = struct.Struct("<I")
+_U64 = struct.Struct("<Q")
+
+
+def _decompress(compression: str, data: bytes, size: int) -> bytes:
+    if compression == "zstd":
+        return zstandard.decompress(data, size)
+    if compression == "lz4":
+        return lz4.frame.decompress(data)
+    if compression == "":
+        return data
+    raise ValueError(f"unknown chunk compression {compression!r}")
+
+
+def _indexed_chunk(
+    file: IO[bytes], index: ChunkIndex, channel_ids: Collection[int]
+) -> tuple[bytes, dict[int, np.ndarray]]:
+    """The decompressed, CRC-checked records of one chunk and, per channel of ``channel_ids``
+    it holds, the (log time, offset) pairs of its message index, in file order."""
+    file.seek(index.chunk_start_offset)
+    raw = file.read(index.chunk_length + index.message_index_length)
+    _, _, _, _, size, crc = _CHUNK_HEAD.unpack_from(raw, 0)
+    at = _CHUNK_HEAD.size
+    (name_length,) = _U32.unpack_from(raw, at)
+    compression = raw[at + 4 : at + 4 + name_length].decode()
+    at += 4 + name_length
+    (records_length,) = _U64.unpack_from(raw, at)
+    data = _decompress(compression, raw[at + 8 : at + 8 + records_length], size)
+    if len(data) != size:
+        raise ValueError(f"chunk decompressed to {len(data)} bytes, not {size}")
+    if crc and zlib.crc32(data) != crc:
+        raise CRCValidationError(expected=crc, actual=zlib.crc32(data), record=index)
+    entries: dict[int, np.ndarray] = {}
+    for channel_id in channel_ids:
+        offset = index.message_index_offsets.get(channel_id)
+        if offset is None:
+            continue
+        at = offset - index.chunk_start_offset + 1 + 8 + 2  # opcode, length, channel id
+        (entries_length,) = _U32.unpack_from(raw, at)
+        pairs = np.frombuffer(raw, "<u8", entries_length // 8, at + 4).reshape(-1, 2)
+        entries[channel_id] = pairs[np.argsort(pairs[:, 1], kind="stable")]
+    return data, entries
+
+
+def _damaged(
+    file: IO[bytes], summary: Summary, index: ChunkIndex, exc: BaseException
+) -> DamagedChunkError:
+    damage = _damage(file, summary, index, exc)
+    return DamagedChunkError(f"damaged {damage.describe()}", damage)
+
+
+def read_chunk_messages(
+    file: IO[bytes], summary: Summary, index: ChunkIndex, channel_ids: Collection[int]
+) -> list[Message]:
+    """The message records of ``channel_ids`` in the chunk ``index`` of an indexed log, in file
+    order, CRC-checked: located through the chunk's message index records (which follow it),
+    so the records of other channels are never parsed.
+
+    Raises :class:`DamagedChunkError` as :func:`read_chunk_records` does.
+    """
+    try:
+        data, entries = _indexed_chunk(file, index, channel_ids)
+        offsets = sorted(o for pairs in entries.values() for o in pairs[:, 1].tolist())
+        out = []
+        for start in offsets:
+            _, length, channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(
+                data, start
+            )
+            body = data[start + _MESSAGE_HEAD.size : start + 9 + length]
+            out.append(Message(channel_id=channel_id, log_time=log_time, data=body,
+                               publish_time=publish_time, sequence=sequence))  # fmt: skip
+    except _DAMAGE as exc:
+        raise _damaged(file, summary, index, exc) from exc
+    return out
+
+
+def read_chunk_payloads(
+    file: IO[bytes], summary: Summary, index: ChunkIndex, channel_ids: Collection[int]
+) -> dict[int, tuple[np.ndarray, bytes]]:
+    """Per channel of ``channel_ids`` in the chunk ``index``: the log times [ns] (n,) of its
+    messages in file order and their data joined by ``,`` (so ``b"[" + joined + b"]"`` is the
+    JSON array of JSON messages), gathered by numpy in one pass (no Python work per message).
+    CRC-checked; raises :class:`DamagedChunkError` as :func:`read_chunk_records` does."""
+    try:
+        data, entries = _indexed_chunk(file, index, channel_ids)
+        buffer = np.frombuffer(data, np.uint8)
+        out = {}
+        for channel_id, pairs in entries.items():
+            if not len(pairs):
+                continue
+            offsets = pairs[:, 1].astype(np.int64)
+            length_bytes = buffer[offsets[:, None] + 1 + np.arange(8)]  # the record length
+            length = np.ascontiguousarray(length_bytes).view("<u8").ravel().astype(np.int64)
+            sizes = length - (_MESSAGE_HEAD.size - 9) + 1  # the data and a separator
+            ends = np.cumsum(sizes)
+            where = np.arange(int(ends[-1])) + np.repeat(
+                offsets + _MESSAGE_HEAD.size - ends + sizes, sizes
+            )
+            joined = buffer[np.minimum(where, len(buffer) - 1)]
+            joined[ends - 1] = ord(",")
+            out[channel_id] = (pairs[:, 0].astype(np.int64), joined[:-1].tobytes())
+    except _DAMAGE as exc:
+        raise _damaged(file, summary, index, exc) from exc
+    return out
 
 
 def check_chunks(
