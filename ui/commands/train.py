@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 from drone_link.cli.arguments import LINK_DELAY_HELP, float_in, link_delay, output_dir
 from drone_link.cli.simulator_options import add_simulator_options
-from station.commands._options import add_passivity_option
+from station.commands._options import add_foxglove_options, add_passivity_option, foxglove_config
 
 if TYPE_CHECKING:
     from station.teleop.haptic_loop import HapticLoopConfig
@@ -39,6 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
     )
     add_passivity_option(parser)
+    add_foxglove_options(parser)
     parser.add_argument(
         "--scenario",
         default=None,
@@ -202,6 +203,7 @@ def run(args: argparse.Namespace) -> int:
             "odometry_time": args.odometry_time,
             **(scenario_metadata(scenario.name, trainee) if scenario is not None else {}),
         },
+        foxglove=foxglove_config(args),
     )
     options = RunOptions(
         training=True,
