@@ -23,7 +23,7 @@ import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -36,6 +36,7 @@ from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
 from haptics.mock import MockParams
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.errors import StationError
+from station.teleop.force_cue import ForceCueParams
 from station.teleop.haptic_loop import HapticLoopConfig
 from station.teleop.mapping import device_from_command
 from station.teleop.passivity import PassivityMode, PassivityParams
@@ -75,6 +76,8 @@ class ExperimentConfig:
     overwrite        : replace the outputs of an earlier run in ``out_dir``.
     link_delay       : delay, jitter and loss put on the link (``--link-delay``; None: none).
     passivity        : the force cue's passivity layer (``--passivity``).
+    cue              : the force cue's gains (``--k-e``: its mismatch gain; the lab's by
+                       default).
     hand_rate_hz     : rate of the hand targets sent to the haptic process [Hz].
     telemetry_timeout_s : abort when the drone's time stops advancing for this long [s].
     """
@@ -90,6 +93,7 @@ class ExperimentConfig:
     overwrite: bool = False
     link_delay: RelayConfig | None = None
     passivity: PassivityMode = PassivityMode.AUTO
+    cue: ForceCueParams = field(default_factory=ForceCueParams)
     hand_rate_hz: float = 50.0
     telemetry_timeout_s: float = 10.0
 
@@ -199,6 +203,12 @@ class FlightTiming:
         return (self.t_drone_end - self.t_drone_start) / self.wall_s
 
 
+def _haptics(config: ExperimentConfig) -> tuple[HapticLoopConfig, MockParams]:
+    """The haptic loop (α comes from the drone's camera_info) and the mock handle."""
+    loop = HapticLoopConfig(cue=config.cue, passivity=PassivityParams(mode=config.passivity))
+    return loop, MockParams()
+
+
 def _prepare_out_dir(config: ExperimentConfig) -> Path:
     out = config.out_dir
     if out.exists() and not out.is_dir():
@@ -222,9 +232,7 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
 
     vehicle = load_vehicle(config.vehicle)
     scenario = get_scenario("paper", vehicle.mount.heading_rad)
-    # α comes from the drone's camera_info
-    loop = HapticLoopConfig(passivity=PassivityParams(mode=config.passivity))
-    mock = MockParams()
+    loop, mock = _haptics(config)
     hand = paper_hand(loop, mock, scenario, vehicle.mount.heading_rad)
     drone_args: tuple[str, ...] = (
         "--arena",
@@ -324,13 +332,17 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
     """Fly the experiment, analyse its log, write ``summary.json`` and the figures; returns
     the summary."""
     from station.experiment_analysis import analyse_log, write_figures
-    from station.teleop_metrics import teleop_figures
+    from station.teleop_metrics import releases_of, teleop_figures
 
     log = _prepare_out_dir(config)
     timing = fly(config, log, progress)
     progress(f"experiment: analysing {log} ...")
     vehicle = load_vehicle(config.vehicle)
-    t_end = get_scenario("paper", vehicle.mount.heading_rad).duration_s
+    scenario = get_scenario("paper", vehicle.mount.heading_rad)
+    t_end = scenario.duration_s
+    hand = paper_hand(*_haptics(config), scenario, vehicle.mount.heading_rad)
+    t_land = min((t for t, kind in _mode_schedule(scenario) if kind is ModeRequestKind.LAND),
+                 default=t_end)  # fmt: skip
     summary, series = analyse_log(log, t_end)
     summary.update(
         {
@@ -343,7 +355,8 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
             "wall_time_s": timing.wall_s,
             "link_delay": str(config.link_delay.uplink) if config.link_delay else None,
             "passivity": config.passivity.value,
-            **teleop_figures(log, t_end),
+            "k_e_N_per_m": config.cue.k_e_N_per_m,
+            **teleop_figures(log, releases_of(hand, t_land), config.cue, t_end),
         }
     )
     write_figures(series, config.out_dir)

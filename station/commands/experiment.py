@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from drone_link.cli.arguments import LINK_DELAY_HELP, link_delay
+from drone_link.cli.arguments import LINK_DELAY_HELP, float_in, link_delay
 from drone_link.cli.simulator_options import add_simulator_options
 from station.commands._options import add_passivity_option
 
@@ -25,6 +25,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
     )
     add_passivity_option(parser)
+    parser.add_argument(
+        "--k-e",
+        type=float_in(0.0, unit="N/m"),
+        metavar="N_PER_M",
+        help="the force cue's mismatch gain K_e [N/m] (default: the lab's 100; a stiffer cue "
+        "to test the passivity layer, docs/teleop_delay.md)",
+    )
     parser.add_argument("--force", action="store_true", help="overwrite an earlier run in DIR")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
@@ -34,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
     pipeline into its own subfolder, and both summaries keyed by estimator)."""
     from drone_link.cli.simulator_options import estimator_runs
     from station.experiment import ExperimentConfig, run_experiment
+    from station.teleop.force_cue import ForceCueParams
     from station.training_sim import check_arena
 
     check_arena(args.arena)
@@ -57,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
             overwrite=args.force,
             link_delay=args.link_delay,
             passivity=args.passivity,
+            cue=ForceCueParams() if args.k_e is None else ForceCueParams(k_e_N_per_m=args.k_e),
         )
         summaries[estimator] = run_experiment(config, progress)
     print(json.dumps(summaries if len(runs) > 1 else summaries[runs[0][0]], indent=2))

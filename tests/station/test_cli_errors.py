@@ -35,6 +35,12 @@ BAD_OPTIONS = [
     (["drone", "--sim", "--seed", "1.5"], "argument --seed"),
     (["simulate", "--out", "{tmp}/s", "--seed", "-1"], "argument --seed"),
     (["experiment", "--out", "{tmp}/e", "--seed", "-1"], "argument --seed"),
+    (
+        ["experiment", "--out", "{tmp}/e", "--k-e", "-5"],
+        "argument --k-e: must be a finite number >= 0 N/m",
+    ),
+    (["experiment", "--out", "{tmp}/e", "--k-e", "stiff"], "argument --k-e: must be a finite"),
+    (["experiment", "--out", "{tmp}/e", "--k-e", "inf"], "argument --k-e"),
     (["train", "--seed", "-1"], "argument --seed"),
     (["render-sequence", "--trajectory", "t", "--out", "o", "--seed", "-1"], "argument --seed"),
     (["drone", "--sim", "--start=nan,0,0"], "argument --start: wants X,Y,YAW_DEG"),
