@@ -4,13 +4,14 @@ round-trip delays and mismatch gains K_e, with the force cue plain and passive.
 
     .venv/bin/python scripts/bench_teleop_delay.py [--rtt-ms 0,300,1000] [--k-e 100,1000]
         [--modes off,tank] [--also K_E/RTT_MS/MODE,...] [--jitter 0.2] [--loss-pct 2]
-        [--seed 0] [--out DIR]
+        [--seed 0] [--out DIR] [--resume]
 
 Each run is ``experiment --link-delay RTT/2,JITTER·RTT/2,LOSS --passivity MODE --k-e K_E``
 (one-way delay half the round trip, each direction; no relay at 0): the grid of ``--k-e`` ×
-``--rtt-ms`` × ``--modes``, then the single runs of ``--also``. Prints one row per run:
-measured round trip (p50, p99), the net energy the cue put into the hand (all, and during
-the pushes and releases only), the handle's ringing after the releases (largest
+``--rtt-ms`` × ``--modes``, then the single runs of ``--also`` (a run whose processes fail
+on a loaded host is flown once more; ``--resume`` keeps the finished runs in DIR). Prints one
+row per run: measured round trip (p50, p99), the net energy the cue put into the hand (all,
+and during the pushes and releases only), the handle's ringing after the releases (largest
 peak-to-peak, its frequency, the largest decay ratio per period, the most swings), velocity
 RMSE, v_obs peak, collisions and the real-time factor. Then the linear analysis
 (``station.teleop.delay_stability``): the drone's velocity response fitted on the first
@@ -34,6 +35,7 @@ from drone_link.link.impairment import LinkImpairment, RelayConfig
 from drone_link.messages import Command, Estimate
 from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
 from haptics.mock import MockParams
+from station.errors import StationError
 from station.experiment import ExperimentConfig, run_experiment
 from station.teleop.delay_stability import (
     HeldHandle,
@@ -84,6 +86,9 @@ def main() -> int:
     parser.add_argument("--loss-pct", type=float, default=2.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("teleop_delay_runs"))
+    parser.add_argument(
+        "--resume", action="store_true", help="keep the runs whose summary.json is in DIR"
+    )
     args = parser.parse_args()
     try:
         runs = _runs(args)
@@ -111,7 +116,9 @@ def main() -> int:
             passivity=mode,
             cue=ForceCueParams(k_e_N_per_m=k_e),
         )
-        summary = run_experiment(config, lambda line: None)
+        summary = _fly(config, args.resume)
+        if summary is None:
+            continue
         results.append({"rtt_set_ms": rtt_ms, "run": run_dir.name, **summary})
         print(_row(results[-1]), flush=True)
         _write(args.out, results, {})  # so far, in case the sweep is stopped
@@ -120,6 +127,20 @@ def main() -> int:
     _plot(results, theory, args.out / "teleop_delay.png")
     print(f"wrote {args.out / 'teleop_delay.json'} and {args.out / 'teleop_delay.png'}")
     return 0
+
+
+def _fly(config: ExperimentConfig, resume: bool) -> dict | None:
+    """The run's summary: the one already in its folder with ``resume``, else flown (once
+    more if the processes fail to start or stop on a loaded host; None if that fails too)."""
+    done = config.out_dir / "summary.json"
+    if resume and done.exists():
+        return json.loads(done.read_text())
+    for attempt in (1, 2):
+        try:
+            return run_experiment(config, lambda line: None)
+        except StationError as exc:
+            print(f"{config.out_dir.name}: attempt {attempt} failed: {exc}", flush=True)
+    return None
 
 
 def _write(out: Path, results: list[dict], theory: dict) -> None:
