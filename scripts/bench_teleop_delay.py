@@ -36,7 +36,7 @@ from drone_link.messages import Command, Estimate
 from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
 from haptics.mock import MockParams
 from station.errors import StationError
-from station.experiment import ExperimentConfig, run_experiment
+from station.experiment import ExperimentConfig, run_experiment, teleop_summary
 from station.teleop.delay_stability import (
     HeldHandle,
     delay_margin_s,
@@ -130,11 +130,12 @@ def main() -> int:
 
 
 def _fly(config: ExperimentConfig, resume: bool) -> dict | None:
-    """The run's summary: the one already in its folder with ``resume``, else flown (once
-    more if the processes fail to start or stop on a loaded host; None if that fails too)."""
+    """The run's summary: with ``resume``, the one already in its folder (its teleoperation
+    figures computed again from its log), else flown (once more if the processes fail to
+    start or stop on a loaded host; None if that fails too)."""
     done = config.out_dir / "summary.json"
     if resume and done.exists():
-        return json.loads(done.read_text())
+        return {**json.loads(done.read_text()), **teleop_summary(config)}
     for attempt in (1, 2):
         try:
             return run_experiment(config, lambda line: None)

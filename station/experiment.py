@@ -328,21 +328,29 @@ def _play(
         time.sleep(period)
 
 
+def teleop_summary(config: ExperimentConfig) -> dict[str, object]:
+    """The teleoperation figures (:mod:`station.teleop_metrics`) of the flight log in
+    ``config.out_dir``, with the scripted hand's releases and the run's cue gains."""
+    from station.teleop_metrics import releases_of, teleop_figures
+
+    vehicle = load_vehicle(config.vehicle)
+    scenario = get_scenario("paper", vehicle.mount.heading_rad)
+    hand = paper_hand(*_haptics(config), scenario, vehicle.mount.heading_rad)
+    lands = [t for t, kind in _mode_schedule(scenario) if kind is ModeRequestKind.LAND]
+    t_stop = min(lands, default=scenario.duration_s)
+    log = config.out_dir / "flight.mcap"
+    return teleop_figures(log, releases_of(hand, t_stop), config.cue, scenario.duration_s)
+
+
 def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict[str, object]:
     """Fly the experiment, analyse its log, write ``summary.json`` and the figures; returns
     the summary."""
     from station.experiment_analysis import analyse_log, write_figures
-    from station.teleop_metrics import releases_of, teleop_figures
 
     log = _prepare_out_dir(config)
     timing = fly(config, log, progress)
     progress(f"experiment: analysing {log} ...")
-    vehicle = load_vehicle(config.vehicle)
-    scenario = get_scenario("paper", vehicle.mount.heading_rad)
-    t_end = scenario.duration_s
-    hand = paper_hand(*_haptics(config), scenario, vehicle.mount.heading_rad)
-    t_land = min((t for t, kind in _mode_schedule(scenario) if kind is ModeRequestKind.LAND),
-                 default=t_end)  # fmt: skip
+    t_end = get_scenario("paper", load_vehicle(config.vehicle).mount.heading_rad).duration_s
     summary, series = analyse_log(log, t_end)
     summary.update(
         {
@@ -356,7 +364,7 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
             "link_delay": str(config.link_delay.uplink) if config.link_delay else None,
             "passivity": config.passivity.value,
             "k_e_N_per_m": config.cue.k_e_N_per_m,
-            **teleop_figures(log, releases_of(hand, t_land), config.cue, t_end),
+            **teleop_summary(config),
         }
     )
     write_figures(series, config.out_dir)

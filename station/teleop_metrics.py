@@ -73,11 +73,10 @@ class Ringing:
     peak_to_peak    : max − min of the signal from its first extremum on [signal unit].
     frequency_hz    : 1 / (2 · mean time between successive extrema after the first, which
         may be where the return stroke ended) [Hz] (0: fewer than 2 extrema).
-    decay_ratio     : the amplitude ratio over one period from the successive swing
-        heights A (peak to peak between extrema): (A_last/A_max)^(2/n) over the n swings
-        after the largest one; when the largest is the last (still growing when the window
-        ends), (A_max/A_first)^(2/(swings − 1)); 0 with fewer than 2 swings. For a damped
-        sine, e^(−2πζ/√(1 − ζ²)), whatever its offset.
+    decay_ratio     : the amplitude ratio over one period: the median of (A_{i+1}/A_i)² over
+        the successive swing heights A (peak to peak between extrema); 0 with fewer than 2
+        swings. For a damped sine, e^(−2πζ/√(1 − ζ²)), whatever its offset; the median
+        keeps one odd swing (a small first one, a kick from the drone) from ruling it.
     damping_ratio   : ζ from the logarithmic decrement δ = −ln(decay_ratio),
         ζ = δ / √(4π² + δ²) (1 with fewer than 2 swings; negative when it grows).
     """
@@ -122,11 +121,7 @@ def ringing(t: np.ndarray, x: np.ndarray, hysteresis: float = HYSTERESIS_M) -> R
     hz = 0.0 if len(timed) < 2 else 0.5 * (len(timed) - 1) / float(t[timed[-1]] - t[timed[0]])
     if heights.size < 2:
         return Ringing(int(heights.size), ptp, hz, 0.0, 1.0)
-    k = int(np.argmax(heights))
-    if k + 1 < heights.size:
-        decay = float((heights[-1] / heights[k]) ** (2.0 / (heights.size - 1 - k)))
-    else:
-        decay = float((heights[-1] / heights[0]) ** (2.0 / (heights.size - 1)))
+    decay = float(np.median((heights[1:] / heights[:-1]) ** 2))
     delta = -math.log(decay)
     return Ringing(int(heights.size), ptp, hz, decay, delta / math.hypot(2 * math.pi, delta))
 
