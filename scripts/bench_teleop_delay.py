@@ -14,10 +14,11 @@ row per run: measured round trip (p50, p99), the net energy the cue put into the
 and during the pushes and releases only), the handle's ringing after the releases (largest
 peak-to-peak, its frequency, the largest decay ratio per period, the most swings), velocity
 RMSE, v_obs peak, collisions and the real-time factor. Then the linear analysis
-(``station.teleop.delay_stability``): the drone's velocity response fitted on the first
-plain 0 ms run's forward drive, and the round trip at which the plain cue would go unstable
-for each K_e, with that response and with a drone that tracks at once. Writes
-``DIR/teleop_delay.json`` and ``DIR/teleop_delay.png``. About 1.5–2 minutes per run.
+(``station.teleop.delay_stability``): the drone's velocity response fitted on the forward
+drive of the plain 0 ms run with the softest cue, and the round trip at which the plain cue
+would go unstable for each K_e, with that response and with a drone that tracks at once.
+Writes ``DIR/teleop_delay.json`` and ``DIR/teleop_delay.png``. About 1.5 minutes per run at
+real time, 3 on a loaded host.
 """
 
 from __future__ import annotations
@@ -169,12 +170,14 @@ def _forward_series(log: Path, alpha_rad: float) -> tuple[np.ndarray, np.ndarray
 
 
 def _ms(value: float | None) -> str:
-    return "no delay" if value is None else f"{value:.0f} ms"
+    return "never" if value is None else f"{value:.0f} ms"
 
 
 def _theory(results: list[dict], out: Path) -> dict:
-    """The fitted response and the predicted unstable round trip [ms] for each K_e."""
-    base = next((r for r in results if r["rtt_set_ms"] == 0 and r["passivity"] == "off"), None)
+    """The response fitted on the plain 0 ms run with the softest cue, and the predicted
+    unstable round trip [ms] for each K_e (None: stable at every delay)."""
+    plain = [r for r in results if r["rtt_set_ms"] == 0 and r["passivity"] == "off"]
+    base = min(plain, key=lambda r: r["k_e_N_per_m"], default=None)  # the softest cue
     if base is None:
         print("no plain 0 ms run: no velocity response fitted, no linear analysis")
         return {}
@@ -196,7 +199,7 @@ def _theory(results: list[dict], out: Path) -> dict:
     )
     for k_e, m in margins.items():
         print(
-            f"K_e {k_e:>5s} N/m: plain cue unstable from a round trip of "
+            f"K_e {k_e:>5s} N/m: the plain cue is unstable from a round trip of "
             f"{_ms(m['fitted_ms'])} (this drone), {_ms(m['instant_ms'])} (G = 1)"
         )
     return {"response": vars(response) | {"fit_run": base["run"]}, "unstable_rtt_ms": margins}

@@ -46,6 +46,8 @@ from station.teleop.force_cue import ForceCueParams
 HYSTERESIS_M = 5e-4
 """A swing counts once the handle has reversed by this much from an extremum [m] (the mock's
 handle is noiseless; the cue's estimate noise moves it by ≈ 0.01 mm)."""
+DECAY_MIN_SWINGS = 4
+"""Fewest swings a decay ratio is given for (three successive ratios to take the median of)."""
 MAX_STEP_S = 0.01
 """Longest interval between two logged handle states integrated over [s] (the loop runs at
 1 kHz; a longer one is states the recorder lost, skipped and reported as coverage < 1)."""
@@ -74,11 +76,11 @@ class Ringing:
     frequency_hz    : 1 / (2 · mean time between successive extrema after the first, which
         may be where the return stroke ended) [Hz] (0: fewer than 2 extrema).
     decay_ratio     : the amplitude ratio over one period: the median of (A_{i+1}/A_i)² over
-        the successive swing heights A (peak to peak between extrema); 0 with fewer than 2
-        swings. For a damped sine, e^(−2πζ/√(1 − ζ²)), whatever its offset; the median
+        the successive swing heights A (peak to peak between extrema); 0 with fewer than
+        ``DECAY_MIN_SWINGS``. For a damped sine, e^(−2πζ/√(1 − ζ²)), whatever its offset; the median
         keeps one odd swing (a small first one, a kick from the drone) from ruling it.
     damping_ratio   : ζ from the logarithmic decrement δ = −ln(decay_ratio),
-        ζ = δ / √(4π² + δ²) (1 with fewer than 2 swings; negative when it grows).
+        ζ = δ / √(4π² + δ²) (1 without a decay ratio; negative when it grows).
     """
 
     swings: int
@@ -119,7 +121,7 @@ def ringing(t: np.ndarray, x: np.ndarray, hysteresis: float = HYSTERESIS_M) -> R
     ptp = float(np.ptp(x[ext[0] :]))
     timed = ext[1:] if len(ext) > 2 else ext  # the first extremum may be the stroke's end
     hz = 0.0 if len(timed) < 2 else 0.5 * (len(timed) - 1) / float(t[timed[-1]] - t[timed[0]])
-    if heights.size < 2:
+    if heights.size < DECAY_MIN_SWINGS:
         return Ringing(int(heights.size), ptp, hz, 0.0, 1.0)
     decay = float(np.median((heights[1:] / heights[:-1]) ** 2))
     delta = -math.log(decay)

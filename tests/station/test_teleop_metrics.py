@@ -14,7 +14,13 @@ from drone_link.flightlog import FlightLogWriter
 from drone_link.messages import HapticState, LinkTiming
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.teleop.force_cue import ForceCueParams
-from station.teleop_metrics import Release, releases_of, ringing, teleop_figures
+from station.teleop_metrics import (
+    DECAY_MIN_SWINGS,
+    Release,
+    releases_of,
+    ringing,
+    teleop_figures,
+)
 
 ZERO3 = (0.0, 0.0, 0.0)
 
@@ -50,6 +56,8 @@ def test_the_return_stroke_is_no_swing_and_an_overdamped_return_rings_not() -> N
     back = 0.03 * np.exp(-t / 0.1)  # the handle coming back from 30 mm, no overshoot
     assert ringing(t, back).swings == 0
     assert ringing(t, back).peak_to_peak == 0.0
+    few = ringing(t, _damped(t, 0.3, 0.8))  # one or two swings: no ratio to take a median of
+    assert 0 < few.swings < DECAY_MIN_SWINGS and few.decay_ratio == 0.0
     ring = back + np.where(t > 0.5, _damped(t - 0.5, 0.05, 2.0, 0.002, -math.pi / 2), 0.0)
     got = ringing(t, ring)
     assert got.peak_to_peak < 0.005  # the 30 mm stroke before the first extremum is not in
