@@ -48,6 +48,7 @@ HYSTERESIS_M = 5e-4
 handle is noiseless; the cue's estimate noise moves it by ≈ 0.01 mm)."""
 DECAY_MIN_SWINGS = 4
 """Fewest swings a decay ratio is given for (three successive ratios to take the median of)."""
+_PHASES = ("pushing", "returning", "after_release", "outside")
 MAX_STEP_S = 0.01
 """Longest interval between two logged handle states integrated over [s] (the loop runs at
 1 kHz; a longer one is states the recorder lost, skipped and reported as coverage < 1)."""
@@ -194,7 +195,17 @@ def teleop_figures(
         else None
     )
     if len(states) < 2:
-        return {"link_rtt_ms": rtt, "haptic_energy_in_J": 0.0, "handle_oscillation_mm": 0.0}
+        return {
+            "link_rtt_ms": rtt,
+            "haptic_energy_in_J": 0.0,
+            "haptic_energy_coverage": 0.0,
+            "haptic_energy_terms_J": dict.fromkeys(("centring", "damping", "mismatch"), 0.0),
+            "haptic_energy_phases_J": dict.fromkeys(_PHASES, 0.0),
+            "handle_oscillation_mm": 0.0,
+            "handle_oscillation_hz": 0.0,
+            "handle_decay_ratio": 0.0,
+            "handle_releases": [],
+        }
     t = np.array(stamps, dtype=float)  # the haptic loop's own clock [s]
     t_log = np.array([s.t for s in states])
     p = np.array([s.position for s in states])
@@ -207,12 +218,12 @@ def teleop_figures(
     terms = {"centring": centring, "damping": damping, "mismatch": f - centring - damping}
     work = {name: np.einsum("ij,ij->i", g, v) * dt_used for name, g in terms.items()}
     total = np.einsum("ij,ij->i", f, v) * dt_used
-    phases = {name: np.zeros(t.size, dtype=bool) for name in ("pushing", "returning", "after")}
+    phases = {name: np.zeros(t.size, dtype=bool) for name in _PHASES[:3]}
     for r in releases:
         phases["pushing"] |= (t_log >= r.push_start_s) & (t_log < r.return_s)
         phases["returning"] |= (t_log >= r.return_s) & (t_log < r.t_s)
-        phases["after"] |= (t_log >= r.t_s) & (t_log < r.until_s)
-    outside = ~(phases["pushing"] | phases["returning"] | phases["after"])
+        phases["after_release"] |= (t_log >= r.t_s) & (t_log < r.until_s)
+    outside = ~(phases["pushing"] | phases["returning"] | phases["after_release"])
     per_release = _release_figures(t_log, t, p, releases)
     worst = max(per_release, key=lambda row: row["peak_to_peak_mm"], default=None)
     span = float(t[-1] - t[0])
@@ -221,12 +232,13 @@ def teleop_figures(
         "haptic_energy_in_J": float(np.nansum(total)),
         "haptic_energy_coverage": float(dt_used.sum() / span) if span > 0 else 0.0,
         "haptic_energy_terms_J": {name: float(np.nansum(w)) for name, w in work.items()},
-        "haptic_energy_phases_J": {
-            "pushing": float(np.nansum(total[phases["pushing"]])),
-            "returning": float(np.nansum(total[phases["returning"]])),
-            "after_release": float(np.nansum(total[phases["after"]])),
-            "outside": float(np.nansum(total[outside])),
-        },
+        "haptic_energy_phases_J": dict(
+            zip(
+                _PHASES,
+                (float(np.nansum(total[m])) for m in (*phases.values(), outside)),
+                strict=True,
+            )
+        ),
         "handle_oscillation_mm": worst["peak_to_peak_mm"] if worst else 0.0,
         "handle_oscillation_hz": worst["frequency_hz"] if worst else 0.0,
         "handle_decay_ratio": max((row["decay_ratio"] for row in per_release), default=0.0),

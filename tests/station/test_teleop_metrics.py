@@ -169,3 +169,14 @@ def test_states_missing_from_the_log_are_skipped_not_held(tmp_path: Path) -> Non
     figures = teleop_figures(log)
     assert figures["haptic_energy_in_J"] == pytest.approx(0.2, rel=0.01)
     assert figures["haptic_energy_coverage"] == pytest.approx(1.0 / 2.0, rel=0.01)
+
+
+def test_a_log_without_handle_states_has_every_figure(tmp_path: Path) -> None:
+    """The summary keys do not depend on whether the recorder got any handle state."""
+    t = np.arange(0.0, 3.0, 1e-3)
+    _write_states(tmp_path / "full.mcap", t, 0.01 * np.sin(t), np.zeros_like(t))
+    with FlightLogWriter(tmp_path / "empty.mcap") as writer:
+        writer.write(LinkTiming(t=0.0, samples=10, rtt_p50_s=0.3))
+    empty = teleop_figures(tmp_path / "empty.mcap")
+    assert set(empty) == set(teleop_figures(tmp_path / "full.mcap"))
+    assert empty["haptic_energy_in_J"] == 0.0 and empty["handle_releases"] == []
