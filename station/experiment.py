@@ -23,7 +23,7 @@ import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -36,6 +36,7 @@ from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
 from haptics.mock import MockParams
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.errors import StationError
+from station.teleop.force_cue import ForceCueParams
 from station.teleop.haptic_loop import HapticLoopConfig
 from station.teleop.mapping import device_from_command
 from station.teleop.passivity import PassivityMode, PassivityParams
@@ -75,6 +76,8 @@ class ExperimentConfig:
     overwrite        : replace the outputs of an earlier run in ``out_dir``.
     link_delay       : delay, jitter and loss put on the link (``--link-delay``; None: none).
     passivity        : the force cue's passivity layer (``--passivity``).
+    cue              : the force cue's gains (``--k-e``: its mismatch gain; the lab's by
+                       default).
     hand_rate_hz     : rate of the hand targets sent to the haptic process [Hz].
     telemetry_timeout_s : abort when the drone's time stops advancing for this long [s].
     """
@@ -90,6 +93,7 @@ class ExperimentConfig:
     overwrite: bool = False
     link_delay: RelayConfig | None = None
     passivity: PassivityMode = PassivityMode.AUTO
+    cue: ForceCueParams = field(default_factory=ForceCueParams)
     hand_rate_hz: float = 50.0
     telemetry_timeout_s: float = 10.0
 
@@ -199,6 +203,12 @@ class FlightTiming:
         return (self.t_drone_end - self.t_drone_start) / self.wall_s
 
 
+def _haptics(config: ExperimentConfig) -> tuple[HapticLoopConfig, MockParams]:
+    """The haptic loop (α comes from the drone's camera_info) and the mock handle."""
+    loop = HapticLoopConfig(cue=config.cue, passivity=PassivityParams(mode=config.passivity))
+    return loop, MockParams()
+
+
 def _prepare_out_dir(config: ExperimentConfig) -> Path:
     out = config.out_dir
     if out.exists() and not out.is_dir():
@@ -222,9 +232,7 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
 
     vehicle = load_vehicle(config.vehicle)
     scenario = get_scenario("paper", vehicle.mount.heading_rad)
-    # α comes from the drone's camera_info
-    loop = HapticLoopConfig(passivity=PassivityParams(mode=config.passivity))
-    mock = MockParams()
+    loop, mock = _haptics(config)
     hand = paper_hand(loop, mock, scenario, vehicle.mount.heading_rad)
     drone_args: tuple[str, ...] = (
         "--arena",
@@ -320,17 +328,29 @@ def _play(
         time.sleep(period)
 
 
+def teleop_summary(config: ExperimentConfig) -> dict[str, object]:
+    """The teleoperation figures (:mod:`station.teleop_metrics`) of the flight log in
+    ``config.out_dir``, with the scripted hand's releases and the run's cue gains."""
+    from station.teleop_metrics import releases_of, teleop_figures
+
+    vehicle = load_vehicle(config.vehicle)
+    scenario = get_scenario("paper", vehicle.mount.heading_rad)
+    hand = paper_hand(*_haptics(config), scenario, vehicle.mount.heading_rad)
+    lands = [t for t, kind in _mode_schedule(scenario) if kind is ModeRequestKind.LAND]
+    t_stop = min(lands, default=scenario.duration_s)
+    log = config.out_dir / "flight.mcap"
+    return teleop_figures(log, releases_of(hand, t_stop), config.cue, scenario.duration_s)
+
+
 def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict[str, object]:
     """Fly the experiment, analyse its log, write ``summary.json`` and the figures; returns
     the summary."""
     from station.experiment_analysis import analyse_log, write_figures
-    from station.teleop_metrics import teleop_figures
 
     log = _prepare_out_dir(config)
     timing = fly(config, log, progress)
     progress(f"experiment: analysing {log} ...")
-    vehicle = load_vehicle(config.vehicle)
-    t_end = get_scenario("paper", vehicle.mount.heading_rad).duration_s
+    t_end = get_scenario("paper", load_vehicle(config.vehicle).mount.heading_rad).duration_s
     summary, series = analyse_log(log, t_end)
     summary.update(
         {
@@ -343,7 +363,8 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
             "wall_time_s": timing.wall_s,
             "link_delay": str(config.link_delay.uplink) if config.link_delay else None,
             "passivity": config.passivity.value,
-            **teleop_figures(log, t_end),
+            "k_e_N_per_m": config.cue.k_e_N_per_m,
+            **teleop_summary(config),
         }
     )
     write_figures(series, config.out_dir)

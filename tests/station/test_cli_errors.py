@@ -35,6 +35,12 @@ BAD_OPTIONS = [
     (["drone", "--sim", "--seed", "1.5"], "argument --seed"),
     (["simulate", "--out", "{tmp}/s", "--seed", "-1"], "argument --seed"),
     (["experiment", "--out", "{tmp}/e", "--seed", "-1"], "argument --seed"),
+    (
+        ["experiment", "--out", "{tmp}/e", "--k-e", "-5"],
+        "argument --k-e: must be a finite number >= 0 N/m",
+    ),
+    (["experiment", "--out", "{tmp}/e", "--k-e", "stiff"], "argument --k-e: must be a finite"),
+    (["experiment", "--out", "{tmp}/e", "--k-e", "inf"], "argument --k-e"),
     (["train", "--seed", "-1"], "argument --seed"),
     (["train", "--foxglove", "0"], "argument --foxglove: a TCP port is 1–65535"),
     (["fly", "--foxglove", "port"], "argument --foxglove"),
