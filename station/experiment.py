@@ -1,8 +1,10 @@
 """The paper's §4 experiment through the real processes: ``hapteleop experiment``.
 
 :func:`run_experiment` starts a :class:`~station.processes.session.StationSession` (the simulated
-drone ``hapteleop drone --sim`` with the given seed, the recorder writing ``DIR/flight.mcap``, the
-haptic process with the mock device) and plays the operator of the paper's timeline
+drone ``hapteleop drone --sim`` with the given seed or, ``via`` MAVLink, the simulated flight
+controller ``hapteleop fc-sim`` with that seed and the MAVLink bridge ``hapteleop drone --fc`` to
+it; the recorder writing ``DIR/flight.mcap``; the haptic process with the mock device) and
+plays the operator of the paper's timeline
 (:func:`~station.training_sim.get_scenario` ``"paper"``): mode requests (arm 12 s, take-off
 15 s, land 51 s) and a hand on the mock handle (:func:`paper_hand`: turn toward the box
 17–20 s, 0.12 m/s forward 20–28 s, 0.35 m/s pushes 28–32, 41–42.5 and 46–47.5 s), all keyed
@@ -36,6 +38,7 @@ from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle
 from haptics.mock import MockParams
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.errors import StationError
+from station.processes.drone_via import DroneVia
 from station.teleop.haptic_loop import HapticLoopConfig
 from station.teleop.mapping import device_from_command
 from station.teleop.passivity import PassivityMode, PassivityParams
@@ -66,7 +69,12 @@ class ExperimentConfig:
 
     out_dir          : folder of ``flight.mcap``, ``summary.json`` and the figures.
     seed             : simulator seed (``hapteleop drone --sim --seed``).
-    velocity_source  : what the simulated drone flies on: ``estimate`` (the paper) or ``oracle``.
+    via              : the simulator behind the link, or fc-sim behind MAVLink and the bridge
+                       (the real-vehicle path; the truth is fc-sim's ``LOCAL_POSITION_NED``).
+    fc_speed         : ``via`` MAVLink: fc-sim's board seconds per wall second (``fc-sim
+                       --speed``; below 1 on a loaded host).
+    velocity_source  : what the simulated drone flies on: ``estimate`` (the paper) or ``oracle``
+                       (``via`` sim only).
     estimator        : the drone's velocity pipeline, ``paper`` or ``fused``.
     latency          : the simulator's delays, ``default`` or ``none``.
     odometry_time    : the odometry's compute time in the latency, ``budget`` or ``measured``.
@@ -81,6 +89,8 @@ class ExperimentConfig:
 
     out_dir: Path
     seed: int = 0
+    via: DroneVia = DroneVia.SIM
+    fc_speed: float = 1.0
     velocity_source: str = "estimate"
     estimator: str = "fused"
     latency: str = "default"
@@ -96,6 +106,10 @@ class ExperimentConfig:
     def __post_init__(self) -> None:
         if self.velocity_source not in ("estimate", "oracle"):
             raise ExperimentError(f"velocity_source must be estimate or oracle, got {self}")
+        if self.via is DroneVia.MAVLINK and self.velocity_source != "estimate":
+            raise ExperimentError("--velocity-source oracle needs --via sim (a board has no truth)")
+        if not 0.0 < self.fc_speed <= 1.0 or (self.fc_speed != 1.0 and self.via is DroneVia.SIM):
+            raise ExperimentError(f"fc_speed must be in (0, 1] and needs --via mavlink: {self}")
         choices = (
             ("estimator", self.estimator, EstimatorKind),
             ("latency", self.latency, LatencyPreset),
@@ -248,7 +262,10 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
     )
     session_config = SessionConfig(
         training=True,
+        via=config.via,
+        fc_speed=config.fc_speed,
         drone_args=drone_args,
+        drone_timeout_s=60.0 if config.via is DroneVia.MAVLINK else 30.0,
         haptic=HapticOptions(device=DeviceKind.MOCK, loop=loop, mock=mock),
         record=log,
         link_delay=config.link_delay,
@@ -256,6 +273,7 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
             "mode": "experiment",
             "scenario": scenario.name,
             "seed": str(config.seed),
+            "via": config.via.value,
             "arena": config.arena,
             "vehicle": vehicle.name,
             "vehicle_sha256": vehicle.sha256,
@@ -265,7 +283,10 @@ def fly(config: ExperimentConfig, log: Path, progress: Progress) -> FlightTiming
             "odometry_time": config.odometry_time,
         },
     )
-    progress("experiment: starting the simulated drone, the recorder and the haptic loop ...")
+    drone = (
+        "fc-sim and the MAVLink bridge" if config.via is DroneVia.MAVLINK else "the simulated drone"
+    )
+    progress(f"experiment: starting {drone}, the recorder and the haptic loop ...")
     with StationSession(session_config) as session:
         assert session.drone is not None  # set by start() outside training
         monitor = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
@@ -335,6 +356,8 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
     summary.update(
         {
             "seed": config.seed,
+            "via": config.via.value,
+            "fc_speed": config.fc_speed,
             "velocity_source": config.velocity_source,
             "estimator": config.estimator,
             "latency": config.latency,

@@ -222,14 +222,19 @@ def _sim_backend(args: argparse.Namespace) -> tuple[SimBackend, str]:
 
 def _fc_backend(args: argparse.Namespace) -> tuple[MavlinkBackend, str]:
     """The MAVLink bridge to the flight controller at ``--fc``."""
+    from drone_link.estimation.onboard import EstimatorConfig, EstimatorKind
     from drone_link.mavlink.bridge import BridgeConfig, FcMode, MavlinkBackend
     from drone_link.mavlink.connection import COMPONENT_ONBOARD_COMPUTER, open_connection
     from drone_link.vehicle.description import load_vehicle
 
+    if args.velocity_source != "estimate":
+        raise CommandError("--velocity-source oracle needs --sim: a real vehicle has no truth")
     vehicle = load_vehicle(args.vehicle)
     camera = _open_camera(args.camera, vehicle) if args.camera is not None else None
     config = BridgeConfig(
-        fc_mode=FcMode(args.fc_mode), ground_truth_from_board=args.fc_ground_truth
+        fc_mode=FcMode(args.fc_mode),
+        ground_truth_from_board=args.fc_ground_truth,
+        estimator=EstimatorConfig.of_kind(EstimatorKind(args.estimator)),
     )
     try:
         connection = open_connection(

@@ -9,6 +9,7 @@ import signal
 import sys
 import threading
 
+from drone_link.cli.arguments import float_in
 from drone_link.cli.simulator_options import add_simulator_options
 from drone_link.commands.drone import add_start_option
 
@@ -35,6 +36,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="ZeroMQ endpoint the rendered RGB-D frames are published on, read by "
         f"drone --fc ... --camera sim:ENDPOINT (default {DEFAULT_CAMERA_SOCKET})",
     )
+    parser.add_argument(
+        "--speed",
+        type=float_in(0.0, 1.0, low_open=True),
+        default=1.0,
+        metavar="FACTOR",
+        help="board seconds per wall-clock second, at most 1 (default 1: real time); below 1 "
+        "on a loaded host, so that the companion (drone --fc) gets the CPU time per board "
+        "second a real one would, as PX4 SITL's PX4_SIM_SPEED_FACTOR",
+    )
     add_simulator_options(parser, camera=False)
     add_start_option(parser)
 
@@ -57,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     arena = load_arena(args.arena)
     config = sim_config_from_args(args, telemetry_rate_hz=250.0)
     check_start(arena, x, y, config.vehicle.airframe.rest_height_m)
-    fc = FcSimConfig()
+    fc = FcSimConfig(speed=args.speed)
     connection = open_connection(args.mavlink, system=fc.system, component=COMPONENT_AUTOPILOT)
     try:
         camera = SimCameraPublisher(args.camera_socket, config.camera_model)

@@ -75,3 +75,10 @@ def free_port_pair(host: str = DEFAULT_HOST, attempts: int = 50) -> int:
                     continue
         return port
     raise EndpointError(f"no two consecutive free ports found on {host}")
+
+
+def free_udp_port(host: str = DEFAULT_HOST) -> int:
+    """A UDP port free on ``host`` right now (for a MAVLink peer on loopback)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])

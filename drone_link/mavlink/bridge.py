@@ -22,8 +22,10 @@ link watchdog's hold and landing act through the same set-points.
 
 ``LOCAL_POSITION_NED`` never reaches the estimator or the controllers: nothing here flies on
 a position the vehicle cannot measure itself. With ``BridgeConfig.ground_truth_from_board``
-(fc-sim, whose ``LOCAL_POSITION_NED`` is the simulator's truth) it is republished as
-``/drone/ground_truth`` for evaluation, with the board's ``ATTITUDE``.
+(fc-sim, whose ``LOCAL_POSITION_NED`` is the simulator's truth) it is asked at the IMU's rate
+and republished as ``/drone/ground_truth`` for evaluation, with the board's ``ATTITUDE``; one
+of the IMU sample a control step ran on (the same board time to the millisecond) is stamped
+with that step's time, so the evaluation pairs it with the step's estimate.
 
 Threads: one for MAVLink (receive, IMU → estimator → control → set-point, heartbeats, rates,
 status), one for the camera (the odometry outside the lock, then eq. 2–5 and the avoidance
@@ -216,6 +218,12 @@ class MavlinkBackend:
             mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: c.imu_rate_hz,
             mavlink.MAVLINK_MSG_ID_ATTITUDE: c.attitude_rate_hz,
         }
+        if c.ground_truth_from_board:
+            self._intervals_pending[mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED] = c.imu_rate_hz
+        self._t_truth = -math.inf
+        """Board time [s] of the newest ``LOCAL_POSITION_NED``."""
+        self._control_times: deque[float] = deque(maxlen=32)
+        """Board times [s] of the last control steps (their estimates are published)."""
         self._want_offboard_since: float | None = None
         self._t_offboard_asked = -math.inf
         self._attitude_heard = False
@@ -323,7 +331,10 @@ class MavlinkBackend:
         )
 
     def _now_t(self) -> float:
-        """Board time now: of the last sample, plus the wall time since it arrived."""
+        """Board time now: of the last sample, plus the wall time since it arrived; 0 before
+        the first sample (the board's clock is not known yet)."""
+        if not self.imu_stats.samples:
+            return 0.0
         return self._t + (self._clock() - self._t_wall_of_t)
 
     # --- MAVLink thread ------------------------------------------------------------------
@@ -469,13 +480,21 @@ class MavlinkBackend:
             self._control(t, dt, imu)
 
     def _on_local_position(self, msg: Any) -> None:
+        t = msg.time_boot_ms * 1e-3
+        lpn_id = mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED
+        if lpn_id in self._intervals_pending and 0.0 < t - self._t_truth <= (
+            1.5 / self.config.imu_rate_hz
+        ):
+            del self._intervals_pending[lpn_id]
+        self._t_truth = t
+        step_t = next((s for s in reversed(self._control_times) if abs(s - t) < 5e-4), t)
         roll, pitch, yaw = self._attitude
         p_W = R_X_PI @ np.array([msg.x, msg.y, msg.z], dtype=float)
         v_H = rot_z(yaw).T @ np.array([msg.vx, msg.vy, msg.vz], dtype=float)
         p, v = p_W.tolist(), v_H.tolist()
         self._telemetry.append(
             GroundTruth(
-                t=msg.time_boot_ms * 1e-3,
+                t=step_t,
                 v=(v[0], v[1], v[2]),
                 position=(p[0], p[1], p[2]),
                 roll=roll,
@@ -520,6 +539,7 @@ class MavlinkBackend:
                 self._send_velocity(t, v_des, out.yaw_rate, est.v)
             self._ask_offboard(t)
         self._tilt_history.append((t, est.roll, est.pitch))
+        self._control_times.append(t)
         self._telemetry.append(est)
         self._telemetry.append(imu)
         self._telemetry.append(YawRate(t=t, commanded=out.yaw_rate, measured=imu.gyro[2]))

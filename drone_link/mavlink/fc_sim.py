@@ -88,14 +88,23 @@ DEFAULT_RATES_HZ: dict[int, float] = {
 
 @dataclass(frozen=True)
 class FcSimConfig:
-    """The MAVLink face: ids, loop step [s] (board time), pacing."""
+    """The MAVLink face: ids, loop step [s] (board time), pacing.
+
+    ``speed``: board time per wall-clock second when paced (``realtime``); below 1 the board
+    runs slower than the wall clock, as PX4 SITL's ``PX4_SIM_SPEED_FACTOR`` does, so that a
+    companion sharing a loaded host gets the CPU time per board second a real one would."""
 
     system: int = 1
     component: int = mavlink.MAV_COMP_ID_AUTOPILOT1
     step_s: float = 0.004
     realtime: bool = True
+    speed: float = 1.0
     max_reads: int = 200
     """Most messages handled per step."""
+
+    def __post_init__(self) -> None:
+        if not (0.0 < self.speed <= 1.0 and self.step_s > 0.0):
+            raise ValueError(f"speed must be in (0, 1] and step_s > 0: {self}")
 
 
 class FcSim:
@@ -137,7 +146,7 @@ class FcSim:
             board.advance_to(board.t + step, self._sink)
             self._send_streams()
             if self.config.realtime:
-                lag = (board.t - t0) - (self._clock() - wall0)
+                lag = (board.t - t0) / self.config.speed - (self._clock() - wall0)
                 if lag > 0.0:
                     stop.wait(lag)
 

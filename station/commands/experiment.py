@@ -10,7 +10,7 @@ from pathlib import Path
 
 from drone_link.cli.arguments import LINK_DELAY_HELP, link_delay
 from drone_link.cli.simulator_options import add_simulator_options
-from station.commands._options import add_passivity_option
+from station.commands._options import add_passivity_option, add_via_option
 
 NAME = "experiment"
 HELP = "the paper's §4 experiment through the station's processes: flight.mcap, summary, figures"
@@ -21,6 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hapteleop experiment``."""
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
     add_simulator_options(parser, camera=False, estimator_both=True)
+    add_via_option(parser)
     parser.add_argument(
         "--link-delay", type=link_delay, metavar="MS[,JITTER_MS[,LOSS_PCT]]", help=LINK_DELAY_HELP
     )
@@ -48,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
         config = ExperimentConfig(
             out_dir=out,
             seed=args.seed,
+            via=args.via,
+            fc_speed=args.fc_speed,
             velocity_source=args.velocity_source,
             estimator=estimator,
             latency=args.latency,

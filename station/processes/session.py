@@ -4,7 +4,9 @@
 
 1. for training, the simulated drone ``hapteleop drone --sim`` as a child process on a free
    loopback port pair (its own session, so a Ctrl-C in the terminal reaches this process
-   only and the children are stopped in order);
+   only and the children are stopped in order) or, with :attr:`DroneVia.MAVLINK`, the
+   simulated flight controller ``hapteleop fc-sim`` and the MAVLink bridge ``hapteleop drone
+   --fc`` to it (two children: the real-vehicle path, docs/real_vehicle.md);
 2. the recorder process (:class:`~station.processes.recorder_process.RecorderProcess`) when a log
    path
    is given, so it hears the first commands, under a
@@ -27,6 +29,7 @@ listen-only, to :attr:`drone`.
 
 from __future__ import annotations
 
+import argparse
 import atexit
 import contextlib
 import dataclasses
@@ -45,10 +48,11 @@ from types import FrameType
 from typing import TYPE_CHECKING, Any
 
 from drone_link.flightlog import WriterOptions
-from drone_link.link.endpoints import Endpoints, free_port_pair
+from drone_link.link.endpoints import Endpoints, free_port_pair, free_udp_port
 from drone_link.link.impairment import RelayConfig
 from station.errors import StationError
 from station.processes.child_process import launch
+from station.processes.drone_via import DroneVia
 from station.processes.haptic_client import HapticClient, HapticProcess
 from station.processes.haptic_server import HapticOptions, HapticProcessConfig
 from station.processes.recorder_process import RecorderConfig
@@ -74,8 +78,12 @@ class SessionConfig:
     drone        : the drone to fly when not training (ignored when training).
     security     : CURVE keys of the link to the drone (None: plain), for the haptic process
                    and the recorder.
+    via          : training: the simulator, or fc-sim and the MAVLink bridge.
+    fc_speed     : ``via`` MAVLink: fc-sim's board seconds per wall second (``fc-sim --speed``).
     drone_args   : extra arguments of ``hapteleop drone --sim`` (e.g. ``("--velocity-source",
-                   "oracle", "--arena", "paper")``).
+                   "oracle", "--arena", "paper")``); with ``via`` MAVLINK, of ``hapteleop
+                   fc-sim`` (the simulated world and vehicle), of which the bridge takes
+                   ``--vehicle`` and ``--estimator``.
     haptic       : what the user chose for the haptic process; its IPC endpoints and link are
                    allocated here.
     record       : flight-log path (None: no recorder).
@@ -88,6 +96,8 @@ class SessionConfig:
     """
 
     training: bool = True
+    via: DroneVia = DroneVia.SIM
+    fc_speed: float = 1.0
     drone: Endpoints | None = None
     security: ClientSecurity | None = None
     drone_args: tuple[str, ...] = ()
@@ -116,6 +126,8 @@ class StationSession:
         self._run_dir: Path | None = None
         self._drone_proc: subprocess.Popen[str] | None = None
         self._drone_log: Path | None = None
+        self._fc_sim_proc: subprocess.Popen[str] | None = None
+        self._fc_sim_log: Path | None = None
         self._relay: RelayProcess | None = None
         self.recorder: RecorderSupervisor | None = None
         self._recordings: list[RecordingStatus] = []
@@ -210,7 +222,8 @@ class StationSession:
 
     @property
     def pids(self) -> dict[str, int]:
-        """Process ids of the children still running: ``haptic``, ``recorder``, ``drone``."""
+        """Process ids of the children still running: ``haptic``, ``recorder``, ``drone``
+        and, via MAVLink, ``fc-sim``."""
         out: dict[str, int] = {}
         if self.haptic is not None and self.haptic.is_alive() and self.haptic.pid is not None:
             out["haptic"] = self.haptic.pid
@@ -218,12 +231,19 @@ class StationSession:
             out["recorder"] = self.recorder.pid
         if self._drone_proc is not None and self._drone_proc.poll() is None:
             out["drone"] = self._drone_proc.pid
+        if self._fc_sim_proc is not None and self._fc_sim_proc.poll() is None:
+            out["fc-sim"] = self._fc_sim_proc.pid
         return out
 
     @property
     def drone_returncode(self) -> int | None:
-        """Exit code of the simulated drone (None while it runs or when not training)."""
-        return None if self._drone_proc is None else self._drone_proc.poll()
+        """Exit code of the simulated drone or, via MAVLink, of whichever of fc-sim and the
+        bridge exited (None while they run or when not training)."""
+        for proc in (self._drone_proc, self._fc_sim_proc):
+            code = None if proc is None else proc.poll()
+            if code is not None:
+                return code
+        return None
 
     # --- internals -------------------------------------------------------------------------
     def _choose_ipc_urls(self, run_dir: Path) -> None:
@@ -236,13 +256,15 @@ class StationSession:
             self.haptic_state_url = f"ipc://{run_dir / 'haptic-state'}"
 
     def _stop_drone(self) -> None:
-        if self._drone_proc is not None and self._drone_proc.poll() is None:
-            self._drone_proc.terminate()
-            try:
-                self._drone_proc.wait(10.0)
-            except subprocess.TimeoutExpired:
-                self._drone_proc.kill()
-                self._drone_proc.wait(5.0)
+        """The drone (or the bridge), then fc-sim: the board outlives its companion."""
+        for proc in (self._drone_proc, self._fc_sim_proc):
+            if proc is not None and proc.poll() is None:
+                proc.terminate()
+                try:
+                    proc.wait(10.0)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait(5.0)
 
     @property
     def _station_security(self) -> ClientSecurity | None:
@@ -268,16 +290,34 @@ class StationSession:
     def _start_drone(self, run_dir: Path, port: int | None = None) -> None:
         port = free_port_pair() if port is None else port
         self.drone = Endpoints("127.0.0.1", port)
-        args = [sys.executable, "-m", "station.cli", "drone", "--sim"]
-        args += ["--bind", f"tcp://127.0.0.1:{port}", *self.config.drone_args]
+        cli = [sys.executable, "-m", "station.cli"]
+        bind = ["--bind", f"tcp://127.0.0.1:{port}"]
+        if self.config.via is DroneVia.MAVLINK:
+            udp_port, camera = free_udp_port(), f"tcp://127.0.0.1:{free_port_pair()}"
+            fc_sim = [*cli, "fc-sim", "--mavlink", f"udpin:127.0.0.1:{udp_port}"]
+            fc_sim += ["--camera-socket", camera, "--speed", repr(self.config.fc_speed)]
+            fc_sim += self.config.drone_args
+            self._fc_sim_log = run_dir / "fc-sim.log"
+            self._fc_sim_proc = self._launch(fc_sim, self._fc_sim_log)
+            args = [*cli, "drone", "--fc", f"mavlink:udpout:127.0.0.1:{udp_port}"]
+            args += ["--camera", f"sim:{camera}", "--fc-ground-truth", *bind]
+            args += _bridge_args(self.config.drone_args)
+        else:
+            args = [*cli, "drone", "--sim", *bind, *self.config.drone_args]
         delay = self.config.link_delay
         if delay is not None:
             if delay.uplink != delay.downlink:
                 raise SessionError("the simulated drone impairs both directions alike")
             args += ["--link-delay", delay.uplink.to_arg()]
         self._drone_log = run_dir / "drone.log"
-        with open(self._drone_log, "w") as log:
-            self._drone_proc = launch(
+        self._drone_proc = self._launch(args, self._drone_log)
+        self._wait_for_drone()
+
+    @staticmethod
+    def _launch(args: list[str], log_path: Path) -> subprocess.Popen[str]:
+        """A child in its own session, stderr to ``log_path``, ended with this process."""
+        with open(log_path, "w") as log:
+            return launch(
                 lambda: subprocess.Popen(
                     args,
                     stdout=subprocess.DEVNULL,
@@ -287,18 +327,31 @@ class StationSession:
                     preexec_fn=_linux_parent_death_signal if sys.platform == "linux" else None,
                 )
             )
-        self._wait_for_drone()
+
+    def _check_children(self) -> None:
+        """SessionError with the tail of its log when the drone (or fc-sim) exited."""
+        children = [(self._drone_proc, self._drone_log, "the simulated drone")]
+        children.append((self._fc_sim_proc, self._fc_sim_log, "fc-sim"))
+        for proc, log_path, what in children:
+            if proc is not None and proc.poll() is not None:
+                tail = log_path.read_text()[-400:] if log_path else ""
+                raise SessionError(f"{what} exited: {tail.strip()}")
 
     def _wait_for_drone(self) -> None:
+        """Until the drone's telemetry arrives and, via MAVLink, its clock runs (the bridge
+        heard the board's IMU: its status time leaves 0)."""
+        from drone_link.messages import DroneStatus
         from station.link_client import ClientConfig, LinkClient
 
         assert self.drone is not None and self._drone_proc is not None
         deadline = time.monotonic() + self.config.drone_timeout_s
+        via_mavlink = self.config.via is DroneVia.MAVLINK
         with LinkClient(self.drone, config=ClientConfig(send_commands=False)) as probe:
-            while probe.link_lost:
-                if self._drone_proc.poll() is not None:
-                    tail = self._drone_log.read_text()[-400:] if self._drone_log else ""
-                    raise SessionError(f"the simulated drone exited: {tail.strip()}")
+            while probe.link_lost or (
+                via_mavlink
+                and ((got := probe.latest(DroneStatus.TOPIC)) is None or got.message.t <= 0.0)
+            ):
+                self._check_children()
                 if time.monotonic() > deadline:
                     raise SessionError(
                         f"no telemetry from the simulated drone within "
@@ -357,3 +410,18 @@ class StationSession:
     def _on_signal(self, signum: int, frame: object) -> None:
         self.stop()
         raise SystemExit(128 + signum)
+
+
+def _bridge_args(sim_args: tuple[str, ...]) -> list[str]:
+    """The MAVLink bridge's share of the simulated drone's arguments: ``--vehicle`` (the
+    companion knows its vehicle) and ``--estimator`` (it runs the estimator); the rest (arena,
+    start, seed, latency) describe the simulated world, fc-sim's alone."""
+    parser = argparse.ArgumentParser(add_help=False)
+    parser.add_argument("--vehicle")
+    parser.add_argument("--estimator")
+    known, _ = parser.parse_known_args(list(sim_args))
+    out: list[str] = []
+    for option, value in (("--vehicle", known.vehicle), ("--estimator", known.estimator)):
+        if value is not None:
+            out += [option, value]
+    return out

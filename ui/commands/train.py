@@ -1,5 +1,6 @@
 """``hapteleop train``: the whole training station on this machine — the simulated drone as a
-child process, the haptic loop with the mock device, the recorder, and the station window."""
+child process (or, ``--via mavlink``, fc-sim and the MAVLink bridge to it), the haptic loop with
+the mock device, the recorder, and the station window."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 
 from drone_link.cli.arguments import LINK_DELAY_HELP, float_in, link_delay, output_dir
 from drone_link.cli.simulator_options import add_simulator_options
-from station.commands._options import add_passivity_option
+from station.commands._options import add_passivity_option, add_via_option
 
 NAME = "train"
 HELP = "training station: simulated drone, mock haptic device, recording, the station window"
@@ -23,6 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from haptics.gamepad import GAMEPAD_LAYOUTS
 
     add_simulator_options(parser, arena_default=None, camera=False)
+    add_via_option(parser)
     parser.add_argument(
         "--log-dir", type=Path, default=None, help="flight-log folder (default: per-user data)"
     )
@@ -68,8 +70,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Start everything and show the window until it is closed."""
+    from drone_link.cli.arguments import CommandError
     from drone_link.vehicle.description import load_vehicle
     from haptics.device import DeviceKind
+    from station.processes.drone_via import DroneVia
     from station.processes.haptic_server import HapticOptions
     from station.processes.session import SessionConfig
     from station.settings import load_settings, loop_config_from_settings
@@ -79,6 +83,10 @@ def run(args: argparse.Namespace) -> int:
     from station.window.gamepad_buttons import gamepad_choice
     from ui.station_runner import RunOptions, default_log_dir, demo_hand, new_log_path, run_station
 
+    if args.via is DroneVia.MAVLINK and args.velocity_source != "estimate":
+        raise CommandError("--velocity-source oracle needs --via sim (a board has no truth)")
+    if args.via is DroneVia.SIM and args.fc_speed != 1.0:
+        raise CommandError("--fc-speed needs --via mavlink")
     gamepad = gamepad_choice(args.gamepad, args.gamepad_layout, args.gamepad_buttons)
     log_dir = output_dir(args.log_dir or default_log_dir())
     settings = load_settings()
@@ -112,6 +120,8 @@ def run(args: argparse.Namespace) -> int:
 
     config = SessionConfig(
         training=True,
+        via=args.via,
+        fc_speed=args.fc_speed,
         drone_args=drone_args(arena, ""),
         link_delay=args.link_delay,
         haptic=HapticOptions(
@@ -120,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
         record=record,
         metadata={
             "mode": "train",
+            "via": args.via.value,
             "arena": arena,
             "vehicle": vehicle.name,
             "vehicle_sha256": vehicle.sha256,

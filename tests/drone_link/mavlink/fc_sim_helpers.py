@@ -4,7 +4,6 @@ pymavlink client (``mavutil``, written by the ArduPilot/MAVLink project, not her
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -17,16 +16,9 @@ from typing import Any
 os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 
-from drone_link.link.endpoints import free_port_pair
+from drone_link.link.endpoints import free_port_pair, free_udp_port
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
-
-
-def free_udp_port() -> int:
-    """A UDP port free on loopback right now."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def child_env() -> dict[str, str]:
