@@ -433,6 +433,9 @@ class MavlinkBackend:
         return f" ({text})" if text and self._clock() - t_wall < 1.0 else ""
 
     def _on_ack(self, msg: Any) -> None:
+        ours = (0, self.config.system), (0, self.config.component)
+        if msg.target_system not in ours[0] or msg.target_component not in ours[1]:
+            return  # another client's (a router such as MAVProxy forwards every ack)
         if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
             return  # settled by the rate the stream arrives at (_repeat_requests)
         if msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM and self._pending_arm:
