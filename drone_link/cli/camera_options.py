@@ -33,6 +33,11 @@ def add_camera_source_options(parser: argparse.ArgumentParser) -> None:
         help=f"the RGB-D source: {SPEC_FORMS} (realsense:FILE.db3 plays a RealSense "
         "recording, openni2:FILE.oni an OpenNI one; docs/real_vehicle.md)",
     )
+    add_sequence_options(parser)
+
+
+def add_sequence_options(parser: argparse.ArgumentParser) -> None:
+    """``--intrinsics``, ``--depth-scale``, ``--loop`` of a ``sequence:DIR`` camera."""
     parser.add_argument(
         "--intrinsics",
         metavar="FX,FY,CX,CY",
@@ -51,20 +56,25 @@ def add_camera_source_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def sequence_options_from_args(args: argparse.Namespace) -> SequenceOptions | None:
-    """The sequence options given (None when none is given and the camera is no sequence,
-    so that options given to another kind of camera are refused by the opener)."""
+def sequence_options_from_args(
+    args: argparse.Namespace, spec: CameraSpec
+) -> SequenceOptions | None:
+    """The sequence options given (None when none is given and the camera ``spec`` is no
+    sequence, so that options given to another kind of camera are refused by the opener)."""
     given = args.intrinsics is not None or args.depth_scale is not None or args.loop
-    if args.camera.kind is not CameraKind.SEQUENCE and not given:
+    if spec.kind is not CameraKind.SEQUENCE and not given:
         return None
     return SequenceOptions(args.intrinsics, args.depth_scale, args.loop)
 
 
-def open_camera_from_args(args: argparse.Namespace, nominal: CameraModel) -> CameraSource:
-    """Open the ``--camera`` source, the vehicle camera ``nominal`` giving the mode asked of
-    a real camera and the depth range."""
+def open_camera_from_args(
+    args: argparse.Namespace, nominal: CameraModel, spec: CameraSpec | None = None
+) -> CameraSource:
+    """Open the camera ``spec`` (default ``--camera``) with the sequence options, the vehicle
+    camera ``nominal`` giving the mode asked of a real camera and the depth range."""
     from drone_link.camera.spec import open_camera_source
 
+    spec = args.camera if spec is None else spec
     return open_camera_source(
-        args.camera, nominal=nominal, sequence=sequence_options_from_args(args)
+        spec, nominal=nominal, sequence=sequence_options_from_args(args, spec)
     )

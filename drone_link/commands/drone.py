@@ -12,6 +12,8 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from drone_link.camera.source import CameraSourceError
+from drone_link.camera.spec import SPEC_FORMS, CameraKind, CameraSpec
 from drone_link.cli.arguments import (
     LINK_DELAY_HELP,
     CommandError,
@@ -21,15 +23,14 @@ from drone_link.cli.arguments import (
     input_file,
     link_delay,
 )
+from drone_link.cli.camera_options import add_sequence_options, open_camera_from_args
 from drone_link.cli.simulator_options import CAMERA_SIZES, add_simulator_options
 from drone_link.link.endpoints import DEFAULT_PORT
 
 if TYPE_CHECKING:
-    from drone_link.camera.source import CameraSource
     from drone_link.mavlink.bridge import MavlinkBackend
     from drone_link.sim.arena import Arena
     from drone_link.sim.sim_backend import SimBackend
-    from drone_link.vehicle.description import VehicleDescription
 
 NAME = "drone"
 HELP = "run the drone side (simulator, or a MAVLink flight controller) serving the link"
@@ -68,8 +69,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="SPEC",
         help=f"with --sim: the camera resolution ({', '.join(CAMERA_SIZES)}; default the "
-        "vehicle's); with --fc: the RGB-D source, sim:ENDPOINT (fc-sim's camera socket)",
+        f"vehicle's); with --fc: the RGB-D source, {SPEC_FORMS} (sim: is fc-sim's camera "
+        "socket; the others' stamps are mapped to the board's clock by TIMESYNC)",
     )
+    add_sequence_options(parser)
     parser.add_argument(
         "--bind",
         type=endpoint,
@@ -103,13 +106,16 @@ def fc_url(text: str) -> str:
     return text.removeprefix("mavlink:")
 
 
-def camera_choice(text: str) -> str:
-    """``type=`` of ``--camera``: a simulator resolution or a source spec."""
-    if text in CAMERA_SIZES or (text.startswith("sim:") and len(text) > 4):
+def camera_choice(text: str) -> str | CameraSpec:
+    """``type=`` of ``--camera``: a simulator resolution (str) or a source spec."""
+    if text in CAMERA_SIZES:
         return text
-    raise argparse.ArgumentTypeError(
-        f"wants {' or '.join(CAMERA_SIZES)} (--sim) or sim:ENDPOINT (--fc), got {text!r}"
-    )
+    try:
+        return CameraSpec.parse(text)
+    except CameraSourceError as exc:
+        raise argparse.ArgumentTypeError(
+            f"wants {' or '.join(CAMERA_SIZES)} (--sim) or a source (--fc): {exc}"
+        ) from None
 
 
 def add_start_option(parser: argparse.ArgumentParser) -> None:
@@ -207,7 +213,7 @@ def _sim_backend(args: argparse.Namespace) -> tuple[SimBackend, str]:
     from drone_link.sim.sim_backend import SimBackend
     from drone_link.sim.simulated_drone import SimulatedDrone
 
-    if args.camera is not None and args.camera not in CAMERA_SIZES:
+    if isinstance(args.camera, CameraSpec):
         raise CommandError(f"--camera {args.camera} is a camera source: it needs --fc")
     x, y, yaw_deg = args.start
     arena = load_arena(args.arena)
@@ -229,8 +235,14 @@ def _fc_backend(args: argparse.Namespace) -> tuple[MavlinkBackend, str]:
 
     if args.velocity_source != "estimate":
         raise CommandError("--velocity-source oracle needs --sim: a real vehicle has no truth")
+    if isinstance(args.camera, str):
+        raise CommandError(
+            f"--camera {args.camera} is a simulator resolution: with --fc give "
+            f"a source ({SPEC_FORMS})"
+        )
     vehicle = load_vehicle(args.vehicle)
-    camera = _open_camera(args.camera, vehicle) if args.camera is not None else None
+    spec = args.camera
+    camera = open_camera_from_args(args, vehicle.camera, spec) if spec is not None else None
     config = BridgeConfig(
         fc_mode=FcMode(args.fc_mode),
         ground_truth_from_board=args.fc_ground_truth,
@@ -245,19 +257,11 @@ def _fc_backend(args: argparse.Namespace) -> tuple[MavlinkBackend, str]:
             camera.close()
         raise
     backend = MavlinkBackend(
-        connection, vehicle, camera, config, camera_name=args.camera or "no camera"
+        connection,
+        vehicle,
+        camera,
+        config,
+        camera_name=str(spec) if spec is not None else "no camera",
+        camera_on_board_clock=spec is None or spec.kind is CameraKind.SIM,
     )
     return backend, f"flight controller at mavlink:{args.fc} ({args.fc_mode} set-points)"
-
-
-def _open_camera(spec: str, vehicle: VehicleDescription) -> CameraSource:
-    """The camera source of ``--camera`` with --fc: ``sim:ENDPOINT`` only, because its frames
-    are stamped on the board's clock (fc-sim's); a real camera stamps on the companion's, which
-    the bridge cannot map to board time yet (no ``TIMESYNC``)."""
-    from drone_link.camera.spec import open_camera_source
-
-    if not spec.startswith("sim:"):
-        raise CommandError(
-            f"--camera {spec} is a simulator resolution: with --fc give sim:ENDPOINT"
-        )
-    return open_camera_source(spec, nominal=vehicle.camera)

@@ -27,6 +27,15 @@ and republished as ``/drone/ground_truth`` for evaluation, with the board's ``AT
 of the IMU sample a control step ran on (the same board time to the millisecond) is stamped
 with that step's time, so the evaluation pairs it with the step's estimate.
 
+Clocks: the board's samples and set-points are on the board's clock. ``TIMESYNC`` requests go
+to the board at ``timesync_rate_hz`` and its answers feed :class:`~.timesync.ClockSync`; the
+board's own requests are answered. A camera on the companion's clock (every real source;
+``camera_on_board_clock`` False) has its frame stamps mapped onto the board's clock with that
+estimate before the estimator sees them; until the first exchange, and when the estimate
+moved so that a frame would not follow the previous one, its frames are skipped (counted in
+:attr:`MavlinkBackend.unmapped_frames`). fc-sim's camera (``sim:``) stamps board
+time itself.
+
 Threads: one for MAVLink (receive, IMU → estimator → control → set-point, heartbeats, rates,
 status), one for the camera (the odometry outside the lock, then eq. 2–5 and the avoidance
 under it), and the link server's, which calls the :class:`VehicleBackend` methods. They meet
@@ -64,6 +73,7 @@ from drone_link.mavlink.setpoints import (
     send_velocity_estimate,
     send_velocity_target,
 )
+from drone_link.mavlink.timesync import ClockSync
 from drone_link.messages import (
     ColorImage,
     Command,
@@ -126,6 +136,8 @@ class BridgeConfig:
     retry_s: float = 0.5
     """Period [s] of repeated requests (intervals, ``OFFBOARD``) until the board complies."""
     status_rate_hz: float = 10.0
+    timesync_rate_hz: float = 10.0
+    """``TIMESYNC`` requests to the board [Hz] (PX4 sends its own at 10 Hz)."""
     ground_truth_from_board: bool = False
     """Republish ``LOCAL_POSITION_NED`` as ``/drone/ground_truth`` (module docstring)."""
     system: int = 1
@@ -146,6 +158,7 @@ class MavlinkBackend:
         *,
         clock: Callable[[], float] = time.monotonic,
         camera_name: str = "camera",
+        camera_on_board_clock: bool = True,
     ) -> None:
         self.connection = connection
         self.vehicle = vehicle
@@ -177,6 +190,15 @@ class MavlinkBackend:
         self.imu_stats = ImuStats()
         self.stale_frames = 0
         """Camera frames skipped as older than ``max_frame_age_s``."""
+        self.clock_sync = ClockSync()
+        """The board's clock from ``TIMESYNC`` (companion ``clock`` → board time)."""
+        self.unmapped_frames = 0
+        """Camera frames skipped before the first ``TIMESYNC`` exchange, or mapped to a
+        board time not after the previous frame's (the estimate moved between them)."""
+        self._t_last_mapped = -math.inf
+        self._camera_on_board_clock = camera_on_board_clock
+        self._timesync_sent: deque[int] = deque(maxlen=64)
+        """``ts1`` [ns, companion clock] of the recent requests (an answer must echo one)."""
         self.error: BaseException | None = None
         """The exception that stopped a backend thread, if any."""
 
@@ -339,7 +361,7 @@ class MavlinkBackend:
 
     # --- MAVLink thread ------------------------------------------------------------------
     def _mavlink_loop(self) -> None:
-        next_heartbeat = next_status = next_describe = self._clock()
+        next_heartbeat = next_status = next_describe = next_timesync = self._clock()
         try:
             while not self._stop.is_set():
                 msg = self.connection.recv_match(blocking=True, timeout=0.01)
@@ -354,6 +376,9 @@ class MavlinkBackend:
                     if self._board_heard and now - self._t_last_request >= self.config.retry_s:
                         self._t_last_request = now
                         self._repeat_requests(now)
+                    if self.config.timesync_rate_hz > 0.0 and now >= next_timesync:
+                        next_timesync = now + 1.0 / self.config.timesync_rate_hz
+                        self._send_timesync(0, round(self._clock() * 1e9))
                     if now >= next_status:
                         next_status = max(next_status + 1.0 / self.config.status_rate_hz, now)
                         self._telemetry.append(self.status())
@@ -387,6 +412,8 @@ class MavlinkBackend:
                 self._on_statustext(msg)
             elif kind == "SYS_STATUS":
                 self._on_sys_status(msg)
+            elif kind == "TIMESYNC":
+                self._on_timesync(msg, now)
 
     def _check_board(self, now: float) -> None:
         silent_s = now - self._t_board_msg
@@ -458,6 +485,13 @@ class MavlinkBackend:
             self._refusal = None
         if msg.severity <= mavlink.MAV_SEVERITY_CRITICAL:
             self._autonomous(f"board: {text}")
+
+    def _on_timesync(self, msg: Any, now: float) -> None:
+        if msg.tc1 == 0:  # the board asks for our time
+            self._send_timesync(round(self._clock() * 1e9), msg.ts1)
+        elif msg.ts1 in self._timesync_sent:  # an answer to one of ours
+            self._timesync_sent.remove(msg.ts1)
+            self.clock_sync.on_exchange(msg.ts1 * 1e-9, msg.tc1 * 1e-9, now)
 
     def _on_sys_status(self, msg: Any) -> None:
         low = 0 <= msg.battery_remaining < 20
@@ -584,6 +618,12 @@ class MavlinkBackend:
         with self._send_lock:
             self.connection.mav.command_long_send(*self._target, command, 0, *p)
 
+    def _send_timesync(self, tc1_ns: int, ts1_ns: int) -> None:
+        if tc1_ns == 0:
+            self._timesync_sent.append(ts1_ns)
+        with self._send_lock:
+            self.connection.mav.timesync_send(tc1_ns, ts1_ns)
+
     def _send_heartbeat(self) -> None:
         with self._send_lock:
             self.connection.mav.heartbeat_send(
@@ -640,6 +680,19 @@ class MavlinkBackend:
                     self._camera_silent = False
                     with self._lock:
                         self._autonomous(f"camera back: {self._camera_name}")
+                if not self._camera_on_board_clock:
+                    with self._lock:
+                        clock_map = self.clock_sync.map
+                    t_board = -math.inf if clock_map is None else clock_map.to_board(frame[1].t)
+                    if t_board <= self._t_last_mapped:
+                        self.unmapped_frames += 1
+                        continue
+                    self._t_last_mapped = t_board
+                    depth, color = frame
+                    frame = (
+                        dataclasses.replace(depth, t=t_board),
+                        dataclasses.replace(color, t=t_board),
+                    )
                 self._on_frame(*frame)
         except BaseException as exc:  # reported by the owner (hapteleop drone), never lost
             self.error = exc

@@ -20,7 +20,7 @@ Commands, each answered by ``COMMAND_ACK`` (refusals also by a ``STATUSTEXT`` sa
 yaw rate or, when the yaw rate is ignored, the yaw of ``q``) and ``SET_POSITION_TARGET_LOCAL_NED``
 with velocity and yaw rate (frames ``BODY_NED``, ``BODY_OFFSET_NED``, ``BODY_FRD``: rotated by
 the yaw only, i.e. H; ``LOCAL_NED``); ``ODOMETRY`` with a body-frame velocity feeds the board's
-velocity controller.
+velocity controller. ``TIMESYNC`` requests are answered with the board's time.
 """
 
 from __future__ import annotations
@@ -365,6 +365,11 @@ class FcSim:
         if np.all(np.isfinite(v)) and math.isfinite(yaw_rate):
             self.board.velocity_target((float(v[0]), float(v[1]), float(v[2])), yaw_rate)
 
+    def _on_timesync(self, msg: Any) -> None:
+        """A request (``tc1`` 0) is answered with the board's time [ns] and its ``ts1``."""
+        if msg.tc1 == 0:
+            self.mav.timesync_send(round(self.board.t * 1e9), msg.ts1)
+
     def _on_odometry(self, msg: Any) -> None:
         v = (float(msg.vx), float(msg.vy), float(msg.vz))
         body = (mavlink.MAV_FRAME_BODY_FRD, mavlink.MAV_FRAME_BODY_NED)
@@ -389,4 +394,5 @@ _HANDLERS: dict[str, Callable[[FcSim, Any], None]] = {
     "SET_ATTITUDE_TARGET": FcSim._on_attitude_target,
     "SET_POSITION_TARGET_LOCAL_NED": FcSim._on_position_target,
     "ODOMETRY": FcSim._on_odometry,
+    "TIMESYNC": FcSim._on_timesync,
 }
