@@ -25,7 +25,8 @@ a position the vehicle cannot measure itself. With ``BridgeConfig.ground_truth_f
 (fc-sim, whose ``LOCAL_POSITION_NED`` is the simulator's truth) it is asked at the IMU's rate
 and republished as ``/drone/ground_truth`` for evaluation, with the board's ``ATTITUDE``; one
 of the IMU sample a control step ran on (the same board time to the millisecond) is stamped
-with that step's time, so the evaluation pairs it with the step's estimate.
+with that step's time, so the evaluation pairs it with the step's estimate. fc-sim's
+critical ``Collision N`` status texts are then counted in ``DroneStatus.collisions``.
 
 Clocks: the board's samples and set-points are on the board's clock. ``TIMESYNC`` requests go
 to the board at ``timesync_rate_hz`` and its answers feed :class:`~.timesync.ClockSync`; the
@@ -139,7 +140,8 @@ class BridgeConfig:
     timesync_rate_hz: float = 10.0
     """``TIMESYNC`` requests to the board [Hz] (PX4 sends its own at 10 Hz)."""
     ground_truth_from_board: bool = False
-    """Republish ``LOCAL_POSITION_NED`` as ``/drone/ground_truth`` (module docstring)."""
+    """Republish ``LOCAL_POSITION_NED`` as ``/drone/ground_truth`` and count fc-sim's
+    ``Collision N`` status texts in ``DroneStatus.collisions`` (module docstring)."""
     system: int = 1
     component: int = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
@@ -257,6 +259,8 @@ class MavlinkBackend:
         """Wall time of the newest frame (None before the first)."""
         self._camera_silent = False
         self._battery_low = False
+        self._board_collisions = 0
+        """fc-sim's collision count (its ``Collision N`` texts; evaluation only)."""
         # autonomous changes beyond the mode machine's (board refusals, link, camera)
         self._reason = ""
         self._own_changes = 0
@@ -350,6 +354,7 @@ class MavlinkBackend:
             status,
             reason=self._reason,
             autonomous_changes=status.autonomous_changes + self._own_changes,
+            collisions=status.collisions + self._board_collisions,
         )
 
     def _now_t(self) -> float:
@@ -485,6 +490,9 @@ class MavlinkBackend:
             self._refusal = None
         if msg.severity <= mavlink.MAV_SEVERITY_CRITICAL:
             self._autonomous(f"board: {text}")
+            count = text.removeprefix("Collision ")
+            if self.config.ground_truth_from_board and count != text and count.isdigit():
+                self._board_collisions = max(self._board_collisions, int(count))
 
     def _on_timesync(self, msg: Any, now: float) -> None:
         if msg.tc1 == 0:  # the board asks for our time

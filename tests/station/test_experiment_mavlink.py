@@ -66,7 +66,7 @@ def test_the_paper_experiment_via_mavlink_meets_the_issue_targets(tmp_path: Path
     assert 15.0 < t_fly < 20.0 and 51.0 <= t_land < 52.5  # take-off 15 s, land 51 s
     assert summary["samples"]["velocity"] > 2000  # ≈ 33 s of FLYING at 100 Hz, paired
     assert summary["collisions"] == 0
-    assert summary["min_obstacle_distance_m"] > 0.0
+    assert summary["min_obstacle_distance_m"] > 0.05  # fc-sim's truth: the body kept clear
     assert len(summary["pushes"]) == 3
     starved = _starved_second(out / "flight.mcap", t_fly, t_land)
     if starved is not None:  # the estimate's accuracy is then the host's, not the path's
