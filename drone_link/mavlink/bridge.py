@@ -63,10 +63,11 @@ from drone_link.control.flight_modes import FlightEvent, FlightModeMachine, Moto
 from drone_link.control.obstacle_avoidance import AvoidanceParams, ObstacleAvoidance
 from drone_link.control.velocity_tracker import VelocityTracker
 from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator
-from drone_link.frames import R_QH_from_roll_pitch, rot_z
+from drone_link.frames import R_QH_from_roll_pitch
 from drone_link.link.outbox import drain
 from drone_link.mavlink import px4
-from drone_link.mavlink.attitude import R_X_PI, quaternion_of_euler
+from drone_link.mavlink.attitude import quaternion_of_euler
+from drone_link.mavlink.board_truth import BoardTruth
 from drone_link.mavlink.connection import mavlink
 from drone_link.mavlink.imu_stats import ImuStats
 from drone_link.mavlink.setpoints import (
@@ -81,7 +82,6 @@ from drone_link.messages import (
     DepthImage,
     DroneStatus,
     FlightMode,
-    GroundTruth,
     Imu,
     Message,
     ModeRequestKind,
@@ -246,8 +246,8 @@ class MavlinkBackend:
             self._intervals_pending[mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED] = c.imu_rate_hz
         self._t_truth = -math.inf
         """Board time [s] of the newest ``LOCAL_POSITION_NED``."""
-        self._control_times: deque[float] = deque(maxlen=32)
-        """Board times [s] of the last control steps (their estimates are published)."""
+        self.truth = BoardTruth()
+        """fc-sim's truth and collisions (``ground_truth_from_board``; evaluation only)."""
         self._want_offboard_since: float | None = None
         self._t_offboard_asked = -math.inf
         self._attitude_heard = False
@@ -259,8 +259,6 @@ class MavlinkBackend:
         """Wall time of the newest frame (None before the first)."""
         self._camera_silent = False
         self._battery_low = False
-        self._board_collisions = 0
-        """fc-sim's collision count (its ``Collision N`` texts; evaluation only)."""
         # autonomous changes beyond the mode machine's (board refusals, link, camera)
         self._reason = ""
         self._own_changes = 0
@@ -354,7 +352,7 @@ class MavlinkBackend:
             status,
             reason=self._reason,
             autonomous_changes=status.autonomous_changes + self._own_changes,
-            collisions=status.collisions + self._board_collisions,
+            collisions=status.collisions + self.truth.collisions,
         )
 
     def _now_t(self) -> float:
@@ -490,9 +488,8 @@ class MavlinkBackend:
             self._refusal = None
         if msg.severity <= mavlink.MAV_SEVERITY_CRITICAL:
             self._autonomous(f"board: {text}")
-            count = text.removeprefix("Collision ")
-            if self.config.ground_truth_from_board and count != text and count.isdigit():
-                self._board_collisions = max(self._board_collisions, int(count))
+            if self.config.ground_truth_from_board:
+                self.truth.on_critical_text(text)
 
     def _on_timesync(self, msg: Any, now: float) -> None:
         if msg.tc1 == 0:  # the board asks for our time
@@ -532,21 +529,7 @@ class MavlinkBackend:
         ):
             del self._intervals_pending[lpn_id]
         self._t_truth = t
-        step_t = next((s for s in reversed(self._control_times) if abs(s - t) < 5e-4), t)
-        roll, pitch, yaw = self._attitude
-        p_W = R_X_PI @ np.array([msg.x, msg.y, msg.z], dtype=float)
-        v_H = rot_z(yaw).T @ np.array([msg.vx, msg.vy, msg.vz], dtype=float)
-        p, v = p_W.tolist(), v_H.tolist()
-        self._telemetry.append(
-            GroundTruth(
-                t=step_t,
-                v=(v[0], v[1], v[2]),
-                position=(p[0], p[1], p[2]),
-                roll=roll,
-                pitch=pitch,
-                yaw=yaw,
-            )
-        )
+        self._telemetry.append(self.truth.ground_truth(msg, self._attitude))
 
     def _height_m(self) -> float:
         """Barometric height above the point where the vehicle last stood [m]."""
@@ -584,7 +567,7 @@ class MavlinkBackend:
                 self._send_velocity(t, v_des, out.yaw_rate, est.v)
             self._ask_offboard(t)
         self._tilt_history.append((t, est.roll, est.pitch))
-        self._control_times.append(t)
+        self.truth.on_control_step(t)
         self._telemetry.append(est)
         self._telemetry.append(imu)
         self._telemetry.append(YawRate(t=t, commanded=out.yaw_rate, measured=imu.gyro[2]))
