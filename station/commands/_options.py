@@ -41,5 +41,5 @@ def add_via_option(parser: argparse.ArgumentParser) -> None:
         default=1.0,
         metavar="FACTOR",
         help="with --via mavlink: fc-sim's board seconds per wall second (fc-sim --speed; "
-        "default 1, real time; 0.5 on a loaded host, docs/real_vehicle.md)",
+        "default 1, real time; 0.25-0.5 on a loaded host, docs/real_vehicle.md)",
     )

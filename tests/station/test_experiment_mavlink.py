@@ -1,7 +1,7 @@
 """``hapteleop experiment --via mavlink``: the paper's §4 experiment through ``fc-sim`` (its own
 process), the MAVLink bridge ``drone --fc``, the link, the haptic loop and the recorder; the
-evaluation from fc-sim's truth (``LOCAL_POSITION_NED``). The full flight takes ≈ 2 min of wall
-time at ``fc_speed`` 0.5 (56 s of board time), so it is marked slow; the refusals run always.
+evaluation from fc-sim's truth (``LOCAL_POSITION_NED``). The full flight takes ≈ 4 min of wall
+time at ``fc_speed`` 0.25 (56 s of board time), so it is marked slow; the refusals run always.
 On a host so loaded that the bridge's camera thread falls below half the camera's rate, the
 accuracy is the host's: the RMSE check is skipped then, saying so (docs/real_vehicle.md gives
 the measured runs)."""
@@ -55,7 +55,7 @@ def test_bad_via_options_are_one_line(
 def test_the_paper_experiment_via_mavlink_meets_the_issue_targets(tmp_path: Path) -> None:
     out = tmp_path / "run"
     lines: list[str] = []
-    config = ExperimentConfig(out, seed=0, via=DroneVia.MAVLINK, fc_speed=0.5)
+    config = ExperimentConfig(out, seed=0, via=DroneVia.MAVLINK, fc_speed=0.25)
     summary = run_experiment(config, lines.append)
     assert any("fc-sim and the MAVLink bridge" in line for line in lines), lines
     for name in OUTPUT_NAMES:
