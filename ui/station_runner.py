@@ -20,6 +20,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QObject, QTimer, Signal
 
+from drone_link.messages import DroneStatus, FlightMode
 from station.errors import StationError
 from station.experiment import demo_hand as demo_hand
 from station.link_client import ClientConfig, LinkClient
@@ -122,6 +123,23 @@ def check_display(environ: dict[str, str] | None = None) -> None:
     )
 
 
+def _take_off_once_armed(link: LinkClient, take_off: Callable[[], None], parent: QObject) -> QTimer:
+    """The demo's take-off, asked when the drone reports ``armed`` (through a board the arm
+    takes a MAVLink round trip, seconds on a loaded host); the timer lives with ``parent``."""
+    timer = QTimer(parent)
+
+    def check() -> None:
+        got = link.latest(DroneStatus.TOPIC)
+        status = None if got is None else got.message
+        if isinstance(status, DroneStatus) and status.mode is FlightMode.ARMED:
+            timer.stop()
+            take_off()
+
+    timer.timeout.connect(check)
+    timer.start(200)
+    return timer
+
+
 def run_station(
     session_config: SessionConfig, settings: Settings, loop: HapticLoopConfig, options: RunOptions
 ) -> int:
@@ -179,7 +197,7 @@ def run_station(
             app.aboutToQuit.connect(gamepad.stop)
         if options.demo:
             QTimer.singleShot(1000, actions.arm)
-            QTimer.singleShot(2000, actions.take_off)
+            _take_off_once_armed(link, actions.take_off, window)
             QTimer.singleShot(8000, haptic.start_script)
         if options.quit_after_s is not None:
             QTimer.singleShot(int(options.quit_after_s * 1000), window.close)

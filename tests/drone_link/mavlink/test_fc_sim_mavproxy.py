@@ -88,7 +88,7 @@ def test_mavproxy_sees_a_px4_heartbeat_and_arms_and_takes_off(tmp_path: Path) ->
         mavproxy.wait_for("ARMED")
         mavproxy.send("takeoff 1.0")
         mavproxy.wait_for("NAV_TAKEOFF: ACCEPTED")
-        mavproxy.wait_for("Mode TAKEOFF")
+        mavproxy.wait_for("TAKEOFF>")  # its prompt: the mode of the heartbeat
         mavproxy.wait_for("Mode LOITER")  # PX4's HOLD after the take-off
         mavproxy.send("disarm")
         mavproxy.wait_for("COMPONENT_ARM_DISARM: DENIED")  # not in the air
