@@ -22,8 +22,20 @@ link watchdog's hold and landing act through the same set-points.
 
 ``LOCAL_POSITION_NED`` never reaches the estimator or the controllers: nothing here flies on
 a position the vehicle cannot measure itself. With ``BridgeConfig.ground_truth_from_board``
-(fc-sim, whose ``LOCAL_POSITION_NED`` is the simulator's truth) it is republished as
-``/drone/ground_truth`` for evaluation, with the board's ``ATTITUDE``.
+(fc-sim, whose ``LOCAL_POSITION_NED`` is the simulator's truth) it is asked at the IMU's rate
+and republished as ``/drone/ground_truth`` for evaluation, with the board's ``ATTITUDE``; one
+of the IMU sample a control step ran on (the same board time to the millisecond) is stamped
+with that step's time, so the evaluation pairs it with the step's estimate. fc-sim's
+critical ``Collision N`` status texts are then counted in ``DroneStatus.collisions``.
+
+Clocks: the board's samples and set-points are on the board's clock. ``TIMESYNC`` requests go
+to the board at ``timesync_rate_hz`` and its answers feed :class:`~.timesync.ClockSync`; the
+board's own requests are answered. A camera on the companion's clock (every real source;
+``camera_on_board_clock`` False) has its frame stamps mapped onto the board's clock with that
+estimate before the estimator sees them; until the first exchange, and when the estimate
+moved so that a frame would not follow the previous one, its frames are skipped (counted in
+:attr:`MavlinkBackend.unmapped_frames`). fc-sim's camera (``sim:``) stamps board
+time itself.
 
 Threads: one for MAVLink (receive, IMU → estimator → control → set-point, heartbeats, rates,
 status), one for the camera (the odometry outside the lock, then eq. 2–5 and the avoidance
@@ -51,10 +63,11 @@ from drone_link.control.flight_modes import FlightEvent, FlightModeMachine, Moto
 from drone_link.control.obstacle_avoidance import AvoidanceParams, ObstacleAvoidance
 from drone_link.control.velocity_tracker import VelocityTracker
 from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator
-from drone_link.frames import R_QH_from_roll_pitch, rot_z
+from drone_link.frames import R_QH_from_roll_pitch
 from drone_link.link.outbox import drain
 from drone_link.mavlink import px4
-from drone_link.mavlink.attitude import R_X_PI, quaternion_of_euler
+from drone_link.mavlink.attitude import quaternion_of_euler
+from drone_link.mavlink.board_truth import BoardTruth
 from drone_link.mavlink.connection import mavlink
 from drone_link.mavlink.imu_stats import ImuStats
 from drone_link.mavlink.setpoints import (
@@ -62,13 +75,13 @@ from drone_link.mavlink.setpoints import (
     send_velocity_estimate,
     send_velocity_target,
 )
+from drone_link.mavlink.timesync import ClockSync
 from drone_link.messages import (
     ColorImage,
     Command,
     DepthImage,
     DroneStatus,
     FlightMode,
-    GroundTruth,
     Imu,
     Message,
     ModeRequestKind,
@@ -124,8 +137,11 @@ class BridgeConfig:
     retry_s: float = 0.5
     """Period [s] of repeated requests (intervals, ``OFFBOARD``) until the board complies."""
     status_rate_hz: float = 10.0
+    timesync_rate_hz: float = 10.0
+    """``TIMESYNC`` requests to the board [Hz] (PX4 sends its own at 10 Hz)."""
     ground_truth_from_board: bool = False
-    """Republish ``LOCAL_POSITION_NED`` as ``/drone/ground_truth`` (module docstring)."""
+    """Republish ``LOCAL_POSITION_NED`` as ``/drone/ground_truth`` and count fc-sim's
+    ``Collision N`` status texts in ``DroneStatus.collisions`` (module docstring)."""
     system: int = 1
     component: int = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
@@ -144,6 +160,7 @@ class MavlinkBackend:
         *,
         clock: Callable[[], float] = time.monotonic,
         camera_name: str = "camera",
+        camera_on_board_clock: bool = True,
     ) -> None:
         self.connection = connection
         self.vehicle = vehicle
@@ -175,6 +192,15 @@ class MavlinkBackend:
         self.imu_stats = ImuStats()
         self.stale_frames = 0
         """Camera frames skipped as older than ``max_frame_age_s``."""
+        self.clock_sync = ClockSync()
+        """The board's clock from ``TIMESYNC`` (companion ``clock`` → board time)."""
+        self.unmapped_frames = 0
+        """Camera frames skipped before the first ``TIMESYNC`` exchange, or mapped to a
+        board time not after the previous frame's (the estimate moved between them)."""
+        self._t_last_mapped = -math.inf
+        self._camera_on_board_clock = camera_on_board_clock
+        self._timesync_sent: deque[int] = deque(maxlen=64)
+        """``ts1`` [ns, companion clock] of the recent requests (an answer must echo one)."""
         self.error: BaseException | None = None
         """The exception that stopped a backend thread, if any."""
 
@@ -216,6 +242,12 @@ class MavlinkBackend:
             mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: c.imu_rate_hz,
             mavlink.MAVLINK_MSG_ID_ATTITUDE: c.attitude_rate_hz,
         }
+        if c.ground_truth_from_board:
+            self._intervals_pending[mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED] = c.imu_rate_hz
+        self._t_truth = -math.inf
+        """Board time [s] of the newest ``LOCAL_POSITION_NED``."""
+        self.truth = BoardTruth()
+        """fc-sim's truth and collisions (``ground_truth_from_board``; evaluation only)."""
         self._want_offboard_since: float | None = None
         self._t_offboard_asked = -math.inf
         self._attitude_heard = False
@@ -320,15 +352,19 @@ class MavlinkBackend:
             status,
             reason=self._reason,
             autonomous_changes=status.autonomous_changes + self._own_changes,
+            collisions=status.collisions + self.truth.collisions,
         )
 
     def _now_t(self) -> float:
-        """Board time now: of the last sample, plus the wall time since it arrived."""
+        """Board time now: of the last sample, plus the wall time since it arrived; 0 before
+        the first sample (the board's clock is not known yet)."""
+        if not self.imu_stats.samples:
+            return 0.0
         return self._t + (self._clock() - self._t_wall_of_t)
 
     # --- MAVLink thread ------------------------------------------------------------------
     def _mavlink_loop(self) -> None:
-        next_heartbeat = next_status = next_describe = self._clock()
+        next_heartbeat = next_status = next_describe = next_timesync = self._clock()
         try:
             while not self._stop.is_set():
                 msg = self.connection.recv_match(blocking=True, timeout=0.01)
@@ -343,6 +379,9 @@ class MavlinkBackend:
                     if self._board_heard and now - self._t_last_request >= self.config.retry_s:
                         self._t_last_request = now
                         self._repeat_requests(now)
+                    if self.config.timesync_rate_hz > 0.0 and now >= next_timesync:
+                        next_timesync = now + 1.0 / self.config.timesync_rate_hz
+                        self._send_timesync(0, round(self._clock() * 1e9))
                     if now >= next_status:
                         next_status = max(next_status + 1.0 / self.config.status_rate_hz, now)
                         self._telemetry.append(self.status())
@@ -376,6 +415,8 @@ class MavlinkBackend:
                 self._on_statustext(msg)
             elif kind == "SYS_STATUS":
                 self._on_sys_status(msg)
+            elif kind == "TIMESYNC":
+                self._on_timesync(msg, now)
 
     def _check_board(self, now: float) -> None:
         silent_s = now - self._t_board_msg
@@ -422,6 +463,9 @@ class MavlinkBackend:
         return f" ({text})" if text and self._clock() - t_wall < 1.0 else ""
 
     def _on_ack(self, msg: Any) -> None:
+        ours = (0, self.config.system), (0, self.config.component)
+        if msg.target_system not in ours[0] or msg.target_component not in ours[1]:
+            return  # another client's (a router such as MAVProxy forwards every ack)
         if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
             return  # settled by the rate the stream arrives at (_repeat_requests)
         if msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM and self._pending_arm:
@@ -444,6 +488,15 @@ class MavlinkBackend:
             self._refusal = None
         if msg.severity <= mavlink.MAV_SEVERITY_CRITICAL:
             self._autonomous(f"board: {text}")
+            if self.config.ground_truth_from_board:
+                self.truth.on_critical_text(text)
+
+    def _on_timesync(self, msg: Any, now: float) -> None:
+        if msg.tc1 == 0:  # the board asks for our time
+            self._send_timesync(round(self._clock() * 1e9), msg.ts1)
+        elif msg.ts1 in self._timesync_sent:  # an answer to one of ours
+            self._timesync_sent.remove(msg.ts1)
+            self.clock_sync.on_exchange(msg.ts1 * 1e-9, msg.tc1 * 1e-9, now)
 
     def _on_sys_status(self, msg: Any) -> None:
         low = 0 <= msg.battery_remaining < 20
@@ -469,20 +522,14 @@ class MavlinkBackend:
             self._control(t, dt, imu)
 
     def _on_local_position(self, msg: Any) -> None:
-        roll, pitch, yaw = self._attitude
-        p_W = R_X_PI @ np.array([msg.x, msg.y, msg.z], dtype=float)
-        v_H = rot_z(yaw).T @ np.array([msg.vx, msg.vy, msg.vz], dtype=float)
-        p, v = p_W.tolist(), v_H.tolist()
-        self._telemetry.append(
-            GroundTruth(
-                t=msg.time_boot_ms * 1e-3,
-                v=(v[0], v[1], v[2]),
-                position=(p[0], p[1], p[2]),
-                roll=roll,
-                pitch=pitch,
-                yaw=yaw,
-            )
-        )
+        t = msg.time_boot_ms * 1e-3
+        lpn_id = mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED
+        if lpn_id in self._intervals_pending and 0.0 < t - self._t_truth <= (
+            1.5 / self.config.imu_rate_hz
+        ):
+            del self._intervals_pending[lpn_id]
+        self._t_truth = t
+        self._telemetry.append(self.truth.ground_truth(msg, self._attitude))
 
     def _height_m(self) -> float:
         """Barometric height above the point where the vehicle last stood [m]."""
@@ -520,6 +567,7 @@ class MavlinkBackend:
                 self._send_velocity(t, v_des, out.yaw_rate, est.v)
             self._ask_offboard(t)
         self._tilt_history.append((t, est.roll, est.pitch))
+        self.truth.on_control_step(t)
         self._telemetry.append(est)
         self._telemetry.append(imu)
         self._telemetry.append(YawRate(t=t, commanded=out.yaw_rate, measured=imu.gyro[2]))
@@ -560,6 +608,12 @@ class MavlinkBackend:
         p = [*params, *([0.0] * (7 - len(params)))]
         with self._send_lock:
             self.connection.mav.command_long_send(*self._target, command, 0, *p)
+
+    def _send_timesync(self, tc1_ns: int, ts1_ns: int) -> None:
+        if tc1_ns == 0:
+            self._timesync_sent.append(ts1_ns)
+        with self._send_lock:
+            self.connection.mav.timesync_send(tc1_ns, ts1_ns)
 
     def _send_heartbeat(self) -> None:
         with self._send_lock:
@@ -617,6 +671,19 @@ class MavlinkBackend:
                     self._camera_silent = False
                     with self._lock:
                         self._autonomous(f"camera back: {self._camera_name}")
+                if not self._camera_on_board_clock:
+                    with self._lock:
+                        clock_map = self.clock_sync.map
+                    t_board = -math.inf if clock_map is None else clock_map.to_board(frame[1].t)
+                    if t_board <= self._t_last_mapped:
+                        self.unmapped_frames += 1
+                        continue
+                    self._t_last_mapped = t_board
+                    depth, color = frame
+                    frame = (
+                        dataclasses.replace(depth, t=t_board),
+                        dataclasses.replace(color, t=t_board),
+                    )
                 self._on_frame(*frame)
         except BaseException as exc:  # reported by the owner (hapteleop drone), never lost
             self.error = exc

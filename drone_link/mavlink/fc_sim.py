@@ -20,7 +20,7 @@ Commands, each answered by ``COMMAND_ACK`` (refusals also by a ``STATUSTEXT`` sa
 yaw rate or, when the yaw rate is ignored, the yaw of ``q``) and ``SET_POSITION_TARGET_LOCAL_NED``
 with velocity and yaw rate (frames ``BODY_NED``, ``BODY_OFFSET_NED``, ``BODY_FRD``: rotated by
 the yaw only, i.e. H; ``LOCAL_NED``); ``ODOMETRY`` with a body-frame velocity feeds the board's
-velocity controller.
+velocity controller. ``TIMESYNC`` requests are answered with the board's time.
 """
 
 from __future__ import annotations
@@ -88,14 +88,23 @@ DEFAULT_RATES_HZ: dict[int, float] = {
 
 @dataclass(frozen=True)
 class FcSimConfig:
-    """The MAVLink face: ids, loop step [s] (board time), pacing."""
+    """The MAVLink face: ids, loop step [s] (board time), pacing.
+
+    ``speed``: board time per wall-clock second when paced (``realtime``); below 1 the board
+    runs slower than the wall clock, as PX4 SITL's ``PX4_SIM_SPEED_FACTOR`` does, so that a
+    companion sharing a loaded host gets the CPU time per board second a real one would."""
 
     system: int = 1
     component: int = mavlink.MAV_COMP_ID_AUTOPILOT1
     step_s: float = 0.004
     realtime: bool = True
+    speed: float = 1.0
     max_reads: int = 200
     """Most messages handled per step."""
+
+    def __post_init__(self) -> None:
+        if not (0.0 < self.speed <= 1.0 and self.step_s > 0.0):
+            raise ValueError(f"speed must be in (0, 1] and step_s > 0: {self}")
 
 
 class FcSim:
@@ -137,7 +146,7 @@ class FcSim:
             board.advance_to(board.t + step, self._sink)
             self._send_streams()
             if self.config.realtime:
-                lag = (board.t - t0) - (self._clock() - wall0)
+                lag = (board.t - t0) / self.config.speed - (self._clock() - wall0)
                 if lag > 0.0:
                     stop.wait(lag)
 
@@ -356,6 +365,11 @@ class FcSim:
         if np.all(np.isfinite(v)) and math.isfinite(yaw_rate):
             self.board.velocity_target((float(v[0]), float(v[1]), float(v[2])), yaw_rate)
 
+    def _on_timesync(self, msg: Any) -> None:
+        """A request (``tc1`` 0) is answered with the board's time [ns] and its ``ts1``."""
+        if msg.tc1 == 0:
+            self.mav.timesync_send(round(self.board.t * 1e9), msg.ts1)
+
     def _on_odometry(self, msg: Any) -> None:
         v = (float(msg.vx), float(msg.vy), float(msg.vz))
         body = (mavlink.MAV_FRAME_BODY_FRD, mavlink.MAV_FRAME_BODY_NED)
@@ -380,4 +394,5 @@ _HANDLERS: dict[str, Callable[[FcSim, Any], None]] = {
     "SET_ATTITUDE_TARGET": FcSim._on_attitude_target,
     "SET_POSITION_TARGET_LOCAL_NED": FcSim._on_position_target,
     "ODOMETRY": FcSim._on_odometry,
+    "TIMESYNC": FcSim._on_timesync,
 }
