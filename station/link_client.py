@@ -285,16 +285,20 @@ class LinkClient:
         with self._lock:
             return self._delay.snapshot()
 
-    def stats(self) -> LinkStats:
-        """A snapshot of the link's health (cheap; call at GUI rate)."""
+    def stats(self, *, rates: bool = True) -> LinkStats:
+        """A snapshot of the link's health (cheap; call at GUI rate). ``rates=False`` leaves
+        out the costly part, the per-topic rates and the latency percentiles (empty and NaN):
+        the counters and the timing are there (the recorder's once-a-second timing)."""
         now, wall = self._clock(), self._wall()
         window = self.config.stats_window_s
         with self._lock:
-            rates = {
+            rates_hz = {
                 topic: sum(1 for t in times if now - t <= window) / window
-                for topic, times in self._times.items()
+                for topic, times in (self._times.items() if rates else ())
             }
-            recent = [lat for t_recv, lat in self._latency if wall - t_recv <= window]
+            recent = [
+                lat for t_recv, lat in (self._latency if rates else ()) if wall - t_recv <= window
+            ]
             counts = dict(self._n)
             beat = self._latest.get(DroneHeartbeat.TOPIC)
             delay = self._delay.snapshot()
@@ -310,7 +314,7 @@ class LinkClient:
             overflowed=counts["overflowed"],
             commands_sent=counts["sent"],
             commands_unsent=counts["unsent"],
-            rates_hz=rates,
+            rates_hz=rates_hz,
             latency_p50_s=p50,
             latency_p99_s=p99,
             drone=beat.message if beat and isinstance(beat.message, DroneHeartbeat) else None,

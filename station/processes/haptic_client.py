@@ -50,6 +50,9 @@ class HapticUpdate:
     raw_states: list[dict[str, Any]] = field(default_factory=list)
     """Instead of ``states`` for a client with ``typed_states=False``: the states as the IPC
     carries them (:meth:`HapticState.to_dict` layout, not checked)."""
+    lost_states: int = 0
+    """1 kHz states the haptic process published that this client never received (gaps in
+    the batches' ``seq``; ZeroMQ drops at a high-water mark), since the previous poll."""
     commands: list[Command] = field(default_factory=list)
     modes: list[ModeRequest] = field(default_factory=list)
     """The operator's mode requests handed to the link since the previous poll (each once),
@@ -82,6 +85,7 @@ class HapticClient:
         self._sub.setsockopt(zmq.SUBSCRIBE, b"")
         self._sub.connect(state_url)
         self._newest_mode_seq = 0
+        self._next_state_seq: int | None = None
         self._push = None
         if send_control:
             self._push = self._context.socket(zmq.PUSH)
@@ -151,6 +155,7 @@ class HapticClient:
             try:
                 topic, body = unpack(frames)
                 if topic == TOPIC_BATCH:
+                    update.lost_states += self._count_lost(body)
                     if newest_state_only:
                         newest = body["states"][-1] if body["states"] else newest
                     elif self._typed_states:
@@ -177,3 +182,12 @@ class HapticClient:
             except (MessageError, KeyError, TypeError) as exc:
                 update.errors.append(f"bad message from the haptic process: {exc}")
         return update
+
+    def _count_lost(self, batch: dict[str, Any]) -> int:
+        """States missing before this batch (0 for a batch without ``seq``, and after a
+        restart of the haptic process, whose cycles count from 0 again)."""
+        seq = batch.get("seq")
+        if not isinstance(seq, int) or isinstance(seq, bool):
+            return 0
+        expected, self._next_state_seq = self._next_state_seq, seq + len(batch["states"])
+        return seq - expected if expected is not None and seq > expected else 0

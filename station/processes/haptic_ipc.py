@@ -12,12 +12,14 @@ ZeroMQ, ``ipc://`` or loopback ``tcp://``; every payload one MessagePack map wit
   and counted in :attr:`LoopStatus.rejected`; larger than :data:`CONTROL_MAX_BYTES` are
   dropped by ZeroMQ, so a flood cannot stall the loop;
 * state, loop → GUI and recorder, PUB at ``state_url``, at ``publish_hz`` (100 Hz):
-  ``[b"batch", {states, commands, cue}]`` with every :class:`HapticState` of the period
-  (1 kHz, :func:`state_to_dict`), the commands sent to the link and the cue terms of the
-  last cycle (:func:`cue_to_dict`, with its ``t``); at ``status_hz`` (10 Hz) ``[b"status",
-  {LoopStatus fields, modes}]`` with the last :data:`MODE_HISTORY` mode requests handed to
-  the link (:class:`ModeRequest` fields and a sequence number ``seq`` from 1), repeated so
-  that a subscriber that joined late (the recorder) still gets the first ones;
+  ``[b"batch", {states, seq, commands, cue}]`` with every :class:`HapticState` of the period
+  (1 kHz, :func:`state_to_dict`), ``seq`` the loop cycle of the first of them (counted from 0,
+  one state per cycle, so a subscriber counts the states it missed), the commands sent to the
+  link and the cue terms of the last cycle (:func:`cue_to_dict`, with its ``t``); at
+  ``status_hz`` (10 Hz) ``[b"status", {LoopStatus fields, modes}]`` with the last
+  :data:`MODE_HISTORY` mode requests handed to the link (:class:`ModeRequest` fields and a
+  sequence number ``seq`` from 1), repeated so that a subscriber that joined late (the
+  recorder) still gets the first ones;
   ``[b"error", {text}]`` for rejected control messages.
 
 Times ``t`` of the messages are the station's wall clock [s, Unix]

@@ -262,7 +262,12 @@ class HapticServer:
             if t >= next_publish:
                 next_publish = max(next_publish + publish_dt, t)
                 cue = {"t": t, **cue_to_dict(out.cue)}
-                body = {"states": states, "commands": commands, "cue": cue}
+                body = {
+                    "states": states,
+                    "seq": cycle - len(states),
+                    "commands": commands,
+                    "cue": cue,
+                }
                 self._send(pack(TOPIC_BATCH, body))
                 states, commands = [], []
             if t >= next_status:

@@ -115,7 +115,8 @@ class Recorder:
     time 0), ``dropped`` (station messages pushed out of ``pending_limit`` before the first
     drone message), ``reordered`` (drone messages older than their topic's last one),
     ``late`` per topic (messages that came more than ``reorder_s`` late: small ones written
-    at the time written last, so the log stays in time order; frames at their own time).
+    at the time written last, so the log stays in time order; frames at their own time),
+    ``haptic_lost`` (haptic states that never reached the recorder, see :meth:`add_haptic`).
     """
 
     def __init__(
@@ -144,6 +145,7 @@ class Recorder:
         self.dropped = 0
         self.reordered = 0
         self.late: collections.Counter[str] = collections.Counter()
+        self.haptic_lost = 0
         self._written_t = -math.inf
 
     # --- input -----------------------------------------------------------------------------
@@ -173,9 +175,11 @@ class Recorder:
         for message in messages:
             self._wait(_Waiting([message.t], message=message))
 
-    def add_haptic(self, states: Sequence[Mapping[str, Any]]) -> None:
+    def add_haptic(self, states: Sequence[Mapping[str, Any]], lost: int = 0) -> None:
         """Consecutive haptic states as the haptic process sends them (``HapticState.to_dict``
-        layout, stamped with the station's wall clock): written as one batch message."""
+        layout, stamped with the station's wall clock): written as one batch message;
+        ``lost``: states the haptic process sent before them that never arrived (counted)."""
+        self.haptic_lost += lost
         try:
             stamps = [float(s["t"]) for s in states]
         except (KeyError, TypeError, ValueError):  # not from the haptic process: never written
@@ -185,8 +189,14 @@ class Recorder:
             self._wait(_Waiting(stamps, states=states))
 
     def _wait(self, item: _Waiting) -> None:
+        """Queue ``item`` until :meth:`write_ready` places it. Only before the first drone
+        message is the queue bounded (``pending_limit``, the oldest dropped and counted): once
+        the drone's time is known every item is placed within ``hold_s``, so a backlog (a
+        recorder that was starved for a while) is written in full."""
         self._waiting.append(item)
         self._n_waiting += len(item.stamps)
+        if self.clock.heard_until is not None or not self.drone:
+            return
         while self._n_waiting > self.pending_limit:
             gone = self._waiting.popleft()
             self._n_waiting -= len(gone.stamps)
@@ -290,8 +300,12 @@ class Recorder:
         if kept:
             self.written[frame.TOPIC] += 1
 
-    def close(self) -> dict[str, str]:
-        """Write what still waits, the ``recorder`` metadata, and close; returns that record."""
+    def close(self, link_counts: Mapping[str, int] | None = None) -> dict[str, str]:
+        """Write what still waits, the ``recorder`` metadata, and close; returns that record.
+        ``link_counts``: the drone link's ``lost`` (missing from the drone's sequence: its
+        send queue for this subscriber overflowed) and ``overflowed`` (pushed out of the link
+        client's buffer undrained) messages, recorded as ``link_lost`` and
+        ``link_overflowed``."""
         time_base = "drone" if self.drone else "station wall clock"
         if self.clock.heard_until is None and self.drone:
             if self._waiting:
@@ -308,7 +322,11 @@ class Recorder:
             "dropped_before_drone_time": str(self.dropped),
             "reordered": str(self.reordered),
             "late": ",".join(f"{k}={v}" for k, v in sorted(self.late.items())),
+            "haptic_lost": str(self.haptic_lost),
         }
+        if link_counts is not None:
+            record["link_lost"] = str(link_counts["lost"])
+            record["link_overflowed"] = str(link_counts["overflowed"])
         self.writer.add_metadata("recorder", record)
         self.writer.close()
         return record

@@ -94,23 +94,26 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
                 recorder.add_received(link.drain_frames())
                 if time.monotonic() >= next_timing:
                     next_timing += 1.0
-                    timing = link.stats().timing(time.time())
+                    timing = link.stats(rates=False).timing(time.time())
                     if timing is not None:
                         recorder.add_station([timing])
             if haptic is not None:
                 update = haptic.poll()
-                recorder.add_haptic(update.raw_states)
+                recorder.add_haptic(update.raw_states, update.lost_states)
                 recorder.add_station(update.commands)
                 recorder.add_station(update.modes)
             recorder.write_ready(time.time())
             if done:
                 break
     finally:
+        counts = None
         if link is not None:
+            stats = link.stats(rates=False)
+            counts = {"lost": stats.lost, "overflowed": stats.overflowed}
             link.stop()
         if haptic is not None:
             haptic.close()
-        recorder.close()
+        recorder.close(counts)
 
 
 def _child_main(config: RecorderConfig, ready, parent_pid: int) -> None:

@@ -90,12 +90,41 @@ def test_without_drone_messages_the_log_uses_the_station_clock(tmp_path: Path, d
     assert times == [WALL0 + k * 1e-3 for k in range(5)]
 
 
-def test_the_waiting_buffer_is_bounded(tmp_path: Path) -> None:
+def test_the_waiting_buffer_is_bounded_before_the_first_drone_message(tmp_path: Path) -> None:
     recorder = Recorder(FlightLogWriter(tmp_path / "log.mcap"), pending_limit=10)
     for k in range(25):
         recorder.add_station([Command(t=WALL0 + k * 1e-3)])
     assert recorder.dropped == 15
     recorder.close()
+
+
+def test_a_backlog_larger_than_the_waiting_bound_is_written_in_full(tmp_path: Path) -> None:
+    """A recorder starved for 30 s takes the 30 000 haptic states that queued up meanwhile
+    (more than ``pending_limit``) in one delivery: once the drone's time is known none is
+    dropped, and they are written in order on the drone clock; states the haptic process
+    reported missing are counted."""
+    path = tmp_path / "log.mcap"
+    recorder = Recorder(FlightLogWriter(path), pending_limit=20_000)
+    recorder.add_received([_rx(Estimate(t=5.0), WALL0)])
+    recorder.write_ready(WALL0)
+    backlog = [
+        HapticState(t=WALL0 + 1e-3 * k, position=(float(k), 0.0, 0.0)).to_dict()
+        for k in range(30_000)
+    ]
+    recorder.add_haptic(backlog, lost=7)
+    recorder.add_received([_rx(Estimate(t=35.0), WALL0 + 30.0)])
+    recorder.write_ready(WALL0 + 30.0)
+    record = recorder.close()
+    assert record["dropped_before_drone_time"] == "0" and record["haptic_lost"] == "7"
+    with FlightLogReader(path) as log:
+        states = [
+            s
+            for e in log.iter_messages([HapticState.TOPIC])
+            for s in schemas.decode_haptic_batch(e.raw)
+        ]
+    assert [s.position[0] for s in states] == [float(k) for k in range(30_000)]
+    # D(w) between the two samples: 5 s + (w − WALL0), the drone at the wall clock's rate
+    assert states[12_345].t == pytest.approx(5.0 + 12.345, abs=1e-6)
 
 
 def test_during_drone_silence_station_messages_sit_at_the_drone_time_heard(tmp_path: Path) -> None:

@@ -35,10 +35,16 @@ DRONE_CLOCK_OFFSET = -1.7e9  # the fake drone's clock: wall time − 1.7e9 s
 class FakeSources:
     """A drone publishing an estimate and an IMU sample every 10 ms of wall time, its clock
     running at ``drone_rate`` × the wall clock's rate, and a haptic process publishing 10
-    states and a command every 10 ms, both from one thread, until stopped."""
+    states and a command every 10 ms, both from one thread, until stopped. The states are
+    numbered like the loop's cycles (``seq``; state ``i`` has ``position[0] == i``); the
+    batches numbered in ``withheld`` are never sent, as if ZeroMQ had dropped them."""
 
-    def __init__(self, tmp_path: Path, drone_rate: float = 1.0) -> None:
+    def __init__(
+        self, tmp_path: Path, drone_rate: float = 1.0, withheld: frozenset[int] = frozenset()
+    ) -> None:
         self.drone_rate = drone_rate
+        self.withheld = withheld
+        self.states_sent = 0
         self.wall0 = time.time()
         self.endpoints = Endpoints("127.0.0.1", free_port_pair())
         self.state_url = f"ipc://{tmp_path}/state"
@@ -59,11 +65,18 @@ class FakeSources:
             t_drone = self.drone_time(now)
             for message in (Estimate(t=t_drone, v=(0.1, 0.0, 0.0)), Imu(t=t_drone)):
                 self._drone.send_multipart(encode_message(message, seq.next(now)))
-            states = [HapticState(t=now - 1e-3 * k, buttons=1).to_dict() for k in range(10)]
+            first = self.states_sent
+            states = [
+                HapticState(t=now - 1e-3 * (9 - k), position=(first + k, 0.0, 0.0), buttons=1)
+                for k in range(10)
+            ]
             command = Command(t=now, v_des=(0.2, 0.0, 0.0)).to_dict()
-            self._haptic.send_multipart(
-                pack(TOPIC_BATCH, {"states": states[::-1], "commands": [command], "cue": None})
-            )
+            body = {"states": [s.to_dict() for s in states], "seq": first}
+            if first // 10 not in self.withheld:
+                self._haptic.send_multipart(
+                    pack(TOPIC_BATCH, {**body, "commands": [command], "cue": None})
+                )
+            self.states_sent += 10
             self.last_sent_drone_t = t_drone
             time.sleep(0.01)
 
@@ -228,3 +241,54 @@ def test_a_killed_recorder_is_noticed_and_restarted_on_a_new_segment(
         meta = log.metadata()
     assert {"/drone/estimate", "/haptic/state", "/station/command"} <= topics
     assert meta["session"] == {"operator": "test", "segment": "2", "previous_segment": path.name}
+
+
+def _logged_states(path: Path) -> list[int]:
+    """The numbers of the haptic states in the log being written (complete chunks)."""
+    try:
+        entries = list(stream_messages(path, topics=HapticState.TOPIC))
+    except NotAFlightLogError:  # not even the header yet
+        return []
+    return [round(s.position[0]) for e in entries for s in schemas.decode_haptic_batch(e.raw)]
+
+
+def test_a_stalled_recorder_loses_no_haptic_state_and_counts_what_never_came(
+    tmp_path: Path,
+) -> None:
+    """The recorder starved of CPU (SIGSTOP for 2 s, then SIGCONT) while the haptic process
+    goes on at 1 kHz: after it catches up, every state sent since its first one is in the
+    log, except the ten of one batch the source withheld during the stall (as if ZeroMQ had
+    dropped it), which the recorder counts as ``haptic_lost``."""
+    fake = FakeSources(tmp_path)
+    path = tmp_path / "flight.mcap"
+    try:
+        recorder = _start(fake, path)
+        _wait_for(lambda: _logged_states(path), timeout_s=30.0, poll_s=0.1)
+        assert recorder.pid is not None
+        withheld = fake.states_sent // 10 + 20  # 0.2 s from now
+        fake.withheld = frozenset({withheld})
+        os.kill(recorder.pid, signal.SIGSTOP)
+        try:
+            time.sleep(2.0)  # the stall itself (what the test is about), not a wait
+            behind = fake.states_sent
+        finally:
+            os.kill(recorder.pid, signal.SIGCONT)
+        _wait_for(lambda: max(_logged_states(path), default=-1) >= behind, 30.0, 0.1)
+        assert recorder.stop() == 0
+    finally:
+        fake.close()
+    with FlightLogReader(path) as log:
+        numbers = [
+            round(s.position[0])
+            for e in log.iter_messages([HapticState.TOPIC])
+            for s in schemas.decode_haptic_batch(e.raw)
+        ]
+        record = log.metadata()["recorder"]
+    missing = sorted(set(range(numbers[0], numbers[-1] + 1)) - set(numbers))
+    print(f"states {numbers[0]}..{numbers[-1]} logged, missing {missing}, recorder {record}")
+    assert numbers == sorted(numbers) and len(set(numbers)) == len(numbers)
+    assert numbers[0] < 10 * withheld < behind <= numbers[-1]
+    assert missing == list(range(10 * withheld, 10 * withheld + 10))
+    assert record["haptic_lost"] == "10"
+    assert record["dropped_before_drone_time"] == "0"
+    assert int(record["link_lost"]) >= 0 and int(record["link_overflowed"]) >= 0
