@@ -341,6 +341,7 @@ def run_experiment(config: ExperimentConfig, progress: Progress = print) -> dict
             "odometry_time": config.odometry_time,
             "realtime_factor": timing.realtime_factor,
             "wall_time_s": timing.wall_s,
+            "drone_time_first_seen_s": timing.t_drone_start,
             "link_delay": str(config.link_delay.uplink) if config.link_delay else None,
             "passivity": config.passivity.value,
             **teleop_figures(log, t_end),

@@ -26,6 +26,7 @@ from drone_link.link.endpoints import DEFAULT_PORT
 
 if TYPE_CHECKING:
     from drone_link.camera.source import CameraSource
+    from drone_link.link.server import LinkServer
     from drone_link.mavlink.bridge import MavlinkBackend
     from drone_link.sim.arena import Arena
     from drone_link.sim.sim_backend import SimBackend
@@ -78,6 +79,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         f"(default loopback:{DEFAULT_PORT})",
     )
     add_simulator_options(parser, camera=False)
+    parser.add_argument(
+        "--wait-for-station",
+        action="store_true",
+        help="with --sim: hold the simulator (landed, its clock at 0) until the first message "
+        "of a station (heartbeat, command) arrives, so the flight's time starts when the "
+        "station is there, however long it takes to start (train and experiment do this); "
+        "without it the simulator starts at once",
+    )
     pace = parser.add_mutually_exclusive_group()
     pace.add_argument("--realtime", action="store_true", help="pace to the wall clock (default)")
     pace.add_argument("--fast", action="store_true", help="run as fast as possible")
@@ -142,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
     signal."""
     from drone_link.link.relay import impaired_front
     from drone_link.link.security import check_bind_policy, load_server_security
-    from drone_link.link.server import serve
+    from drone_link.link.server import LinkServer
 
     endpoints = args.bind
     security = None
@@ -153,8 +162,9 @@ def run(args: argparse.Namespace) -> int:
             input_file(args.secret_key), input_dir(args.authorized_keys)
         )
     check_bind_policy(endpoints, security, allow_insecure=args.allow_insecure)
+    if args.wait_for_station and args.fc:
+        raise CommandError("--wait-for-station holds the simulator's clock: it needs --sim")
     backend, what = _fc_backend(args) if args.fc else _sim_backend(args)
-    backend.start()
     print(
         f"drone: {what}, commands on {endpoints.command_url}, telemetry on "
         f"{endpoints.telemetry_url} ({'CURVE' if security else 'no encryption'})"
@@ -162,7 +172,8 @@ def run(args: argparse.Namespace) -> int:
             f", link impaired {args.link_delay.uplink} each way"
             if args.link_delay and not args.link_delay.uplink.is_none
             else ""
-        ),
+        )
+        + (", held until a station speaks" if args.wait_for_station else ""),
         file=sys.stderr,
         flush=True,
     )
@@ -170,21 +181,19 @@ def run(args: argparse.Namespace) -> int:
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     for sig in previous:
         signal.signal(sig, lambda *_: stop.set())
-
-    def stop_when_backend_ends() -> None:
-        backend.join()
-        stop.set()
-
-    threading.Thread(target=stop_when_backend_ends, daemon=True).start()
     try:
         with impaired_front(endpoints, args.link_delay, security) as (served, served_security):
-            counters = serve(
-                backend,
-                served,
-                stop,
-                security=served_security,
-                allow_insecure=args.allow_insecure,
+            server = LinkServer(
+                backend, served, security=served_security, allow_insecure=args.allow_insecure
             )
+            try:
+                held = server if args.wait_for_station else None
+                threading.Thread(
+                    target=_run_backend, args=(backend, held, stop), daemon=True
+                ).start()
+                counters = server.run(stop)
+            finally:
+                server.close()
     finally:
         backend.stop()
         for sig, handler in previous.items():
@@ -193,6 +202,21 @@ def run(args: argparse.Namespace) -> int:
         raise CommandError(f"{what} stopped: {backend.error!r}")
     print(f"drone: stopped ({counters})", file=sys.stderr)
     return 0
+
+
+def _run_backend(
+    backend: SimBackend | MavlinkBackend, held: LinkServer | None, stop: threading.Event
+) -> None:
+    """Start ``backend`` (once ``held`` has accepted a station's first message, when given:
+    until then the simulator does not step, so its clock stays at 0); set ``stop`` when it
+    ends."""
+    if held is not None:
+        while held.counters.accepted == 0:
+            if stop.wait(0.01):
+                return
+    backend.start()
+    backend.join()
+    stop.set()
 
 
 def _sim_backend(args: argparse.Namespace) -> tuple[SimBackend, str]:

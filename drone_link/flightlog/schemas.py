@@ -44,7 +44,9 @@ _FIELD_SCHEMAS: dict[str, dict[str, Any]] = {
     "FlightMode": {"type": "string", "enum": [m.value for m in FlightMode]},
     "Health": {"type": "string", "enum": [h.value for h in Health]},
 }
-_COMPACT: dict[str, Any] = {"separators": (",", ":"), "allow_nan": False}
+_compact = json.JSONEncoder(separators=(",", ":"), allow_nan=False).encode
+"""Compact JSON of a value, refusing non-finite numbers (ValueError). One encoder for every
+message: ``json.dumps`` with options builds a new encoder at each call."""
 
 
 def schema_name(cls: type[Message]) -> str:
@@ -93,10 +95,10 @@ def encode_message(msg: Message) -> bytes:
     """
     fields = vars(msg)
     try:
-        return json.dumps(fields, **_COMPACT).encode()
+        return _compact(fields).encode()
     except ValueError:
         cleaned = {k: _null_non_finite(v) for k, v in fields.items()}
-        return json.dumps(cleaned, **_COMPACT).encode()
+        return _compact(cleaned).encode()
 
 
 def _nan_for_null(value: Any) -> Any:
@@ -166,10 +168,10 @@ def encode_haptic_batch(states: Sequence[Mapping[str, Any]], t_s: list[float]) -
             **{name: [s[name] for s in states] for name in (*_HAPTIC_FIELDS, "buttons")},
         }
         try:
-            return json.dumps(fields, **_COMPACT).encode()
+            return _compact(fields).encode()
         except ValueError:
             cleaned = {k: _null_non_finite(v) for k, v in fields.items()}
-            return json.dumps(cleaned, **_COMPACT).encode()
+            return _compact(cleaned).encode()
     except (KeyError, TypeError, ValueError) as exc:
         raise RecordingError(f"bad haptic state: {exc}") from exc
 

@@ -70,7 +70,8 @@ _SignalHandler = Callable[[int, FrameType | None], Any] | int | None  # signal.g
 class SessionConfig:
     """What to run.
 
-    training     : start the simulated drone (``hapteleop drone --sim``) as a child.
+    training     : start the simulated drone (``hapteleop drone --sim --wait-for-station``: its
+                   clock starts at the haptic process's first heartbeat) as a child.
     drone        : the drone to fly when not training (ignored when training).
     security     : CURVE keys of the link to the drone (None: plain), for the haptic process
                    and the recorder.
@@ -268,7 +269,7 @@ class StationSession:
     def _start_drone(self, run_dir: Path, port: int | None = None) -> None:
         port = free_port_pair() if port is None else port
         self.drone = Endpoints("127.0.0.1", port)
-        args = [sys.executable, "-m", "station.cli", "drone", "--sim"]
+        args = [sys.executable, "-m", "station.cli", "drone", "--sim", "--wait-for-station"]
         args += ["--bind", f"tcp://127.0.0.1:{port}", *self.config.drone_args]
         delay = self.config.link_delay
         if delay is not None:

@@ -124,6 +124,7 @@ STARTING_COMMANDS = [
     (["train", "--log-dir", "{tmp}/file.txt"], "{tmp}/file.txt exists and is not a folder"),
     (["drone", "--sim", "--start=1e9,0,0"], "--start 1e+09,0 is not free floor in arena 'paper'"),
     (["drone", "--fc", "mavlink:bogus"], "MAVLink URL 'bogus' must start with one of"),
+    (["drone", "--fc", "mavlink:udpout:127.0.0.1:9", "--wait-for-station"], "it needs --sim"),
     (["drone", "--camera", "sim:tcp://127.0.0.1:9"], "is a camera source: it needs --fc"),
     (["fc-sim", "--mavlink", "/dev/ttyNOPE,921600"], "cannot open MAVLink /dev/ttyNOPE"),
     (["drone", "--sim", "--start=0,0,0"], "inside a box"),

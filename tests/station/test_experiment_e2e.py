@@ -30,6 +30,8 @@ def test_the_paper_experiment_meets_the_issue_targets(tmp_path: Path) -> None:
     assert json.loads((out / "summary.json").read_text()) == summary
 
     assert summary["duration_s"] == pytest.approx(56.0, abs=0.2)
+    # the drone's clock waits for the station: the operator sees it long before the arm at 12 s
+    assert summary["drone_time_first_seen_s"] < 5.0
     t_fly, t_land = summary["flying_s"]
     assert 15.0 < t_fly < 19.0 and 51.0 <= t_land < 52.0  # take-off 15 s, land 51 s
     for axis in "xyz":

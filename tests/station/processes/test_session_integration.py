@@ -40,13 +40,6 @@ PUSH_S = 4.0
 """How long the hand pushes, in drone time [s]."""
 
 
-def _wait_for(predicate, timeout_s: float, what: str) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
-        time.sleep(0.05)
-
-
 def _collect(client: HapticClient, into: HapticUpdate) -> None:
     u = client.poll()
     into.states += u.states
@@ -78,17 +71,36 @@ def _push_away() -> ScriptedHand:
     )
 
 
+def _within_drone_time(monitor: LinkClient, predicate, drone_s: float, what: str) -> None:
+    """Wait until ``predicate()``; fail once the drone's clock has run ``drone_s`` [s] past
+    its time at the call (however slowly a loaded machine runs the simulator), or has not
+    moved for a minute of wall time."""
+    t_end = None
+    moved = (-math.inf, time.monotonic())
+    while not predicate():
+        got = monitor.latest(DroneStatus.TOPIC)
+        now = time.monotonic()
+        if got is not None:
+            t_end = got.message.t + drone_s if t_end is None else t_end
+            assert got.message.t < t_end, f"no {what} within {drone_s} s of drone time"
+            if got.message.t > moved[0]:
+                moved = (got.message.t, now)
+        assert now - moved[1] < 60.0, f"the drone's clock stopped while waiting for {what}"
+        time.sleep(0.05)
+
+
 def _take_off(client: HapticClient, monitor: LinkClient) -> None:
-    """Arm and take off through the haptic loop's link session; wait until flying."""
+    """Arm and take off through the haptic loop's link session; wait until flying (the
+    take-off climbs for ≈ 2.5 s of drone time)."""
 
     def mode() -> FlightMode | None:
         r = monitor.latest(DroneStatus.TOPIC)
         return None if r is None else r.message.mode
 
     client.request_mode(ModeRequestKind.ARM)
-    _wait_for(lambda: mode() is FlightMode.ARMED, 10.0, "ARMED")
+    _within_drone_time(monitor, lambda: mode() is FlightMode.ARMED, 5.0, "ARMED")
     client.request_mode(ModeRequestKind.TAKE_OFF)
-    _wait_for(lambda: mode() is FlightMode.FLYING, 15.0, "FLYING")
+    _within_drone_time(monitor, lambda: mode() is FlightMode.FLYING, 10.0, "FLYING")
 
 
 def _alive(pid: int) -> bool:
@@ -210,7 +222,9 @@ def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path:
                 got.status = u.status or got.status
                 return None if got.status is None else got.status.alpha_rad
 
-            _wait_for(lambda: alpha() is not None, 15.0, "the loop to adopt the camera_info")
+            _within_drone_time(  # the drone describes its camera once a second
+                monitor, lambda: alpha() is not None, 3.0, "camera_info adopted by the loop"
+            )
             assert math.degrees(alpha()) == pytest.approx(-30.0, abs=1e-6)
             _take_off(client, monitor)
             start = monitor.latest(GroundTruth.TOPIC).message

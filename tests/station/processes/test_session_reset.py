@@ -82,7 +82,7 @@ def test_resets_from_short_lived_threads_keep_the_new_children(tmp_path: Path, r
     logs = [tmp_path / f"flight-{i}.mcap" for i in range(resets + 1)]
     handed_over_s: list[float] = []
     session = StationSession(SessionConfig(record=logs[0]))
-    with session, LinkClient(session.drone, config=ClientConfig(send_commands=False)) as client:
+    with session:
         for log in logs[1:]:
             before = session.pids
             reset = threading.Thread(target=session.restart_training, args=((), log))
@@ -94,9 +94,12 @@ def test_resets_from_short_lived_threads_keep_the_new_children(tmp_path: Path, r
             assert after["haptic"] == before["haptic"]
             assert after["drone"] != before["drone"]
             # The starting thread has ended: the new children must keep running. Two seconds
-            # of the new drone's clock (not of wall time) must pass with them.
-            t0 = _drone_time_s(client)
-            _wait_drone_time(client, t0 + 2.0)
+            # of the new drone's clock (not of wall time) must pass with them. A listener
+            # connected after the reset hears only the new drone (one from before could still
+            # hold the old drone's last ground truth, seconds ahead of the new clock).
+            with LinkClient(session.drone, config=ClientConfig(send_commands=False)) as client:
+                t0 = _drone_time_s(client)
+                _wait_drone_time(client, t0 + 2.0)
             assert session.pids == after
             handed_over_s.append(t0)
     for log, t0 in zip(logs[1:], handed_over_s, strict=True):
