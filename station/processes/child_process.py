@@ -117,8 +117,10 @@ class ChildProcess:
         self._target, self._name = target, name
         self._process: multiprocessing.process.BaseProcess | None = None
 
-    def start(self, timeout_s: float = 20.0):
-        """Spawn the process and wait up to ``timeout_s`` for it to report ready."""
+    def start(self, timeout_s: float = 60.0):
+        """Spawn the process and wait up to ``timeout_s`` for it to report ready (a spawned
+        child imports numpy, ZeroMQ, … afresh: seconds of CPU, more than 20 s of wall time on
+        two cores shared by a dozen busy processes)."""
         if self._process is not None:
             raise self.error(f"the {self.what} was already started")
         ctx = multiprocessing.get_context("spawn")

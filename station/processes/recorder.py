@@ -137,7 +137,8 @@ class Recorder:
         self.pending_limit = pending_limit
         self._waiting: collections.deque[_Waiting] = collections.deque()
         self._n_waiting = 0
-        self._heap: list[tuple[float, int, str, Callable[[float], None]]] = []
+        self._heap: list[tuple[float, int, str, Callable[[float], None], int]] = []
+        """(log time, arrival order, topic, writer, messages or states it writes)."""
         self._order = itertools.count()
         self._last_t: dict[str, float] = {}
         self.written: collections.Counter[str] = collections.Counter()
@@ -236,24 +237,28 @@ class Recorder:
             if message is not None:
                 self._push(times[0], topic, functools.partial(self._write, message))
             elif item.states is not None:
-                self._push(
-                    times[0], topic, functools.partial(self._write_batch, item.states, times)
-                )
+                write = functools.partial(self._write_batch, item.states, times)
+                self._push(times[0], topic, write, len(times))
 
     def _monotonic(self, topic: str, t: float) -> float:
         t = max(t, self._last_t.get(topic, -math.inf))
         self._last_t[topic] = t
         return t
 
-    def _push(self, t: float, topic: str, write: Callable[[float], None]) -> None:
-        heapq.heappush(self._heap, (t, next(self._order), topic, write))
+    def _push(self, t: float, topic: str, write: Callable[[float], None], n: int = 1) -> None:
+        heapq.heappush(self._heap, (t, next(self._order), topic, write, n))
 
-    def _write_heap(self, upto_t: float) -> None:
-        """Write the heap up to ``upto_t``; a message older than what was written already
-        (it came later than ``reorder_s``) is written at that time, counted in ``late``."""
+    def _write_heap(self, upto_t: float, out_of_time: Callable[[], bool] | None = None) -> None:
+        """Write the heap up to ``upto_t`` (or until ``out_of_time()``, checked every 100
+        writes); a message older than what was written already (it came later than
+        ``reorder_s``) is written at that time, counted in ``late``."""
         heap = self._heap
+        n = 0
         while heap and heap[0][0] <= upto_t:
-            t, _, topic, write = heapq.heappop(heap)
+            n += 1
+            if out_of_time is not None and n % 100 == 0 and out_of_time():
+                return
+            t, _, topic, write, _ = heapq.heappop(heap)
             if t < self._written_t:
                 self.late[topic] += 1
                 t = self._written_t
@@ -300,12 +305,19 @@ class Recorder:
         if kept:
             self.written[frame.TOPIC] += 1
 
-    def close(self, link_counts: Mapping[str, int] | None = None) -> dict[str, str]:
+    def close(
+        self,
+        link_counts: Mapping[str, int] | None = None,
+        *,
+        out_of_time: Callable[[], bool] = lambda: False,
+    ) -> dict[str, str]:
         """Write what still waits, the ``recorder`` metadata, and close; returns that record.
         ``link_counts``: the drone link's ``lost`` (missing from the drone's sequence: its
         send queue for this subscriber overflowed) and ``overflowed`` (pushed out of the link
         client's buffer undrained) messages, recorded as ``link_lost`` and
-        ``link_overflowed``."""
+        ``link_overflowed``. Once ``out_of_time()`` (checked every 100 writes) the rest is
+        left out, counted per topic (haptic states one by one) in ``unwritten_at_close``, so
+        that a recorder far behind still closes a complete file before it is killed."""
         time_base = "drone" if self.drone else "station wall clock"
         if self.clock.heard_until is None and self.drone:
             if self._waiting:
@@ -313,7 +325,10 @@ class Recorder:
             self._place_waiting(lambda w: w, math.inf)
         else:
             self._place_waiting(self.clock.to_drone if self.drone else lambda w: w, math.inf)
-        self._write_heap(math.inf)
+        self._write_heap(math.inf, out_of_time)
+        unwritten: collections.Counter[str] = collections.Counter()
+        for _, _, topic, _, n in self._heap:
+            unwritten[topic] += n
         record = {
             "time_base": time_base,
             "clock_latest_drone_s": repr(self.clock.latest),
@@ -323,6 +338,7 @@ class Recorder:
             "reordered": str(self.reordered),
             "late": ",".join(f"{k}={v}" for k, v in sorted(self.late.items())),
             "haptic_lost": str(self.haptic_lost),
+            "unwritten_at_close": ",".join(f"{k}={v}" for k, v in sorted(unwritten.items())),
         }
         if link_counts is not None:
             record["link_lost"] = str(link_counts["lost"])

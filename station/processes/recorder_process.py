@@ -17,12 +17,14 @@ Writing the log from a thread of the GUI process slows the GUI thread (docs/reco
 The writer closes a chunk at least every second and the recorder holds messages for
 ``reorder_s`` (0.1 s) of drone time, so a crash loses at most about a second
 (``hapteleop recover`` re-indexes such a file). SIGTERM (or the parent's death) closes the
-log cleanly: a last drain, the ``recorder`` metadata record, the index.
+log cleanly: a last drain, what it holds written for at most ``close_budget_s`` (a recorder
+far behind leaves the rest out and counts it), the ``recorder`` metadata record, the index.
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import threading
 import time
@@ -51,6 +53,10 @@ class RecorderConfig:
     metadata        : the ``session`` record (strings; JSON-encode structured values).
     options         : chunking, compression, image policy of the flight log.
     poll_s          : write period [s].
+    close_budget_s  : after SIGTERM, the longest the recorder spends writing what it still
+                      holds [s of wall time]; then it closes the file (index, ``recorder``
+                      record counting what was left out in ``unwritten_at_close``), well
+                      before whoever stops it kills it (``RecorderProcess.stop``: 5 s).
     """
 
     path: Path
@@ -61,6 +67,7 @@ class RecorderConfig:
     options: WriterOptions = field(default_factory=WriterOptions)
     overwrite: bool = False
     poll_s: float = 0.02
+    close_budget_s: float = 3.0
 
 
 def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentWatch) -> None:
@@ -76,6 +83,7 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
     )
     recorder = Recorder(writer, drone=config.link is not None)
     link = haptic = None
+    close_by = math.inf  # set at the stop (an error closes with no limit)
     try:
         if config.link is not None:
             client_config = ClientConfig(send_commands=False, frame_history=90)
@@ -89,6 +97,8 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
         next_timing = time.monotonic() + 1.0
         while True:
             done = stop.wait(config.poll_s) or watch.gone(time.monotonic())
+            if done:
+                close_by = time.monotonic() + config.close_budget_s
             if link is not None:
                 recorder.add_received(link.drain())
                 recorder.add_received(link.drain_frames())
@@ -102,9 +112,9 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
                 recorder.add_haptic(update.raw_states, update.lost_states)
                 recorder.add_station(update.commands)
                 recorder.add_station(update.modes)
-            recorder.write_ready(time.time())
-            if done:
+            if done:  # what is left is written by close, within the budget
                 break
+            recorder.write_ready(time.time())
     finally:
         counts = None
         if link is not None:
@@ -113,7 +123,7 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
             link.stop()
         if haptic is not None:
             haptic.close()
-        recorder.close(counts)
+        recorder.close(counts, out_of_time=lambda: time.monotonic() > close_by)
 
 
 def _child_main(config: RecorderConfig, ready, parent_pid: int) -> None:

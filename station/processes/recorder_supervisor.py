@@ -80,7 +80,7 @@ class RecorderSupervisor:
     the current one cleanly."""
 
     def __init__(
-        self, config: RecorderConfig, *, retry_s: float = 1.0, start_timeout_s: float = 20.0
+        self, config: RecorderConfig, *, retry_s: float = 1.0, start_timeout_s: float = 60.0
     ) -> None:
         self.config = config
         self.retry_s = retry_s

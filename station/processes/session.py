@@ -337,6 +337,7 @@ class StationSession:
             haptic_state_url=self.haptic_state_url,
             metadata=metadata,
             options=self.config.log_options,
+            close_budget_s=10.0,  # _stop_recorder waits 15 s
         )
 
     def _install_signal_handlers(self) -> None:

@@ -143,3 +143,25 @@ def test_during_drone_silence_station_messages_sit_at_the_drone_time_heard(tmp_p
         entries = list(log.iter_messages())
     assert [e.message.t for e in entries if e.topic == "/station/command"] == [5.0] * 9
     assert [e.message.t for e in entries if e.topic == "/drone/estimate"] == [5.0, 5.3]
+
+
+def test_a_close_out_of_time_leaves_the_rest_out_counted_in_a_complete_file(
+    tmp_path: Path,
+) -> None:
+    """A recorder far behind when it is stopped: once its time is up it writes no more, and
+    the file is still complete (index, summary) with the messages left out counted."""
+    path = tmp_path / "log.mcap"
+    recorder = Recorder(FlightLogWriter(path), reorder_s=0.0)
+    recorder.add_received([_rx(Estimate(t=5.0 + 0.01 * k), WALL0 + 0.01 * k) for k in range(500)])
+    recorder.add_haptic([HapticState(t=WALL0 + 2.0 + 1e-3 * k).to_dict() for k in range(50)])
+    record = recorder.close(out_of_time=lambda: True)
+    left_out = dict(kv.split("=") for kv in record["unwritten_at_close"].split(","))
+    with FlightLogReader(path) as log:  # complete: the seeking reader opens it
+        entries = list(log.iter_messages())
+    estimates = sum(e.topic == Estimate.TOPIC for e in entries)
+    states = sum(
+        len(schemas.decode_haptic_batch(e.raw)) for e in entries if e.topic == HapticState.TOPIC
+    )
+    assert 0 < estimates < 500
+    assert estimates + int(left_out[Estimate.TOPIC]) == 500
+    assert states + int(left_out.get(HapticState.TOPIC, 0)) == 50
