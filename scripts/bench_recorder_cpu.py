@@ -10,9 +10,11 @@ also as a ratio to a reference loop of 10⁷ Python additions timed in the same 
 of this kind differ up to ~4× in speed).
 
     .venv/bin/python scripts/bench_recorder_cpu.py [--seconds 20] [--repeat 3] [--only haptic|drone]
+        [--poll-s S]
 
 ``--only haptic`` plays the haptic stream and, as the time base, the drone's estimates alone;
-``--only drone`` the drone's stream alone.
+``--only drone`` the drone's stream alone. ``--poll-s`` sets the recorder's write period
+(``RecorderConfig.poll_s``; default: the recorder's own).
 
 Only the public ``RecorderProcess`` API is used, so the same script measures an older tree
 (``PYTHONPATH=old-tree python scripts/bench_recorder_cpu.py``).
@@ -21,6 +23,7 @@ Only the public ``RecorderProcess`` API is used, so the same script measures an 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import tempfile
@@ -31,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import zmq
 
+from drone_link.cli.arguments import float_in
 from drone_link.link.endpoints import Endpoints, free_port_pair
 from drone_link.link.protocol import Sequencer, encode_image, encode_message
 from drone_link.messages import (
@@ -133,7 +137,9 @@ class Traffic:
         self._context.destroy(linger=0)
 
 
-def measure(seconds: float, tmp: Path, run: int, streams: frozenset[str]) -> float:
+def measure(
+    seconds: float, tmp: Path, run: int, streams: frozenset[str], poll_s: float | None
+) -> float:
     """Recorder CPU seconds per second of recording, one run."""
     state_url = f"ipc://{tmp}/state-{run}"
     traffic = Traffic(state_url, streams)
@@ -141,6 +147,8 @@ def measure(seconds: float, tmp: Path, run: int, streams: frozenset[str]) -> flo
     config = RecorderConfig(
         path=tmp / f"flight-{run}.mcap", link=traffic.endpoints, haptic_state_url=state_url
     )
+    if poll_s is not None:
+        config = dataclasses.replace(config, poll_s=poll_s)
     recorder = RecorderProcess(config).start()
     try:
         time.sleep(2.0)  # connected, first chunk written
@@ -160,13 +168,19 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--only", choices=("haptic", "drone"), default=None)
+    parser.add_argument(
+        "--poll-s",
+        type=float_in(0.0, 1.0, low_open=True, unit="s"),
+        default=None,
+        help="the recorder's write period [s] (default: RecorderConfig's)",
+    )
     args = parser.parse_args()
     streams = frozenset([args.only] if args.only else ["haptic", "drone"])
     refs, cpus = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for run in range(args.repeat):
             refs.append(reference_loop_s())
-            cpus.append(measure(args.seconds, Path(tmp), run, streams))
+            cpus.append(measure(args.seconds, Path(tmp), run, streams, args.poll_s))
             print(f"run {run + 1}: recorder {cpus[-1] * 1e3:.0f} ms CPU per s, "
                   f"reference loop {refs[-1]:.2f} s")  # fmt: skip
     cpu, ref = statistics.median(cpus), statistics.median(refs)

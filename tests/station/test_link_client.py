@@ -24,7 +24,7 @@ from drone_link.link.protocol import (
     encode_image,
     encode_message,
 )
-from drone_link.link.server import LinkServer
+from drone_link.link.server import LinkServer, ServerConfig
 from drone_link.messages import (
     Command,
     DepthImage,
@@ -233,7 +233,11 @@ def test_listen_only_client_cannot_request_modes(drone) -> None:
 def test_two_clients_fly_and_record_the_real_server_at_once() -> None:
     stub = load_stub()
     vehicle = stub.StubVehicle(frame_shape=(48, 64))
-    server = LinkServer(vehicle, Endpoints(port=free_port_pair()))
+    # A send queue of 100 messages per subscriber (the default, ≈ 0.3 s) overflows when a
+    # loaded host stalls a client for longer (seen: 0.26 s and a burst after it); what is
+    # tested here is two clients at once, so the queue holds seconds.
+    config = ServerConfig(telemetry_hwm=10_000)
+    server = LinkServer(vehicle, Endpoints(port=free_port_pair()), config=config)
     stop = threading.Event()
     thread = threading.Thread(target=server.run, args=(stop,), daemon=True)
     thread.start()
