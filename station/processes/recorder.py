@@ -22,7 +22,7 @@ still (a starved haptic process) is written at the log time written last, and on
 the last one of its topic at that one's time, each with its own stamp as ``publish_time``.
 Frames keep their time.
 
-The 1 kHz haptic states of each delivery (one poll of the recorder, ≈ 20 states) are written
+The 1 kHz haptic states of each delivery (one poll of the recorder, ≈ 50 states) are written
 as one ``hapteleop.HapticStateBatch`` message (:meth:`FlightLogWriter.write_haptic_batch`). A
 recorder without a drone (``drone=False``) writes on the station's wall clock right away; one
 whose drone never speaks writes the station messages on the station's wall clock at

@@ -9,7 +9,7 @@ Writing the log from a thread of the GUI process slows the GUI thread (docs/reco
   (:class:`~station.processes.haptic_client.HapticClient`
   with ``send_control=False, typed_states=False``): every haptic state (1 kHz, as the
   dictionaries the IPC carries), every command sent and the operator's mode requests;
-* every ``poll_s`` (20 ms) hands what arrived to :class:`station.processes.recorder.Recorder`, which
+* every ``poll_s`` (50 ms) hands what arrived to :class:`station.processes.recorder.Recorder`, which
   puts it on the drone's time axis and writes it in log-time order (the haptic states of
   each poll as one batch message) into a :class:`~drone_link.flightlog.FlightLogWriter` with
   the session metadata.
@@ -66,8 +66,15 @@ class RecorderConfig:
     metadata: Mapping[str, str] = field(default_factory=dict)
     options: WriterOptions = field(default_factory=WriterOptions)
     overwrite: bool = False
-    poll_s: float = 0.02
+    poll_s: float = 0.05
     close_budget_s: float = 3.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.poll_s <= 1.0 or not 0.0 <= self.close_budget_s < math.inf:
+            raise RecorderError(
+                f"poll_s must be in (0, 1] s and close_budget_s finite and ≥ 0, got "
+                f"{self.poll_s!r}, {self.close_budget_s!r}"
+            )
 
 
 def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentWatch) -> None:

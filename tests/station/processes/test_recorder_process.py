@@ -4,6 +4,7 @@ SIGTERM, and at most about a second lost when it is killed."""
 from __future__ import annotations
 
 import itertools
+import math
 import os
 import signal
 import threading
@@ -138,7 +139,7 @@ def test_sigterm_closes_a_complete_log_on_the_drone_clock(sources, tmp_path: Pat
     assert max(station_t) == pytest.approx(max(drone_t), abs=0.05)
     batches = [schemas.decode_haptic_batch(e.raw) for e in entries if e.topic == "/haptic/state"]
     assert sum(map(len, batches)) > 1000
-    assert len(batches) < 200  # one message per write (50 Hz), not per state
+    assert len(batches) < 100  # one message per write (20 Hz), not per state
 
 
 def test_a_killed_recorder_loses_at_most_about_a_second(sources, tmp_path: Path) -> None:
@@ -292,3 +293,9 @@ def test_a_stalled_recorder_loses_no_haptic_state_and_counts_what_never_came(
     assert record["haptic_lost"] == "10"
     assert record["dropped_before_drone_time"] == "0"
     assert int(record["link_lost"]) >= 0 and int(record["link_overflowed"]) >= 0
+
+
+@pytest.mark.parametrize(("poll_s", "close_budget_s"), [(0.0, 3.0), (0.02, -1.0), (0.02, math.inf)])
+def test_a_bad_recorder_config_is_refused(tmp_path: Path, poll_s, close_budget_s) -> None:
+    with pytest.raises(RecorderError, match="close_budget_s"):
+        RecorderConfig(path=tmp_path / "f.mcap", poll_s=poll_s, close_budget_s=close_budget_s)
