@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from drone_link.flightlog import FlightLogReader
 from station.experiment import OUTPUT_NAMES, ExperimentConfig, run_experiment
 from station.experiment_analysis import compare_summaries
 
@@ -29,7 +30,9 @@ def test_the_paper_experiment_meets_the_issue_targets(tmp_path: Path) -> None:
         assert (out / name).stat().st_size > 0, name
     assert json.loads((out / "summary.json").read_text()) == summary
 
-    assert summary["duration_s"] == pytest.approx(56.0, abs=0.2)
+    with FlightLogReader(out / "flight.mcap") as log:  # what the recorder says it left out
+        record = log.metadata()["recorder"]
+    assert summary["duration_s"] == pytest.approx(56.0, abs=0.2), record
     # the drone's clock waits for the station: the operator sees it long before the arm at 12 s
     assert summary["drone_time_first_seen_s"] < 5.0
     t_fly, t_land = summary["flying_s"]

@@ -29,6 +29,7 @@ from drone_link.vehicle.info import CameraGeometry
 from haptics.scripted_hand import HandWaypoint, ScriptedHand
 from station.link_client import ClientConfig, LinkClient
 from station.processes.haptic_client import HapticClient, HapticUpdate
+from station.processes.haptic_ipc import LoopStatus
 from station.processes.haptic_server import HapticOptions
 from station.processes.session import SessionConfig, StationSession
 from station.replay.replay_model import ReplayModel
@@ -89,6 +90,24 @@ def _within_drone_time(monitor: LinkClient, predicate, drone_s: float, what: str
         time.sleep(0.05)
 
 
+def _adopted_alpha(client: HapticClient, monitor: LinkClient) -> float:
+    """The camera heading α [rad] the haptic loop took from the drone's camera_info, once it
+    has (no motion and no cue before: a push started earlier moves nothing)."""
+    status: list[LoopStatus] = []
+
+    def adopted() -> bool:
+        update = client.poll()
+        if update.status is not None:
+            status.append(update.status)
+        return bool(status) and status[-1].alpha_rad is not None
+
+    # the drone describes its camera once a second of its time
+    _within_drone_time(monitor, adopted, 3.0, "camera_info adopted by the loop")
+    alpha = status[-1].alpha_rad
+    assert alpha is not None
+    return alpha
+
+
 def _take_off(client: HapticClient, monitor: LinkClient) -> None:
     """Arm and take off through the haptic loop's link session; wait until flying (the
     take-off climbs for ≈ 2.5 s of drone time)."""
@@ -128,6 +147,7 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
         monitor = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
         client = session.haptic_client()
         try:
+            _adopted_alpha(client, monitor)
             _take_off(client, monitor)
             start = monitor.latest(GroundTruth.TOPIC).message
             client.poll()
@@ -216,16 +236,7 @@ def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path:
         monitor = LinkClient(session.drone, config=ClientConfig(send_commands=False)).start()
         client = session.haptic_client()
         try:
-
-            def alpha() -> float | None:
-                u = client.poll()
-                got.status = u.status or got.status
-                return None if got.status is None else got.status.alpha_rad
-
-            _within_drone_time(  # the drone describes its camera once a second
-                monitor, lambda: alpha() is not None, 3.0, "camera_info adopted by the loop"
-            )
-            assert math.degrees(alpha()) == pytest.approx(-30.0, abs=1e-6)
+            assert math.degrees(_adopted_alpha(client, monitor)) == pytest.approx(-30.0, abs=1e-6)
             _take_off(client, monitor)
             start = monitor.latest(GroundTruth.TOPIC).message
             client.poll()  # the cues from the script on
