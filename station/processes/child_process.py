@@ -119,8 +119,10 @@ class ChildProcess:
         self.ready_detail: object = None
         """What the child sent with its ``"ok"`` (its pid, and whatever else it reports)."""
 
-    def start(self, timeout_s: float = 20.0):
-        """Spawn the process and wait up to ``timeout_s`` for it to report ready."""
+    def start(self, timeout_s: float = 60.0):
+        """Spawn the process and wait up to ``timeout_s`` for it to report ready (a spawned
+        child imports numpy, ZeroMQ, … afresh: seconds of CPU, more than 20 s of wall time on
+        two cores shared by a dozen busy processes)."""
         if self._process is not None:
             raise self.error(f"the {self.what} was already started")
         ctx = multiprocessing.get_context("spawn")

@@ -22,7 +22,7 @@ still (a starved haptic process) is written at the log time written last, and on
 the last one of its topic at that one's time, each with its own stamp as ``publish_time``.
 Frames keep their time.
 
-The 1 kHz haptic states of each delivery (one poll of the recorder, ≈ 20 states) are written
+The 1 kHz haptic states of each delivery (one poll of the recorder, ≈ 50 states) are written
 as one ``hapteleop.HapticStateBatch`` message (:meth:`FlightLogWriter.write_haptic_batch`). A
 recorder without a drone (``drone=False``) writes on the station's wall clock right away; one
 whose drone never speaks writes the station messages on the station's wall clock at
@@ -115,7 +115,8 @@ class Recorder:
     time 0), ``dropped`` (station messages pushed out of ``pending_limit`` before the first
     drone message), ``reordered`` (drone messages older than their topic's last one),
     ``late`` per topic (messages that came more than ``reorder_s`` late: small ones written
-    at the time written last, so the log stays in time order; frames at their own time).
+    at the time written last, so the log stays in time order; frames at their own time),
+    ``haptic_lost`` (haptic states that never reached the recorder, see :meth:`add_haptic`).
     """
 
     def __init__(
@@ -136,7 +137,8 @@ class Recorder:
         self.pending_limit = pending_limit
         self._waiting: collections.deque[_Waiting] = collections.deque()
         self._n_waiting = 0
-        self._heap: list[tuple[float, int, str, Callable[[float], None]]] = []
+        self._heap: list[tuple[float, int, str, Callable[[float], None], int]] = []
+        """(log time, arrival order, topic, writer, messages or states it writes)."""
         self._order = itertools.count()
         self._last_t: dict[str, float] = {}
         self.written: collections.Counter[str] = collections.Counter()
@@ -144,6 +146,7 @@ class Recorder:
         self.dropped = 0
         self.reordered = 0
         self.late: collections.Counter[str] = collections.Counter()
+        self.haptic_lost = 0
         self._written_t = -math.inf
 
     # --- input -----------------------------------------------------------------------------
@@ -173,9 +176,11 @@ class Recorder:
         for message in messages:
             self._wait(_Waiting([message.t], message=message))
 
-    def add_haptic(self, states: Sequence[Mapping[str, Any]]) -> None:
+    def add_haptic(self, states: Sequence[Mapping[str, Any]], lost: int = 0) -> None:
         """Consecutive haptic states as the haptic process sends them (``HapticState.to_dict``
-        layout, stamped with the station's wall clock): written as one batch message."""
+        layout, stamped with the station's wall clock): written as one batch message;
+        ``lost``: states the haptic process sent before them that never arrived (counted)."""
+        self.haptic_lost += lost
         try:
             stamps = [float(s["t"]) for s in states]
         except (KeyError, TypeError, ValueError):  # not from the haptic process: never written
@@ -185,8 +190,14 @@ class Recorder:
             self._wait(_Waiting(stamps, states=states))
 
     def _wait(self, item: _Waiting) -> None:
+        """Queue ``item`` until :meth:`write_ready` places it. Only before the first drone
+        message is the queue bounded (``pending_limit``, the oldest dropped and counted): once
+        the drone's time is known every item is placed within ``hold_s``, so a backlog (a
+        recorder that was starved for a while) is written in full."""
         self._waiting.append(item)
         self._n_waiting += len(item.stamps)
+        if self.clock.heard_until is not None or not self.drone:
+            return
         while self._n_waiting > self.pending_limit:
             gone = self._waiting.popleft()
             self._n_waiting -= len(gone.stamps)
@@ -226,24 +237,28 @@ class Recorder:
             if message is not None:
                 self._push(times[0], topic, functools.partial(self._write, message))
             elif item.states is not None:
-                self._push(
-                    times[0], topic, functools.partial(self._write_batch, item.states, times)
-                )
+                write = functools.partial(self._write_batch, item.states, times)
+                self._push(times[0], topic, write, len(times))
 
     def _monotonic(self, topic: str, t: float) -> float:
         t = max(t, self._last_t.get(topic, -math.inf))
         self._last_t[topic] = t
         return t
 
-    def _push(self, t: float, topic: str, write: Callable[[float], None]) -> None:
-        heapq.heappush(self._heap, (t, next(self._order), topic, write))
+    def _push(self, t: float, topic: str, write: Callable[[float], None], n: int = 1) -> None:
+        heapq.heappush(self._heap, (t, next(self._order), topic, write, n))
 
-    def _write_heap(self, upto_t: float) -> None:
-        """Write the heap up to ``upto_t``; a message older than what was written already
-        (it came later than ``reorder_s``) is written at that time, counted in ``late``."""
+    def _write_heap(self, upto_t: float, out_of_time: Callable[[], bool] | None = None) -> None:
+        """Write the heap up to ``upto_t`` (or until ``out_of_time()``, checked every 100
+        writes); a message older than what was written already (it came later than
+        ``reorder_s``) is written at that time, counted in ``late``."""
         heap = self._heap
+        n = 0
         while heap and heap[0][0] <= upto_t:
-            t, _, topic, write = heapq.heappop(heap)
+            n += 1
+            if out_of_time is not None and n % 100 == 0 and out_of_time():
+                return
+            t, _, topic, write, _ = heapq.heappop(heap)
             if t < self._written_t:
                 self.late[topic] += 1
                 t = self._written_t
@@ -290,8 +305,19 @@ class Recorder:
         if kept:
             self.written[frame.TOPIC] += 1
 
-    def close(self) -> dict[str, str]:
-        """Write what still waits, the ``recorder`` metadata, and close; returns that record."""
+    def close(
+        self,
+        link_counts: Mapping[str, int] | None = None,
+        *,
+        out_of_time: Callable[[], bool] = lambda: False,
+    ) -> dict[str, str]:
+        """Write what still waits, the ``recorder`` metadata, and close; returns that record.
+        ``link_counts``: the drone link's ``lost`` (missing from the drone's sequence: its
+        send queue for this subscriber overflowed) and ``overflowed`` (pushed out of the link
+        client's buffer undrained) messages, recorded as ``link_lost`` and
+        ``link_overflowed``. Once ``out_of_time()`` (checked every 100 writes) the rest is
+        left out, counted per topic (haptic states one by one) in ``unwritten_at_close``, so
+        that a recorder far behind still closes a complete file before it is killed."""
         time_base = "drone" if self.drone else "station wall clock"
         if self.clock.heard_until is None and self.drone:
             if self._waiting:
@@ -299,7 +325,10 @@ class Recorder:
             self._place_waiting(lambda w: w, math.inf)
         else:
             self._place_waiting(self.clock.to_drone if self.drone else lambda w: w, math.inf)
-        self._write_heap(math.inf)
+        self._write_heap(math.inf, out_of_time)
+        unwritten: collections.Counter[str] = collections.Counter()
+        for _, _, topic, _, n in self._heap:
+            unwritten[topic] += n
         record = {
             "time_base": time_base,
             "clock_latest_drone_s": repr(self.clock.latest),
@@ -308,7 +337,12 @@ class Recorder:
             "dropped_before_drone_time": str(self.dropped),
             "reordered": str(self.reordered),
             "late": ",".join(f"{k}={v}" for k, v in sorted(self.late.items())),
+            "haptic_lost": str(self.haptic_lost),
+            "unwritten_at_close": ",".join(f"{k}={v}" for k, v in sorted(unwritten.items())),
         }
+        if link_counts is not None:
+            record["link_lost"] = str(link_counts["lost"])
+            record["link_overflowed"] = str(link_counts["overflowed"])
         self.writer.add_metadata("recorder", record)
         self.writer.close()
         return record

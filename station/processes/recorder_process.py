@@ -9,7 +9,7 @@ Writing the log from a thread of the GUI process slows the GUI thread (docs/reco
   (:class:`~station.processes.haptic_client.HapticClient`
   with ``send_control=False, typed_states=False``): every haptic state (1 kHz, as the
   dictionaries the IPC carries), every command sent and the operator's mode requests;
-* every ``poll_s`` (20 ms) hands what arrived to :class:`station.processes.recorder.Recorder`, which
+* every ``poll_s`` (50 ms) hands what arrived to :class:`station.processes.recorder.Recorder`, which
   puts it on the drone's time axis and writes it in log-time order (the haptic states of
   each poll as one batch message) into a :class:`~drone_link.flightlog.FlightLogWriter` with
   the session metadata.
@@ -17,12 +17,14 @@ Writing the log from a thread of the GUI process slows the GUI thread (docs/reco
 The writer closes a chunk at least every second and the recorder holds messages for
 ``reorder_s`` (0.1 s) of drone time, so a crash loses at most about a second
 (``hapteleop recover`` re-indexes such a file). SIGTERM (or the parent's death) closes the
-log cleanly: a last drain, the ``recorder`` metadata record, the index.
+log cleanly: a last drain, what it holds written for at most ``close_budget_s`` (a recorder
+far behind leaves the rest out and counts it), the ``recorder`` metadata record, the index.
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import threading
 import time
@@ -51,6 +53,10 @@ class RecorderConfig:
     metadata        : the ``session`` record (strings; JSON-encode structured values).
     options         : chunking, compression, image policy of the flight log.
     poll_s          : write period [s].
+    close_budget_s  : after SIGTERM, the longest the recorder spends writing what it still
+                      holds [s of wall time]; then it closes the file (index, ``recorder``
+                      record counting what was left out in ``unwritten_at_close``), well
+                      before whoever stops it kills it (``RecorderProcess.stop``: 5 s).
     """
 
     path: Path
@@ -60,7 +66,15 @@ class RecorderConfig:
     metadata: Mapping[str, str] = field(default_factory=dict)
     options: WriterOptions = field(default_factory=WriterOptions)
     overwrite: bool = False
-    poll_s: float = 0.02
+    poll_s: float = 0.05
+    close_budget_s: float = 3.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.poll_s <= 1.0 or not 0.0 <= self.close_budget_s < math.inf:
+            raise RecorderError(
+                f"poll_s must be in (0, 1] s and close_budget_s finite and ≥ 0, got "
+                f"{self.poll_s!r}, {self.close_budget_s!r}"
+            )
 
 
 def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentWatch) -> None:
@@ -76,6 +90,7 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
     )
     recorder = Recorder(writer, drone=config.link is not None)
     link = haptic = None
+    close_by = math.inf  # set at the stop (an error closes with no limit)
     try:
         if config.link is not None:
             client_config = ClientConfig(send_commands=False, frame_history=90)
@@ -89,28 +104,33 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
         next_timing = time.monotonic() + 1.0
         while True:
             done = stop.wait(config.poll_s) or watch.gone(time.monotonic())
+            if done:
+                close_by = time.monotonic() + config.close_budget_s
             if link is not None:
                 recorder.add_received(link.drain())
                 recorder.add_received(link.drain_frames())
                 if time.monotonic() >= next_timing:
                     next_timing += 1.0
-                    timing = link.stats().timing(time.time())
+                    timing = link.stats(rates=False).timing(time.time())
                     if timing is not None:
                         recorder.add_station([timing])
             if haptic is not None:
                 update = haptic.poll()
-                recorder.add_haptic(update.raw_states)
+                recorder.add_haptic(update.raw_states, update.lost_states)
                 recorder.add_station(update.commands)
                 recorder.add_station(update.modes)
-            recorder.write_ready(time.time())
-            if done:
+            if done:  # what is left is written by close, within the budget
                 break
+            recorder.write_ready(time.time())
     finally:
+        counts = None
         if link is not None:
+            stats = link.stats(rates=False)
+            counts = {"lost": stats.lost, "overflowed": stats.overflowed}
             link.stop()
         if haptic is not None:
             haptic.close()
-        recorder.close()
+        recorder.close(counts, out_of_time=lambda: time.monotonic() > close_by)
 
 
 def _child_main(config: RecorderConfig, ready, parent_pid: int) -> None:

@@ -77,7 +77,8 @@ _SignalHandler = Callable[[int, FrameType | None], Any] | int | None  # signal.g
 class SessionConfig:
     """What to run.
 
-    training     : start the simulated drone (``hapteleop drone --sim``) as a child.
+    training     : start the simulated drone (``hapteleop drone --sim --wait-for-station``: its
+                   clock starts at the haptic process's first heartbeat) as a child.
     drone        : the drone to fly when not training (ignored when training).
     security     : CURVE keys of the link to the drone (None: plain), for the haptic process
                    and the recorder.
@@ -315,7 +316,7 @@ class StationSession:
             args += ["--camera", f"sim:{camera}", "--fc-ground-truth", *bind]
             args += _bridge_args(self.config.drone_args)
         else:
-            args = [*cli, "drone", "--sim", *bind, *self.config.drone_args]
+            args = [*cli, "drone", "--sim", "--wait-for-station", *bind, *self.config.drone_args]
         delay = self.config.link_delay
         if delay is not None:
             if delay.uplink != delay.downlink:
@@ -413,6 +414,7 @@ class StationSession:
             haptic_state_url=self.haptic_state_url,
             metadata=metadata,
             options=self.config.log_options,
+            close_budget_s=10.0,  # _stop_recorder waits 15 s
         )
 
     def _install_signal_handlers(self) -> None:
