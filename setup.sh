@@ -45,6 +45,10 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 if [ "$with_tests" -eq 1 ]; then
   .venv/bin/python -m pip install -q -e ".[test]"
+  # MAVProxy, a second independent MAVLink client of fc-sim (tests/drone_link/mavlink/
+  # test_fc_sim_mavproxy.py), without its map/GUI dependencies: those pull opencv-python, whose
+  # cv2 would replace opencv-python-headless's.
+  .venv/bin/python -m pip install -q --no-deps "MAVProxy>=1.8" pynmeagps defusedxml "pyserial>=3.0"
   [ ! -f tests/fixtures/build.sh ] || bash tests/fixtures/build.sh
 else
   .venv/bin/python -m pip install -q -e .
