@@ -35,7 +35,7 @@ import zmq
 
 from drone_link.link.endpoints import Endpoints
 from drone_link.link.security import ClientSecurity
-from drone_link.messages import CameraInfo, Estimate, ModeRequest
+from drone_link.messages import CameraInfo, DroneStatus, Estimate, ModeRequest
 from drone_link.vehicle.info import CameraGeometry
 from haptics.device import DeviceKind, HapticDevice
 from haptics.errors import HapticsError
@@ -182,7 +182,7 @@ class HapticServer:
         try:
             self.device.open()
             if cfg.link is not None:
-                topics = (Estimate.TOPIC, CameraInfo.TOPIC, "/drone/status", "/drone/heartbeat")
+                topics = (Estimate.TOPIC, CameraInfo.TOPIC, DroneStatus.TOPIC, "/drone/heartbeat")
                 self.link = LinkClient(
                     cfg.link, config=ClientConfig(topics=topics, history=1), security=cfg.security
                 ).start()
@@ -250,6 +250,9 @@ class HapticServer:
                     if isinstance(got.message, Estimate):
                         loop.update_estimate(got.message, t)
                 if cycle % 10 == 0:
+                    status = self.link.latest(DroneStatus.TOPIC)
+                    if status is not None and isinstance(status.message, DroneStatus):
+                        loop.update_mode(status.message.mode)
                     camera = self.link.latest(CameraInfo.TOPIC)
                     if camera is not None and camera is not last_camera:
                         last_camera = camera

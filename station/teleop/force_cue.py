@@ -11,7 +11,10 @@ c      the command of eq. 6–10, c = M p: v*_des in H [m/s] and yaw rate ψ̇* 
 M⁺     the pseudo-inverse of the linear part of eq. 6–10 (:func:`mismatch_D`);
 w      the telemetry weight in [0, 1] (:func:`telemetry_weight`): 1 for fresh telemetry,
        fading linearly to 0 between ``fade_start_s`` and ``stale_after_s`` (200 ms) of age, and
-       0 while the estimate is FAILED or the dead-man is released.
+       0 while the estimate is FAILED, the dead-man is released or the vehicle is not under
+       the operator's velocity control (flight mode not ``FLYING``: on the ground, during the
+       autonomous take-off and landing, after an emergency stop; the vehicle then ignores the
+       command, so a mismatch says nothing about the operator's push).
 
 K_p ≤ 0 is a centring spring, K_d ≤ 0 local damping, K_e ≥ 0 the push back: the lab's
 formation-control cue f = K_p p + K_d ṗ + K_e (v̂ − λ p)/λ (docs/references.md
@@ -31,7 +34,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from drone_link.messages import Estimate, Health
+from drone_link.messages import Estimate, FlightMode, Health
 from station.errors import StationError
 from station.teleop.mapping import MappingParams
 
@@ -144,6 +147,8 @@ def force_cue(
     alpha: float,
     mapping: MappingParams,
     params: ForceCueParams,
+    *,
+    mode: FlightMode | None,
 ) -> CueTerms:
     """The cue at one servo cycle.
 
@@ -156,13 +161,16 @@ def force_cue(
     age_s : age of ``estimate`` on the station's clock [s].
     deadman : True while the dead-man button is held; released → centring and damping only.
     alpha : camera heading α [rad] (eq. 9).
+    mode : the vehicle's newest flight mode (``/drone/status``); the mismatch term only while
+        ``FLYING`` (module docstring), or None when the drone has not told it (no gating).
     """
     kp, kd = params.k_p_N_per_m, params.k_d_Ns_per_m
     centring = (kp * p_D[0], kp * p_D[1], kp * p_D[2])
     damping = (kd * v_D[0], kd * v_D[1], kd * v_D[2])
     weight = 0.0
     error = ZERO
-    if deadman and estimate is not None and estimate.health is not Health.FAILED:
+    operated = mode is None or mode is FlightMode.FLYING
+    if deadman and operated and estimate is not None and estimate.health is not Health.FAILED:
         weight = telemetry_weight(age_s, params)
         v_exec, r_exec = executed_command(estimate)
         error = mismatch_D(command[0], command[1], v_exec, r_exec, alpha, mapping)

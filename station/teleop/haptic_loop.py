@@ -10,10 +10,12 @@ Each cycle (1 kHz by default), :meth:`HapticLoop.step` at time ``t`` [s]:
    force limit (:func:`haptics.force_shaping.saturate`) and writes it, every cycle, even zero.
 
 The estimate ĉ reaches the loop through :meth:`HapticLoop.update_estimate` with its arrival time
-on the loop's clock, so its age is judged on one clock. Pacing (:class:`Pacer`) sleeps to the
-next deadline of ``time.perf_counter`` (spinning the last ``spin_s``, if any);
-:class:`PeriodStats` keeps the measured periods for p50/p99/p99.9/max and counts gaps above
-5 ms.
+on the loop's clock, so its age is judged on one clock; the vehicle's flight mode
+(``DroneStatus.mode``) through :meth:`HapticLoop.update_mode`, which gates the cue's mismatch
+term (no pull during the autonomous take-off and landing, :mod:`station.teleop.force_cue`).
+Pacing (:class:`Pacer`) sleeps to the next deadline of ``time.perf_counter`` (spinning the
+last ``spin_s``, if any); :class:`PeriodStats` keeps the measured periods for
+p50/p99/p99.9/max and counts gaps above 5 ms.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drone_link.messages import Command, Estimate, HapticState
+from drone_link.messages import Command, Estimate, FlightMode, HapticState
 from haptics.device import HapticDevice
 from haptics.force_shaping import saturate
 from station.errors import StationError
@@ -115,6 +117,7 @@ class HapticLoop:
         self._max_force = device.capabilities.max_force_N
         self._estimate: Estimate | None = None
         self._estimate_t = -math.inf
+        self._mode: FlightMode | None = None
         self._next_send = -math.inf
         self._last_t: float | None = None
 
@@ -131,6 +134,11 @@ class HapticLoop:
         """A new onboard estimate ĉ that arrived at ``t_arrival`` [s, loop clock]."""
         self._estimate = estimate
         self._estimate_t = t_arrival
+
+    def update_mode(self, mode: FlightMode) -> None:
+        """The vehicle's newest flight mode (from ``/drone/status``): the cue's mismatch term
+        renders only while it is ``FLYING``."""
+        self._mode = mode
 
     def on_round_trip(self, rtt_s: float) -> None:
         """The link's measured round trip [s] (passivity ``auto`` follows it)."""
@@ -179,6 +187,7 @@ class HapticLoop:
                 cfg.alpha_rad,
                 cfg.mapping,
                 cfg.cue,
+                mode=self._mode,
             )
             cue = self._passive_cue(cue, state.velocity, t)
         self._last_t = t

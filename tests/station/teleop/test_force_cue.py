@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from drone_link.messages import Estimate, Health
+from drone_link.messages import Estimate, FlightMode, Health
 from station.teleop.force_cue import (
     ForceCueError,
     ForceCueParams,
@@ -35,9 +35,10 @@ def _cue(
     age=0.0,
     deadman=True,
     health=Health.OK,
+    mode=FlightMode.FLYING,
 ):
     estimate = Estimate(t=0.0, v=est_v, omega=(0.0, 0.0, est_r), health=health)
-    return force_cue(p_D, v_D, _command(p_D), estimate, age, deadman, ALPHA, MAP, CUE)
+    return force_cue(p_D, v_D, _command(p_D), estimate, age, deadman, ALPHA, MAP, CUE, mode=mode)
 
 
 def test_released_deadman_renders_only_the_centring_spring_and_damping() -> None:
@@ -125,7 +126,9 @@ def test_a_failed_estimate_renders_no_mismatch() -> None:
 
 def test_no_estimate_yet_renders_no_mismatch() -> None:
     p = (0.035, 0.0, 0.0)
-    cue = force_cue(p, (0.0, 0.0, 0.0), _command(p), None, math.inf, True, ALPHA, MAP, CUE)
+    cue = force_cue(
+        p, (0.0, 0.0, 0.0), _command(p), None, math.inf, True, ALPHA, MAP, CUE, mode=None
+    )
     assert cue.total == pytest.approx((-0.7, 0.0, 0.0))
 
 
@@ -156,3 +159,20 @@ def test_mismatch_is_the_linear_part_of_the_mapping_inverse() -> None:
 def test_out_of_range_gains_are_rejected(kwargs: dict[str, float]) -> None:
     with pytest.raises(ForceCueError):
         ForceCueParams(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "mode",
+    [FlightMode.LANDED, FlightMode.ARMED, FlightMode.TAKING_OFF, FlightMode.LANDING,
+     FlightMode.EMERGENCY],
+)  # fmt: skip
+def test_no_mismatch_term_unless_the_operator_flies_the_vehicle(mode: FlightMode) -> None:
+    # Climbing at 0.5 m/s on its own (take-off) while the handle asks 0.3 m/s forward: the
+    # vehicle ignores the command, so only the spring and the damper act.
+    p = (0.035, 0.0, 0.0)
+    cue = _cue(p, est_v=(0.0, 0.0, -0.5), mode=mode)
+    assert cue.mismatch == (0.0, 0.0, 0.0) and cue.weight == 0.0
+    assert cue.total == pytest.approx((-20.0 * 0.035, 0.0, 0.0))
+    flying = _cue(p, est_v=(0.0, 0.0, -0.5), mode=FlightMode.FLYING)
+    assert flying.mismatch == pytest.approx((-3.0, 0.0, 100.0 * 0.5 / MAP.k_v))
+    assert _cue(p, est_v=(0.0, 0.0, -0.5), mode=None).mismatch == flying.mismatch

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from drone_link.messages import Command, Estimate
+from drone_link.messages import Command, Estimate, FlightMode
 from haptics.force_shaping import ForceLimits
 from haptics.mock import MockDevice, MockParams
 from station.teleop.force_cue import ForceCueParams
@@ -103,6 +103,34 @@ def test_mismatch_fades_when_the_estimate_stops_arriving() -> None:
     assert weights[50] == 1.0 and weights[99] == 1.0
     assert weights[150] == pytest.approx(0.5, abs=0.02)
     assert weights[200] == 0.0 and weights[299] == 0.0
+
+
+def test_no_pull_on_the_handle_during_the_autonomous_take_off_and_landing() -> None:
+    # The hand holds the handle 35 mm away (dead-man held) while the vehicle climbs (take-off),
+    # then flies at rest, then descends (landing): the mismatch term pulls only while FLYING.
+    dev = _device()
+    dev.set_hand_target((0.035, 0.0, 0.0))
+    dev.set_buttons(1)
+    loop = HapticLoop(dev, HapticLoopConfig(alpha_rad=ALPHA))
+    _run(loop, 0.0, 1.0)
+    phases = (
+        (FlightMode.TAKING_OFF, (0.0, 0.0, -0.5)),
+        (FlightMode.FLYING, (0.0, 0.0, 0.0)),
+        (FlightMode.LANDING, (0.0, 0.0, 0.4)),
+    )
+    forces = {}
+    for i, (mode, v) in enumerate(phases):
+        t0 = 1.0 + i
+        loop.update_mode(mode)
+        out = _run(loop, t0, 1.0, each=lambda t, v=v: loop.update_estimate(Estimate(t=t, v=v), t))
+        forces[mode] = out
+    for mode in (FlightMode.TAKING_OFF, FlightMode.LANDING):
+        out = forces[mode]
+        assert out.cue.mismatch == (0.0, 0.0, 0.0)
+        assert out.state.force == pytest.approx((-20.0 * out.state.position[0], 0.0, 0.0), abs=1e-3)
+    flying = forces[FlightMode.FLYING]
+    assert flying.cue.weight == 1.0
+    assert flying.state.force[0] < -20.0 * flying.state.position[0] - 1.0  # pulled back
 
 
 def test_force_is_saturated_at_the_device_limit_keeping_its_direction() -> None:
