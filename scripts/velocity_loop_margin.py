@@ -18,6 +18,13 @@ reads back:
   for the hold until the next frame, the camera and the odometry (``drone_link.sim.latency``).
   The fused estimate has neither F nor T_b (its IMU propagation brings the correction to now).
 
+With the tracker's lead over the estimate's age (``--estimator paper-lead``,
+``drone_link.control.velocity_tracker``) the tracker adds its own proportional increments
+k_p e over [t − L − D, t − L] to the estimate, D the estimate's age (T_b and the 1€ lag at its
+cut-off), L the response lag (the attitude loop's k_ω/k_R and the forward delay): the error
+then obeys e (1 + P(s)) = v_des − v̂ with P(s) = k_p (e^(−sL) − e^(−s(L+D)))/s, so the loop is
+L(s) + P(s).
+
 The obstacle avoidance closes a second, outer loop: near a surface v_obs grows as the clearance
 ρ shrinks, locally dv_obs/dρ = k_obs, so a push is a position loop k_obs e^(−s d) T(s)/s around
 the closed velocity loop T (d: camera latency plus half a frame). Both margins are printed.
@@ -47,8 +54,8 @@ from drone_link.vehicle.description import default_vehicle
 
 FRAME_S = 1.0 / 30.0
 CONTROL_S = 0.01
-DRIVE_SPEED_AXIS_MPS = 0.12 / math.sqrt(2.0)
-"""Speed along each horizontal axis of H in the 20–28 s drive (0.12 m/s at 45°)."""
+DRIVE_SPEED_AXIS_MPS = 0.08 / math.sqrt(2.0)
+"""Speed along each horizontal axis of H in the 20–28 s drive (0.08 m/s at 45°)."""
 
 
 @dataclass(frozen=True)
@@ -67,6 +74,7 @@ class Loop:
     cutoff_hz: float | None
     forward_delay_s: float
     feedback_delay_s: float
+    lead: bool = False
 
     def _forward(self, s: np.ndarray) -> np.ndarray:
         tracker = self.k_v + self.k_i / s
@@ -78,15 +86,24 @@ class Loop:
         filt = 1.0 if self.cutoff_hz is None else 1.0 / (1.0 + s / (2.0 * math.pi * self.cutoff_hz))
         return filt * np.exp(-s * self.feedback_delay_s)
 
+    def _lead(self, s: np.ndarray) -> np.ndarray | float:
+        """P(s) of the tracker's lead (module docstring); 0 without it."""
+        if not self.lead:
+            return 0.0
+        tau = 0.0 if self.cutoff_hz is None else 1.0 / (2.0 * math.pi * self.cutoff_hz)
+        age = self.feedback_delay_s + tau
+        lag = self.k_rate / self.k_angle + self.forward_delay_s
+        return self.k_v * (np.exp(-s * lag) - np.exp(-s * (lag + age))) / s
+
     def open_loop(self, w: np.ndarray) -> np.ndarray:
-        """L(jω) at angular frequencies ``w`` [rad/s]."""
+        """L(jω) (+ P(jω) with the lead) at angular frequencies ``w`` [rad/s]."""
         s = 1j * w
-        return self._forward(s) * self._feedback(s)
+        return self._forward(s) * self._feedback(s) + self._lead(s)
 
     def velocity_response(self, w: np.ndarray) -> np.ndarray:
         """Closed loop from the tracker's v_des to the true velocity."""
         s = 1j * w
-        return self._forward(s) / (1.0 + self._forward(s) * self._feedback(s))
+        return self._forward(s) / (1.0 + self.open_loop(w))
 
     def avoidance_loop(self, w: np.ndarray, k_obs: float, delay_s: float) -> np.ndarray:
         """The avoidance as an outer position loop: a repulsion of local stiffness ``k_obs``
@@ -160,6 +177,11 @@ def push_stiffness(push_mps: float = 0.35) -> float:
 
 CASES = (
     ("paper, lab: f_min 0.5 Hz, K_v 7.5", "paper", 0.5, 7.5),
+    ("paper, lab 1€ and K_v 7.5, lead", "paper-lead", 0.5, 7.5),
+    ("paper, f_min 1 Hz, K_v 7.5, lead", "paper-lead", 1.0, 7.5),
+    ("paper-lead: f_min 2 Hz, K_v 7.5, lead", "paper-lead", 2.0, 7.5),
+    ("paper, f_min 4 Hz, K_v 7.5, lead", "paper-lead", 4.0, 7.5),
+    ("paper, f_min 2 Hz, K_v 7.5, no lead", "paper", 2.0, 7.5),
     ("paper, K_v 3", "paper", 0.5, 3.0),
     ("paper, K_v 2", "paper", 0.5, 2.0),
     ("paper, f_min 2 Hz, K_v 3", "paper", 2.0, 3.0),
@@ -169,13 +191,16 @@ CASES = (
     ("fused, K_v 7.5", "fused", 0.5, 7.5),
     ("fused, K_v 3", "fused", 0.5, 3.0),
 )
-"""(label, estimator, 1€ f_min [Hz], K_v [1/s]) of the table."""
+"""(label, estimator: paper, paper-lead (the paper's with the tracker's lead) or fused, 1€ f_min
+[Hz], K_v [1/s]) of the table."""
 
 
 def case_loop(latency: LatencyParams, estimator: str, f_min: float, k_v: float) -> Loop:
     """A case of :data:`CASES` as a :class:`Loop`."""
-    est = EstimatorConfig.paper() if estimator == "paper" else EstimatorConfig()
-    loop = replace(lab_loop(latency, est, DRIVE_SPEED_AXIS_MPS), k_v=k_v)
+    est = EstimatorConfig() if estimator == "fused" else EstimatorConfig.paper()
+    loop = replace(
+        lab_loop(latency, est, DRIVE_SPEED_AXIS_MPS), k_v=k_v, lead=estimator == "paper-lead"
+    )
     if loop.cutoff_hz is not None:
         loop = replace(loop, cutoff_hz=f_min + DRIVE_SPEED_AXIS_MPS)
     return loop
@@ -225,7 +250,7 @@ def main() -> None:
     ax_m.set_ylabel("|L|")
     ax_p.set_ylabel("phase of L [deg]")
     ax_p.set_xlabel("frequency [Hz]")
-    ax_m.set_title("velocity loop L(jω), one horizontal axis (drive at 0.12 m/s)")
+    ax_m.set_title("velocity loop L(jω), one horizontal axis (drive at 0.08 m/s)")
     ax_m.legend(fontsize=7)
     fig.tight_layout()
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -237,6 +262,11 @@ FIGURE_CURVES: tuple[tuple[str, LatencyParams, tuple[str, float, float]], ...] =
     ("paper, lab gains and 1€, no latency", LatencyParams.none(), ("paper", 0.5, 7.5)),
     ("paper, lab gains and 1€, latency", LatencyParams.default(), ("paper", 0.5, 7.5)),
     ("paper, f_min 4 Hz, K_v 3, latency", LatencyParams.default(), ("paper", 4.0, 3.0)),
+    (
+        "paper-lead (f_min 2 Hz, K_v 7.5, lead), latency",
+        LatencyParams.default(),
+        ("paper-lead", 2.0, 7.5),
+    ),
     ("fused, K_v 7.5, latency", LatencyParams.default(), ("fused", 0.5, 7.5)),
 )
 """(label, latency, case) of the figure's curves."""

@@ -15,9 +15,11 @@ if TYPE_CHECKING:
     from drone_link.sim.simulated_drone import SimConfig
 
 CAMERA_SIZES = ("320x240", "640x480")
-ESTIMATORS = ("paper", "fused")
+ESTIMATORS = ("paper", "paper-lead", "fused")
 """``--estimator`` choices: the values of :class:`~drone_link.estimation.onboard.EstimatorKind`
 (spelled out so that ``--help`` does not load the estimator's compiled code)."""
+BOTH = ("paper", "fused")
+"""The pipelines ``--estimator both`` flies: the paper's as the lab tuned it and the fused one."""
 LATENCIES = ("default", "none")
 """``--latency`` choices: :class:`~drone_link.sim.latency.LatencyPreset`."""
 ODOMETRY_TIMINGS = ("budget", "measured")
@@ -57,6 +59,8 @@ def add_simulator_options(
         choices=ESTIMATORS + (("both",) if estimator_both else ()),
         default="fused",
         help="velocity estimator: paper (eq. 1-5 with the lab's 1€ settings, as the paper flew), "
+        "paper-lead (the same with 1€ f_min 2 Hz and the tracker's lead over the estimate's "
+        "age, which flies with the delays; docs/estimation.md), "
         f"fused (the visual velocity aided by the accelerometer){both} (default fused)",
     )
     parser.add_argument(
@@ -91,7 +95,7 @@ def estimator_runs(args: argparse.Namespace, out: Path) -> list[tuple[str, Path]
     """(estimator, output folder) of each flight: ``out`` for one estimator, ``out/paper`` and
     ``out/fused`` for ``--estimator both``."""
     if args.estimator == "both":
-        return [(name, out / name) for name in ESTIMATORS]
+        return [(name, out / name) for name in BOTH]
     return [(args.estimator, out)]
 
 

@@ -35,7 +35,7 @@ g·sin 3° / k_p ≈ 0.07 m/s until its integral catches up (≈ k_p / k_i ≈ 9
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 import numba
@@ -67,10 +67,13 @@ from drone_link.messages import ColorImage, DepthImage, Estimate, Health, Imu, V
 
 
 class EstimatorKind(StrEnum):
-    """Which velocity pipeline flies: the paper's (eq. 1–5 with the lab's 1€ settings, §3.2) or
-    the IMU-aided fusion (:mod:`drone_link.estimation.velocity_fusion`, the default)."""
+    """Which velocity pipeline flies: the paper's (eq. 1–5 with the lab's 1€ settings, §3.2),
+    the paper's with a lighter 1€ and the tracker's lead over the estimate's age
+    (:meth:`EstimatorConfig.paper_lead`, docs/estimation.md) or the IMU-aided fusion
+    (:mod:`drone_link.estimation.velocity_fusion`, the default)."""
 
     PAPER = "paper"
+    PAPER_LEAD = "paper-lead"
     FUSED = "fused"
 
 
@@ -89,7 +92,9 @@ class EstimatorConfig:
     ``accel_full_scale_mps2`` [m/s²]: accelerometer range (LIS344ALH ±2 g, paper §2); a sample
     within 1 % of it on any axis counts as clipped (module docstring);
     ``level_calibration_s`` [s]: time constant of the accelerometer average that sets the level
-    calibration while at rest (module docstring); 0 turns it off.
+    calibration while at rest (module docstring); 0 turns it off;
+    ``tracker_lead``: the velocity tracker adds its own increments over the estimate's age
+    (:meth:`OnboardEstimator.velocity_age_s`, :mod:`drone_link.control.velocity_tracker`).
     """
 
     complementary: ComplementaryParams = field(default_factory=ComplementaryParams)
@@ -107,6 +112,7 @@ class EstimatorConfig:
     ok_age_s: float = 0.07
     accel_full_scale_mps2: float = 2.0 * GRAVITY
     level_calibration_s: float = 1.0
+    tracker_lead: bool = False
 
     @classmethod
     def paper(cls) -> EstimatorConfig:
@@ -114,14 +120,35 @@ class EstimatorConfig:
         return cls(vo_velocity=VoVelocityParams(), fusion=None)
 
     @classmethod
+    def paper_lead(cls) -> EstimatorConfig:
+        """The paper's pipeline flyable with the modelled delays (docs/estimation.md): the lab's
+        1€ with f_min :data:`LEAD_ONE_EURO_MIN_CUTOFF_HZ` instead of 0.5 Hz on positions and
+        orientations, and the tracker's lead over the estimate's age; no fusion."""
+        lab = VoVelocityParams()
+        light = [
+            None if f is None else replace(f, min_cutoff_hz=LEAD_ONE_EURO_MIN_CUTOFF_HZ)
+            for f in (lab.position_filter, lab.orientation_filter)
+        ]
+        vo = replace(lab, position_filter=light[0], orientation_filter=light[1])
+        return cls(vo_velocity=vo, fusion=None, tracker_lead=True)
+
+    @classmethod
     def of_kind(cls, kind: EstimatorKind) -> EstimatorConfig:
-        """The configuration of a pipeline: :meth:`paper` or the defaults (fused)."""
-        return cls.paper() if kind is EstimatorKind.PAPER else cls()
+        """The configuration of a pipeline: :meth:`paper`, :meth:`paper_lead` or the defaults
+        (fused)."""
+        if kind is EstimatorKind.PAPER:
+            return cls.paper()
+        if kind is EstimatorKind.PAPER_LEAD:
+            return cls.paper_lead()
+        return cls()
 
     @property
     def kind(self) -> EstimatorKind:
-        """``FUSED`` with the IMU-aided fusion, else ``PAPER``."""
-        return EstimatorKind.PAPER if self.fusion is None else EstimatorKind.FUSED
+        """``FUSED`` with the IMU-aided fusion, else ``PAPER_LEAD`` with the tracker's lead,
+        else ``PAPER``."""
+        if self.fusion is not None:
+            return EstimatorKind.FUSED
+        return EstimatorKind.PAPER_LEAD if self.tracker_lead else EstimatorKind.PAPER
 
     def measurement_delay_s(self, frame_period_s: float) -> float:
         """Age [s] of a visual velocity at its frame's time: half a frame interval (it is a
@@ -130,6 +157,10 @@ class EstimatorConfig:
         lag = 0.0 if f is None else 1.0 / (2.0 * math.pi * f.min_cutoff_hz)
         return 0.5 * frame_period_s + lag
 
+
+LEAD_ONE_EURO_MIN_CUTOFF_HZ = 2.0
+"""1€ f_min [Hz] of :meth:`EstimatorConfig.paper_lead` (τ ≈ 80 ms at rest): the lowest that keeps
+the loop's phase margin with the lead (docs/estimation.md)."""
 
 FUSION_ONE_EURO: OneEuroParams = OneEuroParams(
     freq_hz=30.0, min_cutoff_hz=4.0, beta=1.0, d_cutoff_hz=1.0
@@ -239,6 +270,7 @@ class OnboardEstimator:
         self._v_H = np.zeros(3)
         self._t_good: float | None = None
         self._t_frame: float | None = None
+        self._t_seen: float | None = None
         self._t_rest: float | None = None
         self._confidence = 0.0
         self.failures = 0
@@ -360,7 +392,17 @@ class OnboardEstimator:
                 return
         self._v_H = np.asarray(update.v_H)
         self._t_good = t
+        self._t_seen = update.t_frame - self.config.measurement_delay_s(update.frame_dt_s)
         self._confidence = update.confidence
+
+    def velocity_age_s(self, t: float) -> float:
+        """How long ago [s] at time ``t`` the vehicle moved as :meth:`velocity_for_control`
+        says: 0 with fusion (propagated to the present) or before the first visual velocity;
+        else ``t`` minus its frame's time, plus half a frame interval and the 1€ lag at rest
+        (:meth:`EstimatorConfig.measurement_delay_s`)."""
+        if self.fusion is not None or self._t_seen is None:
+            return 0.0
+        return max(t - self._t_seen, 0.0)
 
     def at_rest(self, t: float) -> None:
         """The vehicle stands on the floor (motors off or idle, flight-mode machine): its

@@ -22,6 +22,11 @@ default): a frame's visual velocity reaches the estimate, and its ``v_obs`` the 
 they would have reached the computer and been computed; set-points reach the attitude
 controller after the serial link; operator commands arrive after the station link. Each is
 applied at a physics step, in simulated time.
+With the tracker's lead (``EstimatorConfig.tracker_lead``, the ``paper-lead`` pipeline) the
+tracker brings the visual estimate to the present with its own recent commands
+(:mod:`drone_link.control.velocity_tracker`, their lag from the vehicle's attitude gains and the
+set-point link); that velocity is the one ``/drone/estimate`` carries in flight and the
+avoidance dead-reckons its memory with.
 Contacts with walls, ceiling or boxes (the body sphere of ``VehicleParams.body_radius_m``)
 are checked every physics step and counted by the flight-mode machine as collisions.
 """
@@ -45,7 +50,7 @@ from drone_link.control.flight_modes import (
     MotorMode,
 )
 from drone_link.control.obstacle_avoidance import AvoidanceParams, ObstacleAvoidance
-from drone_link.control.velocity_tracker import VelocityTracker
+from drone_link.control.velocity_tracker import VelocityTracker, response_lag_s
 from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator, VisualVelocity
 from drone_link.messages import (
     ColorImage,
@@ -211,10 +216,20 @@ class SimulatedDrone:
             self.camera.intrinsics, self.camera.R_CQ, self.camera.p_QC_Q, config.avoidance_params
         )
         self.modes = FlightModeMachine(config.modes)
-        self.tracker = VelocityTracker(p, config.vehicle.tracker)
+        latency = config.latency
+        lag = response_lag_s(
+            config.vehicle.attitude,
+            p.motor_time_constant_s,
+            0.5 * latency.setpoint_period_s + latency.setpoint_s,
+        )
+        self.tracker = VelocityTracker(p, config.vehicle.tracker, lag)
         self.attitude = AttitudeController(p, config.vehicle.attitude)
         self.command = Command(t=0.0)
         self.v_obs_H: Vec3 = (0.0, 0.0, 0.0)
+        self.v_led_H: Vec3 | None = None
+        """With the tracker's lead (``EstimatorConfig.tracker_lead``), in flight: the estimate
+        brought to the present, which the tracker flies on, the avoidance dead-reckons with and
+        ``/drone/estimate`` carries (module docstring); else None."""
         self.setpoint: AttitudeSetpoint | None = None
         self.motors = MotorMode.OFF
         self.rotor_cmd = self.attitude.off()
@@ -346,18 +361,26 @@ class SimulatedDrone:
             self.estimator.at_rest(self.t)
         if out.reset_tracker:
             self.tracker.reset()
+        self.v_led_H = None
         if out.motors is not MotorMode.CONTROL:
             self.setpoint = None
             self._setpoints.clear()
             return
+        lead = self.config.estimator.tracker_lead
+        lead_s = 0.0
         if self.config.velocity_source is VelocitySource.ORACLE:
             v_H = self.state.v_H
         else:
             v_H = np.asarray(self.estimator.velocity_for_control(self.t))
+            if lead:
+                lead_s = self.estimator.velocity_age_s(self.t)
         v_des = np.asarray(out.v_des_H)
         if self.config.avoidance_enabled and out.mode is FlightMode.FLYING:
             v_des = v_des + np.asarray(self.v_obs_H)
-        sp = self.tracker.update(v_des, v_H, out.yaw_rate, dt)
+        sp = self.tracker.update(v_des, v_H, out.yaw_rate, dt, lead_s)
+        if lead and self.config.velocity_source is VelocitySource.ESTIMATE:
+            vx, vy, vz = self.tracker.v_flown_H.tolist()
+            self.v_led_H = (vx, vy, vz)
         self._control_ticks += 1
         if self._control_ticks % self._setpoint_every != 0:
             return
@@ -374,8 +397,9 @@ class SimulatedDrone:
         est = self.estimator.estimate(self.t)
         gyro_z = float(self._imu[2])
         floor_depth = self.modes.height_m + self.params.rest_height_m
+        v_H = est.v if self.v_led_H is None else self.v_led_H
         obstacle: Obstacle = self.avoidance.update(
-            self.t, frame.depth.depth_mm, est.roll, est.pitch, est.v, gyro_z, floor_depth
+            self.t, frame.depth.depth_mm, est.roll, est.pitch, v_H, gyro_z, floor_depth
         )
         if self._camera_steps == 0:
             self.v_obs_H = obstacle.v_obs
@@ -421,6 +445,8 @@ class SimulatedDrone:
         g = self._imu.tolist()
         imu = Imu(t=t, gyro=(g[0], g[1], g[2]), accel=(g[3], g[4], g[5]))
         est: Estimate = self.estimator.estimate(t)
+        if self.v_led_H is not None:
+            est = dataclasses.replace(est, v=self.v_led_H)
         sink(est)
         sink(self.state.ground_truth(t))
         sink(imu)

@@ -114,3 +114,77 @@ def test_step_metrics_on_a_known_signal():
     r = StepResponse(t, v, np.zeros((2000, 3)), 0.5, 0.0)
     assert r.overshoot() == pytest.approx(-np.exp(-10.0), abs=1e-9)
     assert r.settling_time(0.05) == pytest.approx(0.2 * np.log(20.0), abs=1e-3)
+
+
+def _realised_accel_H(sp) -> np.ndarray:
+    """The acceleration [m/s², H] a set-point gives: R_QH (0, 0, −f)/m + g e_z."""
+    f_H = R_QH_from_roll_pitch(sp.roll, sp.pitch) @ np.array([0.0, 0.0, -sp.thrust_N])
+    return f_H / P.mass_kg + np.array([0.0, 0.0, GRAVITY])
+
+
+def _command(t: float, wobble: bool) -> np.ndarray:
+    """0 before 1 s, then (0.3, −0.2, 0.1) m/s, ± 50 % at 1.3 rad/s with ``wobble``."""
+    v_des = np.array([0.3, -0.2, 0.1]) if t >= 1.0 else np.zeros(3)
+    return v_des * (1.0 + 0.5 * math.sin(1.3 * t)) if wobble else v_des
+
+
+def _fly_with_dead_time(
+    gains,
+    age_s: float,
+    lag_s: float,
+    lead: bool,
+    seconds: float,
+    disturbance=(0.0, 0.0, 0.0),
+    wobble: bool = True,
+):
+    """A vehicle whose acceleration is the tracker's ``lag_s`` late (minus a constant
+    ``disturbance``), its velocity measured ``age_s`` late, flying :func:`_command`; per step
+    (t, v, v flown on)."""
+    dt = 0.01
+    lag_n, age_n = round(lag_s / dt), round(age_s / dt)
+    tracker = VelocityTracker(P, gains, (lag_s, lag_s, lag_s) if lead else (0.0, 0.0, 0.0))
+    v = [np.zeros(3)]
+    accel: list[np.ndarray] = []
+    out = []
+    for n in range(round(seconds / dt)):
+        t = n * dt
+        v_des = _command(t, wobble)
+        measured = v[max(n - age_n, 0)]
+        sp = tracker.update(v_des, measured, 0.0, dt, age_s if lead else 0.0)
+        accel.append(_realised_accel_H(sp))
+        a = accel[n - lag_n] if n >= lag_n else np.zeros(3)
+        v.append(v[n] + (a - np.asarray(disturbance)) * dt)
+        out.append((t, v[n], tracker.v_flown_H.copy()))
+    return out
+
+
+def test_the_lead_predicts_a_dead_time_integrator_exactly():
+    """Smith's predictor on its own model: the velocity flown on is the present one."""
+    flight = _fly_with_dead_time(P_ONLY, age_s=0.15, lag_s=0.08, lead=True, seconds=8.0)
+    error = max(np.max(np.abs(v - flown)) for t, v, flown in flight if t > 0.5)
+    assert error < 1e-9
+    assert max(np.max(np.abs(v)) for _, v, _ in flight) > 0.25  # it did move
+
+
+def test_with_a_constant_disturbance_the_lead_leaves_no_velocity_offset():
+    """The integral term holds the disturbance and adds no velocity: left out of the lead, the
+    truth settles on the command (counted in, it would stay off by age × disturbance)."""
+    d = (0.3, -0.25, 0.2)
+    flight = _fly_with_dead_time(V.tracker, 0.15, 0.08, True, 60.0, disturbance=d, wobble=False)
+    t, v, flown = flight[-1]
+    assert np.max(np.abs(v - _command(t, wobble=False))) < 0.002  # 0.15 × 0.3 = 0.045 if counted
+    assert np.max(np.abs(flown - v)) < 0.002
+
+
+def test_the_lead_damps_the_step_response_of_a_late_estimate():
+    """The lab's gains on a velocity 0.15 s old ring (the paper pipeline's limit cycle); with
+    the lead the same loop settles."""
+
+    def swing(lead: bool) -> float:
+        flight = _fly_with_dead_time(V.tracker, 0.15, 0.08, lead=lead, seconds=12.0)
+        late = [v[0] for t, v, _ in flight if t > 8.0]
+        asked = [_command(t, wobble=True)[0] for t, _, _ in flight if t > 8.0]
+        return float(np.ptp(late) / np.ptp(asked))
+
+    assert swing(lead=False) > 2.0
+    assert swing(lead=True) < 1.3

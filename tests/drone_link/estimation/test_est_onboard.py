@@ -1,12 +1,20 @@
 """The onboard estimator's handling of a clipped accelerometer (an impact): the propagated
-velocity is forgotten, the learnt bias kept."""
+velocity is forgotten, the learnt bias kept; the age of the velocity it hands the tracker."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 
-from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator
+from drone_link.estimation.onboard import (
+    LEAD_ONE_EURO_MIN_CUTOFF_HZ,
+    EstimatorConfig,
+    EstimatorKind,
+    OnboardEstimator,
+    VisualVelocity,
+)
 from drone_link.frames import GRAVITY
 from drone_link.messages import Imu
 from drone_link.sim.camera import CameraConfig
@@ -14,10 +22,13 @@ from drone_link.sim.camera import CameraConfig
 DT = 1e-3
 
 
-def _estimator() -> OnboardEstimator:
+def _estimator(config: EstimatorConfig | None = None) -> OnboardEstimator:
     camera = CameraConfig(width=320, height=240)
     return OnboardEstimator(
-        EstimatorConfig(), camera.intrinsics, camera.mount.R_CQ, np.asarray(camera.mount.p_QC_Q)
+        config or EstimatorConfig(),
+        camera.intrinsics,
+        camera.mount.R_CQ,
+        np.asarray(camera.mount.p_QC_Q),
     )
 
 
@@ -78,3 +89,38 @@ def test_level_calibration_at_rest_removes_an_accelerometer_offset(tau: float) -
     else:
         assert est.accel_offset == (0.0, 0.0, 0.0)
         assert tilt == pytest.approx(np.degrees(np.hypot(0.05, 0.05)), rel=0.05)
+
+
+def test_the_paper_lead_pipeline_is_the_lab_one_with_a_lighter_one_euro_and_the_lead() -> None:
+    lab, lead = EstimatorConfig.paper(), EstimatorConfig.paper_lead()
+    assert lead.kind is EstimatorKind.PAPER_LEAD and lab.kind is EstimatorKind.PAPER
+    assert EstimatorConfig.of_kind(EstimatorKind.PAPER_LEAD) == lead
+    assert lead.tracker_lead and not lab.tracker_lead and lead.fusion is None
+    for mine, theirs in (
+        (lead.vo_velocity.position_filter, lab.vo_velocity.position_filter),
+        (lead.vo_velocity.orientation_filter, lab.vo_velocity.orientation_filter),
+    ):
+        assert mine is not None and theirs is not None
+        assert mine.min_cutoff_hz == LEAD_ONE_EURO_MIN_CUTOFF_HZ == 2.0
+        assert theirs.min_cutoff_hz == 0.5  # the lab's, unchanged
+        assert (mine.beta, mine.d_cutoff_hz, mine.derivative) == (
+            theirs.beta,
+            theirs.d_cutoff_hz,
+            theirs.derivative,
+        )
+
+
+@pytest.mark.parametrize("kind", list(EstimatorKind))
+def test_the_velocity_is_as_old_as_its_frame_plus_differencing_and_filter_lag(kind) -> None:
+    config = EstimatorConfig.of_kind(kind)
+    est = _estimator(config)
+    assert est.velocity_age_s(5.0) == 0.0  # nothing seen yet
+    frame_dt = 1.0 / 30.0
+    est.apply_visual(VisualVelocity(2.0, (0.1, 0.0, 0.0), frame_dt, 1.0), t=2.08)
+    if kind is EstimatorKind.FUSED:
+        assert est.velocity_age_s(2.1) == 0.0  # propagated to the present
+        return
+    f = config.vo_velocity.position_filter
+    assert f is not None
+    lag = 1.0 / (2.0 * math.pi * f.min_cutoff_hz)
+    assert est.velocity_age_s(2.1) == pytest.approx(0.1 + 0.5 * frame_dt + lag, abs=1e-12)
