@@ -41,8 +41,9 @@ def add_simulator_options(
         "--vehicle",
         default=DEFAULT_VEHICLE,
         metavar="NAME|FILE",
-        help="vehicle description: a name in assets/vehicles (mk_quadro, quad250_d435) or a "
-        f".json file (default {DEFAULT_VEHICLE}, the paper's MK-Quadro with the Xtion)",
+        help="vehicle description: a name in assets/vehicles (mk_quadro, mk_quadro_portrait, "
+        f"quad250_d435) or a .json file (default {DEFAULT_VEHICLE}, the paper's MK-Quadro with "
+        "the Xtion)",
     )
     parser.add_argument(
         "--arena", default=arena_default, help=f"arena name in assets/arenas or a file ({where})"
