@@ -3,15 +3,15 @@ seeds 0–4 (docs/estimation.md, "Ablation"). Runs ``hapteleop simulate`` in bat
 process per flight (minutes each), and prints a Markdown table.
 
     .venv/bin/python scripts/ablation_estimators.py --out /tmp/ablation [--jobs 2]
-        [--seeds 0,1,2,3,4] [--estimators paper,fused] [--latencies default,none]
+        [--seeds 0,1,2,3,4] [--estimators paper,paper-lead,fused] [--latencies default,none]
 
 Flights whose ``summary.json`` already exists in ``OUT/ESTIMATOR_LATENCY_sSEED`` are not flown
 again (delete the folder to re-fly), so an interrupted run resumes. Per flight: the velocity
 RMSE estimate vs truth per axis in flight (``summary.json``), the drive phase (20–28 s: the
 per-second RMSE of the true velocity against the command, worst second and axis; the same from
 21 s, after the command's step at 20 s; and from 21 s against what the tracker was asked,
-command + v_obs, since the box's influence reaches the vehicle before 28 s), collisions, and
-the v_obs peaks of the three pushes (28–32, 41–43.5, 46–48.5 s).
+command + v_obs), collisions, and the v_obs peaks of the scenario's pushes (two in 28–32 s,
+then at 41 and 46 s), during each push and in the 1.5 s after its release (a rebound).
 """
 
 from __future__ import annotations
@@ -28,9 +28,17 @@ import numpy as np
 
 from drone_link.flightlog.reader import FlightLogReader
 from drone_link.messages import Command, GroundTruth, Obstacle
+from drone_link.sim.scenarios import get_scenario
 
 DRIVE_S = (20.0, 28.0)
-PUSHES_S = ((28.0, 32.0), (41.0, 43.5), (46.0, 48.5))
+RELEASE_S = 1.5
+"""A push's rebound is looked for up to this long after its command ends [s]."""
+
+
+def pushes_s() -> list[tuple[float, float]]:
+    """(start, end) [s] of the paper scenario's pushes (command segments ≥ 0.3 m/s)."""
+    segments = get_scenario("paper").segments
+    return [(c.t_start, c.t_end) for c in segments if np.linalg.norm(c.v_des_H) >= 0.3]
 
 
 def fly(out: Path, estimator: str, latency: str, seed: int) -> Path:
@@ -73,13 +81,20 @@ def drive_and_pushes(log: Path) -> dict[str, Any]:
         per_second_v_des.append(np.sqrt(np.mean((g[m, 1:4] - v_des[m]) ** 2, axis=0)).tolist())
     ps, pd = np.array(per_second), np.array(per_second_v_des)
     speed = np.linalg.norm(o[:, 1:4], axis=1)
-    peaks = [float(speed[(o[:, 0] >= a) & (o[:, 0] < b)].max(initial=0.0)) for a, b in PUSHES_S]
+
+    def peak(a: float, b: float) -> float:
+        return float(speed[(o[:, 0] >= a) & (o[:, 0] < b)].max(initial=0.0))
+
+    pushes = pushes_s()
+    peaks = [peak(a, b) for a, b in pushes]
+    releases = [peak(b, b + RELEASE_S) for _, b in pushes]
     return {
         "drive_per_second_rmse_mps": per_second,
         "drive_worst_mps": float(ps.max()),
         "drive_settled_worst_mps": float(ps[1:].max()),
         "drive_v_des_settled_worst_mps": float(pd[1:].max()),
         "v_obs_peaks_mps": peaks,
+        "v_obs_release_peaks_mps": releases,
     }
 
 
@@ -95,7 +110,8 @@ def table(results: list[dict]) -> str:
     lines = [
         "| estimator | latency | seeds | velocity RMSE x / y / z, worst seed [m/s] | drive: worst "
         "second vs command, all / from 21 s; vs command + v_obs from 21 s; worst seed [m/s] | "
-        "collisions (flights) | v_obs peaks of the pushes, median over seeds [m/s] |",
+        "collisions (flights) | v_obs peaks during the pushes; after their release, median "
+        "over seeds [m/s] |",
         "|---|---|---|---|---|---|---|",
     ]
     keys = sorted({(r["estimator"], r["latency"]) for r in results}, reverse=True)
@@ -107,11 +123,14 @@ def table(results: list[dict]) -> str:
         asked = max(r["drive_v_des_settled_worst_mps"] for r in rs)
         hits = sum(1 for r in rs if r["collisions"] > 0)
         peaks = np.median(np.array([r["v_obs_peaks_mps"] for r in rs]), axis=0)
+        releases = np.median(np.array([r["v_obs_release_peaks_mps"] for r in rs]), axis=0)
         seeds = ",".join(str(r["seed"]) for r in sorted(rs, key=lambda r: r["seed"]))
         lines.append(
             f"| {est} | {lat} | {seeds} | {rmse[0]:.3f} / {rmse[1]:.3f} / {rmse[2]:.3f} | "
             f"{drive:.3f} / {settled:.3f}; {asked:.3f} | {hits} | "
             + " / ".join(f"{p:.2f}" for p in peaks)
+            + "; "
+            + " / ".join(f"{p:.2f}" for p in releases)
             + " |"
         )
     return "\n".join(lines)
@@ -122,7 +141,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True, help="folder of the flights")
     parser.add_argument("--jobs", type=int, default=1, help="flights at once (default 1)")
     parser.add_argument("--seeds", default="0,1,2,3,4")
-    parser.add_argument("--estimators", default="paper,fused")
+    parser.add_argument("--estimators", default="paper,paper-lead,fused")
     parser.add_argument("--latencies", default="default,none")
     args = parser.parse_args()
     runs = [
@@ -142,7 +161,9 @@ def main() -> None:
             f"{rm['x']:.3f}/{rm['y']:.3f}/{rm['z']:.3f}, drive {r['drive_worst_mps']:.3f} / "
             f"{r['drive_settled_worst_mps']:.3f}; {r['drive_v_des_settled_worst_mps']:.3f}, "
             f"collisions {r['collisions']}, v_obs peaks "
-            + "/".join(f"{p:.2f}" for p in r["v_obs_peaks_mps"]),
+            + "/".join(f"{p:.2f}" for p in r["v_obs_peaks_mps"])
+            + ", after release "
+            + "/".join(f"{p:.2f}" for p in r["v_obs_release_peaks_mps"]),
             file=sys.stderr,
         )
     print(table(results))

@@ -68,11 +68,16 @@ _BOX_BEARING_NED = math.atan2(-(0.0 - _PAPER_START[1]), 0.0 - _PAPER_START[0])
 _TURN_S = 3.0
 
 
+_DRIVE_MPS = 0.08
+"""Speed of the 20–28 s drive: the box's potential starts rising at ≈ 28 s ("at time 28 s the
+UAV comes close enough to the obstacle", §4), i.e. 0.6 m from the start in 8 s."""
+
+
 def _paper(alpha: float) -> Scenario:
     """Paper §4: take-off at 15 s, turn the camera toward the box, drive toward it at constant
-    speed (20–28 s), push against it (28–32 s, then ≈ 41 s and ≈ 46 s), land at 51 s
-    (docs/references.md [R-TIMELINE])."""
-    forward = _along(alpha, 0.12)
+    speed (20–28 s) until its potential starts rising, push against it two times (28–32 s), then
+    again at ≈ 41 s and ≈ 46 s, land at 51 s (docs/references.md [R-TIMELINE])."""
+    forward = _along(alpha, _DRIVE_MPS)
     push = _along(alpha, 0.35)
     turn = _BOX_BEARING_NED - alpha
     return Scenario(
@@ -84,7 +89,8 @@ def _paper(alpha: float) -> Scenario:
         segments=(
             CommandSegment(17.0, 17.0 + _TURN_S, yaw_rate=turn / _TURN_S),
             CommandSegment(20.0, 28.0, v_des_H=forward),
-            CommandSegment(28.0, 32.0, v_des_H=push),
+            CommandSegment(28.0, 29.5, v_des_H=push),
+            CommandSegment(30.5, 32.0, v_des_H=push),
             CommandSegment(41.0, 42.5, v_des_H=push),
             CommandSegment(46.0, 47.5, v_des_H=push),
         ),

@@ -38,7 +38,7 @@ def test_the_paper_experiment_meets_the_issue_targets(tmp_path: Path) -> None:
     assert summary["yaw_rate_rmse_dps"] < 5.0
     assert summary["collisions"] == 0
     assert 0.0 < summary["min_obstacle_distance_m"] <= 0.7 - 0.377  # the start, 0.7 m from a wall
-    # The pushes show as v_obs peaks, well above the approach at 0.12 m/s, and the avoidance
+    # The pushes show as v_obs peaks, well above the slow approach (0.08 m/s), and the avoidance
     # keeps the body clear of the box.
     pushes = summary["pushes"]
     assert len(pushes) == 3

@@ -189,9 +189,14 @@ def test_the_analysis_recovers_the_known_figures_of_a_synthetic_log(tmp_path: Pa
     assert summary["duration_s"] == pytest.approx(55.98)
     assert summary["flying_s"] == [17.0, 50.98]
     pushes = summary["pushes"]
-    assert [(p["t_start"], p["t_end"]) for p in pushes] == [(28.0, 32.0), (41.0, 42.5), (46, 47.5)]
+    assert [(p["t_start"], p["t_end"]) for p in pushes] == [
+        (28.0, 29.5),
+        (30.5, 32.0),
+        (41.0, 42.5),
+        (46, 47.5),
+    ]
     peaks = [p["peak_v_obs_mps"] for p in pushes]
-    assert peaks == pytest.approx([0.3, 0.2, 0.0])
+    assert peaks == pytest.approx([0.3, 0.0, 0.2, 0.0])
     assert pushes[0]["min_clearance_m"] == pytest.approx(CLOSEST_M, abs=1e-9)
     assert pushes[1]["min_clearance_m"] == pytest.approx(
         0.7 - BODY_RADIUS_M, abs=1e-9
