@@ -28,7 +28,7 @@ disturbance, drag or a tilt offset, and adds no velocity), each command counted 
 ``response_lag_s`` after it was given (the attitude loop's and the set-point link's lag,
 :func:`response_lag_s`): a Smith predictor (Smith 1957) on an integrating plant with a dead
 time, derivative-free, which removes the estimate's age from the loop's phase
-(docs/estimation.md, "A lead over the estimate's age"; docs/references.md [R-SMITH]).
+(docs/estimation.md, "The smallest change that flies"; docs/references.md [R-SMITH]).
 """
 
 from __future__ import annotations
