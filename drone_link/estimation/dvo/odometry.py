@@ -49,13 +49,16 @@ import numpy as np
 
 from drone_link.errors import DroneLinkError
 from drone_link.estimation.dvo.depth_timing import depth_in_image_camera, pixel_rays
-from drone_link.estimation.dvo.geometric import DepthBuffers, depth_gradients, depth_residuals
-from drone_link.estimation.dvo.normal_equations import accumulate_normal_equations
-from drone_link.estimation.dvo.photometric import WarpBuffers, photometric_residuals
+from drone_link.estimation.dvo.gauss_newton import (
+    LevelBuffers,
+    LevelSettings,
+    LevelStatus,
+    gauss_newton_level,
+)
+from drone_link.estimation.dvo.geometric import depth_gradients
 from drone_link.estimation.dvo.pose_fusion import chained_information, pose_information
 from drone_link.estimation.dvo.pyramid import build_pyramid
 from drone_link.estimation.dvo.reference import ReferenceLevel, SelectionParams, prepare_level
-from drone_link.estimation.dvo.weights import student_t_scale
 from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.se3 import invert_T, orthonormalised, rotation_angle, se3_exp, se3_log
 
@@ -208,9 +211,15 @@ class DenseRgbdOdometry:
         self.params = params if params is not None else DvoParams.for_width(intrinsics.width)
         self._levels = [intrinsics.scaled(level) for level in range(self.params.n_levels)]
         self._rays: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._warp = WarpBuffers.empty(self.params.selection.max_pixels)
-        self._depth = DepthBuffers.empty(self.params.selection.max_pixels)
-        self._scratch = np.empty((self.params.selection.max_pixels, 9), np.float32)
+        p = self.params
+        self._settings = LevelSettings(
+            n_params=8 if p.estimate_brightness else 6,
+            nu=p.nu,
+            depth_weight=p.depth_weight,
+            max_iterations=p.max_iterations,
+            min_update=p.min_update,
+        )
+        self._buffers = LevelBuffers(p.selection.max_pixels)
         self.reset()
 
     def reset(self) -> None:
@@ -412,10 +421,8 @@ class DenseRgbdOdometry:
         n_valid = 0
         overlap = 1.0
         iters = 0
-        n_params = 8 if p.estimate_brightness else 6
-        has_prior = bool(prior.any())
-        H = np.zeros((n_params, n_params))
-        prior_full = _pad(prior, n_params)
+        H = np.zeros((self._settings.n_params, self._settings.n_params))
+        T_pred_inv = invert_T(T_pred)
 
         def failed(count: int, failure: TrackingFailure) -> _Alignment:
             return _Alignment(T, sigma, count, iters, failure, 0.0, np.zeros((6, 6)))
@@ -427,64 +434,29 @@ class DenseRgbdOdometry:
                 if level == p.finest_level:
                     return failed(ref.count, TrackingFailure.TOO_FEW_PIXELS)
                 continue
-            cur = frame.grays[level]
-            if ref.count > self._warp.r.size:
-                self._warp = WarpBuffers.empty(ref.count)
-                self._depth = DepthBuffers.empty(ref.count)
-                self._scratch = np.empty((ref.count, 9), np.float32)
-            warp = self._warp.head(ref.count)
-            depth = self._depth.head(ref.count)
-            sigma_z = 0.0
-            for _ in range(p.max_iterations):
-                n_valid = photometric_residuals(
-                    ref.P_R, ref.I_R, cur, T, ref.intrinsics, ab[0], ab[1], warp
-                )
-                if n_valid < min_pixels:
-                    return failed(n_valid, TrackingFailure.TOO_FEW_PIXELS)
-                sigma = student_t_scale(warp.r, p.nu, n_valid, 1 if sigma > 0.0 else 3, sigma)
-                H = np.zeros((n_params, n_params))
-                g = np.zeros(n_params)
-                accumulate_normal_equations(
-                    ref.J, warp.r, warp.valid, sigma, p.nu, 1.0, n_params, H, g, self._scratch
-                )
-                if has_prior:
-                    g[:6] += prior @ se3_log(invert_T(T_pred) @ T)
-                if p.depth_weight > 0.0:
-                    n_z = depth_residuals(
-                        warp.P_K,
-                        ref.P_R,
-                        T[:3, :3],
-                        warp.u,
-                        warp.v,
-                        warp.valid,
-                        ref.intrinsics,
-                        frame.zgrad(level),
-                        depth,
-                    )
-                    if n_z > min_pixels:
-                        sigma_z = student_t_scale(depth.r, p.nu, n_z, sigma0=sigma_z)
-                        accumulate_normal_equations(
-                            depth.J,
-                            depth.r,
-                            depth.ok,
-                            sigma_z,
-                            p.nu,
-                            p.depth_weight,
-                            6,
-                            H,
-                            g,
-                            self._scratch,
-                        )
-                try:
-                    delta = np.linalg.solve(H + prior_full, g)
-                except np.linalg.LinAlgError:
-                    return failed(n_valid, TrackingFailure.DIVERGED)
-                iters += 1
-                T = T @ invert_T(se3_exp(delta[:6]))
-                if p.estimate_brightness:
-                    ab = ab + delta[6:]
-                if float(np.linalg.norm(delta[:6])) < p.min_update:
-                    break
+            out = gauss_newton_level(
+                ref.P_R,
+                ref.I_R,
+                ref.J,
+                ref.intrinsics,
+                frame.grays[level],
+                frame.zgrad(level),
+                T,
+                ab,
+                T_pred_inv,
+                prior,
+                sigma,
+                min_pixels,
+                self._settings,
+                self._buffers,
+                H,
+            )
+            n_valid, sigma = out.n_valid, out.sigma
+            iters += out.iterations
+            if out.status is LevelStatus.TOO_FEW_PIXELS:
+                return failed(n_valid, TrackingFailure.TOO_FEW_PIXELS)
+            if out.status is LevelStatus.SINGULAR:
+                return failed(n_valid, TrackingFailure.DIVERGED)
             overlap = n_valid / max(ref.count, 1)
         failure = self._check(T, T_before, sigma, float(ab[0]))
         try:
@@ -508,12 +480,3 @@ class DenseRgbdOdometry:
         if sigma > p.max_residual:
             return TrackingFailure.LARGE_RESIDUAL
         return TrackingFailure.NONE
-
-
-def _pad(prior: np.ndarray, n: int) -> np.ndarray:
-    """The 6×6 pose precision ``prior`` embedded in an n×n matrix (zero elsewhere)."""
-    if n == 6:
-        return prior
-    out = np.zeros((n, n))
-    out[:6, :6] = prior
-    return out

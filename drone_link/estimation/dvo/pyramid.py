@@ -43,10 +43,3 @@ def build_pyramid(
         grays.append(downsample_gray(grays[-1]))
         depths.append(downsample_depth(depths[-1]))
     return grays, depths
-
-
-def central_gradients(gray: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(∂I/∂u, ∂I/∂v)`` by central differences [intensity / px], float32."""
-    gx = cv2.Sobel(gray, cv2.CV_32F, 1, 0, ksize=1, scale=0.5, borderType=cv2.BORDER_REPLICATE)
-    gy = cv2.Sobel(gray, cv2.CV_32F, 0, 1, ksize=1, scale=0.5, borderType=cv2.BORDER_REPLICATE)
-    return gx, gy

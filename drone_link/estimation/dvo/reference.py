@@ -13,9 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import cv2
+import numba
 import numpy as np
 
-from drone_link.estimation.dvo.pyramid import central_gradients
 from drone_link.intrinsics import PinholeIntrinsics
 
 
@@ -69,51 +69,202 @@ def edge_radius_px(params: SelectionParams, intrinsics: PinholeIntrinsics) -> in
 def select_pixels(
     gray: np.ndarray, depth_m: np.ndarray, params: SelectionParams, radius_px: int = 1
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(flat indices, gx, gy)`` of the selected pixels of one level."""
-    gx, gy = central_gradients(gray)
-    mag2 = gx * gx + gy * gy
-    valid = (depth_m > params.depth_min_m) & (depth_m < params.depth_max_m)
-    valid &= mag2 > np.float32(params.min_gradient**2)
+    """``(flat indices, gx, gy)`` of the selected pixels of one level (float32 ``gray`` and
+    ``depth_m``, (H, W)): valid depth in range, squared gradient ``gx² + gy²`` (central
+    differences [intensity / px]) above ``min_gradient²``, the depth spread of the
+    ``(2 radius_px + 1)²`` window around the pixel (clipped to the image, pixels without a
+    reading left out) below ``max_depth_step`` × its depth, not on the image border; when
+    more than ``max_pixels`` qualify, the largest gradients, ties at the threshold in index
+    order. Indices ascending. Compiled (:func:`_window_inputs`, :func:`_select_kernel`) but
+    for the window's extremes (``cv2.dilate`` / ``cv2.erode``)."""
+    gray = np.ascontiguousarray(gray, np.float32)
+    depth = np.ascontiguousarray(depth_m, np.float32)
+    d_min, d_max = np.float32(params.depth_min_m), np.float32(params.depth_max_m)
+    far = np.empty_like(depth)
+    near = np.empty_like(depth)
+    if not _window_inputs(depth, d_min, d_max, far, near):
+        return np.empty(0, np.int64), np.empty(0, np.float32), np.empty(0, np.float32)
     kernel = np.ones((2 * radius_px + 1, 2 * radius_px + 1), np.uint8)
-    far = np.where(depth_m > 0.0, depth_m, np.float32(0.0))
-    near = np.where(depth_m > 0.0, depth_m, np.float32(1e6))
-    d_max = cv2.dilate(far, kernel)
-    d_min = cv2.erode(near, kernel)
-    valid &= d_max - d_min < np.float32(params.max_depth_step) * depth_m
-    valid[0, :] = valid[-1, :] = False
-    valid[:, 0] = valid[:, -1] = False
-    idx = np.flatnonzero(valid)
-    if idx.size > params.max_pixels:
-        keep = np.argpartition(mag2.ravel()[idx], idx.size - params.max_pixels)
-        idx = np.sort(idx[keep[idx.size - params.max_pixels :]])
-    return idx, gx.ravel()[idx], gy.ravel()[idx]
+    return _select_kernel(
+        gray,
+        depth,
+        cv2.dilate(far, kernel),
+        cv2.erode(near, kernel),
+        d_min,
+        d_max,
+        np.float32(params.min_gradient**2),
+        np.float32(params.max_depth_step),
+        int(params.max_pixels),
+    )
+
+
+@numba.njit(cache=True)
+def _window_inputs(
+    depth: np.ndarray,
+    depth_min: np.float32,
+    depth_max: np.float32,
+    far: np.ndarray,
+    near: np.ndarray,
+) -> bool:
+    """Fill ``far`` (the reading, 0 where none) and ``near`` (the reading, 1e6 where none);
+    whether any reading lies in ``(depth_min, depth_max)``."""
+    zero = np.float32(0.0)
+    big = np.float32(1e6)
+    any_in_range = False
+    for i in range(depth.shape[0]):
+        for j in range(depth.shape[1]):
+            z = depth[i, j]
+            far[i, j] = z if z > zero else zero
+            near[i, j] = z if z > zero else big
+            any_in_range |= z > depth_min and z < depth_max
+    return any_in_range
+
+
+@numba.njit(cache=True)
+def _select_kernel(
+    gray: np.ndarray,
+    depth: np.ndarray,
+    window_max: np.ndarray,
+    window_min: np.ndarray,
+    depth_min: np.float32,
+    depth_max: np.float32,
+    min_grad2: np.float32,
+    max_step: np.float32,
+    max_pixels: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    h, w = gray.shape
+    half = np.float32(0.5)
+    n_all = h * w
+    idx = np.empty(n_all, np.int64)
+    gxs = np.empty(n_all, np.float32)
+    gys = np.empty(n_all, np.float32)
+    mag = np.empty(n_all, np.float32)
+    count = 0
+    for i in range(1, h - 1):
+        for j in range(1, w - 1):
+            z = depth[i, j]
+            if not (z > depth_min and z < depth_max):
+                continue
+            gx = (gray[i, j + 1] - gray[i, j - 1]) * half
+            gy = (gray[i + 1, j] - gray[i - 1, j]) * half
+            m2 = gx * gx + gy * gy
+            if not (m2 > min_grad2 and window_max[i, j] - window_min[i, j] < max_step * z):
+                continue
+            idx[count] = i * w + j
+            gxs[count] = gx
+            gys[count] = gy
+            mag[count] = m2
+            count += 1
+    if count <= max_pixels:
+        return idx[:count].copy(), gxs[:count].copy(), gys[:count].copy()
+    threshold = _kth_largest(mag[:count], max_pixels)
+    above = 0
+    for k in range(count):
+        if mag[k] > threshold:
+            above += 1
+    ties = max_pixels - above
+    out = 0
+    for k in range(count):
+        keep = mag[k] > threshold
+        if not keep and mag[k] == threshold and ties > 0:
+            keep = True
+            ties -= 1
+        if keep:
+            idx[out] = idx[k]
+            gxs[out] = gxs[k]
+            gys[out] = gys[k]
+            out += 1
+    return idx[:out].copy(), gxs[:out].copy(), gys[:out].copy()
+
+
+@numba.njit(cache=True)
+def _kth_largest(values: np.ndarray, k: int) -> np.float32:
+    """The ``k``-th largest (1-based) of the non-negative float32 ``values``: radix
+    selection on their bit patterns (ordered as the numbers for non-negative floats), 11,
+    11 and 10 bits at a time."""
+    bits = values.view(np.uint32)
+    prefix = np.uint32(0)
+    mask = np.uint32(0)
+    for shift, width in ((21, 11), (10, 11), (0, 10)):
+        top = (1 << width) - 1
+        hist = np.zeros(top + 1, np.int64)
+        for b in bits:
+            if b & mask == prefix:
+                hist[(b >> shift) & top] += 1
+        seen = 0
+        chosen = top
+        while seen + hist[chosen] < k:
+            seen += hist[chosen]
+            chosen -= 1
+        k -= seen
+        prefix |= np.uint32(chosen) << shift
+        mask |= np.uint32(top) << shift
+    return np.array([prefix], np.uint32).view(np.float32)[0]
 
 
 def prepare_level(
     gray: np.ndarray, depth_m: np.ndarray, intrinsics: PinholeIntrinsics, params: SelectionParams
 ) -> ReferenceLevel:
-    """Select pixels and build points and Jacobians of one reference level."""
+    """Select pixels and build points and Jacobians of one reference level (float32, as the
+    module docstring; compiled: :func:`_points_and_jacobians`)."""
     idx, gx, gy = select_pixels(gray, depth_m, params, edge_radius_px(params, intrinsics))
-    w = gray.shape[1]
-    u = (idx % w).astype(np.float32)
-    v = (idx // w).astype(np.float32)
-    z = depth_m.ravel()[idx]
-    x = (u - np.float32(intrinsics.cx)) * np.float32(1.0 / intrinsics.fx) * z
-    y = (v - np.float32(intrinsics.cy)) * np.float32(1.0 / intrinsics.fy) * z
-    P_R = np.stack([x, y, z], axis=1)
-    I_R = gray.ravel()[idx]
-    fgx = gx * np.float32(intrinsics.fx)
-    fgy = gy * np.float32(intrinsics.fy)
-    iz = np.float32(1.0) / z
-    xz = x * iz
-    yz = y * iz
-    J = np.empty((idx.size, 8), np.float32)
-    J[:, 0] = fgx * iz
-    J[:, 1] = fgy * iz
-    J[:, 2] = -(fgx * xz + fgy * yz) * iz
-    J[:, 3] = -fgx * xz * yz - fgy * (1.0 + yz * yz)
-    J[:, 4] = fgx * (1.0 + xz * xz) + fgy * xz * yz
-    J[:, 5] = -fgx * yz + fgy * xz
-    J[:, 6] = I_R
-    J[:, 7] = 1.0
+    K = intrinsics
+    P_R, I_R, J = _points_and_jacobians(
+        np.ascontiguousarray(gray, np.float32),
+        np.ascontiguousarray(depth_m, np.float32),
+        idx,
+        gx,
+        gy,
+        np.float32(K.cx),
+        np.float32(K.cy),
+        np.float32(1.0 / K.fx),
+        np.float32(1.0 / K.fy),
+        np.float32(K.fx),
+        np.float32(K.fy),
+    )
     return ReferenceLevel(intrinsics=intrinsics, P_R=P_R, I_R=I_R, J=J)
+
+
+@numba.njit(cache=True)
+def _points_and_jacobians(
+    gray: np.ndarray,
+    depth: np.ndarray,
+    idx: np.ndarray,
+    gx: np.ndarray,
+    gy: np.ndarray,
+    cx: np.float32,
+    cy: np.float32,
+    inv_fx: np.float32,
+    inv_fy: np.float32,
+    fx: np.float32,
+    fy: np.float32,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    w = gray.shape[1]
+    n = idx.shape[0]
+    one = np.float32(1.0)
+    P_R = np.empty((n, 3), np.float32)
+    I_R = np.empty(n, np.float32)
+    J = np.empty((n, 8), np.float32)
+    for k in range(n):
+        row, col = idx[k] // w, idx[k] % w
+        u = np.float32(col)
+        v = np.float32(row)
+        z = depth[row, col]
+        x = (u - cx) * inv_fx * z
+        y = (v - cy) * inv_fy * z
+        P_R[k, 0], P_R[k, 1], P_R[k, 2] = x, y, z
+        I_R[k] = gray[row, col]
+        fgx = gx[k] * fx
+        fgy = gy[k] * fy
+        iz = one / z
+        xz = x * iz
+        yz = y * iz
+        J[k, 0] = fgx * iz
+        J[k, 1] = fgy * iz
+        J[k, 2] = -(fgx * xz + fgy * yz) * iz
+        J[k, 3] = -fgx * xz * yz - fgy * (one + yz * yz)
+        J[k, 4] = fgx * (one + xz * xz) + fgy * xz * yz
+        J[k, 5] = -fgx * yz + fgy * xz
+        J[k, 6] = I_R[k]
+        J[k, 7] = one
+    return P_R, I_R, J
