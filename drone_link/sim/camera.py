@@ -15,7 +15,8 @@ f ≈ 577 px). Each frame:
    is registered to depth pixel for pixel;
 4. depth noise (:func:`measure_depth_mm`): axial σ_z(z) = a + b (z − z0)² (Nguyen, Izadi, Lovell
    2012; docs/references.md [R-DEPTH-NOISE]), Kinect-like disparity quantisation (or 1 mm),
-   dropouts, 0 outside 0.8–3.5 m.
+   dropouts, 0 outside 0.8–3.5 m; normal draws only where a reading can fall in that range,
+   dropouts drawn as geometric gaps (the same model, fewer draws).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from drone_link.intrinsics import PinholeIntrinsics
 from drone_link.messages import ColorImage, DepthImage
 from drone_link.sim.arena import NO_HIT_M, Arena, RayCaster, cast_ray
 from drone_link.sim.arena_texture import build_atlas
+from drone_link.sim.ziggurat import standard_normal
 from drone_link.vehicle.camera_model import CameraModel, CameraMount
 from drone_link.vehicle.description import default_vehicle
 from drone_link.vehicle.info import CameraGeometry
@@ -156,46 +158,106 @@ class RgbdFrame:
     p_WC_W: np.ndarray
 
 
+NOISE_REACH_SIGMAS = 8.0
+"""Noise draws are made only for pixels whose true depth lies within this many σ_z (plus one
+disparity step) of the valid range: a reading further out stays out of range but with
+probability below 1.3e-15 per pixel (two-sided normal tail at 8 σ)."""
+
+
+def reach_m(noise: DepthNoise) -> tuple[float, float]:
+    """``(low, high)`` [m]: true depths outside can only read 0 (but with probability below
+    that of a :data:`NOISE_REACH_SIGMAS`-σ normal draw), so they take no draw. The range
+    ``[z_min, z_max]`` widened by that many σ_z at its ends (σ_z grows with depth beyond
+    ``sigma_z0_m``; the upper margin is the fixed point of ``z = z_max + margin(z)``) and
+    one disparity step ``z² / (f b subpixel)`` with disparity quantisation."""
+    fb = noise.disparity_focal_px * noise.baseline_m * noise.disparity_subpixel
+    quantised = noise.quantisation is Quantisation.DISPARITY
+
+    def margin(z: float) -> float:
+        step = z * z / fb if quantised else 0.0
+        return 1.01 * (NOISE_REACH_SIGMAS * float(noise.sigma_m(z)) + step)
+
+    high = noise.z_max_m
+    for _ in range(20):
+        high = noise.z_max_m + margin(high)
+    low = noise.z_min_m - margin(max(noise.z_min_m, noise.sigma_z0_m))
+    return low, high
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _count_in_reach(depth_m: np.ndarray, low: np.float32, high: np.float32) -> int:
+    """Pixels of ``depth_m`` (true depth [m], 0 = no surface) with a surface in ``[low,
+    high]`` (:func:`reach_m`)."""
+    n = 0
+    for z in depth_m:
+        n += z > 0.0 and z >= low and z <= high
+    return n
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _measure_into(
     depth_m: np.ndarray,
     normal: np.ndarray,
-    uniform: np.ndarray,
+    dropped: np.ndarray,
     c: np.ndarray,
     disparity: bool,
+    low: np.float32,
+    high: np.float32,
     out: np.ndarray,
 ) -> None:
-    """:func:`measure_depth_mm` per pixel in float32 with the draws ``normal`` and ``uniform``
-    (empty when unused); ``c``: σ a, b, z0, disparity factor f·b·subpixel, z min, z max,
-    dropout."""
-    a, b, z0, fb, z_min, z_max, dropout = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
+    """:func:`measure_depth_mm` in float32: ``out`` (zeroed) gets the readings of the pixels
+    with a true depth in ``[low, high]`` (:func:`reach_m`), the k-th of them noisy by
+    ``normal[k]`` (empty:
+    noiseless); ``dropped`` (ascending pixel indices) read 0. ``c``: σ a, b, z0, disparity
+    factor f·b·subpixel, z min, z max."""
+    a, b, z0, fb, z_min, z_max = c[0], c[1], c[2], c[3], c[4], c[5]
     thousand = np.float32(1000.0)
+    noisy = normal.shape[0] > 0
+    d = 0
+    k = 0
     for i in range(depth_m.shape[0]):
         z = depth_m[i]
-        valid = z > 0.0
-        if normal.shape[0]:
+        if not (z > 0.0 and z >= low and z <= high):
+            continue
+        if noisy:
             dz = z - z0
-            z = z + (a + b * (dz * dz)) * normal[i]
+            z = z + (a + b * (dz * dz)) * normal[k]
+            k += 1
         if disparity:
             z = fb / np.rint(fb / z)
-        valid = valid and z >= z_min and z <= z_max
-        if uniform.shape[0]:
-            valid = valid and uniform[i] >= dropout
-        out[i] = np.uint16(np.rint(z * thousand)) if valid else 0
+        while d < dropped.shape[0] and dropped[d] < i:
+            d += 1
+        if z >= z_min and z <= z_max and not (d < dropped.shape[0] and dropped[d] == i):
+            out[i] = np.uint16(np.rint(z * thousand))
+
+
+def dropout_pixels(n: int, rate: float, rng: np.random.Generator) -> np.ndarray:
+    """Ascending indices in ``[0, n)`` of the pixels that drop out, each independently with
+    probability ``rate``: the gaps between dropouts are geometric (one draw per dropout
+    instead of one per pixel)."""
+    if rate <= 0.0 or n == 0:
+        return np.empty(0, np.int64)
+    if rate >= 1.0:
+        return np.arange(n, dtype=np.int64)
+    expected = n * rate
+    positions = np.cumsum(rng.geometric(rate, int(expected + 6.0 * np.sqrt(expected) + 16))) - 1
+    while positions[-1] < n:
+        more = rng.geometric(rate, int(expected + 16))
+        positions = np.concatenate([positions, positions[-1] + np.cumsum(more)])
+    return positions[: np.searchsorted(positions, n)]
 
 
 def measure_depth_mm(
     depth_m: np.ndarray, noise: DepthNoise, rng: np.random.Generator
 ) -> np.ndarray:
     """Sensor reading (uint16 mm, same shape) of the true depth ``depth_m`` [m] (0 = no
-    surface) under ``noise``; all randomness from ``rng`` (one standard normal, then one
-    uniform, per pixel, in float32)."""
+    surface) under ``noise``; all randomness from ``rng``: one standard normal per pixel whose
+    reading can reach the valid range (:data:`NOISE_REACH_SIGMAS`), in pixel order
+    (:func:`~drone_link.sim.ziggurat.standard_normal`), then the dropouts
+    (:func:`dropout_pixels`)."""
     z = np.ascontiguousarray(depth_m, dtype=np.float32).reshape(-1)
-    none = np.empty(0, np.float32)
-    noisy = noise.sigma_a_m > 0.0 or noise.sigma_b_per_m > 0.0
-    normal = rng.standard_normal(z.shape, dtype=np.float32) if noisy else none
-    uniform = rng.random(z.shape, dtype=np.float32) if noise.dropout > 0.0 else none
     fb = noise.disparity_focal_px * noise.baseline_m * noise.disparity_subpixel
+    disparity = noise.quantisation is Quantisation.DISPARITY
     c = np.array(
         [
             noise.sigma_a_m,
@@ -204,12 +266,15 @@ def measure_depth_mm(
             fb,
             noise.z_min_m,
             noise.z_max_m,
-            noise.dropout,
         ],
         dtype=np.float32,
     )
-    out = np.empty(z.shape, np.uint16)
-    _measure_into(z, normal, uniform, c, noise.quantisation is Quantisation.DISPARITY, out)
+    noisy = noise.sigma_a_m > 0.0 or noise.sigma_b_per_m > 0.0
+    low, high = (np.float32(x) for x in reach_m(noise))
+    normal = standard_normal(_count_in_reach(z, low, high) if noisy else 0, rng)
+    dropped = dropout_pixels(z.size, noise.dropout, rng)
+    out = np.zeros(z.shape, np.uint16)
+    _measure_into(z, normal, dropped, c, disparity, low, high, out)
     return out.reshape(np.shape(depth_m))
 
 
