@@ -259,6 +259,11 @@ def _fc_backend(args: argparse.Namespace) -> tuple[MavlinkBackend, str]:
 
     if args.velocity_source != "estimate":
         raise CommandError("--velocity-source oracle needs --sim: a real vehicle has no truth")
+    if EstimatorKind(args.estimator) is EstimatorKind.PAPER_LEAD:
+        raise CommandError(
+            "--estimator paper-lead needs --sim: its tracker lead needs the response lag of the "
+            "attitude loop, which a flight controller's does not give; use paper or fused"
+        )
     if isinstance(args.camera, str):
         raise CommandError(
             f"--camera {args.camera} is a simulator resolution: with --fc give "

@@ -127,13 +127,15 @@ def test_the_station_flies_fc_sim_through_drone_fc_and_the_watchdog_lands_it_thr
         (["--camera", "640x480"], "--camera 640x480 is a simulator resolution: with --fc give"),
         (["--camera", "sequence:/nonexistent"], "/nonexistent: not a directory"),
         (["--velocity-source", "oracle"], "--velocity-source oracle needs --sim"),
+        (["--estimator", "paper-lead"], "--estimator paper-lead needs --sim"),
     ],
 )
 def test_drone_fc_takes_a_real_camera_source_and_refuses_what_it_cannot_fly(
     camera: list[str], expected: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """Real sources are opened with --fc (their stamps are mapped by TIMESYNC): a missing
-    sequence folder fails when opened, one line; a resolution or the truth are refused."""
+    sequence folder fails when opened, one line; a resolution, the truth and the tracker lead
+    (it needs the attitude loop's lag, which a board does not give) are refused."""
     from station.cli import main
 
     code = main(["drone", "--fc", "mavlink:udpout:127.0.0.1:9", *camera])
