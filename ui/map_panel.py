@@ -36,6 +36,7 @@ from station.window.arena_map import (
     vehicle_glyph,
 )
 from station.window.telemetry_model import TelemetryModel
+from ui.redraw_gate import RedrawGate
 
 WALL_PEN = pg.mkPen("k", width=2)
 BOX_PEN = pg.mkPen("#8d6e63", width=2)
@@ -82,13 +83,8 @@ class MapPanel(pg.PlotWidget):
         super().__init__(parent, background="w")
         self.setFocusPolicy(Qt.FocusPolicy.NoFocus)
         self.geometry_fallback = geometry
-        self.min_interval_s = 1.0 / max_rate_hz
-        self.clock = clock
-        self._drawn_at = -np.inf
-        self._shown_revision = -1
+        self.gate = RedrawGate(clock, max_rate_hz)
         self._title = ""
-        self.redraws = 0
-        """Redraws done (tests read it to check the rate limit)."""
         plot = self.getPlotItem()
         plot.setMenuEnabled(False)
         plot.hideButtons()
@@ -151,19 +147,18 @@ class MapPanel(pg.PlotWidget):
         h = FOLLOW_HALF_M
         self._set_view(e - h, e + h, n - h, n + h)
 
+    @property
+    def redraws(self) -> int:
+        """Redraws done (tests read it to check the rate limit)."""
+        return self.gate.redraws
+
     def refresh(self, model: TelemetryModel) -> None:
         """Redraw from ``model.arena_map`` when it changed, at most ``max_rate_hz``."""
         m = model.arena_map
         if m.arena is not self._arena:
             self._show_arena(m.arena)
-        if m.revision == self._shown_revision:
+        if not self.gate.due(m.revision):
             return
-        now = self.clock()
-        if now - self._drawn_at < self.min_interval_s:
-            return
-        self._drawn_at = now
-        self._shown_revision = m.revision
-        self.redraws += 1
         self._set_title(TITLES[m.source])
         path = m.path_xy()
         self.path.setData(path[:, 0], path[:, 1])

@@ -27,6 +27,7 @@ from station.window.arena_map import ArenaShape, horizontal_fov_rad
 from station.window.arena_scene import arena_edges, path_scene, vehicle_scene
 from station.window.telemetry_model import TelemetryModel
 from ui.map_panel import DEFAULT_FOV_RANGE_M, DEFAULT_RADIUS_M
+from ui.redraw_gate import RedrawGate
 
 INSTALL_HINT = "pip install 'hapteleop[map3d]'"
 
@@ -85,12 +86,7 @@ class MapView3D(QWidget):
 
         super().__init__(parent)
         self.geometry_fallback = geometry
-        self.min_interval_s = 1.0 / max_rate_hz
-        self.clock = clock
-        self._drawn_at = -np.inf
-        self._shown_revision = -1
-        self.redraws = 0
-        """Redraws done (tests read it to check the rate limit)."""
+        self.gate = RedrawGate(clock, max_rate_hz)
         self.view = gl.GLViewWidget()
         self.view.setBackgroundColor("w")
         layout = QVBoxLayout(self)
@@ -136,19 +132,18 @@ class MapView3D(QWidget):
         self._floor_up_m = float(lo[2])
         self._look_at(0.5 * (lo + hi), 1.6 * float(np.max(hi - lo)))
 
+    @property
+    def redraws(self) -> int:
+        """Redraws done (tests read it to check the rate limit)."""
+        return self.gate.redraws
+
     def refresh(self, model: TelemetryModel) -> None:
         """Redraw from ``model.arena_map`` when it changed, at most ``max_rate_hz``."""
         m = model.arena_map
         if m.arena is not self._arena:
             self._show_arena(m.arena)
-        if m.revision == self._shown_revision:
+        if not self.gate.due(m.revision):
             return
-        now = self.clock()
-        if now - self._drawn_at < self.min_interval_s:
-            return
-        self._drawn_at = now
-        self._shown_revision = m.revision
-        self.redraws += 1
         path = path_scene(m)
         self.path.setData(pos=path if len(path) >= 2 else _EMPTY)
         info = model.vehicle_info

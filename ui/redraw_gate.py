@@ -1,0 +1,36 @@
+"""When a map view redraws: only on a new revision of its model, and at most ``max_rate_hz``."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+
+class RedrawGate:
+    """Rate limit of a view fed by a revisioned model (the top-down and 3-D maps share it).
+
+    clock       : seconds, monotonic.
+    max_rate_hz : most redraws per second (> 0).
+    """
+
+    def __init__(self, clock: Callable[[], float], max_rate_hz: float) -> None:
+        if not max_rate_hz > 0.0:
+            raise ValueError(f"max_rate_hz must be > 0, got {max_rate_hz}")
+        self.clock = clock
+        self.min_interval_s = 1.0 / max_rate_hz
+        self._drawn_at = float("-inf")
+        self._shown_revision = -1
+        self.redraws = 0
+        """Redraws let through (tests read it to check the rate limit)."""
+
+    def due(self, revision: int) -> bool:
+        """True (and counted as drawn now) when ``revision`` is new and the last redraw is at
+        least ``min_interval_s`` old."""
+        if revision == self._shown_revision:
+            return False
+        now = self.clock()
+        if now - self._drawn_at < self.min_interval_s:
+            return False
+        self._drawn_at = now
+        self._shown_revision = revision
+        self.redraws += 1
+        return True
