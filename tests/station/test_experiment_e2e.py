@@ -46,7 +46,12 @@ def test_the_paper_experiment_meets_the_issue_targets(tmp_path: Path) -> None:
     # The pushes show as v_obs peaks, well above the slow approach (0.08 m/s), and the avoidance
     # keeps the body clear of the box.
     pushes = summary["pushes"]
-    assert len(pushes) == 3
+    assert [(p["t_start"], p["t_end"]) for p in pushes] == [  # the paper's §4 timeline
+        (28.0, 29.5),
+        (30.5, 32.0),
+        (41.0, 42.5),
+        (46.0, 47.5),
+    ]
     for push in pushes:
         assert push["peak_v_obs_mps"] > 0.2, pushes
         assert push["peak_v_obs_mps"] > 2.0 * summary["forward_v_obs_peak_mps"], summary
