@@ -15,7 +15,10 @@ import pytest
 from drone_link.flightlog.reader import FlightLogReader
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-pytestmark = [pytest.mark.gui, pytest.mark.integration]
+# ≈ 50 s; opt-in (-m slow) to keep the default run near 10 minutes. The default run covers the
+# same path below the CLI: tests/station/processes/test_session_mavlink.py (a session via
+# MAVLink flies) and test_fc_sim_mavproxy.py (the station flying through MAVProxy's routing).
+pytestmark = [pytest.mark.gui, pytest.mark.integration, pytest.mark.slow]
 
 
 def _children_of(pid: int) -> list[int]:
