@@ -29,13 +29,13 @@ ALL = "all scenarios"
 COLOURS = ("#1565c0", "#c62828", "#2e7d32", "#ef6c00", "#6a1b9a", "#00838f")
 TABLE_COLUMNS = (
     ("when (UTC)", lambda r: r.finished_utc.replace("T", " ").replace("+00:00", "")),
-    ("scenario", lambda r: r.scenario),
-    ("points", lambda r: f"{r.points:.1f}"),
-    ("done", lambda r: "yes" if r.completed else f"{100 * r.progress:.0f} %"),
-    ("time [s]", lambda r: f"{r.time_s:.1f}"),
-    ("collisions", lambda r: str(r.collisions)),
-    ("near misses", lambda r: str(r.near_misses)),
-    ("clearance [m]", lambda r: f"{r.min_clearance_m:.2f}".replace("nan", "–")),
+    ("scenario", lambda r: r.score.scenario),
+    ("points", lambda r: f"{r.score.points:.1f}"),
+    ("done", lambda r: "yes" if r.score.completed else f"{100 * r.score.progress:.0f} %"),
+    ("time [s]", lambda r: f"{r.score.time_s:.1f}"),
+    ("collisions", lambda r: str(r.score.collisions)),
+    ("near misses", lambda r: str(r.score.near_misses)),
+    ("clearance [m]", lambda r: f"{r.score.min_clearance_m:.2f}".replace("nan", "–")),
 )
 
 
@@ -81,7 +81,9 @@ class HistoryDialog(QDialog):
         self.resize(900, 650)
 
     def _trainee_changed(self) -> None:
-        scenarios = sorted({r.scenario for r in self.history.rows(self.trainee.currentText())})
+        scenarios = sorted(
+            {r.score.scenario for r in self.history.rows(self.trainee.currentText())}
+        )
         self.scenario.blockSignals(True)
         self.scenario.clear()
         self.scenario.addItems([ALL, *scenarios])
@@ -92,15 +94,15 @@ class HistoryDialog(QDialog):
         """Read the chosen trainee's runs again and redraw."""
         chosen = self.scenario.currentText()
         every = self.history.rows(self.trainee.currentText())
-        self.rows = [r for r in every if chosen in (ALL, r.scenario)]
+        self.rows = [r for r in every if chosen in (ALL, r.score.scenario)]
         self.plot.clear()
         session = {r.id: n + 1 for n, r in enumerate(every)}
-        for k, name in enumerate(sorted({r.scenario for r in self.rows})):
-            runs = [r for r in self.rows if r.scenario == name]
+        for k, name in enumerate(sorted({r.score.scenario for r in self.rows})):
+            runs = [r for r in self.rows if r.score.scenario == name]
             colour = COLOURS[k % len(COLOURS)]
             self.plot.plot(
                 [session[r.id] for r in runs],
-                [r.points for r in runs],
+                [r.score.points for r in runs],
                 pen=pg.mkPen(colour, width=2),
                 symbol="o",
                 symbolBrush=colour,
@@ -112,10 +114,9 @@ class HistoryDialog(QDialog):
                 self.table.setItem(i, j, QTableWidgetItem(text(row)))
         self.table.resizeColumnsToContents()
         if self.rows:
-            best = max(r.points for r in self.rows)
-            self.summary.setText(
-                f"{len(self.rows)} runs, best {best:.1f}, last {self.rows[-1].points:.1f} points"
-            )
+            best = max(r.score.points for r in self.rows)
+            last = self.rows[-1].score.points
+            self.summary.setText(f"{len(self.rows)} runs, best {best:.1f}, last {last:.1f} points")
         else:
             self.summary.setText("no runs yet")
 

@@ -80,11 +80,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"  {'when (UTC)':<19}  {'trainee':<12} {'scenario':<10} {'points':>6}  "
           f"{'done':>4}  {'time':>7}  {'coll.':>5}  {'near':>4}  {'clear.':>6}")  # fmt: skip
     for r in rows:
-        done = "yes" if r.completed else f"{100 * r.progress:.0f}%"
+        s = r.score
+        done = "yes" if s.completed else f"{100 * s.progress:.0f}%"
         when = r.finished_utc.replace("T", " ")[:19]
         print(
-            f"  {when:<19}  {r.trainee[:12]:<12} {r.scenario[:10]:<10} {r.points:6.1f}  "
-            f"{done:>4}  {r.time_s:6.1f}s  {r.collisions:5d}  {r.near_misses:4d}  "
-            f"{r.min_clearance_m:5.2f}m"
+            f"  {when:<19}  {r.trainee[:12]:<12} {s.scenario[:10]:<10} {s.points:6.1f}  "
+            f"{done:>4}  {s.time_s:6.1f}s  {s.collisions:5d}  {s.near_misses:4d}  "
+            f"{s.min_clearance_m:5.2f}m"
         )
     return 0

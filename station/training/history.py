@@ -2,10 +2,11 @@
 
 The database is ``$XDG_DATA_HOME/hapteleop/training.db`` (``~/.local/share/hapteleop/
 training.db`` when ``XDG_DATA_HOME`` is unset, empty or relative: docs/references.md
-[R-XDG-BASEDIR]), one table ``runs`` (columns :data:`COLUMNS`; the task's own items as JSON).
-The schema's version is SQLite's ``user_version`` ([R-SQLITE-USER-VERSION]); a database of a
-newer version is refused. Every write
-is one transaction, so a crash leaves the history as it was.
+[R-XDG-BASEDIR]), one table ``runs`` (columns :data:`COLUMNS` and ``item_labels_json``; the
+task's own items as JSON). A row holds its run's :class:`~station.training.score.Score`. The
+schema's version is SQLite's ``user_version`` ([R-SQLITE-USER-VERSION], :data:`SCHEMA_VERSION`):
+an older database is brought up to date when opened, a newer one is refused. Every write is one
+transaction, so a crash leaves the history as it was.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import csv
 import getpass
 import json
+import math
 import os
 import sqlite3
 from collections.abc import Mapping, Sequence
@@ -23,8 +25,12 @@ from typing import IO, Any
 
 from station.errors import StationError
 from station.training.score import Score
+from station.training.tasks import TaskItem
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""1: the columns of :data:`COLUMNS`; 2: and ``item_labels_json``, each task item's label and
+unit (a version-1 database gains the column when opened, NULL for its runs, whose items come
+back labelled by their key, with no unit)."""
 
 COLUMNS: tuple[str, ...] = (
     "id",
@@ -45,7 +51,8 @@ COLUMNS: tuple[str, ...] = (
     "items_json",
     "log_path",
 )
-"""Columns of the ``runs`` table, and of the CSV export, in order."""
+"""Columns of the CSV export, in order, and of the ``runs`` table (which has
+``item_labels_json`` too)."""
 
 _CREATE = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -65,10 +72,12 @@ CREATE TABLE IF NOT EXISTS runs (
     force_mean_N REAL,
     force_peak_N REAL,
     items_json TEXT NOT NULL,
-    log_path TEXT NOT NULL
+    log_path TEXT NOT NULL,
+    item_labels_json TEXT
 );
 CREATE INDEX IF NOT EXISTS runs_by_trainee ON runs (trainee, scenario, finished_utc);
 """
+_TABLE_COLUMNS = (*COLUMNS, "item_labels_json")
 
 
 class HistoryError(StationError):
@@ -77,24 +86,14 @@ class HistoryError(StationError):
 
 @dataclass(frozen=True)
 class HistoryRow:
-    """One run in the history (NULL figures as NaN); ``finished_utc`` ISO 8601."""
+    """One run in the history: its id, who flew it, when it ended (``finished_utc``, ISO 8601),
+    its :class:`~station.training.score.Score` (NULL figures as NaN) and its flight log's path
+    (``""``: none)."""
 
     id: int
     trainee: str
-    scenario: str
     finished_utc: str
-    points: float
-    completed: bool
-    progress: float
-    time_s: float
-    time_limit_s: float
-    collisions: int
-    near_misses: int
-    min_clearance_m: float
-    command_rate_rms_mps2: float
-    force_mean_N: float
-    force_peak_N: float
-    items: Mapping[str, float | None]
+    score: Score
     log_path: str
 
 
@@ -117,10 +116,6 @@ def default_trainee(configured: str) -> str:
         return "trainee"
 
 
-def _nan(value: float | None) -> float:
-    return float("nan") if value is None else float(value)
-
-
 class TrainingHistory:
     """The history database at ``path`` (created with its folder on first use)."""
 
@@ -138,7 +133,11 @@ class TrainingHistory:
                 )
             with self._db:
                 self._db.executescript(_CREATE)
+                columns = {r[1] for r in self._db.execute("PRAGMA table_info(runs)")}
+                if "item_labels_json" not in columns:  # version 1
+                    self._db.execute("ALTER TABLE runs ADD COLUMN item_labels_json TEXT")
                 self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            self._db.row_factory = sqlite3.Row
         except (OSError, sqlite3.Error) as exc:
             raise HistoryError(f"training history {path}: {exc}") from None
 
@@ -156,19 +155,13 @@ class TrainingHistory:
     ) -> int:
         """Store one scored run; returns its id. ``finished``: when the run ended (default: now)."""
         when = (finished or datetime.now(UTC)).astimezone(UTC).isoformat(timespec="seconds")
-        d = score.to_dict()
-        values = (
-            trainee, score.scenario, when, score.points, int(score.completed), score.progress,
-            score.time_s, score.time_limit_s, score.collisions, score.near_misses,
-            d["min_clearance_m"], d["command_rate_rms_mps2"], d["force_mean_N"],
-            d["force_peak_N"], json.dumps(d["items"]), "" if log_path is None else str(log_path),
-        )  # fmt: skip
+        values = _columns(trainee, when, score, "" if log_path is None else str(log_path))
+        names = _TABLE_COLUMNS[1:]
         try:
             with self._db:
                 cursor = self._db.execute(
-                    f"INSERT INTO runs ({', '.join(COLUMNS[1:])}) "
-                    f"VALUES ({', '.join('?' * len(values))})",
-                    values,
+                    f"INSERT INTO runs ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})",
+                    [values[name] for name in names],
                 )
         except sqlite3.Error as exc:
             raise HistoryError(f"training history {self.path}: {exc}") from None
@@ -183,7 +176,7 @@ class TrainingHistory:
             if value is not None:
                 where.append(f"{column} = ?")
                 args.append(value)
-        sql = f"SELECT {', '.join(COLUMNS)} FROM runs"
+        sql = f"SELECT {', '.join(_TABLE_COLUMNS)} FROM runs"
         if where:
             sql += " WHERE " + " AND ".join(where)
         try:
@@ -201,27 +194,59 @@ class TrainingHistory:
             raise HistoryError(f"training history {self.path}: {exc}") from None
 
 
-def _row(r: Sequence[Any]) -> HistoryRow:
-    (id_, trainee, scenario, finished, pts, completed, progress, time_s, limit, collisions,
-     near, clearance, rms, force_mean, force_peak, items, log) = r  # fmt: skip
+def _columns(trainee: str, finished_utc: str, score: Score, log_path: str) -> dict[str, Any]:
+    """The columns of one run but its id: NaN as None, ``completed`` 0 or 1, the items'
+    values and their labels and units as JSON."""
+    figures = score.to_dict()
+    return {
+        "trainee": trainee,
+        "finished_utc": finished_utc,
+        **figures,
+        "completed": int(score.completed),
+        "items_json": json.dumps(figures["items"]),
+        "log_path": log_path,
+        "item_labels_json": json.dumps({i.key: [i.label, i.unit] for i in score.items}),
+    }
+
+
+def _nan(value: float | None) -> float:
+    return float("nan") if value is None else float(value)
+
+
+def _items(values_json: str, labels_json: str | None) -> tuple[TaskItem, ...]:
+    """The task items of ``items_json`` and ``item_labels_json`` (NULL, version 1: labelled
+    by key, no unit); a value stored as NULL (NaN) comes back as NaN."""
+    values: dict[str, float | None] = json.loads(values_json)
+    labels: dict[str, list[str]] = {} if labels_json is None else json.loads(labels_json)
+    items = []
+    for key, value in values.items():
+        label, unit = labels.get(key, (key, ""))
+        items.append(TaskItem(key, label, math.nan if value is None else value, unit))
+    return tuple(items)
+
+
+def _row(r: sqlite3.Row) -> HistoryRow:
+    score = Score(
+        scenario=str(r["scenario"]),
+        completed=bool(r["completed"]),
+        progress=float(r["progress"]),
+        time_s=float(r["time_s"]),
+        time_limit_s=float(r["time_limit_s"]),
+        collisions=int(r["collisions"]),
+        near_misses=int(r["near_misses"]),
+        min_clearance_m=_nan(r["min_clearance_m"]),
+        command_rate_rms_mps2=_nan(r["command_rate_rms_mps2"]),
+        force_mean_N=_nan(r["force_mean_N"]),
+        force_peak_N=_nan(r["force_peak_N"]),
+        points=float(r["points"]),
+        items=_items(str(r["items_json"]), r["item_labels_json"]),
+    )
     return HistoryRow(
-        id=int(id_),
-        trainee=str(trainee),
-        scenario=str(scenario),
-        finished_utc=str(finished),
-        points=float(pts),
-        completed=bool(completed),
-        progress=float(progress),
-        time_s=float(time_s),
-        time_limit_s=float(limit),
-        collisions=int(collisions),
-        near_misses=int(near),
-        min_clearance_m=_nan(clearance),
-        command_rate_rms_mps2=_nan(rms),
-        force_mean_N=_nan(force_mean),
-        force_peak_N=_nan(force_peak),
-        items=json.loads(str(items)),
-        log_path=str(log),
+        id=int(r["id"]),
+        trainee=str(r["trainee"]),
+        finished_utc=str(r["finished_utc"]),
+        score=score,
+        log_path=str(r["log_path"]),
     )
 
 
@@ -230,12 +255,5 @@ def write_csv(rows: Sequence[HistoryRow], out: IO[str]) -> None:
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(COLUMNS)
     for row in rows:
-        values = []
-        for column in COLUMNS:
-            value = json.dumps(row.items) if column == "items_json" else getattr(row, column)
-            if isinstance(value, float) and value != value:
-                value = ""
-            elif isinstance(value, bool):
-                value = int(value)
-            values.append(value)
-        writer.writerow(values)
+        values = {"id": row.id, **_columns(row.trainee, row.finished_utc, row.score, row.log_path)}
+        writer.writerow([values[column] for column in COLUMNS])

@@ -39,9 +39,10 @@ def test_train_scenario_demo_flies_scores_and_saves_the_run(tmp_path: Path) -> N
     assert "station: score approach: " in done.stderr
     with TrainingHistory(tmp_path / "data" / "hapteleop" / "training.db") as history:
         (row,) = history.rows("demo", "approach")
-    assert row.completed and row.progress == 1.0
-    assert row.collisions == 0 and row.time_s < 60.0
-    assert row.items["best_hold_s"] >= 4.0
+    score = row.score
+    assert score.completed and score.progress == 1.0
+    assert score.collisions == 0 and score.time_s < 60.0
+    assert {item.key: item.value for item in score.items}["best_hold_s"] >= 4.0
     (log,) = (tmp_path / "logs").glob("*.mcap")
     assert row.log_path == str(log)
     with FlightLogReader(log) as reader:
@@ -56,4 +57,4 @@ def test_train_scenario_demo_flies_scores_and_saves_the_run(tmp_path: Path) -> N
     # the window takes the drone's status once per refresh (the newest only), after the
     # telemetry of that refresh, and a loaded station drops telemetry: its run starts and sees
     # the mode a refresh or a few later (refreshes slow down to several 100 ms under load)
-    assert logged.time_s == pytest.approx(row.time_s, abs=1.0)
+    assert logged.time_s == pytest.approx(score.time_s, abs=1.0)

@@ -117,7 +117,7 @@ def test_a_scenario_run_scores_stores_and_shows_its_card(make_window, feed, tmp_
     assert run.panel.text.text().startswith("DONE — landed 0.05 m")
     with TrainingHistory(db) as history:
         (row,) = history.rows("ann", "landing")
-    assert row.points == ended[0].points and row.log_path == str(tmp_path / "f.mcap")
+    assert row.score.to_dict() == ended[0].to_dict() and row.log_path == str(tmp_path / "f.mcap")
     assert f"run {row.id}" in run.saved
     dialog = run.open_history()
     assert dialog is not None and dialog.table.rowCount() == 1

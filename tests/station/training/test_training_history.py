@@ -13,6 +13,7 @@ import pytest
 
 from station.training.history import (
     COLUMNS,
+    SCHEMA_VERSION,
     HistoryError,
     TrainingHistory,
     default_trainee,
@@ -47,13 +48,18 @@ def test_runs_come_back_as_stored_per_trainee_and_scenario_oldest_first(tmp_path
         assert len(history.rows("ann")) == 3 and len(history.rows()) == 4
         slalom = history.rows("ann", "slalom")[0]
     row = rows[1]
-    assert (row.trainee, row.scenario, row.points, row.completed) == ("ann", "approach", 81.2, True)
-    assert row.finished_utc == "2026-12-02T09:30:00+00:00"
-    assert (row.time_s, row.collisions, row.near_misses) == (12.5, 1, 2)
-    assert (row.min_clearance_m, row.force_mean_N) == (0.25, 1.25)
-    assert math.isnan(row.force_peak_N) and math.isnan(slalom.min_clearance_m)
-    assert row.items == {"best_hold_s": 5.0}
+    assert (row.trainee, row.finished_utc) == ("ann", "2026-12-02T09:30:00+00:00")
+    assert _same(row.score, _score("approach", 81.2))  # the Score stored comes back
+    assert row.score.completed is True and row.score.collisions == 1
+    assert math.isnan(row.score.force_peak_N) and math.isnan(slalom.score.min_clearance_m)
+    assert row.score.items == (TaskItem("best_hold_s", "longest hold", 5.0, "s"),)
     assert row.log_path == str(tmp_path / "b.mcap") and slalom.log_path == ""
+
+
+def _same(a: Score, b: Score) -> bool:
+    """Equal scores, NaN equal to NaN (``to_dict``: NaN as None), items with their labels."""
+    labels = [[(i.key, i.label, i.unit) for i in s.items] for s in (a, b)]
+    return a.to_dict() == b.to_dict() and labels[0] == labels[1]
 
 
 def test_csv_has_a_header_and_one_line_per_run(tmp_path: Path) -> None:
@@ -92,3 +98,67 @@ def test_the_database_lives_under_xdg_data_home_and_the_trainee_defaults_to_the_
     assert default_trainee("  ann ") == "ann"
     monkeypatch.setattr("getpass.getuser", lambda: "carol")
     assert default_trainee("  ") == "carol"
+
+
+_VERSION_1 = """
+CREATE TABLE runs (
+    id INTEGER PRIMARY KEY AUTOINCREMENT, trainee TEXT NOT NULL, scenario TEXT NOT NULL,
+    finished_utc TEXT NOT NULL, points REAL NOT NULL, completed INTEGER NOT NULL,
+    progress REAL NOT NULL, time_s REAL NOT NULL, time_limit_s REAL NOT NULL,
+    collisions INTEGER NOT NULL, near_misses INTEGER NOT NULL, min_clearance_m REAL,
+    command_rate_rms_mps2 REAL, force_mean_N REAL, force_peak_N REAL,
+    items_json TEXT NOT NULL, log_path TEXT NOT NULL
+);
+CREATE INDEX runs_by_trainee ON runs (trainee, scenario, finished_utc);
+PRAGMA user_version = 1;
+"""
+"""The schema of version 1 (hapteleop before the task items' labels were stored)."""
+
+
+def test_a_version_1_database_is_migrated_and_its_runs_read_and_exported_as_stored(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "old.db"
+    stored = (
+        1, "ann", "slalom", "2026-12-01T09:30:00+00:00", 42.5, 0, 0.5, 30.25, 90.0, 2, 3,
+        None, 0.75, 1.5, None, '{"gates_passed": 3.0, "gates_skipped_ahead": 0, "x": null}',
+        "/logs/a.mcap",
+    )  # fmt: skip
+    with sqlite3.connect(path) as db:
+        db.executescript(_VERSION_1)
+        db.execute(f"INSERT INTO runs VALUES ({', '.join('?' * len(stored))})", stored)
+    db.close()
+    with TrainingHistory(path) as history:
+        (old,) = history.rows("ann")
+        new_id = history.add("ann", _score("approach", 81.2), None)
+        new = history.rows("ann", "approach")[0]
+    with sqlite3.connect(path) as db:
+        assert db.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 2
+    db.close()
+    assert (old.id, old.trainee, old.finished_utc, old.log_path) == (
+        1, "ann", "2026-12-01T09:30:00+00:00", "/logs/a.mcap",
+    )  # fmt: skip
+    s = old.score
+    assert (s.scenario, s.points, s.completed, s.progress, s.time_s) == (
+        "slalom", 42.5, False, 0.5, 30.25,
+    )  # fmt: skip
+    assert (s.collisions, s.near_misses, s.command_rate_rms_mps2, s.force_mean_N) == (
+        2,
+        3,
+        0.75,
+        1.5,
+    )
+    assert math.isnan(s.min_clearance_m) and math.isnan(s.force_peak_N)
+    assert [(i.key, i.label, i.unit) for i in s.items] == [
+        ("gates_passed", "gates_passed", ""),  # no labels in version 1: the key, no unit
+        ("gates_skipped_ahead", "gates_skipped_ahead", ""),
+        ("x", "x", ""),
+    ]
+    assert math.isnan(s.items[2].value)
+    assert new.id == new_id and _same(new.score, _score("approach", 81.2))
+    out = io.StringIO()
+    write_csv([old], out)
+    (exported,) = csv.DictReader(io.StringIO(out.getvalue()))
+    assert exported == {
+        c: "" if v is None else str(v) for c, v in zip(COLUMNS, stored, strict=True)
+    }
