@@ -19,7 +19,8 @@ from fc_sim_helpers import FcSimProcess, mavutil, running_fc_sim
 
 from drone_link.camera.sim_socket import SimCameraSource
 from drone_link.control.board_mode import BoardMode
-from drone_link.mavlink.bridge import BridgeConfig, FcMode, MavlinkBackend
+from drone_link.mavlink.bridge import MavlinkBackend
+from drone_link.mavlink.bridge_config import BridgeConfig, FcMode
 from drone_link.mavlink.connection import COMPONENT_ONBOARD_COMPUTER, open_connection
 from drone_link.messages import (
     Command,

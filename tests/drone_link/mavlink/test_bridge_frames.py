@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from fc_sim_helpers import free_udp_port
 
-from drone_link.mavlink.bridge import BridgeConfig, MavlinkBackend
+from drone_link.mavlink.bridge import MavlinkBackend
+from drone_link.mavlink.bridge_config import BridgeConfig
 from drone_link.mavlink.connection import COMPONENT_ONBOARD_COMPUTER, mavlink, open_connection
 from drone_link.messages import ColorImage, DepthImage, Obstacle
 from drone_link.vehicle.description import load_vehicle

@@ -14,7 +14,8 @@ import pytest
 from fc_sim_helpers import connect, free_udp_port, mavutil, running_fc_sim, wait_for
 
 from drone_link.camera.spec import SequenceOptions, open_camera_source
-from drone_link.mavlink.bridge import BridgeConfig, MavlinkBackend
+from drone_link.mavlink.bridge import MavlinkBackend
+from drone_link.mavlink.bridge_config import BridgeConfig
 from drone_link.mavlink.connection import COMPONENT_ONBOARD_COMPUTER, open_connection
 from drone_link.messages import ColorImage
 from drone_link.vehicle.description import load_vehicle
