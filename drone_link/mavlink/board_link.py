@@ -22,9 +22,6 @@ from drone_link.mavlink import px4
 from drone_link.mavlink.connection import mavlink
 from drone_link.mavlink.silence import Silence, SilenceWatch
 
-FORCE_DISARM = 21196.0
-"""param2 of ``MAV_CMD_COMPONENT_ARM_DISARM`` that disarms in the air (MAVLink common)."""
-
 
 class BoardLink:
     """The pymavlink ``connection`` (:func:`.open_connection`) to the board, shared by the
@@ -47,8 +44,8 @@ class BoardLink:
 
     # --- receiving -----------------------------------------------------------------------
     def from_board(self, msg: Any) -> bool:
-        """Whether ``msg`` is the board's (or a ``COMMAND_ACK``, module docstring); when so,
-        the link is alive."""
+        """Whether ``msg`` counts as the board's: from its component, or a ``COMMAND_ACK``
+        (module docstring)."""
         return msg.get_srcComponent() == self.target[1] or msg.get_type() == "COMMAND_ACK"
 
     def heard_at(self, t_wall_s: float) -> None:

@@ -68,12 +68,12 @@ from drone_link.estimation.onboard import OnboardEstimator
 from drone_link.link.outbox import drain
 from drone_link.mavlink.baro_height import BaroHeight
 from drone_link.mavlink.board_clock import BoardClock
-from drone_link.mavlink.board_link import FORCE_DISARM, BoardLink
+from drone_link.mavlink.board_link import BoardLink
 from drone_link.mavlink.board_reports import BoardReports
 from drone_link.mavlink.board_truth import BoardTruth
 from drone_link.mavlink.bridge_config import BridgeConfig, FcMode
 from drone_link.mavlink.camera_feed import CameraFeed
-from drone_link.mavlink.connection import mavlink
+from drone_link.mavlink.connection import FORCE_DISARM, mavlink
 from drone_link.mavlink.imu_stats import ImuStats
 from drone_link.mavlink.setpoint_stream import SetpointStream
 from drone_link.mavlink.tilt_history import TiltHistory

@@ -22,6 +22,8 @@ __all__ = ["MavlinkError", "mavlink", "open_connection"]
 
 COMPONENT_AUTOPILOT = mavlink.MAV_COMP_ID_AUTOPILOT1
 COMPONENT_ONBOARD_COMPUTER = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
+FORCE_DISARM = 21196.0
+"""param2 of ``MAV_CMD_COMPONENT_ARM_DISARM`` that disarms in the air (MAVLink common)."""
 _SCHEMES = ("udpin:", "udpout:", "udp:", "tcp:", "tcpin:", "/dev/", "COM")
 
 

@@ -40,7 +40,7 @@ from drone_link.control.board_mode import BoardMode
 from drone_link.frames import rot_z
 from drone_link.mavlink import px4
 from drone_link.mavlink.attitude import euler_of_quaternion, quaternion_of_euler
-from drone_link.mavlink.connection import mavlink
+from drone_link.mavlink.connection import FORCE_DISARM, mavlink
 from drone_link.mavlink.setpoints import (
     ACCEL_IGNORE,
     POSITION_IGNORE,
@@ -49,9 +49,6 @@ from drone_link.mavlink.setpoints import (
 )
 from drone_link.messages import ColorImage, DepthImage
 from drone_link.sim.board import BoardEvent, BoardRefusalError, BoardSample, SimulatedBoard
-
-FORCE_DISARM = 21196.0
-"""param2 of ``MAV_CMD_COMPONENT_ARM_DISARM`` that disarms in the air (MAVLink common)."""
 
 _ATTITUDE_IGNORE = mavlink.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE
 _THRUST_IGNORE = mavlink.ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE
