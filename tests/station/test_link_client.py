@@ -94,7 +94,8 @@ class FakeDrone:
     def until_connected(self, client: LinkClient) -> None:
         """Publish until the subscription has propagated, then drain what came through."""
         assert wait_until(lambda: self.publish(Imu(t=-1.0)) or client.latest(Imu.TOPIC))
-        time.sleep(0.05)
+        self.publish(Imu(t=-2.0))  # one socket keeps order: the probes came before this one
+        assert wait_until(lambda: _latest_t(client, Imu.TOPIC) == -2.0)
         client.drain()
 
     def received(self, duration_s: float) -> list:
@@ -143,7 +144,7 @@ def test_ring_buffer_is_bounded_and_counts_overflow(drone) -> None:
         drone.until_connected(client)
         for i in range(120):
             drone.publish(Estimate(t=float(i)))
-        assert wait_until(lambda: client.stats().received >= 120)
+        assert wait_until(lambda: _latest_t(client, Estimate.TOPIC) == 119.0)
         items = client.drain()
         assert [r.message.t for r in items] == [float(i) for i in range(70, 120)]
         assert client.stats().overflowed == 70

@@ -80,7 +80,10 @@ def sample_flight(
 
 
 def write_items(path: Path, items: Sequence[object], **kwargs: object) -> Path:
-    """Write ``items`` with a :class:`FlightLogWriter` (``kwargs`` go to the writer)."""
+    """Write ``items`` with a :class:`FlightLogWriter` (``kwargs`` go to the writer). The
+    writer's wall clock stands still unless given: chunks then follow log time only, however
+    slowly a loaded host writes them."""
+    kwargs.setdefault("clock", lambda: 0.0)
     with FlightLogWriter(path, **kwargs) as w:  # type: ignore[arg-type]
         for item in items:
             if isinstance(item, DepthImage):

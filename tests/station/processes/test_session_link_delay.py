@@ -5,6 +5,7 @@ from the heartbeats, and the flight log records it (``/station/link_timing``).""
 from __future__ import annotations
 
 import json
+import statistics
 import subprocess
 import sys
 import time
@@ -37,14 +38,17 @@ def _drone_time(monitor: LinkClient) -> float:
 
 
 @pytest.fixture
-def remote_drone():
-    """A ``hapteleop drone --sim`` of its own, as a remote vehicle would be."""
+def remote_drone(tmp_path: Path):
+    """A ``hapteleop drone --sim`` of its own, as a remote vehicle would be. Its stderr goes
+    to a file: an unread pipe fills up on a loaded host (the drone then reports its slow
+    clock) and blocks the drone."""
     endpoints = Endpoints(port=free_port_pair())
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "station.cli", "drone", "--sim", "--bind",
-         f"tcp://127.0.0.1:{endpoints.port}"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+    with (tmp_path / "drone.stderr").open("w") as stderr:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "station.cli", "drone", "--sim", "--bind",
+             f"tcp://127.0.0.1:{endpoints.port}"],
+            stdout=subprocess.DEVNULL, stderr=stderr, text=True,
+        )  # fmt: skip
     yield endpoints
     proc.terminate()
     proc.wait(10.0)
@@ -81,5 +85,8 @@ def test_the_station_measures_and_records_the_delay_it_was_given(
     with FlightLogReader(log) as reader:
         timings = [e.message for e in reader.iter_messages() if e.topic == LinkTiming.TOPIC]
         meta = reader.metadata()
-    assert timings and all(0.22 <= m.rtt_p50_s < 0.8 for m in timings)
+    # every record at least the delay given; the first ones, from a few heartbeats of a
+    # starting (or starved) station, may be far above it, so the loose bound takes the median
+    assert timings and all(m.rtt_p50_s >= 0.22 for m in timings)
+    assert statistics.median(m.rtt_p50_s for m in timings) < 0.8
     assert json.loads(meta["session"]["link_delay"])["uplink"]["delay_s"] == 0.12
