@@ -57,7 +57,8 @@ from haptics.mock import MockDevice
 from station.processes.haptic_client import HapticClient, HapticProcess
 from station.processes.haptic_server import HapticOptions, HapticProcessConfig
 from station.processes.realtime import LAST_CPU
-from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
+from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer
+from station.teleop.period_stats import PeriodStats
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -59,7 +59,8 @@ from station.processes.haptic_ipc import (
 )
 from station.processes.realtime import LAST_CPU, pin_to_cpu, reduce_timer_slack, try_realtime
 from station.teleop.haptic_control import Control, ControlError, ControlKind, parse_control
-from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer, PeriodStats
+from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer
+from station.teleop.period_stats import PeriodStats
 
 GIL_SWITCH_S = 2e-4
 """The process's GIL switch interval [s] (Python's default 5 ms): how long the loop waits at

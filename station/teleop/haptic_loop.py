@@ -14,8 +14,8 @@ on the loop's clock, so its age is judged on one clock; the vehicle's flight mod
 (``DroneStatus.mode``) through :meth:`HapticLoop.update_mode`, which gates the cue's mismatch
 term (no pull during the autonomous take-off and landing, :mod:`station.teleop.force_cue`).
 Pacing (:class:`Pacer`) sleeps to the next deadline of ``time.perf_counter`` (spinning the
-last ``spin_s``, if any); :class:`PeriodStats` keeps the measured periods for
-p50/p99/p99.9/max and counts gaps above 5 ms.
+last ``spin_s``, if any); :class:`station.teleop.period_stats.PeriodStats` keeps the measured
+periods for p50/p99/p99.9/max and counts gaps above 5 ms.
 """
 
 from __future__ import annotations
@@ -25,8 +25,6 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-
-import numpy as np
 
 from drone_link.messages import Command, Estimate, FlightMode, HapticState
 from haptics.device import HapticDevice
@@ -254,72 +252,3 @@ class Pacer:
             now = clock()
             if now >= self._next:
                 return now
-
-
-@dataclass(frozen=True)
-class PeriodSummary:
-    """Loop period statistics over the retained window [s] and cumulative counters."""
-
-    count: int
-    p50_s: float
-    p99_s: float
-    p999_s: float
-    max_s: float
-    gaps: int
-    """Periods above ``gap_s`` since the start (not only in the window)."""
-    gap_s: float
-
-    def line(self) -> str:
-        """One human line: p50/p99/p99.9/max in ms and the gap count."""
-        return (
-            f"p50 {1e3 * self.p50_s:.3f} ms, p99 {1e3 * self.p99_s:.3f} ms, "
-            f"p99.9 {1e3 * self.p999_s:.3f} ms, max {1e3 * self.max_s:.3f} ms, "
-            f"{self.gaps} gaps > {1e3 * self.gap_s:.0f} ms over {self.count} periods"
-        )
-
-
-class PeriodStats:
-    """Preallocated ring of measured periods [s] (``capacity`` newest) and a gap counter."""
-
-    def __init__(self, capacity: int = 1 << 16, gap_s: float = 5e-3) -> None:
-        self._ring = np.zeros(capacity)
-        self._n = 0
-        self._last: float | None = None
-        self.gap_s = gap_s
-        self.gaps = 0
-        self.max_s = 0.0
-
-    def tick(self, t: float) -> None:
-        """Record a cycle that started at ``t`` [s] (the period is from the previous one)."""
-        last, self._last = self._last, t
-        if last is None:
-            return
-        dt = t - last
-        self._ring[self._n % self._ring.size] = dt
-        self._n += 1
-        if dt > self.gap_s:
-            self.gaps += 1
-        if dt > self.max_s:
-            self.max_s = dt
-
-    @property
-    def count(self) -> int:
-        """Periods recorded since the start."""
-        return self._n
-
-    def periods(self) -> np.ndarray:
-        """The retained periods [s], oldest first (a copy)."""
-        n, size = self._n, self._ring.size
-        if n <= size:
-            return self._ring[:n].copy()
-        i = n % size
-        return np.concatenate((self._ring[i:], self._ring[:i]))
-
-    def summary(self) -> PeriodSummary:
-        """Percentiles of the retained window, the all-time max and gap count."""
-        p = self.periods()
-        if p.size == 0:
-            nan = math.nan
-            return PeriodSummary(0, nan, nan, nan, nan, self.gaps, self.gap_s)
-        p50, p99, p999 = (float(v) for v in np.percentile(p, [50.0, 99.0, 99.9]))
-        return PeriodSummary(self._n, p50, p99, p999, self.max_s, self.gaps, self.gap_s)

@@ -16,7 +16,6 @@ from station.teleop.haptic_loop import (
     HapticLoopConfig,
     HapticLoopError,
     Pacer,
-    PeriodStats,
 )
 from station.teleop.passivity import PassivityMode, PassivityParams
 
@@ -227,26 +226,6 @@ def test_pacer_restarts_its_grid_after_a_stall_instead_of_bursting() -> None:
     nxt = pacer.wait()
     assert pacer.overruns == 1
     assert nxt - stalled == pytest.approx(1e-3, abs=3e-5)
-
-
-def test_period_stats_match_numpy_and_count_gaps() -> None:
-    rng = np.random.default_rng(7)
-    periods = rng.normal(1e-3, 5e-5, 5000)
-    periods[[100, 2000]] = [6e-3, 0.02]
-    stats = PeriodStats(capacity=4096)
-    t = 0.0
-    stats.tick(t)
-    for p in periods:
-        t += p
-        stats.tick(t)
-    s = stats.summary()
-    window = periods[-4096:]
-    assert s.count == 5000
-    assert s.gaps == 2 and s.max_s == pytest.approx(0.02)
-    assert s.p50_s == pytest.approx(np.percentile(window, 50))
-    assert s.p999_s == pytest.approx(np.percentile(window, 99.9))
-    np.testing.assert_allclose(stats.periods(), window)
-    assert "gaps > 5 ms" in s.line()
 
 
 @pytest.mark.parametrize("mode", [PassivityMode.OBSERVER, PassivityMode.TANK])
