@@ -6,6 +6,7 @@ Usage, in a servo loop of period ≈ 1 ms (times ``t`` [s] from the caller's clo
         device.enable_force(True, t)   # forces ramp in over ForceLimits.ramp_time_s
         while running:
             state = device.read(t)     # HandleState: position [m], velocity [m/s] in D
+                                       # (read_unchecked: the same as a tuple, for the loop)
             device.set_force(f_D, t)   # every cycle, even zero (gravity compensation)
 
 Forces pass through :class:`haptics.force_shaping.ForceShaper` (software norm limit and
@@ -167,6 +168,12 @@ class HapticDevice(ABC):
         self._require_open()
         p_D, v_D, buttons = self._read(t)
         return HandleState(t=t, position=p_D, velocity=v_D, force=self._force_D, buttons=buttons)
+
+    def read_unchecked(self, t: float) -> tuple[Vec3, Vec3, int]:
+        """(position [m, D], velocity [m/s, D], buttons) at time ``t`` [s]: :meth:`read`
+        without the open check and without building a :class:`HandleState`, for the servo
+        loop, which runs only between :meth:`open` and :meth:`close`."""
+        return self._read(t)
 
     def enable_force(self, on: bool, t: float) -> None:
         """Enable (ramping in from time ``t`` [s]) or disable the forces."""

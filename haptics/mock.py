@@ -187,7 +187,8 @@ class MockDevice(HapticDevice):
 
     def _read(self, t: float) -> tuple[Vec3, Vec3, int]:
         self.advance_to(t)
-        return self.position_D, self.velocity_D, self._buttons
+        p, v = self._p, self._v
+        return (p[0], p[1], p[2]), (v[0], v[1], v[2]), self._buttons
 
     def _write_enable(self, on: bool) -> None:
         """No motors to switch: ``enable_force(False)`` has already sent the zero force."""

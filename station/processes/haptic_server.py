@@ -130,10 +130,12 @@ class StationClock:
     """``time.perf_counter`` shifted to the wall clock at construction [s, Unix time]."""
 
     def __init__(self) -> None:
-        self._offset = time.time() - time.perf_counter()
+        self.offset_s = time.time() - time.perf_counter()
+        """Station time minus ``time.perf_counter()`` [s] (the loop adds it to the pacer's
+        ``perf_counter`` times instead of calling the clock: one Python call less a cycle)."""
 
     def __call__(self) -> float:
-        return time.perf_counter() + self._offset
+        return time.perf_counter() + self.offset_s
 
 
 def _open_device(options: HapticOptions) -> HapticDevice:
@@ -204,9 +206,9 @@ class HapticServer:
             self.context.destroy(linger=100)
 
     def _serve(self) -> None:
-        cfg, loop, clock = self.config.options, self.loop, self.clock
+        cfg, loop, offset_s = self.config.options, self.loop, self.clock.offset_s
         assert loop is not None
-        pacer = Pacer(1.0 / cfg.loop.rate_hz, cfg.loop.spin_s, clock=clock)
+        pacer = Pacer(1.0 / cfg.loop.rate_hz, cfg.loop.spin_s, clock=time.perf_counter)
         stats = PeriodStats(capacity=max(1000, round(10.0 * cfg.loop.rate_hz)))  # 10 s
         publish_dt, status_dt = 1.0 / cfg.publish_hz, 1.0 / cfg.status_hz
         next_publish = next_status = 0.0
@@ -228,24 +230,22 @@ class HapticServer:
         sys.setswitchinterval(GIL_SWITCH_S)
         reduce_timer_slack()
         self.cpu = pin_to_cpu(cfg.loop_cpu)
+        mock = self.device if isinstance(self.device, MockDevice) else None
+        hand = cfg.scripted_hand
+        estimate_topic = Estimate.TOPIC
         cycle = 0
         while not self.stop.is_set():
-            t = pacer.wait()
+            t = pacer.wait() + offset_s
             stats.tick(t)
             cycle += 1
             if cycle % 10 == 0:
                 self._handle_control(t)
                 if self.watch.gone(t):
                     break
-            hand = cfg.scripted_hand
-            if (
-                self.script_t0 is not None
-                and hand is not None
-                and isinstance(self.device, MockDevice)
-            ):
-                hand.apply(self.device, t - self.script_t0)
+            if self.script_t0 is not None and hand is not None and mock is not None:
+                hand.apply(mock, t - self.script_t0)
             if self.link is not None:
-                got = self.link.latest(Estimate.TOPIC)
+                got = self.link.latest(estimate_topic)
                 if got is not None and got is not last_estimate:
                     last_estimate = got
                     if isinstance(got.message, Estimate):

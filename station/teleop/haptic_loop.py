@@ -25,6 +25,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from drone_link.messages import Command, Estimate, FlightMode, HapticState
 from haptics.device import HapticDevice
@@ -81,11 +82,11 @@ class HapticLoopConfig:
             raise HapticLoopError(f"spin_s must be in [0, period), got {self.spin_s}")
 
 
-@dataclass(frozen=True)
-class CycleOutput:
+class CycleOutput(NamedTuple):
     """What one cycle did: the state read, as the link's message (the device's
     :class:`~haptics.device.HandleState` with the force sent, after the device's ramp), the
-    command computed, whether it was sent, the cue terms."""
+    command computed, whether it was sent, the cue terms. A named tuple, not a dataclass:
+    one is built every cycle (docs/haptics.md, CPU cost)."""
 
     state: HapticState
     command: Command
@@ -127,6 +128,7 @@ class HapticLoop:
         self.config = config
         alpha = 0.0 if config.alpha_rad is None else config.alpha_rad  # None: not used
         self._cos_alpha, self._sin_alpha = math.cos(alpha), math.sin(alpha)
+        self._command_period_s = 1.0 / config.command_rate_hz
 
     def update_estimate(self, estimate: Estimate, t_arrival: float) -> None:
         """A new onboard estimate ĉ that arrived at ``t_arrival`` [s, loop clock]."""
@@ -157,47 +159,40 @@ class HapticLoop:
         and so is the force (still written every cycle, for the device's gravity
         compensation), whatever the dead-man."""
         cfg = self.config
-        state = self.device.read(t)
-        deadman = bool((state.buttons >> cfg.deadman_button) & 1)
+        p_D, v_D, buttons = self.device.read_unchecked(t)
+        deadman = bool((buttons >> cfg.deadman_button) & 1)
+        alpha = cfg.alpha_rad
         v_cmd: Vec3
-        if deadman and cfg.alpha_rad is not None:
-            v_cmd, r_cmd = command_of_handle(
-                state.position, self._cos_alpha, self._sin_alpha, cfg.mapping
-            )
+        if deadman and alpha is not None:
+            v_cmd, r_cmd = command_of_handle(p_D, self._cos_alpha, self._sin_alpha, cfg.mapping)
         else:
             v_cmd, r_cmd = ZERO, 0.0
         command = Command(t=t, v_des=v_cmd, yaw_rate=r_cmd)
         sent = t >= self._next_send
         if sent:
-            self._next_send = max(self._next_send + 1.0 / cfg.command_rate_hz, t)
+            self._next_send = max(self._next_send + self._command_period_s, t)
             if self._send is not None:
                 self._send(command)
-        if cfg.alpha_rad is None:  # the drone has not described its camera yet
+        if alpha is None:  # the drone has not described its camera yet
             cue = _NO_CUE
         else:
             cue = force_cue(
-                state.position,
-                state.velocity,
+                p_D,
+                v_D,
                 (v_cmd, r_cmd),
                 self._estimate,
                 t - self._estimate_t,
                 deadman,
-                cfg.alpha_rad,
+                alpha,
                 cfg.mapping,
                 cfg.cue,
                 mode=self._mode,
             )
-            cue = self._passive_cue(cue, state.velocity, t)
+            cue = self._passive_cue(cue, v_D, t)
         self._last_t = t
         f_sent = self.device.set_force(saturate(cue.total, self._max_force), t)
-        out_state = HapticState(
-            t=t,
-            position=state.position,
-            velocity=state.velocity,
-            force=f_sent,
-            buttons=state.buttons,
-        )
-        return CycleOutput(out_state, command, sent, deadman, cue)
+        state = HapticState(t=t, position=p_D, velocity=v_D, force=f_sent, buttons=buttons)
+        return CycleOutput(state, command, sent, deadman, cue)
 
     def _passive_cue(self, cue: CueTerms, v_D: Vec3, t: float) -> CueTerms:
         """The cue with its mismatch term through the passivity layer (the centring spring

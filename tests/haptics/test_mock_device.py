@@ -135,3 +135,23 @@ def test_disabling_forces_stops_rendering() -> None:
     dev.enable_force(False, 0.0)
     state = dev.read(0.1)
     assert state.position == (0.0, 0.0, 0.0) and state.force == (0.0, 0.0, 0.0)
+
+
+def test_the_unchecked_read_is_the_checked_one_as_a_tuple() -> None:
+    """The servo loop's fast path reads what :meth:`read` reports (two identical handles,
+    one read each way, the same hand and force)."""
+    checked, fast = MockDevice(), MockDevice()
+    for dev in (checked, fast):
+        dev.open()
+        dev.enable_force(True, 0.0)
+        dev.set_hand_target((0.02, -0.01, 0.005))
+        dev.set_buttons(0b101)
+    for k in range(1, 50):
+        t = 1e-3 * k
+        state = checked.read(t)
+        p_D, v_D, buttons = fast.read_unchecked(t)
+        assert (p_D, v_D, buttons) == (state.position, state.velocity, state.buttons)
+        assert isinstance(p_D, tuple) and isinstance(v_D, tuple)
+        for dev in (checked, fast):
+            dev.set_force((-20.0 * p_D[0], 0.0, 1.0), t)
+    assert p_D[0] > 0.005  # the hand moved the handle
