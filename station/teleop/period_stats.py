@@ -7,9 +7,10 @@ beside it, a histogram of the same window in bins of ``resolution_s`` (1 µs) up
 integers) instead of partitioning the whole window (``numpy.percentile`` on 10 000 periods
 took ≈ 0.4 ms of the loop thread here, ten times a second, and delayed the cycle it ran in:
 docs/haptics.md, CPU cost). The percentiles are those of ``numpy.percentile`` (linear
-interpolation between order statistics) with each order statistic taken at the centre of
-its bin, so within ``resolution_s / 2``; when one falls at or above ``range_s`` (a stalled
-loop) they are computed exactly from the ring.
+interpolation between order statistics) with the j-th of the c periods of a bin taken at
+(j + ½)/c of the bin's width, so within ``resolution_s`` (and a loop that holds its period to
+well under a bin reports it to about that: not a bin centre); when one falls at or above
+``range_s`` (a stalled loop) they are computed exactly from the ring.
 """
 
 from __future__ import annotations
@@ -121,13 +122,17 @@ class PeriodStats:
             below = np.floor(ranks)
             self._rank_frac = ranks - below
             self._rank_targets = np.concatenate((below, np.ceil(ranks))) + 1.0
-        cumulative = np.cumsum(np.frombuffer(self._counts, dtype=np.int64))
-        bins = np.searchsorted(cumulative, self._rank_targets)
+        counts = np.frombuffer(self._counts, dtype=np.int64)
+        cumulative = np.cumsum(counts)
+        targets = self._rank_targets
+        bins = np.searchsorted(cumulative, targets)
         if bins[-1] >= self._top:  # a stalled loop: exact, from the ring
             values = np.percentile(self.periods(), [100.0 * q for q in _QUANTILES])
-        else:
-            centres = (bins + 0.5) * self.resolution_s
-            lo, hi = centres[: len(_QUANTILES)], centres[len(_QUANTILES) :]
+        else:  # the j-th of a bin's c periods at (j + 1/2)/c of its width
+            in_bin = counts[bins]
+            j = targets - 1 - (cumulative[bins] - in_bin)
+            order = (bins + (j + 0.5) / in_bin) * self.resolution_s
+            lo, hi = order[: len(_QUANTILES)], order[len(_QUANTILES) :]
             values = lo + (hi - lo) * self._rank_frac
         p50, p99, p999 = (float(v) for v in values)
         return PeriodSummary(self._n, p50, p99, p999, self.max_s, self.gaps, self.gap_s)

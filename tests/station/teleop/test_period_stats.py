@@ -22,7 +22,7 @@ def _fed(periods: np.ndarray, capacity: int) -> PeriodStats:
     return stats
 
 
-def test_period_stats_match_numpy_within_half_a_bin_and_count_gaps() -> None:
+def test_period_stats_match_numpy_within_a_bin_and_count_gaps() -> None:
     rng = np.random.default_rng(7)
     periods = rng.normal(1e-3, 5e-5, 5000)
     periods[[100, 2000, 4500]] = [6e-3, 0.02, 0.003]
@@ -31,11 +31,18 @@ def test_period_stats_match_numpy_within_half_a_bin_and_count_gaps() -> None:
     window = np.diff(np.concatenate(([100.0], 100.0 + np.cumsum(periods))))[-4096:]
     assert s.count == 5000
     assert s.gaps == 2 and s.max_s == pytest.approx(0.02)
-    half_bin = stats.resolution_s / 2 + 1e-12
     for got, q in ((s.p50_s, 50.0), (s.p99_s, 99.0), (s.p999_s, 99.9)):
-        assert got == pytest.approx(np.percentile(window, q), abs=half_bin)
+        assert got == pytest.approx(np.percentile(window, q), abs=stats.resolution_s)
     np.testing.assert_allclose(stats.periods(), window)
     assert "gaps > 5 ms" in s.line()
+
+
+def test_a_steady_loop_reports_its_period_finer_than_a_bin() -> None:
+    """Periods of 1 ms ± 30 ns straddle two 1 µs bins: the median is 1 ms, not a bin centre
+    half a microsecond off (the status' loop rate is 1/p50)."""
+    rng = np.random.default_rng(5)
+    s = _fed(rng.normal(1e-3, 3e-8, 20_000), capacity=10_000).summary()
+    assert s.p50_s == pytest.approx(1e-3, abs=5e-8)
 
 
 def test_old_periods_leave_the_histogram_with_the_ring() -> None:
