@@ -14,8 +14,8 @@ on the loop's clock, so its age is judged on one clock; the vehicle's flight mod
 (``DroneStatus.mode``) through :meth:`HapticLoop.update_mode`, which gates the cue's mismatch
 term (no pull during the autonomous take-off and landing, :mod:`station.teleop.force_cue`).
 Pacing (:class:`Pacer`) sleeps to the next deadline of ``time.perf_counter`` (spinning the
-last ``spin_s``, if any); :class:`PeriodStats` keeps the measured periods for
-p50/p99/p99.9/max and counts gaps above 5 ms.
+last ``spin_s``, if any); :class:`station.teleop.period_stats.PeriodStats` keeps the measured
+periods for p50/p99/p99.9/max and counts gaps above 5 ms.
 """
 
 from __future__ import annotations
@@ -25,8 +25,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-
-import numpy as np
+from typing import NamedTuple
 
 from drone_link.messages import Command, Estimate, FlightMode, HapticState
 from haptics.device import HapticDevice
@@ -83,11 +82,11 @@ class HapticLoopConfig:
             raise HapticLoopError(f"spin_s must be in [0, period), got {self.spin_s}")
 
 
-@dataclass(frozen=True)
-class CycleOutput:
+class CycleOutput(NamedTuple):
     """What one cycle did: the state read, as the link's message (the device's
     :class:`~haptics.device.HandleState` with the force sent, after the device's ramp), the
-    command computed, whether it was sent, the cue terms."""
+    command computed, whether it was sent, the cue terms. A named tuple, not a dataclass:
+    one is built every cycle (docs/haptics.md, CPU cost)."""
 
     state: HapticState
     command: Command
@@ -129,6 +128,7 @@ class HapticLoop:
         self.config = config
         alpha = 0.0 if config.alpha_rad is None else config.alpha_rad  # None: not used
         self._cos_alpha, self._sin_alpha = math.cos(alpha), math.sin(alpha)
+        self._command_period_s = 1.0 / config.command_rate_hz
 
     def update_estimate(self, estimate: Estimate, t_arrival: float) -> None:
         """A new onboard estimate ĉ that arrived at ``t_arrival`` [s, loop clock]."""
@@ -159,47 +159,40 @@ class HapticLoop:
         and so is the force (still written every cycle, for the device's gravity
         compensation), whatever the dead-man."""
         cfg = self.config
-        state = self.device.read(t)
-        deadman = bool((state.buttons >> cfg.deadman_button) & 1)
+        p_D, v_D, buttons = self.device.read_unchecked(t)
+        deadman = bool((buttons >> cfg.deadman_button) & 1)
+        alpha = cfg.alpha_rad
         v_cmd: Vec3
-        if deadman and cfg.alpha_rad is not None:
-            v_cmd, r_cmd = command_of_handle(
-                state.position, self._cos_alpha, self._sin_alpha, cfg.mapping
-            )
+        if deadman and alpha is not None:
+            v_cmd, r_cmd = command_of_handle(p_D, self._cos_alpha, self._sin_alpha, cfg.mapping)
         else:
             v_cmd, r_cmd = ZERO, 0.0
         command = Command(t=t, v_des=v_cmd, yaw_rate=r_cmd)
         sent = t >= self._next_send
         if sent:
-            self._next_send = max(self._next_send + 1.0 / cfg.command_rate_hz, t)
+            self._next_send = max(self._next_send + self._command_period_s, t)
             if self._send is not None:
                 self._send(command)
-        if cfg.alpha_rad is None:  # the drone has not described its camera yet
+        if alpha is None:  # the drone has not described its camera yet
             cue = _NO_CUE
         else:
             cue = force_cue(
-                state.position,
-                state.velocity,
+                p_D,
+                v_D,
                 (v_cmd, r_cmd),
                 self._estimate,
                 t - self._estimate_t,
                 deadman,
-                cfg.alpha_rad,
+                alpha,
                 cfg.mapping,
                 cfg.cue,
                 mode=self._mode,
             )
-            cue = self._passive_cue(cue, state.velocity, t)
+            cue = self._passive_cue(cue, v_D, t)
         self._last_t = t
         f_sent = self.device.set_force(saturate(cue.total, self._max_force), t)
-        out_state = HapticState(
-            t=t,
-            position=state.position,
-            velocity=state.velocity,
-            force=f_sent,
-            buttons=state.buttons,
-        )
-        return CycleOutput(out_state, command, sent, deadman, cue)
+        state = HapticState(t=t, position=p_D, velocity=v_D, force=f_sent, buttons=buttons)
+        return CycleOutput(state, command, sent, deadman, cue)
 
     def _passive_cue(self, cue: CueTerms, v_D: Vec3, t: float) -> CueTerms:
         """The cue with its mismatch term through the passivity layer (the centring spring
@@ -254,72 +247,3 @@ class Pacer:
             now = clock()
             if now >= self._next:
                 return now
-
-
-@dataclass(frozen=True)
-class PeriodSummary:
-    """Loop period statistics over the retained window [s] and cumulative counters."""
-
-    count: int
-    p50_s: float
-    p99_s: float
-    p999_s: float
-    max_s: float
-    gaps: int
-    """Periods above ``gap_s`` since the start (not only in the window)."""
-    gap_s: float
-
-    def line(self) -> str:
-        """One human line: p50/p99/p99.9/max in ms and the gap count."""
-        return (
-            f"p50 {1e3 * self.p50_s:.3f} ms, p99 {1e3 * self.p99_s:.3f} ms, "
-            f"p99.9 {1e3 * self.p999_s:.3f} ms, max {1e3 * self.max_s:.3f} ms, "
-            f"{self.gaps} gaps > {1e3 * self.gap_s:.0f} ms over {self.count} periods"
-        )
-
-
-class PeriodStats:
-    """Preallocated ring of measured periods [s] (``capacity`` newest) and a gap counter."""
-
-    def __init__(self, capacity: int = 1 << 16, gap_s: float = 5e-3) -> None:
-        self._ring = np.zeros(capacity)
-        self._n = 0
-        self._last: float | None = None
-        self.gap_s = gap_s
-        self.gaps = 0
-        self.max_s = 0.0
-
-    def tick(self, t: float) -> None:
-        """Record a cycle that started at ``t`` [s] (the period is from the previous one)."""
-        last, self._last = self._last, t
-        if last is None:
-            return
-        dt = t - last
-        self._ring[self._n % self._ring.size] = dt
-        self._n += 1
-        if dt > self.gap_s:
-            self.gaps += 1
-        if dt > self.max_s:
-            self.max_s = dt
-
-    @property
-    def count(self) -> int:
-        """Periods recorded since the start."""
-        return self._n
-
-    def periods(self) -> np.ndarray:
-        """The retained periods [s], oldest first (a copy)."""
-        n, size = self._n, self._ring.size
-        if n <= size:
-            return self._ring[:n].copy()
-        i = n % size
-        return np.concatenate((self._ring[i:], self._ring[:i]))
-
-    def summary(self) -> PeriodSummary:
-        """Percentiles of the retained window, the all-time max and gap count."""
-        p = self.periods()
-        if p.size == 0:
-            nan = math.nan
-            return PeriodSummary(0, nan, nan, nan, nan, self.gaps, self.gap_s)
-        p50, p99, p999 = (float(v) for v in np.percentile(p, [50.0, 99.0, 99.9]))
-        return PeriodSummary(self._n, p50, p99, p999, self.max_s, self.gaps, self.gap_s)
