@@ -60,6 +60,9 @@ TICK_HZ = os.sysconf("SC_CLK_TCK")
 TAIL_S = 5.0
 """Seconds before the end left out: the window closes and the drone lands."""
 WORST_WINDOW_S = 10.0
+ROLES = frozenset({"GUI", "drone", "haptic", "recorder"})
+SPAWN_WAIT_S = 60.0
+"""Longest wait after ``--warmup`` for every station process to be there [s]."""
 GAP_S = 5e-3
 RT_RUNTIME_US = 300_000
 """Real-time budget of the quota group per ``cpu.rt_period_us`` (1 s) and CPU."""
@@ -87,6 +90,21 @@ def marked_processes(marker: str) -> list[int]:
                 if marker.encode() in Path(f"/proc/{pid}/environ").read_bytes():
                     found.append(int(pid))
     return found
+
+
+def station_processes(marker: str, deadline: float) -> list[int]:
+    """The station's processes once all of :data:`ROLES` are there (a loaded host spawns the
+    haptic process and the recorder late), or what there is at ``deadline`` (monotonic [s]),
+    with a warning naming the missing roles."""
+    while True:
+        pids = marked_processes(marker)
+        missing = ROLES - {role(pid) for pid in pids}
+        if not missing or time.monotonic() > deadline:
+            break
+        time.sleep(0.5)
+    if missing:
+        print(f"  warning: no {', '.join(sorted(missing))} process found", flush=True)
+    return pids
 
 
 def cpu_seconds(pid: int) -> float | None:
@@ -207,10 +225,11 @@ def run_once(args: argparse.Namespace, procs: Path | None, tmp: Path) -> RunFigu
         end: dict[int, float] = {}
         try:
             time.sleep(args.warmup)
-            pids = [*marked_processes(marker), *([server_pid] if server_pid else [])]
+            pids = station_processes(marker, time.monotonic() + SPAWN_WAIT_S)
+            pids += [server_pid] if server_pid else []
             start = {pid: t for pid in pids if (t := cpu_seconds(pid)) is not None}
             t_start = time.time()
-            time.sleep(max(args.seconds - args.warmup - TAIL_S, 1.0))
+            time.sleep(max(wall0 + args.seconds - TAIL_S - t_start, 1.0))
             end = {pid: t for pid in start if (t := cpu_seconds(pid)) is not None}
             t_end = time.time()
             roles = {pid: "X server" if pid == server_pid else role(pid) for pid in end}
