@@ -8,6 +8,10 @@ A message is ``msg.to_dict()`` as compact JSON: ``t`` [s] plus the fields, 3-vec
 
 Strict JSON has no NaN or infinity: non-finite numbers are written as ``null`` and read back
 as NaN (the sign of an infinity is lost; ``Message.is_finite`` tells such messages apart).
+
+Encoding is orjson's [R-ORJSON]: ≈ 20× faster than the standard library's on the recorder's
+1 kHz haptic states (docs/recording.md, *CPU*), numbers in their shortest form that reads back
+to the same float (``1e-05`` is written ``0.00001``), non-finite ones as ``null``.
 """
 
 from __future__ import annotations
@@ -17,6 +21,8 @@ import json
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
+
+import orjson
 
 from drone_link.flightlog.errors import RecordingError
 from drone_link.messages import (
@@ -44,9 +50,8 @@ _FIELD_SCHEMAS: dict[str, dict[str, Any]] = {
     "FlightMode": {"type": "string", "enum": [m.value for m in FlightMode]},
     "Health": {"type": "string", "enum": [h.value for h in Health]},
 }
-_compact = json.JSONEncoder(separators=(",", ":"), allow_nan=False).encode
-"""Compact JSON of a value, refusing non-finite numbers (ValueError). One encoder for every
-message: ``json.dumps`` with options builds a new encoder at each call."""
+_ORJSON_OPTIONS = orjson.OPT_SERIALIZE_NUMPY
+"""numpy scalars (a float64 field of a message built by hand) are numbers as well."""
 
 
 def schema_name(cls: type[Message]) -> str:
@@ -79,26 +84,13 @@ def schema_bytes(cls: type[Message]) -> bytes:
     return json.dumps(json_schema(cls), indent=1).encode()
 
 
-def _null_non_finite(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, tuple | list):
-        return [_null_non_finite(v) for v in value]
-    return value
-
-
 def encode_message(msg: Message) -> bytes:
     """Compact JSON of ``msg`` (the fields of ``msg.to_dict()``), non-finite numbers as null.
 
-    Fast path for the 1 kHz topics: the instance ``__dict__`` goes straight to ``json.dumps``
-    (tuples become arrays, str-valued enums their values), equal to ``to_dict`` by test.
+    Fast path for the 1 kHz topics: the instance ``__dict__`` goes straight to orjson (tuples
+    become arrays, str-valued enums their values), equal to ``to_dict`` by test.
     """
-    fields = vars(msg)
-    try:
-        return _compact(fields).encode()
-    except ValueError:
-        cleaned = {k: _null_non_finite(v) for k, v in fields.items()}
-        return _compact(cleaned).encode()
+    return orjson.dumps(vars(msg), option=_ORJSON_OPTIONS)
 
 
 def _nan_for_null(value: Any) -> Any:
@@ -167,12 +159,8 @@ def encode_haptic_batch(states: Sequence[Mapping[str, Any]], t_s: list[float]) -
             "t_station": [s["t"] for s in states],
             **{name: [s[name] for s in states] for name in (*_HAPTIC_FIELDS, "buttons")},
         }
-        try:
-            return _compact(fields).encode()
-        except ValueError:
-            cleaned = {k: _null_non_finite(v) for k, v in fields.items()}
-            return _compact(cleaned).encode()
-    except (KeyError, TypeError, ValueError) as exc:
+        return orjson.dumps(fields, option=_ORJSON_OPTIONS)
+    except (KeyError, TypeError) as exc:  # orjson.JSONEncodeError is a TypeError
         raise RecordingError(f"bad haptic state: {exc}") from exc
 
 
