@@ -35,12 +35,11 @@ from types import TracebackType
 from typing import IO, Any
 
 from mcap.well_known import MessageEncoding, SchemaEncoding
-from mcap.writer import CompressionType
-from mcap.writer import Writer as McapWriter
 
 from drone_link.flightlog import images, schemas
 from drone_link.flightlog.errors import RecordingError
 from drone_link.flightlog.images import ColorFormat
+from drone_link.flightlog.mcap_file import ChunkRecord, McapFile
 from drone_link.messages import (
     MESSAGE_BY_TOPIC,
     CameraInfo,
@@ -57,7 +56,6 @@ SESSION_METADATA = "session"
 FORMAT_METADATA = "hapteleop"
 """Name of the metadata record with the format and software versions."""
 
-_NO_SIZE_LIMIT = 1 << 62
 _RECORD_OVERHEAD = 31
 """Bytes of an MCAP message record besides its data (opcode, length, ids, times)."""
 FRAME_TOPICS = frozenset({DepthImage.TOPIC, ColorImage.TOPIC})
@@ -69,7 +67,7 @@ class _ChunkGroup:
     """The messages of one open chunk, held until it is closed (MCAP's writer builds one chunk
     at a time, so each group's chunk is handed to it whole)."""
 
-    records: list[tuple[int, int, bytes, int, int]] = field(default_factory=list)
+    records: list[ChunkRecord] = field(default_factory=list)
     """(channel id, log time [ns], data, publish time [ns], sequence) in write order."""
     size_bytes: int = 0
     t0_ns: int = 0
@@ -77,18 +75,16 @@ class _ChunkGroup:
 
 
 class Compression(StrEnum):
-    """Chunk compression: ``ZSTD`` (smaller, default), ``LZ4`` (faster), ``NONE``."""
+    """Chunk compression: ``ZSTD`` (smaller, default; level
+    :data:`~drone_link.flightlog.mcap_file.ZSTD_LEVEL`), ``LZ4`` (faster), ``NONE``."""
 
     ZSTD = "zstd"
     LZ4 = "lz4"
     NONE = "none"
 
 
-_MCAP_COMPRESSION = {
-    Compression.ZSTD: CompressionType.ZSTD,
-    Compression.LZ4: CompressionType.LZ4,
-    Compression.NONE: CompressionType.NONE,
-}
+_MCAP_COMPRESSION = {Compression.ZSTD: "zstd", Compression.LZ4: "lz4", Compression.NONE: ""}
+"""The chunk records' ``compression`` field of each."""
 
 
 @dataclass(frozen=True)
@@ -198,12 +194,11 @@ class FlightLogWriter:
         else:
             self._file = output
             self._owns_file = False
-        self._mcap = McapWriter(
+        self._mcap = McapFile(
             self._file,
-            chunk_size=_NO_SIZE_LIMIT,
-            compression=_MCAP_COMPRESSION[self.options.compression],
+            _MCAP_COMPRESSION[self.options.compression],
+            library=f"hapteleop/{software_version()}",
         )
-        self._mcap.start(profile="", library=f"hapteleop/{software_version()}")
         self._mcap.add_metadata(
             FORMAT_METADATA,
             {"format_version": FORMAT_VERSION, "software_version": software_version()},
@@ -270,9 +265,7 @@ class FlightLogWriter:
 
     def _close_chunk(self, group: _ChunkGroup) -> None:
         """Write the chunk of ``group`` and hand it to the OS."""
-        for record in group.records:
-            self._mcap.add_message(*record)
-        self._mcap.flush()
+        self._mcap.write_chunk(group.records)
         group.records.clear()
         group.size_bytes = 0
 
