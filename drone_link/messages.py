@@ -12,6 +12,7 @@ Images are not here: they travel as raw buffers (:class:`DepthImage`, :class:`Co
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import reprlib
 from dataclasses import dataclass, field
@@ -51,6 +52,8 @@ class Health(StrEnum):
 def number(value: Any) -> float:
     """A number (int or float, finite or not) as a float; raises :class:`MessageError` for
     anything else, booleans and numeric strings included (``True`` is not 1 m/s)."""
+    if type(value) is float:  # the common case, first (what the link decodes)
+        return value
     if isinstance(value, bool | np.bool_) or not isinstance(
         value, int | float | np.integer | np.floating
     ):
@@ -63,8 +66,14 @@ def vec3(value: Any) -> Vec3:
     :func:`number`) as a tuple of floats; raises :class:`MessageError` otherwise."""
     if not isinstance(value, list | tuple | np.ndarray) or len(value) != 3:
         raise MessageError(f"expected a 3-vector, got {reprlib.repr(value)}")
-    x, y, z = (number(c) for c in value)
-    return (x, y, z)
+    x, y, z = value
+    if type(x) is float and type(y) is float and type(z) is float:  # the common case
+        return (x, y, z)
+    return (number(x), number(y), number(z))
+
+
+_FLIGHT_MODES = {m.value: m for m in FlightMode}
+_HEALTHS = {h.value: h for h in Health}
 
 
 def _convert(value: Any, annotation: str) -> Any:
@@ -89,16 +98,34 @@ def _convert(value: Any, annotation: str) -> Any:
             raise MessageError(f"expected a list of 3-vectors, got {reprlib.repr(value)}")
         return tuple(vec3(v) for v in value)
     if annotation == "FlightMode":
+        if type(value) is str and value in _FLIGHT_MODES:  # faster than the enum's lookup
+            return _FLIGHT_MODES[value]
         try:
             return FlightMode(value)
         except ValueError as exc:
             raise MessageError(f"unknown flight mode {value!r}") from exc
     if annotation == "Health":
+        if type(value) is str and value in _HEALTHS:
+            return _HEALTHS[value]
         try:
             return Health(value)
         except ValueError as exc:
             raise MessageError(f"unknown health {value!r}") from exc
     raise MessageError(f"unsupported field type {annotation}")  # pragma: no cover
+
+
+@functools.cache
+def _field_specs(cls: type) -> tuple[tuple[str, str, bool], ...]:
+    """(name, annotation, required) of each field of a message class, looked up once (the
+    link decodes hundreds of messages a second)."""
+    return tuple(
+        (
+            f.name,
+            str(f.type),
+            f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING,
+        )
+        for f in dataclasses.fields(cls)
+    )
 
 
 @dataclass(frozen=True)
@@ -126,14 +153,14 @@ class Message:
         if not isinstance(data, dict):
             raise MessageError(f"{cls.__name__}: expected a mapping, got {type(data).__name__}")
         kwargs = {}
-        for f in dataclasses.fields(cls):
-            if f.name in data:
+        for name, annotation, required in _field_specs(cls):
+            if name in data:
                 try:
-                    kwargs[f.name] = _convert(data[f.name], str(f.type))
+                    kwargs[name] = _convert(data[name], annotation)
                 except MessageError as exc:
-                    raise MessageError(f"{cls.__name__}.{f.name}: {exc}") from exc
-            elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-                raise MessageError(f"{cls.__name__}: missing field {f.name!r}")
+                    raise MessageError(f"{cls.__name__}.{name}: {exc}") from exc
+            elif required:
+                raise MessageError(f"{cls.__name__}: missing field {name!r}")
         return cls(**kwargs)
 
     def is_finite(self) -> bool:

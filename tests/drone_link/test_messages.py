@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from drone_link.messages import (
@@ -62,6 +63,33 @@ def test_bad_command_dicts_are_rejected_with_a_clear_message(data, fragment) -> 
 def test_unknown_enum_values_are_rejected() -> None:
     with pytest.raises(MessageError, match="unknown flight mode"):
         DroneStatus.from_dict({"t": 0.0, "mode": "barrel_roll"})
+    for unhashable in (["flying"], {"mode": "flying"}):
+        with pytest.raises(MessageError, match="unknown flight mode"):
+            DroneStatus.from_dict({"t": 0.0, "mode": unhashable})
+        with pytest.raises(MessageError, match="unknown health"):
+            DroneStatus.from_dict({"t": 0.0, "health": unhashable})
+
+
+@pytest.mark.parametrize(
+    "v",
+    [
+        [0.5, 0.0, 0.25],
+        (0.5, 0, 0.25),
+        [np.float32(0.5), np.int64(0), 0.25],
+        np.array([0.5, 0, 0.25]),
+    ],
+)
+def test_numbers_of_any_numeric_type_are_read_as_floats(v) -> None:
+    message = Estimate.from_dict({"t": 1, "v": v, "roll": np.float64(0.125), "health": "ok"})
+    assert message.v == (0.5, 0.0, 0.25) and message.t == 1.0 and message.roll == 0.125
+    assert all(type(x) is float for x in (*message.v, message.t, message.roll))
+    assert message.health is Health.OK
+
+
+@pytest.mark.parametrize("bad", [[True, 0.0, 0.0], [0.5, "0", 0.0], [0.0, 0.0, None]])
+def test_a_vector_with_a_non_number_is_rejected_wherever_it_is(bad) -> None:
+    with pytest.raises(MessageError, match=r"Estimate\.v: expected a number"):
+        Estimate.from_dict({"t": 0.0, "v": bad})
 
 
 def test_is_finite_flags_nan_and_inf_anywhere() -> None:
