@@ -12,7 +12,6 @@ Images are not here: they travel as raw buffers (:class:`DepthImage`, :class:`Co
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import reprlib
 from dataclasses import dataclass, field
@@ -114,18 +113,23 @@ def _convert(value: Any, annotation: str) -> Any:
     raise MessageError(f"unsupported field type {annotation}")  # pragma: no cover
 
 
-@functools.cache
+_FIELD_SPECS: dict[type, tuple[tuple[str, str, bool], ...]] = {}
+
+
 def _field_specs(cls: type) -> tuple[tuple[str, str, bool], ...]:
     """(name, annotation, required) of each field of a message class, looked up once (the
     link decodes hundreds of messages a second)."""
-    return tuple(
-        (
-            f.name,
-            str(f.type),
-            f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING,
+    specs = _FIELD_SPECS.get(cls)
+    if specs is None:
+        specs = _FIELD_SPECS[cls] = tuple(
+            (
+                f.name,
+                str(f.type),
+                f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING,
+            )
+            for f in dataclasses.fields(cls)
         )
-        for f in dataclasses.fields(cls)
-    )
+    return specs
 
 
 @dataclass(frozen=True)
