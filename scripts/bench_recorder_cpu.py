@@ -5,7 +5,8 @@ A publisher thread in this process plays a training flight's traffic to a
 estimate, ground truth, IMU sample, status and yaw rate, an obstacle at 30 Hz and 320×240
 depth + colour frames at 30 Hz (the training camera); on the haptic process's state stream,
 every 10 ms a batch of 10 haptic states (1 kHz) and a command. The figure is the recorder's
-user + system CPU time [s] (Linux /proc) over the wall time of ``--seconds`` of recording,
+user + system CPU time [s] (Linux /proc) over the wall time of ``--seconds`` of recording
+(each run also by thread: the recorder's loop, the link client's receive thread, ZeroMQ's),
 also as a ratio to a reference loop of 10⁷ Python additions timed in the same run (machines
 of this kind differ up to ~4× in speed).
 
@@ -59,6 +60,22 @@ def cpu_seconds(pid: int) -> float:
     """User + system CPU time [s] of ``pid`` so far (Linux /proc)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / TICKS
+
+
+def thread_cpu_seconds(pid: int) -> dict[str, float]:
+    """User + system CPU time [s] of the threads of ``pid`` so far, summed as ``main`` (the
+    recorder's loop), ``zeromq`` (ZeroMQ's I/O threads) and ``other`` (the link client's
+    receive thread; the rest are idle)."""
+    out = {"main": 0.0, "zeromq": 0.0, "other": 0.0}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            comm = (task / "comm").read_text().strip()
+            fields = (task / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:  # the thread ended meanwhile
+            continue
+        kind = "main" if task.name == str(pid) else "zeromq" if comm.startswith("ZMQ") else "other"
+        out[kind] += (int(fields[11]) + int(fields[12])) / TICKS
+    return out
 
 
 def reference_loop_s() -> float:
@@ -139,8 +156,9 @@ class Traffic:
 
 def measure(
     seconds: float, tmp: Path, run: int, streams: frozenset[str], poll_s: float | None
-) -> float:
-    """Recorder CPU seconds per second of recording, one run."""
+) -> tuple[float, dict[str, float]]:
+    """Recorder CPU seconds per second of recording, one run, also by thread
+    (:func:`thread_cpu_seconds`)."""
     state_url = f"ipc://{tmp}/state-{run}"
     traffic = Traffic(state_url, streams)
     traffic.start()
@@ -154,13 +172,15 @@ def measure(
         time.sleep(2.0)  # connected, first chunk written
         assert recorder.pid is not None
         cpu0, t0 = cpu_seconds(recorder.pid), time.monotonic()
+        threads0 = thread_cpu_seconds(recorder.pid)
         time.sleep(seconds)
         cpu = cpu_seconds(recorder.pid) - cpu0
+        threads1 = thread_cpu_seconds(recorder.pid)
         wall = time.monotonic() - t0
     finally:
         recorder.stop()
         traffic.close()
-    return cpu / wall
+    return cpu / wall, {k: (threads1[k] - threads0[k]) / wall for k in threads0}
 
 
 def main() -> None:
@@ -180,8 +200,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for run in range(args.repeat):
             refs.append(reference_loop_s())
-            cpus.append(measure(args.seconds, Path(tmp), run, streams, args.poll_s))
-            print(f"run {run + 1}: recorder {cpus[-1] * 1e3:.0f} ms CPU per s, "
+            cpu, threads = measure(args.seconds, Path(tmp), run, streams, args.poll_s)
+            cpus.append(cpu)
+            split = ", ".join(f"{k} {v * 1e3:.0f}" for k, v in threads.items())
+            print(f"run {run + 1}: recorder {cpu * 1e3:.0f} ms CPU per s ({split}), "
                   f"reference loop {refs[-1]:.2f} s")  # fmt: skip
     cpu, ref = statistics.median(cpus), statistics.median(refs)
     print(
