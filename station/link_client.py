@@ -434,7 +434,10 @@ class LinkClient:
         self._last_seq[sender] = max(item.seq, last if last is not None else -1)
         self._n["received"] += 1
         self._latest[item.topic] = item
-        self._times.setdefault(item.topic, collections.deque(maxlen=4096)).append(now)
+        times = self._times.get(item.topic)
+        if times is None:  # not setdefault: that would build a deque for every message
+            times = self._times[item.topic] = collections.deque(maxlen=4096)
+        times.append(now)
         self._latency.append((item.t_recv, item.latency_s))
         self._delay.on_message(item.stamp, item.t_recv)
         if isinstance(item.message, DroneHeartbeat):
