@@ -160,6 +160,20 @@ def test_float_times_survive_exactly() -> None:
     assert back.t == t and back.gyro == (1e-300, -0.0, 3.0)
 
 
+def test_numpy_numbers_in_a_message_built_by_hand_are_written_as_numbers() -> None:
+    msg = Imu(t=np.float64(2.5), gyro=(np.float64(0.1), np.float32(0.5), 0.0))
+    parsed = json.loads(encode_message(msg))
+    assert parsed["t"] == 2.5 and parsed["gyro"] == [0.1, 0.5, 0.0]
+
+
+def test_the_json_reads_back_with_the_standard_library_to_the_same_floats() -> None:
+    values = (1e-05, 1e16, 5e-324, 1.7976931348623157e308, 0.1 + 0.2, -0.0)
+    msg = Imu(t=1.5, gyro=values[:3], accel=values[3:])
+    parsed = json.loads(encode_message(msg))
+    assert [*parsed["gyro"], *parsed["accel"]] == list(values)
+    assert math.copysign(1.0, parsed["accel"][2]) == -1.0
+
+
 @pytest.mark.parametrize(
     "data", [b"not json", b"[1, 2]", b'{"t": 1.0, "gyro": [1, 2]}', b'{"gyro": [1, 2, 3]}']
 )
