@@ -12,6 +12,7 @@ Images are not here: they travel as raw buffers (:class:`DepthImage`, :class:`Co
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import reprlib
 from dataclasses import dataclass, field
@@ -101,6 +102,13 @@ def _convert(value: Any, annotation: str) -> Any:
     raise MessageError(f"unsupported field type {annotation}")  # pragma: no cover
 
 
+@functools.cache
+def _field_names(cls: type) -> tuple[str, ...]:
+    """The field names of the message dataclass ``cls``, in order (``dataclasses.fields``
+    rebuilds its tuple on every call; the telemetry converts ≈ 500 messages a second)."""
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
 @dataclass(frozen=True)
 class Message:
     """Base of all small messages: ``TOPIC`` class constant plus a timestamp ``t`` [s]."""
@@ -111,13 +119,13 @@ class Message:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready mapping: tuples become lists, enums their values."""
         out: dict[str, Any] = {}
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
+        for name in _field_names(type(self)):
+            value = getattr(self, name)
             if isinstance(value, Enum):
                 value = value.value
             elif isinstance(value, tuple):
                 value = [list(v) if isinstance(v, tuple) else v for v in value]
-            out[f.name] = value
+            out[name] = value
         return out
 
     @classmethod
@@ -138,8 +146,8 @@ class Message:
 
     def is_finite(self) -> bool:
         """True when every numeric field is finite (no NaN or inf)."""
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
+        for name in _field_names(type(self)):
+            value = getattr(self, name)
             items = value if isinstance(value, tuple) else (value,)
             for item in items:
                 nums = item if isinstance(item, tuple) else (item,)

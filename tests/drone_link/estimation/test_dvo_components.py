@@ -19,6 +19,19 @@ def test_depth_downsampling_averages_only_valid_readings():
     np.testing.assert_allclose(downsample_depth(depth), [[2.0, 2.5], [0.0, 0.0]])
 
 
+def test_depth_downsampling_is_the_valid_block_mean_also_for_odd_sizes():
+    rng = np.random.default_rng(3)
+    depth = rng.uniform(0.5, 4.0, (61, 83)).astype(np.float32)
+    depth[rng.random(depth.shape) < 0.3] = 0.0
+    blocks = depth[:60, :82].astype(np.float64).reshape(30, 2, 41, 2)
+    count = (blocks > 0.0).sum(axis=(1, 3))
+    mean = np.divide(blocks.sum(axis=(1, 3)), count, out=np.zeros((30, 41)), where=count > 0)
+    out = downsample_depth(depth)
+    assert out.shape == (30, 41) and out.dtype == np.float32
+    assert (count == 0).any()
+    np.testing.assert_allclose(out, mean, rtol=1e-6, atol=0.0)
+
+
 def test_scaled_intrinsics_match_the_block_averaged_pyramid():
     K = PinholeIntrinsics(517.3, 516.5, 318.6, 255.3)
     P = np.array([0.31, -0.17, 1.9])
