@@ -35,6 +35,8 @@ Quaternions are scalar-first ``(w, x, y, z)``, unit norm, Hamilton product.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 GRAVITY = 9.80665
@@ -72,10 +74,12 @@ def R_QW_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
 
 def euler_from_R_QW(R_QW: np.ndarray) -> tuple[float, float, float]:
     """Inverse of :func:`R_QW_from_euler`: ``(roll, pitch, yaw)`` [rad], pitch in [-π/2, π/2]."""
-    M = R_X_PI @ R_QW  # = Rz(ψ) Ry(θ) Rx(φ), the NED ZYX convention
-    pitch = float(np.arcsin(np.clip(-M[2, 0], -1.0, 1.0)))
-    roll = float(np.arctan2(M[2, 1], M[2, 2]))
-    yaw = float(np.arctan2(M[1, 0], M[0, 0]))
+    # M = R_X_PI R_QW = Rz(ψ) Ry(θ) Rx(φ), the NED ZYX convention: rows 2 and 3 of R_QW
+    # negated. Scalar math: called per telemetry message, where numpy's per-call cost dominates.
+    (m00, _, _), (r10, _, _), (r20, r21, r22) = np.asarray(R_QW, dtype=float).tolist()
+    pitch = math.asin(min(max(r20, -1.0), 1.0))
+    roll = math.atan2(-r21, -r22)
+    yaw = math.atan2(-r10, m00)
     return roll, pitch, yaw
 
 
@@ -144,7 +148,9 @@ def quat_from_matrix(R: np.ndarray) -> np.ndarray:
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of the quaternion ``q = (w, x, y, z)`` (normalised first)."""
-    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    w, x, y, z = np.asarray(q, dtype=float).tolist()
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / norm, x / norm, y / norm, z / norm
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],

@@ -375,8 +375,8 @@ class RgbdCamera:
         self, t: float, R_QW: np.ndarray, p_WQ_W: np.ndarray, rng: np.random.Generator
     ) -> RgbdFrame:
         """One sensor frame at time ``t`` [s]: rendered, then measured with the noise model."""
-        depth_m, rgb = self.render(R_QW, p_WQ_W)
         R_CW, p_WC_W = self.camera_pose_W(R_QW, p_WQ_W)
+        depth_m, rgb = self.render_view(R_CW, p_WC_W)
         return RgbdFrame(
             depth=DepthImage(t=t, depth_mm=measure_depth_mm(depth_m, self.config.noise, rng)),
             color=ColorImage(t=t, rgb=rgb),

@@ -107,7 +107,11 @@ class VehicleState:
     @property
     def v_H(self) -> np.ndarray:
         """Velocity of O_Q in the horizontal frame H (NED, yaw of Q) [m/s]: eq. 5's ``v_H``."""
-        return rot_z(self.euler[2]).T @ (R_X_PI @ self.v_W)
+        # rot_z(ψ)ᵀ R_X_PI v_W in scalars (per telemetry message; numpy's per-call cost).
+        vx, vy, vz = self.v_W.tolist()
+        yaw = self.euler[2]
+        c, s = math.cos(yaw), math.sin(yaw)
+        return np.array([c * vx - s * vy, -s * vx - c * vy, -vz])
 
     def ground_truth(self, t: float) -> GroundTruth:
         """The simulation-only :class:`~drone_link.messages.GroundTruth` message at ``t`` [s]."""
