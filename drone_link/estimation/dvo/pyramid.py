@@ -30,20 +30,29 @@ def downsample_depth(depth_m: np.ndarray) -> np.ndarray:
     return out
 
 
+@numba.njit(cache=True, inline="always")
+def _valid(z: np.float32) -> tuple[np.float32, int]:
+    return (z, 1) if z > np.float32(0.0) else (np.float32(0.0), 0)
+
+
 @numba.njit(cache=True)
 def _downsample_depth_into(depth_m: np.ndarray, out: np.ndarray) -> None:
-    zero = np.float32(0.0)
+    # Bit for bit the former cv2.resize (INTER_AREA) of the masked depth over that of the
+    # valid mask: the two row sums added, times 1/4, over the count times 1/4.
+    quarter = np.float32(0.25)
     for i in range(out.shape[0]):
+        top, bottom = depth_m[2 * i], depth_m[2 * i + 1]
         for j in range(out.shape[1]):
-            total = zero
-            count = 0
-            for a in range(2):
-                for b in range(2):
-                    z = depth_m[2 * i + a, 2 * j + b]
-                    if z > zero:
-                        total += z
-                        count += 1
-            out[i, j] = total / np.float32(count) if count > 0 else zero
+            z00, n00 = _valid(top[2 * j])
+            z01, n01 = _valid(top[2 * j + 1])
+            z10, n10 = _valid(bottom[2 * j])
+            z11, n11 = _valid(bottom[2 * j + 1])
+            count = n00 + n01 + n10 + n11
+            if count > 0:
+                total = (z00 + z01) + (z10 + z11)
+                out[i, j] = (total * quarter) / (np.float32(count) * quarter)
+            else:
+                out[i, j] = np.float32(0.0)
 
 
 def build_pyramid(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 from scipy import stats
@@ -30,6 +31,22 @@ def test_depth_downsampling_is_the_valid_block_mean_also_for_odd_sizes():
     assert out.shape == (30, 41) and out.dtype == np.float32
     assert (count == 0).any()
     np.testing.assert_allclose(out, mean, rtol=1e-6, atol=0.0)
+
+
+def test_depth_downsampling_equals_opencvs_area_means_bit_for_bit_on_even_sizes():
+    # The reference: INTER_AREA means of the masked depth over those of the valid mask.
+    rng = np.random.default_rng(4)
+    depth = (np.round(rng.uniform(0.8, 3.5, (240, 320)) * 1000.0) * 0.001).astype(np.float32)
+    depth[rng.random(depth.shape) < 0.1] = 0.0
+    depth[rng.random(depth.shape) < 0.01] = np.nan
+    size = (160, 120)
+    valid = depth > 0.0
+    area = cv2.INTER_AREA
+    mean = cv2.resize(np.where(valid, depth, np.float32(0.0)), size, interpolation=area)
+    frac = cv2.resize(valid.astype(np.float32), size, interpolation=area)
+    expected = np.zeros_like(mean)
+    np.divide(mean, frac, out=expected, where=frac > 0.0)
+    np.testing.assert_array_equal(downsample_depth(depth), expected)
 
 
 def test_scaled_intrinsics_match_the_block_averaged_pyramid():
