@@ -12,7 +12,6 @@ Images are not here: they travel as raw buffers (:class:`DepthImage`, :class:`Co
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import reprlib
 from dataclasses import dataclass, field
@@ -102,11 +101,17 @@ def _convert(value: Any, annotation: str) -> Any:
     raise MessageError(f"unsupported field type {annotation}")  # pragma: no cover
 
 
-@functools.cache
-def _field_names(cls: type) -> tuple[str, ...]:
-    """The field names of the message dataclass ``cls``, in order (``dataclasses.fields``
-    rebuilds its tuple on every call; the telemetry converts ≈ 500 messages a second)."""
-    return tuple(f.name for f in dataclasses.fields(cls))
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
+
+
+def _field_names(cls: type[Message]) -> tuple[str, ...]:
+    """The field names of the message class ``cls``, in order, computed once per class
+    (``dataclasses.fields`` rebuilds its tuple on every call; the telemetry converts ≈ 500
+    messages a second)."""
+    names = _FIELD_NAMES.get(cls)
+    if names is None:
+        names = _FIELD_NAMES[cls] = tuple(f.name for f in dataclasses.fields(cls))
+    return names
 
 
 @dataclass(frozen=True)
