@@ -48,7 +48,7 @@ STAGES: tuple[tuple[Any, str, str], ...] = (
 )
 
 
-def timed(f: Callable[..., Any], totals: collections.Counter[str], key: str) -> Callable:
+def timed(f: Callable[..., Any], totals: collections.defaultdict[str, float], key: str) -> Callable:
     """``f`` adding its CPU time [s] to ``totals[key]``."""
 
     @functools.wraps(f)
@@ -68,7 +68,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=40.0, help="simulated seconds")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    totals: collections.Counter[str] = collections.Counter()
+    totals: collections.defaultdict[str, float] = collections.defaultdict(float)
     for owner, name, key in STAGES:
         setattr(owner, name, timed(getattr(owner, name), totals, key))
     config = SimConfig()
