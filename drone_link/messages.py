@@ -114,6 +114,7 @@ def _convert(value: Any, annotation: str) -> Any:
 
 
 _FIELD_SPECS: dict[type, tuple[tuple[str, str, bool], ...]] = {}
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
 
 
 def _field_specs(cls: type) -> tuple[tuple[str, str, bool], ...]:
@@ -132,6 +133,15 @@ def _field_specs(cls: type) -> tuple[tuple[str, str, bool], ...]:
     return specs
 
 
+def _field_names(cls: type) -> tuple[str, ...]:
+    """The field names of the message class ``cls``, in order (from :func:`_field_specs`'s
+    table, once per class)."""
+    names = _FIELD_NAMES.get(cls)
+    if names is None:
+        names = _FIELD_NAMES[cls] = tuple(name for name, _, _ in _field_specs(cls))
+    return names
+
+
 @dataclass(frozen=True)
 class Message:
     """Base of all small messages: ``TOPIC`` class constant plus a timestamp ``t`` [s]."""
@@ -142,13 +152,13 @@ class Message:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready mapping: tuples become lists, enums their values."""
         out: dict[str, Any] = {}
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
+        for name in _field_names(type(self)):
+            value = getattr(self, name)
             if isinstance(value, Enum):
                 value = value.value
             elif isinstance(value, tuple):
                 value = [list(v) if isinstance(v, tuple) else v for v in value]
-            out[f.name] = value
+            out[name] = value
         return out
 
     @classmethod
@@ -169,8 +179,8 @@ class Message:
 
     def is_finite(self) -> bool:
         """True when every numeric field is finite (no NaN or inf)."""
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
+        for name in _field_names(type(self)):
+            value = getattr(self, name)
             items = value if isinstance(value, tuple) else (value,)
             for item in items:
                 nums = item if isinstance(item, tuple) else (item,)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 from scipy import stats
@@ -17,6 +18,35 @@ def test_depth_downsampling_averages_only_valid_readings():
     depth = np.array([[1.0, 0.0, 2.0, 2.0], [3.0, 0.0, 2.0, 4.0]], np.float32)
     depth = np.vstack([depth, np.zeros((2, 4), np.float32)])
     np.testing.assert_allclose(downsample_depth(depth), [[2.0, 2.5], [0.0, 0.0]])
+
+
+def test_depth_downsampling_is_the_valid_block_mean_also_for_odd_sizes():
+    rng = np.random.default_rng(3)
+    depth = rng.uniform(0.5, 4.0, (61, 83)).astype(np.float32)
+    depth[rng.random(depth.shape) < 0.3] = 0.0
+    blocks = depth[:60, :82].astype(np.float64).reshape(30, 2, 41, 2)
+    count = (blocks > 0.0).sum(axis=(1, 3))
+    mean = np.divide(blocks.sum(axis=(1, 3)), count, out=np.zeros((30, 41)), where=count > 0)
+    out = downsample_depth(depth)
+    assert out.shape == (30, 41) and out.dtype == np.float32
+    assert (count == 0).any()
+    np.testing.assert_allclose(out, mean, rtol=1e-6, atol=0.0)
+
+
+def test_depth_downsampling_equals_opencvs_area_means_bit_for_bit_on_even_sizes():
+    # The reference: INTER_AREA means of the masked depth over those of the valid mask.
+    rng = np.random.default_rng(4)
+    depth = (np.round(rng.uniform(0.8, 3.5, (240, 320)) * 1000.0) * 0.001).astype(np.float32)
+    depth[rng.random(depth.shape) < 0.1] = 0.0
+    depth[rng.random(depth.shape) < 0.01] = np.nan
+    size = (160, 120)
+    valid = depth > 0.0
+    area = cv2.INTER_AREA
+    mean = cv2.resize(np.where(valid, depth, np.float32(0.0)), size, interpolation=area)
+    frac = cv2.resize(valid.astype(np.float32), size, interpolation=area)
+    expected = np.zeros_like(mean)
+    np.divide(mean, frac, out=expected, where=frac > 0.0)
+    np.testing.assert_array_equal(downsample_depth(depth), expected)
 
 
 def test_scaled_intrinsics_match_the_block_averaged_pyramid():
