@@ -1,11 +1,14 @@
-"""Shared test configuration: headless Qt, caches in the run's tmp, the location of the shared
-RGB-D test data, and flight logs laid out as a starved recorder wrote them (overlapping
-chunks)."""
+"""Shared test configuration: headless Qt, caches in the run's tmp, the numba kernels compiled
+before the first multi-process test, the location of the shared RGB-D test data, and flight
+logs laid out as a starved recorder wrote them (overlapping chunks)."""
 
 from __future__ import annotations
 
 import io
 import os
+import subprocess
+import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -26,6 +29,30 @@ SHARED_DATA = REPO_ROOT.parent / "shared" / "data"
 def _cache_in_tmp(tmp_path_factory, monkeypatch) -> None:
     """Caches (replay's whole-flight series) go to the test run's tmp, never ``~/.cache``."""
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "xdg_cache"))
+
+
+_kernels_compiled = False
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    """Before the first ``integration`` test, the same warm-up as ``setup.sh``: 3 s of
+    simulated hover, so that the simulator's and the odometry's numba kernels are in their
+    on-disk cache (≈ 3 s of CPU when they already are). Without it, in a checkout that
+    ``setup.sh`` did not warm, the first drone child compiles them mid-flight: its clock
+    stood still for over a minute at load 15 (the session tests failed), and a child ended
+    before its compile finished left the cache cold for the next."""
+    global _kernels_compiled
+    if _kernels_compiled or item.get_closest_marker("integration") is None:
+        return
+    _kernels_compiled = True
+    with tempfile.TemporaryDirectory() as out:
+        cli = [sys.executable, "-m", "station.cli", "simulate", "--scenario", "hover"]
+        subprocess.run(
+            [*cli, "--duration", "3", "--out", out, "--quiet"],
+            cwd=REPO_ROOT,
+            check=True,
+            stdout=subprocess.DEVNULL,
+        )
 
 
 @pytest.fixture(scope="session")
