@@ -48,17 +48,40 @@ def _collect(client: HapticClient, into: HapticUpdate) -> None:
     into.cues += u.cues
 
 
-def _push_for_drone_time(
-    monitor: LinkClient, client: HapticClient, into: HapticUpdate, t_end: float
-) -> GroundTruth:
-    """Collect the haptic updates until the drone's clock reaches ``t_end`` [s] (however slow
-    a loaded machine makes the simulator); the ground truth then."""
-    deadline = time.monotonic() + 120.0
-    while (truth := monitor.latest(GroundTruth.TOPIC).message).t < t_end:
-        assert time.monotonic() < deadline, f"the drone's clock stopped at {truth.t:.2f} s"
-        time.sleep(0.05)
+def _push(
+    monitor: LinkClient, client: HapticClient, into: HapticUpdate
+) -> tuple[GroundTruth, GroundTruth, list[GroundTruth]]:
+    """Start the hand script and collect the haptic updates for ``PUSH_S`` of drone time;
+    the ground truth at the start, the first at or after ``PUSH_S`` later, and every one
+    between. Bounded by the drone's clock, read from every message the monitor received
+    (not the newest one when this process looks: on a loaded host it looked tens of seconds
+    of drone time late, after the drone had flown on and landed); fails when the drone's
+    clock stops for a minute of wall time or the drone leaves FLYING (with its reason, e.g.
+    its watchdog landed when the haptic process was starved for 2 s).
+
+    The start is read after the script started: read before it and before the discarding
+    poll (tens of thousands of 1 kHz states from the take-off, decoded one by one), the
+    drone's clock once ran past start + 4 s meanwhile and the push "ended" as it began."""
+    client.poll(newest_state_only=True)  # the take-off's backlog: only the cues from here on
+    client.start_script()
+    monitor.drain()
+    start = monitor.latest(GroundTruth.TOPIC).message
+    truths: list[GroundTruth] = []
+    moved = (start.t, time.monotonic())
+    while not truths or truths[-1].t < start.t + PUSH_S:
+        for got in monitor.drain():
+            if isinstance(got.message, GroundTruth) and got.message.t > start.t:
+                truths.append(got.message)
+            elif isinstance(got.message, DroneStatus) and got.message.t <= start.t + PUSH_S:
+                landed = got.message.mode is not FlightMode.FLYING
+                assert not landed, f"{got.message.mode.value} while pushed: {got.message.reason}"
+        if truths and truths[-1].t > moved[0]:
+            moved = (truths[-1].t, time.monotonic())
+        assert time.monotonic() - moved[1] < 60.0, f"the drone's clock stopped at {moved[0]} s"
         _collect(client, into)
-    return truth
+        time.sleep(0.05)
+    end = next(m for m in truths if m.t >= start.t + PUSH_S)
+    return start, end, [m for m in truths if m.t <= end.t]
 
 
 def _push_away() -> ScriptedHand:
@@ -149,10 +172,7 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
         try:
             _adopted_alpha(client, monitor)
             _take_off(client, monitor)
-            start = monitor.latest(GroundTruth.TOPIC).message
-            client.poll()
-            client.start_script()
-            end = _push_for_drone_time(monitor, client, got, start.t + PUSH_S)
+            start, end, truths = _push(monitor, client, got)
         finally:
             client.close()
             monitor.stop()
@@ -165,8 +185,9 @@ def test_the_mock_device_flies_the_simulated_drone_with_force_feedback(tmp_path:
     assert np.linalg.norm(d) > 0.5, d
     expected = np.array([math.cos(heading_W), -math.sin(heading_W)])  # NED yaw → NWU xy
     assert math.degrees(math.acos(np.dot(d, expected) / np.linalg.norm(d))) < 15.0, d
-    v_dir = math.atan2(end.v[1], end.v[0])  # in H: α to the right of the nose
-    assert math.degrees(abs(v_dir - alpha)) < 20.0, end.v
+    fastest = max(truths, key=lambda m: math.hypot(m.v[0], m.v[1]))
+    v_dir = math.atan2(fastest.v[1], fastest.v[0])  # in H: α to the right of the nose
+    assert math.degrees(abs(v_dir - alpha)) < 20.0, fastest.v
 
     # Force feedback: while the drone accelerates it is slower than commanded and the cue
     # pushes the handle back toward the operator (x < 0), beyond the centring spring.
@@ -238,10 +259,7 @@ def test_the_station_maps_along_the_camera_heading_the_drone_describes(tmp_path:
         try:
             assert math.degrees(_adopted_alpha(client, monitor)) == pytest.approx(-30.0, abs=1e-6)
             _take_off(client, monitor)
-            start = monitor.latest(GroundTruth.TOPIC).message
-            client.poll()  # the cues from the script on
-            client.start_script()
-            end = _push_for_drone_time(monitor, client, got, start.t + PUSH_S)
+            start, end, _ = _push(monitor, client, got)
         finally:
             client.close()
             monitor.stop()
