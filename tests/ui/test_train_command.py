@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drone_link.flightlog import NotAFlightLogError, stream_messages
 from drone_link.flightlog.reader import FlightLogReader
 from drone_link.flightlog.schemas import decode_haptic_batch
 
@@ -80,13 +81,23 @@ def test_train_demo_flies_records_and_leaves_no_orphans(tmp_path: Path) -> None:
     assert max(t.position[2] for t in truth) > 0.8  # it flew
 
 
+def _recorded_status(logs: Path) -> bool:
+    """Whether the flight log being written in ``logs`` holds a drone status yet (a complete
+    chunk of it has reached the file)."""
+    try:
+        return any(
+            True for log in logs.glob("*.mcap") for _ in stream_messages(log, "/drone/status")
+        )
+    except NotAFlightLogError:  # not even the header yet
+        return False
+
+
 def test_sigterm_stops_the_station_and_its_children(tmp_path: Path) -> None:
     proc, marker = _start(tmp_path)
-    deadline = time.monotonic() + 60.0
-    while time.monotonic() < deadline and not list((tmp_path / "logs").glob("*.mcap")):
+    deadline = time.monotonic() + 240.0  # start-up took over 90 s at load 30
+    while not _recorded_status(tmp_path / "logs"):  # the station is up and recording
+        assert time.monotonic() < deadline and proc.poll() is None, proc.stderr.read()
         time.sleep(0.2)
-    time.sleep(3.0)
-    assert proc.poll() is None, proc.stderr.read()
     proc.send_signal(signal.SIGTERM)
     t_signal = time.monotonic()
     try:

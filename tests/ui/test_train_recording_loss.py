@@ -65,7 +65,7 @@ def test_train_exits_non_zero_when_its_recorder_was_killed(tmp_path: Path) -> No
             "--log-dir",
             str(logs),
             "--quit-after",
-            "30",
+            "300",  # a bound only: the test stops it once the second segment is written
         ],
         cwd=REPO_ROOT,
         env=env,
@@ -75,7 +75,7 @@ def test_train_exits_non_zero_when_its_recorder_was_killed(tmp_path: Path) -> No
     )
     marker = f"{key}={value}"
     try:
-        pid, first = _wait_for(lambda: _writer_of(logs, marker), timeout_s=90.0)
+        pid, first = _wait_for(lambda: _writer_of(logs, marker), timeout_s=240.0)  # load 30: > 90 s
         _wait_for(lambda: True if _has_messages(first) else None, timeout_s=60.0)  # recording
         os.kill(pid, signal.SIGKILL)
         second = first.with_name(f"{first.stem}-seg2.mcap")
@@ -85,6 +85,8 @@ def test_train_exits_non_zero_when_its_recorder_was_killed(tmp_path: Path) -> No
             return True if writer is not None and writer[1] == second else None
 
         _wait_for(second_open, timeout_s=60.0)
+        _wait_for(lambda: True if _has_messages(second) else None, timeout_s=60.0)
+        proc.send_signal(signal.SIGTERM)  # closes the window as the user would
         _, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:

@@ -123,7 +123,7 @@ def _wait_for(condition, timeout_s: float, poll_s: float = 0.005) -> float:
 def test_sigterm_closes_a_complete_log_on_the_drone_clock(sources, tmp_path: Path) -> None:
     path = tmp_path / "flight.mcap"
     recorder = _start(sources, path)
-    time.sleep(2.0)
+    _wait_for(lambda: len(_logged_states(path)) > 1000, timeout_s=60.0, poll_s=0.1)
     assert recorder.stop() == 0
     with FlightLogReader(path) as log:
         entries = list(log.iter_messages())
@@ -145,7 +145,7 @@ def test_sigterm_closes_a_complete_log_on_the_drone_clock(sources, tmp_path: Pat
 def test_a_killed_recorder_loses_at_most_about_a_second(sources, tmp_path: Path) -> None:
     path = tmp_path / "flight.mcap"
     recorder = _start(sources, path)
-    time.sleep(3.0)
+    _wait_for(lambda: _has_messages(path), timeout_s=60.0, poll_s=0.1)  # a chunk on disk
     os.kill(recorder.pid, signal.SIGKILL)
     killed_at = sources.last_sent_drone_t
     recorder.stop()
