@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 
 import numpy as np
@@ -26,11 +27,16 @@ from drone_link.sim.simulated_drone import SimConfig, SimulatedDrone, VelocitySo
 pytestmark = pytest.mark.integration
 
 
-def _fly(name: str, source: VelocitySource, seed: int = 0) -> tuple[dict, list]:
+def _fly(
+    name: str, source: VelocitySource, seed: int = 0, duration_s: float | None = None
+) -> tuple[dict, list]:
+    """Fly scenario ``name`` (for ``duration_s`` [s] of simulated time, when given, instead
+    of the scenario's own); its summary and every message."""
+    scenario = get_scenario(name)
+    if duration_s is not None:
+        scenario = dataclasses.replace(scenario, duration_s=duration_s)
     messages: list = []
-    summary = run_scenario(
-        get_scenario(name), SimConfig(velocity_source=source), seed, messages.append
-    )
+    summary = run_scenario(scenario, SimConfig(velocity_source=source), seed, messages.append)
     return summary, messages
 
 
@@ -56,8 +62,10 @@ def test_paper_scenario_on_the_estimate_meets_the_targets() -> None:
 def test_an_accelerometer_offset_does_not_drift_the_vehicle_into_the_wall_behind() -> None:
     """Seed 2 draws accelerometer offsets of ≈ 0.035 g and 0.05 g: before the level
     calibration the estimated attitude was 2–3° off, the vehicle drifted backward at
-    ≈ 0.06 m/s after take-off and hit the south wall (0.32 m behind its body) at 19.1 s."""
-    summary, _ = _fly("paper", VelocitySource.ESTIMATE, seed=2)
+    ≈ 0.06 m/s after take-off and hit the south wall (0.32 m behind its body) at 19.1 s.
+    Flown to 26 s (the take-off at 15 s, the first push at 28 s): the rest of the flight is
+    :func:`test_paper_scenario_on_the_estimate_meets_the_targets`'s."""
+    summary, _ = _fly("paper", VelocitySource.ESTIMATE, seed=2, duration_s=26.0)
     assert summary["collisions"] == 0
     assert summary["min_obstacle_distance_m"] > 0.15
 
@@ -69,10 +77,15 @@ def test_straight_at_the_box_at_half_a_metre_per_second_stops_short() -> None:
 
 
 def test_hover_holds_on_the_estimate_and_is_deterministic() -> None:
-    first, messages = _fly("hover", VelocitySource.ESTIMATE, seed=3)
-    second, _ = _fly("hover", VelocitySource.ESTIMATE, seed=3)
-    for key in ("velocity_rmse_mps", "min_obstacle_distance_m", "collisions"):
-        assert first[key] == second[key]
+    """The hover (20 s); the same seed again, for the first 6 s (take-off at 1 s, the
+    odometry tracking from then on), gives the same truth and estimates, bit for bit."""
+    _, messages = _fly("hover", VelocitySource.ESTIMATE, seed=3)
+    _, again = _fly("hover", VelocitySource.ESTIMATE, seed=3, duration_s=6.0)
+
+    def flown(of: list) -> list:
+        return [m for m in of if isinstance(m, GroundTruth | Estimate) and m.t <= 6.0]
+
+    assert len(flown(again)) > 1000 and flown(again) == flown(messages)
     truth = [m for m in messages if isinstance(m, GroundTruth) and 5.0 <= m.t < 15.0]
     drift = np.ptp([m.position for m in truth], axis=0)
     assert np.all(drift < 0.3), drift
