@@ -51,7 +51,11 @@ def remote_drone(tmp_path: Path):
         )  # fmt: skip
     yield endpoints
     proc.terminate()
-    proc.wait(10.0)
+    try:
+        proc.wait(60.0)  # over 10 s at load 20
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
 
 
 @pytest.mark.parametrize("training", [True, False], ids=["train", "fly"])
@@ -78,10 +82,11 @@ def test_the_station_measures_and_records_the_delay_it_was_given(
             # than real time only makes this wait longer.
             t0 = _drone_time(monitor)
             _wait_for(lambda: _drone_time(monitor) > t0 + 3.0, 60.0, "3 s of drone time")
-    # Hard lower bounds (the relay never releases early), loose upper ones (a loaded host).
-    assert 0.22 <= delay.rtt_p50_s < 0.8
-    assert 0.09 <= delay.uplink_p50_s < 0.5
-    assert 0.09 <= delay.downlink_p50_s < 0.5
+    # Hard lower bounds (the relay never releases early), loose upper ones (a loaded host:
+    # at load 20 the round trip's median was 0.99 s, the downlink's 0.88 s; ≈ 0.24 s quiet).
+    assert 0.22 <= delay.rtt_p50_s < 2.0
+    assert 0.09 <= delay.uplink_p50_s < 1.5
+    assert 0.09 <= delay.downlink_p50_s < 1.5
     with FlightLogReader(log) as reader:
         timings = [e.message for e in reader.iter_messages() if e.topic == LinkTiming.TOPIC]
         meta = reader.metadata()

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from drone_link.flightlog import FlightLogReader
+from drone_link.flightlog import FlightLogReader, NotAFlightLogError, stream_messages
 
 pytestmark = [
     pytest.mark.integration,
@@ -54,6 +54,14 @@ def _station(tmp_path: Path) -> tuple[subprocess.Popen[str], list[int], Path]:
     return proc, pids, log
 
 
+def _recorded_estimate(log: Path) -> bool:
+    """Whether a complete chunk of the log being written holds a drone estimate."""
+    try:
+        return any(True for _ in stream_messages(log, "/drone/estimate"))
+    except (FileNotFoundError, NotAFlightLogError):  # not created yet, or no header yet
+        return False
+
+
 def _wait_gone(pids: list[int], timeout_s: float) -> list[int]:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline and any(_alive(p) for p in pids):
@@ -66,10 +74,13 @@ def test_children_die_with_the_station(tmp_path: Path, sig: signal.Signals) -> N
     proc, pids, log = _station(tmp_path)
     try:
         assert all(_alive(p) for p in pids)
-        time.sleep(1.5)  # something to record
+        deadline = time.monotonic() + 120.0
+        while not _recorded_estimate(log):  # something to record (not a fixed 1.5 s)
+            assert time.monotonic() < deadline, "no estimate recorded in 120 s"
+            time.sleep(0.1)
         proc.send_signal(sig)
-        proc.wait(20)
-        survivors = _wait_gone(pids, 15.0)
+        proc.wait(60)  # the orderly stop took over 20 s at load 20 (recorder, haptic, drone)
+        survivors = _wait_gone(pids, 30.0)
     finally:
         for pid in pids:
             if _alive(pid):
