@@ -38,7 +38,11 @@ from station.teleop.haptic_loop import HapticLoopConfig
 pytestmark = pytest.mark.integration
 START_YAW = math.radians(-45.0)  # nose 45° left of north: the camera (45° right) looks north
 PUSH_S = 4.0
-"""How long the hand pushes, in drone time [s]."""
+"""How long the hand pushes at least, in drone time [s]."""
+PUSH_MAX_S = 20.0
+"""How long it pushes at most [s of drone time] while the drone has not moved 0.5 m: a
+starved haptic process delivers commands more than ``command_validity_s`` late, which the
+drone does not act on (it hovers; seen at load 15 with two busy loops: 3 cm in 4 s)."""
 
 
 def _collect(client: HapticClient, into: HapticUpdate) -> None:
@@ -51,11 +55,12 @@ def _collect(client: HapticClient, into: HapticUpdate) -> None:
 def _push(
     monitor: LinkClient, client: HapticClient, into: HapticUpdate
 ) -> tuple[GroundTruth, GroundTruth, list[GroundTruth]]:
-    """Start the hand script and collect the haptic updates for ``PUSH_S`` of drone time;
-    the ground truth at the start, the first at or after ``PUSH_S`` later, and every one
-    between. Bounded by the drone's clock, read from every message the monitor received
-    (not the newest one when this process looks: on a loaded host it looked tens of seconds
-    of drone time late, after the drone had flown on and landed); fails when the drone's
+    """Start the hand script and collect the haptic updates for ``PUSH_S`` of drone time,
+    longer (up to ``PUSH_MAX_S``) until the drone has moved 0.5 m; the ground truth at the
+    start, at the end, and every one between. Bounded by the drone's clock, read from every
+    message the monitor received (not the newest one when this process looks: on a loaded
+    host it looked tens of seconds of drone time late, after the drone had flown on and
+    landed); fails when the drone's
     clock stops for a minute of wall time or the drone leaves FLYING (with its reason, e.g.
     its watchdog landed when the haptic process was starved for 2 s).
 
@@ -68,20 +73,24 @@ def _push(
     start = monitor.latest(GroundTruth.TOPIC).message
     truths: list[GroundTruth] = []
     moved = (start.t, time.monotonic())
-    while not truths or truths[-1].t < start.t + PUSH_S:
+    end: GroundTruth | None = None
+    while end is None:
         for got in monitor.drain():
-            if isinstance(got.message, GroundTruth) and got.message.t > start.t:
-                truths.append(got.message)
-            elif isinstance(got.message, DroneStatus) and got.message.t <= start.t + PUSH_S:
-                landed = got.message.mode is not FlightMode.FLYING
-                assert not landed, f"{got.message.mode.value} while pushed: {got.message.reason}"
+            m = got.message
+            if end is None and isinstance(m, GroundTruth) and m.t > start.t:
+                truths.append(m)
+                far = math.dist(m.position[:2], start.position[:2]) > 0.5
+                if m.t >= start.t + PUSH_MAX_S or (far and m.t >= start.t + PUSH_S):
+                    end = m
+            elif end is None and isinstance(m, DroneStatus):
+                landed = m.mode is not FlightMode.FLYING
+                assert not landed, f"{m.mode.value} while pushed: {m.reason}"
         if truths and truths[-1].t > moved[0]:
             moved = (truths[-1].t, time.monotonic())
         assert time.monotonic() - moved[1] < 60.0, f"the drone's clock stopped at {moved[0]} s"
         _collect(client, into)
         time.sleep(0.05)
-    end = next(m for m in truths if m.t >= start.t + PUSH_S)
-    return start, end, [m for m in truths if m.t <= end.t]
+    return start, end, truths
 
 
 def _push_away() -> ScriptedHand:
