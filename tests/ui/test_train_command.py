@@ -60,8 +60,33 @@ def _no_orphans(marker: str) -> bool:
     return False
 
 
+def _demo_pushed(logs: Path) -> bool:
+    """Whether the log being written in ``logs`` holds (in complete chunks) a forward command
+    of the demo's hand and a rendered force of more than 0.1 N."""
+    try:
+        (log,) = logs.glob("*.mcap")
+        forward = any(
+            np.linalg.norm(e.message.v_des[:2]) > 0.08
+            for e in stream_messages(log, "/station/command")
+        )
+        return forward and any(
+            np.linalg.norm(s.force) > 0.1
+            for e in stream_messages(log, "/haptic/state")
+            for s in decode_haptic_batch(e.raw)
+        )
+    except (ValueError, NotAFlightLogError):  # no log yet, or not even its header
+        return False
+
+
 def test_train_demo_flies_records_and_leaves_no_orphans(tmp_path: Path) -> None:
-    proc, marker = _start(tmp_path, "--demo", "--quit-after", "24")
+    """Stopped with SIGTERM once the log shows the push, not at a fixed ``--quit-after 24``
+    (its 300 s are only a bound)."""
+    proc, marker = _start(tmp_path, "--demo", "--quit-after", "300")
+    deadline = time.monotonic() + 300.0
+    while not _demo_pushed(tmp_path / "logs"):
+        assert time.monotonic() < deadline and proc.poll() is None, proc.stderr.read()
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err
     assert _no_orphans(marker)
