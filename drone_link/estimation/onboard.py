@@ -30,6 +30,13 @@ MK's own accelerometer calibration does on the ground: this assumes a level floo
 it an accelerometer offset of 0.05 g tilts the estimated attitude by ≈ 3°, the attitude
 controller holds the true attitude 3° off, and the velocity tracker drifts at
 g·sin 3° / k_p ≈ 0.07 m/s until its integral catches up (≈ k_p / k_i ≈ 9 s).
+
+Gyro calibration: at rest, likewise, the gyro's offset is taken as its mean (time constant
+``gyro_calibration_s``; a vehicle standing on the floor does not turn) and subtracted from every
+sample after it. The complementary filter without a bias integrator (the lab's k_I = 0) turns a
+gyro offset b into a steady tilt error b / k_P: the 0.3 °/s left by the board's calibration at
+start (:data:`drone_link.sim.imu.ADXRS610`) is 0.3° at the lab's k_P = 1 s⁻¹, and the tracker
+drifts at g·b / k_P / k_p like the above (docs/estimation.md, "The drift after take-off").
 """
 
 from __future__ import annotations
@@ -93,6 +100,8 @@ class EstimatorConfig:
     within 1 % of it on any axis counts as clipped (module docstring);
     ``level_calibration_s`` [s]: time constant of the accelerometer average that sets the level
     calibration while at rest (module docstring); 0 turns it off;
+    ``gyro_calibration_s`` [s]: the same for the gyro's offset (module docstring); 0 turns it
+    off;
     ``tracker_lead``: the velocity tracker adds its own increments over the estimate's age
     (:meth:`OnboardEstimator.velocity_age_s`, :mod:`drone_link.control.velocity_tracker`).
     """
@@ -112,6 +121,7 @@ class EstimatorConfig:
     ok_age_s: float = 0.07
     accel_full_scale_mps2: float = 2.0 * GRAVITY
     level_calibration_s: float = 1.0
+    gyro_calibration_s: float = 1.0
     tracker_lead: bool = False
 
     @classmethod
@@ -183,13 +193,29 @@ class VisualVelocity:
     confidence: float
 
 
-IMU_STATE_SIZE = 15
+IMU_STATE_SIZE = 21
 """State of :func:`imu_update` besides its filters': time of the last sample [s], has one
 (0/1), accelerometer mean (3) [m/s²], has one (0/1), accelerometer offset (3) [m/s²],
-clipped samples, roll and pitch [rad], last raw gyro (3) [rad/s]."""
+clipped samples, roll and pitch [rad], last calibrated gyro (3) [rad/s], gyro mean (3) and
+gyro offset (3) [rad/s]."""
 _T, _HAS_T, _MEAN, _HAS_MEAN, _OFFSET, _CLIPS = 0, 1, 2, 5, 6, 9
 I_ROLL, I_PITCH, I_GYRO = 10, 11, 12
-"""Where :func:`imu_update` leaves roll, pitch [rad] and the raw gyro (3) [rad/s]."""
+"""Where :func:`imu_update` leaves roll, pitch [rad] and the calibrated gyro (3) [rad/s]."""
+_GYRO_MEAN, _GYRO_OFFSET = 15, 18
+
+
+@numba.njit(cache=True)
+def _average(
+    e: np.ndarray, i: int, tau: float, dt: float, first: bool, x: float, y: float, z: float
+) -> None:
+    """Running mean of ``(x, y, z)`` in ``e[i : i + 3]`` with time constant ``tau`` [s] (0: off),
+    started at the sample when ``first``."""
+    if tau <= 0.0:
+        return
+    k = 1.0 if first else min(dt / tau, 1.0)
+    e[i] += k * (x - e[i])
+    e[i + 1] += k * (y - e[i + 1])
+    e[i + 2] += k * (z - e[i + 2])
 
 
 @numba.njit(cache=True)
@@ -209,23 +235,19 @@ def imu_update(
     fz: float,
 ) -> None:
     """The estimator's 1 kHz path for one IMU sample at ``t`` [s] (gyro [rad/s], specific force
-    [m/s²], in Q): level calibration, complementary filter, gyro low-pass and the fusion's
+    [m/s²], in Q): level and gyro calibration, complementary filter, gyro low-pass and the fusion's
     propagation, on the states ``e`` (``IMU_STATE_SIZE``,), ``attitude``, ``gyro_lp``,
     ``fusion`` and ``history`` in place. ``p`` holds the constants
     (:meth:`OnboardEstimator.imu_constants`). Sensor data only: this is what the simulator's
     compiled loop calls too."""
     dt = 0.0 if e[_HAS_T] == 0.0 else t - e[_T]
     e[_T], e[_HAS_T] = t, 1.0
-    tau = p[0]
-    if tau > 0.0:
-        if e[_HAS_MEAN] == 0.0:
-            e[_MEAN], e[_MEAN + 1], e[_MEAN + 2], e[_HAS_MEAN] = fx, fy, fz, 1.0
-        else:
-            k = min(dt / tau, 1.0)
-            e[_MEAN] += k * (fx - e[_MEAN])
-            e[_MEAN + 1] += k * (fy - e[_MEAN + 1])
-            e[_MEAN + 2] += k * (fz - e[_MEAN + 2])
+    first = e[_HAS_MEAN] == 0.0
+    e[_HAS_MEAN] = 1.0
+    _average(e, _MEAN, p[0], dt, first, fx, fy, fz)
+    _average(e, _GYRO_MEAN, p[8], dt, first, gx, gy, gz)
     ax, ay, az = fx - e[_OFFSET], fy - e[_OFFSET + 1], fz - e[_OFFSET + 2]
+    gx, gy, gz = gx - e[_GYRO_OFFSET], gy - e[_GYRO_OFFSET + 1], gz - e[_GYRO_OFFSET + 2]
     complementary_update(attitude, p[1], p[2], dt, gx, gy, gz, ax, ay, az)
     roll, pitch = roll_pitch_of(attitude)
     e[I_ROLL], e[I_PITCH] = roll, pitch
@@ -280,7 +302,7 @@ class OnboardEstimator:
     def imu_constants(self) -> np.ndarray:
         """The constants of :func:`imu_update`: level-calibration τ [s], k_P, k_I, −2π f_c of
         the gyro low-pass, the accelerometer clip level [m/s²], fusion on (0/1), g [m/s²], the
-        fusion's history [s]."""
+        fusion's history [s], gyro-calibration τ [s]."""
         c = self.config
         fusion = c.fusion or FusionParams()
         return np.array(
@@ -293,6 +315,7 @@ class OnboardEstimator:
                 0.0 if c.fusion is None else 1.0,
                 fusion.gravity,
                 fusion.history_s,
+                c.gyro_calibration_s,
             ]
         )
 
@@ -320,6 +343,12 @@ class OnboardEstimator:
     def accel_offset(self) -> Vec3:
         """Accelerometer offset [m/s², Q] subtracted from every sample (level calibration)."""
         o = self.imu_state[_OFFSET : _OFFSET + 3].tolist()
+        return (o[0], o[1], o[2])
+
+    @property
+    def gyro_offset(self) -> Vec3:
+        """Gyro offset [rad/s, Q] subtracted from every sample (gyro calibration)."""
+        o = self.imu_state[_GYRO_OFFSET : _GYRO_OFFSET + 3].tolist()
         return (o[0], o[1], o[2])
 
     def on_imu(self, imu: Imu) -> None:
@@ -407,7 +436,8 @@ class OnboardEstimator:
     def at_rest(self, t: float) -> None:
         """The vehicle stands on the floor (motors off or idle, flight-mode machine): its
         velocity is zero at ``t`` [s]. With fusion this anchors the IMU propagation, so the
-        estimate is usable from the take-off on, before the camera sees anything in range."""
+        estimate is usable from the take-off on, before the camera sees anything in range.
+        Sets the level and gyro calibrations (module docstring)."""
         self._t_rest = t
         if self.fusion is not None:
             self.fusion.set_velocity((0.0, 0.0, 0.0))
@@ -415,6 +445,8 @@ class OnboardEstimator:
         if self.config.level_calibration_s > 0.0 and e[_HAS_MEAN]:
             e[_OFFSET : _OFFSET + 3] = e[_MEAN : _MEAN + 3]
             e[_OFFSET + 2] += GRAVITY
+        if self.config.gyro_calibration_s > 0.0 and e[_HAS_MEAN]:
+            e[_GYRO_OFFSET : _GYRO_OFFSET + 3] = e[_GYRO_MEAN : _GYRO_MEAN + 3]
 
     def health(self, t: float) -> Health:
         """``OK`` within ``ok_age_s`` of the last good odometry, then ``DEGRADED`` up to

@@ -91,6 +91,34 @@ def test_level_calibration_at_rest_removes_an_accelerometer_offset(tau: float) -
         assert tilt == pytest.approx(np.degrees(np.hypot(0.05, 0.05)), rel=0.05)
 
 
+@pytest.mark.parametrize("tau", [1.0, 0.0])
+def test_gyro_calibration_at_rest_removes_the_tilt_error_of_a_gyro_offset(tau: float) -> None:
+    """The MK's gyros read (0.6, −0.8, 0.1) °/s off (seed 3 of the simulator): 6 s on the floor,
+    then 10 s of hover with the calibration frozen. With it the attitude stays level within
+    the average's noise (≈ 0.04 °/s); without it the lab's complementary filter (k_P = 1 s⁻¹, k_I = 0)
+    settles at the tilt error b / k_P ≈ 1°, a horizontal acceleration of ≈ 0.17 m/s²."""
+    est = _estimator(EstimatorConfig.paper_lead() if tau > 0.0 else EstimatorConfig(
+        vo_velocity=EstimatorConfig.paper_lead().vo_velocity, fusion=None, tracker_lead=True,
+        gyro_calibration_s=0.0,
+    ))  # fmt: skip
+    offset = np.radians((0.6, -0.8, 0.1))
+    rng = np.random.default_rng(3)
+    for k in range(16_000):
+        noise = rng.normal(0.0, 0.03, 3)  # 1.6 °/s per sample: the ADXRS610 at 1 kHz
+        gyro = (offset + noise).tolist()
+        est.on_imu(Imu(t=k * DT, gyro=(gyro[0], gyro[1], gyro[2]), accel=(0.0, 0.0, -GRAVITY)))
+        if k < 6000 and k % 10 == 0:
+            est.at_rest(k * DT)
+    k_p = est.config.complementary.k_p
+    expected = offset[:2] / k_p if tau == 0.0 else np.zeros(2)  # roll by b_x, pitch by b_y
+    if tau > 0.0:
+        np.testing.assert_allclose(est.gyro_offset, offset, atol=np.radians(0.15))
+    else:
+        assert est.gyro_offset == (0.0, 0.0, 0.0)
+    tilt_error = np.array([est.roll, est.pitch]) - expected
+    assert np.all(np.abs(tilt_error) < np.radians(0.15)), np.degrees([est.roll, est.pitch])
+
+
 def test_the_paper_lead_pipeline_is_the_lab_one_with_a_lighter_one_euro_and_the_lead() -> None:
     lab, lead = EstimatorConfig.paper(), EstimatorConfig.paper_lead()
     assert lead.kind is EstimatorKind.PAPER_LEAD and lab.kind is EstimatorKind.PAPER
