@@ -49,6 +49,9 @@ import numba
 import numpy as np
 
 from drone_link.estimation.complementary import (
+    STATE_SIZE as COMPLEMENTARY_STATE_SIZE,
+)
+from drone_link.estimation.complementary import (
     ComplementaryFilter,
     ComplementaryParams,
     complementary_update,
@@ -103,7 +106,11 @@ class EstimatorConfig:
     ``gyro_calibration_s`` [s]: the same for the gyro's offset (module docstring); 0 turns it
     off;
     ``tracker_lead``: the velocity tracker adds its own increments over the estimate's age
-    (:meth:`OnboardEstimator.velocity_age_s`, :mod:`drone_link.control.velocity_tracker`).
+    (:meth:`OnboardEstimator.velocity_age_s`, :mod:`drone_link.control.velocity_tracker`);
+    ``imu_link_delay_s``, ``imu_link_period_s`` [s]: the IMU samples' way from the low-level
+    board to the computer that runs the estimator, a sample every period taken that long ago
+    (:func:`imu_update`; both 0: each sample as it comes, as from a real link, whose delay is
+    already in it; the simulator sets them from ``LatencyParams.imu_s``, ``imu_period_s``).
     """
 
     complementary: ComplementaryParams = field(default_factory=ComplementaryParams)
@@ -123,6 +130,8 @@ class EstimatorConfig:
     level_calibration_s: float = 1.0
     gyro_calibration_s: float = 1.0
     tracker_lead: bool = False
+    imu_link_delay_s: float = 0.0
+    imu_link_period_s: float = 0.0
 
     @classmethod
     def paper(cls) -> EstimatorConfig:
@@ -193,15 +202,24 @@ class VisualVelocity:
     confidence: float
 
 
-IMU_STATE_SIZE = 21
-"""State of :func:`imu_update` besides its filters': time of the last sample [s], has one
-(0/1), accelerometer mean (3) [m/s²], has one (0/1), accelerometer offset (3) [m/s²],
-clipped samples, roll and pitch [rad], last calibrated gyro (3) [rad/s], gyro mean (3) and
-gyro offset (3) [rad/s]."""
+IMU_LINK_CAPACITY = 64
+"""IMU samples the link to the estimator holds on their way (64 ms of the 1 kHz IMU)."""
 _T, _HAS_T, _MEAN, _HAS_MEAN, _OFFSET, _CLIPS = 0, 1, 2, 5, 6, 9
 I_ROLL, I_PITCH, I_GYRO = 10, 11, 12
-"""Where :func:`imu_update` leaves roll, pitch [rad] and the calibrated gyro (3) [rad/s]."""
-_GYRO_MEAN, _GYRO_OFFSET = 15, 18
+"""Where :func:`imu_update` leaves the board's roll, pitch [rad] and calibrated gyro (3)
+[rad/s], the attitude controller's inputs."""
+_GYRO_MEAN, _GYRO_OFFSET, _ROLL, _PITCH = 15, 18, 21, 22
+_T_BOARD, _T_SENT, _HAS_SENT, _HEAD, _COUNT, _BOARD = 23, 24, 25, 26, 27, 28
+_LINK = _BOARD + COMPLEMENTARY_STATE_SIZE
+_SAMPLE = 7
+IMU_STATE_SIZE = _LINK + _SAMPLE * IMU_LINK_CAPACITY
+"""State of :func:`imu_update` besides the estimator's filters': time of the estimator's last
+sample [s], has one (0/1), accelerometer mean (3) [m/s²], has one (0/1), accelerometer offset
+(3) [m/s²], clipped samples, the board's roll and pitch [rad] and calibrated gyro (3) [rad/s],
+gyro mean (3) and offset (3) [rad/s], the estimator's roll and pitch [rad], time of the board's
+last sample and of the last one sent [s], sent one (0/1), head and count of the link, the
+board's complementary filter (``COMPLEMENTARY_STATE_SIZE``), the link's samples (t, gyro,
+specific force; ``IMU_LINK_CAPACITY`` × 7)."""
 
 
 @numba.njit(cache=True)
@@ -216,6 +234,39 @@ def _average(
     e[i] += k * (x - e[i])
     e[i + 1] += k * (y - e[i + 1])
     e[i + 2] += k * (z - e[i + 2])
+
+
+@numba.njit(cache=True)
+def _estimator_sample(
+    e: np.ndarray,
+    p: np.ndarray,
+    attitude: np.ndarray,
+    gyro_lp: np.ndarray,
+    fusion: np.ndarray,
+    history: np.ndarray,
+    t: float,
+    gx: float,
+    gy: float,
+    gz: float,
+    fx: float,
+    fy: float,
+    fz: float,
+) -> None:
+    """One raw IMU sample of time ``t`` [s] through the estimator (:func:`imu_update`)."""
+    dt = 0.0 if e[_HAS_T] == 0.0 else t - e[_T]
+    e[_T], e[_HAS_T] = t, 1.0
+    ax, ay, az = fx - e[_OFFSET], fy - e[_OFFSET + 1], fz - e[_OFFSET + 2]
+    gx, gy, gz = gx - e[_GYRO_OFFSET], gy - e[_GYRO_OFFSET + 1], gz - e[_GYRO_OFFSET + 2]
+    complementary_update(attitude, p[1], p[2], dt, gx, gy, gz, ax, ay, az)
+    roll, pitch = roll_pitch_of(attitude)
+    e[_ROLL], e[_PITCH] = roll, pitch
+    lowpass_update(gyro_lp, p[3], dt, gx, gy, gz)
+    if p[5] != 0.0 and dt > 0.0:
+        if max(abs(fx), abs(fy), abs(fz)) >= p[4]:
+            fusion_lose_velocity(fusion)
+            e[_CLIPS] += 1.0
+        else:
+            fusion_propagate(fusion, history, p[6], p[7], t, dt, ax, ay, az, gy, gz, roll, pitch)
 
 
 @numba.njit(cache=True)
@@ -234,31 +285,49 @@ def imu_update(
     fy: float,
     fz: float,
 ) -> None:
-    """The estimator's 1 kHz path for one IMU sample at ``t`` [s] (gyro [rad/s], specific force
-    [m/s²], in Q): level and gyro calibration, complementary filter, gyro low-pass and the fusion's
-    propagation, on the states ``e`` (``IMU_STATE_SIZE``,), ``attitude``, ``gyro_lp``,
-    ``fusion`` and ``history`` in place. ``p`` holds the constants
-    (:meth:`OnboardEstimator.imu_constants`). Sensor data only: this is what the simulator's
-    compiled loop calls too."""
-    dt = 0.0 if e[_HAS_T] == 0.0 else t - e[_T]
-    e[_T], e[_HAS_T] = t, 1.0
+    """The 1 kHz path of one IMU sample taken at ``t`` [s] (gyro [rad/s], specific force
+    [m/s²], in Q), on the states ``e`` (``IMU_STATE_SIZE``,), ``attitude``, ``gyro_lp``,
+    ``fusion`` and ``history`` in place; ``p`` holds the constants
+    (:meth:`OnboardEstimator.imu_constants`). Level and gyro calibration, then the estimator:
+    complementary filter, gyro low-pass and the fusion's propagation. With an IMU link
+    (``EstimatorConfig.imu_link_delay_s``, ``imu_link_period_s``) the board keeps its own
+    attitude from every sample at once (its complementary filter, for the attitude controller)
+    and sends a sample every ``imu_link_period_s``, which the estimator takes
+    ``imu_link_delay_s`` after it was taken; without one the board's attitude is the
+    estimator's. Sensor data only: this is what the simulator's compiled loop calls too."""
     first = e[_HAS_MEAN] == 0.0
-    e[_HAS_MEAN] = 1.0
+    dt = 0.0 if first else t - e[_T_BOARD]
+    e[_T_BOARD], e[_HAS_MEAN] = t, 1.0
     _average(e, _MEAN, p[0], dt, first, fx, fy, fz)
     _average(e, _GYRO_MEAN, p[8], dt, first, gx, gy, gz)
+    cgx, cgy, cgz = gx - e[_GYRO_OFFSET], gy - e[_GYRO_OFFSET + 1], gz - e[_GYRO_OFFSET + 2]
+    e[I_GYRO], e[I_GYRO + 1], e[I_GYRO + 2] = cgx, cgy, cgz
+    delay, period = p[9], p[10]
+    if delay == 0.0 and period == 0.0:
+        _estimator_sample(e, p, attitude, gyro_lp, fusion, history, t, gx, gy, gz, fx, fy, fz)
+        e[I_ROLL], e[I_PITCH] = e[_ROLL], e[_PITCH]
+        return
+    board = e[_BOARD:_LINK]
     ax, ay, az = fx - e[_OFFSET], fy - e[_OFFSET + 1], fz - e[_OFFSET + 2]
-    gx, gy, gz = gx - e[_GYRO_OFFSET], gy - e[_GYRO_OFFSET + 1], gz - e[_GYRO_OFFSET + 2]
-    complementary_update(attitude, p[1], p[2], dt, gx, gy, gz, ax, ay, az)
-    roll, pitch = roll_pitch_of(attitude)
-    e[I_ROLL], e[I_PITCH] = roll, pitch
-    lowpass_update(gyro_lp, p[3], dt, gx, gy, gz)
-    e[I_GYRO], e[I_GYRO + 1], e[I_GYRO + 2] = gx, gy, gz
-    if p[5] != 0.0 and dt > 0.0:
-        if max(abs(fx), abs(fy), abs(fz)) >= p[4]:
-            fusion_lose_velocity(fusion)
-            e[_CLIPS] += 1.0
-        else:
-            fusion_propagate(fusion, history, p[6], p[7], t, dt, ax, ay, az, gy, gz, roll, pitch)
+    complementary_update(board, p[1], p[2], dt, cgx, cgy, cgz, ax, ay, az)
+    e[I_ROLL], e[I_PITCH] = roll_pitch_of(board)
+    head, count = int(e[_HEAD]), int(e[_COUNT])
+    if e[_HAS_SENT] == 0.0 or t - e[_T_SENT] >= period - 1e-9:
+        e[_T_SENT], e[_HAS_SENT] = t, 1.0
+        i = _LINK + _SAMPLE * ((head + count) % IMU_LINK_CAPACITY)
+        e[i], e[i + 1], e[i + 2], e[i + 3] = t, gx, gy, gz
+        e[i + 4], e[i + 5], e[i + 6] = fx, fy, fz
+        count += 1
+    while count > 0:
+        i = _LINK + _SAMPLE * head
+        if e[i] + delay > t + 1e-9:
+            break
+        _estimator_sample(
+            e, p, attitude, gyro_lp, fusion, history,
+            e[i], e[i + 1], e[i + 2], e[i + 3], e[i + 4], e[i + 5], e[i + 6],
+        )  # fmt: skip
+        head, count = (head + 1) % IMU_LINK_CAPACITY, count - 1
+    e[_HEAD], e[_COUNT] = head, count
 
 
 class OnboardEstimator:
@@ -277,8 +346,15 @@ class OnboardEstimator:
         self.odometry = DenseRgbdOdometry(intrinsics, config.dvo)
         self.vo = VoVelocityEstimator(CameraExtrinsics(R_CQ, p_QC_Q), config.vo_velocity)
         self.fusion = None if config.fusion is None else VelocityFusion(config.fusion)
+        in_flight = config.imu_link_delay_s / max(config.imu_link_period_s, 1e-3)
+        if config.imu_link_delay_s < 0.0 or math.floor(in_flight) + 1 > IMU_LINK_CAPACITY:
+            raise ValueError(
+                f"IMU link delay {config.imu_link_delay_s} s holds more than "
+                f"{IMU_LINK_CAPACITY} samples of a 1 kHz IMU"
+            )
         self.imu_state = np.zeros(IMU_STATE_SIZE)
         """State of :func:`imu_update` (``IMU_STATE_SIZE``,)."""
+        self.imu_state[_BOARD:_LINK] = self.attitude.state
         fusion = self.fusion or VelocityFusion()
         self.imu_arrays = (
             self.imu_state,
@@ -302,7 +378,7 @@ class OnboardEstimator:
     def imu_constants(self) -> np.ndarray:
         """The constants of :func:`imu_update`: level-calibration τ [s], k_P, k_I, −2π f_c of
         the gyro low-pass, the accelerometer clip level [m/s²], fusion on (0/1), g [m/s²], the
-        fusion's history [s], gyro-calibration τ [s]."""
+        fusion's history [s], gyro-calibration τ [s], IMU link delay and period [s]."""
         c = self.config
         fusion = c.fusion or FusionParams()
         return np.array(
@@ -316,18 +392,26 @@ class OnboardEstimator:
                 fusion.gravity,
                 fusion.history_s,
                 c.gyro_calibration_s,
+                c.imu_link_delay_s,
+                c.imu_link_period_s,
             ]
         )
 
     @property
     def roll(self) -> float:
         """Estimated roll [rad]."""
-        return float(self.imu_state[I_ROLL])
+        return float(self.imu_state[_ROLL])
 
     @property
     def pitch(self) -> float:
         """Estimated pitch [rad]."""
-        return float(self.imu_state[I_PITCH])
+        return float(self.imu_state[_PITCH])
+
+    @property
+    def imu_time_s(self) -> float | None:
+        """Time [s] the newest IMU sample the estimator has was taken (None before the first);
+        with an IMU link, ``imu_link_delay_s`` or more before the last :meth:`on_imu`."""
+        return float(self.imu_state[_T]) if self.imu_state[_HAS_T] else None
 
     @property
     def omega_Q(self) -> Vec3:

@@ -2,8 +2,10 @@
 
 The paper's vehicle (§2, §4) streamed the Xtion over USB to an external PC that ran the dense
 odometry and the velocity tracker (TeleKyb) and sent set-points to the MK's low-level board
-over a serial line at 115 200 Bd, carried by XBee radios. :class:`LatencyParams` holds those
-delays; :class:`DelayLine` holds what is on its way, due at a physics step of the simulator.
+over a serial line at 115 200 Bd, carried by XBee radios; the board's IMU samples came back
+to the PC the same way, for the estimator. :class:`LatencyParams` holds those delays;
+:class:`DelayLine` holds what is on its way, due at a physics step of the simulator (the IMU
+samples' delay is the estimator's own, :func:`drone_link.estimation.onboard.imu_update`).
 
 The simulator renders a frame at its exposure time ``t_c`` and computes its odometry at once,
 but the result is applied at ``t_c + camera_s + compute time`` (the compute time: the budget
@@ -24,6 +26,22 @@ from enum import StrEnum
 from typing import Generic, TypeVar
 
 T = TypeVar("T")
+
+SERIAL_BAUD = 115_200
+"""Baud rate of the serial lines between the PC and the low-level board (paper §2)."""
+SERIAL_BITS_PER_BYTE = 10
+"""8N1: a start bit, 8 data bits, a stop bit."""
+MK_FRAME_BYTES = 22
+"""A MikroKopter serial frame of 11–12 data bytes: '#', address, command, 16 characters of
+encoded data, 2 of checksum, '\\r' (docs/references.md [R-LATENCY-SERIAL]): one set-point, or
+one IMU sample (3 gyro + 3 accelerometer readings of 16 bits)."""
+IMU_SAMPLE_S = 0.001
+"""Interval of the board's IMU samples [s] (≈ 1 kHz, :mod:`drone_link.sim.imu`)."""
+
+
+def serial_frame_s(n_bytes: int, baud: int = SERIAL_BAUD) -> float:
+    """Time [s] ``n_bytes`` take on a serial line of ``baud`` [Bd] at 8N1."""
+    return n_bytes * SERIAL_BITS_PER_BYTE / baud
 
 
 class OdometryTiming(StrEnum):
@@ -50,7 +68,10 @@ class LatencyParams:
     ``odometry_budget_s``: that computer's time for one frame's odometry and eq. 2–5 (with
     ``odometry_timing`` ``BUDGET``); ``setpoint_period_s``: interval of the attitude set-points
     sent to the low-level board (0: every control step); ``setpoint_s``: their delay on the
-    serial link; ``station_s``: delay of an operator command from the station to the drone.
+    serial link; ``imu_period_s``: interval of the IMU samples the board sends to the PC's
+    estimator (0: every sample); ``imu_s``: their delay on the link (the board's attitude
+    controller uses every sample at once); ``station_s``: delay of an operator command from the
+    station to the drone.
     """
 
     camera_s: float = 0.0
@@ -58,6 +79,8 @@ class LatencyParams:
     odometry_timing: OdometryTiming = OdometryTiming.BUDGET
     setpoint_period_s: float = 0.0
     setpoint_s: float = 0.0
+    imu_period_s: float = 0.0
+    imu_s: float = 0.0
     station_s: float = 0.0
 
     def __post_init__(self) -> None:
@@ -66,6 +89,8 @@ class LatencyParams:
             self.odometry_budget_s,
             self.setpoint_period_s,
             self.setpoint_s,
+            self.imu_period_s,
+            self.imu_s,
             self.station_s,
         )
         if not all(math.isfinite(v) and 0.0 <= v <= 1.0 for v in values):
@@ -78,12 +103,18 @@ class LatencyParams:
 
     @classmethod
     def default(cls) -> LatencyParams:
-        """The paper's system as far as it is known (estimates: docs/simulator.md)."""
+        """The paper's system as far as it is known (estimates: docs/simulator.md). The IMU
+        samples: one frame of :data:`MK_FRAME_BYTES` is 1.91 ms on the line, so the board can
+        send every second sample of its 1 kHz IMU (2 ms), with the set-points' delay (the same
+        frame over the other XBee pair)."""
+        frame_s = serial_frame_s(MK_FRAME_BYTES)
         return cls(
             camera_s=0.050,
             odometry_budget_s=0.030,
             setpoint_period_s=0.010,
             setpoint_s=0.006,
+            imu_period_s=IMU_SAMPLE_S * math.ceil(frame_s / IMU_SAMPLE_S),
+            imu_s=0.006,
             station_s=0.005,
         )
 

@@ -1,7 +1,9 @@
 """The simulated drone's 1 kHz inner loop, compiled (numba): per physics step the attitude
-controller on the onboard estimate, one RK4 step of the dynamics, one IMU sample, the
-estimator's IMU path (:func:`drone_link.estimation.onboard.imu_update`, which sees that sample
-only) and the contact check against the arena's walls, ceiling and boxes.
+controller on the board's attitude, one RK4 step of the dynamics, one IMU sample, the IMU path
+(:func:`drone_link.estimation.onboard.imu_update`, which sees that sample only: the board's
+attitude at once, the estimator's over the IMU link) and the contact check against the arena's
+walls, ceiling and boxes. numba caches :func:`run_steps` by this file only, with the kernels it
+calls compiled in: after editing one of them, delete ``drone_link/sim/__pycache__/*.nb?``.
 
 :func:`run_steps` runs a block of steps between two events of the slower loops (control,
 barometer, camera, telemetry), with the IMU noise of the whole block drawn beforehand from the

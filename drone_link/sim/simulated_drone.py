@@ -20,7 +20,9 @@ out with the first telemetry and then once per second.
 The delays of the real loop (:mod:`drone_link.sim.latency`, ``SimConfig.latency``; on by
 default): a frame's visual velocity reaches the estimate, and its ``v_obs`` the tracker, when
 they would have reached the computer and been computed; set-points reach the attitude
-controller after the serial link; operator commands arrive after the station link. Each is
+controller after the serial link, the IMU samples the estimator (its complementary filter, gyro
+low-pass and fusion; the attitude controller has the board's own at once) after the other
+serial link; operator commands arrive after the station link. Each is
 applied at a physics step, in simulated time.
 With the tracker's lead (``EstimatorConfig.tracker_lead``, the ``paper-lead`` pipeline) the
 tracker brings the visual estimate to the present with its own recent commands
@@ -207,7 +209,10 @@ class SimulatedDrone:
         self.barometer = Barometer.at_start(self.state)
         self.camera = RgbdCamera(config.camera, self.arena)
         estimator = dataclasses.replace(
-            config.estimator, depth_scale_m=config.camera_model.depth_scale_m
+            config.estimator,
+            depth_scale_m=config.camera_model.depth_scale_m,
+            imu_link_delay_s=latency.imu_s,
+            imu_link_period_s=latency.imu_period_s,
         )
         self.estimator = OnboardEstimator(
             estimator, self.camera.intrinsics, self.camera.R_CQ, self.camera.p_QC_Q

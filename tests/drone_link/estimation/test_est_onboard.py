@@ -4,11 +4,15 @@ velocity is forgotten, the learnt bias kept; the age of the velocity it hands th
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from drone_link.estimation.onboard import (
+    I_GYRO,
+    I_PITCH,
+    I_ROLL,
     LEAD_ONE_EURO_MIN_CUTOFF_HZ,
     EstimatorConfig,
     EstimatorKind,
@@ -95,12 +99,10 @@ def test_level_calibration_at_rest_removes_an_accelerometer_offset(tau: float) -
 def test_gyro_calibration_at_rest_removes_the_tilt_error_of_a_gyro_offset(tau: float) -> None:
     """The MK's gyros read (0.6, −0.8, 0.1) °/s off (seed 3 of the simulator): 6 s on the floor,
     then 10 s of hover with the calibration frozen. With it the attitude stays level within
-    the average's noise (≈ 0.04 °/s); without it the lab's complementary filter (k_P = 1 s⁻¹, k_I = 0)
-    settles at the tilt error b / k_P ≈ 1°, a horizontal acceleration of ≈ 0.17 m/s²."""
-    est = _estimator(EstimatorConfig.paper_lead() if tau > 0.0 else EstimatorConfig(
-        vo_velocity=EstimatorConfig.paper_lead().vo_velocity, fusion=None, tracker_lead=True,
-        gyro_calibration_s=0.0,
-    ))  # fmt: skip
+    the average's noise (≈ 0.04 °/s); without it the lab's complementary filter (k_P = 1 s⁻¹,
+    k_I = 0) settles at the tilt error b / k_P of 0.6° and −0.8° (roll by b_x, pitch by b_y),
+    a horizontal acceleration of ≈ 0.17 m/s²."""
+    est = _estimator(replace(EstimatorConfig.paper_lead(), gyro_calibration_s=tau))
     offset = np.radians((0.6, -0.8, 0.1))
     rng = np.random.default_rng(3)
     for k in range(16_000):
@@ -110,7 +112,7 @@ def test_gyro_calibration_at_rest_removes_the_tilt_error_of_a_gyro_offset(tau: f
         if k < 6000 and k % 10 == 0:
             est.at_rest(k * DT)
     k_p = est.config.complementary.k_p
-    expected = offset[:2] / k_p if tau == 0.0 else np.zeros(2)  # roll by b_x, pitch by b_y
+    expected = offset[:2] / k_p if tau == 0.0 else np.zeros(2)
     if tau > 0.0:
         np.testing.assert_allclose(est.gyro_offset, offset, atol=np.radians(0.15))
     else:
@@ -152,3 +154,46 @@ def test_the_velocity_is_as_old_as_its_frame_plus_differencing_and_filter_lag(ki
     assert f is not None
     lag = 1.0 / (2.0 * math.pi * f.min_cutoff_hz)
     assert est.velocity_age_s(2.1) == pytest.approx(0.1 + 0.5 * frame_dt + lag, abs=1e-12)
+
+
+def _imu_link_estimator(delay_s: float, period_s: float) -> OnboardEstimator:
+    lab = EstimatorConfig.paper()
+    return _estimator(replace(lab, imu_link_delay_s=delay_s, imu_link_period_s=period_s))
+
+
+def test_over_the_imu_link_a_sample_reaches_the_estimator_its_delay_later() -> None:
+    """The board sends every second sample (2 ms: the first, at 1 ms, then the odd
+    milliseconds) and the estimator has each 6 ms after it was taken; the board's own attitude
+    and gyro (the attitude controller's) have every sample at once. A roll rate of 0.5 rad/s
+    from 1.001 s: the board's gyro shows it at 1.001 s, the estimator's gyro low-pass first at
+    1.007 s. A one-sample spike of 3 rad/s at 0.500 s, which the board does not send, rolls the
+    board's attitude by 3 mrad and never reaches the estimator."""
+    est = _imu_link_estimator(0.006, 0.002)
+    for k in range(1, 1101):
+        t = k * DT
+        gyro = 0.5 if k >= 1001 else (3.0 if k == 500 else 0.0)
+        est.on_imu(Imu(t=t, gyro=(gyro, 0.0, 0.0), accel=(0.0, 0.0, -GRAVITY)))
+        if k < 7:
+            assert est.imu_time_s is None
+            continue
+        lag = 0.006 if k % 2 == 1 else 0.007  # the newest odd-millisecond sample ≥ 6 ms old
+        assert est.imu_time_s == pytest.approx(t - lag, abs=1e-9)
+        assert est.imu_state[I_GYRO] == gyro
+        assert (est.omega_Q[0] > 0.0) == (k >= 1007), t
+        if 500 <= k < 520:
+            assert est.imu_state[I_ROLL] == pytest.approx(3e-3, rel=0.05)
+            assert abs(est.roll) < 1e-9
+
+
+def test_without_an_imu_link_the_board_attitude_is_the_estimators() -> None:
+    est = _imu_link_estimator(0.0, 0.0)
+    for k in range(1, 301):
+        est.on_imu(Imu(t=k * DT, gyro=(0.2, -0.1, 0.0), accel=(0.0, 0.0, -GRAVITY)))
+        assert est.imu_time_s == k * DT
+        assert (est.imu_state[I_ROLL], est.imu_state[I_PITCH]) == (est.roll, est.pitch)
+    assert est.roll > 0.05 and est.pitch < -0.02
+
+
+def test_the_imu_link_holds_at_most_its_capacity() -> None:
+    with pytest.raises(ValueError, match="IMU link"):
+        _imu_link_estimator(0.2, 0.0)

@@ -8,13 +8,15 @@ import numpy as np
 import pytest
 
 from drone_link.control.flight_modes import FlightEvent
-from drone_link.estimation.onboard import EstimatorConfig, EstimatorKind
+from drone_link.estimation.onboard import I_GYRO, EstimatorConfig, EstimatorKind
 from drone_link.messages import Command
 from drone_link.sim.latency import (
+    MK_FRAME_BYTES,
     DelayLine,
     LatencyParams,
     LatencyPreset,
     OdometryTiming,
+    serial_frame_s,
     steps_of,
 )
 from drone_link.sim.simulated_drone import SimConfig, SimulatedDrone, VelocitySource
@@ -137,6 +139,33 @@ def test_set_points_and_commands_arrive_after_their_links() -> None:
     assert drone.command.v_des == (0.0, 0.0, 0.0)
     drone.advance_to(t + 0.005, lambda _: None)
     assert drone.command.v_des == (0.2, 0.0, 0.0)
+
+
+def test_the_imu_link_rate_comes_from_the_frame_size_at_115200_bd() -> None:
+    """22 bytes at 8N1 are 1.91 ms on the line: the board sends every second 1 ms sample."""
+    assert serial_frame_s(MK_FRAME_BYTES) == pytest.approx(22 * 10 / 115_200)
+    default = LatencyParams.default()
+    assert default.imu_period_s == pytest.approx(0.002) and default.imu_s == 0.006
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("preset", [LatencyPreset.DEFAULT, LatencyPreset.NONE])
+def test_imu_samples_reach_the_estimator_after_the_serial_link(preset: LatencyPreset) -> None:
+    """In flight, at every physics step, the estimator's newest IMU sample was taken 6 or 7 ms
+    before (the 6 ms link, a sample every 2 ms) while the attitude controller's gyro is the
+    step's own sample; with no latency the estimator has the step's sample too."""
+    latency = LatencyParams.of_preset(preset)
+    drone = _drone(latency)
+    _fly_up(drone, 1.5)
+    lags = set()
+    while drone.t < 1.7 - 1e-9:
+        drone.advance_to(drone.t + drone.dt, lambda _: None)
+        est = drone.estimator
+        raw_gyro = drone._imu[0:3] - np.asarray(est.gyro_offset)
+        np.testing.assert_allclose(est.imu_state[I_GYRO : I_GYRO + 3], raw_gyro, atol=1e-12)
+        assert est.imu_time_s is not None
+        lags.add(round((drone.t - est.imu_time_s) * 1000.0))
+    assert lags == ({6, 7} if preset is LatencyPreset.DEFAULT else {0})
 
 
 @pytest.mark.integration
