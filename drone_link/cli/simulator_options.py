@@ -68,8 +68,9 @@ def add_simulator_options(
         "--latency",
         choices=LATENCIES,
         default="default",
-        help="delays of the real loop: default (camera over USB, odometry time, serial link to "
-        "the low-level board, station link; docs/simulator.md) or none (default: default)",
+        help="delays of the real loop: default (camera over USB, odometry time, serial links "
+        "to and from the low-level board, station link; docs/simulator.md) or none "
+        "(default: default)",
     )
     parser.add_argument(
         "--odometry-time",
