@@ -101,7 +101,9 @@ def test_the_estimator_only_ever_receives_sensor_messages() -> None:
     sim_arrays = (drone.state.x, drone.state.a_W, drone._x, drone._a_W, drone.imu.bias)
     for own in estimator.imu_arrays:
         assert not any(np.shares_memory(own, sim) for sim in sim_arrays)
-    assert estimator.imu_state[0] == pytest.approx(0.2)  # it saw every sample up to 0.2 s
+    link = drone.config.latency  # it has every sample the IMU link delivered by 0.2 s
+    assert estimator.imu_time_s is not None
+    assert 0.2 - link.imu_s - link.imu_period_s < estimator.imu_time_s <= 0.2 - link.imu_s + 1e-9
     assert isinstance(estimator.estimate(0.2), Estimate)
 
 
