@@ -144,13 +144,14 @@ def margin(L: np.ndarray) -> tuple[float, float]:
 def lab_loop(latency: LatencyParams, estimator: EstimatorConfig, speed_mps: float) -> Loop:
     """The loop of the default vehicle flying ``estimator`` with ``latency``; the fused
     estimate carries neither the 1€ lag nor the camera's delay (its IMU propagation brings
-    the visual correction to the present)."""
+    the visual correction to the present), only the IMU samples' mean age on their link."""
     vehicle = default_vehicle()
     tracker, attitude, air = vehicle.tracker, vehicle.attitude, vehicle.airframe
     f = estimator.vo_velocity.position_filter
     visual = estimator.fusion is None and f is not None
     cutoff = f.min_cutoff_hz + f.beta * speed_mps if visual and f is not None else None
-    feedback = FRAME_S + latency.camera_s + latency.odometry_budget_s if visual else 0.0
+    imu_age_s = latency.imu_s + 0.5 * latency.imu_period_s
+    feedback = FRAME_S + latency.camera_s + latency.odometry_budget_s if visual else imu_age_s
     return Loop(
         k_v=tracker.k_p[0],
         k_i=tracker.k_i[0],
