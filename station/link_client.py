@@ -20,7 +20,9 @@ flying on. With ``send_commands=False`` the client only listens (recorder, monit
 
 from __future__ import annotations
 
+import bisect
 import collections
+import itertools
 import math
 import os
 import queue
@@ -44,6 +46,10 @@ from station.errors import StationError
 
 class LinkClientError(StationError):
     """The client cannot be used as asked (not started, already stopped, bad configuration)."""
+
+
+def _arrival(entry: tuple[float, float]) -> float:
+    return entry[0]
 
 
 @dataclass(frozen=True)
@@ -201,6 +207,7 @@ class LinkClient:
         self._latest: dict[str, Received] = {}
         self._times: dict[str, collections.deque[float]] = {}
         self._latency: collections.deque[tuple[float, float]] = collections.deque(maxlen=20000)
+        """(arrival on the monotonic clock [s], latency [s]) of the newest messages."""
         self._last_rx = -math.inf
         self._last_seq: dict[int, int] = {}
         self._delay = LinkDelayEstimator()
@@ -289,16 +296,18 @@ class LinkClient:
         """A snapshot of the link's health (cheap; call at GUI rate). ``rates=False`` leaves
         out the costly part, the per-topic rates and the latency percentiles (empty and NaN):
         the counters and the timing are there (the recorder's once-a-second timing)."""
-        now, wall = self._clock(), self._wall()
+        now = self._clock()
         window = self.config.stats_window_s
+        rates_hz: dict[str, float] = {}
+        recent: list[float] = []
         with self._lock:
-            rates_hz = {
-                topic: sum(1 for t in times if now - t <= window) / window
-                for topic, times in (self._times.items() if rates else ())
-            }
-            recent = [
-                lat for t_recv, lat in (self._latency if rates else ()) if wall - t_recv <= window
-            ]
+            if rates:  # both rings are in arrival order: bisected, not scanned
+                for topic, times in self._times.items():
+                    rates_hz[topic] = (
+                        len(times) - bisect.bisect_left(times, now - window)
+                    ) / window
+                first = bisect.bisect_left(self._latency, now - window, key=_arrival)
+                recent = [lat for _, lat in itertools.islice(self._latency, first, None)]
             counts = dict(self._n)
             beat = self._latest.get(DroneHeartbeat.TOPIC)
             delay = self._delay.snapshot()
@@ -435,7 +444,7 @@ class LinkClient:
         self._n["received"] += 1
         self._latest[item.topic] = item
         self._times.setdefault(item.topic, collections.deque(maxlen=4096)).append(now)
-        self._latency.append((item.t_recv, item.latency_s))
+        self._latency.append((now, item.latency_s))
         self._delay.on_message(item.stamp, item.t_recv)
         if isinstance(item.message, DroneHeartbeat):
             beat = item.message

@@ -128,6 +128,7 @@ class CameraView(QWidget):
         )
         self.stale_badge.setVisible(False)
         self.minima_label = live_label("999 minima, 999 in view, nearest 99.99 m")
+        self._minima_text = ""
 
         bar = QHBoxLayout()
         bar.addWidget(self.colour_toggle)
@@ -157,21 +158,24 @@ class CameraView(QWidget):
     def _force_redraw(self) -> None:
         self._shown_revision = -1
 
-    def refresh(self, model: TelemetryModel, now_s: float) -> None:
-        """Show the newest frame, the minima, the frame's age and staleness."""
+    def refresh(self, model: TelemetryModel, now_s: float, text: bool = True) -> None:
+        """Show the newest frame, the minima and staleness; with ``text`` also the frame's age
+        and the minima's line (the window asks for those at its text rate)."""
         info = model.camera_info
         if info is not None and (info.depth_min_m, info.depth_max_m) != self.depth_range_m:
             self.set_depth_range((info.depth_min_m, info.depth_max_m))
         stale = model.frame_stale(now_s)
         self.stale_badge.setVisible(stale)
-        age = model.frame_age_s()
-        self.age_label.setText("no frame yet" if math.isnan(age) else age_text(age))
         if model.frame_revision != self._shown_revision:
             self._shown_revision = model.frame_revision
             self._show_frame(model)
         if model.obstacle is not self._shown_obstacle:
             self._shown_obstacle = model.obstacle
             self._show_minima(model)
+        if text:
+            age = model.frame_age_s()
+            self.age_label.setText("no frame yet" if math.isnan(age) else age_text(age))
+            self.minima_label.setText(self._minima_text)
 
     def _show_frame(self, model: TelemetryModel) -> None:
         if self.showing_colour:
@@ -196,18 +200,16 @@ class CameraView(QWidget):
         geometry = model.geometry if model.geometry is not None else self.camera_geometry
         if obstacle is None or not obstacle.points:
             self.minima.setData([], [])
-            self.minima_label.setText("")
+            self._minima_text = ""
             return
         if geometry is None or estimate is None:
             self.minima.setData([], [])
-            self.minima_label.setText(f"{len(obstacle.points)} minima (no camera geometry)")
+            self._minima_text = f"{len(obstacle.points)} minima (no camera geometry)"
             return
         k = geometry.intrinsics
         if model.depth is not None and model.depth.depth_mm.shape != (k.height, k.width):
             self.minima.setData([], [])
-            self.minima_label.setText(
-                f"{len(obstacle.points)} minima (geometry is {k.width}×{k.height})"
-            )
+            self._minima_text = f"{len(obstacle.points)} minima (geometry is {k.width}×{k.height})"
             return
         uv, visible = project_points_H(
             np.asarray(obstacle.points), estimate.roll, estimate.pitch, geometry
@@ -215,6 +217,6 @@ class CameraView(QWidget):
         # ImageItem pixel (col, row) covers [col, col + 1) × [row, row + 1): centre at +0.5.
         self.minima.setData(uv[visible, 0] + 0.5, uv[visible, 1] + 0.5)
         nearest = min(math.dist((0.0, 0.0, 0.0), p) for p in obstacle.points)
-        self.minima_label.setText(
+        self._minima_text = (
             f"{len(obstacle.points)} minima, {int(visible.sum())} in view, nearest {nearest:.2f} m"
         )

@@ -180,25 +180,31 @@ class HapticPanel(QWidget):
         layout.addWidget(QLabel("<b>Haptic device</b>"))
         layout.addWidget(self.workspace, 1)
         layout.addLayout(grid)
-        self._shown: dict[str, bool] = {}
+        self._texts: dict[QLabel, str] = {}
+        self._styles: dict[QLabel, str] = {}
         self.set_deadman(False)
         self.set_force_enabled(False)
 
+    def _set_text(self, label: QLabel, text: str) -> None:
+        if self._texts.get(label) != text:
+            self._texts[label] = text
+            label.setText(text)
+
+    def _set_style(self, label: QLabel, style: str) -> None:
+        """``setStyleSheet`` re-polishes the label and its layout even for the same sheet."""
+        if self._styles.get(label) != style:
+            self._styles[label] = style
+            label.setStyleSheet(style)
+
     def set_deadman(self, pressed: bool) -> None:
         """Show whether the dead-man button is held."""
-        if self._shown.get("deadman") is pressed:
-            return
-        self._shown["deadman"] = pressed
-        self.deadman_label.setText("DEAD-MAN held" if pressed else "DEAD-MAN released")
-        self.deadman_label.setStyleSheet(led_style(pressed))
+        self._set_text(self.deadman_label, "DEAD-MAN held" if pressed else "DEAD-MAN released")
+        self._set_style(self.deadman_label, led_style(pressed))
 
     def set_force_enabled(self, on: bool) -> None:
         """Show whether forces are rendered."""
-        if self._shown.get("forces") is on:
-            return
-        self._shown["forces"] = on
-        self.force_enable_label.setText("FORCES on" if on else "FORCES off")
-        self.force_enable_label.setStyleSheet(led_style(on, "#ef6c00"))
+        self._set_text(self.force_enable_label, "FORCES on" if on else "FORCES off")
+        self._set_style(self.force_enable_label, led_style(on, "#ef6c00"))
 
     def deadman_pressed(self, state: HapticState) -> bool:
         """True when bit ``deadman_button`` of the button mask is set."""
@@ -207,35 +213,42 @@ class HapticPanel(QWidget):
     def set_loop(self, loop: LoopHealth | None) -> None:
         """Show the loop's health; amber when it is not real-time or misses its timing."""
         if loop is None:
-            self.loop_label.setText("loop: –")
-            self.loop_label.setStyleSheet("")
-            self.passivity_label.setText("passivity: –")
+            self._set_text(self.loop_label, "loop: –")
+            self._set_style(self.loop_label, "")
+            self._set_text(self.passivity_label, "passivity: –")
             return
         where = "real-time" if loop.realtime else "NOT real-time"
         if loop.cpu is not None:
             where += f", CPU {loop.cpu}"
-        self.loop_label.setText(
+        self._set_text(
+            self.loop_label,
             f"loop {loop.rate_hz:4.0f} Hz · p99.9 {1e3 * loop.p999_s:.2f} ms · "
-            f"{loop.gaps} > 5 ms · {where}"
+            f"{loop.gaps} > 5 ms · {where}",
         )
         ok = loop.realtime and loop.p999_s <= LOOP_P999_LIMIT_S
-        self.loop_label.setStyleSheet("" if ok else "background:#ffb300")
-        self.passivity_label.setText(passivity_text(loop))
+        self._set_style(self.loop_label, "" if ok else "background:#ffb300")
+        self._set_text(self.passivity_label, passivity_text(loop))
 
-    def refresh(self, model: TelemetryModel) -> None:
-        """Show the newest haptic state, the force-enable flag and the loop's health."""
+    def refresh(self, model: TelemetryModel, text: bool = True) -> None:
+        """Show the newest haptic state and the force-enable flag; with ``text`` also the
+        handle's and the force's numbers and the loop's health (the window asks for those at
+        its text rate: numbers that change 30 times a second cannot be read)."""
         state = model.haptic
         self.set_force_enabled(model.force_enabled)
-        self.set_loop(model.loop)
+        if text:
+            self.set_loop(model.loop)
         if state is None:
             self.workspace.set_state(None, (0.0, 0.0, 0.0))
             self.set_deadman(False)
             return
         self.workspace.set_state(state.position, state.force)
         self.set_deadman(self.deadman_pressed(state))
+        if not text:
+            return
         x, y, z = (1e3 * c for c in state.position)
-        self.position_label.setText(f"p_D [mm]: {x:+6.1f} {y:+6.1f} {z:+6.1f}")
+        self._set_text(self.position_label, f"p_D [mm]: {x:+6.1f} {y:+6.1f} {z:+6.1f}")
         f = math.sqrt(sum(c * c for c in state.force))
-        self.force_label.setText(
-            f"|f| = {f:4.1f} N  ({', '.join(f'{c:+.1f}' for c in state.force)})"
+        self._set_text(
+            self.force_label,
+            f"|f| = {f:4.1f} N  ({', '.join(f'{c:+.1f}' for c in state.force)})",
         )

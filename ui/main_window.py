@@ -2,18 +2,19 @@
 
 Layout: a LINK LOST banner across the top (red, only while the link is lost; amber while
 waiting for the first message, with the drone's address and, after 10 s, why it may not
-answer), the camera view (large, left), the arena map (:mod:`ui.map_panel`) and the live
-plots (right), and along the bottom the haptic panel, the training pad (training only), the
-link and vehicle panel with the log, and the flight controls; the status bar (always
-visible) repeats the link state, flight mode, frame age and latency.
+answer), the camera view (large, left), the arena map (:mod:`ui.map_panel`) and the live plots
+(right), and along the bottom the haptic panel, the training pad (training only), the link and
+vehicle panel with the log, and the flight controls; the status bar (always visible) repeats
+the link state, flight mode, frame age and latency.
 
 Data comes in through one :class:`ui.bridge.StationBridge` (the views redraw on its
-``refreshed`` signal, 30 Hz; the plots at most at 20 Hz); operator actions go out through a
-:class:`station.window.operator_actions.StationActions`. An exception raised by an action becomes a
-line in the log, never a traceback or a frozen window. The emergency stop keys (Space, Esc)
-work from the window and every dialog it owns (:mod:`ui.stop_keys`); Ctrl+Q quits from any of
-them. In training a first-run hint over the camera view explains the first minute
-(:mod:`ui.first_run_hint`).
+``refreshed`` signal, 30 Hz: the banner, the camera, the maps and the handle's drawing; the
+plots at most at 10 Hz, the text of the panels and the status bar at 10 Hz); operator actions
+go out through a :class:`station.window.operator_actions.StationActions`. An exception raised
+by an action becomes a line in the log, never a traceback or a frozen window. The emergency
+stop keys (Space, Esc) work from the window and every dialog it owns (:mod:`ui.stop_keys`);
+Ctrl+Q quits from any of them. In training a first-run hint over the camera view explains the
+first minute (:mod:`ui.first_run_hint`).
 """
 
 from __future__ import annotations
@@ -42,12 +43,17 @@ from ui.live_label import live_label
 from ui.map_panel import MapPanel
 from ui.map_tabs import MapTabs
 from ui.plots import LIVE_PLOT_HZ, LivePlots
+from ui.redraw_gate import RateGrid
 from ui.settings_dialog import SettingsDialog
 from ui.status_panel import LINK_COLOURS, StatusPanel, format_ms
 from ui.stop_keys import StopKeyFilter
 from ui.training_pad import TrainingPanel
 from ui.window_layout import station_layout
 
+TEXT_HZ = 10.0
+"""Rate of the panels' and the status bar's text [Hz]: numbers that change 30 times a second
+cannot be read, and a state change (a mode, a STALE frame) shows within 0.1 s; the banner
+(LINK LOST) and the link state in the status bar keep the bridge's rate."""
 BANNER_STYLE = "background:{colour}; color:white; font-size:22px; font-weight:bold; padding:6px"
 
 
@@ -95,6 +101,9 @@ class StationWindow(QMainWindow):
         self._waiting_since_s: float | None = None
         self._no_answer_logged = False
         self._resetting = False
+        self.text_hz: float | None = TEXT_HZ
+        """Rate of the panels' and the status bar's text [Hz] (None: every tick)."""
+        self._text_grid = RateGrid()
         self.setWindowTitle("hapteleop — operator station" + (" (training)" if training else ""))
 
         self.banner = QLabel("")
@@ -210,6 +219,7 @@ class StationWindow(QMainWindow):
     def _clear_display(self) -> None:
         self.bridge.model.reset()
         self.plots.forget_y_ranges()
+        self._text_grid.reset()
         self.refresh()
 
     # --- settings --------------------------------------------------------------------------
@@ -250,21 +260,25 @@ class StationWindow(QMainWindow):
             label.setText(text)
 
     def refresh(self) -> None:
-        """Redraw every panel from the model (the bridge calls this at 30 Hz)."""
+        """Redraw every panel from the model (the bridge calls this at 30 Hz; the text at most
+        at :attr:`text_hz`, the plots at most at their ``max_hz``)."""
         model, now = self.bridge.model, self.bridge.now()
         state = shown_link_state(model, now)
         self._show_banner(state, now)
-        self.camera.refresh(model, now)
+        text = self.text_hz is None or self._text_grid.due(now, self.text_hz)
+        self.camera.refresh(model, now, text=text)
         self.plots.refresh(model, now)
         self.map_tabs.refresh(model)
-        self.haptic.refresh(model)
+        self.haptic.refresh(model, text=text)
         if self.training is not None:
             self.training.refresh(model)
-        self.status.refresh(model, now)
         colour = LINK_COLOURS[state]
         self._set(
             self.status_link, f"<b><span style='color:{colour}'>link {state.value}</span></b>"
         )
+        if not text:
+            return
+        self.status.refresh(model, now)
         mode = model.status.mode.value if model.status is not None else "–"
         self._set(self.status_mode, f"mode {mode}")
         age = model.frame_age_s()

@@ -9,17 +9,18 @@ Rows, sharing one scrolling time axis (the last ``window_s`` seconds of drone ti
 
 :meth:`LivePlots.refresh` is called at the bridge's rate (30 Hz) whatever the message rates;
 with ``max_hz`` (the station window: :data:`LIVE_PLOT_HZ`) it redraws at most at that rate on a
-fixed grid of the caller's clock (20 Hz: two ticks in three), the camera keeping the bridge's
+fixed grid of the caller's clock (10 Hz: one tick in three), the camera keeping the bridge's
 rate, and a change it skips is drawn at the next tick that is due. It hands the curves the
 windowed views of the ring buffers (the window is the clipping), peak-decimated with a fixed
 factor (:func:`peak_decimate`: the minimum and maximum of one block of samples per pixel
 column, as pyqtgraph's "peak" downsampling, whose view-dependent form would redo the work on
 every range change). The curves are bare ``PlotCurveItem`` items: a ``PlotDataItem`` around
 each redid bounds, finiteness and display-dataset bookkeeping on every ``setData``, a large
-share of a redraw. It sets both ranges itself, once per plot, so a refresh costs one repaint
-and no cascade of linked-view signals. The y range follows the data with
-hysteresis (:func:`y_range`) so the y axes, whose tick labels are costly to lay out, stay
-still most of the time.
+share of a redraw; and each is a :class:`WindowCurve`, given the data bounds the refresh has
+computed anyway (pyqtgraph would scan the data again for its bounding rectangle). It sets both
+ranges itself, once per plot, so a refresh costs one repaint and no cascade of linked-view
+signals. The y range follows the data with hysteresis (:func:`y_range`) so the y axes, whose
+tick labels are costly to lay out, stay still most of the time.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QGraphicsItem, QWidget
 
 from station.window.telemetry_model import TelemetryModel
+from ui.redraw_gate import RateGrid
 
 # One-pixel pens: wider pens cost several times more to rasterise in Qt.
 ESTIMATE_PEN = pg.mkPen("#1f77b4")
@@ -69,10 +71,11 @@ ROWS: tuple[tuple[str, tuple[tuple[str, int, object, str], ...]], ...] = (
 whole-flight plots (:mod:`ui.flight_plots`) have the same rows."""
 LEGEND_ROWS = (0, 3, 4)
 """Rows with a legend (the first velocity row names the three velocity curves)."""
-LIVE_PLOT_HZ = 20.0
-"""Redraw rate of the live plots in the station window [Hz]: a scrolling 20 s window needs no
-more, and plot updates and repaints are the largest share of the window's CPU
-(docs/robustness.md)."""
+LIVE_PLOT_HZ = 10.0
+"""Redraw rate of the live plots in the station window [Hz]: a step of 0.1 s of a 20 s window
+is 0.5 % of the plot's width (a few pixels), which reads as a smooth scroll; the pilot flies by
+the camera and the handle, and the plots' updates and repaints are the largest share of the
+window's CPU (docs/gui.md, Performance)."""
 
 
 def y_range(
@@ -108,6 +111,33 @@ def peak_decimate(t: np.ndarray, y: np.ndarray, ds: int) -> tuple[np.ndarray, np
     return out_t, out_y
 
 
+class WindowCurve(pg.PlotCurveItem):
+    """A ``PlotCurveItem`` whose full-data bounds come with its data (:meth:`set_window`)
+    instead of a NaN-aware scan of the data at each change (pyqtgraph's ``dataBounds``, called
+    for the bounding rectangle of every redraw)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._bounds: tuple[tuple[float, float], tuple[float, float]] | None = None
+
+    def set_window(
+        self,
+        t: np.ndarray,
+        y: np.ndarray,
+        t_bounds: tuple[float, float],
+        y_bounds: tuple[float, float],
+    ) -> None:
+        """Show ``(t, y)``, whose finite values lie in ``t_bounds`` and ``y_bounds`` (each
+        ``(min, max)``; an empty curve has no bounds and ignores them)."""
+        self._bounds = (t_bounds, y_bounds) if len(t) else None
+        self.setData(t, y)
+
+    def dataBounds(self, ax: int, frac: float = 1.0, orthoRange=None):
+        if self._bounds is None or frac < 1.0 or orthoRange is not None:
+            return super().dataBounds(ax, frac, orthoRange)
+        return self._bounds[ax]
+
+
 class LivePlots(pg.GraphicsLayoutWidget):
     """Five stacked plots; see the module docstring."""
 
@@ -122,10 +152,10 @@ class LivePlots(pg.GraphicsLayoutWidget):
         self.redraws = 0
         """Redraws since construction (what :meth:`refresh` did not skip)."""
         self._shown_revision = -1
-        self._due_s = -math.inf
+        self._grid = RateGrid()
         self.plots: list[pg.PlotItem] = []
         self._y_ranges: list[tuple[float, float] | None] = []
-        self.curves: list[list[tuple[pg.PlotCurveItem, str, int]]] = []
+        self.curves: list[list[tuple[WindowCurve, str, int]]] = []
         """Per plot: (curve, series attribute of the model, column) of each curve."""
         for row, (title, curves) in enumerate(ROWS):
             plot = self._add_plot(title, legend=row in LEGEND_ROWS)
@@ -159,7 +189,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
         return plot
 
     def _add_curve(self, plot: pg.PlotItem, series: str, column: int, pen, name: str) -> None:
-        curve = pg.PlotCurveItem(pen=pen, name=name, connect="finite")  # NaN: a gap
+        curve = WindowCurve(pen=pen, name=name, connect="finite")  # NaN: a gap
         plot.addItem(curve)  # and into the plot's legend, by its name
         self.curves[self.plots.index(plot)].append((curve, series, column))
 
@@ -167,7 +197,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
         """Width of the scrolling time window [s]."""
         self.window_s = window_s
         self._shown_revision = -1
-        self._due_s = -math.inf
+        self._grid.reset()
 
     def forget_y_ranges(self) -> None:
         """Forget the y ranges (after a reset of the model). Not ``clear``: the
@@ -175,18 +205,15 @@ class LivePlots(pg.GraphicsLayoutWidget):
         plot (the plots went blank after a training reset)."""
         self._y_ranges = [None] * len(self.plots)
         self._shown_revision = -1
-        self._due_s = -math.inf
+        self._grid.reset()
 
     def refresh(self, model: TelemetryModel, now_s: float | None = None) -> None:
         """Redraw from the model's ring buffers; skipped when nothing changed, and with
         ``max_hz`` and the caller's time ``now_s`` [s] before the next redraw is due."""
         if model.revision == self._shown_revision:
             return
-        if self.max_hz is not None and now_s is not None:
-            if now_s < self._due_s:
-                return
-            period = 1.0 / self.max_hz
-            self._due_s = max(self._due_s + period, now_s - period)
+        if self.max_hz is not None and now_s is not None and not self._grid.due(now_s, self.max_hz):
+            return
         self._shown_revision = model.revision
         self.redraws += 1
         t_end = model.drone_time
@@ -203,10 +230,12 @@ class LivePlots(pg.GraphicsLayoutWidget):
             for curve, name, column in curves:
                 t, y = views[name]
                 values = y[:, column]
-                curve.setData(*peak_decimate(t, values, ds))
+                y_lo = y_hi = math.nan
                 if len(values):
-                    lo = min(lo, float(np.fmin.reduce(values)))
-                    hi = max(hi, float(np.fmax.reduce(values)))
+                    y_lo, y_hi = float(np.fmin.reduce(values)), float(np.fmax.reduce(values))
+                    lo, hi = min(lo, y_lo), max(hi, y_hi)
+                t_bounds = (float(t[0]), float(t[-1])) if len(t) else (math.nan, math.nan)
+                curve.set_window(*peak_decimate(t, values, ds), t_bounds, (y_lo, y_hi))
             if math.isfinite(lo) and math.isfinite(hi):
                 self._y_ranges[i] = y_range(self._y_ranges[i], lo, hi)
             y_shown = self._y_ranges[i] if self._y_ranges[i] is not None else (-1.0, 1.0)

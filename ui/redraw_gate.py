@@ -1,7 +1,10 @@
-"""When a map view redraws: only on a new revision of its model, and at most ``max_rate_hz``."""
+"""When a view redraws: a map only on a new revision of its model and at most ``max_rate_hz``
+(:class:`RedrawGate`); the live plots and the window's text at most at a rate on a fixed grid
+of the station clock (:class:`RateGrid`)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 
@@ -34,3 +37,24 @@ class RedrawGate:
         self._shown_revision = revision
         self.redraws += 1
         return True
+
+
+class RateGrid:
+    """Due times on a fixed grid of the caller's clock, at most ``max_hz`` per second: at 10 Hz
+    and 30 ticks a second every third tick is due, whatever the ticks' jitter; after a pause
+    (no call for over a period) the first call is due at once."""
+
+    def __init__(self) -> None:
+        self._due_s = -math.inf
+
+    def due(self, now_s: float, max_hz: float) -> bool:
+        """True when the time ``now_s`` [s] has reached the next grid point (which moves on)."""
+        if now_s < self._due_s:
+            return False
+        period = 1.0 / max_hz
+        self._due_s = max(self._due_s + period, now_s - period)
+        return True
+
+    def reset(self) -> None:
+        """The next call is due."""
+        self._due_s = -math.inf

@@ -74,7 +74,7 @@ def test_panels_follow_the_stream(make_window, feed, synthetic_items, clock) -> 
     assert x_range == pytest.approx([3.0 - window.plots.window_s, 3.0])
 
 
-def test_the_plots_redraw_at_20_hz_and_catch_up_with_what_they_skipped(
+def test_the_plots_redraw_at_their_rate_and_catch_up_with_what_they_skipped(
     make_window, feed, clock
 ) -> None:
     window = make_window()
@@ -85,7 +85,7 @@ def test_the_plots_redraw_at_20_hz_and_catch_up_with_what_they_skipped(
         feed(window, [Estimate(t=k / 30.0, v=(0.01 * k, 0.0, 0.0)), depth])
         camera_frames += int(window.camera.image.buffer[0, 0] != 0)
         clock.now += 1.0 / 30.0
-    assert window.plots.redraws - drawn == pytest.approx(60, abs=1)  # 2 ticks in 3
+    assert window.plots.redraws - drawn == pytest.approx(3 * LIVE_PLOT_HZ, abs=1)
     assert camera_frames == 90  # the camera keeps the bridge's rate
     drawn = window.plots.redraws
     feed(window, [Estimate(t=3.0, v=(0.9, 0.0, 0.0))])  # due or not, it must appear
