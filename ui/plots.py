@@ -112,13 +112,16 @@ def peak_decimate(t: np.ndarray, y: np.ndarray, ds: int) -> tuple[np.ndarray, np
 
 
 class WindowCurve(pg.PlotCurveItem):
-    """A ``PlotCurveItem`` whose full-data bounds come with its data (:meth:`set_window`)
-    instead of a NaN-aware scan of the data at each change (pyqtgraph's ``dataBounds``, called
-    for the bounding rectangle of every redraw)."""
+    """A ``PlotCurveItem`` fed only through :meth:`set_window`, which brings the data's bounds
+    along: pyqtgraph's ``dataBounds``, asked for the bounding rectangle at every redraw, would
+    scan the data again (NaN-aware minimum and maximum of both axes)."""
+
+    NO_BOUNDS = ((None, None), (None, None))
+    """pyqtgraph's bounds of a curve without data."""
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
-        self._bounds: tuple[tuple[float, float], tuple[float, float]] | None = None
+        self._bounds: tuple[tuple[float | None, float | None], ...] = self.NO_BOUNDS
 
     def set_window(
         self,
@@ -128,12 +131,12 @@ class WindowCurve(pg.PlotCurveItem):
         y_bounds: tuple[float, float],
     ) -> None:
         """Show ``(t, y)``, whose finite values lie in ``t_bounds`` and ``y_bounds`` (each
-        ``(min, max)``; an empty curve has no bounds and ignores them)."""
-        self._bounds = (t_bounds, y_bounds) if len(t) else None
+        ``(min, max)``, ignored for an empty curve)."""
+        self._bounds = (t_bounds, y_bounds) if len(t) else self.NO_BOUNDS
         self.setData(t, y)
 
     def dataBounds(self, ax: int, frac: float = 1.0, orthoRange=None):
-        if self._bounds is None or frac < 1.0 or orthoRange is not None:
+        if frac < 1.0 or orthoRange is not None:
             return super().dataBounds(ax, frac, orthoRange)
         return self._bounds[ax]
 
