@@ -34,6 +34,7 @@ from PySide6.QtWidgets import QGraphicsItem, QWidget
 
 from station.window.telemetry_model import TelemetryModel
 from ui.redraw_gate import RateGrid
+from ui.view_background import fill_background
 
 # One-pixel pens: wider pens cost several times more to rasterise in Qt.
 ESTIMATE_PEN = pg.mkPen("#1f77b4")
@@ -149,6 +150,7 @@ class LivePlots(pg.GraphicsLayoutWidget):
     ) -> None:
         super().__init__(parent)
         self.setBackground("w")
+        fill_background(self)
         self.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # arrows fly the pad, not scroll the view
         self.window_s = window_s
         self.max_hz = max_hz
@@ -242,5 +244,9 @@ class LivePlots(pg.GraphicsLayoutWidget):
             if math.isfinite(lo) and math.isfinite(hi):
                 self._y_ranges[i] = y_range(self._y_ranges[i], lo, hi)
             y_shown = self._y_ranges[i] if self._y_ranges[i] is not None else (-1.0, 1.0)
-            plot.vb.setRange(xRange=(t_from, t_end), yRange=y_shown, padding=0.0)
+            # Auto-range is off since construction: not switching it off again saves a state
+            # signal per plot and redraw.
+            plot.vb.setRange(
+                xRange=(t_from, t_end), yRange=y_shown, padding=0.0, disableAutoRange=False
+            )
             plot.vb.updateMatrix()  # now, not in paint, where it would schedule a 2nd repaint
