@@ -24,7 +24,6 @@ from station.window.camera_projection import CameraGeometry, project_points_H
 from station.window.depth_colormap import apply_table, depth_index_table
 from station.window.telemetry_model import TelemetryModel
 from ui.live_label import live_label
-from ui.view_background import fill_background
 
 COLORMAP = "turbo"
 """pyqtgraph colour map of the depth palette and scale bar."""
@@ -101,7 +100,6 @@ class CameraView(QWidget):
         self._shown_obstacle: object = None
 
         self.graphics = pg.GraphicsLayoutWidget()
-        fill_background(self.graphics)
         self.graphics.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # keys go to the window
         self.view = self.graphics.addViewBox(row=0, col=0, lockAspect=True, invertY=True)
         self.view.setMenuEnabled(False)

@@ -37,7 +37,6 @@ from station.window.arena_map import (
 )
 from station.window.telemetry_model import TelemetryModel
 from ui.redraw_gate import RedrawGate
-from ui.view_background import fill_background
 
 WALL_PEN = pg.mkPen("k", width=2)
 BOX_PEN = pg.mkPen("#8d6e63", width=2)
@@ -82,7 +81,6 @@ class MapPanel(pg.PlotWidget):
         parent: QWidget | None = None,
     ) -> None:
         super().__init__(parent, background="w")
-        fill_background(self)
         self.setFocusPolicy(Qt.FocusPolicy.NoFocus)
         self.geometry_fallback = geometry
         self.gate = RedrawGate(clock, max_rate_hz)

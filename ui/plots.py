@@ -34,7 +34,6 @@ from PySide6.QtWidgets import QGraphicsItem, QWidget
 
 from station.window.telemetry_model import TelemetryModel
 from ui.redraw_gate import RateGrid
-from ui.view_background import fill_background
 
 # One-pixel pens: wider pens cost several times more to rasterise in Qt.
 ESTIMATE_PEN = pg.mkPen("#1f77b4")
@@ -150,7 +149,6 @@ class LivePlots(pg.GraphicsLayoutWidget):
     ) -> None:
         super().__init__(parent)
         self.setBackground("w")
-        fill_background(self)
         self.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # arrows fly the pad, not scroll the view
         self.window_s = window_s
         self.max_hz = max_hz

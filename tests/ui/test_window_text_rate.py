@@ -1,5 +1,5 @@
 """What the window no longer redoes: text at its rate, style sheets only on a change, curve
-bounds from the refresh rather than a second scan of the data, background blits from a cache."""
+bounds from the refresh rather than a second scan of the data."""
 
 from __future__ import annotations
 
@@ -8,7 +8,6 @@ import dataclasses
 import numpy as np
 import pyqtgraph as pg
 import pytest
-from PySide6.QtWidgets import QGraphicsView
 
 from drone_link.messages import DroneStatus, Estimate, FlightMode, HapticState, Health
 from station.processes.haptic_ipc import LoopStatus
@@ -103,9 +102,3 @@ def test_the_curves_take_their_bounds_from_the_refresh(
             for ax, values in enumerate((t, y)):
                 expected = (float(np.nanmin(values)), float(np.nanmax(values)))
                 assert curve.dataBounds(ax) == pytest.approx(expected)
-
-
-def test_the_live_views_paint_their_background_without_a_pixmap_cache(make_window) -> None:
-    window = make_window()
-    for view in (window.camera.graphics, window.plots, window.map):
-        assert view.cacheMode() == QGraphicsView.CacheModeFlag.CacheNone
