@@ -6,8 +6,10 @@ and applies the batch to :class:`station.window.telemetry_model.TelemetryModel`:
 
 * small messages are queued in order in a bounded deque (``capacity``; on overflow the oldest
   go first and :attr:`Batch.overflowed` counts them), except the latest-only topics
-  (:data:`LATEST_ONLY`: haptic state at up to 1 kHz, status, IMU), of which only the newest
-  is kept;
+  (:data:`LATEST_ONLY`: haptic state at up to 1 kHz, IMU), of which only the newest is
+  kept; the drone's status (10-50 Hz) is queued like the rest, so that every mode change
+  reaches the model and its observers (the training score starts at the first status out of
+  ``landed``, as the score of the log does) however slowly the window refreshes;
 * depth and colour frames, link statistics and the force-enable flag keep only the newest;
 * error texts are queued (bounded) and end up in the window's log.
 
@@ -30,14 +32,13 @@ from drone_link.messages import (
     SMALL_MESSAGES,
     ColorImage,
     DepthImage,
-    DroneStatus,
     HapticState,
     Imu,
     Message,
 )
 from station.window.telemetry_model import Level, LinkHealth, LoopHealth, TelemetryModel
 
-LATEST_ONLY: tuple[type[Message], ...] = (HapticState, DroneStatus, Imu)
+LATEST_ONLY: tuple[type[Message], ...] = (HapticState, Imu)
 """Message types of which the inbox keeps only the newest between two :meth:`take` calls."""
 
 

@@ -59,6 +59,16 @@ def test_many_threads_lose_nothing_and_keep_per_thread_order() -> None:
         assert times == [float(i) for i in range(n)]
 
 
+def test_every_status_reaches_the_model_in_order_however_slow_the_refresh() -> None:
+    # the training score starts at the first status out of landed (as the log's score does)
+    inbox = TelemetryInbox(clock=Clock())
+    modes = [FlightMode.LANDED, FlightMode.ARMED, FlightMode.TAKING_OFF, FlightMode.FLYING]
+    for i, mode in enumerate(modes):
+        inbox.post(DroneStatus(t=0.1 * i, mode=mode))
+    statuses = [m for _, m in inbox.take().messages if isinstance(m, DroneStatus)]
+    assert [m.mode for m in statuses] == modes
+
+
 def test_latest_only_topics_and_frames_keep_the_newest() -> None:
     clock = Clock()
     inbox = TelemetryInbox(clock=clock)
@@ -69,8 +79,9 @@ def test_latest_only_topics_and_frames_keep_the_newest() -> None:
         inbox.post_frame(DepthImage(t=float(i), depth_mm=np.full((2, 2), i, np.uint16)))
     inbox.post_frame(ColorImage(t=7.0, rgb=np.zeros((2, 2, 3), np.uint8)))
     batch = inbox.take()
-    kinds = sorted(type(m).__name__ for _, m in batch.messages)
+    kinds = sorted({type(m).__name__ for _, m in batch.messages})
     assert kinds == ["DroneStatus", "HapticState"]
+    assert sum(isinstance(m, HapticState) for _, m in batch.messages) == 1
     haptic = next(m for _, m in batch.messages if isinstance(m, HapticState))
     assert haptic.position[0] == 0.049
     assert batch.depth is not None and batch.depth[1].t == 49.0
