@@ -259,10 +259,15 @@ def run_once(args: argparse.Namespace, procs: Path | None, tmp: Path) -> RunFigu
     return RunFigures(factor, worst, cpu, period, gaps, (load0, load1))
 
 
-def reference_time() -> float:
-    """This machine's time of the reference loop [s] (a child process, no quota)."""
-    out = subprocess.run([sys.executable, "-c", REFERENCE], check=True, capture_output=True)
-    return float(out.stdout)
+def reference_time(runs: int = 5) -> float:
+    """This machine's time of the reference loop [s]: the fastest of ``runs`` child processes
+    (no quota). One run varied 0.88-1.31 s here from one start to the next (the previous
+    run's teardown, the CPU's clock); the fastest is the machine's speed."""
+    times = []
+    for _ in range(runs):
+        out = subprocess.run([sys.executable, "-c", REFERENCE], check=True, capture_output=True)
+        times.append(float(out.stdout))
+    return min(times)
 
 
 def main() -> int:
