@@ -27,7 +27,6 @@ from drone_link.control.obstacle_avoidance import ObstacleAvoidance
 from drone_link.estimation.dvo.odometry import DenseRgbdOdometry
 from drone_link.estimation.onboard import OnboardEstimator
 from drone_link.flightlog.writer import FlightLogWriter, WriterOptions
-from drone_link.messages import ColorImage, DepthImage, Message
 from drone_link.sim import camera
 from drone_link.sim.camera import RgbdCamera
 from drone_link.sim.flight_runner import fly_scenario
@@ -76,15 +75,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         log = FlightLogWriter(Path(tmp) / "flight.mcap", options=WriterOptions(), metadata={})
 
-        def write(msg: object) -> None:
-            if isinstance(msg, DepthImage):
-                log.write_depth(msg)
-            elif isinstance(msg, ColorImage):
-                log.write_color(msg)
-            elif isinstance(msg, Message):
-                log.write(msg)
-
-        sink = timed(write, totals, "flight log")
+        sink = timed(log.write_item, totals, "flight log")
         t0 = time.process_time()
         run = fly_scenario(scenario, config, args.seed, sink, duration_s=args.duration)
         log.close()

@@ -59,7 +59,6 @@ def _fly(args: argparse.Namespace, out: Path, estimator: str) -> dict[str, objec
     from drone_link.cli.simulator_options import sim_config_from_args
     from drone_link.evaluation.flight_score import run_scenario
     from drone_link.flightlog.writer import FlightLogWriter, WriterOptions
-    from drone_link.messages import ColorImage, DepthImage, Message
     from drone_link.sim.scenarios import get_scenario
 
     config = sim_config_from_args(
@@ -100,14 +99,7 @@ def _fly(args: argparse.Namespace, out: Path, estimator: str) -> dict[str, objec
             print(line, end="", file=sys.stderr, flush=True)
 
     with FlightLogWriter(log_path, options=options, metadata=metadata, overwrite=True) as log:
-
-        def sink(msg: object) -> None:
-            if isinstance(msg, DepthImage):
-                log.write_depth(msg)
-            elif isinstance(msg, ColorImage):
-                log.write_color(msg)
-            elif isinstance(msg, Message):
-                log.write(msg)
+        sink = log.write_item
 
         summary = run_scenario(
             scenario, config, args.seed, sink, duration_s=args.duration, progress=progress

@@ -318,6 +318,16 @@ class FlightLogWriter:
         self._last_image_t[topic] = t
         return True
 
+    def write_item(self, item: object) -> None:
+        """Record whatever a flight's sink gives: a depth or colour frame (:meth:`write_depth`,
+        :meth:`write_color`) or a small message (:meth:`write`); anything else is ignored."""
+        if isinstance(item, DepthImage):
+            self.write_depth(item)
+        elif isinstance(item, ColorImage):
+            self.write_color(item)
+        elif isinstance(item, Message):
+            self.write(item)
+
     def write_depth(self, img: DepthImage) -> bool:
         """Record a depth frame as ``foxglove.RawImage`` ``16UC1``; False if rate-skipped."""
         self._check_open()

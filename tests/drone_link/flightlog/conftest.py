@@ -86,12 +86,7 @@ def write_items(path: Path, items: Sequence[object], **kwargs: object) -> Path:
     kwargs.setdefault("clock", lambda: 0.0)
     with FlightLogWriter(path, **kwargs) as w:  # type: ignore[arg-type]
         for item in items:
-            if isinstance(item, DepthImage):
-                w.write_depth(item)
-            elif isinstance(item, ColorImage):
-                w.write_color(item)
-            else:
-                w.write(item)  # type: ignore[arg-type]
+            w.write_item(item)
     return path
 
 
