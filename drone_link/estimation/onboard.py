@@ -202,6 +202,9 @@ class VisualVelocity:
     confidence: float
 
 
+REST_GAP_S = 0.1
+"""Calls of :meth:`OnboardEstimator.at_rest` further apart than this [s] start a new stay on the
+floor (the gyro's offset is taken only after ``gyro_calibration_s`` of one)."""
 IMU_LINK_CAPACITY = 64
 """IMU samples the link to the estimator holds on their way (64 ms of the 1 kHz IMU)."""
 _T, _HAS_T, _MEAN, _HAS_MEAN, _OFFSET, _CLIPS = 0, 1, 2, 5, 6, 9
@@ -212,25 +215,34 @@ _GYRO_MEAN, _GYRO_OFFSET, _ROLL, _PITCH = 15, 18, 21, 22
 _T_BOARD, _T_SENT, _HAS_SENT, _HEAD, _COUNT, _BOARD = 23, 24, 25, 26, 27, 28
 _LINK = _BOARD + COMPLEMENTARY_STATE_SIZE
 _SAMPLE = 7
-IMU_STATE_SIZE = _LINK + _SAMPLE * IMU_LINK_CAPACITY
+_T_FIRST = _LINK + _SAMPLE * IMU_LINK_CAPACITY
+IMU_STATE_SIZE = _T_FIRST + 1
 """State of :func:`imu_update` besides the estimator's filters': time of the estimator's last
 sample [s], has one (0/1), accelerometer mean (3) [m/s²], has one (0/1), accelerometer offset
 (3) [m/s²], clipped samples, the board's roll and pitch [rad] and calibrated gyro (3) [rad/s],
 gyro mean (3) and offset (3) [rad/s], the estimator's roll and pitch [rad], time of the board's
 last sample and of the last one sent [s], sent one (0/1), head and count of the link, the
 board's complementary filter (``COMPLEMENTARY_STATE_SIZE``), the link's samples (t, gyro,
-specific force; ``IMU_LINK_CAPACITY`` × 7)."""
+specific force; ``IMU_LINK_CAPACITY`` × 7), the time of the first sample [s]."""
 
 
 @numba.njit(cache=True)
 def _average(
-    e: np.ndarray, i: int, tau: float, dt: float, first: bool, x: float, y: float, z: float
+    e: np.ndarray,
+    i: int,
+    tau: float,
+    dt: float,
+    since_first: float,
+    x: float,
+    y: float,
+    z: float,
 ) -> None:
     """Running mean of ``(x, y, z)`` in ``e[i : i + 3]`` with time constant ``tau`` [s] (0: off),
-    started at the sample when ``first``."""
+    ``since_first`` [s] after the first sample (0: this is it): the plain mean of the samples
+    over the first ``tau`` (no early sample weighs more than the others), then exponential."""
     if tau <= 0.0:
         return
-    k = 1.0 if first else min(dt / tau, 1.0)
+    k = 1.0 if since_first <= 0.0 else min(dt / min(tau, since_first + dt), 1.0)
     e[i] += k * (x - e[i])
     e[i + 1] += k * (y - e[i + 1])
     e[i + 2] += k * (z - e[i + 2])
@@ -297,9 +309,12 @@ def imu_update(
     estimator's. Sensor data only: this is what the simulator's compiled loop calls too."""
     first = e[_HAS_MEAN] == 0.0
     dt = 0.0 if first else t - e[_T_BOARD]
+    if first:
+        e[_T_FIRST] = t
+    since_first = t - e[_T_FIRST]
     e[_T_BOARD], e[_HAS_MEAN] = t, 1.0
-    _average(e, _MEAN, p[0], dt, first, fx, fy, fz)
-    _average(e, _GYRO_MEAN, p[8], dt, first, gx, gy, gz)
+    _average(e, _MEAN, p[0], dt, since_first, fx, fy, fz)
+    _average(e, _GYRO_MEAN, p[8], dt, since_first, gx, gy, gz)
     cgx, cgy, cgz = gx - e[_GYRO_OFFSET], gy - e[_GYRO_OFFSET + 1], gz - e[_GYRO_OFFSET + 2]
     e[I_GYRO], e[I_GYRO + 1], e[I_GYRO + 2] = cgx, cgy, cgz
     delay, period = p[9], p[10]
@@ -370,6 +385,8 @@ class OnboardEstimator:
         self._t_frame: float | None = None
         self._t_seen: float | None = None
         self._t_rest: float | None = None
+        self._rest_since = 0.0
+        """Start of the current stay on the floor [s] (:meth:`at_rest`)."""
         self._confidence = 0.0
         self.failures = 0
         """Odometry failures since start."""
@@ -522,6 +539,8 @@ class OnboardEstimator:
         velocity is zero at ``t`` [s]. With fusion this anchors the IMU propagation, so the
         estimate is usable from the take-off on, before the camera sees anything in range.
         Sets the level and gyro calibrations (module docstring)."""
+        if self._t_rest is None or t - self._t_rest > REST_GAP_S:
+            self._rest_since = t  # a new stay on the floor
         self._t_rest = t
         if self.fusion is not None:
             self.fusion.set_velocity((0.0, 0.0, 0.0))
@@ -529,7 +548,8 @@ class OnboardEstimator:
         if self.config.level_calibration_s > 0.0 and e[_HAS_MEAN]:
             e[_OFFSET : _OFFSET + 3] = e[_MEAN : _MEAN + 3]
             e[_OFFSET + 2] += GRAVITY
-        if self.config.gyro_calibration_s > 0.0 and e[_HAS_MEAN]:
+        tau = self.config.gyro_calibration_s
+        if tau > 0.0 and e[_HAS_MEAN] and t - self._rest_since >= tau:
             e[_GYRO_OFFSET : _GYRO_OFFSET + 3] = e[_GYRO_MEAN : _GYRO_MEAN + 3]
 
     def health(self, t: float) -> Health:

@@ -121,6 +121,27 @@ def test_gyro_calibration_at_rest_removes_the_tilt_error_of_a_gyro_offset(tau: f
     assert np.all(np.abs(tilt_error) < np.radians(0.15)), np.degrees([est.roll, est.pitch])
 
 
+@pytest.mark.parametrize("rest_s", [0.2, 1.5])
+def test_the_gyro_offset_is_taken_only_after_a_whole_average_on_the_floor(rest_s: float) -> None:
+    """A station that arms and takes off at once leaves the vehicle on the floor for less than
+    the average's time: the offset is then not taken (an average of a few noisy samples of
+    1.6 °/s each would be read as an offset and turn the vehicle at that rate, seen as 1.6 °/s
+    of yaw in a session). After a whole second, the plain mean of every sample since the
+    first is within its noise of the offset."""
+    est = _estimator(replace(EstimatorConfig.paper_lead(), gyro_calibration_s=1.0))
+    offset = np.radians((0.6, -0.8, 0.1))
+    rng = np.random.default_rng(4)
+    for k in range(int(rest_s / DT)):
+        gyro = (offset + rng.normal(0.0, 0.03, 3)).tolist()
+        est.on_imu(Imu(t=k * DT, gyro=(gyro[0], gyro[1], gyro[2]), accel=(0.0, 0.0, -GRAVITY)))
+        if k % 10 == 0:
+            est.at_rest(k * DT)
+    if rest_s < 1.0:
+        assert est.gyro_offset == (0.0, 0.0, 0.0)
+    else:
+        np.testing.assert_allclose(est.gyro_offset, offset, atol=np.radians(0.15))
+
+
 def test_the_paper_lead_pipeline_is_the_lab_one_with_a_lighter_one_euro_and_the_lead() -> None:
     lab, lead = EstimatorConfig.paper(), EstimatorConfig.paper_lead()
     assert lead.kind is EstimatorKind.PAPER_LEAD and lab.kind is EstimatorKind.PAPER
