@@ -26,6 +26,8 @@ from drone_link.messages import DroneStatus, FlightMode
 from station.errors import StationError
 from station.experiment import demo_hand as demo_hand
 from station.link_client import ClientConfig, LinkClient
+from station.processes.child_process import launch
+from station.processes.realtime import lower_thread_priority
 from station.processes.session import SessionConfig, StationSession
 from station.settings import Settings, settings_path
 from station.teleop.haptic_loop import HapticLoopConfig
@@ -60,6 +62,11 @@ def new_log_path(log_dir: Path) -> Path:
         n += 1
     return path
 
+
+GUI_NICE = 10
+"""Nice value added to the GUI thread once the window runs: on a shared host (``train``: the
+simulated drone, the haptic process and the recorder on the same cores) the window yields, and
+its ticks slow down instead of the vehicle's clock (docs/robustness.md)."""
 
 ResetPlan = Callable[[str, str], tuple[tuple[str, ...], Path | None]]
 """Training reset: ``(arena, scenario) -> (drone arguments, new flight-log path or None)``."""
@@ -215,6 +222,8 @@ def run_station(
             code = 0
         else:
             QTimer.singleShot(0, lambda: stop_requested.is_set() and app.quit())
+            launch(lambda: None)  # the launcher thread exists before the window yields
+            lower_thread_priority(GUI_NICE)
             code = run(window)
     finally:
         if link is not None:

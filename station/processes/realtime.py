@@ -1,11 +1,14 @@
-"""Real-time scheduling of the calling thread, where the OS allows it (Linux; nothing elsewhere):
-SCHED_FIFO priority, CPU pinning and timer slack, for the haptic servo loop's thread."""
+"""Scheduling of the calling thread, where the OS allows it (Linux; nothing elsewhere):
+SCHED_FIFO priority, CPU pinning and timer slack, for the haptic servo loop's thread; a lower
+priority (a higher nice value) for the station window's GUI thread, so that on a shared host
+the simulated vehicle, the recorder and the links go first."""
 
 from __future__ import annotations
 
 import contextlib
 import os
 import sys
+import threading
 
 LAST_CPU = -1
 """``loop_cpu`` of :func:`pin_to_cpu`: the highest-numbered CPU allowed (no pinning on one)."""
@@ -46,5 +49,20 @@ def try_realtime(priority: int | None, thread_id: int = 0) -> bool:
     try:
         os.sched_setscheduler(thread_id, os.SCHED_FIFO, os.sched_param(priority))
     except (OSError, ValueError):
+        return False
+    return True
+
+
+def lower_thread_priority(nice: int) -> bool:
+    """Raise the calling thread's nice value by ``nice`` (> 0); False where not done (not
+    Linux, or refused). On Linux the nice value is per thread, and a thread or process started
+    from this thread later inherits it: the station forks its children on one launcher thread
+    (:func:`station.processes.child_process.launch`), which must exist before this call."""
+    if nice <= 0 or not sys.platform.startswith("linux"):
+        return False
+    tid = threading.get_native_id()
+    try:
+        os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) + nice)
+    except OSError:
         return False
     return True
