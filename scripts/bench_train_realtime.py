@@ -261,8 +261,8 @@ def run_once(args: argparse.Namespace, procs: Path | None, tmp: Path) -> RunFigu
 
 def reference_time(runs: int = 5) -> float:
     """This machine's time of the reference loop [s]: the fastest of ``runs`` child processes
-    (no quota). One run varied 0.88-1.31 s here from one start to the next (the previous
-    run's teardown, the CPU's clock); the fastest is the machine's speed."""
+    (no quota). A single run varies from one start to the next (the previous run's teardown,
+    the CPU's clock; docs/robustness.md); the fastest is the machine's speed."""
     times = []
     for _ in range(runs):
         out = subprocess.run([sys.executable, "-c", REFERENCE], check=True, capture_output=True)

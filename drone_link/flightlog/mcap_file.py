@@ -44,9 +44,8 @@ from mcap.records import (
 from mcap.writer import MCAP0_MAGIC
 
 ZSTD_LEVEL = 1
-"""zstd level of the chunks. On a training flight's chunks, against ``mcap``'s level 3: the
-small topics' chunks 2.7× faster and 10 % smaller, the camera's 1.35× faster and 5 % larger
-(docs/recording.md, *CPU*)."""
+"""zstd level of the chunks, below ``mcap``'s fixed 3: cheaper to compress for about the same
+size (the figures: docs/recording.md, *CPU*)."""
 
 ChunkRecord = tuple[int, int, bytes, int, int]
 """One message of a chunk: (channel id, log time [ns], data, publish time [ns], sequence)."""

@@ -9,8 +9,8 @@ A message is ``msg.to_dict()`` as compact JSON: ``t`` [s] plus the fields, 3-vec
 Strict JSON has no NaN or infinity: non-finite numbers are written as ``null`` and read back
 as NaN (the sign of an infinity is lost; ``Message.is_finite`` tells such messages apart).
 
-Encoding is orjson's [R-ORJSON]: ≈ 20× faster than the standard library's on the recorder's
-1 kHz haptic states (docs/recording.md, *CPU*), numbers in their shortest form that reads back
+Encoding is orjson's [R-ORJSON], for the recorder's 1 kHz haptic states (its speed against the
+standard library's: docs/recording.md, *CPU*), numbers in their shortest form that reads back
 to the same float (``1e-05`` is written ``0.00001``), non-finite ones as ``null``.
 """
 
