@@ -114,7 +114,6 @@ def _convert(value: Any, annotation: str) -> Any:
 
 
 _FIELD_SPECS: dict[type, tuple[tuple[str, str, bool], ...]] = {}
-_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
 
 
 def _field_specs(cls: type) -> tuple[tuple[str, str, bool], ...]:
@@ -133,15 +132,6 @@ def _field_specs(cls: type) -> tuple[tuple[str, str, bool], ...]:
     return specs
 
 
-def _field_names(cls: type) -> tuple[str, ...]:
-    """The field names of the message class ``cls``, in order (from :func:`_field_specs`'s
-    table, once per class)."""
-    names = _FIELD_NAMES.get(cls)
-    if names is None:
-        names = _FIELD_NAMES[cls] = tuple(name for name, _, _ in _field_specs(cls))
-    return names
-
-
 @dataclass(frozen=True)
 class Message:
     """Base of all small messages: ``TOPIC`` class constant plus a timestamp ``t`` [s]."""
@@ -152,7 +142,7 @@ class Message:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready mapping: tuples become lists, enums their values."""
         out: dict[str, Any] = {}
-        for name in _field_names(type(self)):
+        for name, _, _ in _field_specs(type(self)):
             value = getattr(self, name)
             if isinstance(value, Enum):
                 value = value.value
@@ -179,7 +169,7 @@ class Message:
 
     def is_finite(self) -> bool:
         """True when every numeric field is finite (no NaN or inf)."""
-        for name in _field_names(type(self)):
+        for name, _, _ in _field_specs(type(self)):
             value = getattr(self, name)
             items = value if isinstance(value, tuple) else (value,)
             for item in items:
