@@ -63,7 +63,10 @@ def _sample(pid: int) -> tuple[str, int, float] | None:
 def _role(pid: int, cmd: str) -> str:
     """The station process ``pid`` is: the drone and the window by their command lines; the
     haptic loop and the recorder are both multiprocessing children, told apart by the
-    recorder's compression library in their memory maps."""
+    recorder's compression library in their memory maps; multiprocessing's resource tracker
+    is a process of its own."""
+    if "resource_tracker" in cmd:
+        return "tracker"
     for role in ("drone", "train"):
         if role in cmd:
             return "GUI (train)" if role == "train" else role
@@ -123,6 +126,7 @@ def test_train_demo_soak(tmp_path: Path, display: str) -> None:
     (log,) = (tmp_path / "logs").glob("*.mcap")
     with FlightLogReader(log) as reader:
         t_est = np.array([e.message.t for e in reader.iter_messages(Estimate.TOPIC)])
+        recorder = reader.metadata().get("recorder", {})
         modes = [(e.message.t, e.message.mode) for e in reader.iter_messages(DroneStatus.TOPIC)]
     flying = [t for t, mode in modes if mode is FlightMode.FLYING]
     assert flying, "the demo never flew"
@@ -137,8 +141,10 @@ def test_train_demo_soak(tmp_path: Path, display: str) -> None:
         print(
             f"  {role:9} RSS {rss0 / 1024:7.1f} -> {rss / 1024:7.1f} MiB, CPU {100 * share:5.1f} %"
         )
-    gap = float(np.diff(t_est).max())
-    assert gap < 0.5, f"a {gap:.2f} s hole in the recorded estimates"
+    gaps = np.diff(t_est)
+    holes = [(float(t_est[i]), float(gaps[i])) for i in np.flatnonzero(gaps >= 0.5)]
+    print(f"  recorder: {recorder}")
+    assert not holes, f"holes in the recorded estimates (drone time, length [s]): {holes}"
     assert not landed_by_itself, f"left flying by itself: {sorted({m.value for m in after})}"
     for role, (rss, _) in last.items():
         rss0 = warm.get(role, (rss, 0.0))[0]
