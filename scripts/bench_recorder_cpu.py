@@ -7,8 +7,8 @@ depth + colour frames at 30 Hz (the training camera); on the haptic process's st
 every 10 ms a batch of 10 haptic states (1 kHz) and a command. The figure is the recorder's
 user + system CPU time [s] (Linux /proc) over the wall time of ``--seconds`` of recording
 (each run also by thread: the recorder's loop, the link client's receive thread, ZeroMQ's),
-also as a ratio to a reference loop of 10⁷ Python additions timed in the same run (machines
-of this kind differ up to ~4× in speed).
+also as a ratio to ``scripts/bench_sim_loop.py``'s reference loop (10⁷ Python additions in a
+child process) timed before each run (machines of this kind differ up to ~4× in speed).
 
     .venv/bin/python scripts/bench_recorder_cpu.py [--seconds 20] [--repeat 3] [--only haptic|drone]
         [--poll-s S]
@@ -27,6 +27,8 @@ import argparse
 import dataclasses
 import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -34,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 import zmq
+from bench_sim_loop import REFERENCE
 
 from drone_link.cli.arguments import float_in
 from drone_link.link.endpoints import Endpoints, free_port_pair
@@ -79,12 +82,9 @@ def thread_cpu_seconds(pid: int) -> dict[str, float]:
 
 
 def reference_loop_s() -> float:
-    """Seconds of CPU time of 10⁷ additions in a pure-Python loop."""
-    t0 = time.process_time()
-    total = 0
-    for i in range(10_000_000):
-        total += i
-    return time.process_time() - t0
+    """CPU time [s] of ``bench_sim_loop.REFERENCE`` in a child process (its own output)."""
+    out = subprocess.run([sys.executable, "-c", REFERENCE], check=True, capture_output=True)
+    return float(out.stdout)
 
 
 class Traffic:
