@@ -38,7 +38,14 @@ from drone_link.link.control import DroneHeartbeat, StationHeartbeat
 from drone_link.link.endpoints import Endpoints
 from drone_link.link.errors import ProtocolError
 from drone_link.link.link_delay import LinkDelay, LinkDelayEstimator
-from drone_link.link.protocol import DRONE_TO_STATION, Image, Sequencer, decode, encode_message
+from drone_link.link.protocol import (
+    DRONE_TO_STATION,
+    Image,
+    RawFields,
+    Sequencer,
+    decode,
+    encode_message,
+)
 from drone_link.link.security import ClientSecurity, apply_client
 from drone_link.messages import Command, LinkTiming, Message, ModeRequest, ModeRequestKind
 from station.errors import StationError
@@ -82,6 +89,10 @@ class ClientConfig:
     frames to decode never holds up the commands and heartbeats that are due."""
     max_message_bytes: int = 64 << 20
     """``ZMQ_MAXMSGSIZE`` of the telemetry socket (a larger message drops the connection)."""
+    raw_topics: frozenset[str] = frozenset()
+    """Small-message topics delivered as :class:`~drone_link.link.protocol.RawFields` (the
+    fields as received, not built into typed messages: the recorder, which writes them as
+    they came; :func:`~drone_link.link.protocol.decode`)."""
 
     def __post_init__(self) -> None:
         if min(self.command_rate_hz, self.heartbeat_hz, self.lost_after_s) <= 0:
@@ -98,7 +109,7 @@ class Received:
     ``t_recv`` this station's receive wall time [s]; ``message.t`` the drone's source time."""
 
     topic: str
-    message: Message | Image
+    message: Message | Image | RawFields
     seq: int
     stamp: float
     t_recv: float
@@ -418,6 +429,7 @@ class LinkClient:
 
     def _receive(self, sub: zmq.Socket) -> None:
         deadline = self._clock() + self.config.receive_budget_s
+        raw_topics = self.config.raw_topics
         while self._clock() < deadline:
             try:
                 frames = sub.recv_multipart(zmq.NOBLOCK)
@@ -425,7 +437,7 @@ class LinkClient:
                 return
             t_recv, now = self._wall(), self._clock()
             try:
-                envelope = decode(frames, DRONE_TO_STATION)
+                envelope = decode(frames, DRONE_TO_STATION, raw_topics)
             except ProtocolError:
                 with self._lock:
                     self._n["dropped"] += 1

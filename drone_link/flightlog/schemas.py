@@ -84,13 +84,23 @@ def schema_bytes(cls: type[Message]) -> bytes:
     return json.dumps(json_schema(cls), indent=1).encode()
 
 
+def encode_fields(fields: Mapping[str, Any]) -> bytes:
+    """Compact JSON of a message's fields (:meth:`Message.to_dict` layout, or the same values
+    as tuples and str-valued enums), non-finite numbers as null; raises
+    :class:`RecordingError` for a value that JSON cannot hold."""
+    try:
+        return orjson.dumps(fields, option=_ORJSON_OPTIONS)
+    except TypeError as exc:  # orjson.JSONEncodeError is a TypeError
+        raise RecordingError(f"not a JSON message: {exc}") from exc
+
+
 def encode_message(msg: Message) -> bytes:
     """Compact JSON of ``msg`` (the fields of ``msg.to_dict()``), non-finite numbers as null.
 
     Fast path for the 1 kHz topics: the instance ``__dict__`` goes straight to orjson (tuples
     become arrays, str-valued enums their values), equal to ``to_dict`` by test.
     """
-    return orjson.dumps(vars(msg), option=_ORJSON_OPTIONS)
+    return encode_fields(vars(msg))
 
 
 def _nan_for_null(value: Any) -> Any:

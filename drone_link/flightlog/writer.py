@@ -269,20 +269,41 @@ class FlightLogWriter:
         group.records.clear()
         group.size_bytes = 0
 
-    def write(self, msg: Message, *, publish_t: float | None = None) -> None:
-        """Record one small message on its topic (``type(msg).TOPIC``) at log time ``msg.t``;
-        ``publish_t`` [s]: the source's own stamp when it differs (MCAP ``publish_time``)."""
-        self._check_open()
-        cls = type(msg)
+    def _small_channel(self, cls: type[Message]) -> int:
         channel_id = self._channels.get(cls.TOPIC)
         if channel_id is None or self._schemas[cls.TOPIC] == schemas.HAPTIC_BATCH:
             if MESSAGE_BY_TOPIC.get(cls.TOPIC) is not cls:
                 raise RecordingError(f"not a flight-log message: {cls.__name__}")
             name, data = schemas.schema_name(cls), schemas.schema_bytes(cls)
             channel_id = self._channel(cls.TOPIC, name, data)
-        self._add(channel_id, msg.t, schemas.encode_message(msg), publish_t)
+        return channel_id
+
+    def write(self, msg: Message, *, publish_t: float | None = None) -> None:
+        """Record one small message on its topic (``type(msg).TOPIC``) at log time ``msg.t``;
+        ``publish_t`` [s]: the source's own stamp when it differs (MCAP ``publish_time``)."""
+        self._check_open()
+        self._add(self._small_channel(type(msg)), msg.t, schemas.encode_message(msg), publish_t)
         if isinstance(msg, CameraInfo):
             self._write_calibration(msg, publish_t)
+
+    def write_fields(
+        self, cls: type[Message], fields: Mapping[str, Any], *, publish_t: float | None = None
+    ) -> None:
+        """Record one small message of class ``cls`` given as its fields, in the
+        :meth:`Message.to_dict` layout (e.g. as the link received them), at log time
+        ``fields["t"]``: the fast path of the recorder, the values written as they are,
+        unchecked (:meth:`write` writes a typed, checked message; a
+        :class:`~drone_link.messages.CameraInfo` goes there, for its ``/camera/calibration``
+        copy). Raises :class:`RecordingError` when ``t`` is not a time of the log or a value
+        is not JSON."""
+        self._check_open()
+        if cls is CameraInfo:
+            raise RecordingError("a CameraInfo is written with write(), not write_fields()")
+        channel_id = self._small_channel(cls)
+        t = fields.get("t")
+        if not isinstance(t, int | float):
+            raise RecordingError(f"{cls.__name__}: message time t must be a number, got {t!r}")
+        self._add(channel_id, t, schemas.encode_fields(fields), publish_t)
 
     def _write_calibration(self, info: CameraInfo, publish_t: float | None) -> None:
         """The camera description again in Foxglove's layout, on ``/camera/calibration``,

@@ -11,16 +11,20 @@
   ``"lz4"``: one LZ4 *block*, no size prefix; the size follows from ``shape`` and ``dtype``).
 
 Decoding never trusts the input: every failure is a :class:`ProtocolError` with a
-:class:`DropReason`; nothing else escapes :func:`decode` (the fuzz tests check this).
+:class:`DropReason`; nothing else escapes :func:`decode` (the fuzz tests check this). A
+receiver that writes small messages on as they came (the recorder) asks :func:`decode` for
+:class:`RawFields` of some topics: the header is checked in full, of the fields only their
+names and ``t``, the values are not converted into a typed message.
 Pure: msgpack, lz4 and numpy only, no sockets.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TypeGuard
+from typing import Any, TypeGuard
 
 import lz4.block
 import msgpack
@@ -73,12 +77,24 @@ class Header:
 
 
 @dataclass(frozen=True)
+class RawFields:
+    """A small message as received, not built into its class ``cls``: ``fields`` is the
+    payload without the header keys (``Message.to_dict`` layout: ``t`` and every field of
+    ``cls``, exactly those names), ``t`` its source time [s], finite. The values are as the
+    sender packed them, unchecked (:func:`decode`, ``raw_topics``)."""
+
+    cls: type[Message]
+    t: float
+    fields: dict[str, Any]
+
+
+@dataclass(frozen=True)
 class Envelope:
     """A decoded message with its topic and header."""
 
     topic: str
     header: Header
-    message: Message | Image
+    message: Message | Image | RawFields
 
 
 @dataclass(frozen=True)
@@ -280,10 +296,33 @@ def _image(topic: str, payload: dict, data: bytes | memoryview, limit: int) -> I
     return ColorImage(t=float(t), rgb=array)
 
 
-def decode(frames: Sequence[bytes | memoryview], table: TopicTable) -> Envelope:
+_FIELD_NAMES = {cls: frozenset(f.name for f in dataclasses.fields(cls)) for cls in DRONE_TELEMETRY}
+"""The field names of each telemetry class (the payload keys of :class:`RawFields`)."""
+
+
+def _raw_fields(cls: type[Message], payload: dict) -> RawFields | None:
+    """``payload`` as :class:`RawFields` of ``cls`` when its keys are the header's and exactly
+    the fields of ``cls`` and its ``t`` is finite; else None (the header keys are removed)."""
+    for key in HEADER_KEYS:
+        del payload[key]
+    t = payload.get("t")
+    if payload.keys() != _FIELD_NAMES.get(cls) or not _finite_float(t):
+        return None
+    return RawFields(cls, float(t), payload)
+
+
+def decode(
+    frames: Sequence[bytes | memoryview],
+    table: TopicTable,
+    raw_topics: frozenset[str] = frozenset(),
+) -> Envelope:
     """Decode one multipart message accepted by ``table``; raises :class:`ProtocolError`.
 
-    Images come back as read-only arrays viewing the received (or decompressed) buffer.
+    Images come back as read-only arrays viewing the received (or decompressed) buffer. A
+    small message of ``raw_topics`` whose payload has exactly its class's field names and a
+    finite ``t`` comes back as :class:`RawFields` (its values neither converted nor checked:
+    the typed message's construction is most of the cost of decoding); any other payload of
+    such a topic is decoded (and checked) as usual.
     """
     if len(frames) < 2:
         raise _fail(DropReason.MALFORMED, f"{len(frames)} frame(s), expected at least 2")
@@ -303,8 +342,13 @@ def decode(frames: Sequence[bytes | memoryview], table: TopicTable) -> Envelope:
     header = _header(payload)
     if is_image:
         return Envelope(topic, header, _image(topic, payload, frames[2], table.max_image_bytes))
+    cls = table.small[topic]
+    if topic in raw_topics:
+        raw = _raw_fields(cls, payload)
+        if raw is not None:
+            return Envelope(topic, header, raw)
     try:
-        message = table.small[topic].from_dict(payload)
+        message = cls.from_dict(payload)
     except MessageError as exc:
         raise _fail(DropReason.MALFORMED, str(exc)) from exc
     return Envelope(topic, header, message)

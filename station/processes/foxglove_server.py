@@ -36,6 +36,7 @@ from drone_link.flightlog import images as log_images
 from drone_link.flightlog import schemas as log_schemas
 from drone_link.flightlog.images import ColorFormat
 from drone_link.link.endpoints import Endpoints
+from drone_link.link.protocol import RawFields
 from drone_link.link.security import ClientSecurity
 from drone_link.messages import (
     MESSAGE_BY_TOPIC,
@@ -49,7 +50,7 @@ from drone_link.messages import (
 from station.errors import StationError
 from station.link_client import Received
 from station.processes.child_process import ChildProcess, ParentWatch, install_child_signals
-from station.processes.recorder import DroneClock
+from station.processes.recorder import RAW_TOPICS, DroneClock
 
 if TYPE_CHECKING:
     from foxglove.websocket import ServerListener
@@ -193,7 +194,12 @@ class LivePublisher:
                 self.clock = DroneClock()
             self.clock.observe(newest.message.t, newest.t_recv)
 
-    def _drone(self, message: Message | DepthImage | ColorImage) -> None:
+    def _drone(self, message: Message | DepthImage | ColorImage | RawFields) -> None:
+        if isinstance(message, RawFields):  # the recorder's topics, as received
+            topic = message.cls.TOPIC
+            if topic in self.subscribed:
+                self._log(topic, message.t, log_schemas.encode_fields, message.fields)
+            return
         topic = type(message).TOPIC
         wanted = topic in self.subscribed
         if isinstance(message, DepthImage):
@@ -279,7 +285,9 @@ def _serve(config: FoxgloveConfig, ready, stop: threading.Event, watch: ParentWa
     link = haptic = None
     try:
         if config.link is not None:
-            client_config = ClientConfig(send_commands=False, frame_history=30)
+            client_config = ClientConfig(
+                send_commands=False, frame_history=30, raw_topics=RAW_TOPICS
+            )
             link = LinkClient(config.link, config=client_config, security=config.security)
             link.start()
         if config.haptic_state_url is not None:

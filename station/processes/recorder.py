@@ -42,13 +42,33 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 from drone_link.flightlog import FlightLogWriter, RecordingError
-from drone_link.messages import MESSAGE_BY_TOPIC, ColorImage, DepthImage, HapticState, Message
+from drone_link.link.protocol import DRONE_TO_STATION, RawFields
+from drone_link.messages import (
+    MESSAGE_BY_TOPIC,
+    CameraInfo,
+    ColorImage,
+    DepthImage,
+    HapticState,
+    Message,
+)
 from station.link_client import Received
 
 
-def _loggable(message: Message) -> bool:
+def _loggable(cls: type[Message]) -> bool:
     """True for the flight log's message types (the link heartbeat, on the wall clock, is not)."""
-    return MESSAGE_BY_TOPIC.get(type(message).TOPIC) is type(message)
+    return MESSAGE_BY_TOPIC.get(cls.TOPIC) is cls
+
+
+RAW_TOPICS = frozenset(
+    topic
+    for topic, cls in MESSAGE_BY_TOPIC.items()
+    if topic in DRONE_TO_STATION.small and cls is not CameraInfo
+)
+"""The drone's topics the recorder takes from the link as received
+(:class:`~drone_link.link.protocol.RawFields`, ``ClientConfig.raw_topics``) and writes with
+:meth:`FlightLogWriter.write_fields`: the same JSON as of the typed message, without
+building it. The camera description comes typed (``FlightLogWriter.write`` adds its
+Foxglove copy); the link heartbeat is not logged."""
 
 
 class DroneClock:
@@ -157,14 +177,14 @@ class Recorder:
             message = item.message
             if isinstance(message, DepthImage | ColorImage):
                 self._push(message.t, message.TOPIC, functools.partial(self._frame, message))
-            elif _loggable(message):
-                topic = type(message).TOPIC
-                t = self._monotonic(topic, message.t)
-                self.reordered += t != message.t
-                self._push(t, topic, functools.partial(self._write, message))
             else:
-                self.skipped[type(message).TOPIC] += 1
-                continue
+                cls = message.cls if isinstance(message, RawFields) else type(message)
+                if not _loggable(cls):
+                    self.skipped[cls.TOPIC] += 1
+                    continue
+                t = self._monotonic(cls.TOPIC, message.t)
+                self.reordered += t != message.t
+                self._push(t, cls.TOPIC, functools.partial(self._write, message))
             if newest is None or message.t >= newest.message.t:
                 newest = item
         if newest is not None and self.drone:
@@ -265,14 +285,19 @@ class Recorder:
             write(t)
             self._written_t = t
 
-    def _write(self, message: Message, t: float) -> None:
-        topic = type(message).TOPIC
+    def _write(self, message: Message | RawFields, t: float) -> None:
+        publish_t = None if t == message.t else message.t
         try:
-            if t == message.t:
-                self.writer.write(message)
+            if isinstance(message, RawFields):
+                topic = message.cls.TOPIC
+                fields = message.fields if publish_t is None else {**message.fields, "t": t}
+                self.writer.write_fields(message.cls, fields, publish_t=publish_t)
             else:
-                self.writer.write(dataclasses.replace(message, t=t), publish_t=message.t)
-        except RecordingError:  # before the drone's time 0, or a time that is not finite
+                topic = type(message).TOPIC
+                moved = message if publish_t is None else dataclasses.replace(message, t=t)
+                self.writer.write(moved, publish_t=publish_t)
+        except RecordingError:  # before the drone's time 0, a time that is not finite, a value
+            # of a raw message that is not JSON
             self.skipped[topic] += 1
             return
         self.written[topic] += 1

@@ -4,7 +4,8 @@ Writing the log from a thread of the GUI process slows the GUI thread (docs/reco
 :class:`RecorderProcess` spawns a process that
 
 * listens to the drone with a listen-only :class:`~station.link_client.LinkClient`
-  (``ClientConfig(send_commands=False, frame_history=90)``: 3 s of frames at 30 Hz buffered);
+  (``ClientConfig(send_commands=False, frame_history=90)``: 3 s of frames at 30 Hz buffered;
+  the small drone messages as received, ``raw_topics``, written without typed messages);
 * listens to the haptic process's state stream
   (:class:`~station.processes.haptic_client.HapticClient`
   with ``send_control=False, typed_states=False``): every haptic state (1 kHz, as the
@@ -80,7 +81,7 @@ class RecorderConfig:
 def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentWatch) -> None:
     from station.link_client import ClientConfig, LinkClient
     from station.processes.haptic_client import HapticClient
-    from station.processes.recorder import Recorder
+    from station.processes.recorder import RAW_TOPICS, Recorder
 
     writer = FlightLogWriter(
         config.path,
@@ -93,7 +94,9 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
     close_by = math.inf  # set at the stop (an error closes with no limit)
     try:
         if config.link is not None:
-            client_config = ClientConfig(send_commands=False, frame_history=90)
+            client_config = ClientConfig(
+                send_commands=False, frame_history=90, raw_topics=RAW_TOPICS
+            )
             link = LinkClient(config.link, config=client_config, security=config.security)
             link.start()
         if config.haptic_state_url is not None:

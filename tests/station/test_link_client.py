@@ -277,9 +277,9 @@ def test_a_telemetry_backlog_does_not_delay_the_command_stream(drone, monkeypatc
     decoded per wake-up, ≥ 1 s without a command."""
     real_decode = link_client.decode
 
-    def slow_decode(frames, table):
+    def slow_decode(*args):
         time.sleep(0.005)
-        return real_decode(frames, table)
+        return real_decode(*args)
 
     with LinkClient(drone.endpoints) as client:
         drone.until_connected(client)

@@ -10,9 +10,18 @@ from mcap.reader import make_reader
 
 from drone_link.flightlog import FlightLogReader, FlightLogWriter, schemas
 from drone_link.link.control import DroneHeartbeat
-from drone_link.messages import Command, DepthImage, Estimate, HapticState
+from drone_link.link.protocol import RawFields
+from drone_link.messages import (
+    Command,
+    DepthImage,
+    DroneStatus,
+    Estimate,
+    HapticState,
+    Imu,
+    Obstacle,
+)
 from station.link_client import Received
-from station.processes.recorder import DroneClock, Recorder
+from station.processes.recorder import RAW_TOPICS, DroneClock, Recorder
 
 WALL0 = 1.8e9  # station wall clock [s]
 
@@ -165,3 +174,46 @@ def test_a_close_out_of_time_leaves_the_rest_out_counted_in_a_complete_file(
     assert 0 < estimates < 500
     assert estimates + int(left_out[Estimate.TOPIC]) == 500
     assert states + int(left_out.get(HapticState.TOPIC, 0)) == 50
+
+
+def _raw(message) -> RawFields:
+    return RawFields(type(message), message.t, message.to_dict())
+
+
+def test_messages_as_received_are_logged_as_the_typed_ones(tmp_path: Path) -> None:
+    """The recorder's link gives the drone's small messages as ``RawFields``; the log must be
+    the one typed messages give: same bytes, log and publish times, also for a message older
+    than its topic's last (moved up, its own stamp as publish time)."""
+    flight = [
+        (Estimate(t=5.0, v=(0.1, 0.0, 0.0)), WALL0 + 0.010),
+        (Imu(t=5.001, gyro=(0.0, 0.01, 0.0), accel=(0.0, 0.0, -9.81)), WALL0 + 0.011),
+        (Obstacle(t=5.002, v_obs=(-0.1, 0.0, 0.0), points=((1.2, 0.1, 0.0),)), WALL0 + 0.012),
+        (Estimate(t=4.99, v=(0.2, 0.0, 0.0)), WALL0 + 0.013),  # older than the last one
+        (DroneStatus(t=5.003, reason="watchdog hold", realtime_factor=0.5), WALL0 + 0.014),
+        (DroneHeartbeat(t=WALL0), WALL0 + 0.015),  # no flight-log schema, typed on the link
+        (Estimate(t=5.02), WALL0 + 0.020),
+    ]
+    logs = {}
+    for kind in ("typed", "raw"):
+        path = logs[kind] = tmp_path / f"{kind}.mcap"
+        recorder = Recorder(FlightLogWriter(path), reorder_s=0.0)
+        for message, t_recv in flight:
+            wire = _raw(message) if kind == "raw" and message.TOPIC in RAW_TOPICS else message
+            recorder.add_received([_rx(wire, t_recv, message.TOPIC)])
+        recorder.add_station([Command(t=WALL0 + 0.015, v_des=(0.2, 0.2, 0.0))])
+        recorder.write_ready(WALL0 + 0.021)
+        record = recorder.close()
+        assert record["reordered"] == "1" and "/drone/heartbeat=1" in record["skipped"]
+    written = {}
+    for kind, path in logs.items():
+        with open(path, "rb") as f:
+            written[kind] = [
+                (ch.topic, m.log_time, m.publish_time, m.sequence, m.data)
+                for _, ch, m in make_reader(f).iter_messages(log_time_order=False)
+            ]
+    assert written["raw"] == written["typed"]
+    older = [w for w in written["raw"] if w[0] == Estimate.TOPIC][1]
+    assert older[1] == round(5.0 * 1e9) and older[2] == round(4.99 * 1e9)
+    with FlightLogReader(logs["raw"]) as log:
+        status = [e.message for e in log.iter_messages(topics=[DroneStatus.TOPIC])]
+    assert status == [DroneStatus(t=5.003, reason="watchdog hold", realtime_factor=0.5)]
