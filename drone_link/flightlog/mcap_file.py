@@ -27,6 +27,7 @@ import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (
+    Attachment,
     AttachmentIndex,
     Channel,
     Chunk,
@@ -78,7 +79,9 @@ class McapFile:
     """Writes one MCAP file to ``stream`` (binary, written at its current position, which must
     be its start): chunks compressed with ``compression`` (``"zstd"``, ``"lz4"`` or ``""``)."""
 
-    def __init__(self, stream: IO[bytes], compression: str, *, library: str) -> None:
+    def __init__(
+        self, stream: IO[bytes], compression: str, *, library: str, profile: str = ""
+    ) -> None:
         self._stream = stream
         self._compression = compression
         self._compress = _codec(compression)
@@ -89,13 +92,14 @@ class McapFile:
         """Schema and channel records for the next chunk."""
         self._chunk_indexes: list[ChunkIndex] = []
         self._metadata_indexes: list[MetadataIndex] = []
+        self._attachment_indexes: list[AttachmentIndex] = []
         self._counts: dict[int, int] = {}
         self._message_count = 0
         self._chunk_count = 0
         self._start_ns = 0
         self._end_ns = 0
         self._write(MCAP0_MAGIC)
-        self._write_record(Header(profile="", library=library))
+        self._write_record(Header(profile=profile, library=library))
 
     def _write(self, data: bytes) -> None:
         self._stream.write(data)
@@ -116,14 +120,20 @@ class McapFile:
         schema.write(self._pending)
         return schema.id
 
-    def register_channel(self, topic: str, message_encoding: str, schema_id: int) -> int:
+    def register_channel(
+        self,
+        topic: str,
+        message_encoding: str,
+        schema_id: int,
+        metadata: dict[str, str] | None = None,
+    ) -> int:
         """A new channel (written into the next chunk); returns its id."""
         channel = Channel(
             id=len(self._channels) + 1,
             topic=topic,
             message_encoding=message_encoding,
             schema_id=schema_id,
-            metadata={},
+            metadata=metadata or {},
         )
         self._channels.append(channel)
         channel.write(self._pending)
@@ -134,6 +144,32 @@ class McapFile:
         offset = self._offset
         length = self._write_record(Metadata(name=name, metadata=data))
         self._metadata_indexes.append(MetadataIndex(offset=offset, length=length, name=name))
+
+    def add_attachment(
+        self, create_time_ns: int, log_time_ns: int, name: str, media_type: str, data: bytes
+    ) -> None:
+        """An attachment record (with its CRC), written now (outside the chunks)."""
+        offset = self._offset
+        length = self._write_record(
+            Attachment(
+                create_time=create_time_ns,
+                log_time=log_time_ns,
+                name=name,
+                media_type=media_type,
+                data=data,
+            )
+        )
+        self._attachment_indexes.append(
+            AttachmentIndex(
+                offset=offset,
+                length=length,
+                log_time=log_time_ns,
+                create_time=create_time_ns,
+                data_size=len(data),
+                name=name,
+                media_type=media_type,
+            )
+        )
 
     def write_chunk(self, records: Sequence[ChunkRecord]) -> None:
         """One chunk of ``records`` (in file order), its message indexes, handed to the OS."""
@@ -206,7 +242,7 @@ class McapFile:
             message_count=self._message_count,
             schema_count=len(self._schemas),
             channel_count=len(self._channels),
-            attachment_count=0,
+            attachment_count=len(self._attachment_indexes),
             metadata_count=len(self._metadata_indexes),
             chunk_count=self._chunk_count,
             message_start_time=self._start_ns,
@@ -218,7 +254,7 @@ class McapFile:
             (Opcode.CHANNEL, self._channels),
             (Opcode.STATISTICS, [statistics]),
             (Opcode.CHUNK_INDEX, self._chunk_indexes),
-            (Opcode.ATTACHMENT_INDEX, list[AttachmentIndex]()),
+            (Opcode.ATTACHMENT_INDEX, self._attachment_indexes),
             (Opcode.METADATA_INDEX, self._metadata_indexes),
         )
         for opcode, group in groups:

@@ -4,7 +4,9 @@ A recorder that dies leaves a file without its summary: ``mcap``'s seeking reade
 it. :func:`recover` scans it (:class:`~drone_link.flightlog.scan.RecordScanner`), keeps every
 schema, channel, metadata record, attachment and every message of every complete, intact
 chunk, in file order, and writes them to a new, fully indexed MCAP file with the same header
-and chunk compression. Chunks that fail their CRC are left out (and reported); the schemas and
+and chunk compression, by the writer of every flight log
+(:class:`~drone_link.flightlog.mcap_file.McapFile`: zstd at its level, chunks of about 4 MiB
+of messages). Chunks that fail their CRC are left out (and reported); the schemas and
 channels of a complete file's summary are copied first, so that losing the chunk where a
 channel first appeared loses no later message. The source file is never modified.
 """
@@ -24,14 +26,16 @@ from mcap.opcode import Opcode
 from mcap.reader import FOOTER_SIZE, make_reader
 from mcap.records import Attachment, Channel, Header, McapRecord, Message, Metadata, Schema
 from mcap.stream_reader import MAGIC_SIZE
-from mcap.writer import MCAP0_MAGIC, CompressionType
-from mcap.writer import Writer as McapWriter
+from mcap.writer import MCAP0_MAGIC
 
 from drone_link.flightlog.errors import DamagedChunk, RecordingError
+from drone_link.flightlog.mcap_file import ChunkRecord, McapFile
 from drone_link.flightlog.scan import RecordScanner
 
-_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}
+_COMPRESSIONS = frozenset({"zstd", "lz4"})
+"""Chunk compressions the copy keeps (any other: uncompressed chunks)."""
 _CHUNK_SIZE = 4 << 20
+"""Message bytes per chunk of the copy."""
 
 
 def has_index(file: IO[bytes]) -> bool:
@@ -77,11 +81,11 @@ class RecoveryReport:
 
 
 class _Copier:
-    """Writes the records of one source log into a new MCAP writer, renumbering ids."""
+    """Writes the records of one source log into a new :class:`McapFile` (the flight-log
+    writer's), renumbering ids; messages are packed into chunks of about ``_CHUNK_SIZE``."""
 
-    def __init__(self, writer: McapWriter, header: Header) -> None:
-        writer.start(profile=header.profile, library=header.library)
-        self.writer = writer
+    def __init__(self, out: IO[bytes], header: Header, compression: str) -> None:
+        self.file = McapFile(out, compression, library=header.library, profile=header.profile)
         self.schema_ids: dict[int, int] = {}
         self.channel_ids: dict[int, int] = {}
         self.channel_topic: dict[int, str] = {}
@@ -89,40 +93,55 @@ class _Copier:
         self.metadata_records = 0
         self.attachments = 0
         self.orphaned_messages = 0
+        self._chunk: list[ChunkRecord] = []
+        self._chunk_bytes = 0
 
     def copy(self, record: McapRecord) -> None:
         """Copy one record: schemas and channels once, metadata, attachments, messages."""
-        w = self.writer
+        f = self.file
         if isinstance(record, Message):
             new_id = self.channel_ids.get(record.channel_id)
             if new_id is None:
                 self.orphaned_messages += 1
                 return
-            w.add_message(
-                new_id, record.log_time, record.data, record.publish_time, record.sequence
+            self._chunk.append(
+                (new_id, record.log_time, record.data, record.publish_time, record.sequence)
             )
+            self._chunk_bytes += len(record.data)
+            if self._chunk_bytes >= _CHUNK_SIZE:
+                self._flush()
             topic = self.channel_topic[record.channel_id]
             self.topics[topic] = self.topics.get(topic, 0) + 1
         elif isinstance(record, Schema):
             if record.id not in self.schema_ids:
-                self.schema_ids[record.id] = w.register_schema(
+                self.schema_ids[record.id] = f.register_schema(
                     record.name, record.encoding, record.data
                 )
         elif isinstance(record, Channel):
             if record.id not in self.channel_ids:
                 schema_id = self.schema_ids.get(record.schema_id, 0)
-                self.channel_ids[record.id] = w.register_channel(
+                self.channel_ids[record.id] = f.register_channel(
                     record.topic, record.message_encoding, schema_id, dict(record.metadata)
                 )
                 self.channel_topic[record.id] = record.topic
         elif isinstance(record, Metadata):
-            w.add_metadata(record.name, dict(record.metadata))
+            f.add_metadata(record.name, dict(record.metadata))
             self.metadata_records += 1
         elif isinstance(record, Attachment):
-            w.add_attachment(
+            f.add_attachment(
                 record.create_time, record.log_time, record.name, record.media_type, record.data
             )
             self.attachments += 1
+
+    def _flush(self) -> None:
+        self.file.write_chunk(self._chunk)
+        self._chunk = []
+        self._chunk_bytes = 0
+
+    def finish(self) -> None:
+        """The last chunk, the index and the summary."""
+        self._flush()
+        self.file.finish()
 
 
 def recover(
@@ -194,8 +213,8 @@ def _copy_all(
         if progress is not None:
             progress(scanner.position, total)
         if copier is None and isinstance(record, Message | Schema | Channel):
-            codec = _COMPRESSION.get(scanner.compression, CompressionType.NONE)
-            copier = _Copier(McapWriter(out, chunk_size=_CHUNK_SIZE, compression=codec), header)
+            compression = scanner.compression if scanner.compression in _COMPRESSIONS else ""
+            copier = _Copier(out, header, compression)
             for h in held:
                 copier.copy(h)
         if copier is None:
@@ -203,8 +222,8 @@ def _copy_all(
         else:
             copier.copy(record)
     if copier is None:
-        copier = _Copier(McapWriter(out, compression=CompressionType.ZSTD), header)
+        copier = _Copier(out, header, "zstd")
         for h in held:
             copier.copy(h)
-    copier.writer.finish()
+    copier.finish()
     return copier

@@ -80,3 +80,41 @@ def test_compressed_chunks_read_back_with_the_mcap_readers(compression: str) -> 
         sorted((m.log_time, c.id, m.data, m.publish_time, m.sequence) for _, c, m in streamed)
         == written
     )
+
+
+def _write_extras(out: McapWriter | McapFile) -> None:
+    """A channel with metadata, an attachment between two chunks (what ``recover`` copies)."""
+    schema = out.register_schema("hapteleop.A", "jsonschema", b"{}")
+    a = out.register_channel("/a", "json", schema, {"frame": "H"})
+    records: list[ChunkRecord] = [(a, 1_000, b"{}", 1_000, 0)]
+    for i in range(2):
+        if isinstance(out, McapFile):
+            out.write_chunk(records)
+        else:
+            out.add_message(*records[0])
+            out.flush()
+        if i == 0:
+            out.add_attachment(5, 6, "calib.yaml", "application/yaml", b"K: [1, 0, 0]")
+    out.finish()
+
+
+def test_attachments_channel_metadata_and_profile_as_the_mcap_writer_writes_them() -> None:
+    reference = io.BytesIO()
+    writer = McapWriter(reference, chunk_size=1 << 62, compression=CompressionType.NONE)
+    writer.start(profile="ros2", library="hapteleop/test")
+    _write_extras(writer)
+    ours = io.BytesIO()
+    _write_extras(McapFile(ours, "", library="hapteleop/test", profile="ros2"))
+    assert ours.getvalue() == reference.getvalue()
+    ours.seek(0)
+    reader = make_reader(ours, validate_crcs=True)  # the attachment's CRC is checked
+    (attachment,) = reader.iter_attachments()
+    assert (attachment.name, attachment.data, attachment.create_time) == (
+        "calib.yaml",
+        b"K: [1, 0, 0]",
+        5,
+    )
+    summary = reader.get_summary()
+    assert summary is not None and summary.statistics.attachment_count == 1
+    assert summary.channels[1].metadata == {"frame": "H"}
+    assert reader.get_header().profile == "ros2"
