@@ -11,7 +11,6 @@ schemas require (``contentEncoding: base64``). Each message also carries the sou
 
 from __future__ import annotations
 
-import base64
 import binascii
 import json
 from enum import StrEnum
@@ -19,6 +18,7 @@ from typing import Any
 
 import cv2
 import numpy as np
+import pybase64
 
 from drone_link.flightlog.errors import RecordingError
 from drone_link.messages import CAMERA_FRAME_ID, CameraInfo, ColorImage, DepthImage
@@ -116,7 +116,7 @@ def encode_calibration(info: CameraInfo) -> bytes:
 
 
 def _with_data(header: str, payload: bytes | memoryview) -> bytes:
-    return b"".join((header[:-1].encode(), b',"data":"', base64.b64encode(payload), b'"}'))
+    return b"".join((header[:-1].encode(), b',"data":"', pybase64.b64encode(payload), b'"}'))
 
 
 def encode_depth(img: DepthImage) -> bytes:
@@ -163,7 +163,7 @@ def _describe(a: Any) -> str:
 
 def _pixels(raw: dict[str, Any]) -> bytes:
     try:
-        return base64.b64decode(raw["data"], validate=True)
+        return pybase64.b64decode(raw["data"], validate=True)
     except (KeyError, TypeError, binascii.Error) as exc:
         raise RecordingError(f"image message without valid base64 data: {exc}") from exc
 
