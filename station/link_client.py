@@ -101,6 +101,11 @@ class ClientConfig:
             raise LinkClientError("receive_budget_s must be positive")
         if self.history < 1 or self.frame_history < 0:
             raise LinkClientError("history must be at least 1 and frame_history at least 0")
+        unknown = set(self.raw_topics) - DRONE_TO_STATION.small.keys()
+        if unknown:
+            raise LinkClientError(
+                f"raw_topics must be small telemetry topics, not {sorted(unknown)}"
+            )
 
 
 @dataclass(frozen=True)

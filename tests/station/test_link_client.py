@@ -231,6 +231,13 @@ def test_listen_only_client_cannot_request_modes(drone) -> None:
         client.request_mode(ModeRequestKind.ARM)
 
 
+def test_only_small_telemetry_topics_can_be_taken_as_received() -> None:
+    assert ClientConfig(raw_topics=frozenset({Estimate.TOPIC})).raw_topics == {Estimate.TOPIC}
+    for topic in ("/camera/depth", "/station/command", "/drone/nothing"):
+        with pytest.raises(LinkClientError, match="raw_topics"):
+            ClientConfig(raw_topics=frozenset({topic}))
+
+
 def test_two_clients_fly_and_record_the_real_server_at_once() -> None:
     stub = load_stub()
     vehicle = stub.StubVehicle(frame_shape=(48, 64))
