@@ -164,29 +164,27 @@ def cast_ray(
     outside every box."""
     ix, iy, iz = 1.0 / dx, 1.0 / dy, 1.0 / dz
     # Room from inside: exit parameter per axis is the larger of the two slab parameters
-    # (the max side when the direction is positive along the axis).
-    t = ((room_hi[0] if ix > 0.0 else room_lo[0]) - ox) * ix
-    face = 1 if ix > 0.0 else 0
-    ty = ((room_hi[1] if iy > 0.0 else room_lo[1]) - oy) * iy
+    # (that of the max side when the direction is positive along the axis). Both slab
+    # parameters of every axis are computed and the min/max taken without branches on the
+    # direction's signs, which vary from ray to ray (the same numbers as picking the side).
+    tx = max((room_lo[0] - ox) * ix, (room_hi[0] - ox) * ix)
+    ty = max((room_lo[1] - oy) * iy, (room_hi[1] - oy) * iy)
+    tz = max((room_lo[2] - oz) * iz, (room_hi[2] - oz) * iz)
+    t, face = tx, 1 if ix > 0.0 else 0
     if ty < t:
         t, face = ty, 3 if iy > 0.0 else 2
-    tz = ((room_hi[2] if iz > 0.0 else room_lo[2]) - oz) * iz
     if tz < t:
         t, face = tz, 5 if iz > 0.0 else 4
     if not (t > 0.0 and t < NO_HIT_M):  # behind, NaN or inf
         t = NO_HIT_M
     for b in range(boxes.shape[0]):
         # Slab parameters of the near (entry) and far side per axis.
-        nx = ((boxes[b, 0] if ix > 0.0 else boxes[b, 3]) - ox) * ix
-        fx = ((boxes[b, 3] if ix > 0.0 else boxes[b, 0]) - ox) * ix
-        ny = ((boxes[b, 1] if iy > 0.0 else boxes[b, 4]) - oy) * iy
-        fy = ((boxes[b, 4] if iy > 0.0 else boxes[b, 1]) - oy) * iy
-        nz = ((boxes[b, 2] if iz > 0.0 else boxes[b, 5]) - oz) * iz
-        fz = ((boxes[b, 5] if iz > 0.0 else boxes[b, 2]) - oz) * iz
-        near = nx if nx > ny else ny
-        near = near if near > nz else nz
-        far = fx if fx < fy else fy
-        far = far if far < fz else fz
+        x0, x1 = (boxes[b, 0] - ox) * ix, (boxes[b, 3] - ox) * ix
+        y0, y1 = (boxes[b, 1] - oy) * iy, (boxes[b, 4] - oy) * iy
+        z0, z1 = (boxes[b, 2] - oz) * iz, (boxes[b, 5] - oz) * iz
+        nx, ny, nz = min(x0, x1), min(y0, y1), min(z0, z1)
+        near = max(nx, ny, nz)
+        far = min(max(x0, x1), max(y0, y1), max(z0, z1))
         if near <= far and near > 0.0 and near < t:
             t = near
             # Entry face: the first axis whose near slab parameter is the largest, through

@@ -207,13 +207,11 @@ def _measure_into(
 ) -> None:
     """:func:`measure_depth_mm` in float32: ``out`` (zeroed) gets the readings of the pixels
     with a true depth in ``[low, high]`` (:func:`reach_m`), the k-th of them noisy by
-    ``normal[k]`` (empty:
-    noiseless); ``dropped`` (ascending pixel indices) read 0. ``c``: σ a, b, z0, disparity
-    factor f·b·subpixel, z min, z max."""
+    ``normal[k]`` (empty: noiseless); then the ``dropped`` pixels (indices) are set to 0. ``c``:
+    σ a, b, z0, disparity factor f·b·subpixel, z min, z max."""
     a, b, z0, fb, z_min, z_max = c[0], c[1], c[2], c[3], c[4], c[5]
     thousand = np.float32(1000.0)
     noisy = normal.shape[0] > 0
-    d = 0
     k = 0
     for i in range(depth_m.shape[0]):
         z = depth_m[i]
@@ -225,10 +223,10 @@ def _measure_into(
             k += 1
         if disparity:
             z = fb / np.rint(fb / z)
-        while d < dropped.shape[0] and dropped[d] < i:
-            d += 1
-        if z >= z_min and z <= z_max and not (d < dropped.shape[0] and dropped[d] == i):
+        if z >= z_min and z <= z_max:
             out[i] = np.uint16(np.rint(z * thousand))
+    for i in dropped:
+        out[i] = 0
 
 
 def dropout_pixels(n: int, rate: float, rng: np.random.Generator) -> np.ndarray:

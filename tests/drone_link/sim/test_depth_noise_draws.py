@@ -101,3 +101,21 @@ def test_dropout_edge_rates():
     assert dropout_pixels(0, 0.5, rng).size == 0
     many = dropout_pixels(100, 0.9, rng)  # more dropouts than the first batch holds
     assert np.all(np.diff(many) > 0) and many[-1] < 100 and many.size > 70
+
+
+def test_dropouts_zero_their_pixels_and_leave_every_other_reading_alone():
+    # The normal draws come before the dropout draws, so the same seed with and without
+    # dropouts gives the same noisy readings; the dropped pixels are those dropout_pixels
+    # draws from the generator after the normals.
+    depth = np.linspace(0.7, 3.6, 60000, dtype=np.float32).reshape(200, 300)
+    depth[:5] = 0.0
+    noise = DepthNoise()
+    with_dropouts = measure_depth_mm(depth, noise, np.random.default_rng(3)).ravel()
+    rng = np.random.default_rng(3)
+    without = measure_depth_mm(depth, dataclasses.replace(noise, dropout=0.0), rng).ravel()
+    dropped = dropout_pixels(depth.size, noise.dropout, rng)
+    assert 0.5 * noise.dropout * depth.size < dropped.size < 2.0 * noise.dropout * depth.size
+    assert not with_dropouts[dropped].any() and without[dropped].any()
+    kept = np.ones(depth.size, bool)
+    kept[dropped] = False
+    assert np.array_equal(with_dropouts[kept], without[kept])
