@@ -20,6 +20,8 @@ from dataclasses import dataclass
 from enum import StrEnum
 from types import TracebackType
 
+import numpy as np
+
 from haptics.errors import DeviceStateError
 from haptics.force_shaping import ZERO, ForceLimits, ForceShaper, Vec3
 
@@ -96,7 +98,6 @@ class HapticDevice(ABC):
     def __init__(self, limits: ForceLimits) -> None:
         self._shaper = ForceShaper(limits)
         self._is_open = False
-        self._force_D: Vec3 = ZERO
 
     # -- subclass hooks ------------------------------------------------------------------
     @abstractmethod
@@ -150,7 +151,7 @@ class HapticDevice(ABC):
         if self._is_open:
             return
         self._shaper.disable()
-        self._force_D = ZERO
+        self._shaper.shape(ZERO, 0.0)  # compiles (or loads) the shaper's kernel before a loop
         self._open()
         self._is_open = True
 
@@ -160,14 +161,15 @@ class HapticDevice(ABC):
             return
         self._is_open = False
         self._shaper.disable()
-        self._force_D = ZERO
         self._close()
 
     def read(self, t: float) -> HandleState:
         """Handle state at time ``t`` [s]: position, velocity in D, last force sent, buttons."""
         self._require_open()
         p_D, v_D, buttons = self._read(t)
-        return HandleState(t=t, position=p_D, velocity=v_D, force=self._force_D, buttons=buttons)
+        return HandleState(
+            t=t, position=p_D, velocity=v_D, force=self._shaper.sent, buttons=buttons
+        )
 
     def read_unchecked(self, t: float) -> tuple[Vec3, Vec3, int]:
         """(position [m, D], velocity [m/s, D], buttons) at time ``t`` [s]: :meth:`read`
@@ -184,7 +186,6 @@ class HapticDevice(ABC):
         else:
             self._shaper.disable()
             self._write_force(ZERO)
-            self._force_D = ZERO
             self._write_enable(False)
 
     def set_force(self, f_D: Vec3, t: float) -> Vec3:
@@ -196,8 +197,15 @@ class HapticDevice(ABC):
         self._require_open()
         f = self._shaper.shape(f_D, t)
         self._write_force(f)
-        self._force_D = f
         return f
+
+    @property
+    def shaper_state(self) -> np.ndarray:
+        """The force shaper's state (:attr:`haptics.force_shaping.ForceShaper.state`: enable
+        time, force sent, limit, ramp), for a compiled loop that shapes and sends in one call
+        (:meth:`MockDevice.state <haptics.mock.MockDevice.state>`); a device behind an SDK is
+        written through :meth:`set_force` only."""
+        return self._shaper.state
 
     def __enter__(self) -> HapticDevice:
         self.open()

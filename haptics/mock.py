@@ -13,12 +13,20 @@ trainee sees it. The hand is the mouse on a pad, the keyboard, a gamepad
 explicit: :meth:`MockDevice.read` (or :meth:`advance_to`) integrates up to the caller's ``t``
 with semi-implicit Euler steps of at most ``max_step_s``, so a test is deterministic and a
 real-time loop only passes its clock.
+
+The integrator is compiled (numba, :func:`advance_into`) over the handle's state array
+(:attr:`MockDevice.state`, layout ``MOCK_*``): the haptic loop's per-cycle kernel
+(:mod:`station.teleop.cycle_kernel`) calls it in the same call as the rest of the cycle, and
+:class:`MockDevice` is its thin Python caller.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+import numba
+import numpy as np
 
 from haptics.device import (
     OMEGA6_CAPABILITIES,
@@ -28,6 +36,15 @@ from haptics.device import (
     HapticDevice,
 )
 from haptics.force_shaping import ZERO, ForceLimits, Vec3
+
+MOCK_P, MOCK_V, MOCK_F, MOCK_HAND, MOCK_HOLD, MOCK_K_HAND, MOCK_B_HAND = 0, 3, 6, 9, 12, 13, 14
+MOCK_T, MOCK_BUTTONS, MOCK_SIZE = 15, 16, 17
+"""Layout of :attr:`MockDevice.state` (float64): handle position [m, D] (3), velocity [m/s, D]
+(3), the force rendered [N, D] (3), the hand's target [m, D] (3), 1.0 while the hand holds the
+handle, the grip's stiffness [N/m] and damping [N·s/m], the time of the state [s] (NaN before
+the first), the button mask."""
+MOCK_PAR_MASS, MOCK_PAR_DAMPING, MOCK_PAR_RADIUS, MOCK_PAR_WALL, MOCK_PAR_STEP = 0, 1, 2, 3, 4
+"""Layout of :attr:`MockDevice.param_array`: :class:`MockParams` m, b, R, k_w, max step."""
 
 
 @dataclass(frozen=True)
@@ -69,100 +86,131 @@ class MockParams:
                 raise ValueError(f"MockParams.{name} must be finite and >= 0, got {value}")
 
 
+@numba.njit(cache=True)
+def step_into(x: np.ndarray, par: np.ndarray, dt: float) -> None:
+    """Integrate the handle state ``x`` (``MOCK_*``) over ``dt`` [s]: semi-implicit Euler,
+    steps ≤ ``par[MOCK_PAR_STEP]``, of m dv/dt = f_render + f_hand + f_wall − b v."""
+    n = max(1, math.ceil(dt / par[MOCK_PAR_STEP] - 1e-9))
+    h = dt / n
+    inv_m = 1.0 / par[MOCK_PAR_MASS]
+    R, k_w = par[MOCK_PAR_RADIUS], par[MOCK_PAR_WALL]
+    held = x[MOCK_HOLD] != 0.0
+    k_h = x[MOCK_K_HAND] if held else 0.0
+    b_total = par[MOCK_PAR_DAMPING] + (x[MOCK_B_HAND] if held else 0.0)
+    tx, ty, tz = (x[MOCK_HAND], x[MOCK_HAND + 1], x[MOCK_HAND + 2]) if held else (0.0, 0.0, 0.0)
+    px, py, pz = x[MOCK_P], x[MOCK_P + 1], x[MOCK_P + 2]
+    vx, vy, vz = x[MOCK_V], x[MOCK_V + 1], x[MOCK_V + 2]
+    fx, fy, fz = x[MOCK_F], x[MOCK_F + 1], x[MOCK_F + 2]
+    for _ in range(n):
+        r = math.sqrt(px * px + py * py + pz * pz)
+        wall = -k_w * (r - R) / r if r > R else 0.0
+        vx += h * (fx + k_h * (tx - px) - b_total * vx + wall * px) * inv_m
+        vy += h * (fy + k_h * (ty - py) - b_total * vy + wall * py) * inv_m
+        vz += h * (fz + k_h * (tz - pz) - b_total * vz + wall * pz) * inv_m
+        px += h * vx
+        py += h * vy
+        pz += h * vz
+    x[MOCK_P], x[MOCK_P + 1], x[MOCK_P + 2] = px, py, pz
+    x[MOCK_V], x[MOCK_V + 1], x[MOCK_V + 2] = vx, vy, vz
+    if not math.isnan(x[MOCK_T]):
+        x[MOCK_T] += dt
+
+
+@numba.njit(cache=True)
+def advance_into(x: np.ndarray, par: np.ndarray, t: float) -> None:
+    """Integrate ``x`` up to time ``t`` [s]; the first call only sets the clock; ``t`` in the
+    past is ignored (a late caller)."""
+    if math.isnan(x[MOCK_T]):
+        x[MOCK_T] = t
+    elif t > x[MOCK_T]:
+        step_into(x, par, t - x[MOCK_T])
+
+
 class MockDevice(HapticDevice):
     """The virtual handle behind the :class:`HapticDevice` interface (no hardware, no clock)."""
 
     def __init__(self, params: MockParams | None = None) -> None:
         self.params = params if params is not None else MockParams()
         super().__init__(self.params.limits)
-        self._p = [0.0, 0.0, 0.0]
-        self._v = [0.0, 0.0, 0.0]
-        self._t: float | None = None
-        self._hand: Vec3 | None = None
-        self._k_hand = self.params.hand_stiffness_N_per_m
-        self._b_hand = self.params.hand_damping_Ns_per_m
-        self._buttons = 0
-        self._f_render: Vec3 = ZERO
+        par = self.params
+        self.param_array = np.array(
+            [
+                par.mass_kg,
+                par.damping_Ns_per_m,
+                par.workspace_radius_m,
+                par.wall_stiffness_N_per_m,
+                par.max_step_s,
+            ]
+        )
+        """:class:`MockParams` as the compiled integrator reads them (``MOCK_PAR_*``)."""
+        self.state = np.zeros(MOCK_SIZE)
+        """The handle, the hand and the buttons (``MOCK_*``); compiled loops advance it."""
+        self.state[MOCK_T] = math.nan
+        self.state[MOCK_K_HAND] = par.hand_stiffness_N_per_m
+        self.state[MOCK_B_HAND] = par.hand_damping_Ns_per_m
 
     # -- inputs of the trainee (pad widget, keyboard, gamepad, scripted hand) ----------------
     def set_hand_target(self, p_D: Vec3 | None) -> None:
         """Where the hand pulls the handle [m, D]; None: the hand lets go."""
-        self._hand = None if p_D is None else (float(p_D[0]), float(p_D[1]), float(p_D[2]))
+        x = self.state
+        if p_D is None:
+            x[MOCK_HOLD] = 0.0
+            return
+        x[MOCK_HAND : MOCK_HAND + 3] = (float(p_D[0]), float(p_D[1]), float(p_D[2]))
+        x[MOCK_HOLD] = 1.0
 
     def set_hand_stiffness(self, stiffness_N_per_m: float, damping_Ns_per_m: float) -> None:
         """Grip stiffness k_h [N/m] and damping b_h [N·s/m] of the hand (firm vs light grip)."""
         if not (stiffness_N_per_m >= 0.0 and damping_Ns_per_m >= 0.0):
             raise ValueError("hand stiffness and damping must be >= 0")
-        self._k_hand = float(stiffness_N_per_m)
-        self._b_hand = float(damping_Ns_per_m)
+        self.state[MOCK_K_HAND] = float(stiffness_N_per_m)
+        self.state[MOCK_B_HAND] = float(damping_Ns_per_m)
 
     def set_buttons(self, mask: int) -> None:
         """Button bit mask reported by :meth:`read` (bit i = button i pressed)."""
-        self._buttons = int(mask)
+        self.state[MOCK_BUTTONS] = int(mask)
 
     @property
     def hand_target(self) -> Vec3 | None:
         """The hand's current target [m, D] (None when released)."""
-        return self._hand
+        return self._vec(MOCK_HAND) if self.state[MOCK_HOLD] != 0.0 else None
 
     # -- dynamics ------------------------------------------------------------------------------
+    def _vec(self, i: int) -> Vec3:
+        x = self.state
+        return (float(x[i]), float(x[i + 1]), float(x[i + 2]))
+
     @property
     def time(self) -> float | None:
         """Time [s] the handle state refers to (None before the first :meth:`advance_to`)."""
-        return self._t
+        t = float(self.state[MOCK_T])
+        return None if math.isnan(t) else t
 
     @property
     def position_D(self) -> Vec3:
         """Handle position [m, D]."""
-        return (self._p[0], self._p[1], self._p[2])
+        return self._vec(MOCK_P)
 
     @property
     def velocity_D(self) -> Vec3:
         """Handle velocity [m/s, D]."""
-        return (self._v[0], self._v[1], self._v[2])
+        return self._vec(MOCK_V)
 
     def reset(self, p_D: Vec3 = ZERO, v_D: Vec3 = ZERO) -> None:
         """Put the handle at ``p_D`` [m] with velocity ``v_D`` [m/s]; the clock restarts."""
-        self._p = [float(c) for c in p_D]
-        self._v = [float(c) for c in v_D]
-        self._t = None
+        x = self.state
+        x[MOCK_P : MOCK_P + 3] = [float(c) for c in p_D]
+        x[MOCK_V : MOCK_V + 3] = [float(c) for c in v_D]
+        x[MOCK_T] = math.nan
 
     def advance_to(self, t: float) -> None:
         """Integrate up to time ``t`` [s]; the first call only sets the clock; ``t`` in the past
         is ignored (a late caller)."""
-        if self._t is None:
-            self._t = t
-        elif t > self._t:
-            self.step(t - self._t)
+        advance_into(self.state, self.param_array, float(t))
 
     def step(self, dt: float) -> None:
         """Integrate the handle over ``dt`` [s] (semi-implicit Euler, steps ≤ ``max_step_s``)."""
-        par = self.params
-        n = max(1, math.ceil(dt / par.max_step_s - 1e-9))
-        h = dt / n
-        inv_m = 1.0 / par.mass_kg
-        R, k_w, b = par.workspace_radius_m, par.wall_stiffness_N_per_m, par.damping_Ns_per_m
-        p, v, f_r, hand = self._p, self._v, self._f_render, self._hand
-        k_h, b_h = (self._k_hand, self._b_hand) if hand is not None else (0.0, 0.0)
-        target = hand if hand is not None else ZERO
-        px, py, pz = p
-        vx, vy, vz = v
-        fx, fy, fz = f_r
-        tx, ty, tz = target
-        b_total = b + b_h
-        for _ in range(n):  # unrolled over x, y, z: this runs every servo cycle
-            r = math.sqrt(px * px + py * py + pz * pz)
-            wall = -k_w * (r - R) / r if r > R else 0.0
-            vx += h * (fx + k_h * (tx - px) - b_total * vx + wall * px) * inv_m
-            vy += h * (fy + k_h * (ty - py) - b_total * vy + wall * py) * inv_m
-            vz += h * (fz + k_h * (tz - pz) - b_total * vz + wall * pz) * inv_m
-            px += h * vx
-            py += h * vy
-            pz += h * vz
-        p[0], p[1], p[2] = px, py, pz
-        v[0], v[1], v[2] = vx, vy, vz
-        if self._t is not None:
-            self._t += dt
+        step_into(self.state, self.param_array, float(dt))
 
     # -- HapticDevice --------------------------------------------------------------------------
     @property
@@ -179,19 +227,19 @@ class MockDevice(HapticDevice):
         )
 
     def _open(self) -> None:
-        self._f_render = ZERO
+        self.state[MOCK_F : MOCK_F + 3] = 0.0
         self.reset()
+        self.advance_to(math.nan)  # no change: compiles (or loads) the integrator before a loop
 
     def _close(self) -> None:
-        self._f_render = ZERO
+        self.state[MOCK_F : MOCK_F + 3] = 0.0
 
     def _read(self, t: float) -> tuple[Vec3, Vec3, int]:
         self.advance_to(t)
-        p, v = self._p, self._v
-        return (p[0], p[1], p[2]), (v[0], v[1], v[2]), self._buttons
+        return self._vec(MOCK_P), self._vec(MOCK_V), int(self.state[MOCK_BUTTONS])
 
     def _write_enable(self, on: bool) -> None:
         """No motors to switch: ``enable_force(False)`` has already sent the zero force."""
 
     def _write_force(self, f_D: Vec3) -> None:
-        self._f_render = f_D
+        self.state[MOCK_F : MOCK_F + 3] = f_D

@@ -13,7 +13,7 @@ ZeroMQ, ``ipc://`` or loopback ``tcp://``; every payload one MessagePack map wit
   dropped by ZeroMQ, so a flood cannot stall the loop;
 * state, loop → GUI and recorder, PUB at ``state_url``, at ``publish_hz`` (100 Hz):
   ``[b"batch", {states, seq, commands, cue}]`` with every :class:`HapticState` of the period
-  (1 kHz, :func:`state_to_dict`), ``seq`` the loop cycle of the first of them (counted from 0,
+  (1 kHz, :func:`states_of_rows`), ``seq`` the loop cycle of the first of them (counted from 0,
   one state per cycle, so a subscriber counts the states it missed), the commands sent to the
   link and the cue terms of the last cycle (:func:`cue_to_dict`, with its ``t``); at
   ``status_hz`` (10 Hz) ``[b"status", {LoopStatus fields, modes}]`` with the last
@@ -34,9 +34,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import msgpack
+import numpy as np
 
-from drone_link.messages import HapticState
 from station.errors import StationError
+from station.teleop.cycle_kernel import ROW_BUTTONS, ROW_F, ROW_P, ROW_T, ROW_V
 from station.teleop.force_cue import CueTerms
 
 IPC_VERSION = 1
@@ -116,13 +117,18 @@ def cue_to_dict(cue: CueTerms) -> dict[str, Any]:
     }
 
 
-def state_to_dict(s: HapticState) -> dict[str, Any]:
-    """``s.to_dict()`` as MessagePack encodes it (vectors as tuples), built without
-    ``dataclasses.fields`` for every state of the 1 kHz loop."""
-    return {
-        "t": s.t,
-        "position": s.position,
-        "velocity": s.velocity,
-        "force": s.force,
-        "buttons": s.buttons,
-    }
+def states_of_rows(rows: np.ndarray) -> list[dict[str, Any]]:
+    """The states of the loop's cycle rows (``ROW_*`` of :mod:`station.teleop.cycle_kernel`)
+    as :meth:`HapticState.to_dict` lays them out, vectors as tuples as MessagePack encodes
+    them; built at the batch rate from one ``tolist`` of the rows."""
+    t, p, v, f, b = ROW_T, ROW_P, ROW_V, ROW_F, ROW_BUTTONS
+    return [
+        {
+            "t": r[t],
+            "position": (r[p], r[p + 1], r[p + 2]),
+            "velocity": (r[v], r[v + 1], r[v + 2]),
+            "force": (r[f], r[f + 1], r[f + 2]),
+            "buttons": int(r[b]),
+        }
+        for r in rows[:, : b + 1].tolist()
+    ]

@@ -31,6 +31,7 @@ import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, cast
 
+import numpy as np
 import zmq
 
 from drone_link.link.endpoints import Endpoints
@@ -54,10 +55,12 @@ from station.processes.haptic_ipc import (
     LoopStatus,
     cue_to_dict,
     pack,
-    state_to_dict,
+    states_of_rows,
     unpack,
 )
 from station.processes.realtime import LAST_CPU, pin_to_cpu, reduce_timer_slack, try_realtime
+from station.teleop.cycle_kernel import ROW_CUE, ROW_DEADMAN, ROW_SIZE
+from station.teleop.force_cue import cue_terms
 from station.teleop.haptic_control import Control, ControlError, ControlKind, parse_control
 from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer
 from station.teleop.period_stats import PeriodStats
@@ -166,7 +169,6 @@ class HapticServer:
         self.device = _open_device(config.options)
         self.link: LinkClient | None = None
         self.loop: HapticLoop | None = None
-        self.script_t0: float | None = None
         self.realtime = False
         self.cpu: int | None = None
         self.deadman_override: bool | None = None
@@ -212,7 +214,9 @@ class HapticServer:
         stats = PeriodStats(capacity=max(1000, round(10.0 * cfg.loop.rate_hz)))  # 10 s
         publish_dt, status_dt = 1.0 / cfg.publish_hz, 1.0 / cfg.status_hz
         next_publish = next_status = 0.0
-        states: list[dict[str, Any]] = []
+        # The cycles' rows since the last batch (preallocated; a batch at the latest when full).
+        rows = np.zeros((max(16, 2 * math.ceil(cfg.loop.rate_hz / cfg.publish_hz)), ROW_SIZE))
+        n_rows = 0
         commands: list[dict[str, Any]] = []
         last_estimate = last_camera = None
         # No automatic collections in the loop (a full one costs milliseconds): the young
@@ -230,8 +234,6 @@ class HapticServer:
         sys.setswitchinterval(GIL_SWITCH_S)
         reduce_timer_slack()
         self.cpu = pin_to_cpu(cfg.loop_cpu)
-        mock = self.device if isinstance(self.device, MockDevice) else None
-        hand = cfg.scripted_hand
         estimate_topic = Estimate.TOPIC
         cycle = 0
         while not self.stop.is_set():
@@ -242,8 +244,6 @@ class HapticServer:
                 self._handle_control(t)
                 if self.watch.gone(t):
                     break
-            if self.script_t0 is not None and hand is not None and mock is not None:
-                hand.apply(mock, t - self.script_t0)
             if self.link is not None:
                 got = self.link.latest(estimate_topic)
                 if got is not None and got is not last_estimate:
@@ -259,26 +259,27 @@ class HapticServer:
                         last_camera = camera
                         if isinstance(camera.message, CameraInfo):
                             self._describe_camera(camera.message)
-            out = loop.step(t)
-            states.append(state_to_dict(out.state))
-            if out.sent:
-                commands.append(out.command.to_dict())
-            if t >= next_publish:
+            row = rows[n_rows]
+            command = loop.step_into(t, row)
+            n_rows += 1
+            if command is not None:
+                commands.append(command.to_dict())
+            if t >= next_publish or n_rows == len(rows):
                 next_publish = max(next_publish + publish_dt, t)
-                cue = {"t": t, **cue_to_dict(out.cue)}
                 body = {
-                    "states": states,
-                    "seq": cycle - len(states),
+                    "states": states_of_rows(rows[:n_rows]),
+                    "seq": cycle - n_rows,
                     "commands": commands,
-                    "cue": cue,
+                    "cue": {"t": t, **cue_to_dict(cue_terms(row, ROW_CUE))},
                 }
                 self._send(pack(TOPIC_BATCH, body))
-                states, commands = [], []
+                n_rows, commands = 0, []
             if t >= next_status:
                 next_status = max(next_status + status_dt, t)
                 if self.link is not None:
                     loop.on_round_trip(self.link.delay().rtt_p50_s)
-                self._send(pack(TOPIC_STATUS, self._status(t, stats, pacer, out.deadman)))
+                deadman = bool(row[ROW_DEADMAN])
+                self._send(pack(TOPIC_STATUS, self._status(t, stats, pacer, deadman)))
                 gc.collect(1)
 
     def _status(self, t: float, stats: PeriodStats, pacer: Pacer, deadman: bool) -> dict:
@@ -387,9 +388,10 @@ class HapticServer:
             self.mode_requests.append(entry)
         elif kind is ControlKind.SCRIPT_START:
             self._mock()
-            if self.config.options.scripted_hand is None:
+            hand = self.config.options.scripted_hand
+            if hand is None:
                 raise HapticProcessError("no scripted hand configured")
-            self.script_t0 = t
+            loop.start_script(hand, t)
         elif kind is ControlKind.STOP:
             self.stop.set()
 

@@ -1,13 +1,16 @@
 """The haptic servo loop: one owner of every device call, Qt-free.
 
-Each cycle (1 kHz by default), :meth:`HapticLoop.step` at time ``t`` [s]:
+Each cycle (1 kHz by default), :meth:`HapticLoop.step_into` at time ``t`` [s], one compiled
+call (:mod:`station.teleop.cycle_kernel`) but for the SDK's read and write of a real device:
 
-1. reads the device (handle p, ṗ in D and the buttons);
-2. maps the handle to the command c of eq. 6–10 (:func:`station.teleop.mapping.command_of_handle`),
+1. reads the device (handle p, ṗ in D and the buttons; the mock is integrated in the call,
+   with the scripted hand when one runs, :meth:`HapticLoop.start_script`);
+2. maps the handle to the command c of eq. 6–10 (:func:`station.teleop.mapping.command_xyz`),
    zero while the dead-man button is released;
 3. every ``1/command_rate_hz`` (100 Hz) hands the command to ``send_command`` (the link);
-4. computes the force cue (:func:`station.teleop.force_cue.force_cue`), saturates it at the device's
-   force limit (:func:`haptics.force_shaping.saturate`) and writes it, every cycle, even zero.
+4. computes the force cue (:func:`station.teleop.force_cue.cue_into`) with the passivity layer
+   on its mismatch term, saturates it at the device's force limit
+   (:func:`haptics.force_shaping.saturate_xyz`) and writes it, every cycle, even zero.
 
 The estimate ĉ reaches the loop through :meth:`HapticLoop.update_estimate` with its arrival time
 on the loop's clock, so its age is judged on one clock; the vehicle's flight mode
@@ -20,27 +23,64 @@ periods for p50/p99/p99.9/max and counts gaps above 5 ms.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+import numpy as np
+
 from drone_link.messages import Command, Estimate, FlightMode, HapticState
 from haptics.device import HapticDevice
-from haptics.force_shaping import saturate
+from haptics.mock import MockDevice
+from haptics.scripted_hand import ScriptArrays, ScriptedHand
 from station.errors import StationError
-from station.teleop.force_cue import ZERO, CueTerms, ForceCueParams, Vec3, force_cue
-from station.teleop.mapping import MappingParams, command_of_handle
+from station.teleop.cycle_kernel import (
+    PRM_ALPHA_KNOWN,
+    PRM_COMMAND_PERIOD,
+    PRM_COS,
+    PRM_DEADMAN_BIT,
+    PRM_DT_NOMINAL,
+    PRM_GAINS,
+    PRM_MAPPING,
+    PRM_MAX_FORCE,
+    PRM_SIN,
+    PRM_SIZE,
+    ROW_BUTTONS,
+    ROW_CMD,
+    ROW_CUE,
+    ROW_DEADMAN,
+    ROW_F,
+    ROW_P,
+    ROW_SENT,
+    ROW_SIZE,
+    ROW_T,
+    ROW_V,
+    ST_ESTIMATE_OK,
+    ST_ESTIMATE_T,
+    ST_EXEC,
+    ST_OPERATED,
+    ST_SCRIPT_T0,
+    device_cycle,
+    mock_cycle,
+    new_state,
+)
+from station.teleop.force_cue import (
+    CueTerms,
+    ForceCueParams,
+    cue_gains,
+    cue_terms,
+    estimate_usable,
+    executed_command,
+    operated,
+)
+from station.teleop.mapping import MappingParams
 from station.teleop.passivity import PassiveCue, PassivityParams, PassivityState
 
 
 class HapticLoopError(StationError, ValueError):
     """Loop configuration out of range."""
-
-
-_NO_CUE = CueTerms(ZERO, ZERO, ZERO, ZERO, ZERO, 0.0)
 
 
 @dataclass(frozen=True)
@@ -95,11 +135,16 @@ class CycleOutput(NamedTuple):
     cue: CueTerms
 
 
+_NO_SCRIPT = ScriptArrays(np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0), False)
+
+
 class HapticLoop:
     """The servo loop's logic; the caller passes the time of each cycle.
 
     ``send_command`` receives a :class:`Command` at ``command_rate_hz`` (e.g.
-    ``LinkClient.set_command``); None: commands are computed but not sent.
+    ``LinkClient.set_command``); None: commands are computed but not sent. Each cycle is one
+    compiled call (:mod:`station.teleop.cycle_kernel`); the kernels are compiled (or loaded
+    from numba's cache) when the loop is built, so the first cycles are not late.
     """
 
     def __init__(
@@ -111,14 +156,15 @@ class HapticLoop:
         self.device = device
         self.config = config
         self._passive = PassiveCue(config.passivity)
+        self._prm = np.zeros(PRM_SIZE)
+        self._st = new_state()
+        self._row = np.zeros(ROW_SIZE)
+        self._prm[PRM_MAX_FORCE] = device.capabilities.max_force_N
         self.set_config(config)
         self._send = send_command
-        self._max_force = device.capabilities.max_force_N
-        self._estimate: Estimate | None = None
-        self._estimate_t = -math.inf
-        self._mode: FlightMode | None = None
-        self._next_send = -math.inf
-        self._last_t: float | None = None
+        self._mock = device if isinstance(device, MockDevice) else None
+        self._script = _NO_SCRIPT
+        warm_up()
 
     def set_config(self, config: HapticLoopConfig) -> None:
         """Use new gains, α or rates from the next cycle on (new passivity parameters restart
@@ -126,19 +172,36 @@ class HapticLoop:
         if config.passivity != self.config.passivity:
             self._passive = PassiveCue(config.passivity)
         self.config = config
+        prm = self._prm
         alpha = 0.0 if config.alpha_rad is None else config.alpha_rad  # None: not used
-        self._cos_alpha, self._sin_alpha = math.cos(alpha), math.sin(alpha)
-        self._command_period_s = 1.0 / config.command_rate_hz
+        prm[PRM_MAPPING : PRM_MAPPING + 6] = config.mapping.as_tuple()
+        prm[PRM_COS], prm[PRM_SIN] = math.cos(alpha), math.sin(alpha)
+        prm[PRM_ALPHA_KNOWN] = 0.0 if config.alpha_rad is None else 1.0
+        prm[PRM_GAINS : PRM_GAINS + 5] = cue_gains(config.cue)
+        prm[PRM_DEADMAN_BIT] = config.deadman_button
+        prm[PRM_COMMAND_PERIOD] = 1.0 / config.command_rate_hz
+        prm[PRM_DT_NOMINAL] = 1.0 / config.rate_hz
 
     def update_estimate(self, estimate: Estimate, t_arrival: float) -> None:
         """A new onboard estimate ĉ that arrived at ``t_arrival`` [s, loop clock]."""
-        self._estimate = estimate
-        self._estimate_t = t_arrival
+        st = self._st
+        v, r = executed_command(estimate)
+        st[ST_EXEC : ST_EXEC + 4] = (v[0], v[1], v[2], r)
+        st[ST_ESTIMATE_OK] = 1.0 if estimate_usable(estimate) else 0.0
+        st[ST_ESTIMATE_T] = t_arrival
 
     def update_mode(self, mode: FlightMode) -> None:
         """The vehicle's newest flight mode (from ``/drone/status``): the cue's mismatch term
         renders only while it is ``FLYING``."""
-        self._mode = mode
+        self._st[ST_OPERATED] = 1.0 if operated(mode) else 0.0
+
+    def start_script(self, hand: ScriptedHand, t0: float) -> None:
+        """Drive the mock with ``hand`` from time ``t0`` [s] on (its time 0), in every cycle
+        before the device is read (:meth:`ScriptedHand.apply`, compiled into the cycle)."""
+        if self._mock is None:
+            raise HapticLoopError("a scripted hand drives the mock device only")
+        self._script = hand.arrays()
+        self._st[ST_SCRIPT_T0] = t0
 
     def on_round_trip(self, rtt_s: float) -> None:
         """The link's measured round trip [s] (passivity ``auto`` follows it)."""
@@ -150,62 +213,95 @@ class HapticLoop:
 
     def estimate_age(self, t: float) -> float:
         """Age [s] of the newest estimate at ``t`` (inf before the first)."""
-        return t - self._estimate_t
+        return t - float(self._st[ST_ESTIMATE_T])
 
-    def step(self, t: float) -> CycleOutput:
-        """One cycle at time ``t`` [s]: read, map, send (when due), cue, saturate, write.
+    def step_into(self, t: float, row: np.ndarray) -> Command | None:
+        """One cycle at time ``t`` [s] into ``row`` (``ROW_*`` of
+        :mod:`station.teleop.cycle_kernel`): read, map, cue, saturate, write; returns the
+        command when it was due (and handed to ``send_command``), else None.
 
         Before the drone has described its camera (``alpha_rad`` None) the command is zero
         and so is the force (still written every cycle, for the device's gravity
         compensation), whatever the dead-man."""
-        cfg = self.config
-        p_D, v_D, buttons = self.device.read_unchecked(t)
-        deadman = bool((buttons >> cfg.deadman_button) & 1)
-        alpha = cfg.alpha_rad
-        v_cmd: Vec3
-        if deadman and alpha is not None:
-            v_cmd, r_cmd = command_of_handle(p_D, self._cos_alpha, self._sin_alpha, cfg.mapping)
-        else:
-            v_cmd, r_cmd = ZERO, 0.0
-        command = Command(t=t, v_des=v_cmd, yaw_rate=r_cmd)
-        sent = t >= self._next_send
-        if sent:
-            self._next_send = max(self._next_send + self._command_period_s, t)
-            if self._send is not None:
-                self._send(command)
-        if alpha is None:  # the drone has not described its camera yet
-            cue = _NO_CUE
-        else:
-            cue = force_cue(
-                p_D,
-                v_D,
-                (v_cmd, r_cmd),
-                self._estimate,
-                t - self._estimate_t,
-                deadman,
-                alpha,
-                cfg.mapping,
-                cfg.cue,
-                mode=self._mode,
+        mock = self._mock
+        if mock is not None:
+            a = self._script
+            due = mock_cycle(
+                t,
+                row,
+                self._prm,
+                self._st,
+                self._passive.budget,
+                mock.shaper_state,
+                mock.state,
+                mock.param_array,
+                a.times,
+                a.points,
+                a.buttons,
+                a.grips,
+                a.linear,
             )
-            cue = self._passive_cue(cue, v_D, t)
-        self._last_t = t
-        f_sent = self.device.set_force(saturate(cue.total, self._max_force), t)
-        state = HapticState(t=t, position=p_D, velocity=v_D, force=f_sent, buttons=buttons)
-        return CycleOutput(state, command, sent, deadman, cue)
+        else:
+            p_D, v_D, buttons = self.device.read_unchecked(t)
+            row[ROW_P : ROW_P + 3] = p_D
+            row[ROW_V : ROW_V + 3] = v_D
+            row[ROW_BUTTONS] = buttons
+            f = device_cycle(t, row, self._prm, self._st, self._passive.budget)
+            row[ROW_F : ROW_F + 3] = self.device.set_force(f, t)
+            due = row[ROW_SENT] != 0.0
+        if not due:
+            return None
+        command = command_of_row(row)
+        if self._send is not None:
+            self._send(command)
+        return command
 
-    def _passive_cue(self, cue: CueTerms, v_D: Vec3, t: float) -> CueTerms:
-        """The cue with its mismatch term through the passivity layer (the centring spring
-        and the damper are local and passive; the damper's dissipation fills the tank)."""
-        dt = 1.0 / self.config.rate_hz if self._last_t is None else t - self._last_t
-        dt = min(max(dt, 1e-6), 0.05)
-        damper_W = -self.config.cue.k_d_Ns_per_m * (v_D[0] ** 2 + v_D[1] ** 2 + v_D[2] ** 2)
-        m = self._passive.step(cue.mismatch, v_D, dt, damper_W)
-        if m == cue.mismatch:
-            return cue
-        c, d = cue.centring, cue.damping
-        total = (c[0] + d[0] + m[0], c[1] + d[1] + m[1], c[2] + d[2] + m[2])
-        return dataclasses.replace(cue, mismatch=m, total=total)
+    def step(self, t: float) -> CycleOutput:
+        """:meth:`step_into` as a :class:`CycleOutput` (tests and tools; the haptic process
+        keeps the rows)."""
+        row = self._row
+        self.step_into(t, row)
+        return CycleOutput(
+            state_of_row(row),
+            command_of_row(row),
+            row[ROW_SENT] != 0.0,
+            row[ROW_DEADMAN] != 0.0,
+            cue_terms(row, ROW_CUE),
+        )
+
+
+def command_of_row(row: np.ndarray) -> Command:
+    """The :class:`Command` of a cycle's row."""
+    vx, vy, vz, r = (float(c) for c in row[ROW_CMD : ROW_CMD + 4])
+    return Command(t=float(row[ROW_T]), v_des=(vx, vy, vz), yaw_rate=r)
+
+
+def state_of_row(row: np.ndarray) -> HapticState:
+    """The :class:`HapticState` of a cycle's row (the force after the device's shaping)."""
+    v = [float(c) for c in row[: ROW_BUTTONS + 1]]
+    return HapticState(
+        t=v[ROW_T],
+        position=(v[ROW_P], v[ROW_P + 1], v[ROW_P + 2]),
+        velocity=(v[ROW_V], v[ROW_V + 1], v[ROW_V + 2]),
+        force=(v[ROW_F], v[ROW_F + 1], v[ROW_F + 2]),
+        buttons=int(v[ROW_BUTTONS]),
+    )
+
+
+def warm_up() -> None:
+    """Run both cycle kernels once on scratch arrays: numba compiles them, or loads them from
+    its cache (``cache=True``), here rather than in the first cycles of the loop."""
+    device = MockDevice()
+    loop_prm = np.zeros(PRM_SIZE)
+    loop_prm[PRM_COMMAND_PERIOD] = loop_prm[PRM_DT_NOMINAL] = loop_prm[PRM_ALPHA_KNOWN] = 1.0
+    loop_prm[PRM_MAPPING : PRM_MAPPING + 6] = MappingParams().as_tuple()
+    loop_prm[PRM_GAINS : PRM_GAINS + 5] = cue_gains(ForceCueParams())
+    passive = PassiveCue(PassivityParams()).budget
+    row, st = np.zeros(ROW_SIZE), new_state()
+    device_cycle(0.0, row, loop_prm, st, passive)
+    a = _NO_SCRIPT
+    args = (device.shaper_state, device.state, device.param_array)
+    mock_cycle(0.0, row, loop_prm, st, passive, *args, a.times, a.points, a.buttons, a.grips, False)
 
 
 class Pacer:

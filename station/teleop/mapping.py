@@ -25,8 +25,10 @@ M⁺ used by the force cue: the smallest handle deflection that yields a command
 a horizontal velocity across the heading α is dropped, i.e. least squares).
 
 All functions accept one position ``(3,)`` or a batch ``(N, 3)``, except
-:func:`command_of_handle`, the servo loop's unchecked fast path for one position as Python
-floats (numpy calls on a 3-vector dominated the loop's CPU time: docs/haptics.md).
+:func:`command_of_handle`, one position as Python floats. Eq. 6–10 has one source,
+:func:`command_xyz`, compiled (numba): the haptic loop's per-cycle kernel
+(:mod:`station.teleop.cycle_kernel`) calls it, and :func:`command_of_handle` and
+:func:`command_from_device` are its thin callers.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from drone_link.messages import Command
@@ -77,9 +80,70 @@ class MappingParams:
         if not (math.isfinite(self.deadband_m) and self.deadband_m >= 0.0):
             raise MappingError(f"MappingParams.deadband_m must be >= 0, got {self.deadband_m!r}")
 
+    def as_tuple(self) -> tuple[float, float, float, float, float, float]:
+        """(k_v, k_psi, deadband_m, v_forward_max, v_vertical_max, yaw_rate_max), the
+        arguments of :func:`command_xyz` after the position and the heading."""
+        return (
+            float(self.k_v),
+            float(self.k_psi),
+            float(self.deadband_m),
+            float(self.v_forward_max),
+            float(self.v_vertical_max),
+            float(self.yaw_rate_max),
+        )
 
-def _deadband(p: np.ndarray, width: float) -> np.ndarray:
-    return np.sign(p) * np.maximum(np.abs(p) - width, 0.0)
+
+@numba.njit(cache=True, inline="always")
+def _deadband_1(x: float, width: float) -> float:
+    if x > width:
+        return x - width
+    if x < -width:
+        return x + width
+    return 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def _clamp(x: float, limit: float) -> float:
+    return -limit if x < -limit else (limit if x > limit else x)
+
+
+@numba.njit(cache=True)
+def command_xyz(
+    px: float,
+    py: float,
+    pz: float,
+    cos_alpha: float,
+    sin_alpha: float,
+    k_v: float,
+    k_psi: float,
+    deadband_m: float,
+    v_forward_max: float,
+    v_vertical_max: float,
+    yaw_rate_max: float,
+) -> tuple[float, float, float, float]:
+    """Eq. 6–10 for one handle position p_D [m] (finite; not checked): (ṽ_x, ṽ_y, ṽ_z) in
+    NED H [m/s] and ψ̇ [rad/s], positive clockwise from above. ``cos_alpha``, ``sin_alpha``:
+    of the camera heading α of eq. 9; then the :class:`MappingParams` fields in order."""
+    forward = _clamp(k_v * _deadband_1(px, deadband_m), v_forward_max)
+    v_z = _clamp(-k_v * _deadband_1(pz, deadband_m), v_vertical_max)
+    yaw_rate = _clamp(-k_psi * _deadband_1(py, deadband_m), yaw_rate_max)
+    return forward * cos_alpha, forward * sin_alpha, v_z, yaw_rate
+
+
+@numba.njit(cache=True)
+def _commands_into(
+    p: np.ndarray,
+    cos_alpha: float,
+    sin_alpha: float,
+    params: tuple[float, float, float, float, float, float],
+    v_H: np.ndarray,
+    yaw_rate: np.ndarray,
+) -> None:
+    k_v, k_psi, d, vf, vz, yaw = params
+    for i in range(p.shape[0]):
+        v_H[i, 0], v_H[i, 1], v_H[i, 2], yaw_rate[i] = command_xyz(
+            p[i, 0], p[i, 1], p[i, 2], cos_alpha, sin_alpha, k_v, k_psi, d, vf, vz, yaw
+        )
 
 
 def command_from_device(
@@ -98,48 +162,25 @@ def command_from_device(
     v_H : (3,) or (N, 3), NED H.
     yaw_rate : float or (N,), positive clockwise seen from above.
     """
-    p = _deadband(np.asarray(p_D, dtype=float), params.deadband_m)
-    forward = np.clip(params.k_v * p[..., 0], -params.v_forward_max, params.v_forward_max)
-    v_H = np.empty(p.shape)
-    v_H[..., 0] = forward * math.cos(alpha)
-    v_H[..., 1] = forward * math.sin(alpha)
-    v_H[..., 2] = np.clip(-params.k_v * p[..., 2], -params.v_vertical_max, params.v_vertical_max)
-    yaw_rate = np.clip(-params.k_psi * p[..., 1], -params.yaw_rate_max, params.yaw_rate_max)
-    return v_H, (float(yaw_rate) if yaw_rate.ndim == 0 else yaw_rate)
-
-
-def _clamp(x: float, limit: float) -> float:
-    return -limit if x < -limit else (limit if x > limit else x)
-
-
-def _deadband_1(x: float, width: float) -> float:
-    if x > width:
-        return x - width
-    if x < -width:
-        return x + width
-    return 0.0
+    p = np.asarray(p_D, dtype=float)
+    flat = np.ascontiguousarray(p.reshape(-1, 3))
+    v_H = np.empty(flat.shape)
+    yaw_rate = np.empty(flat.shape[0])
+    _commands_into(flat, math.cos(alpha), math.sin(alpha), params.as_tuple(), v_H, yaw_rate)
+    if p.ndim == 1:
+        return v_H[0], float(yaw_rate[0])
+    return v_H.reshape(p.shape), yaw_rate.reshape(p.shape[:-1])
 
 
 def command_of_handle(
     p_D: tuple[float, float, float], cos_alpha: float, sin_alpha: float, params: MappingParams
 ) -> tuple[tuple[float, float, float], float]:
-    """:func:`command_from_device` for one position, in floats (the 1 kHz loop's path).
-
-    Parameters
-    ----------
-    p_D : handle position in D [m] (finite; not checked).
-    cos_alpha, sin_alpha : cos α and sin α of the camera heading of eq. 9.
-    params : gains and limits.
-
-    Returns
-    -------
-    v_H : commanded velocity in NED H [m/s]; yaw_rate [rad/s], positive clockwise from above.
-    """
-    d = params.deadband_m
-    forward = _clamp(params.k_v * _deadband_1(p_D[0], d), params.v_forward_max)
-    v_z = _clamp(-params.k_v * _deadband_1(p_D[2], d), params.v_vertical_max)
-    yaw_rate = _clamp(-params.k_psi * _deadband_1(p_D[1], d), params.yaw_rate_max)
-    return (forward * cos_alpha, forward * sin_alpha, v_z), yaw_rate
+    """:func:`command_xyz` for one position as Python floats (``cos_alpha``, ``sin_alpha`` of
+    the camera heading α of eq. 9): (ṽ in NED H [m/s], ψ̇ [rad/s])."""
+    vx, vy, vz, r = command_xyz(
+        float(p_D[0]), float(p_D[1]), float(p_D[2]), cos_alpha, sin_alpha, *params.as_tuple()
+    )
+    return (vx, vy, vz), r
 
 
 def device_from_command(

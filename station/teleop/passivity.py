@@ -19,6 +19,10 @@ gives the hand is P = f·v. Each servo cycle of length Δt:
 Either way the cue never gives the hand more energy than it received (plus the tank's start),
 whatever the delay. The force only loses components along v that would release energy; the
 push back while the operator pushes (f·v < 0) is never touched.
+
+The rule is compiled (numba, :func:`passive_step`) over the budget's state array
+(:attr:`PassiveCue.budget`, layout ``PASSIVE_*``): the haptic loop's per-cycle kernel
+(:mod:`station.teleop.cycle_kernel`) calls it, and :meth:`PassiveCue.step` is its thin caller.
 """
 
 from __future__ import annotations
@@ -27,11 +31,20 @@ import math
 from dataclasses import dataclass
 from enum import StrEnum
 
+import numba
+import numpy as np
+
 from station.errors import StationError
 
 Vec3 = tuple[float, float, float]
 _STILL = 1e-18
 """|v|² [m²/s²] below which the handle is at rest (1 nm/s): no energy can flow."""
+PASSIVE_ACTIVE, PASSIVE_ENERGY, PASSIVE_DISSIPATED, PASSIVE_DELIVERED = 0, 1, 2, 3
+PASSIVE_FILLED, PASSIVE_CAP, PASSIVE_SIZE = 4, 5, 6
+"""Layout of :attr:`PassiveCue.budget` (float64): the layer in use (:data:`LAYER_CODES`), the
+energy left [J], the energy the controller took out [J], the net energy given to the hand
+[J], the energy the damper put into the tank [J] (before the cap), the tank's cap [J]."""
+LAYER_OFF, LAYER_OBSERVER, LAYER_TANK = 0.0, 1.0, 2.0
 
 
 class PassivityError(StationError, ValueError):
@@ -79,17 +92,66 @@ class PassivityState:
     delivered_J: float
 
 
+LAYER_CODES = {
+    PassivityMode.OFF: LAYER_OFF,
+    PassivityMode.OBSERVER: LAYER_OBSERVER,
+    PassivityMode.TANK: LAYER_TANK,
+}
+"""The code of each concrete layer in ``state[PASSIVE_ACTIVE]``."""
+
+
+@numba.njit(cache=True)
+def passive_step(
+    x: np.ndarray,
+    fx: float,
+    fy: float,
+    fz: float,
+    vx: float,
+    vy: float,
+    vz: float,
+    dt: float,
+    damper_power_W: float,
+) -> tuple[float, float, float]:
+    """The mismatch force [N, D] to render this cycle of ``dt`` [s] for the force (fx, fy, fz)
+    the cue asks for and the handle velocity (vx, vy, vz) [m/s, D]; ``damper_power_W`` ≥ 0 is
+    what the cue's local damper dissipates now (fills the tank). Updates the budget ``x``
+    (``PASSIVE_*``)."""
+    fv = fx * vx + fy * vy + fz * vz
+    mode = x[PASSIVE_ACTIVE]
+    if mode == LAYER_OFF:
+        x[PASSIVE_DELIVERED] += fv * dt
+        return fx, fy, fz
+    cap = x[PASSIVE_CAP]
+    if mode == LAYER_TANK:
+        x[PASSIVE_FILLED] += damper_power_W * dt
+        x[PASSIVE_ENERGY] = min(x[PASSIVE_ENERGY] + damper_power_W * dt, cap)
+    before = x[PASSIVE_ENERGY]
+    energy = before - fv * dt
+    vv = vx * vx + vy * vy + vz * vz
+    if energy < 0.0 and vv > _STILL:  # fv > E/dt ≥ 0 here
+        beta = (fv - before / dt) / vv
+        fx, fy, fz = fx - beta * vx, fy - beta * vy, fz - beta * vz
+        x[PASSIVE_DISSIPATED] += beta * vv * dt
+        fv = before / dt
+        energy = 0.0
+    elif energy < 0.0:  # a handle at rest to float precision: nothing to take out
+        energy = 0.0
+    if mode == LAYER_TANK:
+        energy = min(energy, cap)
+    x[PASSIVE_ENERGY] = energy
+    x[PASSIVE_DELIVERED] += fv * dt
+    return fx, fy, fz
+
+
 class PassiveCue:
     """The energy budget of the mismatch term; :meth:`step` every servo cycle."""
 
     def __init__(self, params: PassivityParams) -> None:
         self.params = params
         self._active = PassivityMode.OFF
-        self._energy = 0.0
-        self.dissipated_J = 0.0
-        self.delivered_J = 0.0
-        self.filled_J = 0.0
-        """Energy the cue's damper put into the tank [J] (before the cap)."""
+        self.budget = np.zeros(PASSIVE_SIZE)
+        """The budget (``PASSIVE_*``), which :func:`passive_step` updates."""
+        self.budget[PASSIVE_CAP] = params.cap_J
         self.set_mode(PassivityMode.OFF if params.mode is PassivityMode.AUTO else params.mode)
 
     @property
@@ -97,13 +159,31 @@ class PassiveCue:
         """The layer in use now (never AUTO)."""
         return self._active
 
+    @property
+    def dissipated_J(self) -> float:
+        """Energy the controller took out since the start [J]."""
+        return float(self.budget[PASSIVE_DISSIPATED])
+
+    @property
+    def delivered_J(self) -> float:
+        """Net energy the mismatch term gave the hand since the start [J]."""
+        return float(self.budget[PASSIVE_DELIVERED])
+
+    @property
+    def filled_J(self) -> float:
+        """Energy the cue's damper put into the tank [J] (before the cap)."""
+        return float(self.budget[PASSIVE_FILLED])
+
     def set_mode(self, mode: PassivityMode) -> None:
         """Switch layers; the budget restarts (0 for the observer, ``initial_J`` for the tank)."""
         if mode is PassivityMode.AUTO:
             raise PassivityError("set_mode takes a concrete layer, not auto")
         if mode is not self._active:
             self._active = mode
-            self._energy = self.params.initial_J if mode is PassivityMode.TANK else 0.0
+            self.budget[PASSIVE_ACTIVE] = LAYER_CODES[mode]
+            self.budget[PASSIVE_ENERGY] = (
+                self.params.initial_J if mode is PassivityMode.TANK else 0.0
+            )
 
     def on_round_trip(self, rtt_s: float) -> None:
         """``auto``: the measured round trip [s] turns the tank on above ``auto_rtt_s`` and
@@ -117,33 +197,26 @@ class PassiveCue:
 
     def state(self) -> PassivityState:
         """The budget now."""
-        return PassivityState(self._active, self._energy, self.dissipated_J, self.delivered_J)
+        x = self.budget
+        return PassivityState(
+            self._active,
+            float(x[PASSIVE_ENERGY]),
+            float(x[PASSIVE_DISSIPATED]),
+            float(x[PASSIVE_DELIVERED]),
+        )
 
     def step(self, f_D: Vec3, v_D: Vec3, dt: float, damper_power_W: float = 0.0) -> Vec3:
-        """The mismatch force to render this cycle of ``dt`` [s], given the force ``f_D`` the
-        cue asks for [N] and the handle velocity ``v_D`` [m/s]; ``damper_power_W`` ≥ 0 is what
-        the cue's local damper dissipates now (fills the tank)."""
-        fv = f_D[0] * v_D[0] + f_D[1] * v_D[1] + f_D[2] * v_D[2]
-        mode = self._active
-        if mode is PassivityMode.OFF:
-            self.delivered_J += fv * dt
-            return f_D
-        if mode is PassivityMode.TANK:
-            self.filled_J += damper_power_W * dt
-            self._energy = min(self._energy + damper_power_W * dt, self.params.cap_J)
-        energy = self._energy - fv * dt
-        out = f_D
-        vv = v_D[0] * v_D[0] + v_D[1] * v_D[1] + v_D[2] * v_D[2]
-        if energy < 0.0 and vv > _STILL:  # fv > E/dt ≥ 0 here
-            beta = (fv - self._energy / dt) / vv
-            out = (f_D[0] - beta * v_D[0], f_D[1] - beta * v_D[1], f_D[2] - beta * v_D[2])
-            self.dissipated_J += beta * vv * dt
-            fv = self._energy / dt
-            energy = 0.0
-        elif energy < 0.0:  # a handle at rest to float precision: nothing to take out
-            energy = 0.0
-        if mode is PassivityMode.TANK:
-            energy = min(energy, self.params.cap_J)
-        self._energy = energy
-        self.delivered_J += fv * dt
-        return out
+        """:func:`passive_step` on this budget: the mismatch force to render this cycle of
+        ``dt`` [s], given the force ``f_D`` the cue asks for [N] and the handle velocity
+        ``v_D`` [m/s]; ``damper_power_W`` ≥ 0 is what the cue's local damper dissipates now."""
+        return passive_step(
+            self.budget,
+            float(f_D[0]),
+            float(f_D[1]),
+            float(f_D[2]),
+            float(v_D[0]),
+            float(v_D[1]),
+            float(v_D[2]),
+            float(dt),
+            float(damper_power_W),
+        )
