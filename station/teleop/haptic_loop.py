@@ -264,8 +264,8 @@ class HapticLoop:
         return CycleOutput(
             state_of_row(row),
             command_of_row(row),
-            row[ROW_SENT] != 0.0,
-            row[ROW_DEADMAN] != 0.0,
+            bool(row[ROW_SENT]),
+            bool(row[ROW_DEADMAN]),
             cue_terms(row, ROW_CUE),
         )
 
