@@ -24,11 +24,10 @@ of the vertical speed and of the yaw rate. :func:`device_from_command` is the in
 M⁺ used by the force cue: the smallest handle deflection that yields a command (the part of
 a horizontal velocity across the heading α is dropped, i.e. least squares).
 
-All functions accept one position ``(3,)`` or a batch ``(N, 3)``, except
-:func:`command_of_handle`, one position as Python floats. Eq. 6–10 has one source,
-:func:`command_xyz`, compiled (numba): the haptic loop's per-cycle kernel
-(:mod:`station.teleop.cycle_kernel`) calls it, and :func:`command_of_handle` and
-:func:`command_from_device` are its thin callers.
+All functions accept one position ``(3,)`` or a batch ``(N, 3)``. Eq. 6–10 has one source,
+:func:`command_xyz` (one position as floats), compiled (numba): the haptic loop's per-cycle
+kernel (:mod:`station.teleop.cycle_kernel`) calls it, and :func:`command_from_device` is its
+thin caller.
 """
 
 from __future__ import annotations
@@ -170,17 +169,6 @@ def command_from_device(
     if p.ndim == 1:
         return v_H[0], float(yaw_rate[0])
     return v_H.reshape(p.shape), yaw_rate.reshape(p.shape[:-1])
-
-
-def command_of_handle(
-    p_D: tuple[float, float, float], cos_alpha: float, sin_alpha: float, params: MappingParams
-) -> tuple[tuple[float, float, float], float]:
-    """:func:`command_xyz` for one position as Python floats (``cos_alpha``, ``sin_alpha`` of
-    the camera heading α of eq. 9): (ṽ in NED H [m/s], ψ̇ [rad/s])."""
-    vx, vy, vz, r = command_xyz(
-        float(p_D[0]), float(p_D[1]), float(p_D[2]), cos_alpha, sin_alpha, *params.as_tuple()
-    )
-    return (vx, vy, vz), r
 
 
 def device_from_command(

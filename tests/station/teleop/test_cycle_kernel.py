@@ -24,7 +24,7 @@ from station.experiment import demo_hand
 from station.teleop.cycle_kernel import ROW_CMD, ROW_F, ROW_P, ROW_SIZE
 from station.teleop.force_cue import ForceCueParams
 from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig
-from station.teleop.mapping import MappingParams, command_from_device, command_of_handle
+from station.teleop.mapping import MappingParams, command_from_device
 from station.teleop.passivity import PassivityMode, PassivityParams
 
 REPO = Path(__file__).resolve().parents[3]
@@ -172,7 +172,7 @@ def test_one_cycle_is_the_papers_command_and_cue(
 def test_the_mapping_entry_points_are_eq_6_to_10(p, alpha, deadband) -> None:
     params = MappingParams(deadband_m=deadband)
     v_ref, r_ref = eq_6_to_10(p, alpha, params)
-    v, r = command_of_handle(p, math.cos(alpha), math.sin(alpha), params)
+    v, r = command_from_device(np.array(p), alpha, params)
     np.testing.assert_allclose(v, v_ref, rtol=1e-12, atol=1e-15)
     assert r == pytest.approx(r_ref, rel=1e-12, abs=1e-15)
     v_batch, r_batch = command_from_device(np.array([p, p]), alpha, params)
@@ -227,7 +227,8 @@ def test_the_mock_cycle_equals_the_mock_through_the_device_interface(passivity) 
         t = 1e-3 * k
         hand.apply(slow_mock, t)  # the Python caller of the same compiled trajectory
         if k % 20 == 0:  # a drone half as fast as commanded, 50 Hz
-            v = tuple(0.5 * c for c in rows[0, k - 1, ROW_CMD : ROW_CMD + 3]) if k else (0.0, 0.0, 0.0)
+            c = rows[0, k - 1, ROW_CMD : ROW_CMD + 3] if k else np.zeros(3)
+            v = (0.5 * c[0], 0.5 * c[1], 0.5 * c[2])
             for loop in loops:
                 loop.update_estimate(Estimate(t=t, v=v), t)
         for i, loop in enumerate(loops):

@@ -1,9 +1,8 @@
 """CPU cost of the 1 kHz servo loop, as ratios measured in the same run (opt-in
-benchmarks, ``-m benchmark -s``, figures in docs/haptics.md; the float mapping's agreement with
-the numpy one runs by default): the
-pacer's CPU time against the wall time it paces, a cycle's CPU time against a reference loop
-of pure-Python additions (thread CPU time, best of several rounds, so other load on the
-machine does not count)."""
+benchmarks, ``-m benchmark -s``, figures in docs/haptics.md): the pacer's CPU time against the
+wall time it paces, a cycle's CPU time (the compiled cycle with the scripted hand, as the
+haptic process runs it) against a reference loop of pure-Python additions (thread CPU time,
+best of several rounds, so other load on the machine does not count)."""
 
 from __future__ import annotations
 
@@ -11,14 +10,12 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from drone_link.vehicle.description import default_vehicle
 from haptics.mock import MockDevice
 from station.experiment import demo_hand
+from station.teleop.cycle_kernel import ROW_SIZE
 from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer
-from station.teleop.mapping import MappingParams, command_from_device, command_of_handle
 
 ADDITIONS = 10_000
 
@@ -51,39 +48,25 @@ def test_the_pacer_sleeps_most_of_each_period() -> None:
 
 
 @pytest.mark.benchmark
-def test_a_loop_cycle_costs_less_than_a_thousand_python_additions() -> None:
+def test_a_loop_cycle_costs_less_than_a_hundred_and_fifty_python_additions() -> None:
     alpha = default_vehicle().mount.heading_rad
     config = HapticLoopConfig(alpha_rad=alpha)
     device = MockDevice()
     device.open()
     device.enable_force(True, 0.0)
-    hand = demo_hand(config, alpha)
     loop = HapticLoop(device, config)
-    clock = [10.0]  # script time [s]: the hand moves and holds the dead-man
+    loop.start_script(demo_hand(config, alpha), -10.0)  # the hand moves, holds the dead-man
+    rows = np.zeros((1000, ROW_SIZE))
+    clock = [10.0]
 
     def cycles() -> None:
         t = clock[0]
-        for _ in range(1000):
+        for k in range(1000):
             t += 1e-3
-            hand.apply(device, t)
-            loop.step(t)
+            loop.step_into(t, rows[k])
         clock[0] = t
 
     per_cycle = _best_cpu_s(cycles) / 1000
     per_addition = _best_cpu_s(_reference) / ADDITIONS
     print(f"one loop cycle: {per_cycle / per_addition:.0f} pure-Python additions")
-    assert per_cycle < 1000 * per_addition
-
-
-@settings(max_examples=300, deadline=None)
-@given(
-    p=st.tuples(*[st.floats(-0.1, 0.1)] * 3),
-    alpha=st.floats(-np.pi, np.pi),
-    deadband=st.floats(0.0, 0.02),
-)
-def test_the_loops_float_mapping_is_eq_6_to_10_as_the_numpy_one(p, alpha, deadband) -> None:
-    params = MappingParams(deadband_m=deadband)
-    v_ref, r_ref = command_from_device(np.asarray(p), alpha, params)
-    v, r = command_of_handle(p, np.cos(alpha), np.sin(alpha), params)
-    np.testing.assert_allclose(v, v_ref, rtol=1e-12, atol=1e-15)
-    assert r == r_ref
+    assert per_cycle < 150 * per_addition  # 450-550 in pure Python (docs/haptics.md)
