@@ -59,4 +59,7 @@ fi
 warm=$(mktemp -d)
 .venv/bin/hapteleop simulate --scenario hover --duration 3 --out "$warm" --quiet >/dev/null
 rm -rf "$warm"
+# And the haptic loop's (station/teleop/cycle_kernel.py), so that the first haptic process
+# does not compile them before it reports ready (it would, within its start timeout).
+.venv/bin/python -c "from station.teleop.haptic_loop import warm_up; warm_up()"
 echo "setup.sh: hapteleop installed in $(pwd)/.venv"

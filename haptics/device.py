@@ -202,9 +202,9 @@ class HapticDevice(ABC):
     @property
     def shaper_state(self) -> np.ndarray:
         """The force shaper's state (:attr:`haptics.force_shaping.ForceShaper.state`: enable
-        time, force sent, limit, ramp), for a compiled loop that shapes and sends in one call
-        (:meth:`MockDevice.state <haptics.mock.MockDevice.state>`); a device behind an SDK is
-        written through :meth:`set_force` only."""
+        time, force sent, limit, ramp), for a compiled loop that shapes and renders in one call
+        on the mock (:attr:`haptics.mock.MockDevice.state`); a device behind an SDK is written
+        through :meth:`set_force` only."""
         return self._shaper.state
 
     def __enter__(self) -> HapticDevice:

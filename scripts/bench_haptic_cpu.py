@@ -10,7 +10,9 @@ the last CPU; no drone link), with one subscriber polling its state at 20 Hz as 
 the recorder do. After 2 s of warm-up it reads the process's user + system time from
 ``/proc/PID/stat`` over ``--seconds`` and prints it as per cent of one core (user and system
 time apart, and the loop thread's own share from ``/proc/PID/task/PID/stat``), with the
-loop's period p50 / p99.9 from its status. ``--runs`` repeats the measurement (fresh
+loop's period p50 / p99.9 from its status, and the p99.9 and max of the periods over the
+first second of the states it received (from its start: late cycles while numba's kernels
+load would show there). ``--runs`` repeats the measurement (fresh
 process) and prints the median. ``--spin``: the pacer's ``spin_s`` [s] instead of the
 default of :class:`~station.teleop.haptic_loop.HapticLoopConfig`. ``--profile``: record the first
 run's window with ``py-spy record --nonblocking`` (needs py-spy and ptrace permission) into
@@ -29,6 +31,8 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from drone_link.vehicle.description import default_vehicle
 from station.experiment import demo_hand
@@ -88,9 +92,10 @@ def measure(seconds: float, spin_s: float | None, profile: Path | None):
             with HapticClient(config.control_url, config.state_url) as client:
                 client.start_script()
                 end = time.monotonic() + WARMUP_S
+                stamps: list[float] = []
                 while time.monotonic() < end:
                     time.sleep(0.05)
-                    client.poll()
+                    stamps += [s.t for s in client.poll().states]
                 if profile is not None:
                     cmd = ["py-spy", "record", "--pid", str(proc.pid), "--duration"]
                     cmd += [str(round(seconds)), "--rate", "200", "--nonblocking"]
@@ -106,7 +111,17 @@ def measure(seconds: float, spin_s: float | None, profile: Path | None):
                 spy.wait(seconds + 30.0)
             proc.stop()
     per_cent = [100.0 * v / wall for v in (used.user_s, used.system_s, used.loop_thread_s)]
-    return per_cent, status
+    return per_cent, status, first_second(stamps)
+
+
+def first_second(stamps: list[float]) -> str:
+    """p99.9 and max of the loop's periods [ms] over the first second of states received."""
+    t = np.asarray(stamps)
+    periods_ms = 1e3 * np.diff(t[t < t[0] + 1.0]) if t.size else np.zeros(0)
+    if periods_ms.size < 2:
+        return "first second: no states"
+    p999, worst = np.percentile(periods_ms, 99.9), periods_ms.max()
+    return f"first second p99.9 {p999:.3f} ms, max {worst:.3f} ms"
 
 
 def main() -> int:
@@ -125,7 +140,7 @@ def main() -> int:
     )
     results = []
     for run in range(args.runs):
-        (user, system, loop), status = measure(
+        (user, system, loop), status, first = measure(
             args.seconds, args.spin, args.profile if run == 0 else None
         )
         percent = user + system
@@ -138,7 +153,7 @@ def main() -> int:
             )
         print(
             f"run {run + 1}: {percent:5.1f} % of a core over {args.seconds:g} s (user {user:.1f}, "
-            f"system {system:.1f}; loop thread {loop:.1f}) ({timing})"
+            f"system {system:.1f}; loop thread {loop:.1f}) ({timing}; {first})"
         )
     print(f"median {statistics.median(results):.1f} % of a core over {args.runs} run(s)")
     return 0

@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
-from haptic_test_helpers import collect
+from haptic_test_helpers import collect, wait_status
 
 from drone_link.link.endpoints import Endpoints, free_port_pair
 from drone_link.messages import ModeRequestKind
@@ -94,7 +94,8 @@ def test_the_omega_driver_runs_in_the_process_on_the_simulated_sdk(tmp_path: Pat
     with HapticClient(config.control_url, config.state_url) as client:
         got = collect(client, 1.0)
         client.set_hand_target((0.01, 0.0, 0.0))
-        errors = collect(client, 0.3).errors
+        # Until the rejection arrives (a fixed 0.3 s window missed it once at load 17).
+        errors = wait_status(client, lambda u: any("mock only" in e for e in u.errors)).errors
     assert proc.stop() == 0
     assert len(got.states) > 300
     assert got.status is not None and got.status.forces_on
