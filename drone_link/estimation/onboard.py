@@ -37,6 +37,19 @@ sample after it. The complementary filter without a bias integrator (the lab's k
 gyro offset b into a steady tilt error b / k_P: the 0.3 °/s left by the board's calibration at
 start (:data:`drone_link.sim.imu.ADXRS610`) is 0.3° at the lab's k_P = 1 s⁻¹, and the tracker
 drifts at g·b / k_P / k_p like the above (docs/estimation.md, "The drift after take-off").
+
+Velocity-aided attitude (with fusion): in flight the specific force points along the thrust, so
+the accelerometer's direction pulls the complementary filter's tilt toward level while the
+vehicle accelerates (docs/references.md [R-ACCEL-TILT-BIAS]); the fusion rotates the specific
+force with that tilt, and a tilt error δ becomes an acceleration error g·δ that the visual
+velocity corrects only after its delay (docs/estimation.md, "Why the fused pipeline lost
+accuracy with latency"). Once a visual velocity has been accepted, the filter's reference is
+instead the specific force the fusion's acceleration error leaves, R_Q^Hᵀ (b_H − g e_z): with
+b_H = 0 the filter follows the gyro, and a tilt error, which the visual velocity shows as an
+acceleration bias b_H ≈ g δ × e_z, turns the attitude back at k_P·|b_H|/g ([R-VELOCITY-AIDED]).
+On the floor (:meth:`OnboardEstimator.at_rest`) and after a clipped sample the accelerometer's
+own direction is the reference again. The velocity for the tracker is brought from the newest
+IMU sample to the present with that sample's acceleration (:meth:`velocity_for_control`).
 """
 
 from __future__ import annotations
@@ -216,14 +229,16 @@ _T_BOARD, _T_SENT, _HAS_SENT, _HEAD, _COUNT, _BOARD = 23, 24, 25, 26, 27, 28
 _LINK = _BOARD + COMPLEMENTARY_STATE_SIZE
 _SAMPLE = 7
 _T_FIRST = _LINK + _SAMPLE * IMU_LINK_CAPACITY
-IMU_STATE_SIZE = _T_FIRST + 1
+_AIDED = _T_FIRST + 1
+IMU_STATE_SIZE = _AIDED + 1
 """State of :func:`imu_update` besides the estimator's filters': time of the estimator's last
 sample [s], has one (0/1), accelerometer mean (3) [m/s²], has one (0/1), accelerometer offset
 (3) [m/s²], clipped samples, the board's roll and pitch [rad] and calibrated gyro (3) [rad/s],
 gyro mean (3) and offset (3) [rad/s], the estimator's roll and pitch [rad], time of the board's
 last sample and of the last one sent [s], sent one (0/1), head and count of the link, the
 board's complementary filter (``COMPLEMENTARY_STATE_SIZE``), the link's samples (t, gyro,
-specific force; ``IMU_LINK_CAPACITY`` × 7), the time of the first sample [s]."""
+specific force; ``IMU_LINK_CAPACITY`` × 7), the time of the first sample [s], velocity-aided
+attitude on (0/1; :func:`_estimator_sample`)."""
 
 
 @numba.njit(cache=True)
@@ -264,12 +279,27 @@ def _estimator_sample(
     fy: float,
     fz: float,
 ) -> None:
-    """One raw IMU sample of time ``t`` [s] through the estimator (:func:`imu_update`)."""
+    """One raw IMU sample of time ``t`` [s] through the estimator (:func:`imu_update`).
+
+    Velocity-aided attitude (fusion on, ``e[_AIDED]`` set by an accepted visual velocity,
+    cleared on the floor and by a clipped sample): the complementary filter's reference is
+    the specific force that the fusion's acceleration error leaves, R_Q^Hᵀ (b_H − g e_z),
+    instead of the accelerometer's, which in accelerated flight points along the thrust and
+    pulls the tilt toward level (module docstring of :mod:`drone_link.estimation.onboard`)."""
     dt = 0.0 if e[_HAS_T] == 0.0 else t - e[_T]
     e[_T], e[_HAS_T] = t, 1.0
     ax, ay, az = fx - e[_OFFSET], fy - e[_OFFSET + 1], fz - e[_OFFSET + 2]
     gx, gy, gz = gx - e[_GYRO_OFFSET], gy - e[_GYRO_OFFSET + 1], gz - e[_GYRO_OFFSET + 2]
-    complementary_update(attitude, p[1], p[2], dt, gx, gy, gz, ax, ay, az)
+    if p[5] != 0.0 and e[_AIDED] != 0.0:
+        sr, cr = math.sin(e[_ROLL]), math.cos(e[_ROLL])
+        sp, cp = math.sin(e[_PITCH]), math.cos(e[_PITCH])
+        ux, uy, uz = fusion[3], fusion[4], fusion[5] - p[6]
+        # R_QH^T u with R_QH = Ry(θ) Rx(φ): Ry(θ)^T, then Rx(φ)^T.
+        wx, wz = cp * ux - sp * uz, sp * ux + cp * uz
+        rx, ry, rz = wx, cr * uy + sr * wz, -sr * uy + cr * wz
+        complementary_update(attitude, p[1], p[2], dt, gx, gy, gz, rx, ry, rz)
+    else:
+        complementary_update(attitude, p[1], p[2], dt, gx, gy, gz, ax, ay, az)
     roll, pitch = roll_pitch_of(attitude)
     e[_ROLL], e[_PITCH] = roll, pitch
     lowpass_update(gyro_lp, p[3], dt, gx, gy, gz)
@@ -277,6 +307,7 @@ def _estimator_sample(
         if max(abs(fx), abs(fy), abs(fz)) >= p[4]:
             fusion_lose_velocity(fusion)
             e[_CLIPS] += 1.0
+            e[_AIDED] = 0.0
         else:
             fusion_propagate(fusion, history, p[6], p[7], t, dt, ax, ay, az, gy, gz, roll, pitch)
 
@@ -520,6 +551,7 @@ class OnboardEstimator:
             t_meas = update.t_frame - self.config.measurement_delay_s(update.frame_dt_s)
             if not self.fusion.correct(t_meas, update.v_H, update.frame_dt_s):
                 return
+            self.imu_state[_AIDED] = 1.0
         self._v_H = np.asarray(update.v_H)
         self._t_good = t
         self._t_seen = update.t_frame - self.config.measurement_delay_s(update.frame_dt_s)
@@ -542,9 +574,10 @@ class OnboardEstimator:
         if self._t_rest is None or t - self._t_rest > REST_GAP_S:
             self._rest_since = t  # a new stay on the floor
         self._t_rest = t
+        e = self.imu_state
         if self.fusion is not None:
             self.fusion.set_velocity((0.0, 0.0, 0.0))
-        e = self.imu_state
+            e[_AIDED] = 0.0
         if self.config.level_calibration_s > 0.0 and e[_HAS_MEAN]:
             e[_OFFSET : _OFFSET + 3] = e[_MEAN : _MEAN + 3]
             e[_OFFSET + 2] += GRAVITY
@@ -565,12 +598,16 @@ class OnboardEstimator:
         return Health.FAILED
 
     def velocity_for_control(self, t: float) -> Vec3:
-        """v̂_H [m/s] for the velocity tracker at time ``t`` [s], decayed while coasting."""
+        """v̂_H [m/s] for the velocity tracker at time ``t`` [s], decayed while coasting. With
+        fusion: brought from the newest IMU sample to ``t`` with that sample's acceleration
+        (over an IMU link the sample is ``imu_link_delay_s`` or more old)."""
         health = self.health(t)
         if health is Health.FAILED:
             return (0.0, 0.0, 0.0)
         if self.fusion is not None:
-            vx, vy, vz = self.fusion.v
+            t_imu = self.imu_time_s
+            ahead = 0.0 if t_imu is None else max(t - t_imu, 0.0)
+            vx, vy, vz = self.fusion.v_ahead(ahead)
             return (vx, vy, vz)
         gain = 1.0
         if health is Health.DEGRADED and self._t_good is not None:

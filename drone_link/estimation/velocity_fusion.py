@@ -17,6 +17,10 @@ filters' delay), with ``e = v_m − v_H(t_m)`` taken from the recent history:
 ``gate_mps`` is rejected as an odometry outlier; ``max_rejections`` rejections in a row accept
 the next one whole (the vehicle really changed speed while the filter drifted).
 
+The bias ``b_H`` is also what the estimator's velocity-aided attitude turns back toward zero
+(:mod:`drone_link.estimation.onboard`). The last sample's ``a_H`` is kept, to bring the velocity
+to the present over the IMU samples' age (:meth:`VelocityFusion.v_ahead`).
+
 The propagation is compiled (:func:`fusion_propagate`, numba, no allocation; also run by the
 estimator's 1 kHz path); the state and the history (a ring buffer of ``HISTORY_CAPACITY``
 samples, 0.3 s up to ≈ 6.8 kHz) live in arrays of :class:`VelocityFusion`.
@@ -32,9 +36,9 @@ import numpy as np
 
 from drone_link.frames import GRAVITY
 
-STATE_SIZE = 10
+STATE_SIZE = 13
 """Fusion state: ``v`` (3) [m/s], ``bias`` (3) [m/s²], initialised (0/1), history head and
-count, rejections in a row."""
+count, rejections in a row, the last sample's acceleration ``a_H`` (3) [m/s²]."""
 HISTORY_CAPACITY = 2048
 """Samples the history holds; past it the oldest are dropped (only above ≈ 6.8 kHz)."""
 
@@ -59,6 +63,7 @@ def fusion_lose_velocity(s: np.ndarray) -> None:
     """Forget the velocity of the state ``s`` (``STATE_SIZE``,) and its history; keep the bias."""
     s[0] = s[1] = s[2] = 0.0
     s[6] = s[7] = s[8] = s[9] = 0.0
+    s[10] = s[11] = s[12] = 0.0
 
 
 @numba.njit(cache=True)
@@ -97,6 +102,7 @@ def fusion_propagate(
     s[0] = c * vx + sn * vy + ax * dt
     s[1] = -sn * vx + c * vy + ay * dt
     s[2] = vz + az * dt
+    s[10], s[11], s[12] = ax, ay, az
     capacity = history.shape[0]
     head, count = int(s[7]), int(s[8])
     if count == capacity:
@@ -125,6 +131,12 @@ class VelocityFusion:
     def v(self) -> list[float]:
         """Velocity of Q in H [m/s] (3 floats)."""
         return self.state[0:3].tolist()
+
+    def v_ahead(self, dt: float) -> list[float]:
+        """Velocity [m/s] ``dt`` [s] after the last IMU sample, with that sample's acceleration
+        (3 floats; the turn of H over ``dt`` is left out: ≤ 0.1 mrad at 1 rad/s over 7 ms)."""
+        s = self.state
+        return [s[0] + s[10] * dt, s[1] + s[11] * dt, s[2] + s[12] * dt]
 
     @property
     def bias(self) -> list[float]:

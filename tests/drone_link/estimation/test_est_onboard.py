@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 
 from drone_link.estimation.onboard import (
     I_GYRO,
@@ -218,3 +219,58 @@ def test_without_an_imu_link_the_board_attitude_is_the_estimators() -> None:
 def test_the_imu_link_holds_at_most_its_capacity() -> None:
     with pytest.raises(ValueError, match="IMU link"):
         _imu_link_estimator(0.2, 0.0)
+
+
+def _push_pitch(t: float, t0: float, period_s: float, pitch_max: float) -> tuple[float, float]:
+    """Pitch [rad] and pitch rate [rad/s] of one push: −pitch_max sin(2π (t − t0) / period)
+    over one period (nose down: accelerate north, then brake), level outside it."""
+    if not t0 <= t <= t0 + period_s:
+        return 0.0, 0.0
+    w = 2.0 * math.pi / period_s
+    return -pitch_max * math.sin(w * (t - t0)), -pitch_max * w * math.cos(w * (t - t0))
+
+
+def test_in_an_accelerated_push_the_fused_attitude_stays_on_the_truth_and_the_velocity_is_now():
+    """A push at ±15° of pitch, thrust along the body axis (what the accelerometer of a
+    quadrotor sees), IMU over the 6 ms / 2 ms link, visual velocities of the true motion at
+    30 Hz reaching the estimate 80 ms after their frame (docs/estimation.md, "Why the fused
+    pipeline lost accuracy with latency"). The board's filter, the lab's, is pulled toward level
+    by ≈ 4°; the estimator's velocity-aided one stays within 0.3°, and the fused velocity
+    handed to the tracker is the present one (reference: the pitch profile and the integral of
+    its acceleration −g tan θ by ``scipy.integrate.quad``)."""
+    t0, period_s, pitch_max, frame_dt = 2.0, 1.2, math.radians(15.0), 1.0 / 30.0
+
+    def v_north(t: float) -> float:
+        if t <= t0:
+            return 0.0
+        a = lambda s: -GRAVITY * math.tan(_push_pitch(s, t0, period_s, pitch_max)[0])  # noqa: E731
+        return quad(a, t0, min(t, t0 + period_s), limit=200)[0]
+
+    config = EstimatorConfig(imu_link_delay_s=0.006, imu_link_period_s=0.002)
+    est = _estimator(config)
+    arriving: list[tuple[float, VisualVelocity]] = []
+    next_frame = 1.5
+    pitch_err, board_err, v_err = [], [], []
+    for k in range(4001):
+        t = k * DT
+        pitch, rate = _push_pitch(t, t0, period_s, pitch_max)
+        accel = (0.0, 0.0, -GRAVITY / math.cos(pitch))
+        est.on_imu(Imu(t=t, gyro=(0.0, rate, 0.0), accel=accel))
+        if t < 1.0 and k % 10 == 0:
+            est.at_rest(t)
+        if t >= next_frame - 1e-9:
+            t_meas = t - config.measurement_delay_s(frame_dt)
+            update = VisualVelocity(t, (v_north(t_meas), 0.0, 0.0), frame_dt, 1.0)
+            arriving.append((t + 0.08, update))
+            next_frame += frame_dt
+        while arriving and arriving[0][0] <= t + 1e-9:
+            est.apply_visual(arriving.pop(0)[1], t)
+        if t0 <= t <= t0 + period_s + 0.5 and k % 10 == 0:
+            t_imu = est.imu_time_s
+            assert t_imu is not None
+            pitch_err.append(est.pitch - _push_pitch(t_imu, t0, period_s, pitch_max)[0])
+            board_err.append(est.imu_state[I_PITCH] - pitch)
+            v_err.append(est.velocity_for_control(t)[0] - v_north(t))
+    assert math.degrees(max(map(abs, board_err))) > 3.0  # the lab's filter, pulled toward level
+    assert math.degrees(max(map(abs, pitch_err))) < 0.3
+    assert max(map(abs, v_err)) < 0.01  # 0.0155 m/s when it is the newest sample's (6–7 ms old)

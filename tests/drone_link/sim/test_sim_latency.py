@@ -169,6 +169,35 @@ def test_imu_samples_reach_the_estimator_after_the_serial_link(preset: LatencyPr
 
 
 @pytest.mark.integration
+@pytest.mark.parametrize("preset", [LatencyPreset.DEFAULT, LatencyPreset.NONE])
+def test_a_frame_is_paired_with_the_attitude_the_estimator_has_at_its_exposure(preset) -> None:
+    """The pairing model (docs/simulator.md, Latency: an assumption, not a source): eq. 3–5 of
+    a frame take the roll, pitch and ω̂ the estimator has at the frame's exposure, i.e. from its
+    newest IMU sample then, 6 or 7 ms older than the frame over the serial link (the frame's
+    own sample with no latency), not those it has when the odometry's result arrives."""
+    drone = _drone(LatencyParams.of_preset(preset))
+    est = drone.estimator
+    seen: list[tuple[float, float, float | None, tuple[float, ...], tuple[float, ...]]] = []
+    update = est.vo.update
+
+    def spy(t_frame, p_C0Ck_C0, R_CkC0, omega_Q, roll, pitch):
+        paired = (float(roll), float(pitch), *np.asarray(omega_Q).tolist())
+        now = (est.roll, est.pitch, *est.omega_Q)
+        seen.append((t_frame, drone.t, est.imu_time_s, paired, now))
+        return update(t_frame, p_C0Ck_C0, R_CkC0, omega_Q, roll, pitch)
+
+    est.vo.update = spy  # type: ignore[method-assign]
+    _fly_up(drone, 2.0)
+    assert len(seen) > 20
+    lags = set()
+    for t_frame, t_call, t_imu, paired, now in seen:
+        assert t_call == t_frame and paired == now
+        assert t_imu is not None
+        lags.add(round((t_frame - t_imu) * 1000.0))
+    assert lags == ({6, 7} if preset is LatencyPreset.DEFAULT else {0})
+
+
+@pytest.mark.integration
 def test_a_slow_odometry_delays_and_drops_estimates_but_not_the_clock() -> None:
     """A 50 ms budget at 30 Hz: the odometry is busy all the time and gets through 20 frames a
     second (a third are dropped), each result 50 ms after the frame arrived or the previous one
