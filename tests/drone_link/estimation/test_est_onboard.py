@@ -274,3 +274,46 @@ def test_in_an_accelerated_push_the_fused_attitude_stays_on_the_truth_and_the_ve
     assert math.degrees(max(map(abs, board_err))) > 3.0  # the lab's filter, pulled toward level
     assert math.degrees(max(map(abs, pitch_err))) < 0.3
     assert max(map(abs, v_err)) < 0.01  # 0.0155 m/s when it is the newest sample's (6–7 ms old)
+
+
+def test_the_aided_attitude_ignores_the_accelerometer_direction_in_flight_not_on_the_floor():
+    """A static 5° roll of the specific force (the accelerometer's "down" off the body axis, the
+    gyro at rest): once a visual velocity has been accepted the fused estimator's attitude does
+    not follow it (the fusion shows no acceleration error, b_H = 0); on the floor it does, at
+    the lab's k_P = 1 s⁻¹ (reference: 5°·(1 − exp(−k_P t)) of the plain filter)."""
+    est = _estimator(EstimatorConfig(level_calibration_s=0.0, gyro_calibration_s=0.0))
+    tilt = math.radians(5.0)
+    level = (0.0, 0.0, -GRAVITY)
+    tilted = (0.0, -GRAVITY * math.sin(tilt), -GRAVITY * math.cos(tilt))  # roll +5° at rest
+    t = 0.0
+    for k in range(1, 501):
+        t = k * DT
+        est.on_imu(Imu(t=t, gyro=(0.0, 0.0, 0.0), accel=level))
+        if k % 10 == 0:
+            est.at_rest(t)
+    est.apply_visual(VisualVelocity(t, (0.0, 0.0, 0.0), 1.0 / 30.0, 1.0), t)
+    for k in range(1, 2001):  # in flight, 2 s
+        est.on_imu(Imu(t=t + k * DT, gyro=(0.0, 0.0, 0.0), accel=tilted))
+    assert abs(est.roll) < math.radians(0.01)
+    t += 2.0
+    for k in range(1, 2001):  # back on the floor, 2 s
+        est.on_imu(Imu(t=t + k * DT, gyro=(0.0, 0.0, 0.0), accel=tilted))
+        if k % 10 == 0:
+            est.at_rest(t + k * DT)
+    assert est.roll == pytest.approx(tilt * (1.0 - math.exp(-2.0)), rel=0.02)
+
+
+def test_after_a_clipped_sample_the_attitude_follows_the_accelerometer_again() -> None:
+    """An impact (a sample at the ±2 g clip) ends the velocity-aided attitude with the fused
+    velocity: the 5° roll of the specific force then pulls the attitude at k_P, as on the floor."""
+    est = _estimator(EstimatorConfig(level_calibration_s=0.0, gyro_calibration_s=0.0))
+    tilt = math.radians(5.0)
+    tilted = (0.0, -GRAVITY * math.sin(tilt), -GRAVITY * math.cos(tilt))
+    est.on_imu(Imu(t=0.0, gyro=(0.0, 0.0, 0.0), accel=(0.0, 0.0, -GRAVITY)))
+    est.at_rest(0.0)
+    est.apply_visual(VisualVelocity(0.0, (0.0, 0.0, 0.0), 1.0 / 30.0, 1.0), 0.0)
+    est.on_imu(Imu(t=DT, gyro=(0.0, 0.0, 0.0), accel=(0.0, 0.0, -2.0 * GRAVITY)))
+    assert est.accel_clips == 1
+    for k in range(2, 1002):
+        est.on_imu(Imu(t=k * DT, gyro=(0.0, 0.0, 0.0), accel=tilted))
+    assert est.roll == pytest.approx(tilt * (1.0 - math.exp(-1.0)), rel=0.03)
