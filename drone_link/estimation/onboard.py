@@ -218,6 +218,9 @@ class VisualVelocity:
 REST_GAP_S = 0.1
 """Calls of :meth:`OnboardEstimator.at_rest` further apart than this [s] start a new stay on the
 floor (the gyro's offset is taken only after ``gyro_calibration_s`` of one)."""
+MAX_AHEAD_S = 0.064
+"""Longest time [s] the fused velocity is brought ahead of its newest IMU sample (the IMU
+link's capacity: a sample older than this is a stalled stream, not the link's delay)."""
 IMU_LINK_CAPACITY = 64
 """IMU samples the link to the estimator holds on their way (64 ms of the 1 kHz IMU)."""
 _T, _HAS_T, _MEAN, _HAS_MEAN, _OFFSET, _CLIPS = 0, 1, 2, 5, 6, 9
@@ -600,13 +603,14 @@ class OnboardEstimator:
     def velocity_for_control(self, t: float) -> Vec3:
         """v̂_H [m/s] for the velocity tracker at time ``t`` [s], decayed while coasting. With
         fusion: brought from the newest IMU sample to ``t`` with that sample's acceleration
-        (over an IMU link the sample is ``imu_link_delay_s`` or more old)."""
+        (over an IMU link the sample is ``imu_link_delay_s`` or more old), at most
+        :data:`MAX_AHEAD_S` (a stalled IMU does not extrapolate on)."""
         health = self.health(t)
         if health is Health.FAILED:
             return (0.0, 0.0, 0.0)
         if self.fusion is not None:
             t_imu = self.imu_time_s
-            ahead = 0.0 if t_imu is None else max(t - t_imu, 0.0)
+            ahead = 0.0 if t_imu is None else min(max(t - t_imu, 0.0), MAX_AHEAD_S)
             vx, vy, vz = self.fusion.v_ahead(ahead)
             return (vx, vy, vz)
         gain = 1.0

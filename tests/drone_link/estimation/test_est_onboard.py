@@ -10,11 +10,13 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
+from drone_link.estimation.complementary import ComplementaryParams
 from drone_link.estimation.onboard import (
     I_GYRO,
     I_PITCH,
     I_ROLL,
     LEAD_ONE_EURO_MIN_CUTOFF_HZ,
+    MAX_AHEAD_S,
     EstimatorConfig,
     EstimatorKind,
     OnboardEstimator,
@@ -317,3 +319,16 @@ def test_after_a_clipped_sample_the_attitude_follows_the_accelerometer_again() -
     for k in range(2, 1002):
         est.on_imu(Imu(t=k * DT, gyro=(0.0, 0.0, 0.0), accel=tilted))
     assert est.roll == pytest.approx(tilt * (1.0 - math.exp(-1.0)), rel=0.03)
+
+
+def test_the_fused_velocity_is_brought_ahead_of_a_stalled_imu_by_at_most_the_link_capacity():
+    """Level, accelerating north at 1 m/s² from rest: 10 ms after the last sample the velocity
+    is the truth of then; 0.4 s after it, no more than ``MAX_AHEAD_S`` ahead (k_P = 0: the
+    attitude stays level, as the truth)."""
+    est = _estimator(EstimatorConfig(complementary=ComplementaryParams(k_p=0.0)))
+    est.on_imu(Imu(t=0.0, gyro=(0.0, 0.0, 0.0), accel=(0.0, 0.0, -GRAVITY)))
+    est.at_rest(0.0)
+    for k in range(1, 501):
+        est.on_imu(Imu(t=k * DT, gyro=(0.0, 0.0, 0.0), accel=(1.0, 0.0, -GRAVITY)))
+    assert est.velocity_for_control(0.51)[0] == pytest.approx(0.51, abs=1e-9)
+    assert est.velocity_for_control(0.9)[0] == pytest.approx(0.5 + MAX_AHEAD_S, abs=1e-9)
