@@ -8,12 +8,15 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 
+from drone_link.estimation.complementary import ComplementaryParams
 from drone_link.estimation.onboard import (
     I_GYRO,
     I_PITCH,
     I_ROLL,
     LEAD_ONE_EURO_MIN_CUTOFF_HZ,
+    MAX_AHEAD_S,
     EstimatorConfig,
     EstimatorKind,
     OnboardEstimator,
@@ -218,3 +221,114 @@ def test_without_an_imu_link_the_board_attitude_is_the_estimators() -> None:
 def test_the_imu_link_holds_at_most_its_capacity() -> None:
     with pytest.raises(ValueError, match="IMU link"):
         _imu_link_estimator(0.2, 0.0)
+
+
+def _push_pitch(t: float, t0: float, period_s: float, pitch_max: float) -> tuple[float, float]:
+    """Pitch [rad] and pitch rate [rad/s] of one push: −pitch_max sin(2π (t − t0) / period)
+    over one period (nose down: accelerate north, then brake), level outside it."""
+    if not t0 <= t <= t0 + period_s:
+        return 0.0, 0.0
+    w = 2.0 * math.pi / period_s
+    return -pitch_max * math.sin(w * (t - t0)), -pitch_max * w * math.cos(w * (t - t0))
+
+
+def test_in_an_accelerated_push_the_fused_attitude_stays_on_the_truth_and_the_velocity_is_now():
+    """A push at ±15° of pitch, thrust along the body axis (what the accelerometer of a
+    quadrotor sees), IMU over the 6 ms / 2 ms link, visual velocities of the true motion at
+    30 Hz reaching the estimate 80 ms after their frame (docs/estimation.md, "Why the fused
+    pipeline lost accuracy with latency"). The board's filter, the lab's, is pulled toward level
+    by ≈ 4°; the estimator's velocity-aided one stays within 0.3°, and the fused velocity
+    handed to the tracker is the present one (reference: the pitch profile and the integral of
+    its acceleration −g tan θ by ``scipy.integrate.quad``)."""
+    t0, period_s, pitch_max, frame_dt = 2.0, 1.2, math.radians(15.0), 1.0 / 30.0
+
+    def v_north(t: float) -> float:
+        if t <= t0:
+            return 0.0
+        a = lambda s: -GRAVITY * math.tan(_push_pitch(s, t0, period_s, pitch_max)[0])  # noqa: E731
+        return quad(a, t0, min(t, t0 + period_s), limit=200)[0]
+
+    config = EstimatorConfig(imu_link_delay_s=0.006, imu_link_period_s=0.002)
+    est = _estimator(config)
+    arriving: list[tuple[float, VisualVelocity]] = []
+    next_frame = 1.5
+    pitch_err, board_err, v_err = [], [], []
+    for k in range(4001):
+        t = k * DT
+        pitch, rate = _push_pitch(t, t0, period_s, pitch_max)
+        accel = (0.0, 0.0, -GRAVITY / math.cos(pitch))
+        est.on_imu(Imu(t=t, gyro=(0.0, rate, 0.0), accel=accel))
+        if t < 1.0 and k % 10 == 0:
+            est.at_rest(t)
+        if t >= next_frame - 1e-9:
+            t_meas = t - config.measurement_delay_s(frame_dt)
+            update = VisualVelocity(t, (v_north(t_meas), 0.0, 0.0), frame_dt, 1.0)
+            arriving.append((t + 0.08, update))
+            next_frame += frame_dt
+        while arriving and arriving[0][0] <= t + 1e-9:
+            est.apply_visual(arriving.pop(0)[1], t)
+        if t0 <= t <= t0 + period_s + 0.5 and k % 10 == 0:
+            t_imu = est.imu_time_s
+            assert t_imu is not None
+            pitch_err.append(est.pitch - _push_pitch(t_imu, t0, period_s, pitch_max)[0])
+            board_err.append(est.imu_state[I_PITCH] - pitch)
+            v_err.append(est.velocity_for_control(t)[0] - v_north(t))
+    assert math.degrees(max(map(abs, board_err))) > 3.0  # the lab's filter, pulled toward level
+    assert math.degrees(max(map(abs, pitch_err))) < 0.3
+    assert max(map(abs, v_err)) < 0.01  # 0.0155 m/s when it is the newest sample's (6–7 ms old)
+
+
+def test_the_aided_attitude_ignores_the_accelerometer_direction_in_flight_not_on_the_floor():
+    """A static 5° roll of the specific force (the accelerometer's "down" off the body axis, the
+    gyro at rest): once a visual velocity has been accepted the fused estimator's attitude does
+    not follow it (the fusion shows no acceleration error, b_H = 0); on the floor it does, at
+    the lab's k_P = 1 s⁻¹ (reference: 5°·(1 − exp(−k_P t)) of the plain filter)."""
+    est = _estimator(EstimatorConfig(level_calibration_s=0.0, gyro_calibration_s=0.0))
+    tilt = math.radians(5.0)
+    level = (0.0, 0.0, -GRAVITY)
+    tilted = (0.0, -GRAVITY * math.sin(tilt), -GRAVITY * math.cos(tilt))  # roll +5° at rest
+    t = 0.0
+    for k in range(1, 501):
+        t = k * DT
+        est.on_imu(Imu(t=t, gyro=(0.0, 0.0, 0.0), accel=level))
+        if k % 10 == 0:
+            est.at_rest(t)
+    est.apply_visual(VisualVelocity(t, (0.0, 0.0, 0.0), 1.0 / 30.0, 1.0), t)
+    for k in range(1, 2001):  # in flight, 2 s
+        est.on_imu(Imu(t=t + k * DT, gyro=(0.0, 0.0, 0.0), accel=tilted))
+    assert abs(est.roll) < math.radians(0.01)
+    t += 2.0
+    for k in range(1, 2001):  # back on the floor, 2 s
+        est.on_imu(Imu(t=t + k * DT, gyro=(0.0, 0.0, 0.0), accel=tilted))
+        if k % 10 == 0:
+            est.at_rest(t + k * DT)
+    assert est.roll == pytest.approx(tilt * (1.0 - math.exp(-2.0)), rel=0.02)
+
+
+def test_after_a_clipped_sample_the_attitude_follows_the_accelerometer_again() -> None:
+    """An impact (a sample at the ±2 g clip) ends the velocity-aided attitude with the fused
+    velocity: the 5° roll of the specific force then pulls the attitude at k_P, as on the floor."""
+    est = _estimator(EstimatorConfig(level_calibration_s=0.0, gyro_calibration_s=0.0))
+    tilt = math.radians(5.0)
+    tilted = (0.0, -GRAVITY * math.sin(tilt), -GRAVITY * math.cos(tilt))
+    est.on_imu(Imu(t=0.0, gyro=(0.0, 0.0, 0.0), accel=(0.0, 0.0, -GRAVITY)))
+    est.at_rest(0.0)
+    est.apply_visual(VisualVelocity(0.0, (0.0, 0.0, 0.0), 1.0 / 30.0, 1.0), 0.0)
+    est.on_imu(Imu(t=DT, gyro=(0.0, 0.0, 0.0), accel=(0.0, 0.0, -2.0 * GRAVITY)))
+    assert est.accel_clips == 1
+    for k in range(2, 1002):
+        est.on_imu(Imu(t=k * DT, gyro=(0.0, 0.0, 0.0), accel=tilted))
+    assert est.roll == pytest.approx(tilt * (1.0 - math.exp(-1.0)), rel=0.03)
+
+
+def test_the_fused_velocity_is_brought_ahead_of_a_stalled_imu_by_at_most_the_link_capacity():
+    """Level, accelerating north at 1 m/s² from rest: 10 ms after the last sample the velocity
+    is the truth of then; 0.4 s after it, no more than ``MAX_AHEAD_S`` ahead (k_P = 0: the
+    attitude stays level, as the truth)."""
+    est = _estimator(EstimatorConfig(complementary=ComplementaryParams(k_p=0.0)))
+    est.on_imu(Imu(t=0.0, gyro=(0.0, 0.0, 0.0), accel=(0.0, 0.0, -GRAVITY)))
+    est.at_rest(0.0)
+    for k in range(1, 501):
+        est.on_imu(Imu(t=k * DT, gyro=(0.0, 0.0, 0.0), accel=(1.0, 0.0, -GRAVITY)))
+    assert est.velocity_for_control(0.51)[0] == pytest.approx(0.51, abs=1e-9)
+    assert est.velocity_for_control(0.9)[0] == pytest.approx(0.5 + MAX_AHEAD_S, abs=1e-9)
