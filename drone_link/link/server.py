@@ -104,9 +104,10 @@ class ServerConfig:
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
     max_message_bytes: int = 1 << 20
     """``ZMQ_MAXMSGSIZE`` of the command socket: a peer sending more is disconnected by ZeroMQ."""
-    telemetry_hwm: int = 100
-    """Send high-water mark [messages] per subscriber of the telemetry socket (≈ 0.3 s of
-    traffic); beyond it a slow subscriber loses messages, which bounds memory and latency."""
+    telemetry_hwm: int = 1000
+    """Send high-water mark [messages] per subscriber of the telemetry socket (≈ 1.7 s of the
+    simulated drone's ≈ 600 messages/s, so a station process starved for a second by a loaded
+    host loses nothing); beyond it a slow subscriber loses messages, which bounds memory."""
     max_drain: int = 100
     """Most messages read per wake-up, so a flood cannot stall the watchdog or telemetry."""
     drain_budget_s: float = 0.002

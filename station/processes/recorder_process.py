@@ -4,7 +4,8 @@ Writing the log from a thread of the GUI process slows the GUI thread (docs/reco
 :class:`RecorderProcess` spawns a process that
 
 * listens to the drone with a listen-only :class:`~station.link_client.LinkClient`
-  (``ClientConfig(send_commands=False, frame_history=90)``: 3 s of frames at 30 Hz buffered;
+  (``ClientConfig(send_commands=False, frame_history=RECORDER_FRAMES, rcvhwm=RECORDER_RCVHWM)``:
+  10 s of frames at 30 Hz and ≈ 15 s of the drone's messages buffered for a starved recorder;
   the small drone messages as received, ``raw_topics``, written without typed messages);
 * listens to the haptic process's state stream
   (:class:`~station.processes.haptic_client.HapticClient`
@@ -38,6 +39,13 @@ from drone_link.link.endpoints import Endpoints
 from drone_link.link.security import ClientSecurity
 from station.errors import StationError
 from station.processes.child_process import ChildProcess, ParentWatch, install_child_signals
+
+RECORDER_FRAMES = 300
+"""Frames the recorder's link client holds between two writes (10 s at 30 Hz)."""
+RECORDER_RCVHWM = 10_000
+"""The recorder's receive high-water mark [messages]: ZeroMQ's own I/O thread keeps reading
+while the recorder's Python is starved (≈ 15 s of the drone's messages; at most ≈ 75 MB, the
+frames' share)."""
 
 
 class RecorderError(StationError):
@@ -95,7 +103,10 @@ def _record(config: RecorderConfig, ready, stop: threading.Event, watch: ParentW
     try:
         if config.link is not None:
             client_config = ClientConfig(
-                send_commands=False, frame_history=90, raw_topics=RAW_TOPICS
+                send_commands=False,
+                frame_history=RECORDER_FRAMES,
+                rcvhwm=RECORDER_RCVHWM,
+                raw_topics=RAW_TOPICS,
             )
             link = LinkClient(config.link, config=client_config, security=config.security)
             link.start()

@@ -241,9 +241,9 @@ def test_only_small_telemetry_topics_can_be_taken_as_received() -> None:
 def test_two_clients_fly_and_record_the_real_server_at_once() -> None:
     stub = load_stub()
     vehicle = stub.StubVehicle(frame_shape=(48, 64))
-    # A send queue of 100 messages per subscriber (the default, ≈ 0.3 s) overflows when a
-    # loaded host stalls a client for longer (seen: 0.26 s and a burst after it); what is
-    # tested here is two clients at once, so the queue holds seconds.
+    # The default send queue (1000 messages per subscriber, ≈ 1.7 s of the simulator's
+    # traffic) can overflow when a loaded host stalls a client for longer; what is tested
+    # here is two clients at once, so the queue holds more.
     config = ServerConfig(telemetry_hwm=10_000)
     server = LinkServer(vehicle, Endpoints(port=free_port_pair()), config=config)
     stop = threading.Event()
