@@ -36,11 +36,12 @@ _kernels_compiled = False
 
 def pytest_runtest_setup(item: pytest.Item) -> None:
     """Before the first ``integration`` test, the same warm-up as ``setup.sh``: 3 s of
-    simulated hover, so that the simulator's and the odometry's numba kernels are in their
-    on-disk cache (≈ 3 s of CPU when they already are). Without it, in a checkout that
-    ``setup.sh`` did not warm, the first drone child compiles them mid-flight: its clock
-    stood still for over a minute at load 15 (the session tests failed), and a child ended
-    before its compile finished left the cache cold for the next."""
+    simulated hover and the haptic cycle's kernels, so that the simulator's, the odometry's
+    and the haptic loop's numba kernels are in their on-disk cache (≈ 3 s of CPU when they
+    already are). Without it, in a checkout that ``setup.sh`` did not warm, the first drone
+    child compiles them mid-flight: its clock stood still for over a minute at load 15 (the
+    session tests failed), and a child ended before its compile finished left the cache cold
+    for the next."""
     global _kernels_compiled
     if _kernels_compiled or item.get_closest_marker("integration") is None:
         return
@@ -53,6 +54,8 @@ def pytest_runtest_setup(item: pytest.Item) -> None:
             check=True,
             stdout=subprocess.DEVNULL,
         )
+    warm_haptic = "from station.teleop.haptic_loop import warm_up; warm_up()"
+    subprocess.run([sys.executable, "-c", warm_haptic], cwd=REPO_ROOT, check=True)
 
 
 @pytest.fixture(scope="session")
