@@ -41,18 +41,25 @@ class RedrawGate:
 
 class RateGrid:
     """Due times on a fixed grid of the caller's clock, at most ``max_hz`` per second: at 10 Hz
-    and 30 ticks a second every third tick is due, whatever the ticks' jitter; after a pause
-    (no call for over a period) the first call is due at once."""
+    and 30 ticks a second every third tick is due, whatever the ticks' jitter (a call late by
+    less than a period is due and leaves the grid where it was); after a pause (a call more
+    than a period late) that call is due at once and the grid starts again from it, one
+    period on."""
+
+    TOLERANCE = 1e-3
+    """A call this fraction of a period before a grid point is due (ticks meant to fall on
+    the grid, e.g. ``k / 30`` s, miss it by rounding)."""
 
     def __init__(self) -> None:
         self._due_s = -math.inf
 
     def due(self, now_s: float, max_hz: float) -> bool:
         """True when the time ``now_s`` [s] has reached the next grid point (which moves on)."""
-        if now_s < self._due_s:
-            return False
         period = 1.0 / max_hz
-        self._due_s = max(self._due_s + period, now_s - period)
+        if now_s < self._due_s - self.TOLERANCE * period:
+            return False
+        following = self._due_s + period
+        self._due_s = following if following > now_s else now_s + period
         return True
 
     def reset(self) -> None:
