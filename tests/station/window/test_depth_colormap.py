@@ -30,6 +30,20 @@ def test_apply_table_fills_the_buffer_in_place() -> None:
     np.testing.assert_array_equal(out, depth.astype(np.uint32) * 3)
 
 
+def test_apply_table_reaches_both_ends_of_the_table_and_takes_a_strided_frame() -> None:
+    """Depths 0 and 65 535 mm are looked up, and a view into a larger frame (not contiguous)
+    gives what numpy's indexing gives."""
+    rng = np.random.default_rng(2)
+    frame = rng.integers(0, 65536, (60, 80)).astype(np.uint16)
+    frame[0, 0], frame[2, 2] = 0, 65535
+    depth = frame[::2, ::2]
+    lut = rng.integers(0, 2**32, 65536, dtype=np.uint64).astype(np.uint32)
+    out = np.empty(depth.shape, np.uint32)
+    apply_table(depth, lut, out)
+    np.testing.assert_array_equal(out, lut[depth.astype(np.int64)])
+    assert out[0, 0] == lut[0] and out[1, 1] == lut[65535]
+
+
 def test_bad_range_is_rejected() -> None:
     with pytest.raises(ValueError, match="min_mm < max_mm"):
         depth_index_table(3500.0, 800.0)
