@@ -5,8 +5,7 @@ palette spans the camera's depth range as the drone describes it (``/drone/camer
 Depth (uint16 mm) becomes 32-bit pixels with one ``np.take`` through a 65 536-entry table into
 a preallocated buffer (:mod:`station.window.depth_colormap`), wrapped without a copy in a
 ``QImage.Format_RGB32``, which Qt's raster engine draws without a conversion (an indexed
-8-bit or RGB888 image would be converted on every repaint). The colour frame (RGB888) is
-converted once per frame by OpenCV into a reused buffer of the same 32-bit pixels. The minima
+8-bit or RGB888 image would be converted on every repaint). The minima
 arrive as points in H (:class:`Obstacle`); they are projected with
 :func:`station.window.camera_projection.project_points_H` and the roll/pitch of the newest estimate.
 """
@@ -15,7 +14,6 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QRectF, Qt
@@ -70,11 +68,6 @@ class RasterItem(pg.GraphicsObject):
         """The array shown (do not modify)."""
         return self._buffer
 
-    @property
-    def qimage(self) -> QImage | None:
-        """The image drawn (it wraps :attr:`buffer`)."""
-        return self._qimage
-
     def boundingRect(self) -> QRectF:
         return self._rect
 
@@ -103,7 +96,6 @@ class CameraView(QWidget):
         self.camera_geometry = geometry
         self._palette = depth_palette()
         self._depth_buf = np.zeros((0, 0), np.uint32)
-        self._colour_buf = np.zeros((0, 0), np.uint32)
         self._shown_revision = -1
         self._shown_obstacle: object = None
 
@@ -189,16 +181,8 @@ class CameraView(QWidget):
         if self.showing_colour:
             if model.color is None:
                 return
-            rgb = model.color.rgb
-            if self._colour_buf.shape != rgb.shape[:2]:
-                self._colour_buf = np.empty(rgb.shape[:2], np.uint32)
-            # 0xFFRRGGBB little-endian is the bytes B, G, R, 0xFF: what RGB2BGRA writes.
-            cv2.cvtColor(
-                rgb,
-                cv2.COLOR_RGB2BGRA,
-                dst=self._colour_buf.view(np.uint8).reshape(*rgb.shape[:2], 4),
-            )
-            resized = self.image.set_image(self._colour_buf, QImage.Format.Format_RGB32, 4)
+            rgb = np.ascontiguousarray(model.color.rgb, dtype=np.uint8)
+            resized = self.image.set_image(rgb, QImage.Format.Format_RGB888, 3)
         else:
             if model.depth is None:
                 return

@@ -138,18 +138,3 @@ def feed(clock: FakeClock) -> Callable:
             window.bridge.tick()
 
     return run
-
-
-@pytest.fixture
-def shown_rgb() -> Callable:
-    """``shown_rgb(item)``: the H×W×3 uint8 RGB of the image a ``RasterItem`` draws, as Qt
-    reads it (converted by Qt to RGB888, whatever the format the item holds)."""
-    from PySide6.QtGui import QImage
-
-    def read(item) -> np.ndarray:
-        image = item.qimage.convertToFormat(QImage.Format.Format_RGB888)
-        h, w = image.height(), image.width()
-        rows = np.frombuffer(image.constBits(), np.uint8).reshape(h, image.bytesPerLine())
-        return rows[:, : 3 * w].reshape(h, w, 3).copy()
-
-    return read

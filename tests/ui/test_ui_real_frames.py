@@ -40,7 +40,7 @@ def _frames(folder: Path, n: int) -> list[tuple[float, np.ndarray, np.ndarray]]:
     return out
 
 
-def test_sun3d_frames_and_their_minima(make_window, feed, shared_data: Path, shown_rgb) -> None:
+def test_sun3d_frames_and_their_minima(make_window, feed, shared_data: Path) -> None:
     folder = shared_data / "sun3d_fragment1"
     frames = _frames(folder, 5)
     k = PinholeIntrinsics(fx=570.342, fy=570.342, cx=320.0, cy=240.0)
@@ -80,4 +80,4 @@ def test_sun3d_frames_and_their_minima(make_window, feed, shared_data: Path, sho
 
     window.camera.colour_toggle.setChecked(True)
     window.bridge.tick()
-    np.testing.assert_array_equal(shown_rgb(window.camera.image), frames[-1][2])
+    np.testing.assert_array_equal(window.camera.image.buffer, frames[-1][2])

@@ -97,14 +97,12 @@ def test_the_plots_redraw_at_their_rate_and_catch_up_with_what_they_skipped(
     assert window.plots.plots[0].vb.viewRange()[0][1] == pytest.approx(3.0)
 
 
-def test_colour_toggle_shows_the_colour_frame(
-    make_window, feed, synthetic_items, qtbot, shown_rgb
-) -> None:
+def test_colour_toggle_shows_the_colour_frame(make_window, feed, synthetic_items, qtbot) -> None:
     window = make_window()
     feed(window, synthetic_items)
     window.camera.colour_toggle.setChecked(True)
     window.bridge.tick()
-    np.testing.assert_array_equal(shown_rgb(window.camera.image), window.bridge.model.color.rgb)
+    np.testing.assert_array_equal(window.camera.image.buffer, window.bridge.model.color.rgb)
 
 
 def test_link_lost_and_stale_frame_show_at_a_glance(
