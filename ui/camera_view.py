@@ -141,6 +141,8 @@ class CameraView(QWidget):
         layout.addWidget(self.graphics, 1)
         layout.addLayout(bar)
         self.set_depth_range(depth_range_m)
+        # The compiled look-up loads (≈ 0.4 s, from numba's cache) now, not at the first frame.
+        apply_table(np.zeros((1, 1), np.uint16), self._table, np.empty((1, 1), np.uint32))
 
     def set_depth_range(self, depth_range_m: tuple[float, float]) -> None:
         """Depths [m] mapped to the two ends of the palette (the drone's camera_info sets them

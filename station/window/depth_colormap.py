@@ -6,7 +6,7 @@ outside are clamped to the ends. Composing :func:`depth_index_table` with the pa
 table from millimetres straight to 32-bit pixels, so colouring a 640×480 frame is one
 compiled pass of look-ups into a preallocated buffer (:func:`apply_table`: no per-pixel
 Python, no temporaries; ``np.take`` first converted the 307 200 indices to 64-bit integers,
-a 2.4 MB temporary per frame, and took ≈ 20× longer, docs/gui.md Performance).
+a 2.4 MB temporary per frame, and took ≈ 3× as long: docs/gui.md, Performance).
 """
 
 from __future__ import annotations
