@@ -24,6 +24,7 @@ from station.window.camera_projection import CameraGeometry, project_points_H
 from station.window.depth_colormap import apply_table, depth_index_table
 from station.window.telemetry_model import TelemetryModel
 from ui.live_label import live_label
+from ui.marker_item import MarkerItem
 
 COLORMAP = "turbo"
 """pyqtgraph colour map of the depth palette and scale bar."""
@@ -105,9 +106,7 @@ class CameraView(QWidget):
         self.view.setMenuEnabled(False)
         self.image = RasterItem()
         self.view.addItem(self.image)
-        self.minima = pg.ScatterPlotItem(
-            size=11, pen=pg.mkPen("w", width=2), brush=pg.mkBrush(255, 0, 255, 200), symbol="o"
-        )
+        self.minima = MarkerItem(11.0, pg.mkPen("w", width=2), pg.mkBrush(255, 0, 255, 200))
         self.view.addItem(self.minima)
         self.colorbar = pg.ColorBarItem(
             values=depth_range_m,
