@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-Vec3 = tuple[float, float, float]
+from haptics.vectors import Vec3
+
 ZERO: Vec3 = (0.0, 0.0, 0.0)
 
 SHAPER_T_ENABLE, SHAPER_F, SHAPER_MAX_FORCE, SHAPER_RAMP_S, SHAPER_SIZE = 0, 1, 4, 5, 6

@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from haptics.errors import HapticsError
-from haptics.force_shaping import Vec3
+from haptics.vectors import Vec3
 
 JS_EVENT_BUTTON = 0x01
 """``type`` bit of a button press (value 1) or release (value 0)."""

@@ -44,7 +44,7 @@ from station.teleop.delay_stability import (
     fit_velocity_response,
 )
 from station.teleop.force_cue import ForceCueParams
-from station.teleop.passivity import PassivityMode
+from station.teleop.passivity_mode import PassivityMode
 
 FIT_WINDOW_S = (19.5, 27.0)
 """The forward drive at 0.12 m/s before the box's field (drone time [s]): the response fit."""

@@ -42,7 +42,8 @@ from station.processes.drone_via import DroneVia
 from station.teleop.force_cue import ForceCueParams
 from station.teleop.haptic_loop import HapticLoopConfig
 from station.teleop.mapping import device_from_command
-from station.teleop.passivity import PassivityMode, PassivityParams
+from station.teleop.passivity import PassivityParams
+from station.teleop.passivity_mode import PassivityMode
 from station.training_sim import (
     LatencyPreset,
     OdometryTiming,

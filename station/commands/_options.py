@@ -11,7 +11,7 @@ if TYPE_CHECKING:
 
 def add_passivity_option(parser: argparse.ArgumentParser) -> None:
     """``--passivity off|observer|tank|auto`` (the force cue's passivity layer under delay)."""
-    from station.teleop.passivity import PassivityMode
+    from station.teleop.passivity_mode import PassivityMode
 
     parser.add_argument(
         "--passivity",

@@ -38,7 +38,8 @@ from station.errors import StationError
 from station.teleop.force_cue import ForceCueParams, Vec3
 from station.teleop.haptic_loop import HapticLoopConfig
 from station.teleop.mapping import MappingParams
-from station.teleop.passivity import PassivityMode, PassivityParams
+from station.teleop.passivity import PassivityParams
+from station.teleop.passivity_mode import PassivityMode
 
 HAND_TARGET_LIMIT_M = 1.0
 """Largest hand target coordinate [m] (the workspace radius is 0.075 m; a target of 1e308

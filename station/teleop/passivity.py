@@ -29,12 +29,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import StrEnum
 
 import numba
 import numpy as np
 
 from station.errors import StationError
+from station.teleop.passivity_mode import PassivityMode
 
 Vec3 = tuple[float, float, float]
 _STILL = 1e-18
@@ -49,16 +49,6 @@ LAYER_OFF, LAYER_OBSERVER, LAYER_TANK = 0.0, 1.0, 2.0
 
 class PassivityError(StationError, ValueError):
     """Passivity parameters out of range."""
-
-
-class PassivityMode(StrEnum):
-    """Which layer keeps the cue passive (``--passivity``)."""
-
-    OFF = "off"
-    OBSERVER = "observer"
-    TANK = "tank"
-    AUTO = "auto"
-    """The tank once the measured round trip exceeds ``PassivityParams.auto_rtt_s``, else off."""
 
 
 @dataclass(frozen=True)

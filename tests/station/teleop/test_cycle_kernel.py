@@ -25,7 +25,8 @@ from station.teleop.cycle_kernel import ROW_CMD, ROW_F, ROW_P, ROW_SIZE
 from station.teleop.force_cue import ForceCueParams
 from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig
 from station.teleop.mapping import MappingParams, command_from_device
-from station.teleop.passivity import PassivityMode, PassivityParams
+from station.teleop.passivity import PassivityParams
+from station.teleop.passivity_mode import PassivityMode
 
 REPO = Path(__file__).resolve().parents[3]
 RAMP = ForceLimits(max_force_N=12.0, ramp_time_s=0.5)

@@ -17,7 +17,8 @@ from station.teleop.haptic_loop import (
     HapticLoopError,
     Pacer,
 )
-from station.teleop.passivity import PassivityMode, PassivityParams
+from station.teleop.passivity import PassivityParams
+from station.teleop.passivity_mode import PassivityMode
 
 DT = 1e-3
 ALPHA = math.radians(45.0)

@@ -11,7 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from station.teleop.passivity import PassiveCue, PassivityError, PassivityMode, PassivityParams
+from station.teleop.passivity import PassiveCue, PassivityError, PassivityParams
+from station.teleop.passivity_mode import PassivityMode
 
 vec = st.tuples(*[st.floats(-20.0, 20.0)] * 3)
 
