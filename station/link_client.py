@@ -221,6 +221,7 @@ class LinkClient:
             maxlen=self.config.frame_history
         )
         self._latest: dict[str, Received] = {}
+        self._arrival_flags: dict[str, tuple[np.ndarray, int]] = {}
         self._times: dict[str, collections.deque[float]] = {}
         self._latency: collections.deque[tuple[float, float]] = collections.deque(maxlen=20000)
         """(arrival on the monotonic clock [s], latency [s]) of the newest messages."""
@@ -271,6 +272,13 @@ class LinkClient:
         self._modes.put((ModeRequestKind(request), self._clock()))
 
     # --- consumers -------------------------------------------------------------------------
+    def flag_arrivals(self, topic: str, flags: np.ndarray, index: int) -> None:
+        """From now on the I/O thread sets ``flags[index]`` to 1.0 after each message on
+        ``topic`` is in :meth:`latest` (the consumer clears it before it reads): a compiled
+        loop that runs without the GIL polls it (the haptic process)."""
+        with self._lock:
+            self._arrival_flags[topic] = (flags, index)
+
     def latest(self, topic: str) -> Received | None:
         """The newest message or frame received on ``topic`` (not removed)."""
         with self._lock:
@@ -460,6 +468,9 @@ class LinkClient:
         self._last_seq[sender] = max(item.seq, last if last is not None else -1)
         self._n["received"] += 1
         self._latest[item.topic] = item
+        flag = self._arrival_flags.get(item.topic)
+        if flag is not None:
+            flag[0][flag[1]] = 1.0
         times = self._times.get(item.topic)
         if times is None:  # not setdefault: that would build a deque for every message
             times = self._times[item.topic] = collections.deque(maxlen=4096)

@@ -5,11 +5,12 @@ paints. So :class:`~station.processes.haptic_client.HapticProcess` spawns
 (``multiprocessing`` *spawn*) a process that runs :func:`serve`: it owns the device, a
 :class:`~station.link_client.LinkClient` (the station's one command session with the drone:
 commands at 100 Hz and the operator's mode requests) and the loop
-(:class:`~station.teleop.haptic_loop.HapticLoop`), paced by
-:class:`~station.teleop.haptic_loop.Pacer` on a thread under real-time scheduling where the OS
-allows it (:mod:`station.processes.realtime`). It binds the control and state sockets of the
-IPC (:mod:`station.processes.haptic_ipc`), takes at most :data:`CONTROL_PER_CHECK` control
-messages per check (100 Hz), and publishes the states, commands, cue and status.
+(:class:`~station.teleop.haptic_loop.HapticLoop`), on a thread under real-time scheduling
+where the OS allows it (:mod:`station.processes.realtime`); on the mock, batches of up to 10
+paced cycles run in one compiled call without the GIL (:mod:`station.processes.haptic_batch`).
+It binds the control and state sockets of the IPC (:mod:`station.processes.haptic_ipc`), takes
+at most :data:`CONTROL_PER_CHECK` control messages per check (every return of the cycles: at
+least every 10 cycles), and publishes the states, commands, cue and status.
 
 Times ``t`` of the messages are the station's wall clock [s, Unix], read as
 ``time.perf_counter`` plus an offset fixed at start (:class:`StationClock`), so pacing is
@@ -44,6 +45,7 @@ from haptics.mock import MockDevice, MockParams
 from haptics.omega import OmegaConfig
 from haptics.scripted_hand import ScriptedHand
 from station.processes.child_process import ParentWatch, install_child_signals
+from station.processes.haptic_batch import FLAG_ESTIMATE, FLAG_SIZE, MockBatch, PacedCycles
 from station.processes.haptic_ipc import (
     CONTROL_MAX_BYTES,
     MODE_HISTORY,
@@ -59,10 +61,10 @@ from station.processes.haptic_ipc import (
     unpack,
 )
 from station.processes.realtime import LAST_CPU, pin_to_cpu, reduce_timer_slack, try_realtime
-from station.teleop.cycle_kernel import ROW_CUE, ROW_DEADMAN, ROW_SIZE
+from station.teleop.cycle_kernel import ROW_CUE, ROW_DEADMAN, ROW_SENT, ROW_SIZE, ROW_T
 from station.teleop.force_cue import cue_terms
 from station.teleop.haptic_control import Control, ControlError, ControlKind, parse_control
-from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig, Pacer
+from station.teleop.haptic_loop import HapticLoop, HapticLoopConfig
 from station.teleop.period_stats import PeriodStats
 
 GIL_SWITCH_S = 2e-4
@@ -73,7 +75,7 @@ if TYPE_CHECKING:
     from station.link_client import LinkClient
 
 CONTROL_PER_CHECK = 50
-"""Control messages taken per check (every 10 cycles); the rest wait for the next check."""
+"""Control messages taken per check (at least every 10 cycles); the rest wait for the next."""
 _log = logging.getLogger(__name__)
 
 
@@ -169,6 +171,7 @@ class HapticServer:
         self.device = _open_device(config.options)
         self.link: LinkClient | None = None
         self.loop: HapticLoop | None = None
+        self._paced: tuple[PeriodStats, np.ndarray, PacedCycles] | None = None
         self.realtime = False
         self.cpu: int | None = None
         self.deadman_override: bool | None = None
@@ -193,6 +196,7 @@ class HapticServer:
                 ).start()
             send = self.link.set_command if self.link is not None else None
             self.loop = HapticLoop(self.device, cfg.options.loop, send)
+            self._paced = self._cycles(self.loop)
             if cfg.options.forces_on:
                 self.device.enable_force(True, self.clock())
             ready.send(("ok", os.getpid()))
@@ -208,10 +212,9 @@ class HapticServer:
             self.context.destroy(linger=100)
 
     def _serve(self) -> None:
-        cfg, loop, offset_s = self.config.options, self.loop, self.clock.offset_s
-        assert loop is not None
-        pacer = Pacer(1.0 / cfg.loop.rate_hz, cfg.loop.spin_s, clock=time.perf_counter)
-        stats = PeriodStats(capacity=max(1000, round(10.0 * cfg.loop.rate_hz)))  # 10 s
+        cfg, loop = self.config.options, self.loop
+        assert loop is not None and self._paced is not None
+        stats, flags, cycles = self._paced
         publish_dt, status_dt = 1.0 / cfg.publish_hz, 1.0 / cfg.status_hz
         next_publish = next_status = 0.0
         # The cycles' rows since the last batch (preallocated; a batch at the latest when full).
@@ -234,55 +237,74 @@ class HapticServer:
         sys.setswitchinterval(GIL_SWITCH_S)
         reduce_timer_slack()
         self.cpu = pin_to_cpu(cfg.loop_cpu)
-        estimate_topic = Estimate.TOPIC
         cycle = 0
         while not self.stop.is_set():
-            t = pacer.wait() + offset_s
-            stats.tick(t)
-            cycle += 1
-            if cycle % 10 == 0:
-                self._handle_control(t)
-                if self.watch.gone(t):
-                    break
-            if self.link is not None:
-                got = self.link.latest(estimate_topic)
+            # Up to 10 paced cycles (one for a device behind an SDK); back here after a
+            # command is due, or before a cycle when an estimate has arrived.
+            n = cycles.run(rows, n_rows)
+            n_rows += n
+            cycle += n
+            if n:
+                row = rows[n_rows - 1]
+                t = t_row = float(row[ROW_T])
+                if row[ROW_SENT]:
+                    commands.append(loop.deliver(row).to_dict())
+            if cycles.pending:
+                t = cycles.pending_t
+                flags[FLAG_ESTIMATE] = 0.0
+                assert self.link is not None
+                got = self.link.latest(Estimate.TOPIC)
                 if got is not None and got is not last_estimate:
                     last_estimate = got
                     if isinstance(got.message, Estimate):
                         loop.update_estimate(got.message, t)
-                if cycle % 10 == 0:
-                    status = self.link.latest(DroneStatus.TOPIC)
-                    if status is not None and isinstance(status.message, DroneStatus):
-                        loop.update_mode(status.message.mode)
-                    camera = self.link.latest(CameraInfo.TOPIC)
-                    if camera is not None and camera is not last_camera:
-                        last_camera = camera
-                        if isinstance(camera.message, CameraInfo):
-                            self._describe_camera(camera.message)
-            row = rows[n_rows]
-            command = loop.step_into(t, row)
-            n_rows += 1
-            if command is not None:
-                commands.append(command.to_dict())
-            if t >= next_publish or n_rows == len(rows):
-                next_publish = max(next_publish + publish_dt, t)
+            elif not n:
+                continue
+            self._handle_control(t)
+            if self.watch.gone(t):
+                break
+            if self.link is not None:
+                status = self.link.latest(DroneStatus.TOPIC)
+                if status is not None and isinstance(status.message, DroneStatus):
+                    loop.update_mode(status.message.mode)
+                camera = self.link.latest(CameraInfo.TOPIC)
+                if camera is not None and camera is not last_camera:
+                    last_camera = camera
+                    if isinstance(camera.message, CameraInfo):
+                        self._describe_camera(camera.message)
+            if not n:
+                continue
+            if t_row >= next_publish or n_rows == len(rows):
+                next_publish = max(next_publish + publish_dt, t_row)
                 body = {
                     "states": states_of_rows(rows[:n_rows]),
                     "seq": cycle - n_rows,
                     "commands": commands,
-                    "cue": {"t": t, **cue_to_dict(cue_terms(row, ROW_CUE))},
+                    "cue": {"t": t_row, **cue_to_dict(cue_terms(row, ROW_CUE))},
                 }
                 self._send(pack(TOPIC_BATCH, body))
                 n_rows, commands = 0, []
-            if t >= next_status:
-                next_status = max(next_status + status_dt, t)
+            if t_row >= next_status:
+                next_status = max(next_status + status_dt, t_row)
                 if self.link is not None:
                     loop.on_round_trip(self.link.delay().rtt_p50_s)
                 deadman = bool(row[ROW_DEADMAN])
-                self._send(pack(TOPIC_STATUS, self._status(t, stats, pacer, deadman)))
+                self._send(pack(TOPIC_STATUS, self._status(t_row, stats, cycles, deadman)))
                 gc.collect(1)
 
-    def _status(self, t: float, stats: PeriodStats, pacer: Pacer, deadman: bool) -> dict:
+    def _cycles(self, loop: HapticLoop) -> tuple[PeriodStats, np.ndarray, PacedCycles]:
+        """The period statistics, the arrival flags and the paced cycles of ``loop`` (on the
+        mock, the batch kernel is loaded here, before the process reports ready)."""
+        stats = PeriodStats(capacity=max(1000, round(10.0 * loop.config.rate_hz)))  # 10 s
+        # The link's I/O thread sets FLAG_ESTIMATE when an estimate arrives; the cycles
+        # return to Python for it (docs/haptics.md, Servo loop).
+        flags = np.zeros(FLAG_SIZE)
+        if self.link is not None:
+            self.link.flag_arrivals(Estimate.TOPIC, flags, FLAG_ESTIMATE)
+        kind = MockBatch if loop.is_mock else PacedCycles
+        return stats, flags, kind(loop, stats, flags, self.clock.offset_s)
+
+    def _status(self, t: float, stats: PeriodStats, cycles: PacedCycles, deadman: bool) -> dict:
         loop = self.loop
         assert loop is not None
         s = stats.summary()
@@ -296,7 +318,7 @@ class HapticServer:
             p999_s=s.p999_s,
             max_s=s.max_s,
             gaps=s.gaps,
-            overruns=pacer.overruns,
+            overruns=cycles.overruns,
             deadman=deadman,
             forces_on=self.device.force_enabled,
             link_lost=self.link.link_lost if self.link is not None else True,

@@ -135,6 +135,23 @@ class CycleOutput(NamedTuple):
     cue: CueTerms
 
 
+class MockArguments(NamedTuple):
+    """The arrays of :func:`~station.teleop.cycle_kernel.mock_cycle` after ``t`` and the row
+    (:meth:`HapticLoop.mock_arguments`)."""
+
+    prm: np.ndarray
+    st: np.ndarray
+    passive: np.ndarray
+    shaper: np.ndarray
+    x: np.ndarray
+    mock_par: np.ndarray
+    times: np.ndarray
+    points: np.ndarray
+    buttons: np.ndarray
+    grips: np.ndarray
+    linear: bool
+
+
 _NO_SCRIPT = ScriptArrays(np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0), False)
 
 
@@ -156,14 +173,15 @@ class HapticLoop:
         self.device = device
         self.config = config
         self._passive = PassiveCue(config.passivity)
+        self._mock = device if isinstance(device, MockDevice) else None
+        self._script = _NO_SCRIPT
+        self._mock_args: MockArguments | None = None
         self._prm = np.zeros(PRM_SIZE)
         self._st = new_state()
         self._row = np.zeros(ROW_SIZE)
         self._prm[PRM_MAX_FORCE] = device.capabilities.max_force_N
         self.set_config(config)
         self._send = send_command
-        self._mock = device if isinstance(device, MockDevice) else None
-        self._script = _NO_SCRIPT
         warm_up()
 
     def set_config(self, config: HapticLoopConfig) -> None:
@@ -181,6 +199,7 @@ class HapticLoop:
         prm[PRM_DEADMAN_BIT] = config.deadman_button
         prm[PRM_COMMAND_PERIOD] = 1.0 / config.command_rate_hz
         prm[PRM_DT_NOMINAL] = 1.0 / config.rate_hz
+        self._update_mock_arguments()
 
     def update_estimate(self, estimate: Estimate, t_arrival: float) -> None:
         """A new onboard estimate ĉ that arrived at ``t_arrival`` [s, loop clock]."""
@@ -202,6 +221,7 @@ class HapticLoop:
             raise HapticLoopError("a scripted hand drives the mock device only")
         self._script = hand.arrays()
         self._st[ST_SCRIPT_T0] = t0
+        self._update_mock_arguments()
 
     def on_round_trip(self, rtt_s: float) -> None:
         """The link's measured round trip [s] (passivity ``auto`` follows it)."""
@@ -223,38 +243,59 @@ class HapticLoop:
         Before the drone has described its camera (``alpha_rad`` None) the command is zero
         and so is the force (still written every cycle, for the device's gravity
         compensation), whatever the dead-man."""
-        mock = self._mock
-        if mock is not None:
-            a = self._script
-            due = mock_cycle(
-                t,
-                row,
-                self._prm,
-                self._st,
-                self._passive.budget,
-                mock.shaper_state,
-                mock.state,
-                mock.param_array,
-                a.times,
-                a.points,
-                a.buttons,
-                a.grips,
-                a.linear,
-            )
-        else:
-            p_D, v_D, buttons = self.device.read_unchecked(t)
-            row[ROW_P : ROW_P + 3] = p_D
-            row[ROW_V : ROW_V + 3] = v_D
-            row[ROW_BUTTONS] = buttons
-            f = device_cycle(t, row, self._prm, self._st, self._passive.budget)
-            row[ROW_F : ROW_F + 3] = self.device.set_force(f, t)
-            due = row[ROW_SENT] != 0.0
-        if not due:
-            return None
+        return self.deliver(row) if self.cycle_into(t, row) else None
+
+    def cycle_into(self, t: float, row: np.ndarray) -> bool:
+        """:meth:`step_into` without handing the command on: True when it is due (then
+        :meth:`deliver` the row)."""
+        if self._mock_args is not None:
+            return mock_cycle(t, row, *self._mock_args)
+        p_D, v_D, buttons = self.device.read_unchecked(t)
+        row[ROW_P : ROW_P + 3] = p_D
+        row[ROW_V : ROW_V + 3] = v_D
+        row[ROW_BUTTONS] = buttons
+        f = device_cycle(t, row, self._prm, self._st, self._passive.budget)
+        row[ROW_F : ROW_F + 3] = self.device.set_force(f, t)
+        return row[ROW_SENT] != 0.0
+
+    def deliver(self, row: np.ndarray) -> Command:
+        """The command of a cycle's ``row`` whose command was due, handed to ``send_command``."""
         command = command_of_row(row)
         if self._send is not None:
             self._send(command)
         return command
+
+    def mock_arguments(self) -> MockArguments:
+        """What :func:`~station.teleop.cycle_kernel.mock_cycle` takes after ``t`` and the
+        row, as they are now (a compiled loop over several cycles passes them on; fetch them
+        again after :meth:`set_config` or :meth:`start_script`). Mock only."""
+        if self._mock_args is None:
+            raise HapticLoopError("the compiled cycles with the device inside are the mock's")
+        return self._mock_args
+
+    def _update_mock_arguments(self) -> None:
+        mock = self._mock
+        if mock is None:
+            return
+        a = self._script
+        self._mock_args = MockArguments(
+            self._prm,
+            self._st,
+            self._passive.budget,
+            mock.shaper_state,
+            mock.state,
+            mock.param_array,
+            a.times,
+            a.points,
+            a.buttons,
+            a.grips,
+            a.linear,
+        )
+
+    @property
+    def is_mock(self) -> bool:
+        """Whether the device is the mock (whose whole cycle is compiled)."""
+        return self._mock is not None
 
     def step(self, t: float) -> CycleOutput:
         """:meth:`step_into` as a :class:`CycleOutput` (tests and tools; the haptic process

@@ -11,17 +11,64 @@ interpolation between order statistics) with the j-th of the c periods of a bin 
 (j + ½)/c of the bin's width, so within ``resolution_s`` (and a loop that holds its period to
 well under a bin reports it to about that: not a bin centre); when one falls at or above
 ``range_s`` (a stalled loop) they are computed exactly from the ring.
+
+The ring, the bins and the counters are numpy arrays (:attr:`PeriodStats.arrays`) that the
+compiled :func:`tick_into` updates, so a compiled loop (the haptic process's batch of cycles,
+:mod:`station.processes.haptic_batch`) records its periods without returning to Python;
+:meth:`PeriodStats.tick` calls the same function.
 """
 
 from __future__ import annotations
 
 import math
-from array import array
 from dataclasses import dataclass
+from typing import NamedTuple
 
+import numba
 import numpy as np
 
 _QUANTILES = (0.5, 0.99, 0.999)
+
+ACC_N, ACC_LAST, ACC_GAPS, ACC_MAX, ACC_PER_BIN, ACC_TOP, ACC_GAP_S, ACC_SIZE = range(8)
+"""``acc``: periods recorded, the previous cycle's time [s] (NaN before the first), periods
+above ``gap_s``, the largest period [s], bins per second, the overflow bin's index, ``gap_s``
+[s] (counts are whole numbers in float64)."""
+
+
+class StatsArrays(NamedTuple):
+    """What :func:`tick_into` updates: the ring of periods [s], each one's bin, the bins'
+    counts (int64, the last one the overflow bin) and the counters (``ACC_*``)."""
+
+    ring: np.ndarray
+    bins: np.ndarray
+    counts: np.ndarray
+    acc: np.ndarray
+
+
+@numba.njit(cache=True, nogil=True)
+def tick_into(
+    ring: np.ndarray, bins: np.ndarray, counts: np.ndarray, acc: np.ndarray, t: float
+) -> None:
+    """Record a cycle that started at ``t`` [s] (the period is from the previous one)."""
+    last = acc[ACC_LAST]
+    acc[ACC_LAST] = t
+    if math.isnan(last):
+        return
+    dt = t - last
+    n, size = int(acc[ACC_N]), ring.size
+    i = n % size
+    top = int(acc[ACC_TOP])
+    b = min(max(int(dt * acc[ACC_PER_BIN]), 0), top)
+    if n >= size:
+        counts[bins[i]] -= 1
+    counts[b] += 1
+    bins[i] = b
+    ring[i] = dt
+    acc[ACC_N] = n + 1
+    if dt > acc[ACC_GAP_S]:
+        acc[ACC_GAPS] += 1.0
+    if dt > acc[ACC_MAX]:
+        acc[ACC_MAX] = dt
 
 
 @dataclass(frozen=True)
@@ -59,53 +106,44 @@ class PeriodStats:
     ) -> None:
         if capacity < 1 or not 0.0 < resolution_s < range_s < math.inf:
             raise ValueError(f"need capacity >= 1 and 0 < resolution_s < range_s, got {capacity}")
-        self._ring = array("d", bytes(8 * capacity))
-        self._bins = array("q", bytes(8 * capacity))
-        """Bin of each period in the ring."""
         self._top = math.ceil(range_s / resolution_s)
         """Index of the overflow bin (periods at or above ``range_s``)."""
-        self._counts = array("q", bytes(8 * (self._top + 1)))
-        self._per_bin = 1.0 / resolution_s
+        acc = np.zeros(ACC_SIZE)
+        acc[ACC_LAST] = math.nan
+        acc[ACC_PER_BIN], acc[ACC_TOP], acc[ACC_GAP_S] = 1.0 / resolution_s, self._top, gap_s
+        self.arrays = StatsArrays(
+            np.zeros(capacity), np.zeros(capacity, np.int64), np.zeros(self._top + 1, np.int64), acc
+        )
+        """The state :func:`tick_into` updates (a compiled loop may pass it on)."""
         self.resolution_s = resolution_s
-        self._n = 0
         self._ranks_n = 0
         self._rank_frac = self._rank_targets = np.zeros(0)
         """Order statistics of the quantiles for a window of ``_ranks_n`` periods."""
-        self._last: float | None = None
         self.gap_s = gap_s
-        self.gaps = 0
-        self.max_s = 0.0
 
     def tick(self, t: float) -> None:
         """Record a cycle that started at ``t`` [s] (the period is from the previous one)."""
-        last, self._last = self._last, t
-        if last is None:
-            return
-        dt = t - last
-        n, size = self._n, len(self._ring)
-        i = n % size
-        b = min(max(int(dt * self._per_bin), 0), self._top)
-        counts = self._counts
-        if n >= size:
-            counts[self._bins[i]] -= 1
-        counts[b] += 1
-        self._bins[i] = b
-        self._ring[i] = dt
-        self._n = n + 1
-        if dt > self.gap_s:
-            self.gaps += 1
-        if dt > self.max_s:
-            self.max_s = dt
+        tick_into(*self.arrays, t)
 
     @property
     def count(self) -> int:
         """Periods recorded since the start."""
-        return self._n
+        return int(self.arrays.acc[ACC_N])
+
+    @property
+    def gaps(self) -> int:
+        """Periods above ``gap_s`` since the start."""
+        return int(self.arrays.acc[ACC_GAPS])
+
+    @property
+    def max_s(self) -> float:
+        """The largest period since the start [s] (0 before the second tick)."""
+        return float(self.arrays.acc[ACC_MAX])
 
     def periods(self) -> np.ndarray:
         """The retained periods [s], oldest first (a copy)."""
-        ring = np.frombuffer(self._ring, dtype=np.float64)
-        n, size = self._n, ring.size
+        ring = self.arrays.ring
+        n, size = self.count, ring.size
         if n <= size:
             return ring[:n].copy()
         i = n % size
@@ -113,7 +151,8 @@ class PeriodStats:
 
     def summary(self) -> PeriodSummary:
         """Percentiles of the retained window, the all-time max and gap count."""
-        n = min(self._n, len(self._ring))
+        count = self.count
+        n = min(count, self.arrays.ring.size)
         if n == 0:
             nan = math.nan
             return PeriodSummary(0, nan, nan, nan, nan, self.gaps, self.gap_s)
@@ -122,7 +161,7 @@ class PeriodStats:
             below = np.floor(ranks)
             self._rank_frac = ranks - below
             self._rank_targets = np.concatenate((below, np.ceil(ranks))) + 1.0
-        counts = np.frombuffer(self._counts, dtype=np.int64)
+        counts = self.arrays.counts
         cumulative = np.cumsum(counts)
         targets = self._rank_targets
         bins = np.searchsorted(cumulative, targets)
@@ -135,4 +174,4 @@ class PeriodStats:
             lo, hi = order[: len(_QUANTILES)], order[len(_QUANTILES) :]
             values = lo + (hi - lo) * self._rank_frac
         p50, p99, p999 = (float(v) for v in values)
-        return PeriodSummary(self._n, p50, p99, p999, self.max_s, self.gaps, self.gap_s)
+        return PeriodSummary(count, p50, p99, p999, self.max_s, self.gaps, self.gap_s)
