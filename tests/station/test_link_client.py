@@ -306,3 +306,19 @@ def test_a_telemetry_backlog_does_not_delay_the_command_stream(drone, monkeypatc
     gaps = np.diff([*arrivals, deadline])
     assert decoded > 100  # the backlog was being decoded meanwhile
     assert gaps.max() < 0.1, f"{gaps.max():.3f} s without a command"
+
+
+def test_arrival_flags_are_set_after_the_message_is_the_latest(drone) -> None:
+    """The haptic process's compiled cycles poll a flag the I/O thread sets on each estimate;
+    it is set only once :meth:`latest` holds the message, and only for its topic."""
+    flags = np.zeros(2)
+    with LinkClient(drone.endpoints, config=ClientConfig(send_commands=False)) as client:
+        client.flag_arrivals(Estimate.TOPIC, flags, 1)
+        drone.until_connected(client)
+        assert flags[1] == 0.0  # Imu probes only
+        for i in range(3):
+            flags[1] = 0.0
+            drone.publish(Estimate(t=float(i)))
+            assert wait_until(lambda: flags[1] == 1.0)
+            assert _latest_t(client, Estimate.TOPIC) == float(i)
+        assert flags[0] == 0.0
