@@ -258,7 +258,7 @@ class HapticServer:
                     last_estimate = got
                     if isinstance(got.message, Estimate):
                         loop.update_estimate(got.message, t)
-            elif not n:
+            if not n:  # no cycle since the last checks: on to the pending one
                 continue
             self._handle_control(t)
             if self.watch.gone(t):
@@ -272,8 +272,6 @@ class HapticServer:
                     last_camera = camera
                     if isinstance(camera.message, CameraInfo):
                         self._describe_camera(camera.message)
-            if not n:
-                continue
             if t_row >= next_publish or n_rows == len(rows):
                 next_publish = max(next_publish + publish_dt, t_row)
                 body = {

@@ -18,7 +18,9 @@ on the loop's clock, so its age is judged on one clock; the vehicle's flight mod
 term (no pull during the autonomous take-off and landing, :mod:`station.teleop.force_cue`).
 Pacing (:class:`Pacer`) sleeps to the next deadline of ``time.perf_counter`` (spinning the
 last ``spin_s``, if any); :class:`station.teleop.period_stats.PeriodStats` keeps the measured
-periods for p50/p99/p99.9/max and counts gaps above 5 ms.
+periods for p50/p99/p99.9/max and counts gaps above 5 ms. The haptic process paces on the same
+grid inside compiled batches of cycles (:mod:`station.processes.haptic_batch`), through
+:meth:`HapticLoop.mock_arguments` and :meth:`HapticLoop.deliver`.
 """
 
 from __future__ import annotations
