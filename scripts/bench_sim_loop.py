@@ -6,11 +6,14 @@ that emulates a slower machine.
         [--repeats 1] [--camera 320x240] [--cpu-quota 45]
 
 Per repeat, ``hapteleop simulate`` runs as a child process (30 Hz camera, odometry on, batch
-mode) and the reference loop ``s = 0; for i in range(10**7): s += i`` runs in another child;
-with ``--cpu-quota PCT`` both run in one cgroup limited to PCT % of one core (cgroup v2
-``cpu.max`` or v1 ``cpu.cfs_quota_us``; needs root). Prints the reference loop's time [s], the
-simulator's CPU time (user + system of the whole process) per simulated second, their ratio
-(the target of issue 15 is ≤ 0.17) and the real-time factor, medians over the repeats.
+mode) and the reference loop ``s = 0; for i in range(10**7): s += i`` runs in another child
+just before and again just after it (the load of a shared machine moves between the two; the
+ratio uses their median, i.e. their mean); with ``--cpu-quota PCT`` all three run in one
+cgroup limited to PCT % of one core (cgroup v2 ``cpu.max`` or v1 ``cpu.cfs_quota_us``; needs
+root). Prints the reference loop's time before and after the simulator and their median [s],
+the simulator's CPU time (user + system of the whole process) per simulated second, its ratio
+to that median (the target of issue 15 is ≤ 0.17) and the real-time factor, medians over the
+repeats.
 """
 
 from __future__ import annotations
@@ -92,22 +95,33 @@ def main() -> None:
     rows = []
     with cpu_quota(args.cpu_quota) as procs, tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.repeats):
-            reference = float(run_child([sys.executable, "-c", REFERENCE], procs)[0])
+            before = float(run_child([sys.executable, "-c", REFERENCE], procs)[0])
             sim = [hapteleop, "simulate", "--scenario", args.scenario, "--seed", str(seed)]
             sim += ["--duration", str(args.duration), "--camera", args.camera]
             sim += ["--out", tmp, "--force", "--quiet"]
             _, cpu, _ = run_child(sim, procs)
+            after = float(run_child([sys.executable, "-c", REFERENCE], procs)[0])
+            reference = statistics.median((before, after))
             summary = json.loads((Path(tmp) / "summary.json").read_text())
             per_s = cpu / summary["duration_s"]
-            rows.append((reference, per_s, per_s / reference, summary["realtime_factor"]))
+            rows.append(
+                (before, after, reference, per_s, per_s / reference, summary["realtime_factor"])
+            )
     quota = "no quota" if args.cpu_quota is None else f"CPU quota {args.cpu_quota:g} %"
     print(
         f"scenario {args.scenario}, {args.duration:g} s simulated, camera {args.camera} at "
         f"30 Hz, {quota}, median of {args.repeats}"
     )
-    names = ("reference loop [s]", "CPU per simulated s [s]", "ratio", "real-time factor")
+    names = (
+        "reference loop before [s]",
+        "reference loop after [s]",
+        "reference loop [s]",
+        "CPU per simulated s [s]",
+        "ratio",
+        "real-time factor",
+    )
     for i, name in enumerate(names):
-        print(f"{name:>24} {statistics.median(r[i] for r in rows):8.3f}")
+        print(f"{name:>26} {statistics.median(r[i] for r in rows):8.3f}")
 
 
 if __name__ == "__main__":

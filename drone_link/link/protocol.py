@@ -180,8 +180,13 @@ def _header_dict(header: Header) -> dict[str, object]:
 
 
 def encode_message(message: Message, header: Header) -> list[bytes]:
-    """``[topic, payload]`` for a small message."""
-    payload = message.to_dict()
+    """``[topic, payload]`` for a small message.
+
+    Fast path (≈ 570 messages a second leave the drone): the instance ``__dict__`` goes
+    straight to MessagePack, which packs tuples as arrays and str-valued enums as their
+    values, so the bytes are those of ``message.to_dict()`` (equal by test).
+    """
+    payload = vars(message).copy()  # never the instance's own dict
     payload.update(_header_dict(header))
     return [message.TOPIC.encode(), msgpack.packb(payload, use_bin_type=True)]
 

@@ -313,3 +313,16 @@ def test_fuzz_hostile_payloads_on_known_topics(topic, fields, with_header, buffe
     for table in (DRONE_TO_STATION, STATION_TO_DRONE):
         out = _decode_or_reason(frames, table)
         assert isinstance(out, DropReason) or (out.topic == topic and table.knows(topic))
+
+
+@settings(max_examples=300, deadline=None)
+@given(any_message)
+def test_small_message_bytes_are_those_of_to_dict(message) -> None:
+    """The fast path (the instance's fields packed as they are) gives the bytes of the
+    message's ``to_dict()`` layout with the header, packed by msgpack itself."""
+    header = dataclasses.asdict(HEADER)
+    reference = {**message.to_dict(), **{k: header[k] for k in HEADER_KEYS}}
+    topic, payload = encode_message(message, HEADER)
+    assert topic == message.TOPIC.encode()
+    assert payload == msgpack.packb(reference, use_bin_type=True)
+    assert vars(message).keys() == {f.name for f in dataclasses.fields(message)}  # untouched
