@@ -1,6 +1,7 @@
 """CPU of the drone's link publish side with the telemetry of ``train``, without the simulator.
 
     PYTHONPATH=TREE .venv/bin/python scripts/bench_drone_publish.py [--seconds 20] [--repeats 3]
+        [--idle]
 
 A :class:`~drone_link.link.server.LinkServer` serves, paced to the wall clock, what
 ``hapteleop drone --sim`` publishes in flight (counted on a listen-only client): per 10 ms
@@ -8,10 +9,11 @@ step of the simulator an estimate, a ground truth, an IMU sample, a status and a
 (100 Hz each); at 30 Hz a 320 × 240 depth and colour frame (raw) and an obstacle of 8
 points. Three subscribers in another process (everything, ``/drone/``, ``/camera/``: the
 recorder, the haptic process, the window) drain the telemetry. Printed: the CPU of the
-server's thread and of ZeroMQ's I/O thread of this process [ms per second] (from
+server's thread and of its ZeroMQ context's threads (I/O, reaper) [ms per second] (from
 ``/proc/self/task``), median over the repeats, and the time to encode one small message of
-the mix [µs] (median of 5 passes). Run it with ``PYTHONPATH`` set to each tree to compare
-them on one machine in one session.
+the mix [µs] (median of 5 passes). ``--idle``: the backend produces nothing, so only the
+server's 250 Hz tick (the watchdog check and the empty telemetry poll) is left. Run it with
+``PYTHONPATH`` set to each tree to compare them on one machine in one session.
 """
 
 from __future__ import annotations
@@ -74,9 +76,11 @@ def frame_messages(t: float) -> list[Message]:
 
 class PacedBackend:
     """Vehicle stand-in: a thread appends one step's messages every ``STEP_S`` of wall time
-    (and the frames of every third step) under a lock, as :class:`SimBackend` does."""
+    (and the frames of every third step) under a lock, as :class:`SimBackend` does;
+    ``idle``: nothing."""
 
-    def __init__(self) -> None:
+    def __init__(self, *, idle: bool = False) -> None:
+        self._idle = idle
         rng = np.random.default_rng(0)
         self._depth = (1500 + rng.normal(0, 20, (240, 320))).astype(np.uint16)
         self._rgb = rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)
@@ -96,6 +100,8 @@ class PacedBackend:
     def _run(self) -> None:
         start = time.monotonic()
         step = 0
+        if self._idle:
+            self._stop.wait()
         while not self._stop.wait(max(0.0, start + step * STEP_S - time.monotonic())):
             t = step * STEP_S
             messages = step_messages(t)
@@ -151,19 +157,18 @@ def thread_cpu_s(native_id: int) -> float:
     return (int(fields[11]) + int(fields[12])) / TICKS
 
 
-def zmq_io_threads() -> list[int]:
-    """Native ids of ZeroMQ's I/O threads of this process."""
-    tasks = Path("/proc/self/task")
-    return [int(t.name) for t in tasks.iterdir() if (t / "comm").read_text().startswith("ZMQbg/IO")]
+def thread_ids() -> set[int]:
+    """Native ids of the threads of this process."""
+    return {int(t.name) for t in Path("/proc/self/task").iterdir()}
 
 
-def run_once(seconds: float) -> tuple[float, float]:
-    """Server thread and ZeroMQ I/O CPU [ms per second] over ``seconds`` of serving."""
+def run_once(seconds: float, *, idle: bool) -> tuple[float, float]:
+    """Server thread and ZeroMQ CPU [ms per second] over ``seconds`` of serving."""
     port = free_port_pair()
-    backend = PacedBackend()
-    before_io = set(zmq_io_threads())
+    backend = PacedBackend(idle=idle)
+    before = thread_ids()
     server = LinkServer(backend, Endpoints(port=port))
-    io_threads = [t for t in zmq_io_threads() if t not in before_io]
+    io_threads = sorted(thread_ids() - before)  # ZeroMQ's I/O and reaper threads
     spawn = multiprocessing.get_context("spawn")
     stop_subs = spawn.Event()
     subs = spawn.Process(target=_subscribers, args=(f"tcp://127.0.0.1:{port + 1}", stop_subs))
@@ -216,17 +221,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=20.0, help="serving time per repeat")
     parser.add_argument("--repeats", type=int, default=3, help="runs; the median is printed")
+    parser.add_argument(
+        "--idle", action="store_true", help="publish nothing: the cost of the server's tick"
+    )
     args = parser.parse_args()
     import drone_link
 
     print(f"tree {Path(drone_link.__file__).parents[1]}, load {os.getloadavg()[0]:.2f}")
     print(f"encode one small message: {encode_us():.2f} µs")
-    runs = [run_once(args.seconds) for _ in range(args.repeats)]
+    runs = [run_once(args.seconds, idle=args.idle) for _ in range(args.repeats)]
     for server_ms, io_ms in runs:
-        print(f"  run: server thread {server_ms:.1f} ms/s, ZeroMQ I/O {io_ms:.1f} ms/s")
+        print(f"  run: server thread {server_ms:.1f} ms/s, ZeroMQ {io_ms:.1f} ms/s")
     print(
         f"median of {args.repeats}: server thread {statistics.median(r[0] for r in runs):.1f} "
-        f"ms/s, ZeroMQ I/O {statistics.median(r[1] for r in runs):.1f} ms/s, "
+        f"ms/s, ZeroMQ {statistics.median(r[1] for r in runs):.1f} ms/s, "
         f"load {os.getloadavg()[0]:.2f}"
     )
 
