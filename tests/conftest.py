@@ -4,6 +4,7 @@ logs laid out as a starved recorder wrote them (overlapping chunks)."""
 
 from __future__ import annotations
 
+import importlib.util
 import io
 import os
 import subprocess
@@ -56,6 +57,20 @@ def pytest_runtest_setup(item: pytest.Item) -> None:
         )
     warm_haptic = "from station.teleop.haptic_loop import warm_up; warm_up()"
     subprocess.run([sys.executable, "-c", warm_haptic], cwd=REPO_ROOT, check=True)
+
+
+@pytest.fixture(scope="session")
+def link_vehicle_stub():
+    """The link tests' stand-in vehicle module (``tests/drone_link/link/link_vehicle_stub.py``)
+    for tests outside that folder."""
+    if "link_vehicle_stub" not in sys.modules:
+        path = REPO_ROOT / "tests" / "drone_link" / "link" / "link_vehicle_stub.py"
+        spec = importlib.util.spec_from_file_location("link_vehicle_stub", path)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["link_vehicle_stub"] = module
+        spec.loader.exec_module(module)
+    return sys.modules["link_vehicle_stub"]
 
 
 @pytest.fixture(scope="session")

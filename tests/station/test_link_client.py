@@ -4,12 +4,9 @@ command stream that stops when its producer does."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 import threading
 import time
 from collections.abc import Iterator
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -38,17 +35,6 @@ from station import link_client
 from station.link_client import ClientConfig, LinkClient, LinkClientError
 
 pytestmark = pytest.mark.integration
-
-STUB_PATH = Path(__file__).resolve().parents[1] / "drone_link" / "link" / "link_vehicle_stub.py"
-
-
-def load_stub():
-    if "link_vehicle_stub" not in sys.modules:
-        spec = importlib.util.spec_from_file_location("link_vehicle_stub", STUB_PATH)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules["link_vehicle_stub"] = module
-        spec.loader.exec_module(module)
-    return sys.modules["link_vehicle_stub"]
 
 
 def wait_until(predicate, timeout_s: float = 3.0) -> bool:
@@ -238,8 +224,8 @@ def test_only_small_telemetry_topics_can_be_taken_as_received() -> None:
             ClientConfig(raw_topics=frozenset({topic}))
 
 
-def test_two_clients_fly_and_record_the_real_server_at_once() -> None:
-    stub = load_stub()
+def test_two_clients_fly_and_record_the_real_server_at_once(link_vehicle_stub) -> None:
+    stub = link_vehicle_stub
     vehicle = stub.StubVehicle(frame_shape=(48, 64))
     # The default send queue (1000 messages per subscriber, ≈ 1.7 s of the simulator's
     # traffic) can overflow when a loaded host stalls a client for longer; what is tested

@@ -7,10 +7,8 @@ recorded estimates and 19,020 messages lost in the server's send queue of 100 me
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import signal
-import sys
 import threading
 import time
 from pathlib import Path
@@ -25,17 +23,7 @@ from drone_link.messages import Estimate
 from station.processes.recorder_process import RecorderConfig, RecorderProcess
 
 pytestmark = pytest.mark.integration
-STUB_PATH = Path(__file__).resolve().parents[2] / "drone_link" / "link" / "link_vehicle_stub.py"
 STALL_S = 2.0
-
-
-def _stub():
-    if "link_vehicle_stub" not in sys.modules:
-        spec = importlib.util.spec_from_file_location("link_vehicle_stub", STUB_PATH)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules["link_vehicle_stub"] = module
-        spec.loader.exec_module(module)
-    return sys.modules["link_vehicle_stub"]
 
 
 def _estimate_times(path: Path) -> list[float]:
@@ -46,8 +34,10 @@ def _estimate_times(path: Path) -> list[float]:
         return []
 
 
-def test_a_recorder_stalled_for_two_seconds_keeps_every_estimate(tmp_path: Path) -> None:
-    vehicle = _stub().StubVehicle(frame_shape=(240, 320), frame_hz=30.0)
+def test_a_recorder_stalled_for_two_seconds_keeps_every_estimate(
+    tmp_path: Path, link_vehicle_stub
+) -> None:
+    vehicle = link_vehicle_stub.StubVehicle(frame_shape=(240, 320), frame_hz=30.0)
     server = LinkServer(vehicle, Endpoints(port=free_port_pair()))
     stop = threading.Event()
     thread = threading.Thread(target=server.run, args=(stop,), daemon=True)
