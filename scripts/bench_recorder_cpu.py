@@ -50,6 +50,7 @@ from drone_link.messages import (
     GroundTruth,
     HapticState,
     Imu,
+    Message,
     Obstacle,
     YawRate,
 )
@@ -87,6 +88,35 @@ def reference_loop_s() -> float:
     return float(out.stdout)
 
 
+def small_messages(t: float, tick: int) -> list[Message]:
+    """The drone's small messages of 100 Hz tick ``tick`` at drone time ``t`` [s] (the
+    obstacle on every third tick, with the frames)."""
+    small: list[Message] = [
+        Estimate(t=t, v=(0.3, 0.0, 0.0)),
+        GroundTruth(t=t, v=(0.3, 0.0, 0.0), position=(1.0, 0.0, 1.0)),
+        Imu(t=t, gyro=(0.0, 0.01, 0.0), accel=(0.0, 0.0, -9.81)),
+        DroneStatus(t=t),
+        YawRate(t=t, commanded=0.1, measured=0.09),
+    ]
+    if tick % 3 == 0:
+        small.append(Obstacle(t=t, v_obs=(-0.1, 0.0, 0.0), points=((1.2, 0.1, 0.0),) * 8))
+    return small
+
+
+def haptic_states(now: float) -> list[dict]:
+    """The ten haptic states (as the IPC carries them) of the 10 ms ending at ``now``."""
+    return [
+        HapticState(
+            t=now - 1e-3 * (9 - k),
+            position=(0.01, 0.002 * k, 0.0),
+            velocity=(0.1, 0.0, 0.0),
+            force=(-0.2, 0.0, 0.0),
+            buttons=1,
+        ).to_dict()
+        for k in range(10)
+    ]
+
+
 class Traffic:
     """The publisher thread (see the module docstring); ``wall0`` is the drone clock's zero."""
 
@@ -114,15 +144,7 @@ class Traffic:
         while not self._stop.is_set():
             now = time.time()
             t = now - wall0
-            small = [
-                Estimate(t=t, v=(0.3, 0.0, 0.0)),
-                GroundTruth(t=t, v=(0.3, 0.0, 0.0), position=(1.0, 0.0, 1.0)),
-                Imu(t=t, gyro=(0.0, 0.01, 0.0), accel=(0.0, 0.0, -9.81)),
-                DroneStatus(t=t),
-                YawRate(t=t, commanded=0.1, measured=0.09),
-            ]
-            if tick % 3 == 0:
-                small.append(Obstacle(t=t, v_obs=(-0.1, 0.0, 0.0), points=((1.2, 0.1, 0.0),) * 8))
+            small = small_messages(t, tick)
             for message in small if "drone" in self.streams else small[:1]:
                 self._drone.send_multipart(encode_message(message, seq.next(now)))
             if tick % 3 == 0 and "drone" in self.streams:
@@ -131,16 +153,7 @@ class Traffic:
                     ColorImage(t=t, rgb=self._rgb),
                 ):
                     self._drone.send_multipart(encode_image(image, seq.next(now)), copy=False)
-            states = [
-                HapticState(
-                    t=now - 1e-3 * (9 - k),
-                    position=(0.01, 0.002 * k, 0.0),
-                    velocity=(0.1, 0.0, 0.0),
-                    force=(-0.2, 0.0, 0.0),
-                    buttons=1,
-                ).to_dict()
-                for k in range(10)
-            ]
+            states = haptic_states(now)
             command = Command(t=now, v_des=(0.3, 0.0, 0.0), yaw_rate=0.0).to_dict()
             body = {"states": states, "commands": [command], "cue": None}
             if "haptic" in self.streams:

@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_recorder_cpu import haptic_states, small_messages
 
 from drone_link.flightlog import FlightLogWriter
 from drone_link.link.protocol import (
@@ -36,14 +37,6 @@ from drone_link.link.protocol import (
 from drone_link.messages import (
     ColorImage,
     DepthImage,
-    DroneStatus,
-    Estimate,
-    GroundTruth,
-    HapticState,
-    Imu,
-    Message,
-    Obstacle,
-    YawRate,
 )
 from station.link_client import Received
 from station.processes.recorder import RAW_TOPICS, Recorder
@@ -69,28 +62,12 @@ def traffic(seconds: float) -> tuple[list[list[bytes]], list[tuple[list, list, f
             tick = p * TICKS_PER_POLL + k
             t = tick * 0.01
             now = WALL0 + t
-            small: list[Message] = [
-                Estimate(t=t, v=(0.3, 0.0, 0.0)),
-                GroundTruth(t=t, v=(0.3, 0.0, 0.0), position=(1.0, 0.0, 1.0)),
-                Imu(t=t, gyro=(0.0, 0.01, 0.0), accel=(0.0, 0.0, -9.81)),
-                DroneStatus(t=t),
-                YawRate(t=t, commanded=0.1, measured=0.09),
-            ]
+            small = small_messages(t, tick)
             if tick % 3 == 0:
-                small.append(Obstacle(t=t, v_obs=(-0.1, 0.0, 0.0), points=((1.2, 0.1, 0.0),) * 8))
                 for image in (DepthImage(t=t, depth_mm=depth), ColorImage(t=t, rgb=rgb)):
                     frames.append(Received(image.TOPIC, image, 0, now, now + 0.002))
             wire += [encode_message(m, seq.next(now)) for m in small]
-            states += [
-                HapticState(
-                    t=now - 1e-3 * (9 - j),
-                    position=(0.01, 0.002 * j, 0.0),
-                    velocity=(0.1, 0.0, 0.0),
-                    force=(-0.2, 0.0, 0.0),
-                    buttons=1,
-                ).to_dict()
-                for j in range(10)
-            ]
+            states += haptic_states(now)
         polls.append((frames, states, WALL0 + (p + 1) * POLL_S))
     return wire, polls
 
