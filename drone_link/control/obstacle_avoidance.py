@@ -10,10 +10,14 @@ and extrinsics (``R_CQ``, ``p_QC_Q``) and the roll/pitch estimate (to rotate int
    these are the local minima of the paper;
 3. the minima are rotated into H (``p_H = R_QH p_Q``, ``R_QH = R_y(θ̂) R_x(φ̂)``) and stored in a
    short memory, one per direction bin (azimuth × elevation of ``bin_deg``): a fresh minimum
-   replaces the bin's point, a bin not refreshed for ``memory_s`` is emptied. The memory keeps
-   an obstacle that has come closer than the sensor's 0.8 m minimum range (it then vanishes from
-   the image just when it matters most) and, holding one point per direction, stops noise from
-   stacking many minima of the same surface;
+   replaces the bin's point, a bin not refreshed for ``memory_s`` is emptied, and so is a bin
+   whose point the current frame sees (it projects onto a valid reading, within ``stride_px``,
+   of the image the minima are taken from): the frame's own minima stand for that direction.
+   A remembered point and a fresh one less than ``bin_deg`` apart in direction are one
+   minimum, the nearer is kept (the non-minimum suppression of step 2 carried past the image's
+   border). The memory keeps an obstacle that has come closer than the sensor's 0.8 m minimum
+   range (it then vanishes from the image just when it matters most) or has left the field of
+   view, and it counts a surface point once when its minimum moves across a bin edge;
 4. each stored point at clearance ρ = |p_H| − ``body_radius_m`` < ρ₀ adds Khatib's repulsive
    velocity ``η (1/ρ − 1/ρ₀) / ρ²`` along ``−p_H / |p_H|`` (away from the point); the sum, its
    vertical part scaled by ``vertical_gain``, is saturated to ``v_max`` and is v_obs. The
@@ -203,12 +207,16 @@ class ObstacleAvoidance:
             self._bin_points @= rot_z(-yaw_rate * dt).T
         R_QH = R_QH_from_roll_pitch(roll, pitch)
         points_H = self.depth_minima_Q(depth_mm, R_QH, floor_depth_m) @ R_QH.T
+        remembered = np.flatnonzero(self._bin_time >= t - self.params.memory_s)
+        seen = self._seen_now(self._bin_points[remembered], depth_mm, R_QH)
+        self._bin_time[remembered[seen]] = -np.inf
         if len(points_H):
             bins = self._bin_index(points_H)
             order = np.argsort(-np.linalg.norm(points_H, axis=1))
             # Fancy assignment keeps the last write per bin: the nearest point, sorted last.
             self._bin_points[bins[order]] = points_H[order]
             self._bin_time[bins] = t
+            self._suppress_remembered_neighbours(t)
         active = self._bin_time >= t - self.params.memory_s
         kept = self._bin_points[active]
         vx, vy, vz = khatib_velocity(kept, self.params)
@@ -217,6 +225,40 @@ class ObstacleAvoidance:
             v_obs=(float(vx), float(vy), float(vz)),
             points=tuple((float(x), float(y), float(z)) for x, y, z in kept),
         )
+
+    def _suppress_remembered_neighbours(self, t: float) -> None:
+        """Of a remembered and a fresh (taken at ``t``) point less than ``bin_deg`` apart in
+        direction, empty the bin of the farther."""
+        fresh = np.flatnonzero(self._bin_time == t)
+        old = np.flatnonzero((self._bin_time < t) & (self._bin_time >= t - self.params.memory_s))
+        if len(old) == 0:
+            return
+        r_f = np.linalg.norm(self._bin_points[fresh], axis=1)
+        r_o = np.linalg.norm(self._bin_points[old], axis=1)
+        cos = (self._bin_points[old] @ self._bin_points[fresh].T) / np.outer(r_o, r_f)
+        close = cos > math.cos(math.radians(self.params.bin_deg))
+        old_farther = r_o[:, None] >= r_f[None, :]
+        self._bin_time[old[(close & old_farther).any(axis=1)]] = -np.inf
+        self._bin_time[fresh[(close & ~old_farther).any(axis=0)]] = -np.inf
+
+    def _seen_now(self, points_H: np.ndarray, depth_mm: np.ndarray, R_QH: np.ndarray) -> np.ndarray:
+        """Which of ``points_H`` (N, 3) [m, in H relative to O_Q] the frame covers: they project
+        into the detector's (cropped) image with a depth reading within ``stride_px`` of their
+        pixel (one dropout does not hide a surface)."""
+        p_C = (points_H @ R_QH - self.p_QC_Q) @ self.R_CQ
+        z = p_C[:, 2]
+        k, s = self.intrinsics, self.params.stride_px
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.rint(k.fx * p_C[:, 0] / z + k.cx)
+            v = np.rint(k.fy * p_C[:, 1] / z + k.cy)
+        w, h = self._cols * s, self._rows * s
+        inside = (z > 1e-6) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
+        seen = np.zeros(len(points_H), dtype=bool)
+        step = np.array([-s, 0, s])
+        rows = np.clip(v[inside, None, None].astype(int) + step[None, :, None], 0, h - 1)
+        cols = np.clip(u[inside, None, None].astype(int) + step[None, None, :], 0, w - 1)
+        seen[inside] = (depth_mm[rows, cols] > 0).any(axis=(1, 2))
+        return seen
 
     def _bin_index(self, points_H: np.ndarray) -> np.ndarray:
         width = math.radians(self.params.bin_deg)

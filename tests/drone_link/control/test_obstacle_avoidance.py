@@ -90,6 +90,34 @@ def test_memory_holds_points_that_leave_the_image_and_dead_reckons_them() -> Non
     assert avoidance.update(2.0, blind, 0.0, 0.0).points == ()
 
 
+def test_a_minimum_that_crosses_a_bin_edge_counts_once() -> None:
+    """The patch's minimum at +1.1° and then −1.1° of elevation (either side of the 0° bin edge,
+    where the face ahead of a level vehicle lies): the first frame's point, seen again on the
+    patch in the second frame, must not be remembered next to the second's (docs/estimation.md,
+    "The rebound after a push")."""
+    params = AvoidanceParams(vertical_gain=1.0)
+    avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3), params)
+    avoidance.update(1.0, _plane_with_patch(1.0), roll=0.0, pitch=0.02)
+    second = avoidance.update(1.0 + 1 / 30, _plane_with_patch(1.0), roll=0.0, pitch=-0.02)
+    (point,) = second.points
+    np.testing.assert_allclose(point, [math.cos(0.02), 0.0, math.sin(0.02)], atol=0.005)
+    rho = 1.0 - params.body_radius_m  # Khatib's potential of the one point, by hand
+    magnitude = params.eta * (1.0 / rho - 1.0 / params.influence_m) / rho**2
+    np.testing.assert_allclose(np.linalg.norm(second.v_obs), magnitude, rtol=0.02)
+
+
+def test_memory_drops_a_point_the_camera_sees_through_and_keeps_one_out_of_view() -> None:
+    wall = np.full((480, 640), 2500, np.uint16)  # the patch is gone: the view reaches 2.5 m
+    avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3))
+    avoidance.update(1.0, _plane_with_patch(1.0), 0.0, 0.0)
+    assert avoidance.update(1.1, wall, 0.0, 0.0).points == ()
+    avoidance.reset()
+    first = avoidance.update(1.0, _plane_with_patch(1.0), 0.0, 0.0)
+    nose_up = 0.5  # 29° > the 22.5° half field of view: the point ahead is below the image
+    held = avoidance.update(1.1, wall, 0.0, nose_up)
+    assert held.points == first.points
+
+
 def test_bad_parameters_are_rejected() -> None:
     with pytest.raises(ValueError, match="odd nms_tiles"):
         ObstacleAvoidance(VGA, np.eye(3), np.zeros(3), AvoidanceParams(nms_tiles=2))
