@@ -106,6 +106,20 @@ def test_a_minimum_that_crosses_a_bin_edge_counts_once() -> None:
     np.testing.assert_allclose(np.linalg.norm(second.v_obs), magnitude, rtol=0.02)
 
 
+def test_a_remembered_point_out_of_view_and_a_fresh_one_beside_it_count_once() -> None:
+    """The camera pitches down past the remembered minimum (at +1.1° in H, 25° above the nose,
+    out of the 22.5° half field of view) and sees the same surface 6° lower: the nearer of the
+    two is kept, the farther (fresh, 1.06 m) is suppressed."""
+    avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3))
+    (remembered,) = avoidance.update(1.0, _plane_with_patch(1.0), 0.0, 0.02).points
+    top = np.full((480, 640), 2500, np.uint16)
+    top[:40, 280:360] = 1000  # nearest at its bottom row, 19° above the optical axis
+    alone = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3))
+    (fresh,) = alone.update(1.1, top, 0.0, -0.42).points
+    assert np.linalg.norm(fresh) == pytest.approx(1.0 / math.cos(math.radians(19.1)), abs=0.01)
+    assert avoidance.update(1.1, top, 0.0, -0.42).points == (remembered,)
+
+
 def test_memory_drops_a_point_the_camera_sees_through_and_keeps_one_out_of_view() -> None:
     wall = np.full((480, 640), 2500, np.uint16)  # the patch is gone: the view reaches 2.5 m
     avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3))
