@@ -1,9 +1,9 @@
 """Where the v_obs peaks of the paper scenario come from: the pushes or the rebounds after their
 release (docs/estimation.md, "The rebound after a push"). Reads one ``simulate --scenario
 paper`` flight log; per push prints the largest ‖v_obs‖ while the push is commanded and in the
-1.5 s after its release, with, at each peak, the number of remembered obstacle points inside
-the avoidance's influence, their nearest clearance and the elevation of the camera's optical
-axis; plots the same over 26–50 s.
+2 s after its release (up to the next push's start), with, at each peak, the number of
+remembered obstacle points inside the avoidance's influence, their nearest clearance and the
+elevation of the camera's optical axis; plots the same over 26–50 s.
 
     .venv/bin/python scripts/rebound_analysis.py LOG [LOG ...] [--out docs/figures/rebound.png]
 """
@@ -22,7 +22,8 @@ from drone_link.frames import R_QW_from_euler
 from drone_link.messages import GroundTruth, Obstacle
 from drone_link.vehicle.description import default_vehicle
 
-RELEASE_S = 1.5
+RELEASE_S = 2.0
+"""How long after a push's release its rebound is looked for [s] (issue 16 §4)."""
 WINDOW_S = (26.0, 50.0)
 
 
@@ -54,9 +55,10 @@ def series(log: Path) -> dict[str, np.ndarray]:
 def peaks(s: dict[str, np.ndarray], pushes: list[tuple[float, float]]) -> list[dict]:
     """Per push, the ‖v_obs‖ peak during it and after its release, with what the avoidance saw."""
     out = []
-    for a, b in pushes:
+    for k, (a, b) in enumerate(pushes):
         row: dict = {"push_s": (a, b)}
-        for name, (lo, hi) in (("push", (a, b)), ("release", (b, b + RELEASE_S))):
+        after = min(b + RELEASE_S, pushes[k + 1][0]) if k + 1 < len(pushes) else b + RELEASE_S
+        for name, (lo, hi) in (("push", (a, b)), ("release", (b, after))):
             m = np.flatnonzero((s["t_obs"] >= lo) & (s["t_obs"] < hi))
             i = m[np.argmax(s["v_obs"][m])]
             t = s["t_obs"][i]
@@ -93,7 +95,10 @@ def main() -> None:
         s = series(log)
         label = log.parent.name
         print(f"{label}:")
-        for row in peaks(s, pushes):
+        rows = peaks(s, pushes)
+        above = sum(r["release"]["v_obs_mps"] > r["push"]["v_obs_mps"] for r in rows)
+        print(f"  rebounds above their push: {above} of {len(rows)}")
+        for row in rows:
             p, r = row["push"], row["release"]
             print(
                 f"  push {row['push_s'][0]:.1f}-{row['push_s'][1]:.1f} s: peak {p['v_obs_mps']:.2f}"

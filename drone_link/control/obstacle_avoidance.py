@@ -13,11 +13,12 @@ and extrinsics (``R_CQ``, ``p_QC_Q``) and the roll/pitch estimate (to rotate int
    replaces the bin's point, a bin not refreshed for ``memory_s`` is emptied, and so is a bin
    whose point the current frame sees (it projects onto a valid reading, within ``stride_px``,
    of the image the minima are taken from): the frame's own minima stand for that direction.
-   A remembered point and a fresh one less than ``bin_deg`` apart in direction are one
-   minimum, the nearer is kept (the non-minimum suppression of step 2 carried past the image's
-   border). The memory keeps an obstacle that has come closer than the sensor's 0.8 m minimum
-   range (it then vanishes from the image just when it matters most) or has left the field of
-   view, and it counts a surface point once when its minimum moves across a bin edge;
+   Two points less than ``bin_deg`` apart in direction, fresh or remembered, are one minimum
+   and the nearer is kept (the non-minimum suppression of step 2 carried across bin edges and
+   past the image's border). The memory keeps an obstacle that has come closer than the
+   sensor's 0.8 m minimum range (it then vanishes from the image just when it matters most) or
+   has left the field of view, and it counts a surface once when its minimum moves across a
+   bin edge;
 4. each stored point at clearance ρ = |p_H| − ``body_radius_m`` < ρ₀ adds Khatib's repulsive
    velocity ``η (1/ρ − 1/ρ₀) / ρ²`` along ``−p_H / |p_H|`` (away from the point); the sum, its
    vertical part scaled by ``vertical_gain``, is saturated to ``v_max`` and is v_obs. The
@@ -216,7 +217,7 @@ class ObstacleAvoidance:
             # Fancy assignment keeps the last write per bin: the nearest point, sorted last.
             self._bin_points[bins[order]] = points_H[order]
             self._bin_time[bins] = t
-            self._suppress_remembered_neighbours(t)
+        self._suppress_neighbours(t)
         active = self._bin_time >= t - self.params.memory_s
         kept = self._bin_points[active]
         vx, vy, vz = khatib_velocity(kept, self.params)
@@ -226,20 +227,22 @@ class ObstacleAvoidance:
             points=tuple((float(x), float(y), float(z)) for x, y, z in kept),
         )
 
-    def _suppress_remembered_neighbours(self, t: float) -> None:
-        """Of a remembered and a fresh (taken at ``t``) point less than ``bin_deg`` apart in
-        direction, empty the bin of the farther."""
-        fresh = np.flatnonzero(self._bin_time == t)
-        old = np.flatnonzero((self._bin_time < t) & (self._bin_time >= t - self.params.memory_s))
-        if len(old) == 0:
+    def _suppress_neighbours(self, t: float) -> None:
+        """Of two points held at ``t`` less than ``bin_deg`` apart in direction, empty the bin of
+        the farther (nearest first, greedy)."""
+        held = np.flatnonzero(self._bin_time >= t - self.params.memory_s)
+        if len(held) < 2:
             return
-        r_f = np.linalg.norm(self._bin_points[fresh], axis=1)
-        r_o = np.linalg.norm(self._bin_points[old], axis=1)
-        cos = (self._bin_points[old] @ self._bin_points[fresh].T) / np.outer(r_o, r_f)
-        close = cos > math.cos(math.radians(self.params.bin_deg))
-        old_farther = r_o[:, None] >= r_f[None, :]
-        self._bin_time[old[(close & old_farther).any(axis=1)]] = -np.inf
-        self._bin_time[fresh[(close & ~old_farther).any(axis=0)]] = -np.inf
+        p = self._bin_points[held]
+        r = np.linalg.norm(p, axis=1)
+        order = np.argsort(r)
+        unit = p[order] / r[order, None]
+        close = unit @ unit.T > math.cos(math.radians(self.params.bin_deg))
+        kept = np.ones(len(order), dtype=bool)
+        for i in range(len(order)):
+            if kept[i]:
+                kept[i + 1 :] &= ~close[i, i + 1 :]
+        self._bin_time[held[order[~kept]]] = -np.inf
 
     def _seen_now(self, points_H: np.ndarray, depth_mm: np.ndarray, R_QH: np.ndarray) -> np.ndarray:
         """Which of ``points_H`` (N, 3) [m, in H relative to O_Q] the frame covers: they project

@@ -120,6 +120,19 @@ def test_a_remembered_point_out_of_view_and_a_fresh_one_beside_it_count_once() -
     assert avoidance.update(1.1, top, 0.0, -0.42).points == (remembered,)
 
 
+def test_two_minima_of_one_frame_either_side_of_a_bin_edge_count_once() -> None:
+    """Two image minima 9.8° apart (two tiles beyond each other's suppression window), either
+    side of the 0° azimuth edge: one surface seen through noise; the nearer is kept."""
+    depth = np.full((480, 640), 2500, np.uint16)
+    depth[230:250, 250:271] = 1000  # nearest pixel at column 270: 4.9° left
+    depth[230:250, 370:391] = 1020  # nearest at column 370: 4.9° right
+    avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3))
+    assert len(avoidance.depth_minima_Q(depth)) == 2
+    (point,) = avoidance.update(1.0, depth, 0.0, 0.0).points
+    assert np.linalg.norm(point) == pytest.approx(1.0 / math.cos(math.radians(4.9)), abs=0.003)
+    assert point[1] < 0.0
+
+
 def test_memory_drops_a_point_the_camera_sees_through_and_keeps_one_out_of_view() -> None:
     wall = np.full((480, 640), 2500, np.uint16)  # the patch is gone: the view reaches 2.5 m
     avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3))
