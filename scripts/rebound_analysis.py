@@ -23,7 +23,7 @@ from drone_link.messages import GroundTruth, Obstacle
 from drone_link.vehicle.description import default_vehicle
 
 RELEASE_S = 2.0
-"""How long after a push's release its rebound is looked for [s] (issue 16 §4)."""
+"""How long after a push's release its rebound is looked for [s]."""
 WINDOW_S = (26.0, 50.0)
 
 

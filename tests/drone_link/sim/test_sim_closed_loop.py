@@ -51,10 +51,10 @@ def test_paper_scenario_on_the_estimate_meets_the_targets() -> None:
     for t0, t1 in ((28.0, 33.0), (41.0, 44.0), (46.0, 49.0)):
         assert max(v for t, v in obstacle if t0 <= t < t1) > 0.15, (t0, t1)
     assert max(v for t, v in obstacle if 20.0 <= t < 25.0) < 0.05
-    # ... from the pushes, not from rebounds after their release (issue 16 §4): before each
-    # surface was counted once, v_obs doubled after every release (0.69 against 0.34 m/s).
-    # The margin is the face's nearest point coming into view as the vehicle pitches back
-    # (≈ 0.02 m/s; docs/estimation.md, "The rebound after a push").
+    # ... from the pushes, not from rebounds in the 2 s after their release: before the
+    # avoidance counted each surface once, v_obs doubled after every release (0.69 against
+    # 0.34 m/s). The margin is the face's nearest point coming into view as the vehicle
+    # pitches back (≤ 0.028 m/s; docs/estimation.md, "The rebound after a push").
     pushes = [(c.t_start, c.t_end) for c in get_scenario("paper").segments if c.t_start >= 28.0]
     for k, (t0, t1) in enumerate(pushes):
         after = min(t1 + 2.0, pushes[k + 1][0]) if k + 1 < len(pushes) else t1 + 2.0
