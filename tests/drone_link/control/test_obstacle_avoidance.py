@@ -90,6 +90,61 @@ def test_memory_holds_points_that_leave_the_image_and_dead_reckons_them() -> Non
     assert avoidance.update(2.0, blind, 0.0, 0.0).points == ()
 
 
+def test_a_minimum_that_crosses_a_bin_edge_counts_once() -> None:
+    """The patch's minimum at +1.1° and then −1.1° of elevation (either side of the 0° bin edge,
+    where the face ahead of a level vehicle lies): the first frame's point, seen again on the
+    patch in the second frame, must not be remembered next to the second's (docs/estimation.md,
+    "The rebound after a push")."""
+    params = AvoidanceParams(vertical_gain=1.0)
+    avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3), params)
+    avoidance.update(1.0, _plane_with_patch(1.0), roll=0.0, pitch=0.02)
+    second = avoidance.update(1.0 + 1 / 30, _plane_with_patch(1.0), roll=0.0, pitch=-0.02)
+    (point,) = second.points
+    np.testing.assert_allclose(point, [math.cos(0.02), 0.0, math.sin(0.02)], atol=0.005)
+    rho = 1.0 - params.body_radius_m  # Khatib's potential of the one point, by hand
+    magnitude = params.eta * (1.0 / rho - 1.0 / params.influence_m) / rho**2
+    np.testing.assert_allclose(np.linalg.norm(second.v_obs), magnitude, rtol=0.02)
+
+
+def test_a_remembered_point_out_of_view_and_a_fresh_one_beside_it_count_once() -> None:
+    """The camera pitches down past the remembered minimum (at +1.1° in H, 25° above the nose,
+    out of the 22.5° half field of view) and sees the same surface 6° lower: the nearer of the
+    two is kept, the farther (fresh, 1.06 m) is suppressed."""
+    avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3))
+    (remembered,) = avoidance.update(1.0, _plane_with_patch(1.0), 0.0, 0.02).points
+    top = np.full((480, 640), 2500, np.uint16)
+    top[:40, 280:360] = 1000  # nearest at its bottom row, 19° above the optical axis
+    alone = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3))
+    (fresh,) = alone.update(1.1, top, 0.0, -0.42).points
+    assert np.linalg.norm(fresh) == pytest.approx(1.0 / math.cos(math.radians(19.1)), abs=0.01)
+    assert avoidance.update(1.1, top, 0.0, -0.42).points == (remembered,)
+
+
+def test_two_minima_of_one_frame_either_side_of_a_bin_edge_count_once() -> None:
+    """Two image minima 9.8° apart (two tiles beyond each other's suppression window), either
+    side of the 0° azimuth edge: one surface seen through noise; the nearer is kept."""
+    depth = np.full((480, 640), 2500, np.uint16)
+    depth[230:250, 250:271] = 1000  # nearest pixel at column 270: 4.9° left
+    depth[230:250, 370:391] = 1020  # nearest at column 370: 4.9° right
+    avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3))
+    assert len(avoidance.depth_minima_Q(depth)) == 2
+    (point,) = avoidance.update(1.0, depth, 0.0, 0.0).points
+    assert np.linalg.norm(point) == pytest.approx(1.0 / math.cos(math.radians(4.9)), abs=0.003)
+    assert point[1] < 0.0
+
+
+def test_memory_drops_a_point_the_camera_sees_through_and_keeps_one_out_of_view() -> None:
+    wall = np.full((480, 640), 2500, np.uint16)  # the patch is gone: the view reaches 2.5 m
+    avoidance = ObstacleAvoidance(VGA, camera_R_CQ(0.0, 0.0), np.zeros(3))
+    avoidance.update(1.0, _plane_with_patch(1.0), 0.0, 0.0)
+    assert avoidance.update(1.1, wall, 0.0, 0.0).points == ()
+    avoidance.reset()
+    first = avoidance.update(1.0, _plane_with_patch(1.0), 0.0, 0.0)
+    nose_up = 0.5  # 29° > the 22.5° half field of view: the point ahead is below the image
+    held = avoidance.update(1.1, wall, 0.0, nose_up)
+    assert held.points == first.points
+
+
 def test_bad_parameters_are_rejected() -> None:
     with pytest.raises(ValueError, match="odd nms_tiles"):
         ObstacleAvoidance(VGA, np.eye(3), np.zeros(3), AvoidanceParams(nms_tiles=2))
