@@ -25,6 +25,7 @@ from station.window.depth_colormap import apply_table, depth_index_table
 from station.window.telemetry_model import TelemetryModel
 from ui.live_label import live_label
 from ui.marker_item import MarkerItem
+from ui.redraw_gate import RateGrid
 
 COLORMAP = "turbo"
 """pyqtgraph colour map of the depth palette and scale bar."""
@@ -84,6 +85,11 @@ def age_text(age_s: float) -> str:
     return f"age {age_s:.0f} s" if age_s < 999.5 else "age > 999 s"
 
 
+CAMERA_GRID_TOLERANCE = 0.25
+"""How early a tick may come for a frame at :attr:`CameraView.max_hz` (a fraction of its
+period; the bridge's timer jitters by a few ms)."""
+
+
 class CameraView(QWidget):
     """The camera panel; call :meth:`refresh` from the bridge's ``refreshed`` signal."""
 
@@ -99,6 +105,9 @@ class CameraView(QWidget):
         self._depth_buf = np.zeros((0, 0), np.uint32)
         self._shown_revision = -1
         self._shown_obstacle: object = None
+        self.max_hz: float | None = None
+        """Most frames shown per second [Hz] (None: every new frame); the window sets it."""
+        self._grid = RateGrid(tolerance=CAMERA_GRID_TOLERANCE)
 
         self.graphics = pg.GraphicsLayoutWidget()
         self.graphics.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # keys go to the window
@@ -158,21 +167,28 @@ class CameraView(QWidget):
 
     def _force_redraw(self) -> None:
         self._shown_revision = -1
+        self._grid.reset()
 
     def refresh(self, model: TelemetryModel, now_s: float, text: bool = True) -> None:
-        """Show the newest frame, the minima and staleness; with ``text`` also the frame's age
-        and the minima's line (the window asks for those at its text rate)."""
+        """Show the newest frame and the minima (at most at :attr:`max_hz` of the time
+        ``now_s`` [s]) and staleness (always); with ``text`` also the frame's age and the
+        minima's line (the window asks for those at its text rate)."""
         info = model.camera_info
         if info is not None and (info.depth_min_m, info.depth_max_m) != self.depth_range_m:
             self.set_depth_range((info.depth_min_m, info.depth_max_m))
         stale = model.frame_stale(now_s)
         self.stale_badge.setVisible(stale)
-        if model.frame_revision != self._shown_revision:
-            self._shown_revision = model.frame_revision
-            self._show_frame(model)
-        if model.obstacle is not self._shown_obstacle:
-            self._shown_obstacle = model.obstacle
-            self._show_minima(model)
+        changed = (
+            model.frame_revision != self._shown_revision
+            or model.obstacle is not self._shown_obstacle
+        )
+        if changed and (self.max_hz is None or self._grid.due(now_s, self.max_hz)):
+            if model.frame_revision != self._shown_revision:
+                self._shown_revision = model.frame_revision
+                self._show_frame(model)
+            if model.obstacle is not self._shown_obstacle:
+                self._shown_obstacle = model.obstacle
+                self._show_minima(model)
         if text:
             age = model.frame_age_s()
             self.age_label.setText("no frame yet" if math.isnan(age) else age_text(age))

@@ -31,6 +31,13 @@ from drone_link.messages import FlightMode
 from station.settings import Settings, save_settings, settings_path
 from station.training_sim import arena_named
 from station.window.camera_projection import CameraGeometry
+from station.window.display_rate import (
+    DISPLAY_RATES,
+    DisplayLevel,
+    DisplayRates,
+    DisplayRateState,
+    next_display_state,
+)
 from station.window.operator_actions import StationActions
 from station.window.telemetry_model import Level, LinkState
 from ui.bridge import StationBridge
@@ -50,10 +57,16 @@ from ui.stop_keys import StopKeyFilter
 from ui.training_pad import TrainingPanel
 from ui.window_layout import station_layout
 
-TEXT_HZ = 10.0
+TEXT_HZ = DISPLAY_RATES[DisplayLevel.FULL].text_hz
 """Rate of the panels' and the status bar's text [Hz]: numbers that change 30 times a second
 cannot be read, and a state change (a mode, a STALE frame) shows within 0.1 s; the banner
-(LINK LOST) and the link state in the status bar keep the bridge's rate."""
+(LINK LOST), the link state and the flight mode in the status bar keep the bridge's rate."""
+DISPLAY_NOTES = {
+    DisplayLevel.FULL: "",
+    DisplayLevel.REDUCED: "display at reduced rate: host busy",
+    DisplayLevel.MINIMAL: "display at minimal rate: host busy",
+}
+"""The status panel's note of each display level (:mod:`station.window.display_rate`)."""
 BANNER_STYLE = "background:{colour}; color:white; font-size:22px; font-weight:bold; padding:6px"
 
 
@@ -104,6 +117,8 @@ class StationWindow(QMainWindow):
         self.text_hz: float | None = TEXT_HZ
         """Rate of the panels' and the status bar's text [Hz] (None: every tick)."""
         self._text_grid = RateGrid()
+        self.display = DisplayRateState()
+        """Where the display-rate policy stands (its level gives the views' rates)."""
         self.setWindowTitle("hapteleop — operator station" + (" (training)" if training else ""))
 
         self.banner = QLabel("")
@@ -145,6 +160,7 @@ class StationWindow(QMainWindow):
         app.installEventFilter(self.stop_keys)
         self._connect_actions()
         self.bridge.refreshed.connect(self.refresh)
+        self.apply_display_rates(DISPLAY_RATES[self.display.level])
         self.resize(1600, 1000)
         self.refresh()
 
@@ -259,12 +275,55 @@ class StationWindow(QMainWindow):
             self._shown[label] = text
             label.setText(text)
 
+    def apply_display_rates(self, rates: DisplayRates) -> None:
+        """Set the views' refresh rates (the one place that does; the banner, the link state,
+        the mode, the STALE badge and the recording alarm are not rate-limited)."""
+        self.camera.max_hz = rates.camera_hz
+        self.map_tabs.set_max_rate_hz(rates.maps_hz)
+        self.plots.max_hz = rates.plots_hz
+        self.text_hz = rates.text_hz
+
+    def _adapt_display(self, state: LinkState, now_s: float) -> None:
+        """Step the display rates down while the simulated drone falls behind real time and
+        back up once it keeps up (:func:`next_display_state`); a change is logged and noted."""
+        status = self.bridge.model.status
+        factor = (
+            status.realtime_factor
+            if status is not None and state is LinkState.CONNECTED and not self._resetting
+            else None
+        )
+        before = self.display.level
+        self.display = next_display_state(self.display, now_s, factor)
+        level = self.display.level
+        if level is before:
+            return
+        self.apply_display_rates(DISPLAY_RATES[level])
+        self.status.show_display_note(DISPLAY_NOTES[level])
+        rates = DISPLAY_RATES[level]
+        detail = (
+            f"camera {rates.camera_hz:g} Hz, maps {rates.maps_hz:g} Hz, "
+            f"plots {rates.plots_hz:g} Hz, text {rates.text_hz:g} Hz"
+        )
+        if level < before:
+            self.bridge.model.report(
+                Level.WARNING,
+                f"{DISPLAY_NOTES[level]} (simulation at {factor:.2f}× real time): {detail}",
+                now_s,
+            )
+        else:
+            what = (
+                "display at full rate again" if level is DisplayLevel.FULL else DISPLAY_NOTES[level]
+            )
+            self.bridge.model.report(Level.INFO, f"{what}: {detail}", now_s)
+
     def refresh(self) -> None:
-        """Redraw every panel from the model (the bridge calls this at 30 Hz; the text at most
-        at :attr:`text_hz`, the plots at most at their ``max_hz``)."""
+        """Redraw every panel from the model (the bridge calls this at 30 Hz; the views at
+        the rates of :meth:`apply_display_rates`, which :meth:`_adapt_display` lowers on a
+        starved host)."""
         model, now = self.bridge.model, self.bridge.now()
         state = shown_link_state(model, now)
         self._show_banner(state, now)
+        self._adapt_display(state, now)
         text = self.text_hz is None or self._text_grid.due(now, self.text_hz)
         self.camera.refresh(model, now, text=text)
         self.plots.refresh(model, now)
@@ -276,11 +335,11 @@ class StationWindow(QMainWindow):
         self._set(
             self.status_link, f"<b><span style='color:{colour}'>link {state.value}</span></b>"
         )
+        mode = model.status.mode.value if model.status is not None else "–"
+        self._set(self.status_mode, f"mode {mode}")
         if not text:
             return
         self.status.refresh(model, now)
-        mode = model.status.mode.value if model.status is not None else "–"
-        self._set(self.status_mode, f"mode {mode}")
         age = model.frame_age_s()
         stale = " STALE" if model.frame_stale(now) and model.depth is not None else ""
         frame = "no frame" if math.isnan(age) else f"frame {age_text(age)}"

@@ -70,7 +70,14 @@ class MapTabs(QTabWidget):
             layout.addWidget(label)
             return
         self.view_3d = MapView3D(self._geometry, clock=self._clock)
+        self.view_3d.gate.min_interval_s = self.top_down.gate.min_interval_s
         layout.addWidget(self.view_3d)
+
+    def set_max_rate_hz(self, max_rate_hz: float) -> None:
+        """Most redraws per second of both views (the 3-D one takes it when made)."""
+        self.top_down.gate.set_max_rate_hz(max_rate_hz)
+        if self.view_3d is not None:
+            self.view_3d.gate.set_max_rate_hz(max_rate_hz)
 
     def refresh(self, model: TelemetryModel) -> None:
         """Refresh the view on screen."""

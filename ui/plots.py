@@ -32,6 +32,7 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QGraphicsItem, QWidget
 
+from station.window.display_rate import DISPLAY_RATES, DisplayLevel
 from station.window.telemetry_model import TelemetryModel
 from ui.redraw_gate import RateGrid
 
@@ -71,8 +72,9 @@ ROWS: tuple[tuple[str, tuple[tuple[str, int, object, str], ...]], ...] = (
 whole-flight plots (:mod:`ui.flight_plots`) have the same rows."""
 LEGEND_ROWS = (0, 3, 4)
 """Rows with a legend (the first velocity row names the three velocity curves)."""
-LIVE_PLOT_HZ = 10.0
-"""Redraw rate of the live plots in the station window [Hz]: a step of 0.1 s of a 20 s window
+LIVE_PLOT_HZ = DISPLAY_RATES[DisplayLevel.FULL].plots_hz
+"""Full redraw rate of the live plots in the station window [Hz] (lower on a busy host,
+:mod:`station.window.display_rate`): a step of 0.1 s of a 20 s window
 is 0.5 % of the plot's width (a few pixels), which reads as a smooth scroll; the pilot flies by
 the camera and the handle, and the plots' updates and repaints are the largest share of the
 window's CPU (docs/gui.md, Performance)."""

@@ -16,14 +16,18 @@ class RedrawGate:
     """
 
     def __init__(self, clock: Callable[[], float], max_rate_hz: float) -> None:
-        if not max_rate_hz > 0.0:
-            raise ValueError(f"max_rate_hz must be > 0, got {max_rate_hz}")
         self.clock = clock
-        self.min_interval_s = 1.0 / max_rate_hz
+        self.set_max_rate_hz(max_rate_hz)
         self._drawn_at = float("-inf")
         self._shown_revision = -1
         self.redraws = 0
         """Redraws let through (tests read it to check the rate limit)."""
+
+    def set_max_rate_hz(self, max_rate_hz: float) -> None:
+        """Change the limit to ``max_rate_hz`` redraws per second (> 0)."""
+        if not max_rate_hz > 0.0:
+            raise ValueError(f"max_rate_hz must be > 0, got {max_rate_hz}")
+        self.min_interval_s = 1.0 / max_rate_hz
 
     def due(self, revision: int) -> bool:
         """True (and counted as drawn now) when ``revision`` is new and the last redraw is at
@@ -50,13 +54,19 @@ class RateGrid:
     """A call this fraction of a period before a grid point is due (ticks meant to fall on
     the grid, e.g. ``k / 30`` s, miss it by rounding)."""
 
-    def __init__(self) -> None:
+    def __init__(self, tolerance: float = TOLERANCE) -> None:
+        """``tolerance``: the fraction of a period a call may come early and be due (the grid
+        stays anchored, so the mean rate stays at most ``max_hz``): a rate half the ticks'
+        of a 33 ms timer needs more than the default, as every second tick is 0.7 ms early."""
+        if not 0.0 <= tolerance < 0.5:
+            raise ValueError(f"tolerance must be in [0, 0.5), got {tolerance}")
+        self.tolerance = tolerance
         self._due_s = -math.inf
 
     def due(self, now_s: float, max_hz: float) -> bool:
         """True when the time ``now_s`` [s] has reached the next grid point (which moves on)."""
         period = 1.0 / max_hz
-        if now_s < self._due_s - self.TOLERANCE * period:
+        if now_s < self._due_s - self.tolerance * period:
             return False
         following = self._due_s + period
         self._due_s = following if following > now_s else now_s + period

@@ -1,6 +1,7 @@
 """Link and vehicle panel: connected / lost, latency, message rates, flight mode, estimator
 health, collisions, whether the flight is being recorded, a badge when a simulated drone
-runs slower than real time, and the log of operator-visible messages (errors, refused
+runs slower than real time, a note while the window lowers its own refresh rate (host busy),
+and the log of operator-visible messages (errors, refused
 requests)."""
 
 from __future__ import annotations
@@ -103,6 +104,7 @@ class StatusPanel(QWidget):
         self.collisions_label = QLabel("–")
         self.recording_label = QLabel("off")
         self.clock_label = QLabel("")
+        self.display_label = QLabel("")
         self.detail_label = QLabel("")
         self.detail_label.setWordWrap(True)
         self.reason_label = QLabel("–")
@@ -120,6 +122,7 @@ class StatusPanel(QWidget):
         form.addRow("Collisions", self.collisions_label)
         form.addRow("Recording", self.recording_label)
         form.addRow("Clock", self.clock_label)
+        form.addRow("Display", self.display_label)
         form.addRow("Detail", self.detail_label)
         form.addRow("Last autonomous", self.reason_label)
         layout = QVBoxLayout(self)
@@ -183,6 +186,11 @@ class StatusPanel(QWidget):
             lost = f" (segment {len(status.segments)})" if status.lost else ""
             text = f"{status.segments[-1].name}{lost}"
         self._set(self.recording_label, text)
+
+    def show_display_note(self, note: str) -> None:
+        """The window's note on its own refresh rate: "" at full rate, else an amber badge
+        (e.g. "display at reduced rate: host busy")."""
+        self._set(self.display_label, badge(note, "#ef6c00") if note else "")
 
     def _refresh_log(self, model: TelemetryModel) -> None:
         last = model.log[-1] if model.log else None

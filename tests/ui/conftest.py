@@ -110,8 +110,10 @@ def make_window(qtbot, clock: FakeClock, actions: RecordingActions, tmp_path: Pa
             start_on_show=False,
             **kwargs,
         )
-        # The tests tick without advancing the clock: every tick redraws the plots and the
-        # text (their rate limits are tested on their own, test_ui_window.py).
+        # The tests tick without advancing the clock: every tick redraws the camera, the plots
+        # and the text (their rate limits are tested on their own, test_ui_window.py,
+        # test_window_display_rate.py).
+        window.camera.max_hz = None
         window.plots.max_hz = None
         window.text_hz = None
         qtbot.addWidget(window)

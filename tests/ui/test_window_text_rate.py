@@ -35,7 +35,9 @@ def _count(widget, name: str) -> _CallCounter:
     return counter
 
 
-def test_the_text_follows_at_its_rate_and_the_handle_at_every_tick(make_window, feed, clock):
+def test_the_text_follows_at_its_rate_and_the_handle_and_mode_at_every_tick(
+    make_window, feed, clock
+):
     window = make_window()
     window.text_hz = TEXT_HZ  # the fixture's windows write the text on every tick
     position_text = _count(window.haptic.position_label, "setText")
@@ -48,7 +50,7 @@ def test_the_text_follows_at_its_rate_and_the_handle_at_every_tick(make_window, 
         assert window.haptic.workspace.handle_D == state.position  # drawn at once
         clock.now += 1.0 / 30.0
     assert position_text.calls == pytest.approx(3 * TEXT_HZ, abs=1)
-    assert mode_text.calls == pytest.approx(3 * TEXT_HZ, abs=1)
+    assert mode_text.calls == 90  # the flight mode keeps every tick
     for _ in range(round(30 / TEXT_HZ)):  # the newest numbers show within one text period
         feed(window, [])
         clock.now += 1.0 / 30.0
