@@ -2,11 +2,12 @@
 simulated time, and save a screenshot.
 
     .venv/bin/python scripts/screenshot_station.py [--out docs/screenshots/station_synthetic.png]
-        [--seconds 6] [--training] [--lost]
+        [--seconds 6] [--training] [--lost] [--realtime-factor F]
 
 The stream (:mod:`drone_link.sim.synthetic_stream`) is fed in real time through the bridge's inbox,
 as the link thread would; ``--lost`` stops it one second before the picture so the LINK LOST
-banner and the STALE badge show.
+banner and the STALE badge show; ``--realtime-factor`` stamps the drone's statuses with a
+slower clock, so the window lowers its display rates and shows its "host busy" note.
 """
 
 from __future__ import annotations
@@ -38,12 +39,23 @@ def main() -> int:
     parser.add_argument("--seconds", type=float, default=6.0, help="stream duration [s]")
     parser.add_argument("--training", action="store_true", help="show the training pad")
     parser.add_argument("--lost", action="store_true", help="stop the stream before the shot")
+    parser.add_argument(
+        "--realtime-factor",
+        type=float,
+        default=1.0,
+        metavar="F",
+        help="drone clock / wall clock in the statuses (< 0.97: the display steps down)",
+    )
     args = parser.parse_args()
+    if not 0.0 < args.realtime_factor <= 10.0:
+        parser.error(f"--realtime-factor must be in (0, 10], got {args.realtime_factor}")
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+    import dataclasses
 
     import numpy as np
 
-    from drone_link.messages import ColorImage, DepthImage
+    from drone_link.messages import ColorImage, DepthImage, DroneStatus
     from drone_link.sim.synthetic_stream import HandleGains, SyntheticConfig, SyntheticStream
     from station.settings import Settings
     from station.teleop.force_cue import ForceCueParams
@@ -78,6 +90,8 @@ def main() -> int:
     while (elapsed := time.monotonic() - t0) < args.seconds:
         if elapsed < stop_at:
             for item in stream.until(elapsed + 10.0):
+                if isinstance(item, DroneStatus):
+                    item = dataclasses.replace(item, realtime_factor=args.realtime_factor)
                 if isinstance(item, DepthImage | ColorImage):
                     bridge.inbox.post_frame(item)
                 else:
