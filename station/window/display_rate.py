@@ -6,7 +6,9 @@ restores them once it keeps up again (Qt-free; the window applies the rates, doc
 The signal is the drone's ``DroneStatus.realtime_factor`` (its clock over the wall clock in
 the last second; a real vehicle reports 1.0, so on a real flight the display stays at full
 rate). One level down after ``step_down_after_s`` below ``slow_below``; one level up after
-``step_up_after_s`` at or above ``recovered_at``; between the two thresholds the level holds.
+``step_up_after_s`` without a factor below ``slow_below`` and with their mean at or above
+``recovered_at``. The mean, not every sample: the simulator's factor moves in steps of its
+10 ms physics step per second, so at real time it reads 0.99 and 1.01 by turns.
 A recovery that fails (a step down within ``relapse_s`` of a step up) doubles the wait before
 the next step up, up to ``max_step_up_after_s``, so a host that keeps up only at the lower
 rates settles there instead of oscillating.
@@ -85,12 +87,14 @@ class DisplayRatePolicy:
 @dataclass(frozen=True)
 class DisplayRateState:
     """Where the policy stands: the level, since when [s] the factor has been slow or
-    recovered (None: it is not), the current wait before a step up [s] and when the level
-    last went up [s]."""
+    recovered (None: it is not), the sum and number of the factors seen since it recovered,
+    the current wait before a step up [s] and when the level last went up [s]."""
 
     level: DisplayLevel = DisplayLevel.FULL
     slow_since_s: float | None = None
     recovered_since_s: float | None = None
+    recovered_sum: float = 0.0
+    recovered_n: int = 0
     step_up_after_s: float = DisplayRatePolicy.step_up_after_s
     stepped_up_at_s: float = -math.inf
 
@@ -106,24 +110,42 @@ def next_display_state(
     ``realtime_factor`` None (no status, or the link is not up): no evidence, the level holds
     and both durations start again.
     """
-    if realtime_factor is None or policy.slow_below <= realtime_factor < policy.recovered_at:
-        return dataclasses.replace(state, slow_since_s=None, recovered_since_s=None)
+    if realtime_factor is None:
+        return dataclasses.replace(
+            state, slow_since_s=None, recovered_since_s=None, recovered_sum=0.0, recovered_n=0
+        )
     if realtime_factor < policy.slow_below:
         since = state.slow_since_s if state.slow_since_s is not None else now_s
+        slow = dataclasses.replace(
+            state, slow_since_s=since, recovered_since_s=None, recovered_sum=0.0, recovered_n=0
+        )
         if now_s - since < policy.step_down_after_s or state.level is DisplayLevel.MINIMAL:
-            return dataclasses.replace(state, slow_since_s=since, recovered_since_s=None)
+            return slow
         relapse = now_s - state.stepped_up_at_s < policy.relapse_s
         wait_s = (
             min(2.0 * state.step_up_after_s, policy.max_step_up_after_s)
             if relapse
             else state.step_up_after_s
         )
-        return DisplayRateState(
-            DisplayLevel(state.level - 1), now_s, None, wait_s, state.stepped_up_at_s
+        return dataclasses.replace(
+            slow, level=DisplayLevel(state.level - 1), slow_since_s=now_s, step_up_after_s=wait_s
         )
     since = state.recovered_since_s if state.recovered_since_s is not None else now_s
-    if now_s - since < state.step_up_after_s or state.level is DisplayLevel.FULL:
-        return dataclasses.replace(state, slow_since_s=None, recovered_since_s=since)
-    return DisplayRateState(
-        DisplayLevel(state.level + 1), None, now_s, state.step_up_after_s, now_s
+    total, n = state.recovered_sum + realtime_factor, state.recovered_n + 1
+    recovering = dataclasses.replace(
+        state, slow_since_s=None, recovered_since_s=since, recovered_sum=total, recovered_n=n
+    )
+    if (
+        now_s - since < state.step_up_after_s
+        or total / n < policy.recovered_at
+        or state.level is DisplayLevel.FULL
+    ):
+        return recovering
+    return dataclasses.replace(
+        recovering,
+        level=DisplayLevel(state.level + 1),
+        recovered_since_s=now_s,
+        recovered_sum=0.0,
+        recovered_n=0,
+        stepped_up_at_s=now_s,
     )

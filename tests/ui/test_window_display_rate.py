@@ -108,7 +108,7 @@ def test_rates_step_down_hold_and_restore_with_hysteresis(make_window, feed, clo
     assert window.plots.redraws - plots == pytest.approx(6, abs=1)  # 2 Hz
 
     assert flight.fly(4.5, 1.0) == []  # recovered, but not yet for 5 s
-    assert flight.fly(0.5, 0.98) == []  # between the thresholds: the 5 s start again
+    assert flight.fly(0.5, 0.96) == []  # slow for less than 1 s: the 5 s start again
     t0 = clock.now
     changes = flight.fly(12.0, 1.0)
     assert [level for _, level in changes] == [DisplayLevel.REDUCED, DisplayLevel.FULL]

@@ -57,13 +57,28 @@ def test_recovery_steps_up_after_five_seconds_per_level_and_restarts_on_a_dip() 
     assert state.level is DisplayLevel.MINIMAL
     state, changes = run(state, 3.0, 7.0, 1.0)  # 4 s recovered: not yet
     assert changes == []
-    state, changes = run(state, 7.0, 7.5, 0.98)  # a dip into the band restarts the 5 s
+    state, changes = run(state, 7.0, 7.5, 0.96)  # a dip below 0.97 restarts the 5 s
     assert changes == []
     state, changes = run(state, 7.5, 30.0, 1.0)
     assert changes == [
         (pytest.approx(12.5, abs=TICK_S), DisplayLevel.REDUCED),
         (pytest.approx(17.5, abs=TICK_S), DisplayLevel.FULL),
     ]
+
+
+def test_recovery_judges_the_mean_so_a_quantised_real_time_recovers() -> None:
+    state, _ = run(DisplayRateState(), 0.0, 1.5, 0.8)  # REDUCED
+    changes = []
+    for k in range(200):  # the simulator's factor at real time: 0.99 and 1.01 by turns
+        now = 1.5 + k * TICK_S
+        before = state.level
+        state = next_display_state(state, now, (0.99, 1.01)[k % 2])
+        if state.level is not before:
+            changes.append((now, state.level))
+    assert changes == [(pytest.approx(6.5, abs=TICK_S), DisplayLevel.FULL)]
+    state, _ = run(DisplayRateState(), 0.0, 1.5, 0.8)
+    state, changes = run(state, 1.5, 60.0, 0.985)  # a mean below 0.995: no step either way
+    assert changes == [] and state.level is DisplayLevel.REDUCED
 
 
 def test_a_failed_recovery_doubles_the_wait_so_the_levels_do_not_oscillate() -> None:
