@@ -82,6 +82,8 @@ def link_timing_text(link: LinkHealth) -> tuple[str, str]:
     )
 
 
+WAITING_FOR_CAMERA_INFO = "waiting for the drone's camera description"
+"""The link row's note while the drone has not yet described its camera."""
 REPLAY_COLOUR = "#455a64"
 """Colour of the link row's "replay" (a log has no live link)."""
 
@@ -93,7 +95,12 @@ class StatusPanel(QWidget):
     def __init__(self, parent: QWidget | None = None, *, replay: bool = False) -> None:
         super().__init__(parent)
         self.replay = replay
-        self.link_label = live_label("<b>CONNECTED</b> (9999.9 s silent)")
+        self.link_label = live_label(
+            (
+                "<b>CONNECTED</b> (9999.9 s silent)",
+                "<b>CONNECTED</b> " + badge(WAITING_FOR_CAMERA_INFO, "#b8860b"),
+            )
+        )
         self.latency_label = live_label("RTT 9999.9 / 9999.9 ms, jitter 999.9 ms", "–")
         self.one_way_label = live_label("up 9999.9 down 9999.9 ms, loss 99.9 / 99.9 %", "–")
         self.rates_label = live_label(
@@ -113,6 +120,7 @@ class StatusPanel(QWidget):
         self.log_list.setMinimumHeight(60)
         self.log_list.setFocusPolicy(Qt.FocusPolicy.NoFocus)  # keys stay with the window
         form = QFormLayout()
+        form.setVerticalSpacing(0)  # twelve rows in the bottom strip, none of them clipped
         form.addRow("Link", self.link_label)
         form.addRow("Latency", self.latency_label)
         form.addRow("One-way", self.one_way_label)
@@ -151,7 +159,7 @@ class StatusPanel(QWidget):
             self._set(self.link_label, badge("replay", REPLAY_COLOUR) + " (recorded flight)")
         else:
             if model.camera_info is None and state is not LinkState.LOST:
-                age += " " + badge("waiting for the drone's camera description", "#b8860b")
+                age += " " + badge(WAITING_FOR_CAMERA_INFO, "#b8860b")
             self._set(self.link_label, badge(state.value.upper(), LINK_COLOURS[state]) + age)
         link = model.link
         if link is not None:
