@@ -43,10 +43,10 @@ import numba
 import numpy as np
 
 from drone_link.messages import Estimate, FlightMode, Health
+from haptics.vectors import Vec3
 from station.errors import StationError
 from station.teleop.mapping import MappingParams
 
-Vec3 = tuple[float, float, float]
 ZERO: Vec3 = (0.0, 0.0, 0.0)
 CUE_CENTRING, CUE_DAMPING, CUE_MISMATCH, CUE_TOTAL, CUE_ERROR, CUE_WEIGHT = 0, 3, 6, 9, 12, 15
 CUE_SIZE = 16

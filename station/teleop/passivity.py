@@ -33,10 +33,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from haptics.vectors import Vec3
 from station.errors import StationError
 from station.teleop.passivity_mode import PassivityMode
 
-Vec3 = tuple[float, float, float]
 _STILL = 1e-18
 """|v|² [m²/s²] below which the handle is at rest (1 nm/s): no energy can flow."""
 PASSIVE_ACTIVE, PASSIVE_ENERGY, PASSIVE_DISSIPATED, PASSIVE_DELIVERED = 0, 1, 2, 3
