@@ -48,7 +48,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from drone_link.control.obstacle_avoidance import AvoidanceParams
-from drone_link.estimation.onboard import EstimatorConfig
+from drone_link.estimation.estimator_config import EstimatorConfig
 from drone_link.sim.latency import LatencyParams
 from drone_link.vehicle.description import default_vehicle
 

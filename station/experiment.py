@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from drone_link.estimation.onboard import EstimatorKind
+from drone_link.estimation.estimator_config import EstimatorKind
 from drone_link.link.impairment import RelayConfig
 from drone_link.messages import DroneStatus, ModeRequestKind
 from drone_link.vehicle.description import DEFAULT_VEHICLE, load_vehicle

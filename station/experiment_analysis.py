@@ -146,7 +146,8 @@ def estimator_fps(
     """The speed of :meth:`OnboardEstimator.on_rgbd` on the recorded RGB-D frames with
     ``t_start ≤ t < t_end`` (at most ``max_frames``; None without two frames), with the
     flight's logged camera (its intrinsics scaled to the recorded image size)."""
-    from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator
+    from drone_link.estimation.estimator_config import EstimatorConfig
+    from drone_link.estimation.onboard import OnboardEstimator
 
     depth: dict[float, DepthImage] = {}
     pairs: list[tuple[DepthImage, ColorImage]] = []

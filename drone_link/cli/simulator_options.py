@@ -16,8 +16,9 @@ if TYPE_CHECKING:
 
 CAMERA_SIZES = ("320x240", "640x480")
 ESTIMATORS = ("paper", "paper-lead", "fused")
-"""``--estimator`` choices: the values of :class:`~drone_link.estimation.onboard.EstimatorKind`
-(spelled out so that ``--help`` does not load the estimator's compiled code)."""
+"""``--estimator`` choices: the values of
+:class:`~drone_link.estimation.estimator_config.EstimatorKind` (spelled out so that ``--help``
+does not load the estimator's compiled code)."""
 BOTH = ("paper", "fused")
 """The pipelines ``--estimator both`` flies: the paper's as the lab tuned it and the fused one."""
 LATENCIES = ("default", "none")
@@ -106,7 +107,7 @@ def sim_config_from_args(
 ) -> SimConfig:
     """The simulator configuration of the shared options (vehicle loaded and validated);
     ``estimator`` (``paper`` or ``fused``) in place of ``--estimator``."""
-    from drone_link.estimation.onboard import EstimatorConfig, EstimatorKind
+    from drone_link.estimation.estimator_config import EstimatorConfig, EstimatorKind
     from drone_link.sim.latency import LatencyParams, LatencyPreset, OdometryTiming
     from drone_link.sim.simulated_drone import SimConfig, VelocitySource
     from drone_link.vehicle.description import load_vehicle

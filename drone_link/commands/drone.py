@@ -252,7 +252,7 @@ def _sim_backend(args: argparse.Namespace) -> tuple[SimBackend, str]:
 
 def _fc_backend(args: argparse.Namespace) -> tuple[MavlinkBackend, str]:
     """The MAVLink bridge to the flight controller at ``--fc``."""
-    from drone_link.estimation.onboard import EstimatorConfig, EstimatorKind
+    from drone_link.estimation.estimator_config import EstimatorConfig, EstimatorKind
     from drone_link.mavlink.bridge import MavlinkBackend
     from drone_link.mavlink.bridge_config import BridgeConfig, FcMode
     from drone_link.mavlink.connection import COMPONENT_ONBOARD_COMPUTER, open_connection

@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import StrEnum
 
-from drone_link.estimation.onboard import EstimatorConfig
+from drone_link.estimation.estimator_config import EstimatorConfig
 from drone_link.mavlink.connection import mavlink
 
 

@@ -53,7 +53,8 @@ from drone_link.control.flight_modes import (
 )
 from drone_link.control.obstacle_avoidance import AvoidanceParams, ObstacleAvoidance
 from drone_link.control.velocity_tracker import VelocityTracker, response_lag_s
-from drone_link.estimation.onboard import EstimatorConfig, OnboardEstimator, VisualVelocity
+from drone_link.estimation.estimator_config import EstimatorConfig
+from drone_link.estimation.onboard import OnboardEstimator, VisualVelocity
 from drone_link.messages import (
     ColorImage,
     Command,

@@ -11,14 +11,16 @@ import pytest
 from scipy.integrate import quad
 
 from drone_link.estimation.complementary import ComplementaryParams
+from drone_link.estimation.estimator_config import (
+    LEAD_ONE_EURO_MIN_CUTOFF_HZ,
+    EstimatorConfig,
+    EstimatorKind,
+)
 from drone_link.estimation.onboard import (
     I_GYRO,
     I_PITCH,
     I_ROLL,
-    LEAD_ONE_EURO_MIN_CUTOFF_HZ,
     MAX_AHEAD_S,
-    EstimatorConfig,
-    EstimatorKind,
     OnboardEstimator,
     VisualVelocity,
 )

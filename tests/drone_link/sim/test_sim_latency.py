@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from drone_link.control.flight_modes import FlightEvent
-from drone_link.estimation.onboard import I_GYRO, EstimatorConfig, EstimatorKind
+from drone_link.estimation.estimator_config import EstimatorConfig, EstimatorKind
+from drone_link.estimation.onboard import I_GYRO
 from drone_link.messages import Command
 from drone_link.sim.latency import (
     MK_FRAME_BYTES,

@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drone_link.estimation.onboard import EstimatorConfig
+from drone_link.estimation.estimator_config import EstimatorConfig
 from drone_link.evaluation.flight_score import run_scenario
 from drone_link.messages import Command, GroundTruth
 from drone_link.sim.scenarios import get_scenario
